@@ -1,0 +1,24 @@
+// meshmatch — the triangle mesh type used throughout the library.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace meshmatch {
+
+// Vertex positions, #V×3, one row per vertex.
+using Vertices = Eigen::Matrix<double, Eigen::Dynamic, 3, Eigen::RowMajor>;
+// Triangles, #F×3, 0-based vertex indices, counter-clockwise as read from the file.
+using Faces = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;
+
+struct Mesh {
+  Vertices V;
+  Faces F;
+  Eigen::Index num_vertices() const { return V.rows(); }
+  Eigen::Index num_faces() const { return F.rows(); }
+};
+
+// Run by every reader after parsing: throws Error(InvalidMesh) when the mesh has no
+// triangles, fewer than 3 vertices, non-finite coordinates or an index out of range.
+void validate_mesh(const Mesh& mesh);
+
+}  // namespace meshmatch

@@ -1,0 +1,134 @@
+#include "mesh_io.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <fstream>
+
+#include "error.h"
+#include "weld.h"
+
+namespace meshmatch {
+
+void validate_mesh(const Mesh& mesh) {
+  if (mesh.F.rows() == 0)
+    throw Error(ErrorKind::InvalidMesh, "the mesh has no triangles (point clouds and line sets are not surfaces)");
+  if (mesh.V.rows() < 3) throw Error(ErrorKind::InvalidMesh, "the mesh has fewer than 3 vertices");
+  for (Eigen::Index i = 0; i < mesh.V.rows(); ++i)
+    for (int c = 0; c < 3; ++c)
+      if (!std::isfinite(mesh.V(i, c)))
+        throw Error(ErrorKind::InvalidMesh,
+                    "vertex " + std::to_string(i) + " has a non-finite coordinate (NaN or Inf)");
+  const int n = static_cast<int>(mesh.V.rows());
+  for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) {
+      const int v = mesh.F(f, c);
+      if (v < 0 || v >= n)
+        throw Error(ErrorKind::InvalidMesh, "face " + std::to_string(f) + " refers to vertex " + std::to_string(v) +
+                                                ", but the mesh has " + std::to_string(n) + " vertices");
+    }
+}
+
+const char* format_name(MeshFormat f) {
+  switch (f) {
+    case MeshFormat::Off: return "off";
+    case MeshFormat::Ply: return "ply";
+    case MeshFormat::Obj: return "obj";
+    case MeshFormat::Gltf: return "gltf";
+    case MeshFormat::Glb: return "glb";
+  }
+  return "?";
+}
+
+MeshFormat format_from_name(const std::string& name_or_path) {
+  std::string ext = name_or_path;
+  const auto dot = ext.find_last_of('.');
+  const auto slash = ext.find_last_of("/\\");
+  if (dot != std::string::npos && (slash == std::string::npos || dot > slash)) ext = ext.substr(dot + 1);
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  if (ext == "off") return MeshFormat::Off;
+  if (ext == "ply") return MeshFormat::Ply;
+  if (ext == "obj") return MeshFormat::Obj;
+  if (ext == "gltf") return MeshFormat::Gltf;
+  if (ext == "glb") return MeshFormat::Glb;
+  throw Error(ErrorKind::Unsupported, "unknown mesh format '" + ext + "' (expected off, ply, obj, gltf or glb)");
+}
+
+static Mesh finish(Mesh mesh, MeshFormat format, const MeshReadOptions& options, MeshReadStats* stats) {
+  validate_mesh(mesh);
+  const bool weld = options.weld == WeldMode::Always ||
+                    (options.weld == WeldMode::Auto &&
+                     (format == MeshFormat::Gltf || format == MeshFormat::Glb || format == MeshFormat::Obj));
+  if (stats) stats->file_vertices = static_cast<std::size_t>(mesh.V.rows());
+  if (!weld) return mesh;
+  WeldResult w = weld_vertices(mesh, options.weld_tolerance);
+  if (stats) stats->welded_vertices = w.merged;
+  validate_mesh(w.mesh);
+  return std::move(w.mesh);
+}
+
+Mesh read_mesh(const std::uint8_t* data, std::size_t size, MeshFormat format, const MeshReadOptions& options,
+               MeshReadStats* stats) {
+  MeshReadStats local;
+  MeshReadStats* st = stats ? stats : &local;
+  *st = MeshReadStats{};
+  if (size == 0) throw Error(ErrorKind::Parse, "the file is empty");
+  Mesh m;
+  switch (format) {
+    case MeshFormat::Off: m = read_off(data, size, options.limits, st); break;
+    case MeshFormat::Ply: m = read_ply(data, size, options.limits, st); break;
+    case MeshFormat::Obj: m = read_obj(data, size, options.limits, st); break;
+    case MeshFormat::Gltf: m = read_gltf(data, size, false, "", options.limits, st); break;
+    case MeshFormat::Glb: m = read_gltf(data, size, true, "", options.limits, st); break;
+  }
+  return finish(std::move(m), format, options, st);
+}
+
+std::vector<std::uint8_t> read_file_bytes(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error(ErrorKind::Io, "cannot open '" + path + "'");
+  in.seekg(0, std::ios::end);
+  const std::streamoff len = in.tellg();
+  if (len < 0) throw Error(ErrorKind::Io, "cannot read '" + path + "' (not a regular file?)");
+  in.seekg(0, std::ios::beg);
+  std::vector<std::uint8_t> bytes(static_cast<std::size_t>(len));
+  if (len > 0 && !in.read(reinterpret_cast<char*>(bytes.data()), len))
+    throw Error(ErrorKind::Io, "cannot read '" + path + "'");
+  return bytes;
+}
+
+Mesh read_mesh_file(const std::string& path, const MeshReadOptions& options, MeshReadStats* stats) {
+  const MeshFormat format = format_from_name(path);
+  const std::vector<std::uint8_t> bytes = read_file_bytes(path);
+  if (format != MeshFormat::Gltf) return read_mesh(bytes.data(), bytes.size(), format, options, stats);
+  MeshReadStats local;
+  MeshReadStats* st = stats ? stats : &local;
+  *st = MeshReadStats{};
+  if (bytes.empty()) throw Error(ErrorKind::Parse, "the file is empty");
+  std::string dir = ".";
+  const auto slash = path.find_last_of("/\\");
+  if (slash != std::string::npos) dir = path.substr(0, slash);
+  Mesh m = read_gltf(bytes.data(), bytes.size(), false, dir, options.limits, st);
+  return finish(std::move(m), format, options, st);
+}
+
+std::vector<std::uint8_t> write_mesh(const Mesh& mesh, MeshFormat format) {
+  switch (format) {
+    case MeshFormat::Off: return write_off(mesh);
+    case MeshFormat::Ply: return write_ply(mesh);
+    case MeshFormat::Obj: return write_obj(mesh);
+    case MeshFormat::Gltf: return write_gltf(mesh, false);
+    case MeshFormat::Glb: return write_gltf(mesh, true);
+  }
+  return {};
+}
+
+void write_mesh_file(const Mesh& mesh, const std::string& path) {
+  const std::vector<std::uint8_t> bytes = write_mesh(mesh, format_from_name(path));
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw Error(ErrorKind::Io, "cannot write '" + path + "'");
+  out.write(reinterpret_cast<const char*>(bytes.data()), static_cast<std::streamsize>(bytes.size()));
+  if (!out) throw Error(ErrorKind::Io, "cannot write '" + path + "'");
+}
+
+}  // namespace meshmatch
