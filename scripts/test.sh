@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# Runs every test: installs what is missing, builds, then the native Catch2 tests (ctest),
+# the CLI contract tests, the WASM/JS API tests in Node and the browser tests in Chromium.
+# All suites run even if one fails; the exit status is non-zero if any failed.
+set -uo pipefail
+cd "$(dirname "$0")/.."
+bash scripts/setup.sh || exit 1
+bash scripts/build.sh || exit 1
+
+passed=0
+failed=0
+status=0
+log=$(mktemp)
+trap 'rm -f "$log"' EXIT
+
+echo "== native (ctest)"
+ctest --test-dir build/native --output-on-failure -j"$(nproc)" 2>&1 | tee "$log"
+[ "${PIPESTATUS[0]}" -eq 0 ] || status=1
+line=$(grep -E "tests passed, [0-9]+ tests failed out of [0-9]+" "$log" | tail -1)
+if [ -n "$line" ]; then
+  total=$(sed -E 's/.* out of ([0-9]+).*/\1/' <<<"$line")
+  nfail=$(sed -E 's/.*passed, ([0-9]+) tests failed.*/\1/' <<<"$line")
+  passed=$((passed + total - nfail))
+  failed=$((failed + nfail))
+else
+  failed=$((failed + 1))
+fi
+
+for suite in tests/cli tests/node tests/browser; do
+  [ -d "$suite" ] || continue
+  echo "== $suite (node --test)"
+  node --test --test-reporter=tap "$suite"/ 2>&1 | tee "$log"
+  [ "${PIPESTATUS[0]}" -eq 0 ] || status=1
+  p=$(grep -E "^# pass [0-9]+" "$log" | tail -1 | awk '{print $3}')
+  f=$(grep -E "^# fail [0-9]+" "$log" | tail -1 | awk '{print $3}')
+  if [ -z "$p" ]; then failed=$((failed + 1)); status=1; continue; fi
+  passed=$((passed + p))
+  failed=$((failed + ${f:-0}))
+done
+
+echo
+echo "meshmatch: $passed passed, $failed failed"
+[ "$failed" -eq 0 ] || status=1
+exit $status
