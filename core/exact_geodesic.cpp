@@ -1,0 +1,192 @@
+#include "exact_geodesic.h"
+
+#include <cmath>
+#include <limits>
+#include <queue>
+
+#include "error.h"
+
+namespace meshmatch {
+
+namespace {
+
+struct Window {
+  int he;            // half-edge A→B of face he/3; the window propagates into that face
+  double b0, b1;     // interval on the edge, measured from A
+  double d0, d1;     // distances from the unfolded pseudo-source to the points b0, b1
+  double sigma;      // geodesic distance from the source to the pseudo-source
+};
+
+struct Event {
+  double key;
+  int id;  // ≥ 0: window index; < 0: vertex -(id+1)
+  bool operator>(const Event& o) const { return key > o.key; }
+};
+
+// Pseudo-source of a window in the edge's frame (A at 0, B at L on the x axis, the
+// propagation side y > 0): the point below the axis at distance d0 from b0 and d1 from b1.
+inline void source_of(const Window& w, double& sx, double& sy) {
+  const double len = w.b1 - w.b0;
+  if (len > 1e-12 * (w.d0 + w.d1)) {
+    sx = (w.d0 * w.d0 - w.d1 * w.d1 + w.b1 * w.b1 - w.b0 * w.b0) / (2.0 * len);
+    const double r = w.d0 * w.d0 - (sx - w.b0) * (sx - w.b0);
+    sy = -std::sqrt(r > 0 ? r : 0.0);
+  } else {
+    sx = w.b0;
+    sy = -std::min(w.d0, w.d1);
+  }
+}
+
+inline double min_distance(const Window& w) {
+  double sx, sy;
+  source_of(w, sx, sy);
+  if (sx >= w.b0 && sx <= w.b1) return w.sigma - sy;
+  return w.sigma + std::min(w.d0, w.d1);
+}
+
+inline double cross2(double ax, double ay, double bx, double by) { return ax * by - ay * bx; }
+
+}  // namespace
+
+ExactGeodesicSolver::ExactGeodesicSolver(const Mesh& mesh, ExactGeodesicOptions options)
+    : mesh_(mesh), topo_(mesh_topology(mesh)), options_(options) {
+  pseudo_source_.resize(static_cast<std::size_t>(mesh.V.rows()));
+  for (std::size_t v = 0; v < pseudo_source_.size(); ++v)
+    pseudo_source_[v] = topo_.boundary[v] || topo_.angle_sum[v] > 2.0 * M_PI + 1e-9;
+}
+
+Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, ExactGeodesicStats* stats) const {
+  const int nv = static_cast<int>(mesh_.V.rows());
+  const double inf = std::numeric_limits<double>::infinity();
+  Eigen::VectorXd dist = Eigen::VectorXd::Constant(nv, inf);
+  const double tol = 1e-12 * topo_.mean_edge_length;
+  const auto& F = mesh_.F;
+  const auto& len = topo_.length;
+  const auto& opp = topo_.opposite;
+  std::vector<Window> windows;
+  std::priority_queue<Event, std::vector<Event>, std::greater<Event>> queue;
+  ExactGeodesicStats st;
+  const double budget = options_.max_windows_per_vertex * nv;
+  // Per half-edge h (= per corner C opposite h): the best distance to C by a window on h,
+  // and where that window's ray to C crosses h.
+  std::vector<double> winner_d(static_cast<std::size_t>(3 * F.rows()), inf), winner_x(static_cast<std::size_t>(3 * F.rows()), 0.0);
+
+  auto update_vertex = [&](int v, double d) {
+    if (d < dist[v] - tol) {
+      dist[v] = d;
+      if (pseudo_source_[static_cast<std::size_t>(v)]) queue.push({d, -(v + 1)});
+    }
+  };
+  // A window found inside face he/3 on its half-edge he; it continues into the face across.
+  auto emit = [&](int he, double b0, double b1, double d0, double d1, double sigma) {
+    const int g = opp[static_cast<std::size_t>(he)];
+    if (g < 0) return;
+    const double L = len[static_cast<std::size_t>(g)];
+    Window w{g, std::max(0.0, L - b1), std::min(L, L - b0), d1, d0, sigma};
+    if (!(w.b1 - w.b0 > 1e-10 * L)) return;
+    const int A = F(g / 3, g % 3), B = F(g / 3, (g % 3 + 1) % 3);
+    // ICH filter: an end vertex reaches every point of the window more cheaply.
+    if (dist[A] + w.b1 < sigma + w.d1 - tol || dist[B] + (L - w.b0) < sigma + w.d0 - tol) return;
+    if (++st.windows_created > budget)
+      throw Error(ErrorKind::Numerical, "exact geodesics: window budget exceeded (pathological mesh?)");
+    windows.push_back(w);
+    queue.push({min_distance(w), static_cast<int>(windows.size()) - 1});
+  };
+
+  for (int s : sources) {
+    if (s < 0 || s >= nv) throw Error(ErrorKind::Usage, "source vertex " + std::to_string(s) + " is out of range");
+    if (dist[s] > 0) {
+      dist[s] = 0;
+      queue.push({0.0, -(s + 1)});
+    }
+  }
+
+  while (!queue.empty()) {
+    const Event ev = queue.top();
+    queue.pop();
+    if (ev.id < 0) {
+      const int v = -ev.id - 1;
+      if (ev.key > dist[v] + tol) continue;  // stale
+      const double d = dist[v];
+      st.vertex_sources++;
+      for (int k = topo_.vertex_face_start[static_cast<std::size_t>(v)]; k < topo_.vertex_face_start[static_cast<std::size_t>(v) + 1]; ++k) {
+        const int h = topo_.vertex_corners[static_cast<std::size_t>(k)];  // corner of v = half-edge v→a
+        const int f = h / 3, c = h % 3;
+        const int a = F(f, (c + 1) % 3), b = F(f, (c + 2) % 3);
+        const double la = len[static_cast<std::size_t>(h)], lb = len[static_cast<std::size_t>(3 * f + (c + 2) % 3)];
+        update_vertex(a, d + la);
+        update_vertex(b, d + lb);
+        emit(3 * f + (c + 1) % 3, 0.0, len[static_cast<std::size_t>(3 * f + (c + 1) % 3)], la, lb, d);
+      }
+      continue;
+    }
+    const Window w = windows[static_cast<std::size_t>(ev.id)];
+    const int f = w.he / 3, c = w.he % 3;
+    const int A = F(f, c), B = F(f, (c + 1) % 3), C = F(f, (c + 2) % 3);
+    const double L = len[static_cast<std::size_t>(w.he)];
+    if (dist[A] + w.b1 < w.sigma + w.d1 - tol || dist[B] + (L - w.b0) < w.sigma + w.d0 - tol) continue;
+    st.windows_propagated++;
+    const int hBC = 3 * f + (c + 1) % 3, hCA = 3 * f + (c + 2) % 3;
+    const double lBC = len[static_cast<std::size_t>(hBC)], lAC = len[static_cast<std::size_t>(hCA)];
+    const double cx = (L * L + lAC * lAC - lBC * lBC) / (2.0 * L);
+    const double cy = std::sqrt(std::max(0.0, lAC * lAC - cx * cx));
+    double sx, sy;
+    source_of(w, sx, sy);
+    // Where the ray from the source through C crosses the edge.
+    const double xC = cy - sy > 0 ? sx + (cx - sx) * (-sy) / (cy - sy) : cx;
+    // Rays through vertices are common (regular grids); a slack of 1e-9·L lets the windows
+    // on either side of such a ray see C. The distance error this can cause is O(slack).
+    const double slack = 1e-9 * L;
+    const double dC = w.sigma + std::hypot(cx - sx, cy - sy);
+    double left_hi = std::min(w.b1, xC), right_lo = std::max(w.b0, xC);
+    if (xC >= w.b0 - slack && xC <= w.b1 + slack) {
+      update_vertex(C, dC);
+    }
+    // Chen–Han's "one angle, one split", in its trimming form: once some window w1 has
+    // reached C through this edge with distance d1 ≤ σ + |sC|, every ray of this window that
+    // crosses w1's segment from the edge (at x1) to C is beaten there by w1 (triangle
+    // inequality), so the left child keeps only x < x1 and the right child only x > x1.
+    const std::size_t corner = static_cast<std::size_t>(w.he);
+    if (winner_d[corner] <= dC) {
+      left_hi = std::min(left_hi, winner_x[corner]);
+      right_lo = std::max(right_lo, winner_x[corner]);
+    } else if (xC >= w.b0 - slack && xC <= w.b1 + slack) {
+      winner_d[corner] = dC;
+      winner_x[corner] = xC;
+    }
+    // Point where the ray from s through (x,0) leaves the face, as a parameter μ on
+    // A→C (left) or B→C (right).
+    auto on_AC = [&](double x) {
+      if (x >= xC) return 1.0;
+      const double dx = x - sx, dy = -sy;
+      const double den = cross2(cx, cy, dx, dy);
+      const double mu = std::abs(den) > 0 ? cross2(sx, sy, dx, dy) / den : 1.0;
+      return std::min(1.0, std::max(0.0, mu));
+    };
+    auto on_BC = [&](double x) {
+      if (x <= xC) return 1.0;
+      const double dx = x - sx, dy = -sy;
+      const double den = cross2(cx - L, cy, dx, dy);
+      const double mu = std::abs(den) > 0 ? cross2(sx - L, sy, dx, dy) / den : 1.0;
+      return std::min(1.0, std::max(0.0, mu));
+    };
+    if (left_hi > w.b0) {  // left child on C→A: rays through [b0, left_hi]
+      const double m0 = on_AC(w.b0), me = on_AC(left_hi);
+      const double p0x = m0 * cx, p0y = m0 * cy, pex = me * cx, pey = me * cy;
+      emit(hCA, (1.0 - me) * lAC, (1.0 - m0) * lAC, std::hypot(pex - sx, pey - sy), std::hypot(p0x - sx, p0y - sy), w.sigma);
+    }
+    if (right_lo < w.b1) {  // right child on B→C: rays through [right_lo, b1]
+      const double m1 = on_BC(w.b1), ms = on_BC(right_lo);
+      const double p1x = L + m1 * (cx - L), p1y = m1 * cy, psx = L + ms * (cx - L), psy = ms * cy;
+      emit(hBC, m1 * lBC, ms * lBC, std::hypot(p1x - sx, p1y - sy), std::hypot(psx - sx, psy - sy), w.sigma);
+    }
+  }
+  if (stats) *stats = st;
+  return dist;
+}
+
+Eigen::VectorXd exact_geodesic_distance(const Mesh& mesh, const std::vector<int>& sources) {
+  return ExactGeodesicSolver(mesh).distances(sources);
+}
+
+}  // namespace meshmatch

@@ -1,0 +1,54 @@
+// meshmatch — exact polyhedral geodesic distances (window propagation).
+//
+// The Chen–Han / ICH family (Chen & Han 1990; Xin & Wang 2009, "Improving Chen and Han's
+// algorithm"): a window is an interval of an edge together with the unfolded position of a
+// (pseudo-)source that sees it directly; windows are propagated across faces in order of
+// their smallest distance (priority queue, as in ICH), and a window is dropped as soon as
+// one of its edge's end vertices is provably closer to all its points (ICH filter, using
+// the triangle inequality). Saddle vertices (angle sum > 2π) and boundary vertices become
+// pseudo-sources, since shortest paths can bend only there.
+//
+// Result: the exact length of the shortest path on the piecewise-flat surface from the
+// nearest source to every vertex. Worst-case O(n² log n) windows; typical meshes are far
+// below (see bench/). Unreachable vertices (other components) get +inf.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "mesh.h"
+#include "mesh_topology.h"
+
+namespace meshmatch {
+
+struct ExactGeodesicOptions {
+  // Abort (Error Numerical) if more than this many windows per vertex are created: a
+  // guard against pathological meshes, far above what real meshes need.
+  double max_windows_per_vertex = 20000;
+};
+
+struct ExactGeodesicStats {
+  long long windows_created = 0;
+  long long windows_propagated = 0;
+  long long vertex_sources = 0;  // pseudo-source events processed
+};
+
+// Precomputes the adjacency once; distances() is const and may be called from several
+// threads at once.
+class ExactGeodesicSolver {
+ public:
+  explicit ExactGeodesicSolver(const Mesh& mesh, ExactGeodesicOptions options = {});
+  Eigen::VectorXd distances(const std::vector<int>& sources, ExactGeodesicStats* stats = nullptr) const;
+  const MeshTopology& topology() const { return topo_; }
+
+ private:
+  const Mesh& mesh_;
+  MeshTopology topo_;
+  ExactGeodesicOptions options_;
+  std::vector<char> pseudo_source_;  // saddle or boundary vertex
+};
+
+// Convenience for a single call.
+Eigen::VectorXd exact_geodesic_distance(const Mesh& mesh, const std::vector<int>& sources);
+
+}  // namespace meshmatch
