@@ -50,9 +50,31 @@ inline double cross2(double ax, double ay, double bx, double by) { return ax * b
 
 ExactGeodesicSolver::ExactGeodesicSolver(const Mesh& mesh, ExactGeodesicOptions options)
     : mesh_(mesh), topo_(mesh_topology(mesh)), options_(options) {
-  pseudo_source_.resize(static_cast<std::size_t>(mesh.V.rows()));
-  for (std::size_t v = 0; v < pseudo_source_.size(); ++v)
+  const std::size_t nv = static_cast<std::size_t>(mesh.V.rows());
+  pseudo_source_.resize(nv);
+  for (std::size_t v = 0; v < nv; ++v)
     pseudo_source_[v] = topo_.boundary[v] || topo_.angle_sum[v] > 2.0 * M_PI + 1e-9;
+  // Angular position of every corner in the fan around its vertex (interior manifold
+  // vertices whose faces form one closed cycle only).
+  fan_start_.assign(static_cast<std::size_t>(3 * mesh.F.rows()), 0.0);
+  fan_ok_.assign(nv, 0);
+  for (std::size_t v = 0; v < nv; ++v) {
+    const int b = topo_.vertex_face_start[v], e = topo_.vertex_face_start[v + 1];
+    if (topo_.boundary[v] || e == b) continue;
+    const int first = topo_.vertex_corners[static_cast<std::size_t>(b)];
+    int h = first, steps = 0;
+    double phi = 0;
+    for (; steps < e - b; ++steps) {
+      fan_start_[static_cast<std::size_t>(h)] = phi;
+      phi += topo_.angle[static_cast<std::size_t>(h)];
+      const int f = h / 3, c = h % 3;
+      const int next = topo_.opposite[static_cast<std::size_t>(3 * f + (c + 2) % 3)];  // v→b in the next face
+      if (next < 0 || mesh.F(next / 3, next % 3) != static_cast<int>(v)) break;
+      h = next;
+      if (h == first) break;
+    }
+    fan_ok_[v] = h == first && steps + 1 == e - b;
+  }
 }
 
 Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, ExactGeodesicStats* stats) const {
@@ -71,9 +93,12 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
   // and where that window's ray to C crosses h.
   std::vector<double> winner_d(static_cast<std::size_t>(3 * F.rows()), inf), winner_x(static_cast<std::size_t>(3 * F.rows()), 0.0);
 
-  auto update_vertex = [&](int v, double d) {
+  // Direction (angle in the fan around v) back along the best path found so far, or NaN.
+  std::vector<double> arrival(static_cast<std::size_t>(nv), std::numeric_limits<double>::quiet_NaN());
+  auto update_vertex = [&](int v, double d, double back_angle) {
     if (d < dist[v] - tol) {
       dist[v] = d;
+      arrival[static_cast<std::size_t>(v)] = back_angle;
       if (pseudo_source_[static_cast<std::size_t>(v)]) queue.push({d, -(v + 1)});
     }
   };
@@ -109,14 +134,57 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
       if (ev.key > dist[v] + tol) continue;  // stale
       const double d = dist[v];
       st.vertex_sources++;
+      // A shortest path through a saddle leaves it at an angle ≥ π from where it came on
+      // both sides; all other directions are served by the windows that passed beside v.
+      // So v only has to emit into its shadow cone [θ+π, θ+Θ−π] (θ: arrival direction,
+      // Θ: angle sum). Sources, boundary and irregular vertices emit everywhere.
+      const double theta = arrival[static_cast<std::size_t>(v)];
+      const bool cone = options_.saddle_shadow_cone && fan_ok_[static_cast<std::size_t>(v)] && !std::isnan(theta);
+      const double Theta = topo_.angle_sum[static_cast<std::size_t>(v)], width = Theta - 2.0 * M_PI;
       for (int k = topo_.vertex_face_start[static_cast<std::size_t>(v)]; k < topo_.vertex_face_start[static_cast<std::size_t>(v) + 1]; ++k) {
         const int h = topo_.vertex_corners[static_cast<std::size_t>(k)];  // corner of v = half-edge v→a
         const int f = h / 3, c = h % 3;
         const int a = F(f, (c + 1) % 3), b = F(f, (c + 2) % 3);
         const double la = len[static_cast<std::size_t>(h)], lb = len[static_cast<std::size_t>(3 * f + (c + 2) % 3)];
-        update_vertex(a, d + la);
-        update_vertex(b, d + lb);
-        emit(3 * f + (c + 1) % 3, 0.0, len[static_cast<std::size_t>(3 * f + (c + 1) % 3)], la, lb, d);
+        const int ca = 3 * f + (c + 1) % 3, cb = 3 * f + (c + 2) % 3;  // corners of a and b
+        update_vertex(a, d + la, fan_start_[static_cast<std::size_t>(ca)] + topo_.angle[static_cast<std::size_t>(ca)]);
+        update_vertex(b, d + lb, fan_start_[static_cast<std::size_t>(cb)]);
+        const int hab = 3 * f + (c + 1) % 3;
+        const double lab = len[static_cast<std::size_t>(hab)];
+        if (!cone) {
+          emit(hab, 0.0, lab, la, lb, d);
+          continue;
+        }
+        // The part of this face's angle [0, α] inside the cone, as face-local angles.
+        const double alpha = topo_.angle[static_cast<std::size_t>(h)];
+        double r = std::fmod(fan_start_[static_cast<std::size_t>(h)] - theta - M_PI, Theta);
+        if (r < 0) r += Theta;
+        double lo, hi;
+        if (r <= width) {
+          lo = 0;
+          hi = std::min(alpha, width - r);
+        } else if (Theta - r <= alpha) {
+          lo = Theta - r;
+          hi = std::min(alpha, Theta - r + width);
+        } else {
+          continue;
+        }
+        lo = std::max(0.0, lo - 1e-9);
+        hi = std::min(alpha, hi + 1e-9);
+        // Unfold v at 0, a on the x axis, b at angle α; intersect the two cone rays with ab.
+        const double ax = la, ay = 0, bx = lb * std::cos(alpha), by = lb * std::sin(alpha);
+        auto hit = [&](double beta, double& t_along, double& dist_v) {
+          const double ux = std::cos(beta), uy = std::sin(beta);
+          const double den = cross2(bx - ax, by - ay, ux, uy);
+          double t = std::abs(den) > 0 ? -cross2(ax, ay, ux, uy) / den : 0.0;
+          t = std::min(1.0, std::max(0.0, t));
+          t_along = t * lab;
+          dist_v = std::hypot(ax + t * (bx - ax), ay + t * (by - ay));
+        };
+        double t0, t1, e0, e1;
+        hit(lo, t0, e0);
+        hit(hi, t1, e1);
+        emit(hab, t0, t1, e0, e1, d);
       }
       continue;
     }
@@ -140,7 +208,11 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
     const double dC = w.sigma + std::hypot(cx - sx, cy - sy);
     double left_hi = std::min(w.b1, xC), right_lo = std::max(w.b0, xC);
     if (xC >= w.b0 - slack && xC <= w.b1 + slack) {
-      update_vertex(C, dC);
+      // Back direction C→s inside the corner at C (which spans C→A .. C→B).
+      const double ax = -cx, ay = -cy, qx = sx - cx, qy = sy - cy;
+      const double local = std::atan2(std::abs(cross2(ax, ay, qx, qy)), ax * qx + ay * qy);
+      const int hC = 3 * f + (c + 2) % 3;
+      update_vertex(C, dC, fan_start_[static_cast<std::size_t>(hC)] + std::min(local, topo_.angle[static_cast<std::size_t>(hC)]));
     }
     // Chen–Han's "one angle, one split", in its trimming form: once some window w1 has
     // reached C through this edge with distance d1 ≤ σ + |sC|, every ray of this window that

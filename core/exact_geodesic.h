@@ -25,6 +25,10 @@ struct ExactGeodesicOptions {
   // Abort (Error Numerical) if more than this many windows per vertex are created: a
   // guard against pathological meshes, far above what real meshes need.
   double max_windows_per_vertex = 20000;
+  // Let a saddle pseudo-source emit only into its shadow cone (directions ≥ π away from the
+  // arriving path on both sides). Exact, and ~8× fewer windows on noisy scans; false emits
+  // everywhere (the reference behaviour, kept for tests).
+  bool saddle_shadow_cone = true;
 };
 
 struct ExactGeodesicStats {
@@ -46,6 +50,8 @@ class ExactGeodesicSolver {
   MeshTopology topo_;
   ExactGeodesicOptions options_;
   std::vector<char> pseudo_source_;  // saddle or boundary vertex
+  std::vector<double> fan_start_;    // per corner: angle of its first edge around the vertex
+  std::vector<char> fan_ok_;         // per vertex: the fan is one closed cycle
 };
 
 // Convenience for a single call.

@@ -101,3 +101,20 @@ TEST_CASE("exact geodesics are symmetric and below graph distances", "[geodesic]
   const Eigen::VectorXd ab = solver.distances({0, 300});
   CHECK((ab - a.cwiseMin(b)).cwiseAbs().maxCoeff() < 1e-9);
 }
+
+TEST_CASE("shadow-cone emission at saddles gives the same distances as emitting everywhere", "[geodesic][exact]") {
+  Mesh m = test::torus(2, 0.7, 48, 20);
+  std::mt19937 rng(11);
+  std::normal_distribution<double> N(0.0, 0.01);
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i)
+    for (int c = 0; c < 3; ++c) m.V(i, c) += N(rng);  // noise: many saddles everywhere
+  ExactGeodesicOptions all;
+  all.saddle_shadow_cone = false;
+  ExactGeodesicSolver fast(m), ref(m, all);
+  for (int src : {0, 123, 700}) {
+    ExactGeodesicStats sf, sr;
+    const Eigen::VectorXd a = fast.distances({src}, &sf), b = ref.distances({src}, &sr);
+    CHECK((a - b).cwiseAbs().maxCoeff() < 1e-10);
+    CHECK(sf.windows_created < sr.windows_created);
+  }
+}
