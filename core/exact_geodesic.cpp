@@ -11,10 +11,12 @@ namespace meshmatch {
 namespace {
 
 struct Window {
-  int he;            // half-edge A→B of face he/3; the window propagates into that face
-  double b0, b1;     // interval on the edge, measured from A
-  double d0, d1;     // distances from the unfolded pseudo-source to the points b0, b1
-  double sigma;      // geodesic distance from the source to the pseudo-source
+  int he;         // half-edge A→B of face he/3; the window propagates into that face
+  double b0, b1;  // interval on the edge, measured from A
+  double sx, sy;  // unfolded pseudo-source in the edge's frame (A at 0, B at (L,0), face at y > 0; sy ≤ 0)
+  double sigma;   // geodesic distance from the source to the pseudo-source
+  double d0() const { return std::hypot(b0 - sx, sy); }
+  double d1() const { return std::hypot(b1 - sx, sy); }
 };
 
 struct Event {
@@ -23,28 +25,24 @@ struct Event {
   bool operator>(const Event& o) const { return key > o.key; }
 };
 
-// Pseudo-source of a window in the edge's frame (A at 0, B at L on the x axis, the
-// propagation side y > 0): the point below the axis at distance d0 from b0 and d1 from b1.
-inline void source_of(const Window& w, double& sx, double& sy) {
-  const double len = w.b1 - w.b0;
-  if (len > 1e-12 * (w.d0 + w.d1)) {
-    sx = (w.d0 * w.d0 - w.d1 * w.d1 + w.b1 * w.b1 - w.b0 * w.b0) / (2.0 * len);
-    const double r = w.d0 * w.d0 - (sx - w.b0) * (sx - w.b0);
-    sy = -std::sqrt(r > 0 ? r : 0.0);
-  } else {
-    sx = w.b0;
-    sy = -std::min(w.d0, w.d1);
-  }
-}
-
 inline double min_distance(const Window& w) {
-  double sx, sy;
-  source_of(w, sx, sy);
-  if (sx >= w.b0 && sx <= w.b1) return w.sigma - sy;
-  return w.sigma + std::min(w.d0, w.d1);
+  if (w.sx >= w.b0 && w.sx <= w.b1) return w.sigma - w.sy;
+  return w.sigma + std::min(w.d0(), w.d1());
 }
 
 inline double cross2(double ax, double ay, double bx, double by) { return ax * by - ay * bx; }
+
+// Position of q in the frame with origin o, x axis along unit u, y axis toward `side`.
+inline void to_frame(double ox, double oy, double ux, double uy, double side_x, double side_y, double qx, double qy,
+                     double& x, double& y) {
+  double nx = -uy, ny = ux;
+  if ((side_x - ox) * nx + (side_y - oy) * ny < 0) {
+    nx = -nx;
+    ny = -ny;
+  }
+  x = (qx - ox) * ux + (qy - oy) * uy;
+  y = (qx - ox) * nx + (qy - oy) * ny;
+}
 
 }  // namespace
 
@@ -102,16 +100,18 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
       if (pseudo_source_[static_cast<std::size_t>(v)]) queue.push({d, -(v + 1)});
     }
   };
-  // A window found inside face he/3 on its half-edge he; it continues into the face across.
-  auto emit = [&](int he, double b0, double b1, double d0, double d1, double sigma) {
+  // A window found inside face he/3 on its half-edge he, with interval [t0, t1] and source
+  // (px, py) in that half-edge's frame (face he/3 at y > 0, so py ≥ 0 here); it continues
+  // into the face across the edge, whose frame is this one mirrored.
+  auto emit = [&](int he, double t0, double t1, double px, double py, double sigma) {
     const int g = opp[static_cast<std::size_t>(he)];
     if (g < 0) return;
     const double L = len[static_cast<std::size_t>(g)];
-    Window w{g, std::max(0.0, L - b1), std::min(L, L - b0), d1, d0, sigma};
+    Window w{g, std::max(0.0, L - t1), std::min(L, L - t0), L - px, -std::abs(py), sigma};
     if (!(w.b1 - w.b0 > 1e-10 * L)) return;
     const int A = F(g / 3, g % 3), B = F(g / 3, (g % 3 + 1) % 3);
     // ICH filter: an end vertex reaches every point of the window more cheaply.
-    if (dist[A] + w.b1 < sigma + w.d1 - tol || dist[B] + (L - w.b0) < sigma + w.d0 - tol) return;
+    if (dist[A] + w.b1 < sigma + w.d1() - tol || dist[B] + (L - w.b0) < sigma + w.d0() - tol) return;
     if (++st.windows_created > budget)
       throw Error(ErrorKind::Numerical, "exact geodesics: window budget exceeded (pathological mesh?)");
     windows.push_back(w);
@@ -151,8 +151,10 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
         update_vertex(b, d + lb, fan_start_[static_cast<std::size_t>(cb)]);
         const int hab = 3 * f + (c + 1) % 3;
         const double lab = len[static_cast<std::size_t>(hab)];
+        // v in the frame of a→b (face f at y > 0).
+        const double vx = (lab * lab + la * la - lb * lb) / (2.0 * lab), vy = std::sqrt(std::max(0.0, la * la - vx * vx));
         if (!cone) {
-          emit(hab, 0.0, lab, la, lb, d);
+          emit(hab, 0.0, lab, vx, vy, d);
           continue;
         }
         // The part of this face's angle [0, α] inside the cone, as face-local angles.
@@ -173,18 +175,13 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
         hi = std::min(alpha, hi + 1e-9);
         // Unfold v at 0, a on the x axis, b at angle α; intersect the two cone rays with ab.
         const double ax = la, ay = 0, bx = lb * std::cos(alpha), by = lb * std::sin(alpha);
-        auto hit = [&](double beta, double& t_along, double& dist_v) {
+        auto hit = [&](double beta) {
           const double ux = std::cos(beta), uy = std::sin(beta);
           const double den = cross2(bx - ax, by - ay, ux, uy);
           double t = std::abs(den) > 0 ? -cross2(ax, ay, ux, uy) / den : 0.0;
-          t = std::min(1.0, std::max(0.0, t));
-          t_along = t * lab;
-          dist_v = std::hypot(ax + t * (bx - ax), ay + t * (by - ay));
+          return std::min(1.0, std::max(0.0, t)) * lab;
         };
-        double t0, t1, e0, e1;
-        hit(lo, t0, e0);
-        hit(hi, t1, e1);
-        emit(hab, t0, t1, e0, e1, d);
+        emit(hab, hit(lo), hit(hi), vx, vy, d);
       }
       continue;
     }
@@ -192,28 +189,27 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
     const int f = w.he / 3, c = w.he % 3;
     const int A = F(f, c), B = F(f, (c + 1) % 3), C = F(f, (c + 2) % 3);
     const double L = len[static_cast<std::size_t>(w.he)];
-    if (dist[A] + w.b1 < w.sigma + w.d1 - tol || dist[B] + (L - w.b0) < w.sigma + w.d0 - tol) continue;
+    if (dist[A] + w.b1 < w.sigma + w.d1() - tol || dist[B] + (L - w.b0) < w.sigma + w.d0() - tol) continue;
     st.windows_propagated++;
     const int hBC = 3 * f + (c + 1) % 3, hCA = 3 * f + (c + 2) % 3;
     const double lBC = len[static_cast<std::size_t>(hBC)], lAC = len[static_cast<std::size_t>(hCA)];
     const double cx = (L * L + lAC * lAC - lBC * lBC) / (2.0 * L);
     const double cy = std::sqrt(std::max(0.0, lAC * lAC - cx * cx));
-    double sx, sy;
-    source_of(w, sx, sy);
+    const double sx = w.sx, sy = w.sy;
     // Where the ray from the source through C crosses the edge.
     const double xC = cy - sy > 0 ? sx + (cx - sx) * (-sy) / (cy - sy) : cx;
     // Rays through vertices are common (regular grids); a slack of 1e-9·L lets the windows
     // on either side of such a ray see C. The distance error this can cause is O(slack).
     const double slack = 1e-9 * L;
     const double dC = w.sigma + std::hypot(cx - sx, cy - sy);
-    double left_hi = std::min(w.b1, xC), right_lo = std::max(w.b0, xC);
-    if (xC >= w.b0 - slack && xC <= w.b1 + slack) {
+    const bool sees_C = xC >= w.b0 - slack && xC <= w.b1 + slack;
+    if (sees_C) {
       // Back direction C→s inside the corner at C (which spans C→A .. C→B).
       const double ax = -cx, ay = -cy, qx = sx - cx, qy = sy - cy;
       const double local = std::atan2(std::abs(cross2(ax, ay, qx, qy)), ax * qx + ay * qy);
-      const int hC = 3 * f + (c + 2) % 3;
-      update_vertex(C, dC, fan_start_[static_cast<std::size_t>(hC)] + std::min(local, topo_.angle[static_cast<std::size_t>(hC)]));
+      update_vertex(C, dC, fan_start_[static_cast<std::size_t>(hCA)] + std::min(local, topo_.angle[static_cast<std::size_t>(hCA)]));
     }
+    double left_hi = std::min(w.b1, xC), right_lo = std::max(w.b0, xC);
     // Chen–Han's "one angle, one split", in its trimming form: once some window w1 has
     // reached C through this edge with distance d1 ≤ σ + |sC|, every ray of this window that
     // crosses w1's segment from the edge (at x1) to C is beaten there by w1 (triangle
@@ -222,7 +218,7 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
     if (winner_d[corner] <= dC) {
       left_hi = std::min(left_hi, winner_x[corner]);
       right_lo = std::max(right_lo, winner_x[corner]);
-    } else if (xC >= w.b0 - slack && xC <= w.b1 + slack) {
+    } else if (sees_C) {
       winner_d[corner] = dC;
       winner_x[corner] = xC;
     }
@@ -242,15 +238,17 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
       const double mu = std::abs(den) > 0 ? cross2(sx - L, sy, dx, dy) / den : 1.0;
       return std::min(1.0, std::max(0.0, mu));
     };
-    if (left_hi > w.b0) {  // left child on C→A: rays through [b0, left_hi]
+    if (left_hi > w.b0) {  // left child on C→A: rays through [b0, left_hi]; frame origin C, x toward A, y toward B
       const double m0 = on_AC(w.b0), me = on_AC(left_hi);
-      const double p0x = m0 * cx, p0y = m0 * cy, pex = me * cx, pey = me * cy;
-      emit(hCA, (1.0 - me) * lAC, (1.0 - m0) * lAC, std::hypot(pex - sx, pey - sy), std::hypot(p0x - sx, p0y - sy), w.sigma);
+      double px, py;
+      to_frame(cx, cy, -cx / lAC, -cy / lAC, L, 0.0, sx, sy, px, py);
+      emit(hCA, (1.0 - me) * lAC, (1.0 - m0) * lAC, px, py, w.sigma);
     }
-    if (right_lo < w.b1) {  // right child on B→C: rays through [right_lo, b1]
+    if (right_lo < w.b1) {  // right child on B→C: rays through [right_lo, b1]; origin B, x toward C, y toward A
       const double m1 = on_BC(w.b1), ms = on_BC(right_lo);
-      const double p1x = L + m1 * (cx - L), p1y = m1 * cy, psx = L + ms * (cx - L), psy = ms * cy;
-      emit(hBC, m1 * lBC, ms * lBC, std::hypot(p1x - sx, p1y - sy), std::hypot(psx - sx, psy - sy), w.sigma);
+      double px, py;
+      to_frame(L, 0.0, (cx - L) / lBC, cy / lBC, 0.0, 0.0, sx, sy, px, py);
+      emit(hBC, m1 * lBC, ms * lBC, px, py, w.sigma);
     }
   }
   if (stats) *stats = st;

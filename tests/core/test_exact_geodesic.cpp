@@ -118,3 +118,15 @@ TEST_CASE("shadow-cone emission at saddles gives the same distances as emitting 
     CHECK(sf.windows_created < sr.windows_created);
   }
 }
+
+TEST_CASE("exact geodesics on a regular grid: rays along edges and through vertices", "[geodesic][exact]") {
+  // The degenerate case for window propagation: many shortest paths pass exactly through
+  // vertices and along edges.
+  const int N = 80;
+  const Mesh m = test::rectangle(1, 1, N, N);
+  const int src = (N / 2) * (N + 1) + N / 2;
+  const Eigen::VectorXd d = exact_geodesic_distance(m, {src});
+  double worst = 0;
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) worst = std::max(worst, std::abs(d[i] - (m.V.row(i) - m.V.row(src)).norm()));
+  CHECK(worst < 1e-12);
+}

@@ -1,0 +1,195 @@
+#include "heat_geodesic.h"
+
+#include <cmath>
+#include <limits>
+
+#include "error.h"
+#include "mesh_topology.h"
+
+namespace meshmatch {
+
+using SpMat = Eigen::SparseMatrix<double>;
+using LDLT = Eigen::SimplicialLDLT<SpMat, Eigen::Lower, Eigen::AMDOrdering<int>>;
+
+struct HeatGeodesicSolver::Impl {
+  LDLT heat_neumann;
+  LDLT heat_dirichlet;            // on interior vertices only
+  std::vector<int> interior;      // interior vertex → mesh vertex
+  std::vector<int> interior_of;   // mesh vertex → interior index or -1
+  LDLT poisson;                   // C with one pinned vertex per component removed
+  std::vector<int> reduced_of;    // mesh vertex → reduced index or -1 (pinned)
+  std::vector<int> component;     // per vertex
+  int components = 0;
+  // Per face: gradient operator rows g_c = (N × e_c)/(2A) for the edge opposite corner c,
+  // and the cotangents at the corners for the divergence.
+  std::vector<Eigen::Vector3d> grad;  // 3 per face
+  std::vector<double> cot;            // 3 per face
+  std::vector<char> face_ok;
+};
+
+HeatGeodesicSolver::HeatGeodesicSolver(const Mesh& mesh, HeatGeodesicOptions options)
+    : mesh_(mesh), impl_(std::make_unique<Impl>()) {
+  const int n = static_cast<int>(mesh.V.rows()), nf = static_cast<int>(mesh.F.rows());
+  const Laplacian L = cotan_laplacian(mesh);
+  for (int i = 0; i < n; ++i)
+    if (!(L.W[i] > 0))
+      throw Error(ErrorKind::InvalidMesh, "vertex " + std::to_string(i) + " has zero area (unreferenced or only in degenerate triangles)");
+  const MeshTopology topo = mesh_topology(mesh);
+  t_ = options.time_scale * topo.mean_edge_length * topo.mean_edge_length;
+  Impl& m = *impl_;
+
+  SpMat A = L.C * t_;
+  for (int i = 0; i < n; ++i) A.coeffRef(i, i) += L.W[i];
+  m.heat_neumann.compute(A);
+  if (m.heat_neumann.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "heat method: factorization of W + tC failed");
+
+  for (char b : topo.boundary) has_boundary_ |= b != 0;
+  if (has_boundary_ && options.boundary_average) {
+    m.interior_of.assign(static_cast<std::size_t>(n), -1);
+    for (int i = 0; i < n; ++i)
+      if (!topo.boundary[static_cast<std::size_t>(i)]) {
+        m.interior_of[static_cast<std::size_t>(i)] = static_cast<int>(m.interior.size());
+        m.interior.push_back(i);
+      }
+    std::vector<Eigen::Triplet<double>> tr;
+    for (int k = 0; k < A.outerSize(); ++k)
+      for (SpMat::InnerIterator it(A, k); it; ++it) {
+        const int r = m.interior_of[static_cast<std::size_t>(it.row())], c = m.interior_of[static_cast<std::size_t>(it.col())];
+        if (r >= 0 && c >= 0) tr.emplace_back(r, c, it.value());
+      }
+    SpMat D(static_cast<Eigen::Index>(m.interior.size()), static_cast<Eigen::Index>(m.interior.size()));
+    D.setFromTriplets(tr.begin(), tr.end());
+    if (!m.interior.empty()) {
+      m.heat_dirichlet.compute(D);
+      if (m.heat_dirichlet.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "heat method: Dirichlet factorization failed");
+    }
+  }
+
+  // Components of the stiffness graph; pin the first vertex of each for the Poisson solve.
+  m.component.assign(static_cast<std::size_t>(n), -1);
+  std::vector<int> stack;
+  for (int s = 0; s < n; ++s) {
+    if (m.component[static_cast<std::size_t>(s)] >= 0) continue;
+    m.component[static_cast<std::size_t>(s)] = m.components;
+    stack.push_back(s);
+    while (!stack.empty()) {
+      const int v = stack.back();
+      stack.pop_back();
+      for (SpMat::InnerIterator it(L.C, v); it; ++it)
+        if (m.component[static_cast<std::size_t>(it.index())] < 0) {
+          m.component[static_cast<std::size_t>(it.index())] = m.components;
+          stack.push_back(static_cast<int>(it.index()));
+        }
+    }
+    ++m.components;
+  }
+  std::vector<char> pinned_done(static_cast<std::size_t>(m.components), 0);
+  m.reduced_of.assign(static_cast<std::size_t>(n), -1);
+  int r = 0;
+  for (int i = 0; i < n; ++i) {
+    const int c = m.component[static_cast<std::size_t>(i)];
+    if (!pinned_done[static_cast<std::size_t>(c)]) {
+      pinned_done[static_cast<std::size_t>(c)] = 1;
+      continue;
+    }
+    m.reduced_of[static_cast<std::size_t>(i)] = r++;
+  }
+  std::vector<Eigen::Triplet<double>> tr;
+  for (int k = 0; k < L.C.outerSize(); ++k)
+    for (SpMat::InnerIterator it(L.C, k); it; ++it) {
+      const int a = m.reduced_of[static_cast<std::size_t>(it.row())], b = m.reduced_of[static_cast<std::size_t>(it.col())];
+      if (a >= 0 && b >= 0) tr.emplace_back(a, b, it.value());
+    }
+  SpMat P(r, r);
+  P.setFromTriplets(tr.begin(), tr.end());
+  if (r > 0) {
+    m.poisson.compute(P);
+    if (m.poisson.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "heat method: Poisson factorization failed");
+  }
+
+  m.grad.resize(static_cast<std::size_t>(3 * nf));
+  m.cot.resize(static_cast<std::size_t>(3 * nf));
+  m.face_ok.resize(static_cast<std::size_t>(nf));
+  for (int f = 0; f < nf; ++f) {
+    const Eigen::Vector3d p[3] = {mesh.V.row(mesh.F(f, 0)).transpose(), mesh.V.row(mesh.F(f, 1)).transpose(),
+                                  mesh.V.row(mesh.F(f, 2)).transpose()};
+    const Eigen::Vector3d N2 = (p[1] - p[0]).cross(p[2] - p[0]);  // 2A · normal
+    const double a2 = N2.norm();
+    m.face_ok[static_cast<std::size_t>(f)] = a2 > 0 && std::isfinite(a2);
+    if (!m.face_ok[static_cast<std::size_t>(f)]) continue;
+    const Eigen::Vector3d Nn = N2 / a2;
+    for (int c = 0; c < 3; ++c) {
+      const Eigen::Vector3d e = p[(c + 2) % 3] - p[(c + 1) % 3];  // edge opposite corner c, CCW
+      m.grad[static_cast<std::size_t>(3 * f + c)] = Nn.cross(e) / a2;  // ∇b_c = N × e / (2A)
+      const Eigen::Vector3d u = p[(c + 1) % 3] - p[c], v = p[(c + 2) % 3] - p[c];
+      m.cot[static_cast<std::size_t>(3 * f + c)] = u.dot(v) / std::max(u.cross(v).norm(), 1e-300);
+    }
+  }
+}
+
+HeatGeodesicSolver::~HeatGeodesicSolver() = default;
+
+Eigen::VectorXd HeatGeodesicSolver::distances(const std::vector<int>& sources) const {
+  const Impl& m = *impl_;
+  const int n = static_cast<int>(mesh_.V.rows()), nf = static_cast<int>(mesh_.F.rows());
+  if (sources.empty()) throw Error(ErrorKind::Usage, "no source vertex given");
+  Eigen::VectorXd delta = Eigen::VectorXd::Zero(n);
+  std::vector<char> has_source(static_cast<std::size_t>(m.components), 0);
+  bool source_on_boundary = false;
+  for (int s : sources) {
+    if (s < 0 || s >= n) throw Error(ErrorKind::Usage, "source vertex " + std::to_string(s) + " is out of range");
+    delta[s] = 1.0;
+    has_source[static_cast<std::size_t>(m.component[static_cast<std::size_t>(s)])] = 1;
+    if (!m.interior_of.empty() && m.interior_of[static_cast<std::size_t>(s)] < 0) source_on_boundary = true;
+  }
+  // 1. Heat step.
+  Eigen::VectorXd u = m.heat_neumann.solve(delta);
+  if (!m.interior.empty() && !source_on_boundary) {
+    Eigen::VectorXd di(static_cast<Eigen::Index>(m.interior.size()));
+    for (std::size_t i = 0; i < m.interior.size(); ++i) di[static_cast<Eigen::Index>(i)] = delta[m.interior[i]];
+    const Eigen::VectorXd ui = m.heat_dirichlet.solve(di);
+    Eigen::VectorXd ud = Eigen::VectorXd::Zero(n);
+    for (std::size_t i = 0; i < m.interior.size(); ++i) ud[m.interior[i]] = ui[static_cast<Eigen::Index>(i)];
+    u = 0.5 * (u + ud);
+  }
+  // 2–3. Normalized negative gradient per face, integrated divergence per vertex.
+  Eigen::VectorXd div = Eigen::VectorXd::Zero(n);
+  for (int f = 0; f < nf; ++f) {
+    if (!m.face_ok[static_cast<std::size_t>(f)]) continue;
+    const int i0 = mesh_.F(f, 0), i1 = mesh_.F(f, 1), i2 = mesh_.F(f, 2);
+    Eigen::Vector3d g = u[i0] * m.grad[static_cast<std::size_t>(3 * f)] + u[i1] * m.grad[static_cast<std::size_t>(3 * f + 1)] +
+                        u[i2] * m.grad[static_cast<std::size_t>(3 * f + 2)];
+    const double gn = g.norm();
+    if (!(gn > 0)) continue;
+    const Eigen::Vector3d X = -g / gn;
+    const int idx[3] = {i0, i1, i2};
+    for (int c = 0; c < 3; ++c) {
+      // ∇·X at vertex i: ½ Σ cot θ₁ (e₁·X) + cot θ₂ (e₂·X), e₁, e₂ the edges leaving i,
+      // θ₁, θ₂ the angles opposite them.
+      const int i = idx[c], j = idx[(c + 1) % 3], k = idx[(c + 2) % 3];
+      const Eigen::Vector3d e1 = mesh_.V.row(j).transpose() - mesh_.V.row(i).transpose();
+      const Eigen::Vector3d e2 = mesh_.V.row(k).transpose() - mesh_.V.row(i).transpose();
+      div[i] += 0.5 * (m.cot[static_cast<std::size_t>(3 * f + (c + 2) % 3)] * e1.dot(X) +
+                       m.cot[static_cast<std::size_t>(3 * f + (c + 1) % 3)] * e2.dot(X));
+    }
+  }
+  // 4. Poisson: C φ = −div (C is positive semi-definite, the cotan Laplacian is −C).
+  Eigen::VectorXd rhs(static_cast<Eigen::Index>(m.poisson.rows()));
+  for (int i = 0; i < n; ++i)
+    if (m.reduced_of[static_cast<std::size_t>(i)] >= 0) rhs[m.reduced_of[static_cast<std::size_t>(i)]] = -div[i];
+  Eigen::VectorXd phi = Eigen::VectorXd::Zero(n);
+  if (rhs.size() > 0) {
+    const Eigen::VectorXd x = m.poisson.solve(rhs);
+    for (int i = 0; i < n; ++i)
+      if (m.reduced_of[static_cast<std::size_t>(i)] >= 0) phi[i] = x[m.reduced_of[static_cast<std::size_t>(i)]];
+  }
+  std::vector<double> lo(static_cast<std::size_t>(m.components), std::numeric_limits<double>::infinity());
+  for (int i = 0; i < n; ++i) lo[static_cast<std::size_t>(m.component[static_cast<std::size_t>(i)])] = std::min(lo[static_cast<std::size_t>(m.component[static_cast<std::size_t>(i)])], phi[i]);
+  for (int i = 0; i < n; ++i) {
+    const int c = m.component[static_cast<std::size_t>(i)];
+    phi[i] = has_source[static_cast<std::size_t>(c)] ? phi[i] - lo[static_cast<std::size_t>(c)] : std::numeric_limits<double>::infinity();
+  }
+  return phi;
+}
+
+}  // namespace meshmatch
