@@ -33,7 +33,8 @@ endforeach()
 add_library(meshmatch_core STATIC
   core/mesh_io.cpp core/off_io.cpp core/ply_io.cpp core/obj_io.cpp core/gltf_io.cpp
   core/weld.cpp core/mesh_report.cpp core/laplacian.cpp core/spectrum.cpp
-  core/mesh_topology.cpp core/exact_geodesic.cpp core/heat_geodesic.cpp)
+  core/mesh_topology.cpp core/exact_geodesic.cpp core/heat_geodesic.cpp
+  core/geodesic_distance.cpp core/geodesic_bounds.cpp)
 target_include_directories(meshmatch_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core)
 target_include_directories(meshmatch_core SYSTEM PUBLIC ${MESHMATCH_DEP_DIR})
 target_compile_definitions(meshmatch_core PUBLIC EIGEN_MPL2_ONLY)
