@@ -2,6 +2,8 @@
 // Exit codes: 0 success, 2 bad usage, 3 unreadable / invalid input (or a numerical
 // failure); on failure the last line of stderr is {"error":"…","kind":"…"}.
 #include <chrono>
+#include <cmath>
+#include <sstream>
 #include <cstdio>
 #include <cstring>
 #include <fstream>
@@ -12,6 +14,8 @@
 #include <vector>
 
 #include "error.h"
+#include "geodesic_bounds.h"
+#include "geodesic_distance.h"
 #include "laplacian.h"
 #include "mesh_io.h"
 #include "mesh_report.h"
@@ -27,6 +31,9 @@ const char* kUsage =
     "usage:\n"
     "  meshmatch info MESH [--weld auto|always|never]\n"
     "  meshmatch spectrum MESH [--k K] [--vectors FILE] [--weld auto|always|never]\n"
+    "  meshmatch distance MESH --source V [--field heat|exact] [--time-scale T]\n"
+    "  meshmatch geodesic MESH --landmarks N --pairs PAIRS [--field heat|exact] [--seed S]\n"
+    "                     [--time-scale T] [--threads T]   (PAIRS: lines 'i j', 0-based)\n"
     "  meshmatch convert IN OUT            (format of each from its extension)\n"
     "  meshmatch --version | --help\n"
     "MESH: .off .ply .obj .gltf .glb. Output: JSON on stdout.\n"
@@ -158,6 +165,106 @@ int cmd_convert(int argc, char** argv) {
   return 0;
 }
 
+meshmatch::GeodesicFieldOptions field_options(const Args& a) {
+  meshmatch::GeodesicFieldOptions o;
+  if (a.options.count("--field")) o.method = meshmatch::field_method_from_name(a.options.at("--field"));
+  if (a.options.count("--time-scale")) {
+    const std::string& t = a.options.at("--time-scale");
+    char* e = nullptr;
+    const double v = std::strtod(t.c_str(), &e);
+    if (t.empty() || *e || !(v > 0) || !std::isfinite(v)) throw Error(ErrorKind::Usage, "--time-scale must be a positive number");
+    o.heat.time_scale = v;
+  }
+  if (a.options.count("--threads")) o.threads = static_cast<int>(parse_int(a.options.at("--threads"), "--threads", 0, 256));
+  return o;
+}
+
+std::string format_distance(double d) {
+  if (std::isinf(d)) return "inf";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.12g", d);
+  return buf;
+}
+
+int cmd_distance(int argc, char** argv) {
+  const Args a = parse(argc, argv, {"--source", "--field", "--time-scale", "--weld"});
+  const std::string& path = one_mesh(a);
+  if (!a.options.count("--source")) throw Error(ErrorKind::Usage, "--source V is required");
+  const long long src = parse_int(a.options.at("--source"), "--source", 0, 2'000'000'000);
+  const meshmatch::GeodesicFieldOptions fo = field_options(a);
+  const meshmatch::Mesh m = meshmatch::read_mesh_file(path, read_options(a));
+  if (src >= m.num_vertices())
+    throw Error(ErrorKind::Usage, "--source " + std::to_string(src) + " is out of range (the mesh has " +
+                                      std::to_string(m.num_vertices()) + " vertices)");
+  const meshmatch::GeodesicFieldSolver solver(m, fo);
+  const Eigen::VectorXd d = solver.field({static_cast<int>(src)});
+  std::string out;
+  out.reserve(static_cast<std::size_t>(d.size()) * 14);
+  for (Eigen::Index i = 0; i < d.size(); ++i) {
+    out += format_distance(d[i]);
+    out += '\n';
+  }
+  std::cout << out;
+  return 0;
+}
+
+std::vector<std::pair<int, int>> read_pairs(const std::string& path, Eigen::Index n) {
+  std::ifstream in(path);
+  if (!in) throw Error(ErrorKind::Io, "cannot open pairs file '" + path + "'");
+  std::vector<std::pair<int, int>> pairs;
+  std::string line;
+  int lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    std::istringstream ls(line);
+    long long i, j;
+    if (!(ls >> i)) continue;  // blank line
+    std::string rest;
+    if (!(ls >> j) || (ls >> rest))
+      throw Error(ErrorKind::Parse, path + ":" + std::to_string(lineno) + ": expected two vertex ids 'i j'");
+    if (i < 0 || j < 0 || i >= n || j >= n)
+      throw Error(ErrorKind::Parse, path + ":" + std::to_string(lineno) + ": vertex id out of range (the mesh has " +
+                                        std::to_string(n) + " vertices)");
+    pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
+  }
+  return pairs;
+}
+
+int cmd_geodesic(int argc, char** argv) {
+  const Args a = parse(argc, argv, {"--landmarks", "--field", "--seed", "--pairs", "--time-scale", "--threads", "--weld"});
+  const std::string& path = one_mesh(a);
+  if (!a.options.count("--landmarks")) throw Error(ErrorKind::Usage, "--landmarks N is required");
+  if (!a.options.count("--pairs")) throw Error(ErrorKind::Usage, "--pairs FILE is required");
+  meshmatch::LandmarkOptions lo;
+  lo.count = static_cast<int>(parse_int(a.options.at("--landmarks"), "--landmarks", 1, 100000));
+  if (a.options.count("--seed")) lo.seed = static_cast<std::uint64_t>(parse_int(a.options.at("--seed"), "--seed", 0, 1LL << 62));
+  const meshmatch::GeodesicFieldOptions fo = field_options(a);
+  const meshmatch::Mesh m = meshmatch::read_mesh_file(path, read_options(a));
+  const auto pairs = read_pairs(a.options.at("--pairs"), m.num_vertices());
+  if (lo.count > m.num_vertices()) throw Error(ErrorKind::Usage, "--landmarks exceeds the vertex count");
+  const auto t0 = std::chrono::steady_clock::now();
+  const meshmatch::GeodesicFieldSolver solver(m, fo);
+  const meshmatch::LandmarkBoundsResult r = meshmatch::landmark_bounds(solver, lo);
+  const auto t1 = std::chrono::steady_clock::now();
+  std::vector<meshmatch::GeodesicBound> b(pairs.size());
+  for (std::size_t i = 0; i < pairs.size(); ++i) b[i] = r.bounds.bound(pairs[i].first, pairs[i].second);
+  const auto t2 = std::chrono::steady_clock::now();
+  json jp = json::array();
+  for (std::size_t i = 0; i < pairs.size(); ++i)
+    jp.push_back({{"i", pairs[i].first}, {"j", pairs[i].second}, {"lower", b[i].lower}, {"upper", b[i].upper},
+                  {"lower_landmark", r.bounds.landmarks()[static_cast<std::size_t>(b[i].lower_landmark)]},
+                  {"upper_landmark", r.bounds.landmarks()[static_cast<std::size_t>(b[i].upper_landmark)]}});
+  json j{{"landmarks", r.bounds.landmarks()},
+         {"field", fo.method == meshmatch::FieldMethod::Heat ? "heat" : "exact"},
+         {"pairs", jp},
+         {"seconds", {{"fields", std::chrono::duration<double>(t1 - t0).count()},
+                      {"queries", std::chrono::duration<double>(t2 - t1).count()}}}};
+  std::cout << j.dump() << "\n";
+  return 0;
+}
+
 void print_error(const std::string& message, const std::string& kind) {
   std::cerr << json{{"error", message}, {"kind", kind}}.dump() << std::endl;
 }
@@ -184,6 +291,8 @@ int main(int argc, char** argv) {
     if (cmd == "info") return cmd_info(argc, argv);
     if (cmd == "spectrum") return cmd_spectrum(argc, argv);
     if (cmd == "convert") return cmd_convert(argc, argv);
+    if (cmd == "distance") return cmd_distance(argc, argv);
+    if (cmd == "geodesic") return cmd_geodesic(argc, argv);
     throw Error(ErrorKind::Usage, "unknown command '" + cmd + "'");
   } catch (const Error& e) {
     if (e.kind() == ErrorKind::Usage) std::cerr << kUsage;
