@@ -1,0 +1,467 @@
+// Browser test of the web page (dist/), in headless Debian Chromium driven by playwright-core.
+//
+//   node --test tests/browser/
+//
+// Needs: dist/meshmatch (scripts/build_wasm.sh), build/native/meshmatch (for the dropped GLB; that
+// test is skipped when the CLI or the FAUST data are absent), node_modules (three, playwright-core),
+// /usr/bin/chromium (or $CHROMIUM). Builds dist/index.html with scripts/build_web.sh if missing.
+// Starts scripts/serve.mjs on a random port; everything is closed again even when a test fails.
+import { test, describe, before, after } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawn, execFileSync } from 'node:child_process';
+import { existsSync, mkdtempSync, readFileSync, rmSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { dirname, join, resolve } from 'node:path';
+import { fileURLToPath } from 'node:url';
+import { inflateSync } from 'node:zlib';
+import http from 'node:http';
+import { chromium } from 'playwright-core';
+
+const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..', '..');
+const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
+const CLI = join(ROOT, 'build', 'native', 'meshmatch');
+const FAUST = resolve(ROOT, '..', 'shared', 'data', 'faust_reg_6890', 'tr_reg_000.off');
+const WAIT = 90_000; // generous: 2 slow cores, software WebGL
+
+// ------------------------------------------------------------------ PNG decoding (8-bit, no interlace)
+function decodePng(buf) {
+  const sig = [137, 80, 78, 71, 13, 10, 26, 10];
+  assert.ok(sig.every((b, i) => buf[i] === b), 'not a PNG');
+  let off = 8, width = 0, height = 0, depth = 0, ctype = 0, interlace = 0;
+  const idat = [];
+  while (off < buf.length) {
+    const len = buf.readUInt32BE(off);
+    const type = buf.toString('latin1', off + 4, off + 8);
+    const data = buf.subarray(off + 8, off + 8 + len);
+    if (type === 'IHDR') {
+      width = data.readUInt32BE(0); height = data.readUInt32BE(4);
+      depth = data[8]; ctype = data[9]; interlace = data[12];
+    } else if (type === 'IDAT') idat.push(data);
+    else if (type === 'IEND') break;
+    off += 12 + len;
+  }
+  assert.equal(depth, 8, 'PNG bit depth');
+  assert.equal(interlace, 0, 'PNG interlace');
+  const channels = { 0: 1, 2: 3, 4: 2, 6: 4 }[ctype];
+  assert.ok(channels, `PNG color type ${ctype}`);
+  const raw = inflateSync(Buffer.concat(idat));
+  const stride = width * channels;
+  const px = Buffer.alloc(height * stride);
+  for (let y = 0; y < height; y++) {
+    const f = raw[y * (stride + 1)];
+    const src = raw.subarray(y * (stride + 1) + 1, (y + 1) * (stride + 1));
+    const dst = px.subarray(y * stride, (y + 1) * stride);
+    const up = y > 0 ? px.subarray((y - 1) * stride, y * stride) : null;
+    for (let x = 0; x < stride; x++) {
+      const a = x >= channels ? dst[x - channels] : 0;
+      const b = up ? up[x] : 0;
+      const c = up && x >= channels ? up[x - channels] : 0;
+      let v = src[x];
+      if (f === 1) v += a;
+      else if (f === 2) v += b;
+      else if (f === 3) v += (a + b) >> 1;
+      else if (f === 4) {
+        const p = a + b - c, pa = Math.abs(p - a), pb = Math.abs(p - b), pc = Math.abs(p - c);
+        v += pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+      } else if (f !== 0) throw new Error(`PNG filter ${f}`);
+      dst[x] = v & 255;
+    }
+  }
+  const rgb = new Uint8Array(width * height * 3);
+  for (let i = 0; i < width * height; i++) {
+    for (let c = 0; c < 3; c++) rgb[i * 3 + c] = channels >= 3 ? px[i * channels + c] : px[i * channels];
+  }
+  return { width, height, rgb };
+}
+
+// Statistics of a canvas picture: colormapped pixels are strongly saturated, the page background
+// behind the (transparent) canvas is a dark, nearly gray gradient.
+function pictureStats(img) {
+  const n = img.width * img.height;
+  let saturated = 0, reddish = 0, bluish = 0;
+  const buckets = new Set();
+  for (let i = 0; i < n; i++) {
+    const r = img.rgb[i * 3], g = img.rgb[i * 3 + 1], b = img.rgb[i * 3 + 2];
+    const sat = Math.max(r, g, b) - Math.min(r, g, b);
+    if (sat > 70) {
+      saturated++;
+      if (r > b + 60) reddish++;
+      if (b > r + 60) bluish++;
+    }
+    if (sat > 40 || Math.max(r, g, b) > 120) buckets.add((r >> 4) << 8 | (g >> 4) << 4 | (b >> 4));
+  }
+  return { n, saturated, reddish, bluish, colours: buckets.size };
+}
+
+function diffFraction(a, b) {
+  assert.equal(a.width, b.width);
+  assert.equal(a.height, b.height);
+  let d = 0;
+  const n = a.width * a.height;
+  for (let i = 0; i < n; i++) {
+    const e = Math.abs(a.rgb[i * 3] - b.rgb[i * 3]) + Math.abs(a.rgb[i * 3 + 1] - b.rgb[i * 3 + 1]) +
+      Math.abs(a.rgb[i * 3 + 2] - b.rgb[i * 3 + 2]);
+    if (e > 30) d++;
+  }
+  return d / n;
+}
+
+// ------------------------------------------------------------------ helpers
+function httpGet(url) {
+  return new Promise((res, rej) => {
+    http.get(url, (r) => {
+      const chunks = [];
+      r.on('data', (c) => chunks.push(c));
+      r.on('end', () => res({ status: r.statusCode, headers: r.headers, body: Buffer.concat(chunks) }));
+    }).on('error', rej);
+  });
+}
+
+// Deterministic pseudo-random bytes (xorshift32).
+function randomBytes(n, seed = 0x1234567) {
+  const out = Buffer.alloc(n);
+  let x = seed;
+  for (let i = 0; i < n; i++) {
+    x ^= x << 13; x >>>= 0; x ^= x >>> 17; x ^= x << 5; x >>>= 0;
+    out[i] = x & 255;
+  }
+  return out;
+}
+
+// ------------------------------------------------------------------ the suite
+describe('web page in Chromium', { timeout: 10 * 60_000 }, () => {
+  let server = null;
+  let origin = null;
+  let browser = null;
+  let context = null;
+  let page = null;
+  let tmp = null;
+  const requests = [];
+  const consoleErrors = [];
+  const pageErrors = [];
+  const killServer = () => { if (server && server.exitCode === null) server.kill('SIGTERM'); };
+  process.on('exit', killServer);
+
+  const hook = () => page.evaluate(() => {
+    const h = window.__meshmatch;
+    return h ? { ...h, eigenvalues: [...h.eigenvalues] } : null;
+  });
+  const waitReady = (name) => page.waitForFunction((n) => {
+    const h = window.__meshmatch;
+    return h && h.state === 'ready' && (!n || h.meshName === n);
+  }, name, { timeout: WAIT });
+  // Waits until a frame was drawn after `before` and then presented.
+  async function waitFrame(before) {
+    await page.waitForFunction((b) => window.__meshmatch.renders > b, before, { timeout: WAIT });
+    await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+  }
+  const shot = async () => decodePng(await page.locator('[data-testid=canvas]').screenshot());
+  async function dropFile(name, bytes) {
+    return page.evaluate(({ name, b64 }) => {
+      const bin = Uint8Array.from(atob(b64), (c) => c.charCodeAt(0));
+      const file = new File([bin], name, { type: 'application/octet-stream' });
+      const dt = new DataTransfer();
+      dt.items.add(file);
+      const target = document.querySelector('[data-testid=canvas]');
+      const fire = (type) => {
+        const ev = new DragEvent(type, { bubbles: true, cancelable: true, dataTransfer: dt });
+        target.dispatchEvent(ev);
+        return ev.defaultPrevented;
+      };
+      const entered = fire('dragenter');
+      const overlay = !document.querySelector('[data-testid=drop-overlay]').hidden;
+      const over = fire('dragover');
+      const dropped = fire('drop');
+      return { entered, overlay, over, dropped };
+    }, { name, b64: Buffer.from(bytes).toString('base64') });
+  }
+
+  before(async () => {
+    tmp = mkdtempSync(join(tmpdir(), 'meshmatch-browser-'));
+    if (!existsSync(join(ROOT, 'dist', 'index.html'))) {
+      execFileSync('bash', [join(ROOT, 'scripts', 'build_web.sh')], { cwd: ROOT, stdio: 'inherit' });
+    }
+    assert.ok(existsSync(join(ROOT, 'dist', 'meshmatch', 'meshmatch.mjs')),
+      'dist/meshmatch/meshmatch.mjs is missing: run scripts/build_wasm.sh');
+    assert.ok(existsSync(CHROMIUM), `${CHROMIUM} is missing`);
+
+    server = spawn(process.execPath, [join(ROOT, 'scripts', 'serve.mjs'), '0'], {
+      cwd: ROOT, stdio: ['ignore', 'pipe', 'pipe'],
+    });
+    origin = await new Promise((res, rej) => {
+      let out = '', err = '';
+      const timer = setTimeout(() => rej(new Error(`serve.mjs did not start: ${out} ${err}`)), 15_000);
+      server.stderr.on('data', (d) => { err += d; });
+      server.stdout.on('data', (d) => {
+        out += d;
+        const m = /meshmatch: serving (http:\/\/127\.0\.0\.1:\d+)\/\n/.exec(out);
+        if (m) { clearTimeout(timer); res(m[1]); }
+      });
+      server.on('exit', (code) => { clearTimeout(timer); rej(new Error(`serve.mjs exited (${code}): ${err}`)); });
+    });
+
+    // chromium.launch gives the browser a fresh temporary user data dir (removed on close).
+    browser = await chromium.launch({
+      executablePath: CHROMIUM,
+      headless: true,
+      args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
+        '--disable-background-networking', '--disable-component-update', '--disable-sync',
+        '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
+    });
+    context = await browser.newContext({ viewport: { width: 1280, height: 800 }, deviceScaleFactor: 1 });
+    const onConsole = (where) => (msg) => {
+      if (msg.type() === 'error') consoleErrors.push(`${where}: ${msg.text()}`);
+    };
+    context.on('request', (r) => requests.push(r.url()));
+    context.on('console', onConsole('context'));
+    context.on('weberror', (e) => pageErrors.push(`weberror: ${e.error()?.message ?? e}`));
+    page = await context.newPage();
+    page.on('pageerror', (e) => pageErrors.push(`pageerror: ${e.message}`));
+    page.on('worker', (w) => w.on('console', onConsole(`worker ${w.url()}`)));
+    page.on('crash', () => pageErrors.push('page crashed'));
+  });
+
+  after(async () => {
+    try { await context?.close(); } catch { /* ignore */ }
+    try { await browser?.close(); } catch { /* ignore */ }
+    if (server && server.exitCode === null) {
+      const exited = new Promise((r) => server.once('exit', r));
+      server.kill('SIGTERM');
+      await Promise.race([exited, new Promise((r) => setTimeout(r, 3000))]);
+      if (server.exitCode === null) server.kill('SIGKILL');
+    }
+    process.off('exit', killServer);
+    if (tmp) rmSync(tmp, { recursive: true, force: true });
+  });
+
+  test('server: isolation headers, MIME types, 404, no traversal', async () => {
+    const cases = [
+      ['/', 'text/html'], ['/app.mjs', 'text/javascript'], ['/style.css', 'text/css'],
+      ['/meshmatch/meshmatch.mjs', 'text/javascript'], ['/assets/default_a.glb', 'model/gltf-binary'],
+      ['/vendor/three/build/three.module.js', 'text/javascript'],
+      ['/vendor/three/examples/jsm/controls/OrbitControls.js', 'text/javascript'],
+    ];
+    for (const [path, type] of cases) {
+      const r = await httpGet(origin + path);
+      assert.equal(r.status, 200, path);
+      assert.ok(r.headers['content-type'].startsWith(type), `${path}: ${r.headers['content-type']}`);
+      assert.equal(r.headers['cross-origin-opener-policy'], 'same-origin', path);
+      assert.equal(r.headers['cross-origin-embedder-policy'], 'require-corp', path);
+      assert.equal(r.headers['cross-origin-resource-policy'], 'same-origin', path);
+    }
+    const wasm = ['mt', 'st'].map((d) => `/meshmatch/${d}/meshmatch_engine.wasm`)
+      .filter((p) => existsSync(join(ROOT, 'dist', p)));
+    for (const p of wasm) {
+      const r = await httpGet(origin + p);
+      assert.equal(r.status, 200, p);
+      assert.equal(r.headers['content-type'], 'application/wasm', p);
+    }
+    const missing = await httpGet(origin + '/no/such/file.js');
+    assert.equal(missing.status, 404);
+    assert.equal(missing.headers['cross-origin-embedder-policy'], 'require-corp');
+    for (const p of ['/..%2f..%2fpackage.json', '/%2e%2e/package.json', '/assets/..%5c..%5cpackage.json',
+      '/..%2F..%2F..%2Fetc%2Fpasswd']) {
+      const r = await httpGet(origin + p);
+      assert.ok(r.status === 400 || r.status === 404, `${p}: ${r.status}`);
+      assert.ok(!r.body.toString().includes('"name": "meshmatch"'), `${p} leaked a file`);
+    }
+  });
+
+  test('default mesh loads, eigenvalues appear, threaded build runs', async () => {
+    await page.goto(origin + '/');
+    await waitReady('default_a.glb');
+    const h = await hook();
+    assert.equal(await page.evaluate(() => crossOriginIsolated), true, 'crossOriginIsolated');
+    assert.equal(h.threaded, true, 'threaded engine');
+    assert.equal(h.lastError, null);
+    assert.equal(h.k, 30);
+    assert.equal(h.eigenvalues.length, 30);
+    assert.ok(Math.abs(h.eigenvalues[0]) < 1e-6 * h.eigenvalues[1], `lambda0 = ${h.eigenvalues[0]}`);
+    for (let i = 1; i < 30; i++) assert.ok(h.eigenvalues[i] >= h.eigenvalues[i - 1] - 1e-9, 'ascending');
+    assert.ok(h.eigenvalues[1] > 0);
+    assert.equal(h.report.vertices, 3394);
+    assert.equal(h.report.manifold, true);
+    assert.equal(h.report.boundary_edges, 0);
+    assert.equal(h.report.genus, 0);
+    assert.equal(await page.locator('[data-testid=eigenvalues] li').count(), 30);
+    assert.match(await page.locator('[data-testid=report-vertices]').innerText(), /3,394/);
+    const build = await page.locator('[data-testid=build]').innerText();
+    assert.match(build, /threaded/i);
+    assert.doesNotMatch(build, /single/i);
+    assert.match(await page.locator('[data-testid=timing]').innerText(), /spectrum k=30.*\d\.\d\d s/);
+    assert.ok(await page.locator('[data-testid=error-box]').isHidden());
+    assert.ok(await page.locator('[data-testid=progress]').isHidden(), 'progress bar hidden when done');
+    const opts = await page.locator('[data-testid=shape-select] option').allInnerTexts();
+    assert.equal(opts.length, 2);
+  });
+
+  test('the canvas shows a colored mesh; the eigenfunction slider changes it', async () => {
+    await waitFrame(-1);
+    const a = await shot();
+    const s = pictureStats(a);
+    assert.ok(s.saturated > 0.02 * s.n, `too few colormapped pixels: ${JSON.stringify(s)}`);
+    assert.ok(s.reddish > 0.003 * s.n && s.bluish > 0.003 * s.n, `both signs of phi1 visible: ${JSON.stringify(s)}`);
+    assert.ok(s.colours >= 24, `distinct colours: ${s.colours}`);
+
+    const before = (await hook()).renders;
+    await page.locator('[data-testid=eigen-slider]').fill('7');
+    await waitFrame(before);
+    assert.equal((await hook()).eigenIndex, 7);
+    assert.match(await page.locator('[data-testid=eigen-label]').innerText(), /λ7 = /);
+    const b = await shot();
+    const d = diffFraction(a, b);
+    assert.ok(d > 0.01, `slider did not change the picture (${(d * 100).toFixed(2)} % pixels differ)`);
+  });
+
+  test('orbit drag moves the camera, R resets the view', async () => {
+    await page.locator('[data-testid=eigen-slider]').fill('1');
+    await waitFrame((await hook()).renders - 1);
+    await page.evaluate(() => document.activeElement?.blur());
+    let r = (await hook()).renders;
+    await page.keyboard.press('r');
+    await waitFrame(r);
+    const home = await shot();
+    const box = await page.locator('[data-testid=canvas]').boundingBox();
+    const cx = box.x + box.width / 2, cy = box.y + box.height / 2;
+    r = (await hook()).renders;
+    await page.mouse.move(cx, cy);
+    await page.mouse.down();
+    await page.mouse.move(cx + 180, cy + 60, { steps: 10 });
+    await page.mouse.up();
+    await waitFrame(r);
+    const moved = await shot();
+    assert.ok(diffFraction(home, moved) > 0.01, 'dragging did not orbit');
+    r = (await hook()).renders;
+    await page.keyboard.press('R');
+    await waitFrame(r);
+    const back = await shot();
+    assert.ok(diffFraction(home, back) < 0.002, `R did not restore the view (${diffFraction(home, back)})`);
+    // and the button
+    await page.mouse.move(cx, cy);
+    await page.mouse.down();
+    await page.mouse.move(cx - 120, cy - 40, { steps: 6 });
+    await page.mouse.up();
+    r = (await hook()).renders;
+    await page.locator('[data-testid=reset-view]').click();
+    await page.mouse.move(5, box.y + 5); // off the button (its hover style is inside the canvas box)
+    await waitFrame(r);
+    assert.ok(diffFraction(home, await shot()) < 0.002, 'reset view button');
+  });
+
+  test('k control recomputes the spectrum', async () => {
+    const k30 = (await hook()).eigenvalues;
+    await page.locator('[data-testid=k-input]').fill('12');
+    await page.locator('[data-testid=k-input]').press('Enter');
+    await page.waitForFunction(() => window.__meshmatch.state === 'ready' && window.__meshmatch.eigenvalues.length === 12,
+      null, { timeout: WAIT });
+    const h = await hook();
+    assert.equal(h.k, 12);
+    assert.equal(await page.locator('[data-testid=eigen-slider]').getAttribute('max'), '11');
+    for (let i = 1; i < 12; i++) {
+      assert.ok(Math.abs(h.eigenvalues[i] - k30[i]) <= 1e-6 * k30[i], `lambda${i}: ${h.eigenvalues[i]} vs ${k30[i]}`);
+    }
+    await page.locator('[data-testid=k-input]').fill('30');
+    await page.locator('[data-testid=k-input]').press('Enter');
+    await page.waitForFunction(() => window.__meshmatch.state === 'ready' && window.__meshmatch.eigenvalues.length === 30,
+      null, { timeout: WAIT });
+  });
+
+  test('shape selector switches to B, a near-isometric pose of A', async () => {
+    const a = (await hook()).eigenvalues;
+    await page.locator('[data-testid=shape-select]').selectOption('B');
+    await waitReady('default_b.glb');
+    const b = (await hook()).eigenvalues;
+    assert.equal(b.length, 30);
+    for (let i = 1; i <= 10; i++) {
+      const rel = Math.abs(a[i] - b[i]) / a[i];
+      assert.ok(rel < 0.15, `lambda${i}: A ${a[i]} vs B ${b[i]}`);
+    }
+    await page.locator('[data-testid=shape-select]').selectOption('A');
+    await waitReady('default_a.glb');
+  });
+
+  test('dropping a GLB file loads it and shows its spectrum', async (t) => {
+    if (!existsSync(CLI) || !existsSync(FAUST)) {
+      t.skip(`needs ${CLI} and ${FAUST}`);
+      return;
+    }
+    const glb = join(tmp, 'x.glb');
+    execFileSync(CLI, ['convert', FAUST, glb], { stdio: ['ignore', 'ignore', 'inherit'] });
+    const res = await dropFile('x.glb', readFileSync(glb));
+    assert.deepEqual(res, { entered: true, overlay: true, over: true, dropped: true },
+      'drag events handled (overlay shown, default prevented)');
+    await waitReady('x.glb');
+    const h = await hook();
+    assert.equal(h.report.vertices, 6890);
+    assert.equal(h.report.faces, 13776);
+    assert.equal(h.eigenvalues.length, 30);
+    assert.ok(Math.abs(h.eigenvalues[0]) < 1e-6 * h.eigenvalues[1], `lambda0 = ${h.eigenvalues[0]}`);
+    assert.match(await page.locator('[data-testid=report-vertices]').innerText(), /6,890/);
+    assert.match(await page.locator('[data-testid=mesh-caption]').innerText(), /x\.glb/);
+    assert.equal(await page.locator('[data-testid=shape-select]').inputValue(), 'file-1');
+    assert.ok(await page.locator('[data-testid=drop-overlay]').isHidden());
+    await waitFrame(-1);
+    const s = pictureStats(await shot());
+    assert.ok(s.saturated > 0.01 * s.n && s.colours >= 24, `dropped mesh rendered: ${JSON.stringify(s)}`);
+  });
+
+  test('a malformed file shows a parse error and keeps the previous mesh usable', async () => {
+    const prev = await hook();
+    const prevShot = await shot();
+    const res = await dropFile('bad.glb', randomBytes(4096));
+    assert.equal(res.dropped, true);
+    await page.waitForFunction((n) => window.__meshmatch.state === 'error' && window.__meshmatch.errors > n,
+      prev.errors, { timeout: WAIT });
+    const h = await hook();
+    assert.equal(h.lastError.kind, 'parse', JSON.stringify(h.lastError));
+    assert.ok(await page.locator('[data-testid=error-box]').isVisible(), 'error box visible');
+    assert.equal((await page.locator('[data-testid=error-kind]').textContent()).trim(), 'parse');
+    assert.match(await page.locator('[data-testid=error-message]').innerText(), /bad\.glb/);
+    assert.equal(h.meshName, prev.meshName);
+    assert.deepEqual(h.eigenvalues, prev.eigenvalues);
+    assert.equal(h.report.vertices, prev.report.vertices);
+    assert.match(await page.locator('[data-testid=mesh-caption]').innerText(), new RegExp(prev.meshName.replace('.', '\\.')));
+    assert.ok(diffFraction(prevShot, await shot()) < 0.002, 'the picture is unchanged');
+    // still usable: the slider recolors the previous mesh
+    const r = h.renders;
+    await page.locator('[data-testid=eigen-slider]').fill('4');
+    await waitFrame(r);
+    assert.ok(diffFraction(prevShot, await shot()) > 0.01, 'slider works after the error');
+    // an unsupported extension is reported as such
+    await dropFile('notes.txt', Buffer.from('hello'));
+    await page.waitForFunction(() => window.__meshmatch.lastError?.kind === 'unsupported', null, { timeout: WAIT });
+    assert.match(await page.locator('[data-testid=error-message]').innerText(), /notes\.txt/);
+    // dismissing the error box
+    await page.locator('[data-testid=error-close]').click();
+    assert.ok(await page.locator('[data-testid=error-box]').isHidden());
+    assert.equal((await hook()).state, 'ready');
+  });
+
+  test('the file input opens an OFF mesh; k is limited by a tiny mesh', async () => {
+    const off = 'OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n';
+    await page.locator('[data-testid=file-input]').setInputFiles({
+      name: 'tetra.off', mimeType: 'application/octet-stream', buffer: Buffer.from(off),
+    });
+    await waitReady('tetra.off');
+    const h = await hook();
+    assert.equal(h.report.vertices, 4);
+    assert.equal(h.report.faces, 4);
+    assert.equal(h.report.manifold, true);
+    assert.equal(h.eigenvalues.length, 4);
+    assert.ok(Math.abs(h.eigenvalues[0]) < 1e-9, `lambda0 = ${h.eigenvalues[0]}`);
+    assert.equal(await page.locator('[data-testid=eigen-slider]').getAttribute('max'), '3');
+    assert.match(await page.locator('[data-testid=timing]').innerText(), /limited/);
+    assert.ok(await page.locator('[data-testid=error-box]').isHidden());
+    const opts = await page.locator('[data-testid=shape-select] option').allInnerTexts();
+    assert.deepEqual(opts.slice(2), ['file: x.glb', 'file: tetra.off'].slice(existsSync(CLI) && existsSync(FAUST) ? 0 : 1));
+  });
+
+  test('no console errors or page errors; every request went to 127.0.0.1', async () => {
+    assert.deepEqual(pageErrors, []);
+    assert.deepEqual(consoleErrors, []);
+    assert.ok(requests.length > 5, 'requests were recorded');
+    assert.ok(requests.some((u) => u.endsWith('.wasm')), `worker requests recorded (the .wasm): ${requests.join(' ')}`);
+    const bad = requests.filter((u) => !(u.startsWith(origin + '/') || u.startsWith(`blob:${origin}/`) || u.startsWith('data:')));
+    assert.deepEqual(bad, []);
+  });
+});
