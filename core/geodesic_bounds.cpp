@@ -68,6 +68,25 @@ std::vector<float> GeodesicBounds::point_row(const Mesh& mesh, const SurfacePoin
   return out;
 }
 
+void GeodesicBounds::bound_pairs(const int* p, const int* q, std::size_t count, float* lo, float* up) const {
+  constexpr std::size_t ahead = 8;
+  const std::size_t row_bytes = static_cast<std::size_t>(k_) * sizeof(float);
+  for (std::size_t i = 0; i < count; ++i) {
+    if (i + ahead < count) {
+      const char* a = reinterpret_cast<const char*>(row(p[i + ahead]));
+      const char* b = reinterpret_cast<const char*>(row(q[i + ahead]));
+      for (std::size_t off = 0; off < row_bytes; off += 64) {
+        __builtin_prefetch(a + off);
+        __builtin_prefetch(b + off);
+      }
+    }
+    const float* a = row(p[i]);
+    const float* b = row(q[i]);
+    lo[i] = lower(a, b);
+    up[i] = upper(a, b);
+  }
+}
+
 void GeodesicBounds::all_pairs(const std::vector<int>& vertices, Eigen::MatrixXf& lo, Eigen::MatrixXf& up) const {
   const Eigen::Index m = static_cast<Eigen::Index>(vertices.size());
   lo.resize(m, m);

@@ -59,6 +59,10 @@ class GeodesicBounds {
   float upper(const float* dp, const float* dq) const;
   GeodesicBound bound(const float* dp, const float* dq) const;
 
+  // Many vertex pairs at once (p[i], q[i]) → lower[i], upper[i]; prefetches rows ahead,
+  // the fast path for large batches.
+  void bound_pairs(const int* p, const int* q, std::size_t count, float* lower, float* upper) const;
+
   // All pairs of a vertex set: m × m matrices.
   void all_pairs(const std::vector<int>& vertices, Eigen::MatrixXf& lower, Eigen::MatrixXf& upper) const;
 
