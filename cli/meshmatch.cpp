@@ -20,10 +20,13 @@
 #include "mesh_io.h"
 #include "mesh_report.h"
 #include "spectrum.h"
+#include "cli_common.h"
 
 using meshmatch::Error;
 using meshmatch::ErrorKind;
 using nlohmann::json;
+
+using namespace meshmatch::cli;
 
 namespace {
 
@@ -39,45 +42,6 @@ const char* kUsage =
     "MESH: .off .ply .obj .gltf .glb. Output: JSON on stdout.\n"
     "Exit: 0 ok, 2 bad usage, 3 unreadable or invalid input; errors end stderr with\n"
     "{\"error\":\"...\",\"kind\":\"...\"}.\n";
-
-struct Args {
-  std::vector<std::string> positional;
-  std::map<std::string, std::string> options;
-};
-
-Args parse(int argc, char** argv, const std::vector<std::string>& known) {
-  Args a;
-  for (int i = 2; i < argc; ++i) {
-    std::string s = argv[i];
-    if (s.rfind("--", 0) == 0) {
-      std::string value;
-      const auto eq = s.find('=');
-      if (eq != std::string::npos) {
-        value = s.substr(eq + 1);
-        s = s.substr(0, eq);
-      } else {
-        if (i + 1 >= argc) throw Error(ErrorKind::Usage, "option " + s + " needs a value");
-        value = argv[++i];
-      }
-      bool ok = false;
-      for (const auto& k : known) ok |= k == s;
-      if (!ok) throw Error(ErrorKind::Usage, "unknown option " + s);
-      a.options[s] = value;
-    } else {
-      a.positional.push_back(s);
-    }
-  }
-  return a;
-}
-
-long long parse_int(const std::string& s, const char* what, long long lo, long long hi) {
-  char* e = nullptr;
-  const long long v = std::strtoll(s.c_str(), &e, 10);
-  if (s.empty() || *e || v < lo || v > hi)
-    throw Error(ErrorKind::Usage, std::string(what) + " must be an integer in [" + std::to_string(lo) + ", " +
-                                      std::to_string(hi) + "], got '" + s + "'");
-  return v;
-}
 
 meshmatch::MeshReadOptions read_options(const Args& a) {
   meshmatch::MeshReadOptions o;

@@ -1,0 +1,55 @@
+// meshmatch CLI — shared argument parsing for the subcommands (cli/*.cpp).
+#pragma once
+
+#include <cstdlib>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "error.h"
+
+namespace meshmatch::cli {
+
+using meshmatch::Error;
+using meshmatch::ErrorKind;
+
+struct Args {
+  std::vector<std::string> positional;
+  std::map<std::string, std::string> options;
+};
+
+inline Args parse(int argc, char** argv, const std::vector<std::string>& known) {
+  Args a;
+  for (int i = 2; i < argc; ++i) {
+    std::string s = argv[i];
+    if (s.rfind("--", 0) == 0) {
+      std::string value;
+      const auto eq = s.find('=');
+      if (eq != std::string::npos) {
+        value = s.substr(eq + 1);
+        s = s.substr(0, eq);
+      } else {
+        if (i + 1 >= argc) throw Error(ErrorKind::Usage, "option " + s + " needs a value");
+        value = argv[++i];
+      }
+      bool ok = false;
+      for (const auto& k : known) ok |= k == s;
+      if (!ok) throw Error(ErrorKind::Usage, "unknown option " + s);
+      a.options[s] = value;
+    } else {
+      a.positional.push_back(s);
+    }
+  }
+  return a;
+}
+
+inline long long parse_int(const std::string& s, const char* what, long long lo, long long hi) {
+  char* e = nullptr;
+  const long long v = std::strtoll(s.c_str(), &e, 10);
+  if (s.empty() || *e || v < lo || v > hi)
+    throw Error(ErrorKind::Usage, std::string(what) + " must be an integer in [" + std::to_string(lo) + ", " +
+                                      std::to_string(hi) + "], got '" + s + "'");
+  return v;
+}
+
+}  // namespace meshmatch::cli
