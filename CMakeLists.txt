@@ -34,7 +34,9 @@ add_library(meshmatch_core STATIC
   core/mesh_io.cpp core/off_io.cpp core/ply_io.cpp core/obj_io.cpp core/gltf_io.cpp
   core/weld.cpp core/mesh_report.cpp core/laplacian.cpp core/spectrum.cpp
   core/mesh_topology.cpp core/exact_geodesic.cpp core/heat_geodesic.cpp
-  core/geodesic_distance.cpp core/geodesic_bounds.cpp)
+  core/geodesic_distance.cpp core/geodesic_bounds.cpp
+  core/spectral_shape.cpp core/green_embedding.cpp core/green_alignment.cpp
+  core/map_evaluation.cpp core/shape_descriptors.cpp)
 target_include_directories(meshmatch_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core)
 target_include_directories(meshmatch_core SYSTEM PUBLIC ${MESHMATCH_DEP_DIR})
 target_compile_definitions(meshmatch_core PUBLIC EIGEN_MPL2_ONLY)
@@ -54,7 +56,7 @@ else()
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
     target_compile_options(meshmatch_core PRIVATE -Wall -Wextra)
   endif()
-  add_executable(meshmatch cli/meshmatch.cpp)
+  add_executable(meshmatch cli/meshmatch.cpp cli/align_command.cpp)
   add_subdirectory(bench)
   target_link_libraries(meshmatch PRIVATE meshmatch_core)
   if(MESHMATCH_BUILD_TESTS)

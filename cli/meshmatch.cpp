@@ -28,6 +28,11 @@ using nlohmann::json;
 
 using namespace meshmatch::cli;
 
+namespace meshmatch::cli {
+int cmd_align(int argc, char** argv);
+int cmd_evaluate(int argc, char** argv);
+}  // namespace meshmatch::cli
+
 namespace {
 
 const char* kUsage =
@@ -37,6 +42,10 @@ const char* kUsage =
     "  meshmatch distance MESH --source V [--field heat|exact] [--time-scale T]\n"
     "  meshmatch geodesic MESH --landmarks N --pairs PAIRS [--field heat|exact] [--seed S]\n"
     "                     [--time-scale T] [--threads T]   (PAIRS: lines 'i j', 0-based)\n"
+    "  meshmatch align SRC TGT --out MAP [--constraints PAIRS] [--labels-src F --labels-tgt F] [--hks]\n"
+    "                  [--k 20] [--iterations 20] [--samples 200] [--alpha 0] [--embedding green|delta]\n"
+    "  meshmatch evaluate SRC TGT MAP (--gt identity|MAP | --gt-src A.vts --gt-tgt B.vts [--gt-sym-tgt S.vts])\n"
+    "                  [--gt-base auto|0|1] [--field exact|heat] [--max-pairs N]\n"
     "  meshmatch convert IN OUT            (format of each from its extension)\n"
     "  meshmatch --version | --help\n"
     "MESH: .off .ply .obj .gltf .glb. Output: JSON on stdout.\n"
@@ -257,6 +266,8 @@ int main(int argc, char** argv) {
     if (cmd == "convert") return cmd_convert(argc, argv);
     if (cmd == "distance") return cmd_distance(argc, argv);
     if (cmd == "geodesic") return cmd_geodesic(argc, argv);
+    if (cmd == "align") return meshmatch::cli::cmd_align(argc, argv);
+    if (cmd == "evaluate") return meshmatch::cli::cmd_evaluate(argc, argv);
     throw Error(ErrorKind::Usage, "unknown command '" + cmd + "'");
   } catch (const Error& e) {
     if (e.kind() == ErrorKind::Usage) std::cerr << kUsage;

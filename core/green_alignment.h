@@ -1,0 +1,72 @@
+// meshmatch — dense correspondences by aligning Green's-function embeddings (thesis ch. 5,
+// Algorithm 1).
+//
+// The alignment G(f) = B f + t maps the Green's functions of the source M onto those of the
+// target N (Eq. 5.4). B ((k−1)×(k−1)), t and, with conformality, t̃ minimize least-squares
+// energies of point-to-point constraints (Eq. 5.25) and functional constraints (Eq. 5.26),
+// where the pullback functional map F is the affine function of B and t of Eq. 5.11. The
+// initial alignment solves Eq. 5.27 (t = t̃ = 0, ε‖B‖²_F); then I iterations alternate
+// bidirectional nearest-neighbour matches between S farthest-point samples of each shape
+// (Eq. 5.28, biharmonic metric) with the solve of Eq. 5.29. Both shapes are normalized to
+// unit area, so F and B are expressed in the unit-area eigenbases.
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <functional>
+#include <utility>
+#include <vector>
+
+#include "green_embedding.h"
+#include "spectral_shape.h"
+
+namespace meshmatch {
+
+// T pulls h (a function on the target N) back onto f (a function on the source M): F h = f
+// (Eq. 5.16). Both as per-vertex values.
+struct FunctionalConstraint {
+  Eigen::VectorXd source;  // f on M, #V_M
+  Eigen::VectorXd target;  // h on N, #V_N
+};
+
+struct AlignmentOptions {
+  int iterations = 20;       // I of Algorithm 1
+  int samples = 200;         // S farthest-point samples per shape (biharmonic metric)
+  double alpha = 0.0;        // conformality weight α ∈ [0, 1]
+  double epsilon = 1e-6;     // regularizer ε‖B‖²_F of the initial solve (Eq. 5.27)
+  EmbeddingKind embedding = EmbeddingKind::Green;
+  std::uint64_t seed = 0;    // first farthest-point sample
+  // Called after each iteration (0 = initial solve) with the energy; return false to cancel.
+  std::function<bool(int, double)> progress;
+};
+
+struct AlignmentResult {
+  Eigen::MatrixXd B;                   // (k−1)×(k−1)
+  Eigen::VectorXd t, t_tilde;          // k−1
+  Eigen::MatrixXd F;                   // k×k pullback functional map (Eq. 5.11), unit-area bases
+  std::vector<int> source_to_target;   // #V_M: T(p)
+  std::vector<int> target_to_source;   // #V_N: the map back, nearest aligned source point
+  std::vector<double> energy;          // Eq. 5.27 then Eq. 5.29 per iteration
+  std::vector<int> samples_source, samples_target;
+  double seconds = 0;
+};
+
+// point_constraints: (source vertex, target vertex) pairs. Needs at least one constraint of
+// either kind; k = M.k() = N.k().
+AlignmentResult align_green(const SpectralShape& M, const SpectralShape& N,
+                            const std::vector<std::pair<int, int>>& point_constraints,
+                            const std::vector<FunctionalConstraint>& functional_constraints,
+                            const AlignmentOptions& options = {});
+
+// F of Eq. 5.11 from B and t (unit-area shapes).
+Eigen::MatrixXd functional_map_from_alignment(const SpectralShape& M, const SpectralShape& N, const Eigen::MatrixXd& B,
+                                              const Eigen::VectorXd& t);
+
+// The pullback functional map of a point-wise map T (Eq. 5.7) in the truncated bases:
+// F_ij = ⟨φ_i^M, φ_j^N ∘ T⟩_M.
+Eigen::MatrixXd functional_map_from_points(const SpectralShape& M, const SpectralShape& N, const std::vector<int>& T);
+
+// Farthest-point sampling in an embedding (Euclidean distance between rows).
+std::vector<int> farthest_point_samples(const Eigen::MatrixXd& embedding, int count, std::uint64_t seed);
+
+}  // namespace meshmatch

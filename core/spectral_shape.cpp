@@ -1,0 +1,39 @@
+#include "spectral_shape.h"
+
+#include <cmath>
+
+#include "error.h"
+#include "laplacian.h"
+#include "mesh_report.h"
+
+namespace meshmatch {
+
+SpectralShape spectral_shape(const Mesh& mesh, int k, const SpectrumOptions& options) {
+  if (k < 2) throw Error(ErrorKind::Usage, "at least 2 eigenpairs are needed");
+  const double area = mesh_report(mesh).area;
+  if (!(area > 0) || !std::isfinite(area)) throw Error(ErrorKind::InvalidMesh, "the mesh has no area");
+  Mesh unit = mesh;
+  unit.V /= std::sqrt(area);
+  const Laplacian L = cotan_laplacian(unit);
+  SpectrumOptions o = options;
+  o.k = k;
+  o.compute_vectors = true;
+  SpectrumResult r = laplacian_spectrum(L, o);
+  if (r.components > 1)
+    throw Error(ErrorKind::InvalidMesh, "the shape has " + std::to_string(r.components) +
+                                            " connected components; Green's functions need a connected shape");
+  SpectralShape s;
+  s.lambda = r.eigenvalues;
+  s.lambda[0] = 0.0;
+  s.phi = std::move(r.eigenvectors);
+  s.mass = L.W;
+  s.area = area;
+  return s;
+}
+
+Eigen::VectorXd spectral_coefficients(const SpectralShape& s, const Eigen::VectorXd& f) {
+  if (f.size() != s.phi.rows()) throw Error(ErrorKind::Usage, "function length does not match the vertex count");
+  return s.phi.transpose() * (s.mass.asDiagonal() * f);
+}
+
+}  // namespace meshmatch

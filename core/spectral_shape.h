@@ -1,0 +1,31 @@
+// meshmatch — a shape's low spectrum, normalized to unit area (thesis §5.6).
+//
+// Shapes are compared at unit surface area so that eigenvalues, Green's functions and
+// descriptors are scale-invariant: the mesh is scaled by 1/√area before the cotan
+// Laplacian (Eq. 5.23) and its spectrum are computed.
+#pragma once
+
+#include <Eigen/Core>
+
+#include "mesh.h"
+#include "spectrum.h"
+
+namespace meshmatch {
+
+struct SpectralShape {
+  Eigen::VectorXd lambda;  // k eigenvalues, ascending, λ₁ = 0 (unit area)
+  Eigen::MatrixXd phi;     // #V × k, φᵀ W φ = I (unit area)
+  Eigen::VectorXd mass;    // lumped vertex areas, Σ = 1
+  double area = 1;         // the original surface area
+  int num_vertices() const { return static_cast<int>(phi.rows()); }
+  int k() const { return static_cast<int>(lambda.size()); }
+};
+
+// Computes k eigenpairs of the unit-area copy of the mesh. Throws InvalidMesh if the shape
+// has more than one connected component (Green's functions need λ₂ > 0).
+SpectralShape spectral_shape(const Mesh& mesh, int k, const SpectrumOptions& options = {});
+
+// Coefficients ⟨φ_i, f⟩_W of a per-vertex function (k-vector).
+Eigen::VectorXd spectral_coefficients(const SpectralShape& s, const Eigen::VectorXd& f);
+
+}  // namespace meshmatch
