@@ -4,6 +4,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <nanoflann.hpp>
 #include <random>
 
@@ -152,8 +153,7 @@ Eigen::VectorXd solve(const Normal& N, const std::vector<char>& active) {
 
 using KDTree = nanoflann::KDTreeEigenMatrixAdaptor<RowMat, -1, nanoflann::metric_L2, true>;
 
-std::vector<int> nearest(const RowMat& data, const RowMat& queries) {
-  KDTree tree(static_cast<std::size_t>(data.cols()), std::cref(data), 10);
+std::vector<int> nearest(const KDTree& tree, const RowMat& queries) {
   std::vector<int> out(static_cast<std::size_t>(queries.rows()));
   for (Eigen::Index i = 0; i < queries.rows(); ++i) {
     Eigen::Index idx = 0;
@@ -162,6 +162,11 @@ std::vector<int> nearest(const RowMat& data, const RowMat& queries) {
     out[static_cast<std::size_t>(i)] = static_cast<int>(idx);
   }
   return out;
+}
+
+std::vector<int> nearest(const RowMat& data, const RowMat& queries) {
+  KDTree tree(static_cast<std::size_t>(data.cols()), std::cref(data), 10);
+  return nearest(tree, queries);
 }
 
 }  // namespace
@@ -248,6 +253,9 @@ AlignmentResult align_green(const SpectralShape& M, const SpectralShape& N, cons
   res.samples_target = farthest_point_samples(Bt, opt.samples, opt.seed + 1);
   RowMat St(static_cast<Eigen::Index>(res.samples_target.size()), d), Ss(static_cast<Eigen::Index>(res.samples_source.size()), d);
   for (std::size_t i = 0; i < res.samples_target.size(); ++i) St.row(static_cast<Eigen::Index>(i)) = Gt.row(res.samples_target[i]);
+  const RowMat target_all = Gt;
+  std::unique_ptr<KDTree> target_tree;
+  if (opt.match_to_all) target_tree = std::make_unique<KDTree>(static_cast<std::size_t>(d), std::cref(target_all), 10);
   std::vector<char> all(static_cast<std::size_t>(U), 1);
   if (opt.alpha <= 0)
     for (int i = 0; i < d; ++i) all[static_cast<std::size_t>(d * d + d + i)] = 0;
@@ -255,10 +263,18 @@ AlignmentResult align_green(const SpectralShape& M, const SpectralShape& N, cons
     // Eq. 5.28 between the sample sets, both directions.
     for (std::size_t i = 0; i < res.samples_source.size(); ++i)
       Ss.row(static_cast<Eigen::Index>(i)) = (res.B * Gs.row(res.samples_source[i]).transpose() + res.t).transpose();
-    const std::vector<int> fwd = nearest(St, Ss), bwd = nearest(Ss, St);
     std::vector<std::pair<int, int>> C1;
-    for (std::size_t i = 0; i < fwd.size(); ++i) C1.emplace_back(res.samples_source[i], res.samples_target[static_cast<std::size_t>(fwd[i])]);
-    for (std::size_t j = 0; j < bwd.size(); ++j) C1.emplace_back(res.samples_source[static_cast<std::size_t>(bwd[j])], res.samples_target[j]);
+    if (opt.match_to_all) {
+      const RowMat moved_all = (Gs * res.B.transpose()).rowwise() + res.t.transpose();
+      const std::vector<int> fwd = nearest(*target_tree, Ss);
+      const std::vector<int> bwd = nearest(moved_all, St);
+      for (std::size_t i = 0; i < fwd.size(); ++i) C1.emplace_back(res.samples_source[i], fwd[i]);
+      for (std::size_t j = 0; j < bwd.size(); ++j) C1.emplace_back(bwd[j], res.samples_target[j]);
+    } else {
+      const std::vector<int> fwd = nearest(St, Ss), bwd = nearest(Ss, St);
+      for (std::size_t i = 0; i < fwd.size(); ++i) C1.emplace_back(res.samples_source[i], res.samples_target[static_cast<std::size_t>(fwd[i])]);
+      for (std::size_t j = 0; j < bwd.size(); ++j) C1.emplace_back(res.samples_source[static_cast<std::size_t>(bwd[j])], res.samples_target[j]);
+    }
     // Eq. 5.29.
     Normal Ne(d);
     add_points(Ne, Gs, Gt, C0, lam_s, lam_t, opt.alpha, true);

@@ -36,6 +36,11 @@ struct AlignmentOptions {
   double epsilon = 1e-6;     // regularizer ε‖B‖²_F of the initial solve (Eq. 5.27)
   EmbeddingKind embedding = EmbeddingKind::Green;
   std::uint64_t seed = 0;    // first farthest-point sample
+  // Eq. 5.28 matches each sample of one shape to its nearest point among ALL points of the
+  // other (true) or only among the other shape's samples (false, Algorithm 1 as printed).
+  // Matching to all points removes the error floor of two unrelated sample sets (half the
+  // sample spacing) at the cost of two k-d tree queries per sample.
+  bool match_to_all = true;
   // Called after each iteration (0 = initial solve) with the energy; return false to cancel.
   std::function<bool(int, double)> progress;
 };
