@@ -36,7 +36,7 @@ add_library(meshmatch_core STATIC
   core/mesh_topology.cpp core/exact_geodesic.cpp core/heat_geodesic.cpp
   core/geodesic_distance.cpp core/geodesic_bounds.cpp
   core/spectral_shape.cpp core/green_embedding.cpp core/green_alignment.cpp
-  core/map_evaluation.cpp core/shape_descriptors.cpp)
+  core/map_evaluation.cpp core/shape_descriptors.cpp core/point_cloud_laplacian.cpp)
 target_include_directories(meshmatch_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core)
 target_include_directories(meshmatch_core SYSTEM PUBLIC ${MESHMATCH_DEP_DIR})
 target_compile_definitions(meshmatch_core PUBLIC EIGEN_MPL2_ONLY)

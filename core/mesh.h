@@ -20,6 +20,6 @@ struct Mesh {
 
 // Run by every reader after parsing: throws Error(InvalidMesh) when the mesh has no
 // triangles, fewer than 3 vertices, non-finite coordinates or an index out of range.
-void validate_mesh(const Mesh& mesh);
+void validate_mesh(const Mesh& mesh, bool allow_points = false);
 
 }  // namespace meshmatch

@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cctype>
+#include <cstring>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 
 #include "error.h"
@@ -10,8 +12,8 @@
 
 namespace meshmatch {
 
-void validate_mesh(const Mesh& mesh) {
-  if (mesh.F.rows() == 0)
+void validate_mesh(const Mesh& mesh, bool allow_points) {
+  if (mesh.F.rows() == 0 && !allow_points)
     throw Error(ErrorKind::InvalidMesh, "the mesh has no triangles (point clouds and line sets are not surfaces)");
   if (mesh.V.rows() < 3) throw Error(ErrorKind::InvalidMesh, "the mesh has fewer than 3 vertices");
   for (Eigen::Index i = 0; i < mesh.V.rows(); ++i)
@@ -36,6 +38,7 @@ const char* format_name(MeshFormat f) {
     case MeshFormat::Obj: return "obj";
     case MeshFormat::Gltf: return "gltf";
     case MeshFormat::Glb: return "glb";
+    case MeshFormat::Xyz: return "xyz";
   }
   return "?";
 }
@@ -51,19 +54,23 @@ MeshFormat format_from_name(const std::string& name_or_path) {
   if (ext == "obj") return MeshFormat::Obj;
   if (ext == "gltf") return MeshFormat::Gltf;
   if (ext == "glb") return MeshFormat::Glb;
-  throw Error(ErrorKind::Unsupported, "unknown mesh format '" + ext + "' (expected off, ply, obj, gltf or glb)");
+  if (ext == "xyz") return MeshFormat::Xyz;
+  throw Error(ErrorKind::Unsupported, "unknown mesh format '" + ext + "' (expected off, ply, obj, gltf, glb or xyz)");
 }
 
 static Mesh finish(Mesh mesh, MeshFormat format, const MeshReadOptions& options, MeshReadStats* stats) {
-  validate_mesh(mesh);
+  if (format == MeshFormat::Xyz && !options.allow_points)
+    throw Error(ErrorKind::InvalidMesh, "an .xyz file holds points only, not a surface");
+  validate_mesh(mesh, options.allow_points);
   const bool weld = options.weld == WeldMode::Always ||
                     (options.weld == WeldMode::Auto &&
                      (format == MeshFormat::Gltf || format == MeshFormat::Glb || format == MeshFormat::Obj));
   if (stats) stats->file_vertices = static_cast<std::size_t>(mesh.V.rows());
   if (!weld) return mesh;
+  if (mesh.F.rows() == 0) return mesh;  // a point cloud: nothing to weld
   WeldResult w = weld_vertices(mesh, options.weld_tolerance);
   if (stats) stats->welded_vertices = w.merged;
-  validate_mesh(w.mesh);
+  validate_mesh(w.mesh, options.allow_points);
   return std::move(w.mesh);
 }
 
@@ -80,8 +87,37 @@ Mesh read_mesh(const std::uint8_t* data, std::size_t size, MeshFormat format, co
     case MeshFormat::Obj: m = read_obj(data, size, options.limits, st); break;
     case MeshFormat::Gltf: m = read_gltf(data, size, false, "", options.limits, st); break;
     case MeshFormat::Glb: m = read_gltf(data, size, true, "", options.limits, st); break;
+    case MeshFormat::Xyz: m = read_xyz(data, size, options.limits); break;
   }
   return finish(std::move(m), format, options, st);
+}
+
+Mesh read_xyz(const std::uint8_t* data, std::size_t size, const ReadLimits& limits) {
+  // One point per line: x y z [anything else], '#' comments.
+  std::vector<double> v;
+  const char* p = reinterpret_cast<const char*>(data);
+  const char* end = p + size;
+  int lineno = 0;
+  while (p < end) {
+    const char* eol = static_cast<const char*>(std::memchr(p, '\n', static_cast<std::size_t>(end - p)));
+    if (!eol) eol = end;
+    std::string line(p, eol);
+    p = eol + 1;
+    ++lineno;
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    double x, y, z;
+    char extra;
+    const int got = std::sscanf(line.c_str(), " %lf %lf %lf", &x, &y, &z);
+    if (got == EOF || (got == 0 && std::sscanf(line.c_str(), " %c", &extra) != 1)) continue;
+    if (got != 3) throw Error(ErrorKind::Parse, "XYZ: line " + std::to_string(lineno) + " is not 'x y z'");
+    v.insert(v.end(), {x, y, z});
+    if (v.size() / 3 > limits.max_vertices) throw Error(ErrorKind::TooLarge, "XYZ: too many points");
+  }
+  Mesh m;
+  m.V = Eigen::Map<Vertices>(v.data(), static_cast<Eigen::Index>(v.size() / 3), 3);
+  m.F.resize(0, 3);
+  return m;
 }
 
 std::vector<std::uint8_t> read_file_bytes(const std::string& path) {
@@ -119,6 +155,15 @@ std::vector<std::uint8_t> write_mesh(const Mesh& mesh, MeshFormat format) {
     case MeshFormat::Obj: return write_obj(mesh);
     case MeshFormat::Gltf: return write_gltf(mesh, false);
     case MeshFormat::Glb: return write_gltf(mesh, true);
+    case MeshFormat::Xyz: {
+      std::string s;
+      char buf[128];
+      for (Eigen::Index i = 0; i < mesh.V.rows(); ++i) {
+        std::snprintf(buf, sizeof buf, "%.17g %.17g %.17g\n", mesh.V(i, 0), mesh.V(i, 1), mesh.V(i, 2));
+        s += buf;
+      }
+      return std::vector<std::uint8_t>(s.begin(), s.end());
+    }
   }
   return {};
 }

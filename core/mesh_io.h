@@ -21,9 +21,9 @@
 
 namespace meshmatch {
 
-enum class MeshFormat { Off, Ply, Obj, Gltf, Glb };
+enum class MeshFormat { Off, Ply, Obj, Gltf, Glb, Xyz };
 
-// "off" | "ply" | "obj" | "gltf" | "glb"
+// "off" | "ply" | "obj" | "gltf" | "glb" | "xyz" (points only: one "x y z" per line)
 const char* format_name(MeshFormat f);
 // From a name ("glb") or a path's extension ("a/b.GLB"); throws Error(Unsupported).
 MeshFormat format_from_name(const std::string& name_or_path);
@@ -44,6 +44,9 @@ struct MeshReadOptions {
   // Two vertices closer than weld_tolerance × (bounding-box diagonal) are merged.
   double weld_tolerance = 1e-7;
   ReadLimits limits;
+  // Accept files without triangles (point clouds: PLY with vertices only, .xyz). The result
+  // then has an empty face list; everything else is validated as usual.
+  bool allow_points = false;
 };
 
 struct MeshReadStats {
@@ -67,6 +70,7 @@ Mesh read_mesh_file(const std::string& path, const MeshReadOptions& options = {}
 Mesh read_off(const std::uint8_t* data, std::size_t size, const ReadLimits& limits, MeshReadStats* stats);
 Mesh read_ply(const std::uint8_t* data, std::size_t size, const ReadLimits& limits, MeshReadStats* stats);
 Mesh read_obj(const std::uint8_t* data, std::size_t size, const ReadLimits& limits, MeshReadStats* stats);
+Mesh read_xyz(const std::uint8_t* data, std::size_t size, const ReadLimits& limits);
 Mesh read_gltf(const std::uint8_t* data, std::size_t size, bool binary, const std::string& base_dir,
                const ReadLimits& limits, MeshReadStats* stats);
 

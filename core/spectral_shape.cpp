@@ -5,6 +5,7 @@
 #include "error.h"
 #include "laplacian.h"
 #include "mesh_report.h"
+#include "point_cloud_laplacian.h"
 
 namespace meshmatch {
 
@@ -21,6 +22,26 @@ SpectralShape spectral_shape(const Mesh& mesh, int k, const SpectrumOptions& opt
   SpectrumResult r = laplacian_spectrum(L, o);
   if (r.components > 1)
     throw Error(ErrorKind::InvalidMesh, "the shape has " + std::to_string(r.components) +
+                                            " connected components; Green's functions need a connected shape");
+  SpectralShape s;
+  s.lambda = r.eigenvalues;
+  s.lambda[0] = 0.0;
+  s.phi = std::move(r.eigenvectors);
+  s.mass = L.W;
+  s.area = area;
+  return s;
+}
+
+SpectralShape spectral_shape_points(const Vertices& points, int k, const SpectrumOptions& options) {
+  if (k < 2) throw Error(ErrorKind::Usage, "at least 2 eigenpairs are needed");
+  const double area = point_cloud_laplacian(points).W.sum();
+  const Laplacian L = point_cloud_laplacian(points / std::sqrt(area));
+  SpectrumOptions o = options;
+  o.k = k;
+  o.compute_vectors = true;
+  SpectrumResult r = laplacian_spectrum(L, o);
+  if (r.components > 1)
+    throw Error(ErrorKind::InvalidMesh, "the point cloud's neighbourhood graph has " + std::to_string(r.components) +
                                             " connected components; Green's functions need a connected shape");
   SpectralShape s;
   s.lambda = r.eigenvalues;

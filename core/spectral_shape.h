@@ -25,6 +25,10 @@ struct SpectralShape {
 // has more than one connected component (Green's functions need λ₂ > 0).
 SpectralShape spectral_shape(const Mesh& mesh, int k, const SpectrumOptions& options = {});
 
+// The same for a point cloud (no faces): Belkin–Liu Laplacian of §5.6 (point_cloud_laplacian.h),
+// area = Σ of the estimated point areas.
+SpectralShape spectral_shape_points(const Vertices& points, int k, const SpectrumOptions& options = {});
+
 // Coefficients ⟨φ_i, f⟩_W of a per-vertex function (k-vector).
 Eigen::VectorXd spectral_coefficients(const SpectralShape& s, const Eigen::VectorXd& f);
 

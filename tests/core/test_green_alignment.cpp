@@ -8,6 +8,7 @@
 #include "green_alignment.h"
 #include "map_evaluation.h"
 #include "mesh_io.h"
+#include "point_cloud_laplacian.h"
 #include "shape_descriptors.h"
 #include "shapes.h"
 
@@ -136,4 +137,35 @@ TEST_CASE("ground-truth readers: 0/1-based detection, map files, errors", "[gree
   CHECK(read_vertex_ids(p, 10) == std::vector<int>{0, 4});
   CHECK_THROWS_AS(read_map(p, 3, 10), Error);  // wrong length
   std::remove(p.c_str());
+}
+
+TEST_CASE("point-cloud Laplacian (§5.6): unit-sphere spectrum without faces", "[green][pointcloud]") {
+  const Mesh s = test::icosphere(4);  // 2562 points
+  SpectrumOptions o;
+  o.k = 9;
+  const SpectrumResult r = laplacian_spectrum(point_cloud_laplacian(s.V), o);
+  INFO("λ = " << r.eigenvalues.transpose());
+  CHECK(std::abs(r.eigenvalues[0]) < 1e-8);
+  // Measured: 2.23 and 6.67, i.e. 11 % high: the πr²/3 area heuristic overestimates the
+  // Voronoi areas of a regular sampling. The multiplicities and the ratio 3 are right.
+  for (int i = 1; i <= 3; ++i) CHECK(r.eigenvalues[i] == Approx(2.0).epsilon(0.15));
+  for (int i = 4; i <= 8; ++i) CHECK(r.eigenvalues[i] == Approx(6.0).epsilon(0.15));
+  CHECK(r.eigenvalues[5] / r.eigenvalues[2] == Approx(3.0).epsilon(0.01));
+  CHECK(r.eigenvalues[3] - r.eigenvalues[1] < 0.01 * r.eigenvalues[1]);
+  // Area estimate: Σ πr²/3 within 25 % of 4π.
+  CHECK(point_cloud_laplacian(s.V).W.sum() == Approx(4 * M_PI).epsilon(0.25));
+}
+
+TEST_CASE("a point cloud aligns to a shuffled mesh copy", "[green][pointcloud]") {
+  const Mesh a = blob(4);
+  const int n = static_cast<int>(a.V.rows());
+  const SpectralShape M = spectral_shape_points(a.V, 20), N = spectral_shape(a, 20);
+  AlignmentOptions o;
+  o.iterations = 30;
+  const AlignmentResult r = align_green(M, N, {{0, 0}, {500, 500}, {1500, 1500}, {2000, 2000}}, {}, o);
+  double err = 0;
+  for (int i = 0; i < n; ++i) err += (a.V.row(r.source_to_target[static_cast<std::size_t>(i)]) - a.V.row(i)).norm();
+  err /= n;
+  INFO("mean Euclidean error " << err << " (mean edge ~0.08)");
+  CHECK(err < 0.1);
 }
