@@ -92,12 +92,14 @@ int cmd_align(int argc, char** argv) {
   if (a.options.count("--labels-src") != a.options.count("--labels-tgt"))
     throw Error(ErrorKind::Usage, "--labels-src and --labels-tgt go together");
   MeshReadOptions ro;
+  ro.allow_points = true;  // point clouds (PLY without faces, .xyz) use the Laplacian of §5.6
   const Mesh src = read_mesh_file(a.positional[0], ro), tgt = read_mesh_file(a.positional[1], ro);
   std::vector<std::pair<int, int>> C0;
   if (a.options.count("--constraints"))
     C0 = read_constraints(a.options.at("--constraints"), static_cast<int>(src.V.rows()), static_cast<int>(tgt.V.rows()));
   const auto t0 = std::chrono::steady_clock::now();
-  const SpectralShape M = spectral_shape(src, k), N = spectral_shape(tgt, k);
+  auto shape = [k](const Mesh& m) { return m.F.rows() ? spectral_shape(m, k) : spectral_shape_points(m.V, k); };
+  const SpectralShape M = shape(src), N = shape(tgt);
   const double t_spectra = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::vector<FunctionalConstraint> D0;
   if (a.options.count("--labels-src")) {
