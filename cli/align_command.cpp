@@ -134,6 +134,9 @@ int cmd_align(int argc, char** argv) {
 int cmd_evaluate(int argc, char** argv) {
   const Args a = parse(argc, argv, {"--gt", "--gt-src", "--gt-tgt", "--gt-sym-tgt", "--gt-base", "--field", "--max-pairs", "--weld"});
   if (a.positional.size() != 3) throw Error(ErrorKind::Usage, "evaluate needs SRC TGT MAP");
+  if (!a.options.count("--gt") && !(a.options.count("--gt-src") && a.options.count("--gt-tgt")))
+    throw Error(ErrorKind::Usage, "give --gt identity|MAPFILE or --gt-src A.vts --gt-tgt B.vts");
+  if (a.options.count("--field")) (void)field_method_from_name(a.options.at("--field"));
   const Mesh src = read_mesh_file(a.positional[0]), tgt = read_mesh_file(a.positional[1]);
   const int ns = static_cast<int>(src.V.rows()), nt = static_cast<int>(tgt.V.rows());
   const std::vector<int> map = read_map(a.positional[2], ns, nt);
