@@ -127,7 +127,7 @@ int cmd_align(int argc, char** argv) {
          {"energy", r.energy},
          {"seconds", {{"spectra", t_spectra}, {"alignment", r.seconds}}},
          {"out", a.options.at("--out")}};
-  std::cout << j.dump() << "\n";
+  std::cout << j.dump(-1, ' ', false, json::error_handler_t::replace) << "\n";
   return 0;
 }
 

@@ -31,6 +31,7 @@ using namespace meshmatch::cli;
 namespace meshmatch::cli {
 int cmd_align(int argc, char** argv);
 int cmd_evaluate(int argc, char** argv);
+int cmd_qap(int argc, char** argv);
 }  // namespace meshmatch::cli
 
 namespace {
@@ -46,6 +47,7 @@ const char* kUsage =
     "                  [--k 20] [--iterations 20] [--samples 200] [--alpha 0] [--embedding green|delta]\n"
     "  meshmatch evaluate SRC TGT MAP (--gt identity|MAP | --gt-src A.vts --gt-tgt B.vts [--gt-sym-tgt S.vts])\n"
     "                  [--gt-base auto|0|1] [--field exact|heat] [--max-pairs N]\n"
+    "  meshmatch qap FILE.dat [--relaxation glb|lin|sdp-r3|fastbqp|tight] [--exact] [--k-best K] [--time-limit S] [--seed S]\n"
     "  meshmatch convert IN OUT            (format of each from its extension)\n"
     "  meshmatch --version | --help\n"
     "MESH: .off .ply .obj .gltf .glb. Output: JSON on stdout.\n"
@@ -134,7 +136,7 @@ int cmd_convert(int argc, char** argv) {
   (void)out_format;
   const meshmatch::Mesh m = meshmatch::read_mesh_file(a.positional[0], read_options(a));
   meshmatch::write_mesh_file(m, a.positional[1]);
-  std::cout << json{{"vertices", m.num_vertices()}, {"faces", m.num_faces()}, {"written", a.positional[1]}}.dump() << "\n";
+  std::cout << json{{"vertices", m.num_vertices()}, {"faces", m.num_faces()}, {"written", a.positional[1]}}.dump(-1, ' ', false, json::error_handler_t::replace) << "\n";
   return 0;
 }
 
@@ -239,7 +241,8 @@ int cmd_geodesic(int argc, char** argv) {
 }
 
 void print_error(const std::string& message, const std::string& kind) {
-  std::cerr << json{{"error", message}, {"kind", kind}}.dump() << std::endl;
+  // Messages may quote invalid UTF-8 from the input file: replace it rather than throw.
+  std::cerr << json{{"error", message}, {"kind", kind}}.dump(-1, ' ', false, json::error_handler_t::replace) << std::endl;
 }
 
 }  // namespace
@@ -268,6 +271,7 @@ int main(int argc, char** argv) {
     if (cmd == "geodesic") return cmd_geodesic(argc, argv);
     if (cmd == "align") return meshmatch::cli::cmd_align(argc, argv);
     if (cmd == "evaluate") return meshmatch::cli::cmd_evaluate(argc, argv);
+    if (cmd == "qap") return meshmatch::cli::cmd_qap(argc, argv);
     throw Error(ErrorKind::Usage, "unknown command '" + cmd + "'");
   } catch (const Error& e) {
     if (e.kind() == ErrorKind::Usage) std::cerr << kUsage;

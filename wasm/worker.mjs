@@ -1,0 +1,141 @@
+// meshmatch — the engine worker. Runs as a module Web Worker (browser) or a
+// worker_threads Worker (Node 20); started by createEngine() in meshmatch.mjs.
+//
+// Protocol (structured-clone messages):
+//   page -> worker  { type: 'init', threaded, baseUrl }          once, first
+//   worker -> page  { type: 'ready' } | { type: 'init-error', kind, message }
+//   page -> worker  { id, op, args }     op: loadMesh | geometry | spectrum | freeMesh
+//   worker -> page  { id, type: 'progress', fraction }            spectrum only
+//   worker -> page  { id, ok: true, result } | { id, ok: false, kind, message }
+// Calls are executed one at a time, in order. Typed arrays in results are transferred.
+// The Embind module and everything it returns stay in here.
+
+const isNode = typeof process === 'object' && process !== null && typeof process.versions?.node === 'string';
+
+let post;          // (message, transferList) => void
+let engine = null; // the Emscripten module, once loaded
+let broken = null; // message of a fatal failure (wasm trap / abort): later calls fail fast
+let queue = Promise.resolve();
+
+function errorFields(e) {
+  if (e && typeof e === 'object' && typeof e.kind === 'string') return { kind: e.kind, message: String(e.message) };
+  return { kind: 'internal', message: `internal error: ${e?.message ?? String(e)}` };
+}
+
+function fail(kind, message) {
+  const e = new Error(message);
+  e.kind = kind;
+  return e;
+}
+
+// C++ results are { ok: true, ... } or { ok: false, kind, message }.
+function unwrap(r) {
+  if (!r || r.ok !== true) throw fail(r?.kind ?? 'internal', r?.message ?? 'engine returned no result');
+  delete r.ok;
+  return r;
+}
+
+async function loadEngine(threaded, baseUrl) {
+  const dir = new URL(threaded ? 'mt/' : 'st/', baseUrl);
+  const onAbort = (what) => { broken = `the WebAssembly engine aborted: ${what}`; };
+  if (isNode) {
+    const [{ createRequire }, fs, { fileURLToPath }, os] = await Promise.all([
+      import('node:module'), import('node:fs'), import('node:url'), import('node:os')]);
+    if (dir.protocol !== 'file:') throw fail('usage', `in Node, baseUrl must be a file: URL, got ${dir.href}`);
+    const jsPath = fileURLToPath(new URL('meshmatch_engine_node.cjs', dir));
+    const wasmPath = fileURLToPath(new URL('meshmatch_engine_node.wasm', dir));
+    let factory, wasmBinary;
+    try {
+      factory = createRequire(import.meta.url)(jsPath);
+      // Node 20's global fetch cannot load file paths: hand the bytes over ourselves.
+      wasmBinary = fs.readFileSync(wasmPath);
+    } catch (e) {
+      throw fail('io', `cannot load the ${threaded ? 'threaded' : 'single-threaded'} engine from ${dir.href}: ${e.message}`);
+    }
+    const cores = typeof os.availableParallelism === 'function' ? os.availableParallelism() : os.cpus().length;
+    return factory({ wasmBinary, pthreadPoolSize: Math.max(1, Math.min(4, cores)), onAbort });
+  }
+  let mod;
+  try {
+    mod = await import(new URL('meshmatch_engine.mjs', dir).href);
+  } catch (e) {
+    throw fail('io', `cannot load the ${threaded ? 'threaded' : 'single-threaded'} engine from ${dir.href}: ${e?.message ?? e}`);
+  }
+  const cores = globalThis.navigator?.hardwareConcurrency || 4;
+  return mod.default({ pthreadPoolSize: Math.max(1, Math.min(4, cores)), onAbort });
+}
+
+function run(op, args, id) {
+  switch (op) {
+    case 'loadMesh': {
+      const r = unwrap(engine.loadMesh(args.bytes, args.format, args.weld));
+      return { result: { id: r.id, report: r.report }, transfer: [] };
+    }
+    case 'geometry': {
+      const r = unwrap(engine.geometry(args.id));
+      return { result: r, transfer: [r.positions.buffer, r.indices.buffer] };
+    }
+    case 'spectrum': {
+      let last = -1;
+      const progress = args.progress
+        ? (f) => {
+          try {
+            if (f - last >= 0.005) {
+              last = f;
+              post({ id, type: 'progress', fraction: f });
+            }
+          } catch { /* never let a JS exception unwind through C++ */ }
+          return true;
+        }
+        : undefined;
+      const r = unwrap(engine.spectrum(args.id, args.k, args.vectors, progress));
+      if (args.progress) post({ id, type: 'progress', fraction: 1 });
+      const transfer = [r.eigenvalues.buffer];
+      if (r.eigenvectors) transfer.push(r.eigenvectors.buffer);
+      return { result: r, transfer };
+    }
+    case 'freeMesh':
+      unwrap(engine.freeMesh(args.id));
+      return { result: undefined, transfer: [] };
+    default:
+      throw fail('usage', `unknown engine operation '${op}'`);
+  }
+}
+
+function handle(msg) {
+  if (msg?.type === 'init') {
+    queue = queue.then(async () => {
+      try {
+        engine = await loadEngine(msg.threaded, msg.baseUrl);
+        post({ type: 'ready' });
+      } catch (e) {
+        post({ type: 'init-error', ...errorFields(e) });
+      }
+    });
+    return;
+  }
+  const { id, op, args } = msg ?? {};
+  queue = queue.then(() => {
+    try {
+      if (broken) throw fail('internal', `${broken} (create a new engine)`);
+      if (!engine) throw fail('internal', 'the engine is not loaded');
+      const { result, transfer } = run(op, args ?? {}, id);
+      post({ id, ok: true, result }, transfer);
+    } catch (e) {
+      const f = errorFields(e);
+      // A JS-level exception out of the wasm instance (RuntimeError: a trap, an abort) leaves
+      // the C++ heap in an unknown state: refuse further work.
+      if (!(e && typeof e.kind === 'string')) broken = broken ?? `the WebAssembly engine failed: ${e?.message ?? e}`;
+      post({ id, ok: false, ...f });
+    }
+  });
+}
+
+if (isNode) {
+  const { parentPort } = await import('node:worker_threads');
+  post = (m, t = []) => parentPort.postMessage(m, t);
+  parentPort.on('message', handle);
+} else {
+  post = (m, t = []) => self.postMessage(m, t);
+  self.onmessage = (e) => handle(e.data);
+}
