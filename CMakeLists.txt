@@ -36,7 +36,9 @@ add_library(meshmatch_core STATIC
   core/mesh_topology.cpp core/exact_geodesic.cpp core/heat_geodesic.cpp
   core/geodesic_distance.cpp core/geodesic_bounds.cpp
   core/spectral_shape.cpp core/green_embedding.cpp core/green_alignment.cpp
-  core/map_evaluation.cpp core/shape_descriptors.cpp core/point_cloud_laplacian.cpp)
+  core/map_evaluation.cpp core/shape_descriptors.cpp core/point_cloud_laplacian.cpp
+  core/qaplib_io.cpp core/lap.cpp core/qap_problem.cpp core/qap_relaxation.cpp core/qap_rounding.cpp core/qap_search.cpp
+  core/shape_qap.cpp core/matcher.cpp)
 target_include_directories(meshmatch_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core)
 target_include_directories(meshmatch_core SYSTEM PUBLIC ${MESHMATCH_DEP_DIR})
 target_compile_definitions(meshmatch_core PUBLIC EIGEN_MPL2_ONLY)
@@ -56,7 +58,7 @@ else()
   if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
     target_compile_options(meshmatch_core PRIVATE -Wall -Wextra)
   endif()
-  add_executable(meshmatch cli/meshmatch.cpp cli/align_command.cpp)
+  add_executable(meshmatch cli/meshmatch.cpp cli/align_command.cpp cli/qap_command.cpp cli/match_command.cpp)
   add_subdirectory(bench)
   target_link_libraries(meshmatch PRIVATE meshmatch_core)
   if(MESHMATCH_BUILD_TESTS)

@@ -18,11 +18,21 @@ struct Args {
   std::map<std::string, std::string> options;
 };
 
-inline Args parse(int argc, char** argv, const std::vector<std::string>& known) {
+// `known`: options taking a value (--opt V or --opt=V). `flags`: boolean options without a
+// value (--exact), stored as options[flag] = "1".
+inline Args parse(int argc, char** argv, const std::vector<std::string>& known,
+                  const std::vector<std::string>& flags = {}) {
   Args a;
   for (int i = 2; i < argc; ++i) {
     std::string s = argv[i];
     if (s.rfind("--", 0) == 0) {
+      bool is_flag = false;
+      for (const auto& f : flags) is_flag |= f == s.substr(0, s.find('='));
+      if (is_flag) {
+        if (s.find('=') != std::string::npos) throw Error(ErrorKind::Usage, "option " + s.substr(0, s.find('=')) + " takes no value");
+        a.options[s] = "1";
+        continue;
+      }
       std::string value;
       const auto eq = s.find('=');
       if (eq != std::string::npos) {

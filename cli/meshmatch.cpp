@@ -31,6 +31,7 @@ using namespace meshmatch::cli;
 namespace meshmatch::cli {
 int cmd_align(int argc, char** argv);
 int cmd_evaluate(int argc, char** argv);
+int cmd_match(int argc, char** argv);
 int cmd_qap(int argc, char** argv);
 }  // namespace meshmatch::cli
 
@@ -48,6 +49,8 @@ const char* kUsage =
     "  meshmatch evaluate SRC TGT MAP (--gt identity|MAP | --gt-src A.vts --gt-tgt B.vts [--gt-sym-tgt S.vts])\n"
     "                  [--gt-base auto|0|1] [--field exact|heat] [--max-pairs N]\n"
     "  meshmatch qap FILE.dat [--relaxation glb|lin|sdp-r3|fastbqp|tight] [--exact] [--k-best K] [--time-limit S] [--seed S]\n"
+    "  meshmatch match SRC TGT --out MAP [--report REPORT.json] [--k-best K] [--constraints PAIRS]\n"
+    "                  [--points N] [--solution I] [--time-limit S] [--out-reverse MAP]\n"
     "  meshmatch convert IN OUT            (format of each from its extension)\n"
     "  meshmatch --version | --help\n"
     "MESH: .off .ply .obj .gltf .glb. Output: JSON on stdout.\n"
@@ -271,6 +274,7 @@ int main(int argc, char** argv) {
     if (cmd == "geodesic") return cmd_geodesic(argc, argv);
     if (cmd == "align") return meshmatch::cli::cmd_align(argc, argv);
     if (cmd == "evaluate") return meshmatch::cli::cmd_evaluate(argc, argv);
+    if (cmd == "match") return meshmatch::cli::cmd_match(argc, argv);
     if (cmd == "qap") return meshmatch::cli::cmd_qap(argc, argv);
     throw Error(ErrorKind::Usage, "unknown command '" + cmd + "'");
   } catch (const Error& e) {

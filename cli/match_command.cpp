@@ -1,0 +1,78 @@
+// meshmatch match: the automatic pipeline (thesis ch. 7.1).
+#include <chrono>
+#include <fstream>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "cli_common.h"
+#include "map_evaluation.h"
+#include "matcher.h"
+#include "mesh_io.h"
+
+using nlohmann::json;
+
+namespace meshmatch::cli {
+
+int cmd_match(int argc, char** argv) {
+  const Args a = parse(argc, argv, {"--out", "--report", "--k-best", "--constraints", "--points", "--solution",
+                                    "--time-limit", "--out-reverse", "--weld"});
+  if (a.positional.size() != 2) throw Error(ErrorKind::Usage, "match needs SRC and TGT meshes");
+  if (!a.options.count("--out")) throw Error(ErrorKind::Usage, "--out MAP is required");
+  MatchOptions o;
+  if (a.options.count("--k-best")) o.k_best = static_cast<int>(parse_int(a.options.at("--k-best"), "--k-best", 1, 100));
+  if (a.options.count("--points")) o.feature_points = static_cast<int>(parse_int(a.options.at("--points"), "--points", 3, 30));
+  if (a.options.count("--time-limit")) o.qap_time_limit = static_cast<double>(parse_int(a.options.at("--time-limit"), "--time-limit", 1, 3600));
+  int solution = 0;
+  if (a.options.count("--solution")) solution = static_cast<int>(parse_int(a.options.at("--solution"), "--solution", 0, 99));
+  const Mesh src = read_mesh_file(a.positional[0]), tgt = read_mesh_file(a.positional[1]);
+  std::vector<std::pair<int, int>> added;
+  if (a.options.count("--constraints")) {
+    std::ifstream in(a.options.at("--constraints"));
+    if (!in) throw Error(ErrorKind::Io, "cannot open '" + a.options.at("--constraints") + "'");
+    std::string line;
+    int lineno = 0;
+    while (std::getline(in, line)) {
+      ++lineno;
+      const auto hash = line.find('#');
+      if (hash != std::string::npos) line.resize(hash);
+      std::istringstream ls(line);
+      long long s, t;
+      if (!(ls >> s)) continue;
+      if (!(ls >> t) || s < 0 || t < 0 || s >= src.V.rows() || t >= tgt.V.rows())
+        throw Error(ErrorKind::Parse, a.options.at("--constraints") + ":" + std::to_string(lineno) + ": expected two vertex ids in range");
+      added.emplace_back(static_cast<int>(s), static_cast<int>(t));
+    }
+  }
+  Matcher m(src, tgt, o);
+  m.run();
+  if (solution != 0 || !added.empty()) m.rerun(std::min<int>(solution, static_cast<int>(m.result().solutions.size()) - 1), added);
+  const MatchResult& r = m.result();
+  write_map(a.options.at("--out"), r.source_to_target);
+  if (a.options.count("--out-reverse")) write_map(a.options.at("--out-reverse"), r.target_to_source);
+  json sols = json::array();
+  for (const MatchSolution& s : r.solutions) sols.push_back({{"permutation", s.permutation}, {"cost", s.cost}});
+  json stages = json::object();
+  for (int s = 0; s < 5; ++s) stages[match_stage_name(static_cast<MatchStage>(s))] = r.seconds[s];
+  json j{{"source_vertices", src.V.rows()},
+         {"target_vertices", tgt.V.rows()},
+         {"source_features", r.source_features},
+         {"target_features", r.target_features},
+         {"qap", {{"lower_bound", r.qap_lower_bound}, {"upper_bound", r.qap_upper_bound}, {"gap", r.qap_gap},
+                  {"certified_optimal", r.qap_certified}, {"solutions", sols}, {"chosen", r.chosen}}},
+         {"sparse", r.sparse},
+         {"dense_constraints", r.dense_constraints.size()},
+         {"alignment_energy", r.alignment_energy},
+         {"seconds", stages},
+         {"out", a.options.at("--out")}};
+  if (a.options.count("--report")) {
+    std::ofstream rep(a.options.at("--report"));
+    if (!rep) throw Error(ErrorKind::Io, "cannot write '" + a.options.at("--report") + "'");
+    rep << j.dump(2, ' ', false, json::error_handler_t::replace) << "\n";
+  }
+  j.erase("sparse");
+  std::cout << j.dump(-1, ' ', false, json::error_handler_t::replace) << "\n";
+  return 0;
+}
+
+}  // namespace meshmatch::cli

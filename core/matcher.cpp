@@ -1,0 +1,222 @@
+#include "matcher.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "error.h"
+#include "mesh_report.h"
+#include "shape_qap.h"
+
+namespace meshmatch {
+
+const char* match_stage_name(MatchStage s) {
+  switch (s) {
+    case MatchStage::Prepare: return "prepare";
+    case MatchStage::Features: return "features";
+    case MatchStage::Qap: return "qap";
+    case MatchStage::Pmf: return "pmf";
+    case MatchStage::Align: return "align";
+  }
+  return "?";
+}
+
+struct Matcher::Shape {
+  Mesh unit;  // scaled to unit area, so that geodesic scales agree between the shapes
+  std::unique_ptr<GeodesicFieldSolver> geodesics;
+  std::unique_ptr<GeodesicBounds> bounds;
+  SpectralShape spectrum;
+  std::vector<int> samples;  // PMF samples: the feature points first, then farthest points
+};
+
+Matcher::Matcher(const Mesh& source, const Mesh& target, MatchOptions options)
+    : source_(source), target_(target), options_(std::move(options)) {
+  if (source.F.rows() == 0 || target.F.rows() == 0)
+    throw Error(ErrorKind::Unsupported, "the automatic matcher needs triangle meshes (point clouds have no geodesics here)");
+  if (options_.feature_points < 3) throw Error(ErrorKind::Usage, "at least 3 feature points are needed");
+  if (options_.k_best < 1) throw Error(ErrorKind::Usage, "k_best must be at least 1");
+}
+
+Matcher::~Matcher() = default;
+
+bool Matcher::report(MatchStage s, double f) const {
+  if (options_.progress && !options_.progress(s, f)) throw Error(ErrorKind::Cancelled, std::string("matching cancelled during ") + match_stage_name(s));
+  return true;
+}
+
+namespace {
+double since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+}  // namespace
+
+void Matcher::stage_prepare() {
+  const auto t0 = std::chrono::steady_clock::now();
+  report(MatchStage::Prepare, 0);
+  auto make = [&](const Mesh& m, double base) {
+    auto s = std::make_unique<Shape>();
+    const double area = mesh_report(m).area;
+    if (!(area > 0)) throw Error(ErrorKind::InvalidMesh, "the mesh has no area");
+    s->unit = m;
+    s->unit.V /= std::sqrt(area);
+    GeodesicFieldOptions go;
+    go.threads = options_.threads;
+    s->geodesics = std::make_unique<GeodesicFieldSolver>(s->unit, go);
+    LandmarkOptions lo;
+    lo.count = std::min(options_.landmarks, static_cast<int>(m.V.rows()));
+    lo.seed = 1;
+    lo.progress = [&](double f) { return report(MatchStage::Prepare, base + 0.35 * f); };
+    s->bounds = std::make_unique<GeodesicBounds>(landmark_bounds(*s->geodesics, lo).bounds);
+    s->spectrum = spectral_shape(s->unit, options_.eigenpairs);
+    return s;
+  };
+  s_ = make(source_, 0.0);
+  t_ = make(target_, 0.5);
+  result_.seconds[0] = since(t0);
+}
+
+void Matcher::stage_features() {
+  const auto t0 = std::chrono::steady_clock::now();
+  report(MatchStage::Features, 0);
+  FeaturePointOptions fo;
+  fo.count = std::min({options_.feature_points, static_cast<int>(source_.V.rows()), static_cast<int>(target_.V.rows())});
+  result_.source_features = shape_feature_points(*s_->bounds, fo);
+  result_.target_features = shape_feature_points(*t_->bounds, fo);
+  // PMF samples: the features, then farthest points by d_min.
+  auto samples = [&](Shape& sh, const std::vector<int>& features) {
+    const GeodesicBounds& B = *sh.bounds;
+    const int n = B.num_vertices();
+    const int want = std::min(std::max(options_.pmf_samples, static_cast<int>(features.size())), n);
+    std::vector<int> S = features;
+    std::vector<float> nearest(static_cast<std::size_t>(n), std::numeric_limits<float>::infinity());
+    for (int v : S)
+      for (int u = 0; u < n; ++u) nearest[static_cast<std::size_t>(u)] = std::min(nearest[static_cast<std::size_t>(u)], B.lower(v, u));
+    while (static_cast<int>(S.size()) < want) {
+      const int v = static_cast<int>(std::max_element(nearest.begin(), nearest.end()) - nearest.begin());
+      S.push_back(v);
+      for (int u = 0; u < n; ++u) nearest[static_cast<std::size_t>(u)] = std::min(nearest[static_cast<std::size_t>(u)], B.lower(v, u));
+    }
+    sh.samples = S;
+  };
+  samples(*s_, result_.source_features);
+  report(MatchStage::Features, 0.5);
+  samples(*t_, result_.target_features);
+  result_.seconds[1] = since(t0);
+}
+
+void Matcher::stage_qap() {
+  const auto t0 = std::chrono::steady_clock::now();
+  report(MatchStage::Qap, 0);
+  const Eigen::MatrixXd Ds = point_distances(*s_->geodesics, result_.source_features);
+  const Eigen::MatrixXd Dt = point_distances(*t_->geodesics, result_.target_features);
+  const QapProblem P = isometry_qap(Ds, Dt);
+  QapSearchOptions so;
+  so.k_best = options_.k_best;
+  so.time_limit = options_.qap_time_limit;
+  const QapSearchResult r = solve_qap_exact(P, so);
+  result_.solutions.clear();
+  for (const QapCandidate& c : r.k_best) result_.solutions.push_back({c.permutation, c.cost});
+  if (result_.solutions.empty()) result_.solutions.push_back({r.permutation, r.upper_bound});
+  result_.qap_lower_bound = r.lower_bound;
+  result_.qap_upper_bound = r.upper_bound;
+  result_.qap_gap = r.gap;
+  result_.qap_certified = r.certified_optimal;
+  result_.chosen = 0;
+  result_.seconds[2] = since(t0);
+}
+
+void Matcher::stage_pmf() {
+  const auto t0 = std::chrono::steady_clock::now();
+  report(MatchStage::Pmf, 0);
+  const std::vector<int>& perm = result_.solutions[static_cast<std::size_t>(result_.chosen)].permutation;
+  result_.sparse.clear();
+  for (std::size_t i = 0; i < perm.size(); ++i)
+    result_.sparse.emplace_back(result_.source_features[i], result_.target_features[static_cast<std::size_t>(perm[i])]);
+  // User edits: drop removed source vertices, add the given pairs.
+  result_.sparse.erase(std::remove_if(result_.sparse.begin(), result_.sparse.end(),
+                                      [&](const std::pair<int, int>& c) {
+                                        return std::find(removed_.begin(), removed_.end(), c.first) != removed_.end();
+                                      }),
+                       result_.sparse.end());
+  for (const auto& c : added_) {
+    result_.sparse.erase(std::remove_if(result_.sparse.begin(), result_.sparse.end(), [&](const std::pair<int, int>& x) { return x.first == c.first; }),
+                         result_.sparse.end());
+    result_.sparse.push_back(c);
+  }
+  result_.dense_constraints = result_.sparse;
+  if (options_.pmf && !result_.sparse.empty()) {
+    // Seeds are sample indices: the sparse pairs' vertices are put at the front of the
+    // sample lists (features are there already; user-added vertices are prepended).
+    std::vector<int> S = s_->samples, T = t_->samples;
+    std::vector<std::pair<int, int>> seeds;
+    for (const auto& [a, b] : result_.sparse) {
+      auto ia = std::find(S.begin(), S.end(), a);
+      if (ia == S.end()) S.insert(S.begin(), a), ia = S.begin();
+      const int si = static_cast<int>(ia - S.begin());
+      auto ib = std::find(T.begin(), T.end(), b);
+      if (ib == T.end()) T.insert(T.begin(), b), ib = T.begin();
+      const int ti = static_cast<int>(ib - T.begin());
+      seeds.emplace_back(si, ti);
+    }
+    // Seeds inserted at the front shift the indices of earlier ones: recompute.
+    seeds.clear();
+    for (const auto& [a, b] : result_.sparse)
+      seeds.emplace_back(static_cast<int>(std::find(S.begin(), S.end(), a) - S.begin()), static_cast<int>(std::find(T.begin(), T.end(), b) - T.begin()));
+    const std::size_t m = std::min(S.size(), T.size());
+    S.resize(m);
+    T.resize(m);
+    seeds.erase(std::remove_if(seeds.begin(), seeds.end(), [&](const std::pair<int, int>& x) {
+                  return x.first >= static_cast<int>(m) || x.second >= static_cast<int>(m);
+                }),
+                seeds.end());
+    if (!seeds.empty()) {
+      const PmfResult r = product_manifold_filter(point_distances(*s_->bounds, S), point_distances(*t_->bounds, T), seeds);
+      result_.dense_constraints.clear();
+      for (std::size_t i = 0; i < m; ++i) result_.dense_constraints.emplace_back(S[i], T[static_cast<std::size_t>(r.match[i])]);
+    }
+  }
+  result_.seconds[3] = since(t0);
+}
+
+void Matcher::stage_align() {
+  const auto t0 = std::chrono::steady_clock::now();
+  report(MatchStage::Align, 0);
+  AlignmentOptions ao = options_.alignment;
+  const int iterations = std::max(1, ao.iterations);
+  ao.progress = [&](int it, double) { return report(MatchStage::Align, static_cast<double>(it) / iterations); };
+  const AlignmentResult r = align_green(s_->spectrum, t_->spectrum, result_.dense_constraints, {}, ao);
+  result_.source_to_target = r.source_to_target;
+  result_.target_to_source = r.target_to_source;
+  result_.alignment_energy = r.energy;
+  result_.seconds[4] = since(t0);
+}
+
+const MatchResult& Matcher::run() {
+  stage_prepare();
+  stage_features();
+  stage_qap();
+  stage_pmf();
+  stage_align();
+  report(MatchStage::Align, 1.0);
+  return result_;
+}
+
+const MatchResult& Matcher::rerun(int chosen, const std::vector<std::pair<int, int>>& added, const std::vector<int>& removed) {
+  if (!s_) throw Error(ErrorKind::Usage, "run() the matcher before re-running a stage");
+  if (chosen < 0 || chosen >= static_cast<int>(result_.solutions.size()))
+    throw Error(ErrorKind::Usage, "QAP solution " + std::to_string(chosen) + " does not exist (" +
+                                      std::to_string(result_.solutions.size()) + " solutions)");
+  for (const auto& [a, b] : added)
+    if (a < 0 || a >= source_.V.rows() || b < 0 || b >= target_.V.rows())
+      throw Error(ErrorKind::Usage, "correspondence (" + std::to_string(a) + ", " + std::to_string(b) + ") is out of range");
+  result_.chosen = chosen;
+  added_ = added;
+  removed_ = removed;
+  stage_pmf();
+  stage_align();
+  report(MatchStage::Align, 1.0);
+  return result_;
+}
+
+}  // namespace meshmatch

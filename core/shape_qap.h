@@ -1,0 +1,67 @@
+// meshmatch — quadratic assignment problems between shapes (thesis §6.4.2): feature points,
+// the isometric-distortion QAP of Eq. 6.24, and the Product Manifold Filter (Eq. 6.25–6.27).
+#pragma once
+
+#include <Eigen/Core>
+#include <cstdint>
+#include <utility>
+#include <vector>
+
+#include "geodesic_bounds.h"
+#include "qap_problem.h"
+
+namespace meshmatch {
+
+struct FeaturePointOptions {
+  int count = 15;              // points wanted
+  double neighbourhood = 0.2;  // extremality radius, as a fraction of the geodesic diameter
+  bool minima = false;         // also take local minima of the average geodesic distance
+};
+
+// Points of extremal average geodesic distance (AGD) within a geodesic neighbourhood of
+// 1/5 the diameter (§6.4.2), most extreme first, then geodesically farthest points until
+// `count`. Distances come from landmark bounds (d_min, Eq. 3.3), the AGD is the mean over
+// the landmarks (farthest-point samples, i.e. a uniform sample of the surface).
+std::vector<int> shape_feature_points(const GeodesicBounds& bounds, const FeaturePointOptions& options = {});
+
+// m×m matrix of geodesic distances between points, from their fields (exact or heat; the
+// two directions are averaged so the matrix is symmetric).
+Eigen::MatrixXd point_distances(const GeodesicFieldSolver& solver, const std::vector<int>& points);
+// The same from landmark bounds: d_min (a metric, constant time per pair).
+Eigen::MatrixXd point_distances(const GeodesicBounds& bounds, const std::vector<int>& points);
+
+// σ of Eq. 6.24: mean over points of the distance to the closest other point.
+double nearest_neighbour_scale(const Eigen::MatrixXd& D);
+
+// The QAP of Eq. 6.24 as a cost to minimize: K_{pq,rs} = 1 − exp(−(d_pr − d'_qs)²/σ²)
+// (the thesis's A^ISO is the similarity exp(·); 1 − exp(·) has the same minimizers and is 0
+// for a perfect isometry). sigma ≤ 0: the mean of both shapes' nearest_neighbour_scale.
+QapProblem isometry_qap(const Eigen::MatrixXd& D_source, const Eigen::MatrixXd& D_target, double sigma = 0);
+
+struct PmfOptions {
+  double sigma = 0;         // final kernel width; ≤ 0: mean of both nearest_neighbour_scale
+  // The kernel starts wide (sigma_start_fraction × the largest distance) and shrinks
+  // geometrically to σ over `anneal_steps` iterations, as in Vestner et al.; a narrow kernel
+  // from the start only sees the seeds' immediate neighbours.
+  double sigma_start_fraction = 0.25;
+  int anneal_steps = 10;
+  double locality = 0;      // r = r' of the PMF rules; ≤ 0: 2σ (of the current iteration)
+  int max_iterations = 60;
+};
+
+struct PmfResult {
+  std::vector<int> match;         // source sample i → target sample match[i]
+  int iterations = 0;
+  bool converged = false;         // a stationary point of (PMF-LP'), Theorem 23
+  std::vector<double> energy;     // ½[X]ᵀ A^PMF [X] per iteration (Eq. 6.25)
+};
+
+// Product Manifold Filter (PMF-LP, Eq. 6.26) between two sample sets with distance matrices
+// D_source (n×n) and D_target (n×n), grown from the seed correspondences (sample indices).
+// A^PMF_{pq,rs} = −exp(−(d_pr² + d'_qs²)/σ²) (the product kernel of Vestner et al. 2017, as a
+// cost to minimize), 0 where locality disagrees (d_pr < r ∧ d'_qs > 2r, or vice versa).
+// Iterates LAPs until the assignment is stationary.
+PmfResult product_manifold_filter(const Eigen::MatrixXd& D_source, const Eigen::MatrixXd& D_target,
+                                  const std::vector<std::pair<int, int>>& seeds, const PmfOptions& options = {});
+
+}  // namespace meshmatch

@@ -1,0 +1,100 @@
+// Shape-matching QAPs (thesis §6.4.2): feature points, the isometry QAP (Eq. 6.24), PMF.
+#include <catch2/catch.hpp>
+#include <fstream>
+#include <numeric>
+#include <random>
+
+#include "mesh_io.h"
+#include "qap_problem.h"
+#include "shape_qap.h"
+#include "shapes.h"
+
+using namespace meshmatch;
+
+namespace {
+// Brute force over all permutations (n ≤ 8).
+std::vector<int> brute_force(const QapProblem& P) {
+  std::vector<int> p(static_cast<std::size_t>(P.n)), best;
+  std::iota(p.begin(), p.end(), 0);
+  double bc = std::numeric_limits<double>::infinity();
+  do {
+    const double c = qap_cost(P, p);
+    if (c < bc) bc = c, best = p;
+  } while (std::next_permutation(p.begin(), p.end()));
+  return best;
+}
+}  // namespace
+
+TEST_CASE("isometry QAP: an isometric copy is matched by its true permutation (cost 0)", "[shapeqap]") {
+  // Points on a torus with exact distances; the target is a shuffled copy.
+  std::mt19937 rng(4);
+  const int n = 7;
+  Eigen::MatrixXd P(n, 3);
+  for (int i = 0; i < n; ++i) P.row(i) = Eigen::RowVector3d::Random() * 3;
+  Eigen::MatrixXd D(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) D(i, j) = (P.row(i) - P.row(j)).norm();
+  std::vector<int> perm(n);
+  std::iota(perm.begin(), perm.end(), 0);
+  std::shuffle(perm.begin(), perm.end(), rng);
+  Eigen::MatrixXd Dt(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) Dt(perm[static_cast<std::size_t>(i)], perm[static_cast<std::size_t>(j)]) = D(i, j);
+  const QapProblem Q = isometry_qap(D, Dt);
+  CHECK(qap_cost(Q, perm) == Approx(0.0).margin(1e-12));
+  CHECK(brute_force(Q) == perm);
+}
+
+TEST_CASE("feature points are extremal and spread; PMF grows seeds into the true matching", "[shapeqap][shared]") {
+  const std::string dir = std::string(MESHMATCH_SHARED_DATA) + "/faust_reg_6890/";
+  if (!std::ifstream(dir + "tr_reg_000.off")) {
+    WARN("../shared/data not present: skipped");
+    return;
+  }
+  const Mesh a = read_mesh_file(dir + "tr_reg_000.off"), b = read_mesh_file(dir + "tr_reg_012.off");
+  const GeodesicFieldSolver sa(a), sb(b);
+  LandmarkOptions lo;
+  lo.count = 64;
+  const GeodesicBounds ba = landmark_bounds(sa, lo).bounds, bb = landmark_bounds(sb, lo).bounds;
+  FeaturePointOptions fo;
+  fo.count = 10;
+  const std::vector<int> fa = shape_feature_points(ba, fo), fb = shape_feature_points(bb, fo);
+  REQUIRE(fa.size() == 10);
+  // Same subject class, same vertex order: most extremal points of one pose lie close to those
+  // of the other (within 5 % of the diameter).
+  double diameter = 0;
+  for (int j = 0; j < ba.num_landmarks(); ++j)
+    for (int v = 0; v < ba.num_vertices(); v += 97) diameter = std::max(diameter, static_cast<double>(ba.row(v)[j]));
+  int close = 0;
+  for (int v : fa) {
+    double best = 1e30;
+    for (int u : fb) best = std::min(best, static_cast<double>(ba.lower(v, u)));
+    close += best < 0.05 * diameter;
+  }
+  CHECK(close >= 6);
+  // PMF from 8 seeds recovers a 200-point matching (targets = the same vertices, shuffled).
+  LandmarkOptions l2;
+  l2.count = 200;
+  const std::vector<int> S = landmark_bounds(sa, l2).bounds.landmarks();
+  std::vector<int> T = S;
+  std::shuffle(T.begin(), T.end(), std::mt19937(3));
+  std::vector<int> pos(static_cast<std::size_t>(b.V.rows()), -1);
+  for (int i = 0; i < 200; ++i) pos[static_cast<std::size_t>(T[static_cast<std::size_t>(i)])] = i;
+  std::vector<std::pair<int, int>> seeds;
+  for (int i = 0; i < 8; ++i) seeds.emplace_back(i * 25, pos[static_cast<std::size_t>(S[static_cast<std::size_t>(i * 25)])]);
+  const PmfResult r = product_manifold_filter(point_distances(ba, S), point_distances(bb, T), seeds);
+  int ok = 0;
+  for (int i = 0; i < 200; ++i) ok += T[static_cast<std::size_t>(r.match[static_cast<std::size_t>(i)])] == S[static_cast<std::size_t>(i)];
+  INFO("PMF correct " << ok << " / 200 after " << r.iterations << " iterations");
+  CHECK(ok >= 190);
+  // Theorem 23: the result is a stationary point of (PMF-LP'): one more LP step keeps it.
+  CHECK(r.converged);
+  std::vector<std::pair<int, int>> all;
+  for (int i = 0; i < 200; ++i) all.emplace_back(i, r.match[static_cast<std::size_t>(i)]);
+  PmfOptions once;
+  once.anneal_steps = 1;
+  once.sigma_start_fraction = 0;  // start at the final σ
+  once.max_iterations = 2;
+  const PmfResult again = product_manifold_filter(point_distances(ba, S), point_distances(bb, T), all, once);
+  CHECK(again.match == r.match);
+}
