@@ -1,5 +1,6 @@
 #include "heat_geodesic.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -28,14 +29,50 @@ struct HeatGeodesicSolver::Impl {
 };
 
 HeatGeodesicSolver::HeatGeodesicSolver(const Mesh& mesh, HeatGeodesicOptions options)
-    : mesh_(mesh), impl_(std::make_unique<Impl>()) {
+    : mesh_(mesh), boundary_average_(options.boundary_average) {
+  const MeshTopology topo = mesh_topology(mesh);
+  double h90 = topo.mean_edge_length;
+  if (!topo.length.empty()) {
+    std::vector<double> L = topo.length;
+    std::nth_element(L.begin(), L.begin() + static_cast<std::ptrdiff_t>(L.size() * 9 / 10), L.end());
+    h90 = L[L.size() * 9 / 10];
+  }
+  const double hm = topo.mean_edge_length;
+  spacing_ = options.spacing == HeatSpacing::Percentile90Edge ? HeatSpacing::Percentile90Edge : HeatSpacing::MeanEdge;
+  build(options.time_scale * (spacing_ == HeatSpacing::MeanEdge ? hm * hm : h90 * h90));
+  if (options.spacing == HeatSpacing::Auto && mesh.V.rows() > 0 && eikonal_residual(distances({0})) > 0.15) {
+    spacing_ = HeatSpacing::Percentile90Edge;
+    build(options.time_scale * h90 * h90);
+  }
+}
+
+double HeatGeodesicSolver::eikonal_residual(const Eigen::VectorXd& phi) const {
+  const Impl& m = *impl_;
+  double s = 0, area = 0;
+  for (Eigen::Index f = 0; f < mesh_.F.rows(); ++f) {
+    if (!m.face_ok[static_cast<std::size_t>(f)]) continue;
+    const int i0 = mesh_.F(f, 0), i1 = mesh_.F(f, 1), i2 = mesh_.F(f, 2);
+    if (!std::isfinite(phi[i0]) || !std::isfinite(phi[i1]) || !std::isfinite(phi[i2])) continue;
+    const Eigen::Vector3d g = phi[i0] * m.grad[static_cast<std::size_t>(3 * f)] + phi[i1] * m.grad[static_cast<std::size_t>(3 * f + 1)] +
+                              phi[i2] * m.grad[static_cast<std::size_t>(3 * f + 2)];
+    const double a = 0.5 * (mesh_.V.row(i1) - mesh_.V.row(i0)).cross(mesh_.V.row(i2) - mesh_.V.row(i0)).norm();
+    s += a * std::abs(g.norm() - 1.0);
+    area += a;
+  }
+  return area > 0 ? s / area : 0.0;
+}
+
+void HeatGeodesicSolver::build(double t) {
+  const Mesh& mesh = mesh_;
+  impl_ = std::make_unique<Impl>();
+  has_boundary_ = false;
   const int n = static_cast<int>(mesh.V.rows()), nf = static_cast<int>(mesh.F.rows());
   const Laplacian L = cotan_laplacian(mesh);
   for (int i = 0; i < n; ++i)
     if (!(L.W[i] > 0))
       throw Error(ErrorKind::InvalidMesh, "vertex " + std::to_string(i) + " has zero area (unreferenced or only in degenerate triangles)");
   const MeshTopology topo = mesh_topology(mesh);
-  t_ = options.time_scale * topo.mean_edge_length * topo.mean_edge_length;
+  t_ = t;
   Impl& m = *impl_;
 
   SpMat A = L.C * t_;
@@ -44,7 +81,7 @@ HeatGeodesicSolver::HeatGeodesicSolver(const Mesh& mesh, HeatGeodesicOptions opt
   if (m.heat_neumann.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "heat method: factorization of W + tC failed");
 
   for (char b : topo.boundary) has_boundary_ |= b != 0;
-  if (has_boundary_ && options.boundary_average) {
+  if (has_boundary_ && boundary_average_) {
     m.interior_of.assign(static_cast<std::size_t>(n), -1);
     for (int i = 0; i < n; ++i)
       if (!topo.boundary[static_cast<std::size_t>(i)]) {

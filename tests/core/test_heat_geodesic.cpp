@@ -79,15 +79,21 @@ TEST_CASE("heat method on real meshes is within a stated error of exact", "[geod
     INFO(name << ": worst mean relative error over 3 sources " << worst);
     CHECK(worst < 0.04);
   }
-  // Adaptive remeshes (TOSCA 5k, LRVD) need a longer time step: t = h² underestimates there.
+  // Adaptive remeshes (TOSCA 5k, LRVD): t = (mean edge)² is too short for the coarse regions.
+  // The Auto spacing notices it (eikonal residual of a probe field) and uses the 90th
+  // percentile edge instead.
   const Mesh cat = read_mesh_file(dir + "/tosca_5k_bcicp/cat0.off");
   ExactGeodesicSolver exact(cat);
-  HeatGeodesicOptions longer;
-  longer.time_scale = 10;
   const Eigen::VectorXd e = exact.distances({0});
-  const double err1 = mean_relative_error(HeatGeodesicSolver(cat).distances({0}), e);
-  const double err10 = mean_relative_error(HeatGeodesicSolver(cat, longer).distances({0}), e);
-  INFO("TOSCA 5k cat: t = h² " << err1 << ", t = 10 h² " << err10);
-  CHECK(err10 < 0.05);
-  CHECK(err10 < err1);
+  HeatGeodesicOptions mean_rule;
+  mean_rule.spacing = HeatSpacing::MeanEdge;
+  const HeatGeodesicSolver bad(cat, mean_rule), good(cat);
+  const Eigen::VectorXd hb = bad.distances({0}), hg = good.distances({0});
+  const double err_mean = mean_relative_error(hb, e), err_auto = mean_relative_error(hg, e);
+  INFO("TOSCA 5k cat: mean-edge rule " << err_mean << " (residual " << bad.eikonal_residual(hb) << "), auto " << err_auto
+                                       << " (residual " << good.eikonal_residual(hg) << ")");
+  CHECK(good.spacing() == HeatSpacing::Percentile90Edge);
+  CHECK(err_mean > 0.15);
+  CHECK(err_auto < 0.05);
+  CHECK(good.eikonal_residual(hg) < bad.eikonal_residual(hb));
 }
