@@ -49,6 +49,7 @@ std::vector<int> shape_feature_points(const GeodesicBounds& B, const FeaturePoin
     for (int v : suppress(false))
       if (static_cast<int>(out.size()) < o.count && std::find(out.begin(), out.end(), v) == out.end()) out.push_back(v);
   if (static_cast<int>(out.size()) > o.count) out.resize(static_cast<std::size_t>(o.count));
+  if (!o.fill) return out;
   // Fill by farthest points (d_min).
   std::vector<double> nearest(static_cast<std::size_t>(n), std::numeric_limits<double>::infinity());
   for (int v : out)

@@ -16,6 +16,7 @@ struct FeaturePointOptions {
   int count = 15;              // points wanted
   double neighbourhood = 0.2;  // extremality radius, as a fraction of the geodesic diameter
   bool minima = false;         // also take local minima of the average geodesic distance
+  bool fill = true;            // add farthest points until `count` (else: extrema only, ≤ count)
 };
 
 // Points of extremal average geodesic distance (AGD) within a geodesic neighbourhood of
