@@ -126,55 +126,61 @@ void Matcher::stage_qap() {
   result_.seconds[2] = since(t0);
 }
 
+double Matcher::pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, std::vector<std::pair<int, int>>& dense) {
+  const std::vector<int>& perm = result_.solutions[static_cast<std::size_t>(solution)].permutation;
+  sparse.clear();
+  for (std::size_t i = 0; i < perm.size(); ++i)
+    sparse.emplace_back(result_.source_features[i], result_.target_features[static_cast<std::size_t>(perm[i])]);
+  // User edits: drop removed source vertices, add the given pairs.
+  sparse.erase(std::remove_if(sparse.begin(), sparse.end(),
+                              [&](const std::pair<int, int>& c) { return std::find(removed_.begin(), removed_.end(), c.first) != removed_.end(); }),
+               sparse.end());
+  for (const auto& c : added_) {
+    sparse.erase(std::remove_if(sparse.begin(), sparse.end(), [&](const std::pair<int, int>& x) { return x.first == c.first; }), sparse.end());
+    sparse.push_back(c);
+  }
+  dense = sparse;
+  if (!options_.pmf || sparse.empty()) return 0.0;
+  // Seeds are sample indices: the sparse pairs' vertices are put at the front of the sample
+  // lists (features are there already; user-added vertices are prepended).
+  std::vector<int> S = s_->samples, T = t_->samples;
+  for (const auto& [a, b] : sparse) {
+    if (std::find(S.begin(), S.end(), a) == S.end()) S.insert(S.begin(), a);
+    if (std::find(T.begin(), T.end(), b) == T.end()) T.insert(T.begin(), b);
+  }
+  const std::size_t m = std::min(S.size(), T.size());
+  std::vector<std::pair<int, int>> seeds;
+  for (const auto& [a, b] : sparse) {
+    const std::size_t si = static_cast<std::size_t>(std::find(S.begin(), S.end(), a) - S.begin());
+    const std::size_t ti = static_cast<std::size_t>(std::find(T.begin(), T.end(), b) - T.begin());
+    if (si < m && ti < m) seeds.emplace_back(static_cast<int>(si), static_cast<int>(ti));
+  }
+  S.resize(m);
+  T.resize(m);
+  if (seeds.empty()) return 0.0;
+  const PmfResult r = product_manifold_filter(point_distances(*s_->bounds, S), point_distances(*t_->bounds, T), seeds);
+  dense.clear();
+  for (std::size_t i = 0; i < m; ++i) dense.emplace_back(S[i], T[static_cast<std::size_t>(r.match[i])]);
+  return r.energy.empty() ? 0.0 : r.energy.back();
+}
+
 void Matcher::stage_pmf() {
   const auto t0 = std::chrono::steady_clock::now();
   report(MatchStage::Pmf, 0);
-  const std::vector<int>& perm = result_.solutions[static_cast<std::size_t>(result_.chosen)].permutation;
-  result_.sparse.clear();
-  for (std::size_t i = 0; i < perm.size(); ++i)
-    result_.sparse.emplace_back(result_.source_features[i], result_.target_features[static_cast<std::size_t>(perm[i])]);
-  // User edits: drop removed source vertices, add the given pairs.
-  result_.sparse.erase(std::remove_if(result_.sparse.begin(), result_.sparse.end(),
-                                      [&](const std::pair<int, int>& c) {
-                                        return std::find(removed_.begin(), removed_.end(), c.first) != removed_.end();
-                                      }),
-                       result_.sparse.end());
-  for (const auto& c : added_) {
-    result_.sparse.erase(std::remove_if(result_.sparse.begin(), result_.sparse.end(), [&](const std::pair<int, int>& x) { return x.first == c.first; }),
-                         result_.sparse.end());
-    result_.sparse.push_back(c);
-  }
-  result_.dense_constraints = result_.sparse;
-  if (options_.pmf && !result_.sparse.empty()) {
-    // Seeds are sample indices: the sparse pairs' vertices are put at the front of the
-    // sample lists (features are there already; user-added vertices are prepended).
-    std::vector<int> S = s_->samples, T = t_->samples;
-    std::vector<std::pair<int, int>> seeds;
-    for (const auto& [a, b] : result_.sparse) {
-      auto ia = std::find(S.begin(), S.end(), a);
-      if (ia == S.end()) S.insert(S.begin(), a), ia = S.begin();
-      const int si = static_cast<int>(ia - S.begin());
-      auto ib = std::find(T.begin(), T.end(), b);
-      if (ib == T.end()) T.insert(T.begin(), b), ib = T.begin();
-      const int ti = static_cast<int>(ib - T.begin());
-      seeds.emplace_back(si, ti);
+  result_.pmf_energy.clear();
+  if (options_.pmf && options_.select_by_pmf && !user_choice_ && result_.solutions.size() > 1) {
+    int best = 0;
+    double best_e = std::numeric_limits<double>::infinity();
+    std::vector<std::pair<int, int>> sp, de;
+    for (int s = 0; s < static_cast<int>(result_.solutions.size()); ++s) {
+      const double e = pmf_for(s, sp, de);
+      result_.pmf_energy.push_back(e);
+      if (e < best_e) best_e = e, best = s, result_.sparse = sp, result_.dense_constraints = de;
+      report(MatchStage::Pmf, static_cast<double>(s + 1) / result_.solutions.size());
     }
-    // Seeds inserted at the front shift the indices of earlier ones: recompute.
-    seeds.clear();
-    for (const auto& [a, b] : result_.sparse)
-      seeds.emplace_back(static_cast<int>(std::find(S.begin(), S.end(), a) - S.begin()), static_cast<int>(std::find(T.begin(), T.end(), b) - T.begin()));
-    const std::size_t m = std::min(S.size(), T.size());
-    S.resize(m);
-    T.resize(m);
-    seeds.erase(std::remove_if(seeds.begin(), seeds.end(), [&](const std::pair<int, int>& x) {
-                  return x.first >= static_cast<int>(m) || x.second >= static_cast<int>(m);
-                }),
-                seeds.end());
-    if (!seeds.empty()) {
-      const PmfResult r = product_manifold_filter(point_distances(*s_->bounds, S), point_distances(*t_->bounds, T), seeds);
-      result_.dense_constraints.clear();
-      for (std::size_t i = 0; i < m; ++i) result_.dense_constraints.emplace_back(S[i], T[static_cast<std::size_t>(r.match[i])]);
-    }
+    result_.chosen = best;
+  } else {
+    pmf_for(result_.chosen, result_.sparse, result_.dense_constraints);
   }
   result_.seconds[3] = since(t0);
 }
@@ -211,6 +217,7 @@ const MatchResult& Matcher::rerun(int chosen, const std::vector<std::pair<int, i
     if (a < 0 || a >= source_.V.rows() || b < 0 || b >= target_.V.rows())
       throw Error(ErrorKind::Usage, "correspondence (" + std::to_string(a) + ", " + std::to_string(b) + ") is out of range");
   result_.chosen = chosen;
+  user_choice_ = true;
   added_ = added;
   removed_ = removed;
   stage_pmf();

@@ -37,6 +37,10 @@ struct MatchOptions {
   bool pmf = true;           // grow the QAP matches with the Product Manifold Filter
   int pmf_samples = 200;
   int eigenpairs = 20;       // k of the Green's embedding
+  // Among the k best QAP solutions, take the one whose PMF result has the lowest product-
+  // manifold energy (Eq. 6.25) rather than simply the cheapest QAP solution: the PMF energy
+  // measures the consistency of a few hundred matches, the QAP only of the feature points.
+  bool select_by_pmf = false;  // measured: not better on TOSCA/FAUST pairs (see the issue note)
   AlignmentOptions alignment;
   int threads = 0;
   // Called with the stage and a fraction of it; return false to cancel (Error Cancelled).
@@ -51,6 +55,7 @@ struct MatchSolution {
 struct MatchResult {
   std::vector<int> source_features, target_features;  // vertex ids
   std::vector<MatchSolution> solutions;               // ascending cost (k best)
+  std::vector<double> pmf_energy;                     // per solution (when select_by_pmf), else empty
   int chosen = 0;                                     // index into solutions
   double qap_lower_bound = 0, qap_upper_bound = 0, qap_gap = 0;
   bool qap_certified = false;
@@ -79,6 +84,7 @@ class Matcher {
   void stage_features();
   void stage_qap();
   void stage_pmf();
+  double pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, std::vector<std::pair<int, int>>& dense);
   void stage_align();
   bool report(MatchStage s, double f) const;
 
@@ -89,6 +95,7 @@ class Matcher {
   std::unique_ptr<Shape> s_, t_;
   std::vector<std::pair<int, int>> added_;
   std::vector<int> removed_;
+  bool user_choice_ = false;
   MatchResult result_;
 };
 
