@@ -44,28 +44,6 @@ double parse_double(const std::string& s, const char* what, double lo, double hi
   return v;
 }
 
-std::vector<std::pair<int, int>> read_constraints(const std::string& path, int ns, int nt) {
-  std::ifstream in(path);
-  if (!in) throw Error(ErrorKind::Io, "cannot open constraints file '" + path + "'");
-  std::vector<std::pair<int, int>> out;
-  std::string line;
-  int lineno = 0;
-  while (std::getline(in, line)) {
-    ++lineno;
-    const auto hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
-    std::istringstream ls(line);
-    long long a, b;
-    if (!(ls >> a)) continue;
-    std::string extra;
-    if (!(ls >> b) || (ls >> extra)) throw Error(ErrorKind::Parse, path + ":" + std::to_string(lineno) + ": expected 'source_vertex target_vertex'");
-    if (a < 0 || a >= ns || b < 0 || b >= nt)
-      throw Error(ErrorKind::Parse, path + ":" + std::to_string(lineno) + ": vertex id out of range");
-    out.emplace_back(static_cast<int>(a), static_cast<int>(b));
-  }
-  return out;
-}
-
 }  // namespace
 
 int cmd_align(int argc, char** argv) {
@@ -96,7 +74,7 @@ int cmd_align(int argc, char** argv) {
   const Mesh src = read_mesh_file(a.positional[0], ro), tgt = read_mesh_file(a.positional[1], ro);
   std::vector<std::pair<int, int>> C0;
   if (a.options.count("--constraints"))
-    C0 = read_constraints(a.options.at("--constraints"), static_cast<int>(src.V.rows()), static_cast<int>(tgt.V.rows()));
+    C0 = read_vertex_pairs(a.options.at("--constraints"), src.V.rows(), tgt.V.rows());
   const auto t0 = std::chrono::steady_clock::now();
   auto shape = [k](const Mesh& m) { return m.F.rows() ? spectral_shape(m, k) : spectral_shape_points(m.V, k); };
   const SpectralShape M = shape(src), N = shape(tgt);

@@ -2,6 +2,9 @@
 #pragma once
 
 #include <cstdlib>
+#include <fstream>
+#include <sstream>
+#include <utility>
 #include <map>
 #include <string>
 #include <vector>
@@ -60,6 +63,30 @@ inline long long parse_int(const std::string& s, const char* what, long long lo,
     throw Error(ErrorKind::Usage, std::string(what) + " must be an integer in [" + std::to_string(lo) + ", " +
                                       std::to_string(hi) + "], got '" + s + "'");
   return v;
+}
+
+// Reads a file of vertex pairs "i j" (0-based; '#' comments, blank lines allowed); both ids
+// are checked against the vertex counts (kind Parse on a bad line, Io if unreadable).
+inline std::vector<std::pair<int, int>> read_vertex_pairs(const std::string& path, long long n_first, long long n_second) {
+  std::ifstream in(path);
+  if (!in) throw Error(ErrorKind::Io, "cannot open '" + path + "'");
+  std::vector<std::pair<int, int>> out;
+  std::string line;
+  int lineno = 0;
+  while (std::getline(in, line)) {
+    ++lineno;
+    const auto hash = line.find('#');
+    if (hash != std::string::npos) line.resize(hash);
+    std::istringstream ls(line);
+    long long a, b;
+    if (!(ls >> a)) continue;
+    std::string extra;
+    if (!(ls >> b) || (ls >> extra)) throw Error(ErrorKind::Parse, path + ":" + std::to_string(lineno) + ": expected two vertex ids 'i j'");
+    if (a < 0 || b < 0 || a >= n_first || b >= n_second)
+      throw Error(ErrorKind::Parse, path + ":" + std::to_string(lineno) + ": vertex id out of range");
+    out.emplace_back(static_cast<int>(a), static_cast<int>(b));
+  }
+  return out;
 }
 
 }  // namespace meshmatch::cli

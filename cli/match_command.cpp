@@ -27,23 +27,7 @@ int cmd_match(int argc, char** argv) {
   if (a.options.count("--solution")) solution = static_cast<int>(parse_int(a.options.at("--solution"), "--solution", 0, 99));
   const Mesh src = read_mesh_file(a.positional[0]), tgt = read_mesh_file(a.positional[1]);
   std::vector<std::pair<int, int>> added;
-  if (a.options.count("--constraints")) {
-    std::ifstream in(a.options.at("--constraints"));
-    if (!in) throw Error(ErrorKind::Io, "cannot open '" + a.options.at("--constraints") + "'");
-    std::string line;
-    int lineno = 0;
-    while (std::getline(in, line)) {
-      ++lineno;
-      const auto hash = line.find('#');
-      if (hash != std::string::npos) line.resize(hash);
-      std::istringstream ls(line);
-      long long s, t;
-      if (!(ls >> s)) continue;
-      if (!(ls >> t) || s < 0 || t < 0 || s >= src.V.rows() || t >= tgt.V.rows())
-        throw Error(ErrorKind::Parse, a.options.at("--constraints") + ":" + std::to_string(lineno) + ": expected two vertex ids in range");
-      added.emplace_back(static_cast<int>(s), static_cast<int>(t));
-    }
-  }
+  if (a.options.count("--constraints")) added = read_vertex_pairs(a.options.at("--constraints"), src.V.rows(), tgt.V.rows());
   Matcher m(src, tgt, o);
   m.run();
   if (solution != 0 || !added.empty()) m.rerun(std::min<int>(solution, static_cast<int>(m.result().solutions.size()) - 1), added);

@@ -186,30 +186,6 @@ int cmd_distance(int argc, char** argv) {
   return 0;
 }
 
-std::vector<std::pair<int, int>> read_pairs(const std::string& path, Eigen::Index n) {
-  std::ifstream in(path);
-  if (!in) throw Error(ErrorKind::Io, "cannot open pairs file '" + path + "'");
-  std::vector<std::pair<int, int>> pairs;
-  std::string line;
-  int lineno = 0;
-  while (std::getline(in, line)) {
-    ++lineno;
-    const auto hash = line.find('#');
-    if (hash != std::string::npos) line.resize(hash);
-    std::istringstream ls(line);
-    long long i, j;
-    if (!(ls >> i)) continue;  // blank line
-    std::string rest;
-    if (!(ls >> j) || (ls >> rest))
-      throw Error(ErrorKind::Parse, path + ":" + std::to_string(lineno) + ": expected two vertex ids 'i j'");
-    if (i < 0 || j < 0 || i >= n || j >= n)
-      throw Error(ErrorKind::Parse, path + ":" + std::to_string(lineno) + ": vertex id out of range (the mesh has " +
-                                        std::to_string(n) + " vertices)");
-    pairs.emplace_back(static_cast<int>(i), static_cast<int>(j));
-  }
-  return pairs;
-}
-
 int cmd_geodesic(int argc, char** argv) {
   const Args a = parse(argc, argv, {"--landmarks", "--field", "--seed", "--pairs", "--time-scale", "--threads", "--weld"});
   const std::string& path = one_mesh(a);
@@ -220,7 +196,7 @@ int cmd_geodesic(int argc, char** argv) {
   if (a.options.count("--seed")) lo.seed = static_cast<std::uint64_t>(parse_int(a.options.at("--seed"), "--seed", 0, 1LL << 62));
   const meshmatch::GeodesicFieldOptions fo = field_options(a);
   const meshmatch::Mesh m = meshmatch::read_mesh_file(path, read_options(a));
-  const auto pairs = read_pairs(a.options.at("--pairs"), m.num_vertices());
+  const auto pairs = read_vertex_pairs(a.options.at("--pairs"), m.num_vertices(), m.num_vertices());
   if (lo.count > m.num_vertices()) throw Error(ErrorKind::Usage, "--landmarks exceeds the vertex count");
   const auto t0 = std::chrono::steady_clock::now();
   const meshmatch::GeodesicFieldSolver solver(m, fo);
