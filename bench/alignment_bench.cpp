@@ -1,6 +1,9 @@
 // Green's-alignment benchmark (thesis ch. 5, Fig. 5.8 and Fig. 5.12), native.
 //
-//   meshmatch_bench_alignment [--quick] [--out DIR] [--data DIR]
+//   meshmatch_bench_alignment [--quick] [--timing-only] [--out DIR] [--data DIR]
+//
+// --timing-only runs only the last part, the ~28k-vertex timing (for
+// bench/alignment_wasm_bench.mjs, which compares it with the WebAssembly engine).
 //
 // Per dataset a few shape pairs; 3 and 6 point constraints chosen by farthest-point sampling
 // (biharmonic metric) among the source's ground-truth points and mapped by the ground truth;
@@ -56,183 +59,186 @@ struct Cell {
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool quick = false;
+  bool quick = false, timing_only = false;
   std::string out = "bench/out", data = "../shared/data";
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
+    else if (!std::strcmp(argv[i], "--timing-only")) timing_only = true;
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
   }
-  mkdir(out.c_str(), 0755);
-  std::vector<Pair> pairs;
-  auto vts_pair = [&](const std::string& ds, const std::string& dir, const std::string& a, const std::string& b, int base) {
-    Pair p{ds, dir + a + ".off", dir + b + ".off", {}};
-    const Mesh ma = read_mesh_file(data + p.a), mb = read_mesh_file(data + p.b);
-    p.gt = correspondences_from_ids(read_vertex_ids(data + dir + "corres/" + a + ".vts", static_cast<int>(ma.V.rows()), base),
-                                    read_vertex_ids(data + dir + "corres/" + b + ".vts", static_cast<int>(mb.V.rows()), base));
-    pairs.push_back(p);
-  };
-  auto same_pair = [&](const std::string& ds, const std::string& a, const std::string& b) {
-    Pair p{ds, a, b, {}};
-    const Mesh ma = read_mesh_file(data + a);
-    p.gt = identity_correspondences(static_cast<int>(ma.V.rows()), static_cast<int>(ma.V.rows()));
-    pairs.push_back(p);
-  };
-  vts_pair("SHREC07 fourleg", "/shrec07_watertight/", "381", "382", 0);
-  vts_pair("SHREC07 fourleg", "/shrec07_watertight/", "383", "385", 0);
-  vts_pair("SHREC07 bird", "/shrec07_watertight/", "241", "242", 0);
-  vts_pair("SHREC07 bird", "/shrec07_watertight/", "243", "246", 0);
-  same_pair("FAUST", "/faust_reg_6890/tr_reg_000.off", "/faust_reg_6890/tr_reg_012.off");
-  same_pair("FAUST", "/faust_reg_6890/tr_reg_004.off", "/faust_reg_6890/tr_reg_024.off");
-  same_pair("SCAPE", "/scape/mesh000.off", "/scape/mesh003.off");
-  same_pair("SCAPE", "/scape/mesh001.off", "/scape/mesh005.off");
-  vts_pair("TOSCA", "/tosca_5k_bcicp/", "cat0", "cat2", 1);
-  vts_pair("TOSCA", "/tosca_5k_bcicp/", "michael0", "michael2", 1);
-  vts_pair("TOSCA", "/tosca_5k_bcicp/", "horse0", "horse5", 1);
-  if (quick) pairs = {pairs[0], pairs[4], pairs[8]};
+  if (!timing_only) {
+    mkdir(out.c_str(), 0755);
+    std::vector<Pair> pairs;
+    auto vts_pair = [&](const std::string& ds, const std::string& dir, const std::string& a, const std::string& b, int base) {
+      Pair p{ds, dir + a + ".off", dir + b + ".off", {}};
+      const Mesh ma = read_mesh_file(data + p.a), mb = read_mesh_file(data + p.b);
+      p.gt = correspondences_from_ids(read_vertex_ids(data + dir + "corres/" + a + ".vts", static_cast<int>(ma.V.rows()), base),
+                                      read_vertex_ids(data + dir + "corres/" + b + ".vts", static_cast<int>(mb.V.rows()), base));
+      pairs.push_back(p);
+    };
+    auto same_pair = [&](const std::string& ds, const std::string& a, const std::string& b) {
+      Pair p{ds, a, b, {}};
+      const Mesh ma = read_mesh_file(data + a);
+      p.gt = identity_correspondences(static_cast<int>(ma.V.rows()), static_cast<int>(ma.V.rows()));
+      pairs.push_back(p);
+    };
+    vts_pair("SHREC07 fourleg", "/shrec07_watertight/", "381", "382", 0);
+    vts_pair("SHREC07 fourleg", "/shrec07_watertight/", "383", "385", 0);
+    vts_pair("SHREC07 bird", "/shrec07_watertight/", "241", "242", 0);
+    vts_pair("SHREC07 bird", "/shrec07_watertight/", "243", "246", 0);
+    same_pair("FAUST", "/faust_reg_6890/tr_reg_000.off", "/faust_reg_6890/tr_reg_012.off");
+    same_pair("FAUST", "/faust_reg_6890/tr_reg_004.off", "/faust_reg_6890/tr_reg_024.off");
+    same_pair("SCAPE", "/scape/mesh000.off", "/scape/mesh003.off");
+    same_pair("SCAPE", "/scape/mesh001.off", "/scape/mesh005.off");
+    vts_pair("TOSCA", "/tosca_5k_bcicp/", "cat0", "cat2", 1);
+    vts_pair("TOSCA", "/tosca_5k_bcicp/", "michael0", "michael2", 1);
+    vts_pair("TOSCA", "/tosca_5k_bcicp/", "horse0", "horse5", 1);
+    if (quick) pairs = {pairs[0], pairs[4], pairs[8]};
 
-  const std::vector<int> ks = quick ? std::vector<int>{10, 20} : std::vector<int>{5, 10, 20, 40};
-  std::map<std::string, Loaded> cache;
-  auto load = [&](const std::string& rel) -> const Loaded& {
-    auto it = cache.find(rel);
-    if (it != cache.end()) return it->second;
-    Loaded l;
-    l.mesh = read_mesh_file(data + rel);
-    l.spec = spectral_shape(l.mesh, 40);
-    return cache.emplace(rel, std::move(l)).first->second;
-  };
-  std::vector<Cell> cells;
-  auto cell = [&](const std::string& ds, const char* emb, double alpha, int c, int k) -> Cell& {
-    for (Cell& x : cells)
-      if (x.dataset == ds && x.embedding == emb && x.alpha == alpha && x.constraints == c && x.k == k) return x;
-    cells.push_back({ds, emb, alpha, c, k});
-    return cells.back();
-  };
-  MapEvaluationOptions eo;
-  eo.method = FieldMethod::Heat;
-  eo.max_pairs = 300;
-  std::printf("== Fig. 5.8: mean normalized geodesic error (heat-method geodesics on the target)\n");
-  const auto tstart = clk::now();
-  for (const Pair& p : pairs) {
-    const Loaded &A = load(p.a), &B = load(p.b);
-    // Constraints: FPS (biharmonic) among the ground-truth source points.
-    std::vector<int> gt_src;
-    for (const auto& c : p.gt) gt_src.push_back(c.first);
-    const Eigen::MatrixXd E = point_embedding(A.spec, EmbeddingKind::Green);
-    Eigen::MatrixXd Egt(static_cast<Eigen::Index>(gt_src.size()), E.cols());
-    for (std::size_t i = 0; i < gt_src.size(); ++i) Egt.row(static_cast<Eigen::Index>(i)) = E.row(gt_src[i]);
-    const std::vector<int> order = farthest_point_samples(Egt, 6, 5);
-    for (int nc : {3, 6}) {
-      std::vector<std::pair<int, int>> C;
-      std::vector<char> used(p.gt.size(), 0);
-      for (int j = 0; j < nc; ++j) {
-        C.push_back(p.gt[static_cast<std::size_t>(order[static_cast<std::size_t>(j)])]);
-        used[static_cast<std::size_t>(order[static_cast<std::size_t>(j)])] = 1;
+    const std::vector<int> ks = quick ? std::vector<int>{10, 20} : std::vector<int>{5, 10, 20, 40};
+    std::map<std::string, Loaded> cache;
+    auto load = [&](const std::string& rel) -> const Loaded& {
+      auto it = cache.find(rel);
+      if (it != cache.end()) return it->second;
+      Loaded l;
+      l.mesh = read_mesh_file(data + rel);
+      l.spec = spectral_shape(l.mesh, 40);
+      return cache.emplace(rel, std::move(l)).first->second;
+    };
+    std::vector<Cell> cells;
+    auto cell = [&](const std::string& ds, const char* emb, double alpha, int c, int k) -> Cell& {
+      for (Cell& x : cells)
+        if (x.dataset == ds && x.embedding == emb && x.alpha == alpha && x.constraints == c && x.k == k) return x;
+      cells.push_back({ds, emb, alpha, c, k});
+      return cells.back();
+    };
+    MapEvaluationOptions eo;
+    eo.method = FieldMethod::Heat;
+    eo.max_pairs = 300;
+    std::printf("== Fig. 5.8: mean normalized geodesic error (heat-method geodesics on the target)\n");
+    const auto tstart = clk::now();
+    for (const Pair& p : pairs) {
+      const Loaded &A = load(p.a), &B = load(p.b);
+      // Constraints: FPS (biharmonic) among the ground-truth source points.
+      std::vector<int> gt_src;
+      for (const auto& c : p.gt) gt_src.push_back(c.first);
+      const Eigen::MatrixXd E = point_embedding(A.spec, EmbeddingKind::Green);
+      Eigen::MatrixXd Egt(static_cast<Eigen::Index>(gt_src.size()), E.cols());
+      for (std::size_t i = 0; i < gt_src.size(); ++i) Egt.row(static_cast<Eigen::Index>(i)) = E.row(gt_src[i]);
+      const std::vector<int> order = farthest_point_samples(Egt, 6, 5);
+      for (int nc : {3, 6}) {
+        std::vector<std::pair<int, int>> C;
+        std::vector<char> used(p.gt.size(), 0);
+        for (int j = 0; j < nc; ++j) {
+          C.push_back(p.gt[static_cast<std::size_t>(order[static_cast<std::size_t>(j)])]);
+          used[static_cast<std::size_t>(order[static_cast<std::size_t>(j)])] = 1;
+        }
+        Correspondences eval;
+        for (std::size_t i = 0; i < p.gt.size(); ++i)
+          if (!used[i]) eval.push_back(p.gt[i]);
+        for (int k : ks) {
+          const SpectralShape M = truncate(A.spec, k), N = truncate(B.spec, k);
+          for (const char* emb : {"green", "delta"})
+            for (double alpha : {0.0, 1.0}) {
+              AlignmentOptions o;
+              o.embedding = !std::strcmp(emb, "green") ? EmbeddingKind::Green : EmbeddingKind::Delta;
+              o.alpha = alpha;
+              const AlignmentResult r = align_green(M, N, C, {}, o);
+              const double e = evaluate_map(B.mesh, r.source_to_target, eval, eo).mean;
+              Cell& x = cell(p.dataset, emb, alpha, nc, k);
+              x.error_sum += e;
+              x.count++;
+            }
+        }
       }
-      Correspondences eval;
-      for (std::size_t i = 0; i < p.gt.size(); ++i)
-        if (!used[i]) eval.push_back(p.gt[i]);
-      for (int k : ks) {
-        const SpectralShape M = truncate(A.spec, k), N = truncate(B.spec, k);
+      std::printf("  %s %s → %s done (%.0f s)\n", p.dataset.c_str(), p.a.c_str(), p.b.c_str(),
+                  std::chrono::duration<double>(clk::now() - tstart).count());
+      std::fflush(stdout);
+    }
+    std::vector<std::string> datasets;
+    for (const Cell& c : cells)
+      if (std::find(datasets.begin(), datasets.end(), c.dataset) == datasets.end()) datasets.push_back(c.dataset);
+    std::string md = "| dataset | constraints | embedding | α |";
+    for (int k : ks) md += " k=" + std::to_string(k) + " |";
+    md += "\n|---|---|---|---|";
+    for (std::size_t i = 0; i < ks.size(); ++i) md += "---|";
+    md += "\n";
+    char buf[64];
+    for (const std::string& ds : datasets)
+      for (int nc : {3, 6})
         for (const char* emb : {"green", "delta"})
           for (double alpha : {0.0, 1.0}) {
-            AlignmentOptions o;
-            o.embedding = !std::strcmp(emb, "green") ? EmbeddingKind::Green : EmbeddingKind::Delta;
-            o.alpha = alpha;
-            const AlignmentResult r = align_green(M, N, C, {}, o);
-            const double e = evaluate_map(B.mesh, r.source_to_target, eval, eo).mean;
-            Cell& x = cell(p.dataset, emb, alpha, nc, k);
-            x.error_sum += e;
-            x.count++;
+            md += "| " + ds + " | " + std::to_string(nc) + " | " + emb + " | " + (alpha > 0 ? "1" : "0") + " |";
+            for (int k : ks) {
+              const Cell& c = cell(ds, emb, alpha, nc, k);
+              std::snprintf(buf, sizeof buf, " %.4f |", c.error_sum / std::max(1, c.count));
+              md += buf;
+            }
+            md += "\n";
+          }
+    std::printf("\n%s", md.c_str());
+    std::printf("\nGreen vs delta at k = 20, 6 constraints, α = 0:\n");
+    for (const std::string& ds : datasets) {
+      const Cell& g = cell(ds, "green", 0.0, 6, 20);
+      const Cell& d = cell(ds, "delta", 0.0, 6, 20);
+      const double eg = g.error_sum / std::max(1, g.count), ed = d.error_sum / std::max(1, d.count);
+      std::printf("  %-18s green %.4f  delta %.4f  %s\n", ds.c_str(), eg, ed, eg < ed ? "green better" : "DELTA BETTER");
+    }
+    {
+      std::ofstream f(out + "/alignment_fig5_8.md");
+      f << md;
+    }
+    // SVG: per dataset, error vs k, 6 constraints; green solid, delta dashed; α=0 blue, α=1 red.
+    {
+      const int W = 300, H = 240, pad = 40;
+      std::ofstream s(out + "/alignment_fig5_8.svg");
+      s << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W * datasets.size() << "' height='" << H + 30
+        << "' font-family='sans-serif' font-size='11'><rect width='100%' height='100%' fill='white'/>\n";
+      for (std::size_t di = 0; di < datasets.size(); ++di) {
+        const int x0 = static_cast<int>(di) * W;
+        double hi = 0;
+        for (const Cell& c : cells)
+          if (c.dataset == datasets[di] && c.constraints == 6) hi = std::max(hi, c.error_sum / std::max(1, c.count));
+        hi = std::max(hi, 1e-3) * 1.1;
+        auto X = [&](int k) { return x0 + pad + (std::log(k) - std::log(ks.front())) / (std::log(ks.back()) - std::log(ks.front()) + 1e-9) * (W - pad - 10); };
+        auto Y = [&](double v) { return 10 + (1 - v / hi) * (H - pad - 10); };
+        s << "<rect x='" << x0 + pad << "' y='10' width='" << W - pad - 10 << "' height='" << H - pad - 10 << "' fill='none' stroke='#999'/>\n";
+        s << "<text x='" << x0 + W / 2 << "' y='" << H + 18 << "' text-anchor='middle'>" << datasets[di] << " (6 constraints; k)</text>\n";
+        for (int k : ks) s << "<text x='" << X(k) << "' y='" << H - pad + 14 << "' text-anchor='middle'>" << k << "</text>\n";
+        s << "<text x='" << x0 + pad - 3 << "' y='14' text-anchor='end'>" << static_cast<float>(hi) << "</text>\n";
+        for (const char* emb : {"green", "delta"})
+          for (double alpha : {0.0, 1.0}) {
+            s << "<polyline fill='none' stroke='" << (alpha > 0 ? "#d62728" : "#1f77b4") << "' stroke-width='1.6'"
+              << (!std::strcmp(emb, "delta") ? " stroke-dasharray='4 3'" : "") << " points='";
+            for (int k : ks) {
+              const Cell& c = cell(datasets[di], emb, alpha, 6, k);
+              s << X(k) << "," << Y(c.error_sum / std::max(1, c.count)) << " ";
+            }
+            s << "'/>\n";
           }
       }
+      s << "<text x='10' y='" << H + 28 << "'>solid: Green, dashed: delta; blue α=0, red α=1</text></svg>\n";
     }
-    std::printf("  %s %s → %s done (%.0f s)\n", p.dataset.c_str(), p.a.c_str(), p.b.c_str(),
-                std::chrono::duration<double>(clk::now() - tstart).count());
-    std::fflush(stdout);
-  }
-  std::vector<std::string> datasets;
-  for (const Cell& c : cells)
-    if (std::find(datasets.begin(), datasets.end(), c.dataset) == datasets.end()) datasets.push_back(c.dataset);
-  std::string md = "| dataset | constraints | embedding | α |";
-  for (int k : ks) md += " k=" + std::to_string(k) + " |";
-  md += "\n|---|---|---|---|";
-  for (std::size_t i = 0; i < ks.size(); ++i) md += "---|";
-  md += "\n";
-  char buf[64];
-  for (const std::string& ds : datasets)
-    for (int nc : {3, 6})
-      for (const char* emb : {"green", "delta"})
-        for (double alpha : {0.0, 1.0}) {
-          md += "| " + ds + " | " + std::to_string(nc) + " | " + emb + " | " + (alpha > 0 ? "1" : "0") + " |";
-          for (int k : ks) {
-            const Cell& c = cell(ds, emb, alpha, nc, k);
-            std::snprintf(buf, sizeof buf, " %.4f |", c.error_sum / std::max(1, c.count));
-            md += buf;
-          }
-          md += "\n";
-        }
-  std::printf("\n%s", md.c_str());
-  std::printf("\nGreen vs delta at k = 20, 6 constraints, α = 0:\n");
-  for (const std::string& ds : datasets) {
-    const Cell& g = cell(ds, "green", 0.0, 6, 20);
-    const Cell& d = cell(ds, "delta", 0.0, 6, 20);
-    const double eg = g.error_sum / std::max(1, g.count), ed = d.error_sum / std::max(1, d.count);
-    std::printf("  %-18s green %.4f  delta %.4f  %s\n", ds.c_str(), eg, ed, eg < ed ? "green better" : "DELTA BETTER");
-  }
-  {
-    std::ofstream f(out + "/alignment_fig5_8.md");
-    f << md;
-  }
-  // SVG: per dataset, error vs k, 6 constraints; green solid, delta dashed; α=0 blue, α=1 red.
-  {
-    const int W = 300, H = 240, pad = 40;
-    std::ofstream s(out + "/alignment_fig5_8.svg");
-    s << "<svg xmlns='http://www.w3.org/2000/svg' width='" << W * datasets.size() << "' height='" << H + 30
-      << "' font-family='sans-serif' font-size='11'><rect width='100%' height='100%' fill='white'/>\n";
-    for (std::size_t di = 0; di < datasets.size(); ++di) {
-      const int x0 = static_cast<int>(di) * W;
-      double hi = 0;
-      for (const Cell& c : cells)
-        if (c.dataset == datasets[di] && c.constraints == 6) hi = std::max(hi, c.error_sum / std::max(1, c.count));
-      hi = std::max(hi, 1e-3) * 1.1;
-      auto X = [&](int k) { return x0 + pad + (std::log(k) - std::log(ks.front())) / (std::log(ks.back()) - std::log(ks.front()) + 1e-9) * (W - pad - 10); };
-      auto Y = [&](double v) { return 10 + (1 - v / hi) * (H - pad - 10); };
-      s << "<rect x='" << x0 + pad << "' y='10' width='" << W - pad - 10 << "' height='" << H - pad - 10 << "' fill='none' stroke='#999'/>\n";
-      s << "<text x='" << x0 + W / 2 << "' y='" << H + 18 << "' text-anchor='middle'>" << datasets[di] << " (6 constraints; k)</text>\n";
-      for (int k : ks) s << "<text x='" << X(k) << "' y='" << H - pad + 14 << "' text-anchor='middle'>" << k << "</text>\n";
-      s << "<text x='" << x0 + pad - 3 << "' y='14' text-anchor='end'>" << static_cast<float>(hi) << "</text>\n";
-      for (const char* emb : {"green", "delta"})
-        for (double alpha : {0.0, 1.0}) {
-          s << "<polyline fill='none' stroke='" << (alpha > 0 ? "#d62728" : "#1f77b4") << "' stroke-width='1.6'"
-            << (!std::strcmp(emb, "delta") ? " stroke-dasharray='4 3'" : "") << " points='";
-          for (int k : ks) {
-            const Cell& c = cell(datasets[di], emb, alpha, 6, k);
-            s << X(k) << "," << Y(c.error_sum / std::max(1, c.count)) << " ";
-          }
-          s << "'/>\n";
-        }
-    }
-    s << "<text x='10' y='" << H + 28 << "'>solid: Green, dashed: delta; blue α=0, red α=1</text></svg>\n";
-  }
-  std::printf("wrote %s/alignment_fig5_8.md and .svg\n", out.c_str());
+    std::printf("wrote %s/alignment_fig5_8.md and .svg\n", out.c_str());
 
-  // Fig. 5.12: TOSCA, heat kernel signatures + 1 point constraint.
-  std::printf("\n== Fig. 5.12: TOSCA, HKS (16 times) + 1 point, k = 20, α = 0\n");
-  for (const Pair& p : pairs) {
-    if (p.dataset != "TOSCA") continue;
-    const Loaded &A = load(p.a), &B = load(p.b);
-    const SpectralShape M = truncate(A.spec, 20), N = truncate(B.spec, 20);
-    const Eigen::MatrixXd Hs = heat_kernel_signatures(M), Ht = heat_kernel_signatures(N);
-    std::vector<FunctionalConstraint> D;
-    for (Eigen::Index c = 0; c < Hs.cols(); ++c) D.push_back({Hs.col(c), Ht.col(c)});
-    const std::vector<std::pair<int, int>> C = {p.gt[0]};
-    for (const char* emb : {"green", "delta"}) {
-      AlignmentOptions o;
-      o.embedding = !std::strcmp(emb, "green") ? EmbeddingKind::Green : EmbeddingKind::Delta;
-      const AlignmentResult r = align_green(M, N, C, D, o);
-      const MapEvaluation e = evaluate_map(B.mesh, r.source_to_target, p.gt, eo);
-      std::printf("  %s → %s  %-5s mean %.4f  under 0.25: %.1f %%\n", p.a.c_str(), p.b.c_str(), emb, e.mean, 100 * e.fraction_below_025);
+    // Fig. 5.12: TOSCA, heat kernel signatures + 1 point constraint.
+    std::printf("\n== Fig. 5.12: TOSCA, HKS (16 times) + 1 point, k = 20, α = 0\n");
+    for (const Pair& p : pairs) {
+      if (p.dataset != "TOSCA") continue;
+      const Loaded &A = load(p.a), &B = load(p.b);
+      const SpectralShape M = truncate(A.spec, 20), N = truncate(B.spec, 20);
+      const Eigen::MatrixXd Hs = heat_kernel_signatures(M), Ht = heat_kernel_signatures(N);
+      std::vector<FunctionalConstraint> D;
+      for (Eigen::Index c = 0; c < Hs.cols(); ++c) D.push_back({Hs.col(c), Ht.col(c)});
+      const std::vector<std::pair<int, int>> C = {p.gt[0]};
+      for (const char* emb : {"green", "delta"}) {
+        AlignmentOptions o;
+        o.embedding = !std::strcmp(emb, "green") ? EmbeddingKind::Green : EmbeddingKind::Delta;
+        const AlignmentResult r = align_green(M, N, C, D, o);
+        const MapEvaluation e = evaluate_map(B.mesh, r.source_to_target, p.gt, eo);
+        std::printf("  %s → %s  %-5s mean %.4f  under 0.25: %.1f %%\n", p.a.c_str(), p.b.c_str(), emb, e.mean, 100 * e.fraction_below_025);
+      }
     }
   }
 

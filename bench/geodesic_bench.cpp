@@ -1,6 +1,9 @@
 // Geodesic benchmark (thesis ch. 3, Fig. 3.8), native.
 //
-//   meshmatch_bench_geodesic [--quick] [--out DIR] [--data DIR]
+//   meshmatch_bench_geodesic [--quick] [--timings-only] [--out DIR] [--data DIR]
+//
+// --timings-only skips part 1 (for bench/geodesic_wasm_bench.mjs, which compares part 2 with
+// the WebAssembly engine).
 //
 // 1. Fig. 3.8: on three meshes, 1100 landmarks by farthest-point sampling; the last 100 are
 //    the test points, the first N (16 … 1000) the landmark sets. For every N and field kind
@@ -93,96 +96,99 @@ static void write_svg(const std::string& path, const std::vector<Row>& rows, con
 }
 
 int main(int argc, char** argv) {
-  bool quick = false;
+  bool quick = false, timings_only = false;
   std::string out = "bench/out", data = "../shared/data";
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
+    else if (!std::strcmp(argv[i], "--timings-only")) timings_only = true;
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
   }
-  mkdir(out.c_str(), 0755);
-  const std::vector<std::pair<std::string, std::string>> meshes = {
-      {"wolf0 (TOSCA, 4344 v)", "/tosca_hires/wolf0.off"},
-      {"tr_reg_000 (FAUST, 6890 v)", "/faust_reg_6890/tr_reg_000.off"},
-      {"381 (SHREC'07 fourleg, 6938 v)", "/shrec07_watertight/381.off"}};
-  const std::vector<int> counts = quick ? std::vector<int>{16, 64, 256} : std::vector<int>{16, 32, 64, 128, 256, 512, 1000};
-  const int total = counts.back() + 100;
-  std::vector<Row> rows;
-  std::vector<std::string> names;
-  std::printf("== Fig. 3.8: bound errors vs landmark count (mean over all pairs of 100 test points)\n");
-  for (const auto& [name, rel] : meshes) {
-    const Mesh m = read_mesh_file(data + rel);
-    names.push_back(name);
-    GeodesicFieldOptions ho, eo;
-    eo.method = FieldMethod::Exact;
-    const GeodesicFieldSolver heat(m, ho), exact(m, eo);
-    // Landmarks by FPS on heat fields (sequential, fast); then exact fields for all of them
-    // in parallel. The last 100 are the test points.
-    LandmarkOptions lo;
-    lo.count = total;
-    lo.seed = 1;
-    auto t0 = clk::now();
-    const LandmarkBoundsResult fps = landmark_bounds(heat, lo);
-    const double t_fps = since(t0);
-    const std::vector<int>& L = fps.bounds.landmarks();
-    t0 = clk::now();
-    const Eigen::MatrixXd E = exact.fields(L);
-    const double t_exact = since(t0);
-    std::printf("%s: %d landmarks by FPS (heat) %.1f s, %d exact fields %.1f s\n", name.c_str(), total, t_fps, total, t_exact);
-    t0 = clk::now();
-    const Eigen::MatrixXd HF = heat.fields(L);
-    std::printf("%s: %d heat fields %.1f s\n", name.c_str(), total, since(t0));
-    const std::vector<int> tests(L.end() - 100, L.end());
-    for (const char* field : {"exact", "heat"}) {
-      for (int N : counts) {
-        std::vector<int> sub(L.begin(), L.begin() + N);
-        const GeodesicBounds B(sub, !std::strcmp(field, "exact") ? E.leftCols(N) : HF.leftCols(N));
-        double emin = 0, emax = 0, rmin = 0, closest = 0;
-        int pairs = 0;
-        static int violations = 0;
-        for (int a = 0; a < 100; ++a) {
-          const int p = tests[static_cast<std::size_t>(a)];
-          closest += E.row(p).head(N).minCoeff();  // exact distance to the nearest landmark
-          for (int b = a + 1; b < 100; ++b) {
-            const int q = tests[static_cast<std::size_t>(b)];
-            const double truth = E(q, total - 100 + a);  // exact field of test point a
-            const GeodesicBound g = B.bound(p, q);
-            // With exact fields these are ≥ 0 (bounds bracket the truth); heat fields are not
-            // a metric and may give bounds on the wrong side, so the magnitudes are averaged.
-            emin += std::abs(truth - g.lower);
-            emax += std::abs(g.upper - truth);
-            rmin += std::abs(truth - g.lower) / truth;
-            if (!std::strcmp(field, "exact") && (g.lower > truth * (1 + 1e-5) + 1e-6 || g.upper < truth * (1 - 1e-5) - 1e-6)) violations++;
-            ++pairs;
+  if (!timings_only) {
+    mkdir(out.c_str(), 0755);
+    const std::vector<std::pair<std::string, std::string>> meshes = {
+        {"wolf0 (TOSCA, 4344 v)", "/tosca_hires/wolf0.off"},
+        {"tr_reg_000 (FAUST, 6890 v)", "/faust_reg_6890/tr_reg_000.off"},
+        {"381 (SHREC'07 fourleg, 6938 v)", "/shrec07_watertight/381.off"}};
+    const std::vector<int> counts = quick ? std::vector<int>{16, 64, 256} : std::vector<int>{16, 32, 64, 128, 256, 512, 1000};
+    const int total = counts.back() + 100;
+    std::vector<Row> rows;
+    std::vector<std::string> names;
+    std::printf("== Fig. 3.8: bound errors vs landmark count (mean over all pairs of 100 test points)\n");
+    for (const auto& [name, rel] : meshes) {
+      const Mesh m = read_mesh_file(data + rel);
+      names.push_back(name);
+      GeodesicFieldOptions ho, eo;
+      eo.method = FieldMethod::Exact;
+      const GeodesicFieldSolver heat(m, ho), exact(m, eo);
+      // Landmarks by FPS on heat fields (sequential, fast); then exact fields for all of them
+      // in parallel. The last 100 are the test points.
+      LandmarkOptions lo;
+      lo.count = total;
+      lo.seed = 1;
+      auto t0 = clk::now();
+      const LandmarkBoundsResult fps = landmark_bounds(heat, lo);
+      const double t_fps = since(t0);
+      const std::vector<int>& L = fps.bounds.landmarks();
+      t0 = clk::now();
+      const Eigen::MatrixXd E = exact.fields(L);
+      const double t_exact = since(t0);
+      std::printf("%s: %d landmarks by FPS (heat) %.1f s, %d exact fields %.1f s\n", name.c_str(), total, t_fps, total, t_exact);
+      t0 = clk::now();
+      const Eigen::MatrixXd HF = heat.fields(L);
+      std::printf("%s: %d heat fields %.1f s\n", name.c_str(), total, since(t0));
+      const std::vector<int> tests(L.end() - 100, L.end());
+      for (const char* field : {"exact", "heat"}) {
+        for (int N : counts) {
+          std::vector<int> sub(L.begin(), L.begin() + N);
+          const GeodesicBounds B(sub, !std::strcmp(field, "exact") ? E.leftCols(N) : HF.leftCols(N));
+          double emin = 0, emax = 0, rmin = 0, closest = 0;
+          int pairs = 0;
+          static int violations = 0;
+          for (int a = 0; a < 100; ++a) {
+            const int p = tests[static_cast<std::size_t>(a)];
+            closest += E.row(p).head(N).minCoeff();  // exact distance to the nearest landmark
+            for (int b = a + 1; b < 100; ++b) {
+              const int q = tests[static_cast<std::size_t>(b)];
+              const double truth = E(q, total - 100 + a);  // exact field of test point a
+              const GeodesicBound g = B.bound(p, q);
+              // With exact fields these are ≥ 0 (bounds bracket the truth); heat fields are not
+              // a metric and may give bounds on the wrong side, so the magnitudes are averaged.
+              emin += std::abs(truth - g.lower);
+              emax += std::abs(g.upper - truth);
+              rmin += std::abs(truth - g.lower) / truth;
+              if (!std::strcmp(field, "exact") && (g.lower > truth * (1 + 1e-5) + 1e-6 || g.upper < truth * (1 - 1e-5) - 1e-6)) violations++;
+              ++pairs;
+            }
           }
+          rows.push_back({name, field, N, emin / pairs, emax / pairs, rmin / pairs, closest / 100});
+          if (violations) std::printf("WARNING: %d exact-field bounds did not bracket the truth\n", violations);
         }
-        rows.push_back({name, field, N, emin / pairs, emax / pairs, rmin / pairs, closest / 100});
-        if (violations) std::printf("WARNING: %d exact-field bounds did not bracket the truth\n", violations);
       }
     }
-  }
-  std::printf("\n| mesh | field | landmarks | mean abs e_min | mean abs e_max | mean abs e_min/d | closest landmark |\n|---|---|---|---|---|---|---|\n");
-  for (const Row& r : rows)
-    std::printf("| %s | %s | %d | %.4g | %.4g | %.4g | %.4g |\n", r.mesh.c_str(), r.field.c_str(), r.landmarks, r.e_min, r.e_max, r.rel_min, r.closest);
-  std::printf("\nlog–log slopes over %d … %d landmarks (thesis: errors ~ O(1/n) for e_min/e_max, closest ~ O(1/sqrt n)):\n", counts.front(), counts.back());
-  for (const std::string& mname : names)
-    for (const char* field : {"exact", "heat"}) {
-      std::vector<double> x, a, b, c, d;
-      for (const Row& r : rows)
-        if (r.mesh == mname && r.field == field) x.push_back(r.landmarks), a.push_back(r.e_min), b.push_back(r.e_max), c.push_back(std::abs(r.rel_min)), d.push_back(r.closest);
-      std::printf("  %-32s %-5s e_min %.2f  e_max %.2f  e_min/d %.2f  closest %.2f\n", mname.c_str(), field, slope(x, a), slope(x, b), slope(x, c), slope(x, d));
+    std::printf("\n| mesh | field | landmarks | mean abs e_min | mean abs e_max | mean abs e_min/d | closest landmark |\n|---|---|---|---|---|---|---|\n");
+    for (const Row& r : rows)
+      std::printf("| %s | %s | %d | %.4g | %.4g | %.4g | %.4g |\n", r.mesh.c_str(), r.field.c_str(), r.landmarks, r.e_min, r.e_max, r.rel_min, r.closest);
+    std::printf("\nlog–log slopes over %d … %d landmarks (thesis: errors ~ O(1/n) for e_min/e_max, closest ~ O(1/sqrt n)):\n", counts.front(), counts.back());
+    for (const std::string& mname : names)
+      for (const char* field : {"exact", "heat"}) {
+        std::vector<double> x, a, b, c, d;
+        for (const Row& r : rows)
+          if (r.mesh == mname && r.field == field) x.push_back(r.landmarks), a.push_back(r.e_min), b.push_back(r.e_max), c.push_back(std::abs(r.rel_min)), d.push_back(r.closest);
+        std::printf("  %-32s %-5s e_min %.2f  e_max %.2f  e_min/d %.2f  closest %.2f\n", mname.c_str(), field, slope(x, a), slope(x, b), slope(x, c), slope(x, d));
+      }
+    {
+      std::ofstream md(out + "/geodesic_fig3_8.md");
+      md << "| mesh | field | landmarks | mean abs e_min | mean abs e_max | mean abs e_min/d | closest landmark |\n|---|---|---|---|---|---|---|\n";
+      char buf[512];
+      for (const Row& r : rows) {
+        std::snprintf(buf, sizeof buf, "| %s | %s | %d | %.4g | %.4g | %.4g | %.4g |\n", r.mesh.c_str(), r.field.c_str(), r.landmarks, r.e_min, r.e_max, r.rel_min, r.closest);
+        md << buf;
+      }
     }
-  {
-    std::ofstream md(out + "/geodesic_fig3_8.md");
-    md << "| mesh | field | landmarks | mean abs e_min | mean abs e_max | mean abs e_min/d | closest landmark |\n|---|---|---|---|---|---|---|\n";
-    char buf[512];
-    for (const Row& r : rows) {
-      std::snprintf(buf, sizeof buf, "| %s | %s | %d | %.4g | %.4g | %.4g | %.4g |\n", r.mesh.c_str(), r.field.c_str(), r.landmarks, r.e_min, r.e_max, r.rel_min, r.closest);
-      md << buf;
-    }
+    write_svg(out + "/geodesic_fig3_8.svg", rows, names);
+    std::printf("wrote %s/geodesic_fig3_8.md and .svg\n", out.c_str());
   }
-  write_svg(out + "/geodesic_fig3_8.svg", rows, names);
-  std::printf("wrote %s/geodesic_fig3_8.md and .svg\n", out.c_str());
 
   std::printf("\n== Timings (TOSCA cat0, 27894 vertices)\n");
   const Mesh cat = read_mesh_file(data + "/tosca_hires/cat0.off");

@@ -18,7 +18,8 @@
 #            "-msse2" does not compile with Debian's Eigen 3.4 + clang 14 (clang 14 reports
 #            GNUC 4.2, so Eigen's SSE pmin/pmax use x86 inline asm; and Eigen includes
 #            <mmintrin.h>, which exists only for x86), so the build uses a copy of Eigen with
-#            those two spots patched (below). Every TU of the link gets the same flags and
+#            those two spots patched (below), and with SSE min/max mapped onto WebAssembly's
+#            pmin/pmax (faster, bit-identical). Every TU of the link gets the same flags and
 #            the same Eigen (PUBLIC on meshmatch_core), so there is no ODR mix.
 # bench/README.md has the measurements that chose the default.
 set(MESHMATCH_WASM_SIMD "sse2" CACHE STRING "Emscripten SIMD: OFF | autovec | sse2 | ssse3 | sse4.1")
@@ -32,7 +33,7 @@ if(MESHMATCH_WASM_SIMD STREQUAL "autovec")
 elseif(MESHMATCH_WASM_SIMD MATCHES "^(sse2|ssse3|sse4\\.1)$")
   set(MESHMATCH_EIGEN_SRC /usr/include/eigen3)
   set(MESHMATCH_EIGEN_WASM ${CMAKE_CURRENT_BINARY_DIR}/eigen-wasm)
-  set(stamp ${MESHMATCH_EIGEN_WASM}/.patched-3)
+  set(stamp ${MESHMATCH_EIGEN_WASM}/.patched-4)
   if(NOT EXISTS ${stamp})
     file(REMOVE_RECURSE ${MESHMATCH_EIGEN_WASM})
     # unsupported/ too: its headers reach Eigen/ by relative paths.
@@ -52,6 +53,21 @@ elseif(MESHMATCH_WASM_SIMD MATCHES "^(sse2|ssse3|sse4\\.1)$")
     # The GCC < 6.3 work-around is x86 inline asm; use the intrinsic path.
     meshmatch_patch(${MESHMATCH_EIGEN_WASM}/Eigen/src/Core/arch/SSE/PacketMath.h
       "#if EIGEN_COMP_GNUC && EIGEN_COMP_GNUC < 63" "#if 0 /* meshmatch wasm: no x86 inline asm */")
+    # Emscripten 3.1.6 emulates _mm_{min,max}_{ps,pd}(a, b) with a compare and a bitselect;
+    # f32x4/f64x2.pmin/pmax(b, a) compute exactly the same (NaN cases included: a < b ? a : b
+    # and a > b ? a : b) in one instruction (minps/maxps on x64). Eigen's pmin/pmax and its
+    # min/max reductions (cwiseMin, maxCoeff: landmark bounds, farthest-point sampling) use
+    # them; results are bit-identical. (pmin/pmax are part of WebAssembly SIMD as shipped.)
+    set(sse ${MESHMATCH_EIGEN_WASM}/Eigen/src/Core/arch/SSE/PacketMath.h)
+    foreach(op min_ps max_ps min_pd max_pd)
+      meshmatch_patch(${sse} "_mm_${op}(" "meshmatch_wasm_${op}(")
+    endforeach()
+    meshmatch_patch(${sse} "namespace Eigen {" "#include <wasm_simd128.h>
+static EIGEN_STRONG_INLINE __m128 meshmatch_wasm_min_ps(__m128 a, __m128 b) { return (__m128)wasm_f32x4_pmin((v128_t)b, (v128_t)a); }
+static EIGEN_STRONG_INLINE __m128 meshmatch_wasm_max_ps(__m128 a, __m128 b) { return (__m128)wasm_f32x4_pmax((v128_t)b, (v128_t)a); }
+static EIGEN_STRONG_INLINE __m128d meshmatch_wasm_min_pd(__m128d a, __m128d b) { return (__m128d)wasm_f64x2_pmin((v128_t)b, (v128_t)a); }
+static EIGEN_STRONG_INLINE __m128d meshmatch_wasm_max_pd(__m128d a, __m128d b) { return (__m128d)wasm_f64x2_pmax((v128_t)b, (v128_t)a); }
+namespace Eigen {")
     file(WRITE ${stamp} "patched from ${MESHMATCH_EIGEN_SRC}\n")
   endif()
   target_include_directories(meshmatch_core SYSTEM BEFORE PUBLIC ${MESHMATCH_EIGEN_WASM})

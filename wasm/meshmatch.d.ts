@@ -88,6 +88,122 @@ export interface Spectrum {
   seconds: number;
 }
 
+/** 'heat': the heat method (fast, ~1–2 % mean error); 'exact': exact polyhedral geodesics. */
+export type FieldMethod = 'heat' | 'exact';
+
+export interface DistanceOptions {
+  /** Source vertex, 0 ≤ source < vertices. */
+  source: number;
+  /** Default 'heat'. */
+  method?: FieldMethod;
+  /** Heat method: t = timeScale · h² (h: mean edge length); default 1. Ignored for 'exact'. */
+  timeScale?: number;
+}
+
+export interface DistanceField {
+  /** Geodesic distance from the source to every vertex; +Infinity on other components. */
+  distances: Float64Array;
+  /** Time of this field inside the engine, seconds (after the solver setup). */
+  seconds: number;
+  /**
+   * Time spent building the solver in this call (heat: the sparse factorizations; exact: the
+   * adjacency), seconds; 0 when a cached solver of this mesh, method and time scale was reused.
+   */
+  setupSeconds: number;
+}
+
+export interface LandmarkOptions {
+  /** Landmarks to place by farthest-point sampling (default 64); ignored with `landmarks`. */
+  count?: number;
+  /** Distance fields of the landmarks (default 'heat'). Exact fields give guaranteed bounds. */
+  method?: FieldMethod;
+  /** Picks the first landmark (default 0); farthest-point sampling is deterministic. */
+  seed?: number;
+  /** Use exactly these vertices as landmarks (their fields are computed in parallel). */
+  landmarks?: Int32Array | ArrayLike<number>;
+  /** Heat method time scale (default 1). */
+  timeScale?: number;
+  /**
+   * Threads for the fields of given `landmarks` (threaded build; 0 = all of the pthread pool,
+   * the default). Farthest-point sampling is sequential.
+   */
+  threads?: number;
+  /** Called with the fraction of fields done, in [0, 1]; 1 when finished. */
+  onProgress?: (fraction: number) => void;
+}
+
+export interface Landmarks {
+  /** Landmark vertices, in the order they were chosen. */
+  landmarks: Int32Array;
+  method: FieldMethod;
+  /** Time of the landmark fields, seconds (after the solver setup). */
+  seconds: number;
+  /** As DistanceField.setupSeconds. */
+  setupSeconds: number;
+}
+
+export interface Bounds {
+  /** d_min(from, v) = max_r |d_r(from) − d_r(v)| for every vertex v (Eq. 3.20). */
+  lower: Float32Array;
+  /** d_max(from, v) = min_r d_r(from) + d_r(v) (Eq. 3.21). */
+  upper: Float32Array;
+  /** Vertex id of the landmark that gives lower[v]. */
+  lowerLandmark: Int32Array;
+  /** Vertex id of the landmark that gives upper[v]. */
+  upperLandmark: Int32Array;
+}
+
+export interface PairBounds {
+  lower: Float32Array;
+  upper: Float32Array;
+  /** Time of the queries inside the engine, seconds. */
+  seconds: number;
+}
+
+export interface AlignOptions {
+  /** Point constraints as (source vertex, target vertex) pairs: s0, t0, s1, t1, … */
+  constraints?: Int32Array | ArrayLike<number>;
+  /** Eigenpairs of each shape, 3 ≤ k ≤ 500 (default 20). Spectra are cached per mesh and k. */
+  k?: number;
+  /** Iterations of Algorithm 1 after the initial solve (default 20). */
+  iterations?: number;
+  /** Farthest-point samples per shape (default 200). */
+  samples?: number;
+  /** Conformality weight α ∈ [0, 1] (default 0). */
+  alpha?: number;
+  /** 'green' (default): Green's-function embedding; 'delta': the functional-map baseline. */
+  embedding?: 'green' | 'delta';
+  /** Add 16 heat kernel signatures as functional constraints (default false). */
+  hks?: boolean;
+  /** Per-vertex integer region labels of both shapes (together): one indicator constraint per common label. */
+  labelsSource?: Int32Array | ArrayLike<number>;
+  labelsTarget?: Int32Array | ArrayLike<number>;
+  /** First farthest-point sample (default 0). */
+  seed?: number;
+  /** Called after the initial solve (iteration 0) and after each iteration. */
+  onProgress?: (progress: { iteration: number; energy: number }) => void;
+}
+
+export interface Alignment {
+  /** T(i): the target vertex of every source vertex. */
+  sourceToTarget: Int32Array;
+  /** The map back: for every target vertex, the nearest aligned source vertex. */
+  targetToSource: Int32Array;
+  /** Energy of the initial solve (Eq. 5.27), then of each iteration (Eq. 5.29). */
+  energy: Float64Array;
+  /** k × k pullback functional map (Eq. 5.11) in the unit-area eigenbases, row-major. */
+  F: Float64Array;
+  k: number;
+  /** Point constraints used. */
+  constraints: number;
+  /** Functional constraints used (HKS, labels). */
+  functionalConstraints: number;
+  /** Alignment time inside the engine, seconds (after the spectra). */
+  seconds: number;
+  /** Time spent on spectra in this call, seconds (0 when both were cached). */
+  spectraSeconds: number;
+}
+
 export interface EngineOptions {
   /**
    * 'auto' (default): the threaded build iff globalThis.crossOriginIsolated === true in a
@@ -110,6 +226,17 @@ export interface Engine {
   loadMesh(bytes: ArrayBuffer | Uint8Array, format: MeshFormat, options?: { weld?: WeldMode }): Promise<LoadedMesh>;
   geometry(id: number): Promise<Geometry>;
   spectrum(id: number, options?: SpectrumOptions): Promise<Spectrum>;
+  /** Geodesic distances from one vertex (the solver is cached per mesh, method and time scale). */
+  distance(id: number, options: DistanceOptions): Promise<DistanceField>;
+  /** Places landmarks and keeps their geodesic bounds on the mesh (replacing earlier ones). */
+  landmarks(id: number, options?: LandmarkOptions): Promise<Landmarks>;
+  /** Bounds from one vertex to all; rejects with kind 'usage' before landmarks(). */
+  bounds(id: number, options: { from: number }): Promise<Bounds>;
+  /** Bounds of vertex pairs p0, q0, p1, q1, …; rejects with kind 'usage' before landmarks(). */
+  boundPairs(id: number, pairs: Int32Array | ArrayLike<number>): Promise<PairBounds>;
+  /** Dense correspondence from the source to the target mesh (Green's-function alignment). */
+  align(sourceId: number, targetId: number, options: AlignOptions): Promise<Alignment>;
+  /** Frees a mesh and everything computed on it. */
   freeMesh(id: number): Promise<void>;
   /** Ends the worker at once; pending and later calls reject with kind 'cancelled'. */
   terminate(): void;

@@ -9,6 +9,10 @@
 //   const engine = await createEngine();
 //   const { id, report } = await engine.loadMesh(bytes, 'off');
 //   const { eigenvalues, eigenvectors } = await engine.spectrum(id, { k: 100 });
+//   const { distances } = await engine.distance(id, { source: 0, method: 'exact' });
+//   await engine.landmarks(id, { count: 64 });
+//   const { lower, upper } = await engine.bounds(id, { from: 0 });
+//   const { sourceToTarget } = await engine.align(id, id2, { constraints: Int32Array.of(0, 0, 9, 9) });
 //   engine.terminate();
 //
 // Types: meshmatch.d.ts next to this file.
@@ -71,6 +75,39 @@ function toBytes(bytes) {
   throw new MeshmatchError('usage', 'loadMesh expects an ArrayBuffer or a Uint8Array');
 }
 
+const usage = (message) => new MeshmatchError('usage', message);
+const METHODS = ['heat', 'exact'];
+const EMBEDDINGS = ['green', 'delta'];
+
+function checkId(id, what = 'mesh id') {
+  if (!Number.isInteger(id)) throw usage(`${what} must be an integer, got ${id}`);
+}
+function checkInt(v, name, lo, hi) {
+  if (!Number.isInteger(v) || v < lo || v > hi) throw usage(`${name} must be an integer in [${lo}, ${hi}], got ${v}`);
+}
+function checkNumber(v, name, lo, hi) {
+  if (typeof v !== 'number' || !(v >= lo && v <= hi)) throw usage(`${name} must be a number in [${lo}, ${hi}], got ${v}`);
+}
+function checkMethod(method) {
+  if (!METHODS.includes(method)) throw usage(`method must be 'heat' or 'exact', got '${method}'`);
+}
+function checkProgress(onProgress) {
+  if (onProgress !== undefined && typeof onProgress !== 'function') throw usage('onProgress must be a function');
+}
+// A fresh Int32Array copy (transferable; the caller keeps its own array) of integer ids.
+function int32Copy(a, name) {
+  if (a instanceof Int32Array) return a.slice();
+  if (!(Array.isArray(a) || ArrayBuffer.isView(a)) || a instanceof DataView)
+    throw usage(`${name} must be an Int32Array or an array of integers`);
+  const out = new Int32Array(a.length);
+  for (let i = 0; i < a.length; ++i) {
+    const v = Number(a[i]);
+    if (!Number.isInteger(v) || v < -2147483648 || v > 2147483647) throw usage(`${name}[${i}] is not an integer: ${a[i]}`);
+    out[i] = v;
+  }
+  return out;
+}
+
 class Engine {
   #worker;
   #node;
@@ -107,7 +144,7 @@ class Engine {
     if (!p) return;
     if (msg.type === 'progress') {
       if (p.onProgress) {
-        try { p.onProgress(msg.fraction); } catch (e) { queueMicrotask(() => { throw e; }); }
+        try { p.onProgress(msg.value); } catch (e) { queueMicrotask(() => { throw e; }); }
       }
       return;
     }
@@ -184,6 +221,121 @@ class Engine {
     if (onProgress !== undefined && typeof onProgress !== 'function')
       return Promise.reject(new MeshmatchError('usage', 'onProgress must be a function'));
     return this.#call('spectrum', { id, k, vectors: !!vectors, progress: !!onProgress }, [], onProgress);
+  }
+
+  /**
+   * Geodesic distances from one vertex to every vertex (thesis ch. 3): the heat method or
+   * exact polyhedral geodesics. The solver (heat: its factorizations) is cached per mesh,
+   * method and time scale.
+   * @returns {Promise<{distances: Float64Array, seconds: number, setupSeconds: number}>}
+   */
+  distance(id, { source, method = 'heat', timeScale = 1 } = {}) {
+    try {
+      checkId(id);
+      checkInt(source, 'source', 0, 2147483647);
+      checkMethod(method);
+      checkNumber(timeScale, 'timeScale', Number.MIN_VALUE, Number.MAX_VALUE);
+    } catch (e) {
+      return Promise.reject(e);
+    }
+    return this.#call('distance', { id, source, method, timeScale });
+  }
+
+  /**
+   * Landmarks by farthest-point sampling (or the given ones) and their distance fields; keeps
+   * the resulting geodesic bounds on the mesh for bounds() and boundPairs().
+   * @returns {Promise<{landmarks: Int32Array, method: string, seconds: number, setupSeconds: number}>}
+   */
+  landmarks(id, { count = 64, method = 'heat', seed = 0, landmarks = undefined, timeScale = 1, threads = 0,
+    onProgress = undefined } = {}) {
+    let given = null;
+    try {
+      checkId(id);
+      checkMethod(method);
+      checkInt(seed, 'seed', 0, Number.MAX_SAFE_INTEGER);
+      checkNumber(timeScale, 'timeScale', Number.MIN_VALUE, Number.MAX_VALUE);
+      checkInt(threads, 'threads', 0, 256);
+      checkProgress(onProgress);
+      if (landmarks !== undefined && landmarks !== null) {
+        given = int32Copy(landmarks, 'landmarks');
+        if (given.length === 0) throw usage('landmarks must not be empty');
+      } else {
+        checkInt(count, 'count', 1, 100000);
+      }
+    } catch (e) {
+      return Promise.reject(e);
+    }
+    const args = { id, count: given ? given.length : count, method, seed, landmarks: given, timeScale, threads,
+      progress: !!onProgress };
+    return this.#call('landmarks', args, given ? [given.buffer] : [], onProgress);
+  }
+
+  /**
+   * Lower and upper geodesic bounds from one vertex to every vertex (needs landmarks()).
+   * @returns {Promise<{lower: Float32Array, upper: Float32Array, lowerLandmark: Int32Array, upperLandmark: Int32Array}>}
+   */
+  bounds(id, { from } = {}) {
+    try {
+      checkId(id);
+      checkInt(from, 'from', 0, 2147483647);
+    } catch (e) {
+      return Promise.reject(e);
+    }
+    return this.#call('bounds', { id, from });
+  }
+
+  /**
+   * Bounds for vertex pairs (p0, q0, p1, q1, ...) (needs landmarks()).
+   * @returns {Promise<{lower: Float32Array, upper: Float32Array, seconds: number}>}
+   */
+  boundPairs(id, pairs) {
+    let copy;
+    try {
+      checkId(id);
+      copy = int32Copy(pairs, 'pairs');
+      if (copy.length % 2 !== 0) throw usage('pairs must hold an even number of vertex ids');
+    } catch (e) {
+      return Promise.reject(e);
+    }
+    return this.#call('boundPairs', { id, pairs: copy }, [copy.buffer]);
+  }
+
+  /**
+   * Dense correspondence by aligning Green's-function embeddings (thesis ch. 5, Algorithm 1).
+   * @returns {Promise<{sourceToTarget: Int32Array, targetToSource: Int32Array, energy: Float64Array,
+   *   F: Float64Array, k: number, constraints: number, functionalConstraints: number,
+   *   seconds: number, spectraSeconds: number}>}
+   */
+  align(sourceId, targetId, { constraints = undefined, k = 20, iterations = 20, samples = 200, alpha = 0,
+    embedding = 'green', hks = false, labelsSource = undefined, labelsTarget = undefined, seed = 0,
+    onProgress = undefined } = {}) {
+    let options;
+    const transfer = [];
+    try {
+      checkId(sourceId, 'source mesh id');
+      checkId(targetId, 'target mesh id');
+      checkInt(k, 'k', 3, 500);
+      checkInt(iterations, 'iterations', 0, 1000);
+      checkInt(samples, 'samples', 1, 100000);
+      checkNumber(alpha, 'alpha', 0, 1);
+      checkInt(seed, 'seed', 0, Number.MAX_SAFE_INTEGER);
+      if (!EMBEDDINGS.includes(embedding)) throw usage(`embedding must be 'green' or 'delta', got '${embedding}'`);
+      if (typeof hks !== 'boolean') throw usage('hks must be a boolean');
+      checkProgress(onProgress);
+      const c = constraints === undefined || constraints === null ? new Int32Array(0) : int32Copy(constraints, 'constraints');
+      if (c.length % 2 !== 0) throw usage('constraints must hold (source, target) vertex pairs');
+      const none = (x) => x === undefined || x === null;
+      if (none(labelsSource) !== none(labelsTarget)) throw usage('labelsSource and labelsTarget go together');
+      const ls = none(labelsSource) ? null : int32Copy(labelsSource, 'labelsSource');
+      const lt = none(labelsTarget) ? null : int32Copy(labelsTarget, 'labelsTarget');
+      if (c.length === 0 && !ls && !hks) throw usage('give constraints, labelsSource/labelsTarget or hks');
+      options = { constraints: c, k, iterations, samples, alpha, embedding, hks, seed, labelsSource: ls, labelsTarget: lt };
+      transfer.push(c.buffer);
+      if (ls) transfer.push(ls.buffer, lt.buffer);
+    } catch (e) {
+      return Promise.reject(e);
+    }
+    return this.#call('align', { sourceId, targetId, options, progress: !!onProgress }, transfer, onProgress);
   }
 
   /** Frees a mesh loaded by loadMesh. */

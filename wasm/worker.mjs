@@ -4,8 +4,12 @@
 // Protocol (structured-clone messages):
 //   page -> worker  { type: 'init', threaded, baseUrl }          once, first
 //   worker -> page  { type: 'ready' } | { type: 'init-error', kind, message }
-//   page -> worker  { id, op, args }     op: loadMesh | geometry | spectrum | freeMesh
-//   worker -> page  { id, type: 'progress', fraction }            spectrum only
+//   page -> worker  { id, op, args }
+//        op: loadMesh | geometry | spectrum | freeMesh | distance | landmarks | bounds |
+//            boundPairs | align
+//   worker -> page  { id, type: 'progress', value }
+//        spectrum, landmarks: value = fraction done in [0, 1];
+//        align: value = { iteration, energy } after each iteration (0 = initial solve)
 //   worker -> page  { id, ok: true, result } | { id, ok: false, kind, message }
 // Calls are executed one at a time, in order. Typed arrays in results are transferred.
 // The Embind module and everything it returns stay in here.
@@ -53,7 +57,8 @@ async function loadEngine(threaded, baseUrl) {
       throw fail('io', `cannot load the ${threaded ? 'threaded' : 'single-threaded'} engine from ${dir.href}: ${e.message}`);
     }
     const cores = typeof os.availableParallelism === 'function' ? os.availableParallelism() : os.cpus().length;
-    return factory({ wasmBinary, pthreadPoolSize: Math.max(1, Math.min(4, cores)), onAbort });
+    const poolSize = Math.max(1, Math.min(4, cores));
+    return configure(await factory({ wasmBinary, pthreadPoolSize: poolSize, onAbort }), threaded, poolSize);
   }
   let mod;
   try {
@@ -62,7 +67,30 @@ async function loadEngine(threaded, baseUrl) {
     throw fail('io', `cannot load the ${threaded ? 'threaded' : 'single-threaded'} engine from ${dir.href}: ${e?.message ?? e}`);
   }
   const cores = globalThis.navigator?.hardwareConcurrency || 4;
-  return mod.default({ pthreadPoolSize: Math.max(1, Math.min(4, cores)), onAbort });
+  const poolSize = Math.max(1, Math.min(4, cores));
+  return configure(await mod.default({ pthreadPoolSize: poolSize, onAbort }), threaded, poolSize);
+}
+
+// core's parallel loops may use at most the pre-started pthreads (see bindings.cpp).
+function configure(module, threaded, poolSize) {
+  unwrap(module.setMaxThreads(threaded ? poolSize : 1));
+  return module;
+}
+
+// A progress callback for C++: throttled messages; never lets a JS exception unwind
+// through C++ frames.
+function fractionProgress(id, enabled) {
+  if (!enabled) return undefined;
+  let last = -1;
+  return (f) => {
+    try {
+      if (f - last >= 0.005 || f === 1) {
+        last = f;
+        post({ id, type: 'progress', value: f });
+      }
+    } catch { /* ignore */ }
+    return true;
+  };
 }
 
 function run(op, args, id) {
@@ -76,23 +104,43 @@ function run(op, args, id) {
       return { result: r, transfer: [r.positions.buffer, r.indices.buffer] };
     }
     case 'spectrum': {
-      let last = -1;
-      const progress = args.progress
-        ? (f) => {
-          try {
-            if (f - last >= 0.005) {
-              last = f;
-              post({ id, type: 'progress', fraction: f });
-            }
-          } catch { /* never let a JS exception unwind through C++ */ }
-          return true;
-        }
-        : undefined;
+      const progress = fractionProgress(id, args.progress);
       const r = unwrap(engine.spectrum(args.id, args.k, args.vectors, progress));
-      if (args.progress) post({ id, type: 'progress', fraction: 1 });
+      if (args.progress) post({ id, type: 'progress', value: 1 });
       const transfer = [r.eigenvalues.buffer];
       if (r.eigenvectors) transfer.push(r.eigenvectors.buffer);
       return { result: r, transfer };
+    }
+    case 'distance': {
+      const r = unwrap(engine.distance(args.id, args.source, args.method, args.timeScale));
+      return { result: r, transfer: [r.distances.buffer] };
+    }
+    case 'landmarks': {
+      const progress = fractionProgress(id, args.progress);
+      const r = unwrap(engine.landmarks(args.id, args.count, args.method, args.seed, args.landmarks ?? null,
+        args.timeScale, args.threads, progress));
+      return { result: r, transfer: [r.landmarks.buffer] };
+    }
+    case 'bounds': {
+      const r = unwrap(engine.bounds(args.id, args.from));
+      return { result: r, transfer: [r.lower.buffer, r.upper.buffer, r.lowerLandmark.buffer, r.upperLandmark.buffer] };
+    }
+    case 'boundPairs': {
+      const r = unwrap(engine.boundPairs(args.id, args.pairs));
+      return { result: r, transfer: [r.lower.buffer, r.upper.buffer] };
+    }
+    case 'align': {
+      const progress = args.progress
+        ? (iteration, energy) => {
+          try { post({ id, type: 'progress', value: { iteration, energy } }); } catch { /* ignore */ }
+          return true;
+        }
+        : undefined;
+      const r = unwrap(engine.align(args.sourceId, args.targetId, args.options, progress));
+      return {
+        result: r,
+        transfer: [r.sourceToTarget.buffer, r.targetToSource.buffer, r.energy.buffer, r.F.buffer],
+      };
     }
     case 'freeMesh':
       unwrap(engine.freeMesh(args.id));

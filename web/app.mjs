@@ -1,12 +1,23 @@
 // meshmatch web page: loads meshes into the WebAssembly engine (running in a Web Worker), shows the
-// mesh report, computes the Laplace-Beltrami spectrum and colors the mesh by an eigenfunction.
+// mesh report, computes the Laplace-Beltrami spectrum and colors the mesh by an eigenfunction;
+// geodesic distance fields and landmark bounds (thesis ch. 3) from a clicked vertex; and the
+// Green's-function alignment of two meshes (ch. 5) from clicked or example constraints, shown
+// as a color transfer and as the source blended onto the target.
 //
-// Test hooks: window.__meshmatch (see `hook` below) and data-testid attributes in index.html.
+// Test hooks: window.__meshmatch (see `hook` below; plain data), window.__meshmatchTest (helpers:
+// screen positions of vertices) and data-testid attributes in index.html.
 import { Viewer } from './viewer.mjs';
-import { colorEigenfunction, cssGradient } from './colormap.mjs';
+import { colorEigenfunction, cssFieldGradient, cssGradient, positionColors } from './colormap.mjs';
 
 const K_DEFAULT = 30;
 const K_MAX = 300;
+const GEO_COUNT_MAX = 2000;
+const EXAMPLE_CONSTRAINTS = 6;
+// Constraint pair colors (sRGB), cycled.
+const PAIR_COLORS = [0xff4d4d, 0x4da6ff, 0xffd24d, 0x4dff88, 0xd24dff, 0xff9a4d, 0x4dffee, 0xff4dc4];
+const LANDMARK_COLOR = 0xffffff;
+const SOURCE_COLOR = 0xff3b30;
+const PROBE_COLOR = 0x00e5ff;
 const MAX_UPLOADED = 3; // uploaded meshes kept in the selector (older ones are freed)
 const DEFAULTS = [
   { key: 'A', url: 'assets/default_a.glb', label: 'A — creature, rest pose' },
@@ -25,7 +36,18 @@ const ui = {
   eigenvalues: $('eigenvalues'), eigenCount: $('eigen-count'),
   report: $('report'), canvas: $('canvas'), resetView: $('reset-view'),
   caption: $('mesh-caption'), busy: $('busy'), busyLabel: $('busy-label'),
-  dropOverlay: $('drop-overlay'),
+  dropOverlay: $('drop-overlay'), help: $('help'), viewport: $('viewport'),
+  viewSingle: $('view-single'), viewPair: $('view-pair'),
+  geoCount: $('geo-count'), geoMethod: $('geo-method'), geoLandmarks: $('geo-landmarks'), geoInfo: $('geo-info'),
+  geoProgress: $('geo-progress'), geoProgressBar: $('geo-progress-bar'), geoProgressLabel: $('geo-progress-label'),
+  geoMode: $('geo-mode'), geoReadout: $('geo-readout'),
+  geoLegendBar: $('geo-legend-bar'), geoLegendMid: $('geo-legend-mid'), geoLegendMax: $('geo-legend-max'),
+  alignSource: $('align-source'), alignTarget: $('align-target'), alignExample: $('align-example'),
+  alignClear: $('align-clear'), alignConstraints: $('align-constraints'), alignK: $('align-k'),
+  alignIterations: $('align-iterations'), alignEmbedding: $('align-embedding'), alignRun: $('align-run'),
+  alignStatus: $('align-status'),
+  alignProgress: $('align-progress'), alignProgressBar: $('align-progress-bar'), alignProgressLabel: $('align-progress-label'),
+  alignResult: $('align-result'), alignView: $('align-view'), alignLambda: $('align-lambda'), alignLambdaOut: $('align-lambda-out'),
 };
 
 /** Observable page state for tests and debugging. */
@@ -41,8 +63,38 @@ const hook = {
   seconds: null,          // engine time of the spectrum shown
   renders: 0,             // frames drawn so far
   errors: 0,              // failures shown so far
+  view: 'single',         // 'single' (one shape) | 'pair' (alignment: source and target)
+  colorMode: 'eigen',     // single view: 'eigen' (eigenfunction) | 'geodesic' (distance field / bounds)
+  geodesic: {
+    state: 'idle',        // 'idle' | 'computing' | 'ready' | 'error'
+    landmarks: 0,         // landmarks of the shown mesh
+    landmarkMethod: null, // their field method
+    landmarkSeconds: null,
+    progress: [],         // fractions reported by the last landmarks() call
+    source: null,         // source vertex of the field shown
+    method: null,         // its method
+    fieldSeconds: null,
+    mode: 'field',        // coloring: 'field' | 'lower' | 'upper' | 'gap'
+    scale: null,          // value at the top of the legend
+    probe: null,          // { vertex, distance, lower, upper } of the hovered / pinned point
+    pinned: false,
+  },
+  align: {
+    state: 'idle',        // 'idle' | 'running' | 'done' | 'error'
+    source: null, target: null, // entry keys
+    constraints: [],      // [[source vertex, target vertex], ...]
+    pending: null,        // { side: 'source' | 'target', vertex } waiting for its partner
+    progress: [],         // [{ iteration, energy }] of the last run
+    result: null,         // { k, iterations, energy: [...], finalEnergy, meanError, seconds, spectraSeconds, vertices }
+    view: 'transfer',     // 'transfer' | 'blend'
+    lambda: 0,
+  },
 };
 window.__meshmatch = hook;
+window.__meshmatchTest = {
+  /** Client coordinates of a vertex of a shown mesh (slot 0: the single mesh / the source, 1: the target). */
+  screenOf: (slot, vertex) => viewer?.screenOf(slot, vertex) ?? null,
+};
 
 let engineStartedResolve;
 const engineStarted = new Promise((r) => { engineStartedResolve = r; }); // settles once createEngine is done
@@ -58,16 +110,38 @@ let latestLoad = 0;        // token of the newest file load
 let pendingLoads = 0;       // file / default loads in flight
 let spectrumPending = false;
 let lastOutcome = 'ok';
+let geoBusy = false;       // landmarks() in flight
+let fieldsPending = 0;     // distance() / bounds() calls in flight
+// The pair view: source and target entries, their display geometries, constraints, result.
+const pair = {
+  source: null, target: null,
+  geomS: null, geomT: null, blend: null, builtFor: null,
+  offsets: null,
+  constraints: [], pending: null,
+  result: null, running: false, token: 0,
+  view: 'transfer', lambda: 0,
+};
 
 // ------------------------------------------------------------------ state, errors, progress
 function updateState() {
   hook.state = pendingLoads ? 'loading' : spectrumPending ? 'computing'
     : lastOutcome === 'error' ? 'error' : (current ? 'ready' : 'idle');
   document.body.dataset.state = hook.state;
-  const busy = pendingLoads > 0 || spectrumPending;
+  const busy = pendingLoads > 0 || spectrumPending || geoBusy || fieldsPending > 0 || pair.running;
   ui.busy.hidden = !busy;
-  ui.busyLabel.textContent = pendingLoads ? 'reading mesh…' : 'computing spectrum…';
+  ui.busyLabel.textContent = pendingLoads ? 'reading mesh…' : spectrumPending ? 'computing spectrum…'
+    : geoBusy ? 'computing landmarks…' : pair.running ? 'aligning…' : 'computing distances…';
   ui.compute.disabled = !current || !engine;
+  ui.geoLandmarks.disabled = !current || !engine || geoBusy;
+  const havePair = Boolean(engine && pair.source && pair.target);
+  ui.alignRun.disabled = !havePair || pair.running;
+  ui.alignExample.disabled = !havePair || pair.running || pair.source.report.vertices !== pair.target.report.vertices;
+  ui.alignClear.disabled = pair.running || (pair.constraints.length === 0 && !pair.pending);
+  ui.alignSource.disabled = ui.alignTarget.disabled = !engine || entries.size === 0 || pair.running;
+  ui.viewSingle.disabled = !current;
+  ui.viewPair.disabled = !havePair;
+  ui.alignView.disabled = !pair.result;
+  ui.alignLambda.disabled = !pair.result;
 }
 
 function errorInfo(e) {
@@ -114,6 +188,26 @@ function hideProgress() {
   ui.progress.hidden = true;
   ui.progress.classList.remove('indeterminate');
   ui.progressBar.style.width = '0%';
+}
+
+// The progress bars of the geodesics and alignment cards.
+function setBar(box, bar, labelEl, fraction, label) {
+  box.hidden = false;
+  if (fraction == null) {
+    box.classList.add('indeterminate');
+    box.removeAttribute('aria-valuenow');
+  } else {
+    const pct = Math.max(0, Math.min(100, fraction * 100));
+    box.classList.remove('indeterminate');
+    bar.style.width = `${pct.toFixed(1)}%`;
+    box.setAttribute('aria-valuenow', pct.toFixed(0));
+  }
+  labelEl.textContent = label ?? '';
+}
+function hideBar(box, bar) {
+  box.hidden = true;
+  box.classList.remove('indeterminate');
+  bar.style.width = '0%';
 }
 
 // ------------------------------------------------------------------ formatting
@@ -163,6 +257,18 @@ function renderReport(report) {
 }
 
 function renderCaption() {
+  if (hook.view === 'pair') {
+    ui.caption.replaceChildren();
+    if (!pair.source || !pair.target) return;
+    const strong = document.createElement('strong');
+    strong.textContent = `${pair.source.name} → ${pair.target.name}`;
+    const small = document.createElement('small');
+    small.textContent = pair.view === 'blend' && pair.result
+      ? `  source triangulation blended onto the target, λ = ${pair.lambda.toFixed(2)}`
+      : '  left: source · right: target';
+    ui.caption.append(strong, small);
+    return;
+  }
   if (!current) { ui.caption.textContent = ''; return; }
   const r = current.report;
   ui.caption.replaceChildren();
@@ -240,7 +346,7 @@ function applyEigenfunction(j) {
     const m = colorEigenfunction(shown.eigenvectors, shown.n, shown.k, j, colors);
     ui.legendMin.textContent = fmtNum(-m, 3);
     ui.legendMax.textContent = `+${fmtNum(m, 3)}`;
-    viewer?.colorsChanged();
+    if (hook.view === 'single') viewer?.colorsChanged();
   }
 }
 
@@ -273,9 +379,13 @@ async function show(entry, fit = true) {
   hook.meshName = entry.name;
   hook.report = entry.report;
   renderReport(entry.report);
-  renderCaption();
+  setView('single', false);
+  hook.colorMode = 'eigen';
   Viewer.resetColors(entry.geometry);
   viewer?.setGeometry(entry.geometry, fit);
+  renderCaption();
+  renderGeodesics();
+  updateSingleMarkers();
   renderSpectrum();
   renderTiming();
   updateState();
@@ -339,7 +449,9 @@ async function loadEntry(key, name, label, bytes, uploaded) {
     throw e;
   }
   const loadSeconds = (performance.now() - t0) / 1000;
-  return { key, name, label, id, report, geometry, spectra: new Map(), uploaded, loadSeconds };
+  const geo = { landmarks: null, landmarkMethod: null, landmarkSeconds: null, source: null, method: null,
+    field: null, fieldSeconds: null, bounds: null, probe: null, pinned: false, token: 0 };
+  return { key, name, label, id, report, geometry, spectra: new Map(), uploaded, loadSeconds, geo };
 }
 
 function pruneUploaded() {
@@ -352,6 +464,7 @@ function pruneUploaded() {
     old.geometry.dispose();
     engine.freeMesh(old.id).catch(() => {});
   }
+  refreshAlignOptions();
 }
 
 async function openFile(file) {
@@ -385,6 +498,7 @@ async function openFile(file) {
   entries.set(entry.key, entry);
   addOption(entry);
   pruneUploaded();
+  refreshAlignOptions();
   await show(entry);
 }
 
@@ -412,6 +526,7 @@ async function loadDefaults() {
     entries.set(e.key, e);
     addOption(e, true);
   }
+  refreshAlignOptions();
   if (!current) await show(entries.get(DEFAULTS[0].key)); // a dropped file may already be shown
   else updateState();
 }
@@ -421,9 +536,619 @@ function errorWithKind(e, kind) {
   return { kind, message: (e && e.message) || String(e) };
 }
 
+// ------------------------------------------------------------------ views
+function setView(v, render = true) {
+  hook.view = v;
+  ui.viewport.dataset.view = v;
+  ui.viewSingle.setAttribute('aria-pressed', String(v === 'single'));
+  ui.viewPair.setAttribute('aria-pressed', String(v === 'pair'));
+  ui.help.textContent = v === 'pair'
+    ? 'drag: orbit · right-drag / shift-drag: pan · wheel: zoom · R: reset view · click a point on one mesh, then its partner on the other'
+    : 'drag: orbit · right-drag / shift-drag: pan · wheel: zoom · R: reset view · click: distance field from a vertex · shift-click: pin a second point';
+  if (render) renderCaption();
+}
+
+function showSingleView() {
+  if (!current) return;
+  setView('single');
+  viewer?.setGeometry(current.geometry, true);
+  viewer?.setSlotMaterial(0, hook.colorMode === 'geodesic' ? 'field' : 'vertex');
+  updateSingleMarkers();
+  renderCaption();
+  updateState();
+}
+
+function onPick(hit, ev) {
+  if (hook.view === 'pair') onPairPick(hit);
+  else onSinglePick(hit, ev);
+}
+
+function onHover(hit) {
+  if (hook.view !== 'single' || !current) return;
+  const g = current.geo;
+  if (!g.field || g.pinned || hook.colorMode !== 'geodesic') return;
+  const v = hit ? hit.vertex : null;
+  if (v === g.probe) return;
+  g.probe = v;
+  renderReadout();
+  updateSingleMarkers();
+}
+
+const vertexPosition = (geometry, v) => {
+  const p = geometry.getAttribute('position');
+  return [p.getX(v), p.getY(v), p.getZ(v)];
+};
+
+// ------------------------------------------------------------------ geodesics (single view)
+function renderGeodesics() {
+  const g = current?.geo;
+  const has = Boolean(g?.landmarks);
+  ui.geoInfo.textContent = has
+    ? `${g.landmarks.length} landmarks (${g.landmarkMethod}, ${g.landmarkSeconds.toFixed(2)} s)`
+    : 'no landmarks yet';
+  for (const opt of ui.geoMode.options) if (opt.value !== 'field') opt.disabled = !has;
+  if (!has && ui.geoMode.value !== 'field') ui.geoMode.value = 'field';
+  hook.geodesic.landmarks = has ? g.landmarks.length : 0;
+  hook.geodesic.landmarkMethod = has ? g.landmarkMethod : null;
+  hook.geodesic.landmarkSeconds = has ? g.landmarkSeconds : null;
+  hook.geodesic.source = g?.field ? g.source : null;
+  hook.geodesic.method = g?.field ? g.method : null;
+  hook.geodesic.fieldSeconds = g?.field ? g.fieldSeconds : null;
+  renderReadout();
+}
+
+function renderReadout() {
+  const g = current?.geo;
+  const el = ui.geoReadout;
+  el.replaceChildren();
+  hook.geodesic.pinned = Boolean(g?.pinned);
+  if (!g || !g.field) {
+    el.textContent = 'click the mesh to pick a source vertex';
+    hook.geodesic.probe = null;
+    return;
+  }
+  const line = (parts) => {
+    const div = document.createElement('div');
+    for (const [text, strong] of parts) {
+      const s = document.createElement(strong ? 'strong' : 'span');
+      s.textContent = text;
+      div.append(s);
+    }
+    el.append(div);
+  };
+  line([['source ', false], [`v${g.source}`, true], [` · ${g.method} field ${(g.fieldSeconds * 1000).toFixed(1)} ms`, false]]);
+  if (g.probe == null) {
+    hook.geodesic.probe = null;
+    line([['hover the mesh for distances (shift-click pins a point)', false]]);
+    return;
+  }
+  const q = g.probe;
+  const probe = { vertex: q, distance: g.field[q], lower: g.bounds ? g.bounds.lower[q] : null,
+    upper: g.bounds ? g.bounds.upper[q] : null };
+  hook.geodesic.probe = probe;
+  const f = (x) => (x == null ? '–' : Number.isFinite(x) ? fmtNum(x, 4) : '∞');
+  line([[g.pinned ? 'pinned ' : 'at ', false], [`v${q}`, true], [': distance ', false], [f(probe.distance), true]]);
+  if (g.bounds) {
+    line([['lower ', false], [f(probe.lower), true], [' · upper ', false], [f(probe.upper), true],
+      [' · gap ', false], [f(probe.upper - probe.lower), true]]);
+  } else {
+    line([['compute landmarks for bounds', false]]);
+  }
+}
+
+function updateSingleMarkers() {
+  if (!viewer || hook.view !== 'single' || !current) return;
+  const g = current.geo, geom = current.geometry;
+  viewer.setMarkers(0, 'landmarks', g.landmarks ? Array.from(g.landmarks, (v) => vertexPosition(geom, v)) : null,
+    LANDMARK_COLOR, 0.011);
+  const geodesic = hook.colorMode === 'geodesic' && g.field;
+  viewer.setMarkers(0, 'source', geodesic ? [vertexPosition(geom, g.source)] : null, SOURCE_COLOR, 0.022);
+  viewer.setMarkers(0, 'probe', geodesic && g.probe != null ? [vertexPosition(geom, g.probe)] : null, PROBE_COLOR, 0.018);
+}
+
+function showEigenColors() {
+  if (hook.colorMode === 'eigen') return;
+  hook.colorMode = 'eigen';
+  if (hook.view === 'single') {
+    viewer?.setSlotMaterial(0, 'vertex');
+    updateSingleMarkers();
+  }
+}
+
+const maxFinite = (a) => {
+  let m = 0;
+  for (let i = 0; i < a.length; i++) if (a[i] > m && Number.isFinite(a[i])) m = a[i];
+  return m;
+};
+
+function applyGeodesicColors() {
+  const entry = current;
+  const g = entry?.geo;
+  if (!g || !g.field || !viewer || hook.view !== 'single') return;
+  let mode = ui.geoMode.value;
+  if (mode !== 'field' && !g.bounds) mode = 'field';
+  const n = entry.report.vertices;
+  let values, scale;
+  if (mode === 'gap') {
+    values = new Float64Array(n);
+    for (let i = 0; i < n; i++) values[i] = g.bounds.upper[i] - g.bounds.lower[i];
+    scale = maxFinite(values);
+  } else {
+    values = mode === 'field' ? g.field : mode === 'lower' ? g.bounds.lower : g.bounds.upper;
+    // One scale for the field and both bounds, so that they compare by color.
+    scale = Math.max(maxFinite(g.field), g.bounds ? maxFinite(g.bounds.upper) : 0);
+  }
+  const inv = scale > 0 ? 1 / scale : 0;
+  const t = new Float32Array(n);
+  for (let i = 0; i < n; i++) t[i] = Number.isFinite(values[i]) ? values[i] * inv : NaN;
+  Viewer.setField(entry.geometry, t);
+  hook.colorMode = 'geodesic';
+  hook.geodesic.mode = mode;
+  hook.geodesic.scale = scale;
+  viewer.setSlotMaterial(0, 'field');
+  viewer.colorsChanged(0);
+  ui.geoLegendMid.textContent = fmtNum(scale / 2, 3);
+  ui.geoLegendMax.textContent = fmtNum(scale, 3);
+  updateSingleMarkers();
+  renderReadout();
+}
+
+async function computeLandmarks() {
+  const entry = current;
+  if (!entry || !engine || geoBusy) return;
+  let count = Number.parseInt(ui.geoCount.value, 10);
+  if (!Number.isFinite(count) || count < 1) count = 1;
+  count = Math.min(count, GEO_COUNT_MAX, entry.report.vertices);
+  ui.geoCount.value = String(count);
+  const method = ui.geoMethod.value;
+  clearError();
+  if (hook.view !== 'single') showSingleView(); // the landmarks are drawn on the shape
+  geoBusy = true;
+  hook.geodesic.state = 'computing';
+  hook.geodesic.progress = [];
+  updateState();
+  setBar(ui.geoProgress, ui.geoProgressBar, ui.geoProgressLabel, 0, `${method} landmark fields 0/${count}`);
+  try {
+    const r = await engine.landmarks(entry.id, {
+      count, method,
+      onProgress: (f) => {
+        hook.geodesic.progress.push(f);
+        setBar(ui.geoProgress, ui.geoProgressBar, ui.geoProgressLabel, f,
+          `${method} landmark fields ${Math.round(f * count)}/${count}`);
+      },
+    });
+    const g = entry.geo;
+    g.landmarks = r.landmarks;
+    g.landmarkMethod = r.method;
+    g.landmarkSeconds = r.seconds + r.setupSeconds;
+    g.bounds = null;
+    if (g.field) g.bounds = await engine.bounds(entry.id, { from: g.source });
+    hook.geodesic.state = 'ready';
+    if (current === entry) {
+      renderGeodesics();
+      updateSingleMarkers();
+      if (hook.colorMode === 'geodesic') applyGeodesicColors();
+    }
+  } catch (e) {
+    hook.geodesic.state = 'error';
+    showError(e, `landmarks on ${entry.name}`);
+  } finally {
+    geoBusy = false;
+    hideBar(ui.geoProgress, ui.geoProgressBar);
+    updateState();
+  }
+}
+
+async function selectSource(entry, v) {
+  const g = entry.geo;
+  const token = ++g.token;
+  const method = ui.geoMethod.value;
+  fieldsPending++;
+  hook.geodesic.state = 'computing';
+  updateState();
+  try {
+    const d = await engine.distance(entry.id, { source: v, method });
+    const b = g.landmarks ? await engine.bounds(entry.id, { from: v }) : null;
+    if (token !== g.token) return;
+    g.source = v;
+    g.method = method;
+    g.field = d.distances;
+    g.fieldSeconds = d.seconds;
+    g.bounds = b;
+    g.probe = null;
+    g.pinned = false;
+    hook.geodesic.state = 'ready';
+    if (current === entry && hook.view === 'single') {
+      renderGeodesics();
+      applyGeodesicColors();
+    }
+  } catch (e) {
+    if (token !== g.token) return;
+    hook.geodesic.state = 'error';
+    showError(e, `distances on ${entry.name}`);
+  } finally {
+    fieldsPending--;
+    updateState();
+  }
+}
+
+function onSinglePick(hit, ev) {
+  if (!current || !engine) return;
+  const g = current.geo;
+  if (ev?.shiftKey && g.field && hook.colorMode === 'geodesic') {
+    // Pin (or unpin, on the background) the second point.
+    g.pinned = Boolean(hit);
+    g.probe = hit ? hit.vertex : null;
+    renderReadout();
+    updateSingleMarkers();
+    return;
+  }
+  if (!hit) return;
+  clearError();
+  selectSource(current, hit.vertex);
+}
+
+function wireGeodesics() {
+  ui.geoLandmarks.addEventListener('click', () => computeLandmarks());
+  ui.geoMode.addEventListener('change', () => {
+    hook.geodesic.mode = ui.geoMode.value;
+    if (current?.geo.field) applyGeodesicColors();
+  });
+  ui.geoMethod.addEventListener('change', () => {
+    // Show the current source's field by the newly chosen method.
+    if (current?.geo.field && hook.colorMode === 'geodesic') selectSource(current, current.geo.source);
+  });
+}
+
+// ------------------------------------------------------------------ alignment (pair view)
+function refreshAlignOptions() {
+  // In the order of the shape selector (the defaults first).
+  const list = [...ui.shape.options].map((o) => entries.get(o.value)).filter(Boolean);
+  for (const [sel, role] of [[ui.alignSource, 'source'], [ui.alignTarget, 'target']]) {
+    const keep = (role === 'source' ? pair.source : pair.target)?.key;
+    sel.replaceChildren(...list.map((e) => {
+      const o = document.createElement('option');
+      o.value = e.key;
+      o.textContent = e.label;
+      return o;
+    }));
+    if (keep && entries.has(keep)) sel.value = keep;
+  }
+  let changed = false;
+  if (!pair.source || !entries.has(pair.source.key)) {
+    pair.source = entries.get('A') ?? list[0] ?? null;
+    changed = true;
+  }
+  if (!pair.target || !entries.has(pair.target.key)) {
+    pair.target = entries.get('B') ?? list[1] ?? list[0] ?? null;
+    changed = true;
+  }
+  if (pair.source) ui.alignSource.value = pair.source.key;
+  if (pair.target) ui.alignTarget.value = pair.target.key;
+  if (changed) resetPair();
+  updateState();
+}
+
+function resetPair() {
+  pair.constraints = [];
+  pair.pending = null;
+  pair.result = null;
+  pair.builtFor = null;
+  pair.view = 'transfer';
+  pair.lambda = 0;
+  ui.alignView.value = 'transfer';
+  ui.alignLambda.value = '0';
+  ui.alignLambdaOut.textContent = '0.00';
+  ui.alignStatus.textContent = '';
+  ui.alignResult.textContent = '';
+  hook.align.state = 'idle';
+  hook.align.progress = [];
+  hook.align.result = null;
+  hook.align.source = pair.source?.key ?? null;
+  hook.align.target = pair.target?.key ?? null;
+  renderConstraints();
+  if (hook.view === 'pair') buildPairScene(true);
+}
+
+function renderConstraints() {
+  const el = ui.alignConstraints;
+  el.replaceChildren();
+  hook.align.constraints = pair.constraints.map((c) => [...c]);
+  hook.align.pending = pair.pending ? { ...pair.pending } : null;
+  hook.align.view = pair.view;
+  hook.align.lambda = pair.lambda;
+  if (pair.constraints.length === 0 && !pair.pending) {
+    el.textContent = 'no constraints: open the pair view and click a point on one mesh, then its partner on the other';
+    return;
+  }
+  const head = document.createElement('div');
+  head.textContent = `${pair.constraints.length} constraint${pair.constraints.length === 1 ? '' : 's'}`;
+  el.append(head);
+  const list = document.createElement('div');
+  pair.constraints.forEach(([s, t], i) => {
+    const sw = document.createElement('span');
+    sw.className = 'swatch';
+    sw.style.background = `#${PAIR_COLORS[i % PAIR_COLORS.length].toString(16).padStart(6, '0')}`;
+    const txt = document.createElement('span');
+    txt.textContent = `${s}↔${t}`;
+    list.append(sw, txt);
+  });
+  if (pair.pending) {
+    const p = document.createElement('span');
+    p.textContent = `  · ${pair.pending.side} v${pair.pending.vertex}: now click its partner on the ${pair.pending.side === 'source' ? 'target' : 'source'}`;
+    list.append(p);
+  }
+  el.append(list);
+}
+
+function colorSourceAndTarget() {
+  const src = pair.source, tgt = pair.target;
+  positionColors(src.geometry.getAttribute('position').array, pair.geomS.getAttribute('color').array);
+  const cs = pair.geomS.getAttribute('color').array;
+  const ct = pair.geomT.getAttribute('color').array;
+  const r = pair.result;
+  if (r && r.targetToSource.length === tgt.report.vertices) {
+    // Color transfer: the target pulls the source's colors through the map back.
+    const T = r.targetToSource;
+    for (let j = 0; j < T.length; j++) {
+      const i = T[j];
+      ct[3 * j] = cs[3 * i]; ct[3 * j + 1] = cs[3 * i + 1]; ct[3 * j + 2] = cs[3 * i + 2];
+    }
+  } else {
+    ct.set(Viewer.neutralColors(tgt.report.vertices));
+  }
+  if (pair.blend) pair.blend.getAttribute('color').array.set(cs);
+  for (const g of [pair.geomS, pair.geomT, pair.blend]) if (g) g.getAttribute('color').needsUpdate = true;
+}
+
+function buildPairScene(fit) {
+  if (!viewer || !pair.source || !pair.target) return;
+  const key = `${pair.source.key}>${pair.target.key}`;
+  if (pair.builtFor !== key) {
+    pair.geomS = Viewer.derivedGeometry(pair.source.geometry);
+    pair.geomT = Viewer.derivedGeometry(pair.target.geometry);
+    pair.blend = Viewer.derivedGeometry(pair.source.geometry, { ownPositions: true });
+    pair.offsets = Viewer.sideBySide(pair.source.geometry, pair.target.geometry);
+    pair.builtFor = key;
+    fit = true;
+  }
+  colorSourceAndTarget();
+  if (pair.view === 'blend' && pair.result) {
+    applyBlend();
+    pair.blend.computeVertexNormals();
+    const a = pair.source.geometry.boundingSphere, b = pair.target.geometry.boundingSphere;
+    const center = [(a.center.x + b.center.x) / 2, (a.center.y + b.center.y) / 2, (a.center.z + b.center.z) / 2];
+    const radius = a.center.distanceTo(b.center) / 2 + Math.max(a.radius, b.radius);
+    viewer.setSlots([{ geometry: pair.blend }], fit, { center, radius });
+  } else {
+    viewer.setSlots([{ geometry: pair.geomS, offset: pair.offsets[0] }, { geometry: pair.geomT, offset: pair.offsets[1] }], fit);
+    updatePairMarkers();
+  }
+  renderCaption();
+}
+
+function updatePairMarkers() {
+  if (!viewer || hook.view !== 'pair' || pair.view === 'blend' && pair.result) return;
+  const colors = pair.constraints.map((_, i) => PAIR_COLORS[i % PAIR_COLORS.length]);
+  const gs = pair.source.geometry, gt = pair.target.geometry;
+  viewer.setMarkers(0, 'constraints', pair.constraints.map(([s]) => vertexPosition(gs, s)), colors, 0.02);
+  viewer.setMarkers(1, 'constraints', pair.constraints.map(([, t]) => vertexPosition(gt, t)), colors, 0.02);
+  const p = pair.pending;
+  viewer.setMarkers(0, 'pending', p && p.side === 'source' ? [vertexPosition(gs, p.vertex)] : null, 0xffffff, 0.026);
+  viewer.setMarkers(1, 'pending', p && p.side === 'target' ? [vertexPosition(gt, p.vertex)] : null, 0xffffff, 0.026);
+}
+
+function showPairView() {
+  if (!pair.source || !pair.target) return;
+  setView('pair');
+  buildPairScene(true);
+  updateState();
+}
+
+function onPairPick(hit) {
+  if (!hit || (pair.view === 'blend' && pair.result) || pair.running) return;
+  const side = hit.slot === 0 ? 'source' : 'target';
+  if (!pair.pending || pair.pending.side === side) {
+    pair.pending = { side, vertex: hit.vertex };
+  } else {
+    const s = side === 'source' ? hit.vertex : pair.pending.vertex;
+    const t = side === 'target' ? hit.vertex : pair.pending.vertex;
+    pair.constraints.push([s, t]);
+    pair.pending = null;
+  }
+  renderConstraints();
+  updatePairMarkers();
+  updateState();
+}
+
+// Farthest-point sampling (Euclidean) of `count` vertices, from vertex 0.
+function farthestPoints(positions, count) {
+  const n = positions.length / 3;
+  const dist = new Float64Array(n).fill(Infinity);
+  const out = [];
+  let next = 0;
+  for (let c = 0; c < Math.min(count, n); c++) {
+    out.push(next);
+    const x = positions[3 * next], y = positions[3 * next + 1], z = positions[3 * next + 2];
+    let best = 0, bestD = -1;
+    for (let i = 0; i < n; i++) {
+      const d = Math.hypot(positions[3 * i] - x, positions[3 * i + 1] - y, positions[3 * i + 2] - z);
+      if (d < dist[i]) dist[i] = d;
+      if (dist[i] > bestD) { bestD = dist[i]; best = i; }
+    }
+    next = best;
+  }
+  return out;
+}
+
+function useExampleConstraints() {
+  const src = pair.source, tgt = pair.target;
+  if (!src || !tgt) return;
+  if (src.report.vertices !== tgt.report.vertices) {
+    showError({ kind: 'usage', message: 'example constraints need two meshes whose vertices correspond by index' }, 'align');
+    return;
+  }
+  clearError();
+  const ids = farthestPoints(src.geometry.getAttribute('position').array, EXAMPLE_CONSTRAINTS);
+  pair.constraints = ids.map((i) => [i, i]);
+  pair.pending = null;
+  renderConstraints();
+  if (hook.view !== 'pair') showPairView();
+  else updatePairMarkers();
+  updateState();
+}
+
+function meanIndexError(map, target) {
+  // Mean |y_T(i) − y_i| / √area for meshes whose vertices correspond by index.
+  const p = target.geometry.getAttribute('position').array;
+  let s = 0;
+  for (let i = 0; i < map.length; i++) {
+    const j = map[i];
+    s += Math.hypot(p[3 * j] - p[3 * i], p[3 * j + 1] - p[3 * i + 1], p[3 * j + 2] - p[3 * i + 2]);
+  }
+  return s / map.length / Math.sqrt(target.report.area);
+}
+
+async function runAlign() {
+  const src = pair.source, tgt = pair.target;
+  if (!engine || !src || !tgt || pair.running) return;
+  clearError();
+  if (pair.constraints.length === 0) {
+    showError({ kind: 'usage', message: 'no constraints: click corresponding points in the pair view, or use the example constraints' }, 'align');
+    return;
+  }
+  const readInt = (el, lo, hi, dflt) => {
+    let v = Number.parseInt(el.value, 10);
+    if (!Number.isFinite(v)) v = dflt;
+    v = Math.max(lo, Math.min(hi, v));
+    el.value = String(v);
+    return v;
+  };
+  const k = readInt(ui.alignK, 3, Math.min(200, src.report.vertices, tgt.report.vertices), 20);
+  const iterations = readInt(ui.alignIterations, 0, 200, 20);
+  const embedding = ui.alignEmbedding.value;
+  const token = ++pair.token;
+  pair.running = true;
+  hook.align.state = 'running';
+  hook.align.progress = [];
+  ui.alignStatus.textContent = '';
+  if (hook.view !== 'pair') showPairView();
+  updateState();
+  setBar(ui.alignProgress, ui.alignProgressBar, ui.alignProgressLabel, null, `spectra (k=${k})…`);
+  const t0 = performance.now();
+  try {
+    const r = await engine.align(src.id, tgt.id, {
+      constraints: Int32Array.from(pair.constraints.flat()), k, iterations, embedding,
+      onProgress: ({ iteration, energy }) => {
+        hook.align.progress.push({ iteration, energy });
+        setBar(ui.alignProgress, ui.alignProgressBar, ui.alignProgressLabel, iterations ? iteration / iterations : 1,
+          `iteration ${iteration}/${iterations} · energy ${fmtNum(energy, 4)}`);
+      },
+    });
+    if (token !== pair.token || src !== pair.source || tgt !== pair.target) return;
+    const sameCount = src.report.vertices === tgt.report.vertices;
+    const meanError = sameCount ? meanIndexError(r.sourceToTarget, tgt) : null;
+    pair.result = r;
+    hook.align.result = {
+      k, iterations, embedding, energy: Array.from(r.energy), finalEnergy: r.energy[r.energy.length - 1],
+      meanError, seconds: r.seconds, spectraSeconds: r.spectraSeconds, vertices: r.sourceToTarget.length,
+      wallSeconds: (performance.now() - t0) / 1000,
+    };
+    hook.align.state = 'done';
+    const lines = [
+      `${pair.constraints.length} constraints, k=${k}, ${iterations} iterations (${embedding})`,
+      `energy ${fmtNum(r.energy[0], 4)} → ${fmtNum(r.energy[r.energy.length - 1], 4)}`,
+      `alignment ${r.seconds.toFixed(2)} s + spectra ${r.spectraSeconds.toFixed(2)} s`,
+    ];
+    if (meanError != null) lines.push(`mean error if vertex i ↔ i: ${fmtNum(meanError, 3)} (/√area)`);
+    ui.alignResult.replaceChildren(...lines.map((l) => {
+      const d = document.createElement('div');
+      d.textContent = l;
+      return d;
+    }));
+    ui.alignStatus.textContent = 'done';
+    if (hook.view === 'pair') buildPairScene(false);
+  } catch (e) {
+    if (token !== pair.token) return;
+    hook.align.state = 'error';
+    ui.alignStatus.textContent = 'failed';
+    showError(e, 'alignment');
+  } finally {
+    if (token === pair.token) {
+      pair.running = false;
+      hideBar(ui.alignProgress, ui.alignProgressBar);
+    }
+    updateState();
+  }
+}
+
+function applyBlend() {
+  const r = pair.result;
+  if (!r || !pair.blend) return;
+  const x = pair.source.geometry.getAttribute('position').array;
+  const y = pair.target.geometry.getAttribute('position').array;
+  const out = pair.blend.getAttribute('position').array;
+  const l = pair.lambda, T = r.sourceToTarget;
+  for (let i = 0; i < T.length; i++) {
+    const j = T[i];
+    out[3 * i] = (1 - l) * x[3 * i] + l * y[3 * j];
+    out[3 * i + 1] = (1 - l) * x[3 * i + 1] + l * y[3 * j + 1];
+    out[3 * i + 2] = (1 - l) * x[3 * i + 2] + l * y[3 * j + 2];
+  }
+  pair.blend.getAttribute('position').needsUpdate = true;
+}
+
+function setPairView(v) {
+  const changed = pair.view !== v;
+  pair.view = v;
+  ui.alignView.value = v;
+  hook.align.view = v;
+  if (hook.view !== 'pair') showPairView();
+  else buildPairScene(changed);
+}
+
+function wireAlign() {
+  ui.viewSingle.addEventListener('click', () => showSingleView());
+  ui.viewPair.addEventListener('click', () => showPairView());
+  const pick = (sel, role) => sel.addEventListener('change', () => {
+    const e = entries.get(sel.value);
+    if (!e) return;
+    if (role === 'source') pair.source = e; else pair.target = e;
+    clearError();
+    resetPair();
+    updateState();
+  });
+  pick(ui.alignSource, 'source');
+  pick(ui.alignTarget, 'target');
+  ui.alignExample.addEventListener('click', () => useExampleConstraints());
+  ui.alignClear.addEventListener('click', () => {
+    pair.constraints = [];
+    pair.pending = null;
+    renderConstraints();
+    updatePairMarkers();
+    updateState();
+  });
+  ui.alignRun.addEventListener('click', () => runAlign());
+  ui.alignView.addEventListener('change', () => setPairView(ui.alignView.value));
+  ui.alignLambda.addEventListener('input', () => {
+    pair.lambda = Number(ui.alignLambda.value);
+    ui.alignLambdaOut.textContent = pair.lambda.toFixed(2);
+    hook.align.lambda = pair.lambda;
+    if (!pair.result) return;
+    if (pair.view !== 'blend' || hook.view !== 'pair') {
+      setPairView('blend');
+    } else {
+      applyBlend();
+      viewer?.positionsChanged(0);
+      renderCaption();
+    }
+  });
+}
+
 // ------------------------------------------------------------------ UI wiring
 function wireUi() {
   ui.legendBar.style.background = cssGradient();
+  ui.geoLegendBar.style.background = cssFieldGradient();
   ui.errorClose.addEventListener('click', () => {
     clearError();
     if (lastOutcome === 'error') succeeded();
@@ -440,14 +1165,20 @@ function wireUi() {
   const recompute = () => { readK(); if (current) { clearError(); computeSpectrum(); } };
   ui.k.addEventListener('change', recompute);
   ui.compute.addEventListener('click', recompute);
-  ui.slider.addEventListener('input', () => applyEigenfunction(Number(ui.slider.value)));
+  ui.slider.addEventListener('input', () => {
+    showEigenColors();
+    applyEigenfunction(Number(ui.slider.value));
+  });
   ui.eigenvalues.addEventListener('click', (ev) => {
     const li = ev.target.closest('li');
     if (!li || !shown) return;
+    showEigenColors();
     ui.slider.value = li.dataset.index;
     applyEigenfunction(Number(li.dataset.index));
   });
   ui.resetView.addEventListener('click', () => viewer?.resetView());
+  wireGeodesics();
+  wireAlign();
   window.addEventListener('keydown', (ev) => {
     if (ev.ctrlKey || ev.metaKey || ev.altKey) return;
     const t = ev.target;
@@ -488,7 +1219,9 @@ async function main() {
   wireUi();
   updateState();
   try {
-    viewer = new Viewer(ui.canvas, { onRender: () => { hook.renders++; } });
+    viewer = new Viewer(ui.canvas, { onRender: () => { hook.renders++; }, onPick, onHover,
+      hoverActive: () => hook.view === 'single' && hook.colorMode === 'geodesic' && Boolean(current?.geo.field) && !current.geo.pinned,
+    });
   } catch (e) {
     viewer = null;
     showError({ kind: 'webgl', message: `3D view unavailable (${(e && e.message) || e}); the rest of the page works` });

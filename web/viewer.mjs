@@ -1,18 +1,26 @@
-// three.js viewer: one mesh, vertex colors, OrbitControls, on-demand rendering.
+// three.js viewer: one or more meshes ("slots", e.g. a source and a target side by side), vertex
+// colors or a scalar field (1D colormap texture with isolines), marker dots, OrbitControls,
+// on-demand rendering, click and hover picking of vertices.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+import { fieldTextureRGBA, FIELD_UNREACHABLE_U, fieldU } from './colormap.mjs';
 
 const NEUTRAL = new THREE.Color(0xc9c2b8); // sRGB; converted to linear by three.js ColorManagement
+const CLICK_SLOP = 5; // px a pointer may move between down and up and still count as a click
 
 export class Viewer {
   /**
    * @param {HTMLCanvasElement} canvas
-   * @param {{ onRender?: () => void }} [opts]
+   * @param {{ onRender?: () => void, onPick?: (hit, ev) => void, onHover?: (hit) => void,
+   *   hoverActive?: () => boolean }} [opts]  hoverActive: whether hovering needs a pick at all
    * Throws when no WebGL context can be created.
    */
   constructor(canvas, opts = {}) {
     this.canvas = canvas;
     this.onRender = opts.onRender ?? (() => {});
+    this.onPick = opts.onPick ?? null;
+    this.onHover = opts.onHover ?? null;
+    this.hoverActive = opts.hoverActive ?? (() => true);
     this.renderer = new THREE.WebGLRenderer({ canvas, antialias: true, alpha: true });
     this.renderer.setPixelRatio(Math.min(window.devicePixelRatio || 1, 2));
     this.renderer.setClearColor(0x000000, 0); // the CSS background shows through
@@ -31,15 +39,32 @@ export class Viewer {
     this.material = new THREE.MeshStandardMaterial({
       vertexColors: true, roughness: 0.62, metalness: 0.0, side: THREE.DoubleSide,
     });
-    this.mesh = null;
+    // Scalar fields: the value goes into uv.x and is looked up per fragment in a 1D colormap
+    // texture, so isolines stay crisp inside triangles.
+    const tex = new THREE.DataTexture(fieldTextureRGBA(), fieldTextureRGBA().length / 4, 1, THREE.RGBAFormat);
+    tex.colorSpace = THREE.SRGBColorSpace;
+    tex.magFilter = THREE.LinearFilter;
+    tex.minFilter = THREE.LinearFilter;
+    tex.generateMipmaps = false;
+    tex.wrapS = tex.wrapT = THREE.ClampToEdgeWrapping;
+    tex.needsUpdate = true;
+    this.fieldMaterial = new THREE.MeshStandardMaterial({
+      map: tex, roughness: 0.62, metalness: 0.0, side: THREE.DoubleSide,
+    });
+    this.markerGeometry = new THREE.IcosahedronGeometry(1, 2);
+    this.slots = []; // { mesh: THREE.Mesh, markers: Map(name -> THREE.InstancedMesh) }
+    this.mesh = null; // slot 0's mesh (kept for compatibility)
 
     this.controls = new OrbitControls(this.camera, canvas);
     this.controls.enableDamping = false;
     this.controls.screenSpacePanning = true;
     this.controls.addEventListener('change', () => this.requestRender());
 
-    this.home = { radius: 1, target: new THREE.Vector3() };
+    this.home = { radius: 1, target: new THREE.Vector3(), distance: null };
     this.resetView();
+
+    this.raycaster = new THREE.Raycaster();
+    this.wirePointer();
 
     this.pending = false;
     this.resizeObserver = new ResizeObserver(() => this.resize());
@@ -73,12 +98,37 @@ export class Viewer {
     g.setIndex(new THREE.BufferAttribute(indices, 1));
     g.computeVertexNormals();
     const n = positions.length / 3;
+    g.setAttribute('color', new THREE.BufferAttribute(Viewer.neutralColors(n), 3));
+    g.computeBoundingSphere();
+    return g;
+  }
+
+  static neutralColors(n) {
     const colors = new Float32Array(n * 3);
     for (let i = 0; i < n; i++) {
       colors[i * 3] = NEUTRAL.r; colors[i * 3 + 1] = NEUTRAL.g; colors[i * 3 + 2] = NEUTRAL.b;
     }
-    g.setAttribute('color', new THREE.BufferAttribute(colors, 3));
-    g.computeBoundingSphere();
+    return colors;
+  }
+
+  /**
+   * A geometry sharing the triangles (and, unless ownPositions, positions and normals) of
+   * `geometry`, with its own neutral color attribute: the same mesh shown twice with other colors,
+   * or a copy whose vertices move (ownPositions).
+   */
+  static derivedGeometry(geometry, { ownPositions = false } = {}) {
+    const g = new THREE.BufferGeometry();
+    const pos = geometry.getAttribute('position');
+    if (ownPositions) {
+      g.setAttribute('position', new THREE.BufferAttribute(new Float32Array(pos.array), 3));
+      g.setAttribute('normal', new THREE.BufferAttribute(new Float32Array(geometry.getAttribute('normal').array), 3));
+    } else {
+      g.setAttribute('position', pos);
+      g.setAttribute('normal', geometry.getAttribute('normal'));
+    }
+    g.setIndex(geometry.getIndex());
+    g.setAttribute('color', new THREE.BufferAttribute(Viewer.neutralColors(pos.count), 3));
+    g.boundingSphere = geometry.boundingSphere.clone();
     return g;
   }
 
@@ -88,25 +138,171 @@ export class Viewer {
     c.needsUpdate = true;
   }
 
-  /** Shows geometry (replacing the current mesh); refits the view when `fit` is true. */
+  /**
+   * Writes a scalar field for the field material: t[i] in [0, 1] (clamped), non-finite = unreachable
+   * (gray).
+   */
+  static setField(geometry, t) {
+    const n = geometry.getAttribute('position').count;
+    let uv = geometry.getAttribute('uv');
+    if (!uv || uv.count !== n) {
+      uv = new THREE.BufferAttribute(new Float32Array(2 * n), 2);
+      geometry.setAttribute('uv', uv);
+    }
+    const a = uv.array;
+    for (let i = 0; i < n; i++) {
+      a[2 * i] = Number.isFinite(t[i]) ? fieldU(t[i]) : FIELD_UNREACHABLE_U;
+      a[2 * i + 1] = 0.5;
+    }
+    uv.needsUpdate = true;
+  }
+
+  /** Shows one geometry (replacing whatever is shown); refits the view when `fit` is true. */
   setGeometry(geometry, fit = true) {
-    if (this.mesh) this.scene.remove(this.mesh);
-    this.mesh = new THREE.Mesh(geometry, this.material);
-    this.scene.add(this.mesh);
-    if (fit) this.fit(geometry);
+    this.setSlots([{ geometry }], fit);
+  }
+
+  /**
+   * Shows several geometries: [{ geometry, offset?: [x, y, z] }]. Refits to all of them (or to
+   * `fitSphere` {center: [x,y,z], radius}) when `fit`.
+   */
+  setSlots(list, fit = true, fitSphere = null) {
+    for (const s of this.slots) {
+      this.scene.remove(s.mesh);
+      for (const m of s.markers.values()) m.dispose();
+    }
+    this.slots = list.map(({ geometry, offset }) => {
+      const mesh = new THREE.Mesh(geometry, this.material);
+      if (offset) mesh.position.set(offset[0], offset[1], offset[2]);
+      this.scene.add(mesh);
+      mesh.updateMatrixWorld(true);
+      return { mesh, markers: new Map() };
+    });
+    this.mesh = this.slots[0]?.mesh ?? null;
+    if (fit) {
+      if (fitSphere) this.fitSphere(new THREE.Vector3(...fitSphere.center), fitSphere.radius);
+      else this.fitSlots();
+    }
     this.requestRender();
   }
 
-  colorsChanged() {
-    if (this.mesh) this.mesh.geometry.getAttribute('color').needsUpdate = true;
+  /** Offsets that put two geometries side by side along x (a left of b), centered at the origin. */
+  static sideBySide(a, b) {
+    const sa = a.boundingSphere, sb = b.boundingSphere;
+    const gap = 0.12 * (sa.radius + sb.radius);
+    const xa = -(sa.radius + gap / 2), xb = sb.radius + gap / 2;
+    const shift = (xa + xb) / 2; // keep the pair centered
+    return [
+      [xa - shift - sa.center.x, -sa.center.y, -sa.center.z],
+      [xb - shift - sb.center.x, -sb.center.y, -sb.center.z],
+    ];
+  }
+
+  /** 'vertex' (vertex colors) or 'field' (Viewer.setField values) for a slot. */
+  setSlotMaterial(slot, kind) {
+    const s = this.slots[slot];
+    if (!s) return;
+    s.mesh.material = kind === 'field' ? this.fieldMaterial : this.material;
     this.requestRender();
   }
+
+  colorsChanged(slot = null) {
+    for (const [i, s] of this.slots.entries()) {
+      if (slot !== null && i !== slot) continue;
+      s.mesh.geometry.getAttribute('color').needsUpdate = true;
+      const uv = s.mesh.geometry.getAttribute('uv');
+      if (uv) uv.needsUpdate = true;
+    }
+    this.requestRender();
+  }
+
+  /** After moving a slot's vertices: normals, bounds, upload. */
+  positionsChanged(slot) {
+    const s = this.slots[slot];
+    if (!s) return;
+    const g = s.mesh.geometry;
+    g.getAttribute('position').needsUpdate = true;
+    g.computeVertexNormals();
+    this.requestRender();
+  }
+
+  /**
+   * Marker dots on a slot's mesh (in its local coordinates): name identifies the set (replaced on
+   * each call); points: array of [x, y, z]; colors: one THREE-compatible color or an array of
+   * sRGB hex numbers (one per point); size: radius relative to the mesh's bounding radius.
+   */
+  setMarkers(slot, name, points, colors = 0xffffff, size = 0.012) {
+    const s = this.slots[slot];
+    if (!s) return;
+    const old = s.markers.get(name);
+    if (old) {
+      s.mesh.remove(old);
+      old.dispose();
+      s.markers.delete(name);
+    }
+    if (points && points.length) {
+      const material = new THREE.MeshStandardMaterial({ roughness: 0.4, metalness: 0.0, color: 0xffffff });
+      const inst = new THREE.InstancedMesh(this.markerGeometry, material, points.length);
+      const r = size * (s.mesh.geometry.boundingSphere?.radius || 1);
+      const m = new THREE.Matrix4();
+      const c = new THREE.Color();
+      for (let i = 0; i < points.length; i++) {
+        m.makeScale(r, r, r).setPosition(points[i][0], points[i][1], points[i][2]);
+        inst.setMatrixAt(i, m);
+        c.set(Array.isArray(colors) ? colors[i % colors.length] : colors);
+        inst.setColorAt(i, c);
+      }
+      inst.instanceMatrix.needsUpdate = true;
+      if (inst.instanceColor) inst.instanceColor.needsUpdate = true;
+      inst.raycast = () => {}; // markers are never picked
+      inst.renderOrder = 1;
+      s.mesh.add(inst);
+      s.markers.set(name, inst);
+    }
+    this.requestRender();
+  }
+
+  clearMarkers(slot, name) { this.setMarkers(slot, name, null); }
 
   fit(geometry) {
     const s = geometry.boundingSphere;
     const r = s && s.radius > 0 && Number.isFinite(s.radius) ? s.radius : 1;
-    this.home.radius = r;
-    this.home.target.copy(s ? s.center : new THREE.Vector3());
+    this.fitSphere(s ? s.center : new THREE.Vector3(), r);
+  }
+
+  fitSlots() {
+    if (this.slots.length === 0) return;
+    if (this.slots.length === 1 && this.slots[0].mesh.position.lengthSq() === 0) {
+      this.fit(this.slots[0].mesh.geometry);
+      return;
+    }
+    // Several meshes side by side along x: fit the box of their bounding spheres, x against the
+    // horizontal field of view and the other extents against the vertical one.
+    const box = new THREE.Box3();
+    for (const s of this.slots) {
+      const bs = s.mesh.geometry.boundingSphere;
+      const c = bs.center.clone().add(s.mesh.position);
+      box.expandByPoint(c.clone().addScalar(bs.radius));
+      box.expandByPoint(c.clone().addScalar(-bs.radius));
+    }
+    const center = box.getCenter(new THREE.Vector3());
+    const half = box.getSize(new THREE.Vector3()).multiplyScalar(0.5);
+    let r = 0;
+    for (const s of this.slots) {
+      const bs = s.mesh.geometry.boundingSphere;
+      r = Math.max(r, bs.center.clone().add(s.mesh.position).distanceTo(center) + bs.radius);
+    }
+    const vfov = (this.camera.fov * Math.PI) / 180;
+    const hfov = 2 * Math.atan(Math.tan(vfov / 2) * this.camera.aspect);
+    const dist = Math.max(half.x / Math.sin(hfov / 2), Math.max(half.y, half.z) / Math.sin(vfov / 2)) * 1.15;
+    this.fitSphere(center, r, Math.min(dist, this.homeDistance(r)));
+  }
+
+  /** Home view: looking at `center`, from `distance` (default: so that the sphere fits). */
+  fitSphere(center, radius, distance = null) {
+    this.home.radius = radius > 0 && Number.isFinite(radius) ? radius : 1;
+    this.home.distance = distance > 0 && Number.isFinite(distance) ? distance : null;
+    this.home.target.copy(center);
     this.resetView();
   }
 
@@ -119,7 +315,7 @@ export class Viewer {
 
   resetView() {
     const r = this.home.radius;
-    const dist = this.homeDistance(r);
+    const dist = this.home.distance ?? this.homeDistance(r);
     const dir = new THREE.Vector3(0.55, 0.38, 1.0).normalize();
     this.camera.position.copy(this.home.target).addScaledVector(dir, dist);
     this.controls.target.copy(this.home.target);
@@ -131,5 +327,80 @@ export class Viewer {
     this.camera.updateProjectionMatrix();
     this.controls.update();
     this.requestRender();
+  }
+
+  // ------------------------------------------------------------------ picking
+  /** The vertex under client coordinates: { slot, vertex, point: [x,y,z] (local) } or null. */
+  pick(clientX, clientY) {
+    if (this.slots.length === 0) return null;
+    const rect = this.canvas.getBoundingClientRect();
+    const ndc = new THREE.Vector2(((clientX - rect.left) / rect.width) * 2 - 1, -((clientY - rect.top) / rect.height) * 2 + 1);
+    this.camera.updateMatrixWorld();
+    this.raycaster.setFromCamera(ndc, this.camera);
+    const meshes = this.slots.map((s) => s.mesh);
+    const hits = this.raycaster.intersectObjects(meshes, false);
+    const hit = hits.find((h) => h.face);
+    if (!hit) return null;
+    const slot = meshes.indexOf(hit.object);
+    const local = hit.object.worldToLocal(hit.point.clone());
+    const pos = hit.object.geometry.getAttribute('position');
+    let best = -1, bestD = Infinity;
+    for (const v of [hit.face.a, hit.face.b, hit.face.c]) {
+      const d = local.distanceToSquared(new THREE.Vector3(pos.getX(v), pos.getY(v), pos.getZ(v)));
+      if (d < bestD) { bestD = d; best = v; }
+    }
+    return { slot, vertex: best, point: [local.x, local.y, local.z] };
+  }
+
+  /**
+   * Client coordinates of a vertex of a slot, or null when it is off screen or hidden behind the
+   * surface (for tests and tooltips).
+   */
+  screenOf(slot, vertex) {
+    const s = this.slots[slot];
+    if (!s) return null;
+    const pos = s.mesh.geometry.getAttribute('position');
+    if (!(vertex >= 0 && vertex < pos.count)) return null;
+    const p = new THREE.Vector3(pos.getX(vertex), pos.getY(vertex), pos.getZ(vertex)).add(s.mesh.position);
+    this.camera.updateMatrixWorld();
+    const q = p.clone().project(this.camera);
+    if (q.z < -1 || q.z > 1 || Math.abs(q.x) > 1 || Math.abs(q.y) > 1) return null;
+    const rect = this.canvas.getBoundingClientRect();
+    const x = rect.left + ((q.x + 1) / 2) * rect.width, y = rect.top + ((1 - q.y) / 2) * rect.height;
+    const hit = this.pick(x, y);
+    if (!hit || hit.slot !== slot) return null;
+    const h = new THREE.Vector3(...hit.point).add(s.mesh.position);
+    if (h.distanceTo(p) > 0.02 * (s.mesh.geometry.boundingSphere?.radius || 1)) return null; // occluded
+    return { x, y };
+  }
+
+  wirePointer() {
+    const el = this.canvas;
+    let down = null;
+    el.addEventListener('pointerdown', (ev) => {
+      down = ev.button === 0 ? { x: ev.clientX, y: ev.clientY } : null;
+    });
+    el.addEventListener('pointerup', (ev) => {
+      if (!down || ev.button !== 0) return;
+      const moved = Math.hypot(ev.clientX - down.x, ev.clientY - down.y);
+      down = null;
+      if (moved > CLICK_SLOP || !this.onPick) return;
+      this.onPick(this.pick(ev.clientX, ev.clientY), ev);
+    });
+    let hoverPending = false, last = null;
+    el.addEventListener('pointermove', (ev) => {
+      if (!this.onHover || ev.buttons !== 0 || !this.hoverActive()) return;
+      last = { x: ev.clientX, y: ev.clientY };
+      if (hoverPending) return;
+      hoverPending = true;
+      requestAnimationFrame(() => {
+        hoverPending = false;
+        if (last) this.onHover(this.pick(last.x, last.y));
+      });
+    });
+    el.addEventListener('pointerleave', () => {
+      last = null;
+      this.onHover?.(null);
+    });
   }
 }

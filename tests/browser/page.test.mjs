@@ -454,6 +454,219 @@ describe('web page in Chromium', { timeout: 10 * 60_000 }, () => {
     assert.ok(await page.locator('[data-testid=error-box]').isHidden());
     const opts = await page.locator('[data-testid=shape-select] option').allInnerTexts();
     assert.deepEqual(opts.slice(2), ['file: x.glb', 'file: tetra.off'].slice(existsSync(CLI) && existsSync(FAUST) ? 0 : 1));
+    // The alignment card lists every loaded mesh.
+    const alignOpts = await page.locator('[data-testid=align-source] option').allInnerTexts();
+    assert.deepEqual(alignOpts, opts);
+  });
+
+  // ---------------------------------------------------------------- geodesics (thesis ch. 3)
+  // Client position of a visible vertex of a shown mesh (slot 0: single mesh / source, 1: target).
+  async function visibleVertex(slot, candidates) {
+    for (const v of candidates) {
+      const p = await page.evaluate(([s, w]) => window.__meshmatchTest.screenOf(s, w), [slot, v]);
+      if (p) return { vertex: v, ...p };
+    }
+    throw new Error(`none of the vertices ${candidates} is visible in slot ${slot}`);
+  }
+  const geo = () => page.evaluate(() => JSON.parse(JSON.stringify(window.__meshmatch.geodesic)));
+  const align = () => page.evaluate(() => JSON.parse(JSON.stringify(window.__meshmatch.align)));
+  const range = (a, b, step) => Array.from({ length: Math.ceil((b - a) / step) }, (_, i) => a + i * step);
+
+  test('geodesics: landmarks, a clicked vertex shows its field, lower/upper/gap recolor', async () => {
+    await page.locator('[data-testid=shape-select]').selectOption('A');
+    await waitReady('default_a.glb');
+    await page.evaluate(() => document.activeElement?.blur());
+    let r = (await hook()).renders;
+    await page.keyboard.press('r');
+    await waitFrame(r);
+    const eigenShot = await shot();
+    assert.equal(await page.locator('[data-testid=geo-count]').inputValue(), '64');
+    assert.equal(await page.locator('[data-testid=geo-method]').inputValue(), 'heat');
+    assert.equal(await page.locator('[data-testid=geo-mode] option[value=gap]').isDisabled(), true, 'gap needs landmarks');
+
+    r = (await hook()).renders;
+    await page.locator('[data-testid=geo-landmarks]').click();
+    await page.waitForFunction(() => window.__meshmatch.geodesic.state === 'ready' && window.__meshmatch.geodesic.landmarks === 64,
+      null, { timeout: WAIT });
+    let g = await geo();
+    assert.equal(g.landmarkMethod, 'heat');
+    assert.ok(g.progress.length >= 8 && g.progress.at(-1) === 1, `per-field progress: ${g.progress}`);
+    assert.match(await page.locator('[data-testid=geo-info]').innerText(), /64 landmarks \(heat/);
+    assert.ok(await page.locator('[data-testid=geo-progress]').isHidden(), 'progress bar hidden when done');
+    assert.equal(await page.locator('[data-testid=geo-mode] option[value=gap]').isDisabled(), false);
+    await waitFrame(r);
+    const dotsShot = await shot();
+    const dots = diffFraction(eigenShot, dotsShot);
+    assert.ok(dots > 0.0005 && dots < 0.05, `landmark dots (${(dots * 100).toFixed(3)} % pixels changed)`);
+
+    // Click a vertex: raycast picking, its heat field.
+    const src = await visibleVertex(0, range(3000, 3394, 7));
+    r = (await hook()).renders;
+    await page.mouse.click(src.x, src.y);
+    await page.waitForFunction((v) => window.__meshmatch.geodesic.source === v && window.__meshmatch.colorMode === 'geodesic',
+      src.vertex, { timeout: WAIT });
+    g = await geo();
+    assert.equal(g.method, 'heat');
+    assert.equal(g.mode, 'field');
+    assert.ok(g.scale > 0);
+    await waitFrame(r);
+    const fieldShot = await shot();
+    assert.ok(diffFraction(dotsShot, fieldShot) > 0.05, 'the distance field recolored the mesh');
+    assert.ok(pictureStats(fieldShot).colours >= 24, 'many colours');
+    assert.match(await page.locator('[data-testid=geo-readout]').innerText(), new RegExp(`source v${src.vertex}`));
+
+    // Hover a second point: its distance and bounds.
+    const q = await visibleVertex(0, range(100, 3394, 97).filter((v) => v !== src.vertex));
+    await page.mouse.move(q.x, q.y);
+    await page.waitForFunction((v) => window.__meshmatch.geodesic.probe?.vertex === v, q.vertex, { timeout: WAIT });
+    g = await geo();
+    assert.ok(g.probe.distance > 0 && Number.isFinite(g.probe.distance), JSON.stringify(g.probe));
+    // (Heat fields are no metric: their bounds need not bracket, nor even be ordered; the exact
+    // case is checked below.)
+    assert.ok(g.probe.lower >= 0 && g.probe.upper > 0 && Number.isFinite(g.probe.upper), JSON.stringify(g.probe));
+    const readout = await page.locator('[data-testid=geo-readout]').innerText();
+    assert.match(readout, new RegExp(`v${q.vertex}: distance`));
+    assert.match(readout, /lower [\d.]+ · upper [\d.]+ · gap/);
+
+    // The colouring switches between the field and the bounds.
+    const shots = { field: fieldShot };
+    for (const mode of ['gap', 'lower', 'upper']) {
+      r = (await hook()).renders;
+      await page.locator('[data-testid=geo-mode]').selectOption(mode);
+      await waitFrame(r);
+      assert.equal((await geo()).mode, mode);
+      shots[mode] = await shot();
+    }
+    for (const [a, b, min] of [['field', 'gap', 0.05], ['gap', 'lower', 0.05], ['lower', 'upper', 0.005], ['field', 'upper', 0.005]]) {
+      const d = diffFraction(shots[a], shots[b]);
+      assert.ok(d > min, `${a} vs ${b}: only ${(d * 100).toFixed(2)} % pixels differ`);
+    }
+    await page.locator('[data-testid=geo-mode]').selectOption('field');
+  });
+
+  test('geodesics: exact fields and exact landmarks bracket the distance at the hovered point', async () => {
+    await page.locator('[data-testid=geo-method]').selectOption('exact');
+    const before = (await geo()).source;
+    await page.waitForFunction(() => window.__meshmatch.geodesic.method === 'exact' && window.__meshmatch.geodesic.state === 'ready',
+      null, { timeout: WAIT });
+    assert.equal((await geo()).source, before, 'same source, exact field');
+    await page.locator('[data-testid=geo-count]').fill('16');
+    await page.locator('[data-testid=geo-landmarks]').click();
+    await page.waitForFunction(() => window.__meshmatch.geodesic.state === 'ready' && window.__meshmatch.geodesic.landmarkMethod === 'exact',
+      null, { timeout: WAIT });
+    assert.equal((await geo()).landmarks, 16);
+    for (const cand of [range(200, 3394, 131), range(50, 3394, 173)]) {
+      const q = await visibleVertex(0, cand.filter((v) => v !== before));
+      await page.mouse.move(q.x, q.y);
+      await page.waitForFunction((v) => window.__meshmatch.geodesic.probe?.vertex === v, q.vertex, { timeout: WAIT });
+      const { probe } = await geo();
+      const tol = 1e-5 * probe.distance + 1e-6;
+      assert.ok(probe.lower <= probe.distance + tol && probe.distance <= probe.upper + tol, JSON.stringify(probe));
+    }
+    // Shift-click pins the second point; moving the mouse away keeps it.
+    const pin = await visibleVertex(0, range(1000, 3394, 59));
+    await page.keyboard.down('Shift');
+    await page.mouse.click(pin.x, pin.y);
+    await page.keyboard.up('Shift');
+    await page.waitForFunction((v) => window.__meshmatch.geodesic.pinned && window.__meshmatch.geodesic.probe?.vertex === v,
+      pin.vertex, { timeout: WAIT });
+    await page.mouse.move(5, 5);
+    assert.equal((await geo()).probe.vertex, pin.vertex);
+    assert.match(await page.locator('[data-testid=geo-readout]').innerText(), /pinned/);
+    // The eigenfunction slider brings the eigenfunction colouring back.
+    const r = (await hook()).renders;
+    await page.locator('[data-testid=eigen-slider]').fill('2');
+    await waitFrame(r);
+    assert.equal((await hook()).colorMode, 'eigen');
+    await page.locator('[data-testid=geo-method]').selectOption('heat');
+    await page.locator('[data-testid=geo-count]').fill('64');
+  });
+
+  // ---------------------------------------------------------------- alignment (thesis ch. 5)
+  test('align A → B: picked and example constraints, progress, colour transfer, blend slider', async () => {
+    let r = (await hook()).renders;
+    await page.locator('[data-testid=view-pair]').click();
+    await page.waitForFunction(() => window.__meshmatch.view === 'pair', null, { timeout: WAIT });
+    await waitFrame(r);
+    const pairShot = await shot();
+    let a = await align();
+    assert.equal(a.source, 'A');
+    assert.equal(a.target, 'B');
+    assert.deepEqual(a.constraints, []);
+    assert.match(await page.locator('[data-testid=mesh-caption]').innerText(), /default_a\.glb → default_b\.glb/);
+
+    // Aligning without constraints is a usage error in the error box.
+    const errorsBefore = (await hook()).errors;
+    await page.locator('[data-testid=align-run]').click();
+    await page.waitForFunction(() => window.__meshmatch.lastError?.kind === 'usage', null, { timeout: WAIT });
+    assert.ok(await page.locator('[data-testid=error-box]').isVisible());
+    await page.locator('[data-testid=error-close]').click();
+
+    // Click a point on the source, then its partner on the target (vertices correspond by index).
+    const s = await visibleVertex(0, range(0, 3394, 53));
+    await page.mouse.click(s.x, s.y);
+    await page.waitForFunction(() => window.__meshmatch.align.pending?.side === 'source', null, { timeout: WAIT });
+    const t = await visibleVertex(1, [s.vertex, ...range(0, 3394, 61)]);
+    await page.mouse.click(t.x, t.y);
+    await page.waitForFunction(() => window.__meshmatch.align.constraints.length === 1, null, { timeout: WAIT });
+    a = await align();
+    assert.deepEqual(a.constraints, [[s.vertex, t.vertex]]);
+    assert.equal(a.pending, null);
+    assert.match(await page.locator('[data-testid=align-constraints]').innerText(), /1 constraint/);
+    await page.locator('[data-testid=align-clear]').click();
+    assert.deepEqual((await align()).constraints, []);
+
+    // The example constraints: 6 farthest points i ↔ i.
+    await page.locator('[data-testid=align-example]').click();
+    a = await align();
+    assert.equal(a.constraints.length, 6);
+    assert.ok(a.constraints.every(([i, j]) => i === j), JSON.stringify(a.constraints));
+    assert.equal(new Set(a.constraints.map(([i]) => i)).size, 6);
+
+    await page.locator('[data-testid=align-run]').click();
+    await page.waitForFunction(() => window.__meshmatch.align.state === 'done', null, { timeout: WAIT });
+    a = await align();
+    assert.deepEqual(a.progress.map((p) => p.iteration), range(0, 21, 1), 'one progress message per iteration');
+    assert.deepEqual(a.progress.map((p) => p.energy), a.result.energy);
+    assert.equal(a.result.k, 20);
+    assert.equal(a.result.vertices, 3394);
+    // Measured 0.029 (default pair, k = 20, 20 iterations).
+    assert.ok(a.result.meanError < 0.05, `mean error ${a.result.meanError}`);
+    assert.ok(await page.locator('[data-testid=align-progress]').isHidden(), 'progress bar hidden when done');
+    assert.match(await page.locator('[data-testid=align-result]').innerText(), /mean error if vertex i ↔ i: 0\.0\d+/);
+    await waitFrame(-1);
+    const transferShot = await shot();
+    const d0 = diffFraction(pairShot, transferShot);
+    assert.ok(d0 > 0.01, `colour transfer changed the target (${(d0 * 100).toFixed(2)} %)`);
+    assert.ok(pictureStats(transferShot).saturated > 0.02 * pictureStats(transferShot).n, 'coloured target');
+
+    // The blend slider: λ = 0 (source), 0.5, 1 (the source triangulation on the target).
+    const blend = {};
+    for (const l of ['0', '0.5', '1']) {
+      r = (await hook()).renders;
+      await page.locator('[data-testid=align-lambda]').fill(l);
+      await waitFrame(r);
+      a = await align();
+      assert.equal(a.view, 'blend');
+      assert.equal(a.lambda, Number(l));
+      blend[l] = await shot();
+    }
+    assert.equal(await page.locator('[data-testid=align-lambda-out]').innerText(), '1.00');
+    for (const [x, y] of [['0', '0.5'], ['0.5', '1'], ['0', '1']]) {
+      const d = diffFraction(blend[x], blend[y]);
+      assert.ok(d > 0.01, `λ ${x} vs ${y}: only ${(d * 100).toFixed(2)} % pixels differ`);
+    }
+    r = (await hook()).renders;
+    await page.locator('[data-testid=align-view]').selectOption('transfer');
+    await waitFrame(r);
+    assert.equal((await align()).view, 'transfer');
+    assert.ok(diffFraction(transferShot, await shot()) < 0.002, 'back to the side-by-side transfer');
+
+    // Back to the single shape.
+    await page.locator('[data-testid=view-single]').click();
+    await page.waitForFunction(() => window.__meshmatch.view === 'single', null, { timeout: WAIT });
+    assert.equal((await hook()).errors, errorsBefore + 1, 'no other error was shown');
+    assert.ok(await page.locator('[data-testid=error-box]').isHidden());
   });
 
   test('no console errors or page errors; every request went to 127.0.0.1', async () => {
