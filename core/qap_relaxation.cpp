@@ -16,13 +16,13 @@
 
 #include <LBFGS.h>
 #include <LBFGSB.h>
-#include <LBFGSpp/LineSearchNocedalWright.h>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <functional>
 
 #include "error.h"
 #include "lap.h"
@@ -41,6 +41,7 @@ double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::
 constexpr double kGlbMargin = 1e-11;
 
 struct TimeUp {};
+struct StageDone {};  // the periodic check decided that the current γ stage has stagnated
 
 }  // namespace
 
@@ -232,6 +233,7 @@ struct Constraints {
   std::vector<double> b;
   int num_eq = 0;
   bool in_inequalities = false;
+  int off_gangster = -1, off_rowsum = -1, off_nonneg = -1;  // first constraint of these blocks
 
   int size() const { return static_cast<int>(b.size()); }
   void add(int r, int c, double v) {
@@ -240,7 +242,15 @@ struct Constraints {
     coef.push_back(v);
     ccoef.push_back(r == c ? v : 0.5 * v);
   }
+  // Closes constraint i, normalised to ‖B_i‖_F = 1 (a diagonal rescaling of the dual
+  // variables; dense rows such as 1ᵀY1 = n² would otherwise dominate the dual's curvature).
   void end(double rhs) {
+    double norm2 = 0;
+    for (std::size_t k = static_cast<std::size_t>(start.back()); k < idx.size(); ++k)
+      norm2 += coef[k] * (coef[k] == ccoef[k] ? coef[k] : 0.5 * coef[k]);
+    const double inv = norm2 > 0 ? 1.0 / std::sqrt(norm2) : 1.0;
+    for (std::size_t k = static_cast<std::size_t>(start.back()); k < idx.size(); ++k) coef[k] *= inv, ccoef[k] *= inv;
+    rhs *= inv;
     b.push_back(rhs);
     start.push_back(static_cast<int>(idx.size()));
     if (!in_inequalities) ++num_eq;
@@ -305,6 +315,7 @@ Constraints build_constraints(const PairIndex& I, const RelaxationShape& sh) {
       S.add(z(a), 0, -1.0);
       S.end(0.0);
     }
+  S.off_gangster = S.size();
   if (sh.gangster)
     for (int a = 0; a < Na; ++a)
       for (int b = a + 1; b < Na; ++b)
@@ -312,6 +323,7 @@ Constraints build_constraints(const PairIndex& I, const RelaxationShape& sh) {
           S.add(z(a), z(b), 1.0);
           S.end(0.0);
         }
+  S.off_rowsum = S.size();
   if (sh.rowsum)
     for (int a = 0; a < Na; ++a) {
       const int i = I.fac[a], q = I.loc[a];
@@ -342,6 +354,7 @@ Constraints build_constraints(const PairIndex& I, const RelaxationShape& sh) {
   }
   // ---- inequalities ⟨B_i, Z⟩ ≤ b_i
   S.in_inequalities = true;
+  S.off_nonneg = S.size();
   if (sh.nonneg)
     for (int a = 0; a < Na; ++a)
       for (int b = a; b < Na; ++b)
@@ -374,9 +387,9 @@ Constraints build_constraints(const PairIndex& I, const RelaxationShape& sh) {
 class DualFunction {
  public:
   DualFunction(const Eigen::MatrixXd& A0s, const Constraints& S, const RelaxationShape& sh,
-               const std::vector<unsigned char>& cone_free, int n, double w_scaled, Clock::time_point deadline,
+               const std::vector<unsigned char>& cone_free, int n, double w_scaled, Clock::time_point deadline_at,
                const std::atomic<bool>* cancel)
-      : A0s_(A0s), S_(S), sh_(sh), free_(cone_free), n_(n), w_scaled_(w_scaled), deadline_(deadline), cancel_(cancel) {
+      : deadline(deadline_at), A0s_(A0s), S_(S), sh_(sh), free_(cone_free), n_(n), w_scaled_(w_scaled), cancel_(cancel) {
     const int M = S.M;
     C_.resize(M, M);
     P_.resize(M, M);
@@ -384,6 +397,7 @@ class DualFunction {
     stage_u_ = best_u_;
   }
 
+  Clock::time_point deadline;
   double gamma = 1;
   int evaluations = 0;
   double best_cert = -kInf, best_eq615 = -kInf, best_trace = -kInf;
@@ -391,6 +405,9 @@ class DualFunction {
   double stage_best_d = -kInf;
   Eigen::VectorXd stage_u_;  // u of the largest d_γ in the current stage
   double last_d = -kInf, last_violation = kInf;
+  // Called every `check_every` evaluations; returning true ends the current stage.
+  std::function<bool(const Eigen::VectorXd&)> check;
+  int check_every = 0;
 
   void new_stage(double g) {
     gamma = g;
@@ -461,7 +478,7 @@ class DualFunction {
 
   double operator()(const Eigen::VectorXd& u, Eigen::VectorXd& grad) {
     if (cancel_ && cancel_->load()) throw Error(ErrorKind::Cancelled, "QAP relaxation cancelled");
-    if (Clock::now() > deadline_) throw TimeUp{};
+    if (Clock::now() > deadline) throw TimeUp{};
     ++evaluations;
     double bu, abu, lmin, lmax;
     build_C(u, bu, abu);
@@ -499,6 +516,7 @@ class DualFunction {
     }
     last_d = d;
     last_violation = viol;
+    if (check && check_every > 0 && evaluations % check_every == 0 && check(u)) throw StageDone{};
     return -d;
   }
 
@@ -506,6 +524,7 @@ class DualFunction {
   const Eigen::MatrixXd& P() const { return P_; }
   int positive_rank() const { return kpos_; }
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd>& eig() const { return es_; }
+  bool psd() const { return sh_.psd; }
 
  private:
   const Eigen::MatrixXd& A0s_;
@@ -514,7 +533,6 @@ class DualFunction {
   const std::vector<unsigned char>& free_;
   int n_;
   double w_scaled_;
-  Clock::time_point deadline_;
   const std::atomic<bool>* cancel_;
   Eigen::MatrixXd C_, P_, W_;
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es_;
@@ -548,6 +566,169 @@ QapLiftedForm reformulate(DualFunction& f, const Eigen::VectorXd& u, const PairI
   }
   return F;
 }
+
+std::vector<unsigned char> make_cone(const PairIndex& I, const RelaxationShape& sh) {
+  std::vector<unsigned char> free;  // LIN: entries of 𝒦 = {Z ≥ 0, gangster entries 0}
+  if (sh.psd) return free;
+  const int M = I.Na + 1;
+  free.assign(static_cast<std::size_t>(M) * M, 1);
+  for (int a = 0; a < I.Na; ++a)
+    for (int b = 0; b < I.Na; ++b)
+      if (I.gangster(a, b)) free[static_cast<std::size_t>(1 + b) * M + 1 + a] = 0;
+  return free;
+}
+
+// One relaxation's dual: constraint system, dual function, multipliers, the γ-stage loop
+// with L-BFGS(-B), and the best certificates found.
+class DualSolve {
+ public:
+  DualSolve(const QapProblem& P, const PairIndex& I, const Eigen::MatrixXd& A0s, double scale, const RelaxationShape& sh,
+            double W, double u0, const QapRelaxationOptions& opt)
+      : cone_free(make_cone(I, sh)),
+        S(build_constraints(I, sh)),
+        f(A0s, S, sh, cone_free, P.n, W / scale, Clock::time_point::max(), opt.cancel),
+        u(Eigen::VectorXd::Zero(S.size())),
+        P_(P),
+        I_(I),
+        scale_(scale),
+        u0_(u0),
+        opt_(opt) {}
+  DualSolve(const DualSolve&) = delete;
+  DualSolve& operator=(const DualSolve&) = delete;
+
+  std::vector<unsigned char> cone_free;
+  Constraints S;
+  DualFunction f;
+  Eigen::VectorXd u;
+  int iterations = 0, evaluations = 0;  // (evaluations: of earlier solves this one continues)
+  bool converged = false;
+  double best_c = -kInf;  // certificate (c), cost units
+  QapLiftedForm best_form;
+
+  double best_ab() const { return std::max(carried_ab_, f.best_cert * scale_); }
+  double best_eq615() const { return std::max(carried_eq615_, f.best_eq615 * scale_); }
+  void take_certificates(DualSolve& o) {
+    carried_ab_ = o.best_ab();
+    carried_eq615_ = o.best_eq615();
+    if (o.best_c > best_c) best_c = o.best_c, best_form = std::move(o.best_form);
+  }
+
+  void certificate_c(const Eigen::VectorXd& uu) {
+    QapLiftedForm F = reformulate(f, uu, I_, scale_, S.num_eq == S.size(), P_.allowed);
+    const double g = lifted_form_glb(F).bound;
+    if (g > best_c) best_c = g, best_form = std::move(F);
+  }
+
+  void run(double gamma_s, int stages, int max_iterations, Clock::time_point deadline) {
+    const int J = S.size();
+    f.deadline = deadline;
+    Eigen::VectorXd lb(J), ub = Eigen::VectorXd::Constant(J, kInf);
+    for (int i = 0; i < J; ++i) lb[i] = i < S.num_eq ? -kInf : 0.0;
+    // L-BFGS-B (box u_i ≥ 0 on the inequality multipliers, Eq. 6.17). Without inequalities
+    // (LIN, FASTBQP) L-BFGS-B has no active bounds and reduces to plain L-BFGS, so we call
+    // LBFGS++'s unconstrained solver, whose iterations are much cheaper for large J.
+    const bool boxed = S.num_eq < J;
+    LBFGSpp::LBFGSBParam<double> param;
+    param.m = opt_.lbfgs_memory > 0 ? std::max(3, opt_.lbfgs_memory) : (boxed ? 5 : 10);
+    param.epsilon = opt_.tolerance;
+    param.epsilon_rel = 0;
+    param.past = 20;
+    param.delta = 1e-13;
+    param.max_linesearch = 40;
+    LBFGSpp::LBFGSParam<double> uparam;
+    uparam.m = param.m;
+    uparam.epsilon = opt_.tolerance;
+    uparam.epsilon_rel = 0;
+    uparam.past = 20;
+    uparam.delta = 1e-13;
+    uparam.max_linesearch = 40;
+    uparam.linesearch = LBFGSpp::LBFGS_LINESEARCH_BACKTRACKING_WOLFE;
+    auto run_lbfgs = [&](int max_iter) {
+      double fx;
+      if (boxed) {
+        param.max_iterations = max_iter;
+        LBFGSpp::LBFGSBSolver<double> solver(param);
+        return solver.minimize(f, u, fx, lb, ub);
+      }
+      uparam.max_iterations = max_iter;
+      LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchBacktracking> solver(uparam);
+      return solver.minimize(f, u, fx);
+    };
+    // Periodic check: certificate (c) at the current u. A stage ends when neither the best
+    // (a)/(b) certificate nor the best (c) gained more than stagnation_tolerance × (remaining
+    // gap) over the last stagnation_checks checks; the whole solve ends once integral data
+    // are certified.
+    std::vector<std::pair<double, double>> history;
+    bool certified = false;
+    f.check_every = opt_.check_every > 0 ? opt_.check_every : (f.psd() ? 20 : 200);
+    f.check = [&](const Eigen::VectorXd& uu) {
+      certificate_c(uu);
+      const double ab = best_ab(), best = std::max(best_c, ab);
+      history.emplace_back(ab, best_c);
+      if (P_.integral && std::ceil(best) >= u0_) {
+        certified = true;
+        return true;
+      }
+      const int h = static_cast<int>(history.size());
+      if (opt_.stagnation_checks <= 0 || h <= opt_.stagnation_checks) return false;
+      const auto& old = history[static_cast<std::size_t>(h - 1 - opt_.stagnation_checks)];
+      const double gap = std::max(u0_ - best, 1e-9 * std::max(1.0, std::fabs(u0_)));
+      const double lim = opt_.stagnation_tolerance * gap;
+      return ab - old.first <= lim && best_c - old.second <= lim;
+    };
+    int iters_left = std::max(1, max_iterations);
+    bool timed_out = false;
+    stages = std::max(1, stages);
+    for (int st = 0; st < stages && !timed_out && !certified && iters_left > 0; ++st) {
+      f.new_stage(gamma_s * std::pow(10.0, -(stages - 1 - st)));
+      history.clear();
+      int max_iter = st + 1 == stages ? iters_left : std::max(1, iters_left / (stages - st) / 2);
+      const int evals_before = f.evaluations;
+      for (int attempt = 0; attempt < 3; ++attempt) {
+        bool failed = false;
+        try {
+          const int k = run_lbfgs(max_iter);
+          iterations += k;
+          iters_left -= k;
+        } catch (const TimeUp&) {
+          timed_out = true;
+          u = f.stage_u_;
+          iterations += f.evaluations - evals_before;
+          break;
+        } catch (const StageDone&) {
+          u = f.stage_u_;
+          const int used = std::max(1, f.evaluations - evals_before);
+          iterations += used;
+          iters_left -= used;
+          break;
+        } catch (const Error&) {
+          throw;
+        } catch (const std::exception&) {  // line search failure: restart from the stage's best point
+          failed = true;
+          u = f.stage_u_;
+          const int used = std::max(1, (f.evaluations - evals_before) / 2);
+          iterations += used;
+          iters_left -= used;
+        }
+        if (!failed || iters_left <= 0) break;
+        max_iter = std::max(1, st + 1 == stages ? iters_left : iters_left / (stages - st) / 2);
+      }
+      if (st + 1 == stages) converged = !timed_out && f.last_violation <= opt_.tolerance * 10;
+      certificate_c(u);
+    }
+    if (certified) converged = true;
+    certificate_c(f.best_u_);
+    f.check = nullptr;
+    f.deadline = Clock::time_point::max();
+  }
+
+ private:
+  const QapProblem& P_;
+  const PairIndex& I_;
+  double scale_, u0_;
+  const QapRelaxationOptions& opt_;
+  double carried_ab_ = -kInf, carried_eq615_ = -kInf;
+};
 
 }  // namespace
 
@@ -595,7 +776,6 @@ QapRelaxationResult solve_qap_relaxation(const QapProblem& P, const QapRelaxatio
     if (qap_feasible(P, id)) extra.push_back(id);
     ro.samples = 0;
     if (n <= 1 || W == 0) res.bound_reformulated = res.glb;
-    if (P.n <= 64) res.reformulation = qap_lifted_form(P);
     return finish(res.glb, round_relaxation(P, Eigen::MatrixXd(), Eigen::MatrixXd(), ro, extra));
   }
 
@@ -606,7 +786,7 @@ QapRelaxationResult solve_qap_relaxation(const QapProblem& P, const QapRelaxatio
   {
     long long J, T;
     estimate_size(sh, n, Na, J, T);
-    const double bytes = 8.0 * M * M * (sh.psd ? 6 : 4) + 20.0 * T + 8.0 * J * (8 + 2 * opt.lbfgs_memory) +
+    const double bytes = 8.0 * M * M * (sh.psd ? 6 : 4) + 20.0 * T + 8.0 * J * (8 + 2 * std::max(10, opt.lbfgs_memory)) +
                          16.0 * static_cast<double>(n) * n * n * n;
     if (bytes > opt.memory_limit_bytes)
       throw Error(ErrorKind::TooLarge, std::string("QAP relaxation ") + relaxation_name(opt.kind) + " for n = " + std::to_string(n) +
@@ -631,17 +811,6 @@ QapRelaxationResult solve_qap_relaxation(const QapProblem& P, const QapRelaxatio
   if (!(scale > 0)) scale = 1;
   A0 /= scale;
 
-  std::vector<unsigned char> cone_free;  // LIN: entries of 𝒦 = {Z ≥ 0, gangster entries 0}
-  if (!sh.psd) {
-    cone_free.assign(static_cast<std::size_t>(M) * M, 1);
-    for (int a = 0; a < Na; ++a)
-      for (int b = 0; b < Na; ++b)
-        if (I.gangster(a, b)) cone_free[static_cast<std::size_t>(1 + b) * M + 1 + a] = 0;
-  }
-  const Constraints S = build_constraints(I, sh);
-  const int J = S.size();
-  res.constraints = J;
-
   // ---- γ rule: (n+1)²/(2γ) = ε·S_cost with S_cost = max(|U|, U − GLB) (cost units)
   double gamma;
   if (opt.gamma > 0) {
@@ -653,108 +822,56 @@ QapRelaxationResult solve_qap_relaxation(const QapProblem& P, const QapRelaxatio
   }
   const double gamma_s = gamma * scale;  // in the scaled problem (costs / scale)
   res.gamma = gamma;
-
   const Clock::time_point deadline =
       t0 + std::chrono::microseconds(static_cast<long long>(std::max(0.0, opt.time_limit) * 1e6));
-  DualFunction f(A0, S, sh, cone_free, n, W / scale, deadline, opt.cancel);
 
-  Eigen::VectorXd u = Eigen::VectorXd::Zero(J), lb(J), ub(J);
-  for (int i = 0; i < J; ++i) {
-    lb[i] = i < S.num_eq ? -kInf : 0.0;
-    ub[i] = kInf;
+  DualSolve main(P, I, A0, scale, sh, W, u0, opt);
+  res.constraints = main.S.size();
+  int iters = std::max(1, opt.max_iterations);
+  if (opt.kind == QapRelaxation::SdpR3 && opt.warm_start) {
+    // SDP-R3 = LIN + the PSD constraint (6.11a): start from a LIN dual point. Its equality
+    // multipliers carry over, the gangster multipliers are 0 (A0 vanishes there) and the
+    // nonnegativity multipliers cancel the negative entries of C, so d_γ starts near the LIN
+    // value. The LIN certificates are valid bounds too and are kept.
+    DualSolve lin(P, I, A0, scale, shape_of(QapRelaxation::Lin), W, u0, opt);
+    const Clock::time_point lin_deadline =
+        t0 + std::chrono::microseconds(static_cast<long long>(std::max(0.0, opt.time_limit) * 0.2e6));
+    lin.run(gamma_s, opt.gamma_stages, iters, lin_deadline);
+    iters = std::max(1, iters - lin.iterations);
+    main.take_certificates(lin);
+    main.iterations = lin.iterations;
+    main.evaluations = lin.f.evaluations;
+    double bu, abu;
+    lin.f.build_C(lin.u, bu, abu);
+    const Constraints& SL = lin.S;
+    const Constraints& SS = main.S;
+    for (int i = 0; i < SS.off_gangster; ++i) main.u[i] = lin.u[i];  // Z_00, X1, Xᵀ1, diag
+    for (int i = SL.off_rowsum; i < SL.size(); ++i) main.u[SS.off_rowsum + (i - SL.off_rowsum)] = lin.u[i];
+    const double* c = lin.f.C().data();
+    for (int i = SS.off_nonneg; i < SS.size(); ++i) {
+      const int k = SS.start[static_cast<std::size_t>(i)];
+      main.u[i] = std::max(0.0, c[SS.idx[static_cast<std::size_t>(k)]] / SS.ccoef[static_cast<std::size_t>(k)]);
+    }
+    main.run(gamma_s, 1, iters, deadline);
+  } else {
+    main.run(gamma_s, opt.gamma_stages, iters, deadline);
   }
-  // L-BFGS-B (box u_i ≥ 0 on the inequality multipliers, Eq. 6.17). Without inequalities
-  // (LIN, FASTBQP) L-BFGS-B has no active bounds and reduces to plain L-BFGS, so we call
-  // LBFGS++'s unconstrained solver, whose iterations are much cheaper for large J.
-  const bool boxed = S.num_eq < J;
-  LBFGSpp::LBFGSBParam<double> param;
-  param.m = std::max(3, opt.lbfgs_memory);
-  param.epsilon = opt.tolerance;
-  param.epsilon_rel = 0;
-  param.past = 20;
-  param.delta = 1e-13;
-  param.max_linesearch = 40;
-  LBFGSpp::LBFGSParam<double> uparam;
-  uparam.m = param.m;
-  uparam.epsilon = opt.tolerance;
-  uparam.epsilon_rel = 0;
-  uparam.past = 20;
-  uparam.delta = 1e-13;
-  uparam.max_linesearch = 40;
-  uparam.linesearch = LBFGSpp::LBFGS_LINESEARCH_BACKTRACKING_STRONG_WOLFE;
-  auto run_lbfgs = [&](int max_iter) {
-    double fx;
-    if (boxed) {
-      param.max_iterations = max_iter;
-      LBFGSpp::LBFGSBSolver<double> solver(param);
-      return solver.minimize(f, u, fx, lb, ub);
-    }
-    uparam.max_iterations = max_iter;
-    LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchNocedalWright> solver(uparam);
-    return solver.minimize(f, u, fx);
-  };
-
-  double best_c = -kInf;
-  Eigen::VectorXd best_c_u = Eigen::VectorXd::Zero(J);
-  QapLiftedForm best_form;
-  const bool exact_form = S.num_eq == J;  // no inequality multipliers: the reformulation is an identity
-  auto certificate_c = [&](const Eigen::VectorXd& uu) {
-    QapLiftedForm F = reformulate(f, uu, I, scale, exact_form, P.allowed);
-    const double g = lifted_form_glb(F).bound;
-    if (g > best_c) {
-      best_c = g;
-      best_c_u = uu;
-      best_form = std::move(F);
-    }
-  };
-
-  const int stages = std::max(1, opt.gamma_stages);
-  int iters_left = std::max(1, opt.max_iterations);
-  bool timed_out = false;
-  for (int st = 0; st < stages && !timed_out && iters_left > 0; ++st) {
-    const double g = gamma_s * std::pow(10.0, -(stages - 1 - st));
-    f.new_stage(g);
-    int max_iter = st + 1 == stages ? iters_left : std::max(1, iters_left / (stages - st) / 2);
-    const int evals_before = f.evaluations;
-    for (int attempt = 0; attempt < 3; ++attempt) {
-      bool failed = false;
-      try {
-        const int k = run_lbfgs(max_iter);
-        res.iterations += k;
-        iters_left -= k;
-      } catch (const TimeUp&) {
-        timed_out = true;
-        u = f.stage_u_;
-        res.iterations += f.evaluations - evals_before;
-        break;
-      } catch (const Error&) {
-        throw;
-      } catch (const std::exception&) {  // line search failure: restart from the best point of the stage
-        failed = true;
-        u = f.stage_u_;
-        const int used = std::max(1, (f.evaluations - evals_before) / 2);
-        res.iterations += used;
-        iters_left -= used;
-      }
-      if (!failed || iters_left <= 0) break;
-      max_iter = std::max(1, st + 1 == stages ? iters_left : iters_left / (stages - st) / 2);
-    }
-    if (st + 1 == stages) res.converged = !timed_out && f.last_violation <= opt.tolerance * 10;
-    certificate_c(u);
-  }
-  certificate_c(f.best_u_);
+  res.iterations = main.iterations;
+  res.converged = main.converged;
+  DualFunction& f = main.f;
+  Eigen::VectorXd& u = main.u;
+  const int J = main.S.size();
 
   // ---- primal estimate Z = γΠ𝒦(C(u)) at the final u, its X and a factor for the sampling
   Eigen::VectorXd grad(J);
-  const Clock::time_point far = Clock::now() + std::chrono::hours(24 * 365);
-  DualFunction fin(A0, S, sh, cone_free, n, W / scale, far, opt.cancel);
-  fin.new_stage(f.gamma);
-  fin(u, grad);
-  res.dual_value = fin.last_d * scale;
-  res.max_violation = fin.last_violation;
-  res.evaluations = f.evaluations + 1;
+  f.check = nullptr;
+  f.deadline = Clock::time_point::max();
+  f(u, grad);
+  res.dual_value = f.last_d * scale;
+  res.max_violation = f.last_violation;
+  res.evaluations = main.evaluations + f.evaluations;
   const Eigen::Index N = static_cast<Eigen::Index>(n) * n;
-  Eigen::MatrixXd Zl = f.gamma * fin.P();  // lower triangle valid
+  Eigen::MatrixXd Zl = f.gamma * f.P();  // lower triangle valid
   for (int a = 0; a < Na; ++a) res.X(I.fac[a], I.loc[a]) = Zl(1 + a, 0);
   Eigen::MatrixXd F;  // (N+1) × r factor of Z (PSD part of Z for LIN)
   {
@@ -775,11 +892,11 @@ QapRelaxationResult solve_qap_relaxation(const QapProblem& P, const QapRelaxatio
     }
   }
 
-  res.bound_eq615 = f.best_eq615 * scale;
+  res.bound_eq615 = main.best_eq615();
   res.bound_trace = sh.psd ? f.best_trace * scale : -1e300;
-  res.bound_reformulated = best_c;
-  res.reformulation = std::move(best_form);
-  const double relax = std::max(f.best_cert * scale, best_c);
+  res.bound_reformulated = main.best_c;
+  res.reformulation = std::move(main.best_form);
+  const double relax = std::max(main.best_ab(), main.best_c);
   std::vector<std::vector<int>> extra{p0};
   return finish(relax, round_relaxation(P, res.X, F, ro, extra));
 }

@@ -80,14 +80,24 @@ struct QapRelaxationOptions {
   double gamma_relative_error = 0.01;
   double gamma = 0;            // > 0: use this γ (1/cost units) instead of the rule
   // Continuation: the dual is maximised for γ/10^(s−1), …, γ/10, γ (warm started); the
-  // smaller γ's smooth the dual and make the early iterations cheap.
-  int gamma_stages = 3;
+  // smaller γ's smooth the dual and make the early iterations cheap. (SDP-R3 with
+  // warm_start: the LIN phase uses the stages, the SDP-R3 phase γ only.)
+  int gamma_stages = 2;
   int max_iterations = 20000;  // L-BFGS-B iterations over all stages
   double time_limit = 60;      // seconds for the dual solve (the rounding comes on top)
   // Stop a stage when the largest constraint violation of the primal estimate γΠ(C(u))
   // falls below this (the entries of X are ≤ 1).
-  double tolerance = 1e-6;
-  int lbfgs_memory = 10;
+  double tolerance = 1e-4;
+  // Every check_every dual evaluations (0: 200 for LIN, 20 for the SDPs) certificate (c) is
+  // computed; a stage stops once the best certificate gained less than
+  // stagnation_tolerance × (U − bound) over the last stagnation_checks checks (0: never).
+  int check_every = 0;
+  int stagnation_checks = 3;
+  double stagnation_tolerance = 1e-3;
+  int lbfgs_memory = 0;        // L-BFGS corrections; 0: 5 with inequality multipliers (SDP-R3, TIGHT), else 10
+  // SDP-R3 only: start from a LIN dual point (LIN's constraints are a subset of SDP-R3's),
+  // computed with up to 20% of time_limit.
+  bool warm_start = true;
   int roundings = 200;         // randomized roundings from N(0, Z) (§6.3.4), at least 100 advised
   std::uint64_t seed = 1;
   bool local_search = true;    // 2-opt after every rounding
@@ -99,14 +109,16 @@ struct QapRelaxationOptions {
 struct QapRelaxationResult {
   QapRelaxation kind = QapRelaxation::Lin;
   int n = 0;
-  double lower_bound = 0;   // valid lower bound on the QAP optimum (see the header comment)
+  // Valid lower bound on the QAP optimum: max(GLB, best certificate (a), (b), (c)) — see the
+  // header comment; bound_eq615 / bound_trace / bound_reformulated give the parts.
+  double lower_bound = 0;
   double upper_bound = 0;   // exactly qap_cost(permutation)
   std::vector<int> permutation;
   // (upper − lower) / max(|upper|, 1) for integral data, / max(|upper|, 1e-12·W) otherwise;
   // 0 when upper ≤ lower.
   double gap = 0;
   bool certified_optimal = false;  // integral: ceil(lower) ≥ upper; else upper − lower ≤ 1e-9·max(1,|upper|)
-  int iterations = 0;       // L-BFGS-B iterations (0 for GLB)
+  int iterations = 0;       // L-BFGS(-B) iterations (0 for GLB; SDP-R3 includes its LIN warm start)
   int evaluations = 0;      // dual function evaluations (each: one eigendecomposition for SDP)
   double seconds = 0;       // total, including the rounding
   // Diagnostics.
@@ -117,7 +129,9 @@ struct QapRelaxationResult {
   double bound_reformulated = -1e300;  // best GLB of the Lagrangian reformulation, certificate (c)
   double dual_value = -1e300;   // last d_γ(u) (the regularised (SDP-A) optimum estimate)
   double max_violation = 0;     // largest constraint violation of γΠ(C(u)) at the end
-  bool converged = false;       // the final stage reached `tolerance`
+  // The final stage reached `tolerance` (or the bound certified the solution). False when a
+  // stage was ended by the stagnation rule or the time / iteration limit.
+  bool converged = false;
   int constraints = 0;          // number of dual variables J
   Eigen::MatrixXd X;            // primal estimate of X (n×n), zero for GLB
   QapLiftedForm reformulation;  // Lagrangian reformulation at the best-(c) point (for the B&B)
