@@ -1,0 +1,63 @@
+// CLI contract of `meshmatch match` (the automatic pipeline, thesis ch. 7.1).
+import { test } from 'node:test';
+import assert from 'node:assert/strict';
+import { spawnSync } from 'node:child_process';
+import { existsSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
+import { tmpdir } from 'node:os';
+import { dirname, join, resolve } from 'node:path';
+import { fileURLToPath } from 'node:url';
+
+const root = resolve(dirname(fileURLToPath(import.meta.url)), '..', '..');
+const bin = join(root, 'build', 'native', 'meshmatch');
+const tosca = resolve(root, '..', 'shared', 'data', 'tosca_hires');
+const have = existsSync(join(tosca, 'wolf0.off'));
+const run = (...args) => spawnSync(bin, args, { encoding: 'utf8', timeout: 300_000, maxBuffer: 16 << 20 });
+
+test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, accurate map', { skip: !have && 'no ../shared/data' }, () => {
+  const tmp = mkdtempSync(join(tmpdir(), 'meshmatch-match-'));
+  try {
+    const a = join(tosca, 'wolf0.off'), b = join(tosca, 'wolf1.off');
+    const map = join(tmp, 'map.txt'), rep = join(tmp, 'report.json');
+    const r = run('match', a, b, '--out', map, '--report', rep, '--k-best', '3');
+    assert.equal(r.status, 0, r.stderr);
+    const j = JSON.parse(r.stdout);
+    for (const s of ['prepare', 'features', 'qap', 'pmf', 'align']) assert.ok(j.seconds[s] >= 0, s);
+    assert.equal(j.qap.solutions.length, 3);
+    for (let i = 1; i < 3; i++) assert.ok(j.qap.solutions[i].cost >= j.qap.solutions[i - 1].cost);
+    assert.ok(j.qap.lower_bound <= j.qap.upper_bound + 1e-9);
+    assert.equal(typeof j.qap.certified_optimal, 'boolean');
+    const report = JSON.parse(readFileSync(rep, 'utf8'));
+    assert.equal(report.sparse.length, j.source_features.length);
+    const m = readFileSync(map, 'utf8').trim().split('\n').map(Number);
+    assert.equal(m.length, 4344);
+    // Measured: mean normalized geodesic error 0.021, 100 % under 0.25 (heat geodesics).
+    const e = JSON.parse(run('evaluate', a, b, map, '--gt', 'identity', '--field', 'heat', '--max-pairs', '300').stdout);
+    assert.ok(e.mean_error < 0.06, `mean error ${e.mean_error}`);
+    assert.ok(e['fraction_under_0.25'] > 0.95);
+    // Picking another QAP solution re-runs from the PMF stage.
+    const r2 = run('match', a, b, '--out', join(tmp, 'm2.txt'), '--k-best', '3', '--solution', '2');
+    assert.equal(r2.status, 0, r2.stderr);
+    assert.equal(JSON.parse(r2.stdout).qap.chosen, 2);
+  } finally {
+    rmSync(tmp, { recursive: true, force: true });
+  }
+});
+
+test('match errors: usage 2 and bad constraints 3/parse', () => {
+  const tmp = mkdtempSync(join(tmpdir(), 'meshmatch-match-'));
+  try {
+    const tet = join(tmp, 'tet.off');
+    writeFileSync(tet, 'OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n');
+    const bad = join(tmp, 'c.txt');
+    writeFileSync(bad, '0 99\n');
+    const last = (r) => JSON.parse(r.stderr.trim().split('\n').pop());
+    let r = run('match', tet);
+    assert.equal(r.status, 2);
+    assert.equal(last(r).kind, 'usage');
+    r = run('match', tet, tet, '--out', join(tmp, 'm'), '--constraints', bad);
+    assert.equal(r.status, 3);
+    assert.equal(last(r).kind, 'parse');
+  } finally {
+    rmSync(tmp, { recursive: true, force: true });
+  }
+});
