@@ -56,12 +56,8 @@ int cmd_qap(int argc, char** argv) {
   nlohmann::json j;
   j["n"] = P.n;
   j["relaxation"] = relaxation_name(kind);
-  if (search) {
-    QapSearchOptions so;
-    so.root = ro;
-    so.k_best = k;
-    so.time_limit = time_limit;
-    const QapSearchResult r = solve_qap_exact(P, so);
+  // The contract's fields, shared by the exact search and the relaxation alone.
+  auto common = [&](const auto& r) {
     j["lower_bound"] = r.lower_bound;
     j["upper_bound"] = number(r.upper_bound);
     j["permutation"] = r.permutation;
@@ -69,6 +65,14 @@ int cmd_qap(int argc, char** argv) {
     j["certified_optimal"] = r.certified_optimal;
     j["seconds"] = r.seconds;
     j["iterations"] = r.iterations;
+  };
+  if (search) {
+    QapSearchOptions so;
+    so.root = ro;
+    so.k_best = k;
+    so.time_limit = time_limit;
+    const QapSearchResult r = solve_qap_exact(P, so);
+    common(r);
     j["nodes"] = r.nodes;
     j["complete"] = r.complete;
     j["root_bound"] = r.root_bound;
@@ -79,13 +83,7 @@ int cmd_qap(int argc, char** argv) {
     }
   } else {
     const QapRelaxationResult r = solve_qap_relaxation(P, ro);
-    j["lower_bound"] = r.lower_bound;
-    j["upper_bound"] = number(r.upper_bound);
-    j["permutation"] = r.permutation;
-    j["gap"] = r.gap;
-    j["certified_optimal"] = r.certified_optimal;
-    j["seconds"] = r.seconds;
-    j["iterations"] = r.iterations;
+    common(r);
     j["converged"] = r.converged;
     j["glb"] = r.glb;
   }
