@@ -59,6 +59,7 @@ struct MatchResult {
   int chosen = 0;                                     // index into solutions
   double qap_lower_bound = 0, qap_upper_bound = 0, qap_gap = 0;
   bool qap_certified = false;
+  std::vector<QapProgress> qap_history;               // the QAP solve's bound curve (root relaxation, then search)
   std::vector<std::pair<int, int>> sparse;            // vertex pairs of the chosen solution (+ user edits)
   std::vector<std::pair<int, int>> dense_constraints; // what the alignment used (PMF output or sparse)
   std::vector<int> source_to_target, target_to_source;

@@ -31,6 +31,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -71,6 +72,22 @@ struct GlbResult {
 GlbResult gilmore_lawler_bound(const QapProblem& P);
 GlbResult lifted_form_glb(const QapLiftedForm& F);
 
+// Progress of a QAP solve, reported to QapRelaxationOptions::progress / QapSearchOptions::progress.
+// lower_bound is always a valid bound (the best certificate so far, never an unconverged
+// primal value); upper_bound is the cost of the best permutation found so far (+∞ before
+// the first one).
+struct QapProgress {
+  enum class Phase { Relaxation = 0, Search = 1 };
+  Phase phase = Phase::Relaxation;
+  int iteration = 0;        // L-BFGS iterations so far (in Search: those of the root relaxation)
+  long long nodes = 0;      // branch-and-bound nodes visited (Search)
+  double lower_bound = 0;
+  double upper_bound = 0;
+  double seconds = 0;       // since the start of the solve
+};
+// Return false to cancel (the solver throws Error Cancelled).
+using QapProgressCallback = std::function<bool(const QapProgress&)>;
+
 struct QapRelaxationOptions {
   QapRelaxation kind = QapRelaxation::Lin;
   // γ rule (thesis §6.4.1 "we limit the approximation introduced error to 1% of the minimal
@@ -104,6 +121,9 @@ struct QapRelaxationOptions {
   int keep_candidates = 16;    // distinct best permutations kept in the result
   double memory_limit_bytes = 1.5e9;  // lifted relaxations larger than this throw TooLarge
   const std::atomic<bool>* cancel = nullptr;  // set → throws Error (Cancelled)
+  // Called at every certificate check (every check_every evaluations) and once at the end,
+  // at most ~20 times per second.
+  QapProgressCallback progress;
 };
 
 struct QapRelaxationResult {

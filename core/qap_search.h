@@ -49,6 +49,9 @@ struct QapSearchOptions {
   int enumerate_below = 3;      // complete by enumeration when ≤ this many facilities are free
   int max_lifted_n = 40;        // larger n: only the plain GLB in the tree (the reformulation needs n⁴ doubles)
   const std::atomic<bool>* cancel = nullptr;  // set → throws Error (Cancelled)
+  // Relaxation progress of the root (phase Relaxation), then the search (phase Search:
+  // global lower bound and incumbent) at most ~20 times per second and once at the end.
+  QapProgressCallback progress;
 };
 
 struct QapSearchResult {
