@@ -604,6 +604,9 @@ class DualSolve {
   bool converged = false;
   double best_c = -kInf;  // certificate (c), cost units
   QapLiftedForm best_form;
+  // Called after every certificate check with the best valid bound of this solve so far
+  // (cost units) and the L-BFGS iterations so far (QapRelaxationOptions::progress).
+  std::function<void(double, int)> on_check;
 
   double best_ab() const { return std::max(carried_ab_, f.best_cert * scale_); }
   double best_eq615() const { return std::max(carried_eq615_, f.best_eq615 * scale_); }
@@ -661,10 +664,13 @@ class DualSolve {
     std::vector<std::pair<double, double>> history;
     bool certified = false;
     f.check_every = opt_.check_every > 0 ? opt_.check_every : (f.psd() ? 20 : 200);
+    int stage_evals_before = f.evaluations;
     f.check = [&](const Eigen::VectorXd& uu) {
       certificate_c(uu);
       const double ab = best_ab(), best = std::max(best_c, ab);
       history.emplace_back(ab, best_c);
+      // (iterations inside a running L-BFGS call are counted as evaluations, as on TimeUp)
+      if (on_check) on_check(best, iterations + (f.evaluations - stage_evals_before));
       if (P_.integral && std::ceil(best) >= u0_) {
         certified = true;
         return true;
@@ -685,6 +691,7 @@ class DualSolve {
       int max_iter = st + 1 == stages ? iters_left : std::max(1, iters_left / (stages - st) / 2);
       const int evals_before = f.evaluations;
       for (int attempt = 0; attempt < 3; ++attempt) {
+        stage_evals_before = f.evaluations;
         bool failed = false;
         try {
           const int k = run_lbfgs(max_iter);
@@ -756,6 +763,33 @@ QapRelaxationResult solve_qap_relaxation(const QapProblem& P, const QapRelaxatio
   ro.local_search = opt.local_search;
   ro.keep = std::max(1, opt.keep_candidates);
 
+  // Progress (QapRelaxationOptions::progress): at every certificate check, at most every
+  // 50 ms, and once at the end with exactly the result's bounds. The lower bound is the best
+  // valid one so far: max(GLB, certificates (a), (b), (c)) — never an unconverged primal
+  // value; the upper bound is the quick heuristic u0 until the rounding has run.
+  Clock::time_point last_emit = t0;
+  bool emitted = false;
+  double lb_so_far = glb.bound;
+  auto emit = [&](double lower, double upper, int iteration, bool final) {
+    if (!opt.progress) return;
+    const auto now = Clock::now();
+    if (!final && emitted && now - last_emit < std::chrono::milliseconds(50)) return;
+    last_emit = now;
+    emitted = true;
+    QapProgress e;
+    e.phase = QapProgress::Phase::Relaxation;
+    e.iteration = iteration;
+    e.nodes = 0;
+    e.lower_bound = lower;
+    e.upper_bound = upper;
+    e.seconds = since(t0);
+    if (!opt.progress(e)) throw Error(ErrorKind::Cancelled, "QAP relaxation cancelled");
+  };
+  auto on_check = [&](double bound, int iteration) {
+    lb_so_far = std::max(lb_so_far, bound);
+    emit(std::min(lb_so_far, u0), u0, iteration, false);
+  };
+
   auto finish = [&](double relax_bound, std::vector<QapCandidate> cands) {
     res.candidates = std::move(cands);
     res.permutation = res.candidates.front().permutation;
@@ -765,6 +799,7 @@ QapRelaxationResult solve_qap_relaxation(const QapProblem& P, const QapRelaxatio
     res.gap = qap_relative_gap(P, res.lower_bound, res.upper_bound);
     res.certified_optimal = qap_certified(P, res.lower_bound, res.upper_bound);
     res.seconds = since(t0);
+    emit(res.lower_bound, res.upper_bound, res.iterations, true);
     return res;
   };
 
@@ -826,6 +861,7 @@ QapRelaxationResult solve_qap_relaxation(const QapProblem& P, const QapRelaxatio
       t0 + std::chrono::microseconds(static_cast<long long>(std::max(0.0, opt.time_limit) * 1e6));
 
   DualSolve main(P, I, A0, scale, sh, W, u0, opt);
+  main.on_check = on_check;
   res.constraints = main.S.size();
   int iters = std::max(1, opt.max_iterations);
   if (opt.kind == QapRelaxation::SdpR3 && opt.warm_start) {
@@ -834,6 +870,7 @@ QapRelaxationResult solve_qap_relaxation(const QapProblem& P, const QapRelaxatio
     // nonnegativity multipliers cancel the negative entries of C, so d_γ starts near the LIN
     // value. The LIN certificates are valid bounds too and are kept.
     DualSolve lin(P, I, A0, scale, shape_of(QapRelaxation::Lin), W, u0, opt);
+    lin.on_check = on_check;
     const Clock::time_point lin_deadline =
         t0 + std::chrono::microseconds(static_cast<long long>(std::max(0.0, opt.time_limit) * 0.2e6));
     lin.run(gamma_s, opt.gamma_stages, iters, lin_deadline);

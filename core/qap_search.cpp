@@ -185,6 +185,49 @@ class Search {
   QapCandidatePool& pool() { return pool_; }
   long long nodes = 0;
   bool aborted = false;
+  // Search progress (QapSearchOptions::progress), throttled to one event per 50 ms.
+  Clock::time_point t0;
+  int root_iterations = 0;
+  double lb_floor = -kInf;  // the root bound: every reported bound is at least this
+  Clock::time_point last_emit;
+
+  // Valid global lower bound right now: min(best cost found, bounds of all subtrees not yet
+  // explored). The open subtrees are, for every active DFS frame, the children not yet
+  // visited (their bounds are sorted ascending, so the next one is the smallest) and, for
+  // the frame still bounding its node, the node's own bound. Subtrees already explored
+  // hold no permutation cheaper than the pool's best (they were pruned against the k-th
+  // best cost ≥ the best, or enumerated into the pool).
+  double global_lower_bound() const {
+    const auto& s = pool_.sorted();
+    double lb = s.empty() ? kInf : s.front().cost;
+    for (const Frame& f : frames_) {
+      if (!f.order) {
+        lb = std::min(lb, f.lb);
+      } else if (f.next < f.order->size()) {
+        lb = std::min(lb, (*f.order)[f.next].first);
+      }
+    }
+    const double best = s.empty() ? kInf : s.front().cost;
+    return std::min(best, std::max(lb_floor, lb - margin_));
+  }
+  double best_cost() const {
+    const auto& s = pool_.sorted();
+    return s.empty() ? kInf : s.front().cost;
+  }
+  void emit(bool force) {
+    if (!opt_.progress) return;
+    const auto now = Clock::now();
+    if (!force && now - last_emit < std::chrono::milliseconds(50)) return;
+    last_emit = now;
+    QapProgress e;
+    e.phase = QapProgress::Phase::Search;
+    e.iteration = root_iterations;
+    e.nodes = nodes;
+    e.lower_bound = global_lower_bound();
+    e.upper_bound = best_cost();
+    e.seconds = std::chrono::duration<double>(now - t0).count();
+    if (!opt_.progress(e)) throw Error(ErrorKind::Cancelled, "QAP search cancelled");
+  }
 
   double threshold() const {
     const auto& s = pool_.sorted();
@@ -205,10 +248,16 @@ class Search {
   // none). `perm` holds the partial assignment, R/S the free facilities and locations.
   double dfs(std::vector<int>& perm, const std::vector<int>& R, const std::vector<int>& S, Reform* F, double lb_in) {
     ++nodes;
+    frames_.push_back(Frame{lb_in, nullptr, 0});
+    struct Pop {
+      std::vector<Frame>& f;
+      ~Pop() { f.pop_back(); }
+    } pop{frames_};
     if ((nodes & 63) == 0) {
       if (opt_.cancel && opt_.cancel->load()) throw Error(ErrorKind::Cancelled, "QAP search cancelled");
       if (Clock::now() > deadline_) aborted = true;
     }
+    if (!aborted) emit(false);  // (throttled; a clock read per node)
     if (opt_.max_nodes > 0 && nodes > opt_.max_nodes) aborted = true;
     if (aborted) return lb_in;
     const int m = static_cast<int>(R.size());
@@ -269,7 +318,11 @@ class Search {
     std::sort(order.begin(), order.end());
     double open = kInf;
     std::vector<int> R2(R.size() - 1), S2(S.size() - 1);
-    for (const auto& [cb, a] : order) {
+    frames_.back().order = &order;
+    for (std::size_t k = 0; k < order.size(); ++k) {
+      const double cb = order[k].first;
+      const std::size_t a = order[k].second;
+      frames_.back().next = k + 1;
       if (prunable(cb)) continue;
       if (aborted) {
         open = std::min(open, cb);
@@ -384,6 +437,12 @@ class Search {
     for (int r : R) perm[static_cast<std::size_t>(r)] = -1;
   }
 
+  struct Frame {
+    double lb;                                                 // the node's bound (while bounding)
+    const std::vector<std::pair<double, std::size_t>>* order;  // its children, ascending bound
+    std::size_t next;                                          // first child not yet visited
+  };
+  std::vector<Frame> frames_;
   const QapProblem& P_;
   const QapSearchOptions& opt_;
   Clock::time_point deadline_;
@@ -431,6 +490,11 @@ QapSearchResult solve_qap_exact(const QapProblem& P, const QapSearchOptions& opt
   ro.time_limit = std::min(ro.time_limit, 0.25 * std::max(0.0, opt.time_limit));
   ro.keep_candidates = std::max(ro.keep_candidates, opt.k_best);
   ro.cancel = opt.cancel ? opt.cancel : ro.cancel;
+  if (opt.progress) {
+    // The root relaxation's events are forwarded as they are (phase Relaxation).
+    QapProgressCallback own = ro.progress;
+    ro.progress = [own, &opt](const QapProgress& e) { return (!own || own(e)) && opt.progress(e); };
+  }
   if (n > opt.max_lifted_n && ro.kind != QapRelaxation::Glb) ro.kind = QapRelaxation::Glb;
   const QapRelaxationResult root = solve_qap_relaxation(P, ro);
   res.iterations = root.iterations;
@@ -465,6 +529,11 @@ QapSearchResult solve_qap_exact(const QapProblem& P, const QapSearchOptions& opt
   res.root_ascent_bound = lb_root;
   res.root_seconds = since(t0);
 
+  S.t0 = t0;
+  S.root_iterations = root.iterations;
+  S.lb_floor = lb_root;
+  S.last_emit = Clock::now();
+
   std::vector<int> perm(static_cast<std::size_t>(n), -1), R(static_cast<std::size_t>(n));
   std::iota(R.begin(), R.end(), 0);
   double open = kInf;
@@ -486,6 +555,16 @@ QapSearchResult solve_qap_exact(const QapProblem& P, const QapSearchOptions& opt
   res.gap = qap_relative_gap(P, res.lower_bound, res.upper_bound);
   res.certified_optimal = res.complete || qap_certified(P, res.lower_bound, res.upper_bound);
   res.seconds = since(t0);
+  if (opt.progress) {  // the final event: exactly the result's bounds
+    QapProgress e;
+    e.phase = QapProgress::Phase::Search;
+    e.iteration = res.iterations;
+    e.nodes = res.nodes;
+    e.lower_bound = res.lower_bound;
+    e.upper_bound = res.upper_bound;
+    e.seconds = res.seconds;
+    if (!opt.progress(e)) throw Error(ErrorKind::Cancelled, "QAP search cancelled");
+  }
   return res;
 }
 

@@ -26,7 +26,7 @@ else
   failed=$((failed + 1))
 fi
 
-for suite in tests/cli tests/node tests/browser; do
+for suite in tests/cli tests/node tests/package tests/browser; do
   [ -d "$suite" ] || continue
   echo "== $suite (node --test)"
   node --test --test-reporter=tap "$suite"/ 2>&1 | tee "$log"

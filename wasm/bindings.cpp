@@ -1,18 +1,21 @@
 // meshmatch — Embind bindings of the core library for the WebAssembly engine.
 //
 // Only free functions are bound (loadMesh, geometry, spectrum, freeMesh, distance,
-// landmarks, bounds, boundPairs, align, setMaxThreads), and every one returns a plain JS object:
+// landmarks, bounds, boundPairs, align, qap, shapeQap, match, rematch, freeMatch, heapBytes,
+// reserveIds, setMaxThreads), and every one returns a plain JS object:
 //   { ok: true, ... }                       on success
 //   { ok: false, kind: "...", message }     on any failure
 // No C++ exception ever leaves a binding (meshmatch::Error, std::bad_alloc and every other
 // exception are caught here), and no Embind class object is ever handed to JS: meshes live
 // in a C++-side table keyed by an integer id, together with what was computed on them and is
 // worth reusing (geodesic solvers and their factorizations, landmark bounds, unit-area
-// spectra). Typed arrays in the results are fresh copies
+// spectra); matchers (core/matcher.h) live in a second table keyed by match id and refer to
+// the meshes of the first, so freeMesh frees a mesh's matches first. Typed arrays in the results are fresh copies
 // (never views of the wasm heap), so the worker can transfer them to the page.
 //
 // This file is the only place that includes Emscripten headers; core/ knows nothing of them.
 #include <emscripten/bind.h>
+#include <emscripten/heap.h>
 #include <emscripten/val.h>
 
 #include <algorithm>
@@ -33,11 +36,17 @@
 #include "geodesic_bounds.h"
 #include "geodesic_distance.h"
 #include "green_alignment.h"
+#include "matcher.h"
 #include "mesh.h"
 #include "mesh_io.h"
 #include "mesh_report.h"
 #include "parallel.h"
+#include "qap_problem.h"
+#include "qap_relaxation.h"
+#include "qap_search.h"
+#include "qaplib_io.h"
 #include "shape_descriptors.h"
+#include "shape_qap.h"
 #include "spectral_shape.h"
 #include "spectrum.h"
 
@@ -66,6 +75,14 @@ struct Entry {
   std::string bounds_method;
   // Unit-area spectra for the alignment, keyed by k.
   std::map<int, std::unique_ptr<meshmatch::SpectralShape>> spectra;
+  // shapeQap: the unit-area copy, its heat solver and 64 landmark bounds (as the matcher's
+  // prepare stage); `unit` is declared first so that the solver referring to it dies first.
+  struct UnitGeodesics {
+    meshmatch::Mesh unit;
+    std::unique_ptr<meshmatch::GeodesicFieldSolver> solver;
+    std::unique_ptr<meshmatch::GeodesicBounds> bounds;
+  };
+  std::unique_ptr<UnitGeodesics> unit;
 };
 constexpr std::size_t kMaxSolvers = 4;
 constexpr std::size_t kMaxSpectra = 4;
@@ -169,7 +186,9 @@ meshmatch::WeldMode weld_mode(const std::string& s) {
 }
 
 // bytes: a Uint8Array; format: "off" | "ply" | "obj" | "gltf" | "glb"; weld: see weld_mode.
-val load_mesh(val bytes, std::string format, std::string weld) {
+// forced_id > 0: use this id (the JS side reloads meshes under their old ids after it had to
+// recreate the worker); otherwise the next free one.
+val load_mesh(val bytes, std::string format, std::string weld, int forced_id) {
   return guarded([&]() -> val {
     const meshmatch::MeshFormat f = meshmatch::format_from_name(format);
     meshmatch::MeshReadOptions options;
@@ -181,7 +200,9 @@ val load_mesh(val bytes, std::string format, std::string weld) {
     e->mesh = meshmatch::read_mesh(data.data(), data.size(), f, options, &e->stats);
     std::vector<std::uint8_t>().swap(data);
     e->report = meshmatch::mesh_report(e->mesh);
-    const int id = next_id++;
+    if (forced_id > 0 && table().count(forced_id)) throw Error(ErrorKind::Usage, "mesh id " + std::to_string(forced_id) + " is in use");
+    const int id = forced_id > 0 ? forced_id : next_id++;
+    next_id = std::max(next_id, id + 1);
     val o = val::object();
     o.set("ok", true);
     o.set("id", id);
@@ -244,9 +265,13 @@ val spectrum(int id, int k, bool vectors, val progress) {
   });
 }
 
+void free_matches_of(int mesh_id);
+
 val free_mesh(int id) {
   return guarded([&]() -> val {
-    if (table().erase(id) == 0) throw Error(ErrorKind::Usage, "no mesh with id " + std::to_string(id) + " is loaded");
+    if (table().count(id) == 0) throw Error(ErrorKind::Usage, "no mesh with id " + std::to_string(id) + " is loaded");
+    free_matches_of(id);  // the matchers refer to the mesh
+    table().erase(id);
     val o = val::object();
     o.set("ok", true);
     return o;
@@ -538,6 +563,386 @@ val align(int source_id, int target_id, val o, val progress) {
   });
 }
 
+// ------------------------------------------------------------------------------ QAP
+
+// A JS callback or nothing. Returning exactly false cancels.
+bool is_function(const val& f) { return f.typeOf().as<std::string>() == "function"; }
+
+// QAP options from JS (meshmatch.mjs validated and filled every field):
+// { relaxation: 'glb'|'lin'|'sdp-r3'|'fastbqp'|'tight', exact: 1|0|-1 (-1: n ≤ 15),
+//   kBest, timeLimit, seed }.
+struct QapJsOptions {
+  meshmatch::QapRelaxation kind = meshmatch::QapRelaxation::Lin;
+  int exact = -1;
+  int k_best = 1;
+  double time_limit = 30;
+  std::uint64_t seed = 1;
+};
+
+QapJsOptions qap_js_options(const val& o) {
+  QapJsOptions q;
+  q.kind = meshmatch::relaxation_from_name(o["relaxation"].as<std::string>());
+  q.exact = o["exact"].as<int>();
+  q.k_best = o["kBest"].as<int>();
+  if (q.k_best < 1 || q.k_best > 1000) throw Error(ErrorKind::Usage, "kBest must be an integer in [1, 1000]");
+  q.time_limit = o["timeLimit"].as<double>();
+  if (!(q.time_limit > 0) || q.time_limit > 86400) throw Error(ErrorKind::Usage, "timeLimit must be in (0, 86400] seconds");
+  const double seed = o["seed"].as<double>();
+  if (!(seed >= 0) || seed > 9007199254740992.0 || seed != std::floor(seed))
+    throw Error(ErrorKind::Usage, "seed must be a non-negative integer");
+  q.seed = static_cast<std::uint64_t>(seed);
+  return q;
+}
+
+// The bound curve (QapResult.history) as typed arrays.
+val history_val(const std::vector<meshmatch::QapProgress>& h) {
+  std::vector<int> it(h.size());
+  std::vector<double> nodes(h.size()), lo(h.size()), up(h.size()), sec(h.size());
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    it[i] = h[i].iteration;
+    nodes[i] = static_cast<double>(h[i].nodes);
+    lo[i] = h[i].lower_bound;
+    up[i] = h[i].upper_bound;
+    sec[i] = h[i].seconds;
+  }
+  val o = val::object();
+  o.set("iteration", typed_copy("Int32Array", it.data(), it.size()));
+  o.set("nodes", typed_copy("Float64Array", nodes.data(), nodes.size()));
+  o.set("lower", typed_copy("Float64Array", lo.data(), lo.size()));
+  o.set("upper", typed_copy("Float64Array", up.data(), up.size()));
+  o.set("seconds", typed_copy("Float64Array", sec.data(), sec.size()));
+  return o;
+}
+
+val progress_event_val(const meshmatch::QapProgress& e) {
+  val o = val::object();
+  o.set("phase", std::string(e.phase == meshmatch::QapProgress::Phase::Search ? "search" : "relaxation"));
+  o.set("iteration", e.iteration);
+  o.set("nodes", static_cast<double>(e.nodes));
+  o.set("lowerBound", e.lower_bound);
+  o.set("upperBound", e.upper_bound);
+  o.set("seconds", e.seconds);
+  return o;
+}
+
+// Solves P as engine.qap / engine.shapeQap do: exact branch and bound (QapOptions.exact,
+// default n ≤ 15, or kBest > 1) or the relaxation alone with its roundings. `progress`
+// (JS, optional) receives each QapProgress as an object; every event also goes into the
+// history. Returns the QapResult fields.
+val solve_qap_val(const meshmatch::QapProblem& P, const QapJsOptions& q, const val& progress) {
+  if (q.kind != meshmatch::QapRelaxation::Glb && P.n > 40)
+    throw Error(ErrorKind::TooLarge, std::string("the lifted relaxation ") + meshmatch::relaxation_name(q.kind) +
+                                         " needs n ≤ 40 here (n = " + std::to_string(P.n) + "); use relaxation 'glb'");
+  std::vector<meshmatch::QapProgress> history;
+  const bool has_progress = is_function(progress);
+  auto cb = [&](const meshmatch::QapProgress& e) {
+    history.push_back(e);
+    if (!has_progress) return true;
+    const val r = progress(progress_event_val(e));
+    return !r.isFalse();
+  };
+  meshmatch::QapRelaxationOptions ro;
+  ro.kind = q.kind;
+  ro.seed = q.seed;
+  ro.time_limit = q.time_limit;
+  ro.keep_candidates = std::max(ro.keep_candidates, q.k_best);
+  const bool exact = q.exact == 1 || (q.exact < 0 && P.n <= 15) || q.k_best > 1;
+  val o = val::object();
+  o.set("ok", true);
+  o.set("n", P.n);
+  std::vector<meshmatch::QapCandidate> kbest;
+  auto common = [&](const auto& r) {
+    o.set("lowerBound", r.lower_bound);
+    o.set("upperBound", r.upper_bound);
+    o.set("permutation", typed_copy("Int32Array", r.permutation.data(), r.permutation.size()));
+    o.set("gap", r.gap);
+    o.set("certified", r.certified_optimal);
+    o.set("seconds", r.seconds);
+    o.set("iterations", r.iterations);
+  };
+  if (exact) {
+    meshmatch::QapSearchOptions so;
+    so.root = ro;
+    so.k_best = q.k_best;
+    so.time_limit = q.time_limit;
+    so.progress = cb;
+    const meshmatch::QapSearchResult r = meshmatch::solve_qap_exact(P, so);
+    common(r);
+    o.set("nodes", static_cast<double>(r.nodes));
+    o.set("complete", r.complete);
+    o.set("exact", true);
+    kbest = r.k_best;
+  } else {
+    ro.progress = cb;
+    const meshmatch::QapRelaxationResult r = meshmatch::solve_qap_relaxation(P, ro);
+    common(r);
+    o.set("nodes", 0);
+    o.set("complete", false);
+    o.set("exact", false);
+    kbest = r.candidates;
+  }
+  if (kbest.empty()) kbest.push_back({o["upperBound"].as<double>(), {}});
+  if (static_cast<int>(kbest.size()) > q.k_best) kbest.resize(static_cast<std::size_t>(q.k_best));
+  val list = val::array();
+  for (const meshmatch::QapCandidate& c : kbest) {
+    val s = val::object();
+    s.set("permutation", typed_copy("Int32Array", c.permutation.data(), c.permutation.size()));
+    s.set("cost", c.cost);
+    list.call<void>("push", s);
+  }
+  o.set("kBest", list);
+  o.set("relaxation", std::string(meshmatch::relaxation_name(q.kind)));
+  o.set("history", history_val(history));
+  return o;
+}
+
+// engine.qap: a QAPLIB .dat text.
+val qap(std::string text, val options, val progress) {
+  return guarded([&]() -> val {
+    const QapJsOptions q = qap_js_options(options);
+    const meshmatch::QapProblem P = meshmatch::parse_qaplib(text, "QAPLIB data");
+    return solve_qap_val(P, q, progress);
+  });
+}
+
+// The unit-area geodesics of an entry for shapeQap (cached), as Matcher::stage_prepare builds
+// them: the mesh scaled to unit area, the heat method, 64 farthest-point landmarks (seed 1).
+const Entry::UnitGeodesics& unit_geodesics(Entry& e, const std::function<bool(double)>& poll) {
+  if (e.unit) return *e.unit;
+  if (e.mesh.F.rows() == 0) throw Error(ErrorKind::Unsupported, "shape QAPs need triangle meshes (point clouds have no geodesics here)");
+  const double area = e.report.area;
+  if (!(area > 0)) throw Error(ErrorKind::InvalidMesh, "the mesh has no area");
+  auto u = std::make_unique<Entry::UnitGeodesics>();
+  u->unit = e.mesh;
+  u->unit.V /= std::sqrt(area);
+  meshmatch::GeodesicFieldOptions go;
+  go.method = meshmatch::FieldMethod::Heat;
+  go.threads = 0;
+  u->solver = std::make_unique<meshmatch::GeodesicFieldSolver>(u->unit, go);
+  meshmatch::LandmarkOptions lo;
+  lo.count = std::min(64, static_cast<int>(u->unit.V.rows()));
+  lo.seed = 1;
+  lo.progress = poll;
+  u->bounds = std::make_unique<meshmatch::GeodesicBounds>(meshmatch::landmark_bounds(*u->solver, lo).bounds);
+  e.unit = std::move(u);
+  return *e.unit;
+}
+
+// engine.shapeQap: feature points on both meshes (shape_feature_points on the landmark bounds
+// of the unit-area meshes, §6.4.2), their heat-method geodesic distances and the isometry QAP
+// of Eq. 6.24, solved like engine.qap. `points` in [3, 20]. progress: QapProgress objects,
+// and `null` while the geodesics are prepared (a cancellation poll; the answer false cancels).
+val shape_qap(int source_id, int target_id, int points, val options, val progress) {
+  return guarded([&]() -> val {
+    const QapJsOptions q = qap_js_options(options);
+    if (points < 3 || points > 20) throw Error(ErrorKind::Usage, "points must be an integer in [3, 20]");
+    Entry& src = entry(source_id);
+    Entry& tgt = entry(target_id);
+    std::function<bool(double)> poll;
+    if (is_function(progress)) poll = [&progress](double) { return !progress(val::null()).isFalse(); };
+    const auto t0 = std::chrono::steady_clock::now();
+    const Entry::UnitGeodesics& us = unit_geodesics(src, poll);
+    const Entry::UnitGeodesics& ut = unit_geodesics(tgt, poll);
+    meshmatch::FeaturePointOptions fo;
+    fo.count = std::min({points, static_cast<int>(src.mesh.V.rows()), static_cast<int>(tgt.mesh.V.rows())});
+    const std::vector<int> fs = meshmatch::shape_feature_points(*us.bounds, fo);
+    const std::vector<int> ft = meshmatch::shape_feature_points(*ut.bounds, fo);
+    if (fs.size() != ft.size() || fs.size() < 2)
+      throw Error(ErrorKind::Numerical, "feature points: got " + std::to_string(fs.size()) + " and " + std::to_string(ft.size()));
+    const double prepare = seconds_since(t0);
+    const meshmatch::QapProblem P = meshmatch::isometry_qap(meshmatch::point_distances(*us.solver, fs),
+                                                            meshmatch::point_distances(*ut.solver, ft));
+    val o = solve_qap_val(P, q, progress);
+    o.set("sourcePoints", typed_copy("Int32Array", fs.data(), fs.size()));
+    o.set("targetPoints", typed_copy("Int32Array", ft.data(), ft.size()));
+    o.set("prepareSeconds", prepare);
+    return o;
+  });
+}
+
+// ---------------------------------------------------------------------------- matcher
+
+struct MatchEntry {
+  int source_id = 0, target_id = 0;
+  std::unique_ptr<meshmatch::Matcher> matcher;  // refers to the two meshes' Entry::mesh
+};
+
+std::map<int, MatchEntry>& matches() {
+  static std::map<int, MatchEntry> t;
+  return t;
+}
+int next_match_id = 1;
+
+void free_matches_of(int mesh_id) {
+  for (auto it = matches().begin(); it != matches().end();) {
+    if (it->second.source_id == mesh_id || it->second.target_id == mesh_id) it = matches().erase(it);
+    else ++it;
+  }
+}
+
+MatchEntry& match_entry(int id) {
+  auto it = matches().find(id);
+  if (it == matches().end())
+    throw Error(ErrorKind::Usage, "no match with id " + std::to_string(id) + " (freed, or lost when the engine worker was recreated)");
+  return it->second;
+}
+
+val pairs_val(const std::vector<std::pair<int, int>>& p) {
+  std::vector<int> flat;
+  flat.reserve(2 * p.size());
+  for (const auto& [a, b] : p) flat.push_back(a), flat.push_back(b);
+  return typed_copy("Int32Array", flat.data(), flat.size());
+}
+
+val match_val(int id, const MatchEntry& m) {
+  const meshmatch::MatchResult& r = m.matcher->result();
+  val o = val::object();
+  o.set("ok", true);
+  o.set("id", id);
+  o.set("sourceId", m.source_id);
+  o.set("targetId", m.target_id);
+  o.set("sourceToTarget", typed_copy("Int32Array", r.source_to_target.data(), r.source_to_target.size()));
+  o.set("targetToSource", typed_copy("Int32Array", r.target_to_source.data(), r.target_to_source.size()));
+  o.set("sourceFeatures", typed_copy("Int32Array", r.source_features.data(), r.source_features.size()));
+  o.set("targetFeatures", typed_copy("Int32Array", r.target_features.data(), r.target_features.size()));
+  val sols = val::array();
+  for (const meshmatch::MatchSolution& s : r.solutions) {
+    val x = val::object();
+    x.set("permutation", typed_copy("Int32Array", s.permutation.data(), s.permutation.size()));
+    x.set("cost", s.cost);
+    sols.call<void>("push", x);
+  }
+  o.set("solutions", sols);
+  o.set("chosen", r.chosen);
+  o.set("sparse", pairs_val(r.sparse));
+  o.set("dense", pairs_val(r.dense_constraints));
+  val q = val::object();
+  q.set("lowerBound", r.qap_lower_bound);
+  q.set("upperBound", r.qap_upper_bound);
+  q.set("gap", r.qap_gap);
+  q.set("certified", r.qap_certified);
+  q.set("history", history_val(r.qap_history));
+  o.set("qap", q);
+  val sec = val::object();
+  const char* names[5] = {"prepare", "features", "qap", "pmf", "align"};
+  double total = 0;
+  for (int i = 0; i < 5; ++i) sec.set(names[i], r.seconds[i]), total += r.seconds[i];
+  sec.set("total", total);
+  o.set("seconds", sec);
+  return o;
+}
+
+// Matcher options cannot be changed after construction, so every stored matcher's progress
+// callback forwards to the JS function of the call running now (match or rematch), if any.
+// Stages are forwarded in order only (MatchProgressEvent): 'align' events before the call's
+// 'pmf' stage (the matcher's short alignments that verify the QAP hypotheses, inside its qap
+// stage) and events of a stage before the latest one forwarded go to the callback as polls
+// (stage null), so progress bars never go back.
+val* current_match_progress = nullptr;
+int current_match_stage = -1;
+bool forward_match_progress(meshmatch::MatchStage s, double f) {
+  if (!current_match_progress) return true;
+  const int k = static_cast<int>(s);
+  const bool early_align = s == meshmatch::MatchStage::Align && current_match_stage < static_cast<int>(meshmatch::MatchStage::Pmf);
+  if (k < current_match_stage || early_align) return !(*current_match_progress)(val::null(), f).isFalse();
+  current_match_stage = k;
+  return !(*current_match_progress)(std::string(meshmatch::match_stage_name(s)), f).isFalse();
+}
+struct MatchProgressScope {
+  explicit MatchProgressScope(val& progress) {
+    current_match_progress = is_function(progress) ? &progress : nullptr;
+    current_match_stage = -1;
+  }
+  ~MatchProgressScope() { current_match_progress = nullptr; }
+  MatchProgressScope(const MatchProgressScope&) = delete;
+  MatchProgressScope& operator=(const MatchProgressScope&) = delete;
+};
+
+// engine.match. o: { featurePoints, kBest, landmarks, pmf, pmfSamples, eigenpairs, iterations,
+// qapTimeLimit }, each a value (meshmatch.mjs validated it) or undefined / null: then the
+// default of core/matcher.h's MatchOptions holds. progress: (stage, fraction) => any.
+bool given(const val& v) { return !v.isUndefined() && !v.isNull(); }
+val match(int source_id, int target_id, val o, val progress) {
+  return guarded([&]() -> val {
+    Entry& src = entry(source_id);
+    Entry& tgt = entry(target_id);
+    meshmatch::MatchOptions mo;
+    auto int_in = [&](const char* key, int lo, int hi, int& out) {
+      const val v = o[key];
+      if (!given(v)) return;
+      const double d = v.as<double>();
+      if (!(d >= lo && d <= hi) || d != std::floor(d))
+        throw Error(ErrorKind::Usage, std::string(key) + " must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
+      out = static_cast<int>(d);
+    };
+    int_in("featurePoints", 3, 30, mo.feature_points);
+    int_in("kBest", 1, 100, mo.k_best);
+    int_in("landmarks", 1, 10000, mo.landmarks);
+    if (given(o["pmf"])) mo.pmf = o["pmf"].as<bool>();
+    int_in("pmfSamples", 1, 100000, mo.pmf_samples);
+    int_in("eigenpairs", 3, 500, mo.eigenpairs);
+    if (mo.eigenpairs > src.mesh.num_vertices() || mo.eigenpairs > tgt.mesh.num_vertices())
+      throw Error(ErrorKind::Usage, "eigenpairs exceeds a mesh's vertex count");
+    int_in("iterations", 0, 1000, mo.alignment.iterations);
+    if (given(o["qapTimeLimit"])) {
+      mo.qap_time_limit = o["qapTimeLimit"].as<double>();
+      if (!(mo.qap_time_limit > 0) || mo.qap_time_limit > 86400) throw Error(ErrorKind::Usage, "qapTimeLimit must be in (0, 86400] seconds");
+    }
+    mo.threads = 0;
+    mo.progress = forward_match_progress;
+    MatchProgressScope scope(progress);
+    MatchEntry m;
+    m.source_id = source_id;
+    m.target_id = target_id;
+    m.matcher = std::make_unique<meshmatch::Matcher>(src.mesh, tgt.mesh, mo);
+    m.matcher->run();
+    const int id = next_match_id++;
+    auto& stored = matches().emplace(id, std::move(m)).first->second;
+    return match_val(id, stored);
+  });
+}
+
+// engine.rematch: solution (-1: keep the current one), added (s0,t0,…), removed (source ids).
+val rematch(int match_id, int solution, val added, val removed, val progress) {
+  return guarded([&]() -> val {
+    MatchEntry& m = match_entry(match_id);
+    const meshmatch::MatchResult& r = m.matcher->result();
+    const int chosen = solution < 0 ? r.chosen : solution;
+    const std::vector<int> a = int_vector(added);
+    if (a.size() % 2 != 0) throw Error(ErrorKind::Usage, "added must hold (source, target) vertex pairs");
+    std::vector<std::pair<int, int>> pairs;
+    for (std::size_t i = 0; i + 1 < a.size(); i += 2) pairs.emplace_back(a[i], a[i + 1]);
+    const std::vector<int> rem = int_vector(removed);
+    const int ns = entry(m.source_id).mesh.num_vertices();
+    for (int v : rem) check_vertex(v, ns, "removed source vertex");
+    MatchProgressScope scope(progress);
+    m.matcher->rerun(chosen, pairs, rem);
+    return match_val(match_id, m);
+  });
+}
+
+val free_match(int match_id) {
+  return guarded([&]() -> val {
+    if (matches().erase(match_id) == 0)
+      throw Error(ErrorKind::Usage, "no match with id " + std::to_string(match_id) + " (freed, or lost when the engine worker was recreated)");
+    val o = val::object();
+    o.set("ok", true);
+    return o;
+  });
+}
+
+// Current size of the WebAssembly memory (it only grows: the peak so far).
+val heap_bytes() { return val(static_cast<double>(emscripten_get_heap_size())); }
+
+// After the JS side recreated the worker: ids handed out before must not be reused.
+val reserve_ids(int mesh, int match) {
+  next_id = std::max(next_id, mesh);
+  next_match_id = std::max(next_match_id, match);
+  val o = val::object();
+  o.set("ok", true);
+  return o;
+}
+
 // Threaded build: the worker passes the pthread pool size right after start-up.
 val set_max_threads(int n) {
   return guarded([&]() -> val {
@@ -570,6 +975,13 @@ EMSCRIPTEN_BINDINGS(meshmatch) {
   emscripten::function("bounds", &bounds);
   emscripten::function("boundPairs", &bound_pairs);
   emscripten::function("align", &align);
+  emscripten::function("qap", &qap);
+  emscripten::function("shapeQap", &shape_qap);
+  emscripten::function("match", &match);
+  emscripten::function("rematch", &rematch);
+  emscripten::function("freeMatch", &free_match);
+  emscripten::function("heapBytes", &heap_bytes);
+  emscripten::function("reserveIds", &reserve_ids);
   emscripten::function("setMaxThreads", &set_max_threads);
 }
 

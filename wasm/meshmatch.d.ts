@@ -72,6 +72,8 @@ export interface SpectrumOptions {
   vectors?: boolean;
   /** Called now and then with the fraction done, in [0, 1]; 1 when finished. */
   onProgress?: (fraction: number) => void;
+  /** Aborting rejects the call with kind 'cancelled' (see Engine). */
+  signal?: AbortSignal;
 }
 
 export interface Spectrum {
@@ -98,6 +100,8 @@ export interface DistanceOptions {
   method?: FieldMethod;
   /** Heat method: t = timeScale · h² (h: mean edge length); default 1. Ignored for 'exact'. */
   timeScale?: number;
+  /** Aborting rejects the call with kind 'cancelled' (see Engine). */
+  signal?: AbortSignal;
 }
 
 export interface DistanceField {
@@ -130,6 +134,8 @@ export interface LandmarkOptions {
   threads?: number;
   /** Called with the fraction of fields done, in [0, 1]; 1 when finished. */
   onProgress?: (fraction: number) => void;
+  /** Aborting rejects the call with kind 'cancelled' (see Engine). */
+  signal?: AbortSignal;
 }
 
 export interface Landmarks {
@@ -182,6 +188,160 @@ export interface AlignOptions {
   seed?: number;
   /** Called after the initial solve (iteration 0) and after each iteration. */
   onProgress?: (progress: { iteration: number; energy: number }) => void;
+  /** Aborting rejects the call with kind 'cancelled' (see Engine). */
+  signal?: AbortSignal;
+}
+
+// ------------------------------------------------------------------ QAP (thesis ch. 6)
+
+/** Progress of a QAP solve. lowerBound is always a valid bound (a certificate, never an unconverged primal value). */
+export interface QapProgressEvent {
+  phase: 'relaxation' | 'search';
+  /** L-BFGS iterations of the relaxation so far (in 'search': those of the root relaxation). */
+  iteration: number;
+  /** Branch-and-bound nodes visited ('search'). */
+  nodes: number;
+  /** Best valid lower bound so far (in 'search': min over the open subtrees and the incumbent). */
+  lowerBound: number;
+  /** Cost of the best permutation found so far. */
+  upperBound: number;
+  /** Since the start of the solve. */
+  seconds: number;
+}
+
+export type QapRelaxationName = 'glb' | 'lin' | 'sdp-r3' | 'fastbqp' | 'tight';
+
+export interface QapOptions {
+  /** Lower-bounding relaxation (default 'lin'); lifted ones need n ≤ 40 (else kind 'too_large'). */
+  relaxation?: QapRelaxationName;
+  /** Branch and bound to proven optimality (default true for n ≤ 15, else false; kBest > 1 implies it). */
+  exact?: boolean;
+  /** Number of best permutations to enumerate (default 1). */
+  kBest?: number;
+  /** Seconds (default 30); when exact, the root relaxation gets at most a quarter. */
+  timeLimit?: number;
+  /** Seed of the randomized roundings (default 1). */
+  seed?: number;
+  /** Called at every certificate check of the relaxation, then ≤ ~20 times per second during the search, and once at the end. */
+  onProgress?: (p: QapProgressEvent) => void;
+  signal?: AbortSignal;
+}
+
+export interface QapSolution {
+  /** 0-based: i ↦ permutation[i]. */
+  permutation: Int32Array;
+  cost: number;
+}
+
+/** The bound curve: one entry per progress event (whether or not onProgress was given). */
+export interface QapHistory {
+  iteration: Int32Array;
+  nodes: Float64Array;
+  lower: Float64Array;
+  upper: Float64Array;
+  seconds: Float64Array;
+}
+
+export interface QapResult {
+  n: number;
+  /** Valid lower bound on the optimum. */
+  lowerBound: number;
+  /** Exactly the cost of `permutation`. */
+  upperBound: number;
+  /** 0-based; cost Σ_ij A_ij B_p(i)p(j) with A, B as in the file (QAPLIB's convention). */
+  permutation: Int32Array;
+  /** (upper − lower) / max(|upper|, 1) (integral data). */
+  gap: number;
+  /** The permutation is proven optimal. */
+  certified: boolean;
+  seconds: number;
+  iterations: number;
+  nodes: number;
+  /** Ascending cost (at most kBest; exactly the k cheapest when an exact search completed). */
+  kBest: QapSolution[];
+  history: QapHistory;
+  /** Whether branch and bound ran, and whether it explored the whole tree. */
+  exact: boolean;
+  complete: boolean;
+  relaxation: QapRelaxationName;
+  /** shapeQap only: vertex ids of the feature points; sourcePoints[i] ↔ targetPoints[permutation[i]]. */
+  sourcePoints?: Int32Array;
+  targetPoints?: Int32Array;
+  /** shapeQap only: seconds spent on geodesics and feature points (cached per mesh). */
+  prepareSeconds?: number;
+}
+
+export interface ShapeQapOptions extends QapOptions {
+  /** Feature points per shape, 3..20 (default 10): the QAP size. */
+  points?: number;
+}
+
+// ------------------------------------------------------------ matcher (thesis ch. 7.1)
+
+export type MatchStage = 'prepare' | 'features' | 'qap' | 'pmf' | 'align';
+
+/** Stages arrive in order (a stage the matcher re-enters later is not reported again). */
+export interface MatchProgressEvent {
+  stage: MatchStage;
+  /** 0..1 within the stage. */
+  fraction: number;
+}
+
+/** Options left out take the engine's defaults (core/matcher.h MatchOptions; values below as of this build). */
+export interface MatchOptions {
+  /** Source feature points: the QAP/QAM size (default: the engine's, 8 in this build). */
+  featurePoints?: number;
+  /** QAP solutions (hypotheses) offered, at most (default: the engine's, 5 in this build). */
+  kBest?: number;
+  /** Landmarks per shape for the geodesic bounds (default 64). */
+  landmarks?: number;
+  /** Grow the QAP matches with the Product Manifold Filter (default: the engine's, false in this build). */
+  pmf?: boolean;
+  /** PMF samples per shape (default 200). */
+  pmfSamples?: number;
+  /** Eigenpairs of the Green's embedding (default 20). */
+  eigenpairs?: number;
+  /** Alignment iterations (default 20). */
+  iterations?: number;
+  /** Seconds for the QAP (default 20). */
+  qapTimeLimit?: number;
+  onProgress?: (p: MatchProgressEvent) => void;
+  signal?: AbortSignal;
+}
+
+export interface RematchOptions {
+  /** Index into Match.solutions (default: the current one). */
+  solution?: number;
+  /** s0, t0, s1, t1, … user correspondences (vertex ids). The complete set of edits: replaces the previous rematch's. */
+  added?: Int32Array | ArrayLike<number>;
+  /** Source vertex ids whose correspondences are dropped (complete set, as `added`). */
+  removed?: Int32Array | ArrayLike<number>;
+  onProgress?: (p: MatchProgressEvent) => void;
+  signal?: AbortSignal;
+}
+
+export interface Match {
+  /** Matcher handle in the worker (for rematch / freeMatch). */
+  id: number;
+  sourceId: number;
+  targetId: number;
+  /** Dense maps (vertex ids). */
+  sourceToTarget: Int32Array;
+  targetToSource: Int32Array;
+  /** Feature-point vertex ids. */
+  sourceFeatures: Int32Array;
+  targetFeatures: Int32Array;
+  /** k best QAP solutions, ascending cost (sourceFeatures[i] ↔ targetFeatures[permutation[i]]; −1: i unmatched). */
+  solutions: QapSolution[];
+  /** Which solution the dense map uses. */
+  chosen: number;
+  /** s0, t0, s1, t1, …: the chosen solution's vertex pairs plus user edits. */
+  sparse: Int32Array;
+  /** s0, t0, …: the PMF matches given to the alignment. */
+  dense: Int32Array;
+  qap: { lowerBound: number; upperBound: number; gap: number; certified: boolean; history: QapHistory };
+  /** Per stage (of the latest run of each), and their sum. */
+  seconds: { prepare: number; features: number; qap: number; pmf: number; align: number; total: number };
 }
 
 export interface Alignment {
@@ -217,6 +377,12 @@ export interface EngineOptions {
    * A relative string is resolved against the page's URL (browser) or this module (Node).
    */
   baseUrl?: string | URL;
+  /**
+   * How a `signal` cancels a running call: 'auto' (default) through a shared flag where
+   * SharedArrayBuffer is available, else by recreating the worker; 'terminate' always
+   * recreates the worker (as pages without cross-origin isolation do; mainly for tests).
+   */
+  cancellation?: 'auto' | 'terminate';
 }
 
 export interface Engine {
@@ -236,11 +402,41 @@ export interface Engine {
   boundPairs(id: number, pairs: Int32Array | ArrayLike<number>): Promise<PairBounds>;
   /** Dense correspondence from the source to the target mesh (Green's-function alignment). */
   align(sourceId: number, targetId: number, options: AlignOptions): Promise<Alignment>;
-  /** Frees a mesh and everything computed on it. */
+  /** Frees a mesh, everything computed on it and the matches made with it. */
   freeMesh(id: number): Promise<void>;
+  /**
+   * A QAPLIB .dat file (bytes or text). Errors: 'parse' (malformed), 'too_large' (lifted
+   * relaxation with n > 40), 'usage'.
+   */
+  qap(dat: ArrayBuffer | Uint8Array | string, options?: QapOptions): Promise<QapResult>;
+  /**
+   * Feature points on both meshes (shape_feature_points on the landmark bounds of the
+   * unit-area meshes), the isometry QAP of Eq. 6.24 from their geodesic distances, solved as qap().
+   */
+  shapeQap(sourceId: number, targetId: number, options?: ShapeQapOptions): Promise<QapResult>;
+  /** The automatic matcher; the result stays in the worker for rematch(). */
+  match(sourceId: number, targetId: number, options?: MatchOptions): Promise<Match>;
+  /** Re-runs PMF + alignment only; kind 'usage' for a freed or lost match. */
+  rematch(matchId: number, options: RematchOptions): Promise<Match>;
+  freeMatch(matchId: number): Promise<void>;
+  /** Current WebAssembly memory size in bytes (memory only grows: the peak so far of this worker's engine). */
+  memoryStats(): Promise<{ wasmHeapBytes: number }>;
   /** Ends the worker at once; pending and later calls reject with kind 'cancelled'. */
   terminate(): void;
 }
 
-/** Starts an engine in a worker (module Web Worker in browsers, worker_threads in Node). */
+/**
+ * Starts an engine in a worker (module Web Worker in browsers, worker_threads in Node).
+ *
+ * Cancellation (every `signal` option): aborting rejects the call with kind 'cancelled' at
+ * once. Where SharedArrayBuffer is available (Node; cross-origin isolated pages) the engine
+ * notices a shared flag in its progress callbacks and stays usable; otherwise (or if it does
+ * not notice within 2 s) the worker is terminated and recreated: the meshes loaded so far
+ * are reloaded under the same ids from bytes kept on the JS side (their caches and the
+ * matches are lost; rematch on a lost match rejects with kind 'usage'). Calls queued
+ * meanwhile still complete.
+ */
 export function createEngine(options?: EngineOptions): Promise<Engine>;
+
+/** The same function as createEngine (the name the npm README uses). */
+export const createMatcher: typeof createEngine;

@@ -5,7 +5,7 @@
 // posts messages to it. Results arrive as transferred typed arrays, failures as rejected
 // promises carrying a MeshmatchError whose kind matches the CLI's error kinds.
 //
-//   import { createEngine } from './meshmatch.mjs';
+//   import { createEngine } from './meshmatch.mjs';   // (createMatcher: the same function)
 //   const engine = await createEngine();
 //   const { id, report } = await engine.loadMesh(bytes, 'off');
 //   const { eigenvalues, eigenvectors } = await engine.spectrum(id, { k: 100 });
@@ -13,7 +13,14 @@
 //   await engine.landmarks(id, { count: 64 });
 //   const { lower, upper } = await engine.bounds(id, { from: 0 });
 //   const { sourceToTarget } = await engine.align(id, id2, { constraints: Int32Array.of(0, 0, 9, 9) });
+//   const q = await engine.qap(datText, { onProgress: (p) => plot(p.lowerBound, p.upperBound) });
+//   const m = await engine.match(id, id2, { signal: controller.signal });  // automatic matcher
+//   const m2 = await engine.rematch(m.id, { solution: 1, added: [s, t] });
 //   engine.terminate();
+//
+// Calls run one at a time in the worker, in call order (this module queues them). A call's
+// `signal` (AbortSignal) rejects it with kind 'cancelled' at once; see createEngine for how
+// the running engine is stopped.
 //
 // Types: meshmatch.d.ts next to this file.
 
@@ -108,78 +115,219 @@ function int32Copy(a, name) {
   return out;
 }
 
+function checkSignal(signal) {
+  if (signal !== undefined && signal !== null &&
+      !(typeof signal === 'object' && typeof signal.aborted === 'boolean' && typeof signal.addEventListener === 'function'))
+    throw usage('signal must be an AbortSignal');
+}
+const cancelledError = (op) => new MeshmatchError('cancelled', `${op} cancelled (AbortSignal)`);
+
+// Milliseconds the engine may take to notice a cancellation through the shared flag before
+// the worker is terminated and recreated instead (a stage that reports no progress).
+const CANCEL_GRACE_MS = 2000;
+const RESTARTING = Object.freeze({ id: 0 });  // #running while the worker is recreated
+
 class Engine {
   #worker;
   #node;
-  #pending = new Map();  // call id -> { resolve, reject, onProgress }
+  #baseUrl;
+  #flag;            // Int32Array over a SharedArrayBuffer (id of the call to cancel), or null
+  #queue = [];      // calls not yet sent to the worker (the worker runs one at a time)
+  #running = null;  // the call the worker is running, or a marker while it is recreated
   #nextId = 1;
-  #dead = null;  // MeshmatchError once terminated / crashed
+  #dead = null;     // MeshmatchError once terminated / crashed
+  #meshes = new Map();  // mesh id -> { bytes, format, weld }: to reload them into a new worker
+  #maxMatchId = 0;
+  #restarts = 0;
 
-  constructor(worker, node, threaded) {
+  constructor(worker, node, threaded, baseUrl, flag) {
     this.#worker = worker;
     this.#node = node;
+    this.#baseUrl = baseUrl;
+    this.#flag = flag;
     /** Whether this engine runs the pthreads build. */
     Object.defineProperty(this, 'threaded', { value: threaded, enumerable: true });
-    this.#attach();
+    this.#attach(worker);
   }
 
-  // The engine is constructed by createEngine once the worker reported ready.
-  #attach() {
-    const onMessage = (msg) => this.#onMessage(msg);
-    const onError = (err) => this.#fail(new MeshmatchError('internal', `engine worker failed: ${err?.message ?? err}`));
+  /** How often the worker was recreated to cancel a call (diagnostics, not in the d.ts). */
+  get restarts() { return this.#restarts; }
+  /** Whether cancellation goes through the shared flag (else: worker recreation). */
+  get sharedCancel() { return this.#flag !== null; }
+
+  #attach(worker) {
+    const mine = () => worker === this.#worker;
+    const onMessage = (msg) => { if (mine()) this.#onMessage(msg); };
+    const onError = (err) => {
+      if (mine()) this.#fail(new MeshmatchError('internal', `engine worker failed: ${err?.message ?? err}`));
+    };
     if (this.#node) {
-      this.#worker.on('message', onMessage);
-      this.#worker.on('error', onError);
-      this.#worker.on('exit', (code) => this.#fail(new MeshmatchError('internal', `engine worker exited (code ${code})`)));
-      this.#worker.unref();  // an idle engine does not keep Node alive
+      worker.on('message', onMessage);
+      worker.on('error', onError);
+      worker.on('exit', (code) => { if (mine()) this.#fail(new MeshmatchError('internal', `engine worker exited (code ${code})`)); });
+      worker.unref();  // an idle engine does not keep Node alive
     } else {
-      this.#worker.onmessage = (e) => onMessage(e.data);
-      this.#worker.onerror = (e) => { e.preventDefault?.(); onError(e); };
-      this.#worker.onmessageerror = () => onError(new Error('a message could not be deserialized'));
+      worker.onmessage = (e) => onMessage(e.data);
+      worker.onerror = (e) => { e.preventDefault?.(); onError(e); };
+      worker.onmessageerror = () => onError(new Error('a message could not be deserialized'));
     }
   }
 
   #onMessage(msg) {
-    const p = this.#pending.get(msg.id);
-    if (!p) return;
+    const c = this.#running;
+    if (!c || c.id !== msg.id) return;
     if (msg.type === 'progress') {
-      if (p.onProgress) {
-        try { p.onProgress(msg.value); } catch (e) { queueMicrotask(() => { throw e; }); }
+      if (c.onProgress && !c.settled) {
+        try { c.onProgress(msg.value); } catch (e) { queueMicrotask(() => { throw e; }); }
       }
       return;
     }
-    this.#pending.delete(msg.id);
-    this.#refresh();
-    if (msg.ok) p.resolve(msg.result);
-    else p.reject(new MeshmatchError(msg.kind, msg.message));
+    this.#running = c.direct ? RESTARTING : null;
+    clearTimeout(c.timer);
+    if (c.direct) {
+      if (msg.ok) c.resolve(msg.result); else c.reject(new MeshmatchError(msg.kind, msg.message));
+      return;  // #restart goes on
+    }
+    if (c.settled) {
+      // Aborted while it ran, but it finished: free what it created.
+      if (msg.ok && c.op === 'match' && msg.result?.id) this.#internal('freeMatch', { matchId: msg.result.id });
+    } else if (msg.ok) {
+      this.#settle(c, true, c.onResult ? c.onResult(msg.result) : msg.result);
+    } else {
+      this.#settle(c, false, new MeshmatchError(msg.kind, msg.message));
+    }
+    this.#pump();
+  }
+
+  #settle(c, ok, value) {
+    if (c.settled) return;
+    c.settled = true;
+    if (c.signal && c.onAbort) c.signal.removeEventListener('abort', c.onAbort);
+    if (ok) c.resolve(value); else c.reject(value);
   }
 
   #refresh() {
-    if (!this.#node || this.#dead) return;
-    if (this.#pending.size > 0) this.#worker.ref(); else this.#worker.unref();
+    if (!this.#node || this.#dead || !this.#worker) return;
+    if (this.#queue.length > 0 || this.#running) this.#worker.ref(); else this.#worker.unref();
   }
 
   #fail(error) {
     if (this.#dead) return;
     this.#dead = error;
-    const pending = [...this.#pending.values()];
-    this.#pending.clear();
-    for (const p of pending) p.reject(error);
+    const calls = [...this.#queue];
+    if (this.#running && this.#running.id) calls.push(this.#running);
+    this.#queue = [];
+    this.#running = null;
+    for (const c of calls) {
+      clearTimeout(c.timer);
+      if (c.direct) c.reject(error);
+      else this.#settle(c, false, error);
+    }
   }
 
-  #call(op, args, transfer = [], onProgress = undefined) {
-    if (this.#dead) return Promise.reject(new MeshmatchError(this.#dead.kind, this.#dead.message));
+  #pump() {
+    this.#refresh();
+    if (this.#dead || this.#running) return;
+    while (this.#queue.length > 0) {
+      const c = this.#queue.shift();
+      if (c.settled) continue;
+      this.#running = c;
+      try {
+        this.#worker.postMessage({ id: c.id, op: c.op, args: c.args }, c.transfer);
+      } catch (e) {
+        this.#running = null;
+        this.#settle(c, false, new MeshmatchError('internal', `cannot post to the engine worker: ${e?.message ?? e}`));
+        continue;
+      }
+      break;
+    }
+    this.#refresh();
+  }
+
+  // A call of the engine's own (no signal, no progress); its result is ignored.
+  #internal(op, args) {
+    const c = { id: this.#nextId++, op, args, transfer: [], resolve: () => {}, reject: () => {} };
+    this.#queue.unshift(c);
+    this.#pump();
+  }
+
+  #abort(c) {
+    if (c.settled) return;
+    this.#settle(c, false, cancelledError(c.op));
+    if (this.#running !== c) return;  // still queued: it is skipped
+    if (this.#flag) {
+      // The engine polls the flag in its progress callbacks and throws Error Cancelled; if
+      // it does not get there soon, fall back to recreating the worker.
+      Atomics.store(this.#flag, 0, c.id);
+      c.timer = setTimeout(() => { if (this.#running === c) this.#restart(); }, CANCEL_GRACE_MS);
+      if (this.#node && typeof c.timer?.unref === 'function') c.timer.unref();
+    } else {
+      this.#restart();
+    }
+  }
+
+  // Terminates the worker running an aborted call and starts a new one with the same meshes
+  // (reloaded from the kept bytes under their ids); matches and caches are lost.
+  async #restart() {
+    if (this.#dead) return;
+    const old = this.#worker;
+    this.#running = RESTARTING;  // the queue waits
+    this.#worker = null;
+    this.#restarts++;
+    try {
+      const r = old.terminate();
+      if (r && typeof r.catch === 'function') r.catch(() => {});
+    } catch { /* already gone */ }
+    let worker;
+    try {
+      worker = await startWorker(this.#baseUrl, this.threaded, this.#flag);
+      if (this.#dead) {
+        worker.terminate();
+        return;
+      }
+      this.#worker = worker;
+      this.#attach(worker);
+      for (const [id, m] of this.#meshes) {
+        await this.#direct('loadMesh', { bytes: m.bytes, format: m.format, weld: m.weld, forcedId: id });
+      }
+      const maxMesh = Math.max(0, ...this.#meshes.keys());
+      await this.#direct('reserveIds', { mesh: Math.max(maxMesh + 1, this.#nextMeshFloor), match: this.#maxMatchId + 1 });
+    } catch (e) {
+      this.#running = null;
+      this.#fail(e instanceof MeshmatchError ? e : new MeshmatchError('internal', `cannot restart the engine worker: ${e?.message ?? e}`));
+      return;
+    }
+    this.#running = null;
+    this.#pump();
+  }
+  #nextMeshFloor = 1;
+
+  // Sends one message to the (new) worker outside the queue and waits for its answer.
+  #direct(op, args) {
     return new Promise((resolve, reject) => {
       const id = this.#nextId++;
-      this.#pending.set(id, { resolve, reject, onProgress });
+      this.#running = { id, op, args, direct: true, resolve, reject };
       this.#refresh();
-      try {
-        this.#worker.postMessage({ id, op, args }, transfer);
-      } catch (e) {
-        this.#pending.delete(id);
-        this.#refresh();
-        reject(new MeshmatchError('internal', `cannot post to the engine worker: ${e?.message ?? e}`));
+      this.#worker.postMessage({ id, op, args });
+    });
+  }
+
+  // Queues one engine call. progress / signal as the public options; onResult post-processes
+  // the worker's result.
+  #call(op, args, transfer = [], { onProgress = undefined, signal = undefined, onResult = undefined } = {}) {
+    if (this.#dead) return Promise.reject(new MeshmatchError(this.#dead.kind, this.#dead.message));
+    if (signal?.aborted) return Promise.reject(cancelledError(op));
+    return new Promise((resolve, reject) => {
+      const c = {
+        id: this.#nextId++, op, args: { ...args, progress: !!onProgress, cancellable: !!signal }, transfer,
+        onProgress, signal, onResult, resolve, reject, settled: false,
+      };
+      if (signal) {
+        c.onAbort = () => this.#abort(c);
+        signal.addEventListener('abort', c.onAbort, { once: true });
       }
+      this.#queue.push(c);
+      this.#pump();
     });
   }
 
@@ -201,7 +349,15 @@ class Engine {
     // buffer while the copy is transferred.
     const copy = new Uint8Array(u8.byteLength);
     copy.set(u8);
-    return this.#call('loadMesh', { bytes: copy, format: fmt, weld }, [copy.buffer]);
+    // Not transferred: the copy stays here, to reload the mesh if the worker has to be
+    // recreated (cancellation without SharedArrayBuffer).
+    return this.#call('loadMesh', { bytes: copy, format: fmt, weld }, [], {
+      onResult: (r) => {
+        this.#meshes.set(r.id, { bytes: copy, format: fmt, weld });
+        this.#nextMeshFloor = Math.max(this.#nextMeshFloor, r.id + 1);
+        return r;
+      },
+    });
   }
 
   /** @returns {Promise<{positions: Float32Array, indices: Uint32Array}>} */
@@ -214,13 +370,14 @@ class Engine {
    * The k smallest Laplace–Beltrami eigenpairs (C φ = λ W φ, φᵀWφ = I).
    * @returns {Promise<{eigenvalues: Float64Array, eigenvectors: Float64Array|null, n: number, k: number, components: number, seconds: number}>}
    */
-  spectrum(id, { k = 100, vectors = true, onProgress = undefined } = {}) {
+  spectrum(id, { k = 100, vectors = true, onProgress = undefined, signal = undefined } = {}) {
     if (!Number.isInteger(id)) return Promise.reject(new MeshmatchError('usage', `mesh id must be an integer, got ${id}`));
     if (!Number.isInteger(k) || k < 1 || k > 100000)
       return Promise.reject(new MeshmatchError('usage', `k must be an integer in [1, 100000], got ${k}`));
     if (onProgress !== undefined && typeof onProgress !== 'function')
       return Promise.reject(new MeshmatchError('usage', 'onProgress must be a function'));
-    return this.#call('spectrum', { id, k, vectors: !!vectors, progress: !!onProgress }, [], onProgress);
+    try { checkSignal(signal); } catch (e) { return Promise.reject(e); }
+    return this.#call('spectrum', { id, k, vectors: !!vectors }, [], { onProgress, signal });
   }
 
   /**
@@ -229,16 +386,17 @@ class Engine {
    * method and time scale.
    * @returns {Promise<{distances: Float64Array, seconds: number, setupSeconds: number}>}
    */
-  distance(id, { source, method = 'heat', timeScale = 1 } = {}) {
+  distance(id, { source, method = 'heat', timeScale = 1, signal = undefined } = {}) {
     try {
       checkId(id);
       checkInt(source, 'source', 0, 2147483647);
       checkMethod(method);
       checkNumber(timeScale, 'timeScale', Number.MIN_VALUE, Number.MAX_VALUE);
+      checkSignal(signal);
     } catch (e) {
       return Promise.reject(e);
     }
-    return this.#call('distance', { id, source, method, timeScale });
+    return this.#call('distance', { id, source, method, timeScale }, [], { signal });
   }
 
   /**
@@ -247,7 +405,7 @@ class Engine {
    * @returns {Promise<{landmarks: Int32Array, method: string, seconds: number, setupSeconds: number}>}
    */
   landmarks(id, { count = 64, method = 'heat', seed = 0, landmarks = undefined, timeScale = 1, threads = 0,
-    onProgress = undefined } = {}) {
+    onProgress = undefined, signal = undefined } = {}) {
     let given = null;
     try {
       checkId(id);
@@ -256,6 +414,7 @@ class Engine {
       checkNumber(timeScale, 'timeScale', Number.MIN_VALUE, Number.MAX_VALUE);
       checkInt(threads, 'threads', 0, 256);
       checkProgress(onProgress);
+      checkSignal(signal);
       if (landmarks !== undefined && landmarks !== null) {
         given = int32Copy(landmarks, 'landmarks');
         if (given.length === 0) throw usage('landmarks must not be empty');
@@ -265,9 +424,8 @@ class Engine {
     } catch (e) {
       return Promise.reject(e);
     }
-    const args = { id, count: given ? given.length : count, method, seed, landmarks: given, timeScale, threads,
-      progress: !!onProgress };
-    return this.#call('landmarks', args, given ? [given.buffer] : [], onProgress);
+    const args = { id, count: given ? given.length : count, method, seed, landmarks: given, timeScale, threads };
+    return this.#call('landmarks', args, given ? [given.buffer] : [], { onProgress, signal });
   }
 
   /**
@@ -308,7 +466,7 @@ class Engine {
    */
   align(sourceId, targetId, { constraints = undefined, k = 20, iterations = 20, samples = 200, alpha = 0,
     embedding = 'green', hks = false, labelsSource = undefined, labelsTarget = undefined, seed = 0,
-    onProgress = undefined } = {}) {
+    onProgress = undefined, signal = undefined } = {}) {
     let options;
     const transfer = [];
     try {
@@ -322,6 +480,7 @@ class Engine {
       if (!EMBEDDINGS.includes(embedding)) throw usage(`embedding must be 'green' or 'delta', got '${embedding}'`);
       if (typeof hks !== 'boolean') throw usage('hks must be a boolean');
       checkProgress(onProgress);
+      checkSignal(signal);
       const c = constraints === undefined || constraints === null ? new Int32Array(0) : int32Copy(constraints, 'constraints');
       if (c.length % 2 !== 0) throw usage('constraints must hold (source, target) vertex pairs');
       const none = (x) => x === undefined || x === null;
@@ -335,34 +494,182 @@ class Engine {
     } catch (e) {
       return Promise.reject(e);
     }
-    return this.#call('align', { sourceId, targetId, options, progress: !!onProgress }, transfer, onProgress);
+    return this.#call('align', { sourceId, targetId, options }, transfer, { onProgress, signal });
   }
 
-  /** Frees a mesh loaded by loadMesh. */
+  /** Frees a mesh loaded by loadMesh, and the matches made with it. */
   freeMesh(id) {
     if (!Number.isInteger(id)) return Promise.reject(new MeshmatchError('usage', `mesh id must be an integer, got ${id}`));
-    return this.#call('freeMesh', { id }).then(() => undefined);
+    return this.#call('freeMesh', { id }, [], {
+      onResult: () => {
+        this.#meshes.delete(id);
+        return undefined;
+      },
+    });
+  }
+
+  /**
+   * Solves a QAPLIB problem (.dat bytes or text): lower bound from a lifted relaxation,
+   * permutation from its roundings, and (exact, default for n ≤ 15) branch and bound to a
+   * proven optimum (thesis ch. 6).
+   * @returns {Promise<QapResult>}
+   */
+  qap(dat, options = {}) {
+    let args;
+    const transfer = [];
+    try {
+      const o = qapOptions(options);
+      if (typeof dat === 'string') {
+        args = { text: dat, options: o.options };
+      } else {
+        let u8;
+        try { u8 = toBytes(dat); } catch { throw usage('qap expects an ArrayBuffer, a Uint8Array or a string'); }
+        const copy = u8.slice();
+        args = { bytes: copy, options: o.options };
+        transfer.push(copy.buffer);
+      }
+      return this.#call('qap', args, transfer, { onProgress: o.onProgress, signal: o.signal });
+    } catch (e) {
+      return Promise.reject(e);
+    }
+  }
+
+  /**
+   * The isometry QAP (Eq. 6.24) between feature points of two meshes (§6.4.2: extremal
+   * average geodesic distance on the unit-area meshes, then farthest points), solved as qap().
+   * result.sourcePoints[i] ↔ result.targetPoints[result.permutation[i]].
+   * @returns {Promise<QapResult>}
+   */
+  shapeQap(sourceId, targetId, options = {}) {
+    try {
+      checkId(sourceId, 'source mesh id');
+      checkId(targetId, 'target mesh id');
+      const { points = 10 } = options ?? {};
+      checkInt(points, 'points', 3, 20);
+      const o = qapOptions(options);
+      return this.#call('shapeQap', { sourceId, targetId, points, options: o.options }, [],
+        { onProgress: o.onProgress, signal: o.signal });
+    } catch (e) {
+      return Promise.reject(e);
+    }
+  }
+
+  /**
+   * The automatic matcher (thesis ch. 7.1): prepare (unit-area geodesics, landmark bounds,
+   * spectra) → feature points → certified QAP with the k best solutions → PMF → Green's
+   * alignment. The matcher stays in the worker for rematch() until freeMatch() / freeMesh().
+   * @returns {Promise<Match>}
+   */
+  // Options left undefined take the engine's defaults (core/matcher.h MatchOptions).
+  match(sourceId, targetId, { featurePoints, kBest, landmarks, pmf, pmfSamples, eigenpairs, iterations, qapTimeLimit,
+    onProgress = undefined, signal = undefined } = {}) {
+    let options;
+    const opt = (v, check) => { if (v !== undefined && v !== null) check(v); };
+    try {
+      checkId(sourceId, 'source mesh id');
+      checkId(targetId, 'target mesh id');
+      opt(featurePoints, (v) => checkInt(v, 'featurePoints', 3, 30));
+      opt(kBest, (v) => checkInt(v, 'kBest', 1, 100));
+      opt(landmarks, (v) => checkInt(v, 'landmarks', 1, 10000));
+      opt(pmf, (v) => { if (typeof v !== 'boolean') throw usage('pmf must be a boolean'); });
+      opt(pmfSamples, (v) => checkInt(v, 'pmfSamples', 1, 100000));
+      opt(eigenpairs, (v) => checkInt(v, 'eigenpairs', 3, 500));
+      opt(iterations, (v) => checkInt(v, 'iterations', 0, 1000));
+      opt(qapTimeLimit, (v) => checkNumber(v, 'qapTimeLimit', Number.MIN_VALUE, 86400));
+      checkProgress(onProgress);
+      checkSignal(signal);
+      options = { featurePoints, kBest, landmarks, pmf, pmfSamples, eigenpairs, iterations, qapTimeLimit };
+    } catch (e) {
+      return Promise.reject(e);
+    }
+    return this.#call('match', { sourceId, targetId, options }, [], {
+      onProgress, signal,
+      onResult: (r) => {
+        this.#maxMatchId = Math.max(this.#maxMatchId, r.id);
+        return r;
+      },
+    });
+  }
+
+  /**
+   * Re-runs PMF and the alignment of a match with another QAP solution and/or user edits
+   * (`added` and `removed` are the complete set of edits; they replace the previous ones).
+   * @returns {Promise<Match>}
+   */
+  rematch(matchId, { solution = undefined, added = undefined, removed = undefined, onProgress = undefined,
+    signal = undefined } = {}) {
+    let args;
+    const transfer = [];
+    try {
+      checkId(matchId, 'match id');
+      if (solution !== undefined && solution !== null) checkInt(solution, 'solution', 0, 1000000);
+      const a = added === undefined || added === null ? new Int32Array(0) : int32Copy(added, 'added');
+      if (a.length % 2 !== 0) throw usage('added must hold (source, target) vertex pairs');
+      const r = removed === undefined || removed === null ? new Int32Array(0) : int32Copy(removed, 'removed');
+      checkProgress(onProgress);
+      checkSignal(signal);
+      args = { matchId, solution: solution ?? -1, added: a, removed: r };
+      transfer.push(a.buffer, r.buffer);
+    } catch (e) {
+      return Promise.reject(e);
+    }
+    return this.#call('rematch', args, transfer, { onProgress, signal });
+  }
+
+  /** Frees a match made by match(). */
+  freeMatch(matchId) {
+    try { checkId(matchId, 'match id'); } catch (e) { return Promise.reject(e); }
+    return this.#call('freeMatch', { matchId }).then(() => undefined);
+  }
+
+  /** The WebAssembly memory size of the engine (it only grows: the peak so far). */
+  memoryStats() {
+    return this.#call('memoryStats', {});
   }
 
   /** Ends the worker at once; pending and later calls reject with kind 'cancelled'. */
   terminate() {
     this.#fail(new MeshmatchError('cancelled', 'the engine was terminated'));
     try {
-      const r = this.#worker.terminate();
+      const r = this.#worker?.terminate();
       if (r && typeof r.catch === 'function') r.catch(() => {});
     } catch { /* already gone */ }
   }
 }
 
+const RELAXATIONS = ['glb', 'lin', 'sdp-r3', 'fastbqp', 'tight'];
+
+// QapOptions → what the worker gets ({ relaxation, exact: 1|0|-1, kBest, timeLimit, seed }).
+function qapOptions(options) {
+  if (options === null || typeof options !== 'object') throw usage('options must be an object');
+  const { relaxation = 'lin', exact = undefined, kBest = 1, timeLimit = 30, seed = 1, onProgress = undefined,
+    signal = undefined } = options;
+  if (!RELAXATIONS.includes(relaxation))
+    throw usage(`relaxation must be one of ${RELAXATIONS.join(', ')}, got '${relaxation}'`);
+  if (exact !== undefined && typeof exact !== 'boolean') throw usage('exact must be a boolean');
+  checkInt(kBest, 'kBest', 1, 1000);
+  checkNumber(timeLimit, 'timeLimit', Number.MIN_VALUE, 86400);
+  checkInt(seed, 'seed', 0, Number.MAX_SAFE_INTEGER);
+  checkProgress(onProgress);
+  checkSignal(signal);
+  return {
+    options: { relaxation, exact: exact === undefined ? -1 : exact ? 1 : 0, kBest, timeLimit, seed },
+    onProgress,
+    signal,
+  };
+}
+
 /**
  * Starts an engine worker.
- * @param {{threads?: 'auto'|boolean, baseUrl?: string|URL}} [opts]
+ * @param {{threads?: 'auto'|boolean, baseUrl?: string|URL, cancellation?: 'auto'|'terminate'}} [opts]
  * @returns {Promise<Engine>}
  */
 export async function createEngine(opts = {}) {
-  const { threads = 'auto' } = opts;
+  const { threads = 'auto', cancellation = 'auto' } = opts;
   if (threads !== 'auto' && threads !== true && threads !== false)
     throw new MeshmatchError('usage', `threads must be 'auto', true or false, got ${String(threads)}`);
+  if (cancellation !== 'auto' && cancellation !== 'terminate')
+    throw new MeshmatchError('usage', `cancellation must be 'auto' or 'terminate', got ${String(cancellation)}`);
   // A relative baseUrl is relative to the page (browser) / to this module (Node).
   const base = !isNode && typeof location !== 'undefined' ? location.href : import.meta.url;
   const baseUrl = opts.baseUrl === undefined ? new URL('.', import.meta.url) : new URL(String(opts.baseUrl), base);
@@ -376,16 +683,37 @@ export async function createEngine(opts = {}) {
   if (threaded && typeof SharedArrayBuffer === 'undefined')
     throw new MeshmatchError('unsupported', 'the threaded engine needs SharedArrayBuffer');
 
+  const shared = cancellation === 'auto';
   try {
-    return await startEngine(baseUrl, threaded);
+    return await startEngine(baseUrl, threaded, shared);
   } catch (e) {
     // 'auto' picked the threaded build: if it cannot start here, use the fallback.
-    if (threads === 'auto' && threaded) return startEngine(baseUrl, false);
+    if (threads === 'auto' && threaded) return startEngine(baseUrl, false, shared);
     throw e;
   }
 }
 
-async function startEngine(baseUrl, threaded) {
+/** The name the npm README uses: the same function as createEngine. */
+export const createMatcher = createEngine;
+
+// SharedArrayBuffer can be posted to a worker in Node and in cross-origin isolated pages.
+function sharedFlag() {
+  if (typeof SharedArrayBuffer === 'undefined' || typeof Atomics === 'undefined') return null;
+  if (!isNode && globalThis.crossOriginIsolated !== true) return null;
+  try {
+    return new Int32Array(new SharedArrayBuffer(4));
+  } catch {
+    return null;
+  }
+}
+
+async function startEngine(baseUrl, threaded, shared) {
+  const flag = shared ? sharedFlag() : null;
+  const worker = await startWorker(baseUrl, threaded, flag);
+  return new Engine(worker, isNode, threaded, baseUrl, flag);
+}
+
+async function startWorker(baseUrl, threaded, flag) {
   const workerUrl = new URL('worker.mjs', baseUrl);
   let worker;
   try {
@@ -431,8 +759,7 @@ async function startEngine(baseUrl, threaded) {
       worker.onmessage = (e) => onMsg(e.data);
       worker.onerror = (e) => { e.preventDefault?.(); onErr(e); };
     }
-    worker.postMessage({ type: 'init', threaded, baseUrl: baseUrl.href });
+    worker.postMessage({ type: 'init', threaded, baseUrl: baseUrl.href, cancelFlag: flag ? flag.buffer : null });
   });
-
-  return new Engine(worker, isNode, threaded);
+  return worker;
 }

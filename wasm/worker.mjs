@@ -2,17 +2,24 @@
 // worker_threads Worker (Node 20); started by createEngine() in meshmatch.mjs.
 //
 // Protocol (structured-clone messages):
-//   page -> worker  { type: 'init', threaded, baseUrl }          once, first
+//   page -> worker  { type: 'init', threaded, baseUrl, cancelFlag }   once, first
+//        cancelFlag: a SharedArrayBuffer (Int32Array of 1) or null: the page stores the id
+//        of the call to cancel into it; the engine's progress callbacks poll it
 //   worker -> page  { type: 'ready' } | { type: 'init-error', kind, message }
 //   page -> worker  { id, op, args }
 //        op: loadMesh | geometry | spectrum | freeMesh | distance | landmarks | bounds |
-//            boundPairs | align
+//            boundPairs | align | qap | shapeQap | match | rematch | freeMatch |
+//            memoryStats | reserveIds
+//        args.progress: post progress messages; args.cancellable: poll the cancel flag
 //   worker -> page  { id, type: 'progress', value }
 //        spectrum, landmarks: value = fraction done in [0, 1];
-//        align: value = { iteration, energy } after each iteration (0 = initial solve)
+//        align: value = { iteration, energy } after each iteration (0 = initial solve);
+//        qap, shapeQap: value = { phase, iteration, nodes, lowerBound, upperBound, seconds };
+//        match, rematch: value = { stage, fraction }
 //   worker -> page  { id, ok: true, result } | { id, ok: false, kind, message }
-// Calls are executed one at a time, in order. Typed arrays in results are transferred.
-// The Embind module and everything it returns stay in here.
+// Calls are executed one at a time, in order (meshmatch.mjs also sends them one at a time).
+// Typed arrays in results are transferred. The Embind module and everything it returns stay
+// in here.
 
 const isNode = typeof process === 'object' && process !== null && typeof process.versions?.node === 'string';
 
@@ -20,6 +27,13 @@ let post;          // (message, transferList) => void
 let engine = null; // the Emscripten module, once loaded
 let broken = null; // message of a fatal failure (wasm trap / abort): later calls fail fast
 let queue = Promise.resolve();
+let cancelFlag = null;  // Int32Array over a SharedArrayBuffer, or null
+let currentId = 0;      // the call running now
+
+// The page asked to cancel the running call (polled from the engine's progress callbacks).
+function cancelRequested() {
+  return cancelFlag !== null && currentId !== 0 && Atomics.load(cancelFlag, 0) === currentId;
+}
 
 function errorFields(e) {
   if (e && typeof e === 'object' && typeof e.kind === 'string') return { kind: e.kind, message: String(e.message) };
@@ -77,12 +91,15 @@ function configure(module, threaded, poolSize) {
   return module;
 }
 
-// A progress callback for C++: throttled messages; never lets a JS exception unwind
-// through C++ frames.
-function fractionProgress(id, enabled) {
-  if (!enabled) return undefined;
+// A progress callback for C++: throttled messages, and false once the page cancelled the
+// call (C++ then throws Error Cancelled); never lets a JS exception unwind through C++ frames.
+// undefined when the call wants neither progress nor cancellation.
+function fractionProgress(id, args) {
+  if (!args.progress && !args.cancellable) return undefined;
   let last = -1;
   return (f) => {
+    if (cancelRequested()) return false;
+    if (!args.progress) return true;
     try {
       if (f - last >= 0.005 || f === 1) {
         last = f;
@@ -93,10 +110,42 @@ function fractionProgress(id, enabled) {
   };
 }
 
+// The same for callbacks whose arguments become the message value via `value(...)`
+// (null: a poll only, nothing is posted).
+function hook(id, args, value) {
+  if (!args.progress && !args.cancellable) return undefined;
+  return (...a) => {
+    if (cancelRequested()) return false;
+    if (!args.progress) return true;
+    try {
+      const v = value(...a);
+      if (v !== null) post({ id, type: 'progress', value: v });
+    } catch { /* ignore */ }
+    return true;
+  };
+}
+
+const qapBuffers = (r) => [
+  r.permutation.buffer, ...r.kBest.map((s) => s.permutation.buffer),
+  ...Object.values(r.history).map((a) => a.buffer),
+  ...(r.sourcePoints ? [r.sourcePoints.buffer, r.targetPoints.buffer] : []),
+];
+const matchBuffers = (r) => [
+  r.sourceToTarget.buffer, r.targetToSource.buffer, r.sourceFeatures.buffer, r.targetFeatures.buffer,
+  r.sparse.buffer, r.dense.buffer, ...r.solutions.map((s) => s.permutation.buffer),
+  ...Object.values(r.qap.history).map((a) => a.buffer),
+];
+
+function qapText(args) {
+  if (typeof args.text === 'string') return args.text;
+  // QAPLIB files are ASCII; anything else fails to parse (kind parse) in C++.
+  return new TextDecoder('utf-8', { fatal: false }).decode(args.bytes);
+}
+
 function run(op, args, id) {
   switch (op) {
     case 'loadMesh': {
-      const r = unwrap(engine.loadMesh(args.bytes, args.format, args.weld));
+      const r = unwrap(engine.loadMesh(args.bytes, args.format, args.weld, args.forcedId ?? 0));
       return { result: { id: r.id, report: r.report }, transfer: [] };
     }
     case 'geometry': {
@@ -104,7 +153,7 @@ function run(op, args, id) {
       return { result: r, transfer: [r.positions.buffer, r.indices.buffer] };
     }
     case 'spectrum': {
-      const progress = fractionProgress(id, args.progress);
+      const progress = fractionProgress(id, args);
       const r = unwrap(engine.spectrum(args.id, args.k, args.vectors, progress));
       if (args.progress) post({ id, type: 'progress', value: 1 });
       const transfer = [r.eigenvalues.buffer];
@@ -116,7 +165,7 @@ function run(op, args, id) {
       return { result: r, transfer: [r.distances.buffer] };
     }
     case 'landmarks': {
-      const progress = fractionProgress(id, args.progress);
+      const progress = fractionProgress(id, args);
       const r = unwrap(engine.landmarks(args.id, args.count, args.method, args.seed, args.landmarks ?? null,
         args.timeScale, args.threads, progress));
       return { result: r, transfer: [r.landmarks.buffer] };
@@ -130,12 +179,7 @@ function run(op, args, id) {
       return { result: r, transfer: [r.lower.buffer, r.upper.buffer] };
     }
     case 'align': {
-      const progress = args.progress
-        ? (iteration, energy) => {
-          try { post({ id, type: 'progress', value: { iteration, energy } }); } catch { /* ignore */ }
-          return true;
-        }
-        : undefined;
+      const progress = hook(id, args, (iteration, energy) => ({ iteration, energy }));
       const r = unwrap(engine.align(args.sourceId, args.targetId, args.options, progress));
       return {
         result: r,
@@ -144,6 +188,38 @@ function run(op, args, id) {
     }
     case 'freeMesh':
       unwrap(engine.freeMesh(args.id));
+      return { result: undefined, transfer: [] };
+    case 'qap': {
+      const progress = hook(id, args, (e) => e);
+      const r = unwrap(engine.qap(qapText(args), args.options, progress));
+      return { result: r, transfer: qapBuffers(r) };
+    }
+    case 'shapeQap': {
+      const progress = hook(id, args, (e) => e);
+      const r = unwrap(engine.shapeQap(args.sourceId, args.targetId, args.points, args.options, progress));
+      return { result: r, transfer: qapBuffers(r) };
+    }
+    case 'match': {
+      const progress = hook(id, args, (stage, fraction) => (stage === null ? null : { stage, fraction }));
+      const r = unwrap(engine.match(args.sourceId, args.targetId, args.options, progress));
+      if (cancelRequested()) {  // finished before it noticed: the caller no longer wants it
+        engine.freeMatch(r.id);
+        throw fail('cancelled', 'matching cancelled');
+      }
+      return { result: r, transfer: matchBuffers(r) };
+    }
+    case 'rematch': {
+      const progress = hook(id, args, (stage, fraction) => (stage === null ? null : { stage, fraction }));
+      const r = unwrap(engine.rematch(args.matchId, args.solution, args.added, args.removed, progress));
+      return { result: r, transfer: matchBuffers(r) };
+    }
+    case 'freeMatch':
+      unwrap(engine.freeMatch(args.matchId));
+      return { result: undefined, transfer: [] };
+    case 'memoryStats':
+      return { result: { wasmHeapBytes: engine.heapBytes() }, transfer: [] };
+    case 'reserveIds':
+      unwrap(engine.reserveIds(args.mesh, args.match));
       return { result: undefined, transfer: [] };
     default:
       throw fail('usage', `unknown engine operation '${op}'`);
@@ -154,6 +230,7 @@ function handle(msg) {
   if (msg?.type === 'init') {
     queue = queue.then(async () => {
       try {
+        cancelFlag = msg.cancelFlag ? new Int32Array(msg.cancelFlag) : null;
         engine = await loadEngine(msg.threaded, msg.baseUrl);
         post({ type: 'ready' });
       } catch (e) {
@@ -167,9 +244,13 @@ function handle(msg) {
     try {
       if (broken) throw fail('internal', `${broken} (create a new engine)`);
       if (!engine) throw fail('internal', 'the engine is not loaded');
+      currentId = id;
+      if (args?.cancellable && cancelRequested()) throw fail('cancelled', `${op} cancelled`);
       const { result, transfer } = run(op, args ?? {}, id);
+      currentId = 0;
       post({ id, ok: true, result }, transfer);
     } catch (e) {
+      currentId = 0;
       const f = errorFields(e);
       // A JS-level exception out of the wasm instance (RuntimeError: a trap, an abort) leaves
       // the C++ heap in an unknown state: refuse further work.

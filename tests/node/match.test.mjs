@@ -1,0 +1,192 @@
+// The automatic matcher in the WASM engine (thesis ch. 7.1) on the default pair (vertex i of A ↔
+// vertex i of B): accuracy of the dense map against that ground truth (or its left–right
+// mirror), k best solutions, rematch with another solution and with an added correspondence,
+// progress stages in order, cancellation, freeMesh freeing matches — both builds.
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import path from 'node:path';
+import { after, before, describe, test } from 'node:test';
+
+import { api, BUILDS, root } from './helpers.mjs';
+
+const { createEngine, MeshmatchError } = api;
+const DEFAULT_A = path.join(root, 'web', 'assets', 'default_a.glb');
+const DEFAULT_B = path.join(root, 'web', 'assets', 'default_b.glb');
+const STAGES = ['prepare', 'features', 'qap', 'pmf', 'align'];
+
+const isKind = (kind) => (e) => {
+  assert.ok(e instanceof MeshmatchError, `expected a MeshmatchError, got ${e}`);
+  assert.equal(e.kind, kind, `kind (message: ${e.message})`);
+  return true;
+};
+
+for (const build of BUILDS) {
+  describe(`${build.name} build: match`, () => {
+    let engine, a, b, A, B, mirror, diag;
+    before(async () => {
+      engine = await createEngine({ threads: build.threads });
+      a = await engine.loadMesh(fs.readFileSync(DEFAULT_A), 'glb');
+      b = await engine.loadMesh(fs.readFileSync(DEFAULT_B), 'glb');
+      A = (await engine.geometry(a.id)).positions;
+      B = (await engine.geometry(b.id)).positions;
+      diag = b.report.bbox_diagonal;
+      // Left–right mirror of every vertex of A (the creature is symmetric about z = 0).
+      const n = A.length / 3;
+      mirror = new Int32Array(n);
+      for (let i = 0; i < n; ++i) {
+        let best = Infinity;
+        for (let j = 0; j < n; ++j) {
+          const d = (A[3 * j] - A[3 * i]) ** 2 + (A[3 * j + 1] - A[3 * i + 1]) ** 2 + (A[3 * j + 2] + A[3 * i + 2]) ** 2;
+          if (d < best) best = d, mirror[i] = j;
+        }
+      }
+    });
+    after(() => engine?.terminate());
+
+    /** Mean |B[map[i]] − B[truth(i)]| / bbox diagonal over the source vertices. */
+    const meanError = (map, truth = (i) => i) => {
+      let s = 0;
+      for (let i = 0; i < map.length; ++i) {
+        const j = map[i], t = truth(i);
+        s += Math.hypot(B[3 * j] - B[3 * t], B[3 * j + 1] - B[3 * t + 1], B[3 * j + 2] - B[3 * t + 2]);
+      }
+      return s / map.length / diag;
+    };
+    const pairsOf = (flat) => Array.from({ length: flat.length / 2 }, (_, i) => [flat[2 * i], flat[2 * i + 1]]);
+
+    // Source feature i ↔ target feature permutation[i] (−1: unmatched, a partial QAM).
+    const solutionPairs = (m, k) => [...m.sourceFeatures]
+      .map((s, i) => [s, m.solutions[k].permutation[i]])
+      .filter(([, p]) => p >= 0)
+      .map(([s, p]) => [s, m.targetFeatures[p]]);
+
+    test('match → rematch (other solutions, added correspondence) → freeMesh frees the match', async () => {
+      const stages = [];
+      const lastFraction = {};
+      const K = 3;
+      // Engine defaults except kBest (the matcher's defaults are tuned in core/matcher.h).
+      const m = await engine.match(a.id, b.id, {
+        kBest: K,
+        onProgress: (p) => {
+          assert.ok(STAGES.includes(p.stage), p.stage);
+          assert.ok(p.fraction >= 0 && p.fraction <= 1, `fraction ${p.fraction}`);
+          if (stages.at(-1) !== p.stage) stages.push(p.stage);
+          lastFraction[p.stage] = p.fraction;
+        },
+      });
+      assert.equal(stages[0], 'prepare');
+      assert.equal(stages.at(-1), 'align');
+      for (let i = 1; i < stages.length; ++i)
+        assert.ok(STAGES.indexOf(stages[i]) > STAGES.indexOf(stages[i - 1]), `stages in order: ${stages}`);
+      for (const st of ['prepare', 'features', 'qap', 'align']) assert.ok(stages.includes(st), `${st} reported: ${stages}`);
+      assert.equal(lastFraction.align, 1);
+      const n = A.length / 3;
+      assert.equal(m.sourceId, a.id);
+      assert.equal(m.targetId, b.id);
+      assert.ok(Number.isInteger(m.id) && m.id > 0);
+      assert.ok(m.sourceToTarget instanceof Int32Array && m.sourceToTarget.length === n);
+      assert.ok(m.targetToSource instanceof Int32Array && m.targetToSource.length === B.length / 3);
+      assert.ok(m.sourceToTarget.every((t) => t >= 0 && t < B.length / 3));
+      const nf = m.sourceFeatures.length, nt = m.targetFeatures.length;
+      assert.ok(nf >= 3 && nt >= 3, `${nf} / ${nt} feature points`);
+      assert.equal(m.solutions.length, K, 'solutions.length === kBest');
+      for (let k = 1; k < K; ++k) assert.ok(m.solutions[k].cost >= m.solutions[k - 1].cost, 'ascending cost');
+      for (const s of m.solutions) {
+        assert.ok(s.permutation instanceof Int32Array && s.permutation.length === nf);
+        const used = [...s.permutation].filter((p) => p >= 0);
+        assert.ok(used.length >= 3 && used.every((p) => p < nt) && new Set(used).size === used.length);
+      }
+      // The matcher may pick another of the k best than the cheapest (core/matcher.h).
+      assert.ok(Number.isInteger(m.chosen) && m.chosen >= 0 && m.chosen < K);
+      assert.equal(m.qap.certified, true);
+      assert.ok(m.qap.lowerBound <= m.qap.upperBound + 1e-9);
+      assert.equal(m.qap.upperBound, m.solutions[0].cost);
+      assert.ok(m.qap.history.lower instanceof Float64Array);
+      const h = m.qap.history;
+      for (let k = 0; k < h.lower.length; ++k) assert.ok(h.lower[k] <= m.qap.upperBound + 1e-9 && h.upper[k] >= m.qap.upperBound - 1e-9);
+      // sparse = the chosen solution's feature pairs
+      assert.deepEqual(pairsOf(m.sparse), solutionPairs(m, m.chosen));
+      assert.ok(m.dense.length >= m.sparse.length);
+      for (const k of [...STAGES, 'total']) assert.ok(m.seconds[k] >= 0, k);
+      assert.ok(Math.abs(m.seconds.total - STAGES.reduce((s, k) => s + m.seconds[k], 0)) < 1e-9);
+
+      // Accuracy: small against the ground truth or against its mirror image (symmetric flip).
+      const eId = meanError(m.sourceToTarget), eMirror = meanError(m.sourceToTarget, (i) => mirror[i]);
+      assert.ok(Math.min(eId, eMirror) < 0.09, `mean error ${eId.toFixed(3)} (identity), ${eMirror.toFixed(3)} (mirror)`);
+
+      // The other solutions → sparse follows each; one of the k best is the identity.
+      const errors = { [m.chosen]: eId };
+      let r1;
+      for (let k = 0; k < K; ++k) {
+        if (k === m.chosen) continue;
+        const r = await engine.rematch(m.id, { solution: k });
+        assert.equal(r.id, m.id);
+        assert.equal(r.chosen, k);
+        assert.deepEqual(pairsOf(r.sparse), solutionPairs(m, k));
+        assert.deepEqual(r.solutions.map((s) => s.cost), m.solutions.map((s) => s.cost));
+        errors[k] = meanError(r.sourceToTarget);
+        if (k === 1 || !r1) r1 = r;
+      }
+      const best = Math.min(...Object.values(errors));
+      assert.ok(best < 0.05, `the best of the 3 solutions is ${best.toFixed(3)} from the identity (${JSON.stringify(errors)})`);
+      const other = r1.chosen;
+
+      // An added correspondence (a vertex that is no feature point, with its true partner).
+      let v = 0;
+      while (m.sourceFeatures.includes(v)) ++v;
+      const stages2 = [];
+      const r2 = await engine.rematch(m.id, {
+        solution: other, added: [v, v],
+        onProgress: (p) => { if (stages2.at(-1) !== p.stage) stages2.push(p.stage); },
+      });
+      assert.deepEqual(stages2, ['pmf', 'align'], 'rematch re-runs pmf + align only');
+      assert.equal(r2.sparse.length, r1.sparse.length + 2);
+      assert.deepEqual(pairsOf(r2.sparse).at(-1), [v, v]);
+      // Removing a feature correspondence drops it.
+      const s0 = pairsOf(r1.sparse)[0][0];
+      const r3 = await engine.rematch(m.id, { solution: other, added: [v, v], removed: [s0] });
+      assert.equal(r3.sparse.length, r2.sparse.length - 2);
+      assert.ok(!pairsOf(r3.sparse).some(([s]) => s === s0));
+      await assert.rejects(engine.rematch(m.id, { solution: K }), isKind('usage'));
+      await assert.rejects(engine.rematch(m.id, { added: [0] }), isKind('usage'));
+      await assert.rejects(engine.rematch(m.id, { added: [0, 1e7] }), isKind('usage'));
+
+      // freeMesh frees the match: rematch afterwards → usage.
+      const c = await engine.loadMesh(fs.readFileSync(DEFAULT_A), 'glb');
+      const m2 = await engine.match(c.id, b.id, { pmf: false, iterations: 2, kBest: 1 });
+      assert.equal(m2.solutions.length, 1);
+      assert.equal(m2.chosen, 0);
+      assert.equal(m2.dense.length, m2.sparse.length, 'without PMF the alignment uses the sparse pairs');
+      await engine.freeMesh(c.id);
+      await assert.rejects(engine.rematch(m2.id, { solution: 0 }), isKind('usage'));
+      await assert.rejects(engine.freeMatch(m2.id), isKind('usage'));
+      await engine.freeMatch(m.id);
+      await assert.rejects(engine.rematch(m.id, {}), isKind('usage'));
+    });
+
+    test('abort → cancelled, the engine still matches afterwards; bad options → usage', async () => {
+      const ac = new AbortController();
+      let t0;
+      const p = engine.match(a.id, b.id, {
+        signal: ac.signal, pmf: false,
+        onProgress: (e) => {
+          if (e.stage === 'features' && !ac.signal.aborted) {
+            t0 = performance.now();
+            ac.abort();
+          }
+        },
+      });
+      await assert.rejects(p, isKind('cancelled'));
+      assert.ok(t0 !== undefined && performance.now() - t0 < 1000, 'rejected promptly after the abort');
+      const m = await engine.match(a.id, b.id, { pmf: false, iterations: 5, kBest: 2 });
+      assert.equal(m.solutions.length, 2);
+      assert.ok((await engine.memoryStats()).wasmHeapBytes >= 64 << 20);
+      await engine.freeMatch(m.id);
+      await assert.rejects(engine.match(a.id, 9999), isKind('usage'));
+      await assert.rejects(engine.match(a.id, b.id, { featurePoints: 2 }), isKind('usage'));
+      await assert.rejects(engine.match(a.id, b.id, { kBest: 0 }), isKind('usage'));
+      await assert.rejects(engine.match(a.id, b.id, { pmf: 'no' }), isKind('usage'));
+      await assert.rejects(engine.match(a.id, b.id, { onProgress: 1 }), isKind('usage'));
+    });
+  });
+}
