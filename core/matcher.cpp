@@ -28,6 +28,9 @@ struct Matcher::Shape {
   std::unique_ptr<GeodesicBounds> bounds;
   SpectralShape spectrum;
   std::vector<int> samples;  // PMF samples: the feature points first, then farthest points
+  Eigen::MatrixXd sample_distances;  // d_min between the samples (Eq. 3.3)
+  Eigen::MatrixXd feature_fields;    // #V × #features geodesic distances from the features
+  FieldMethod method = FieldMethod::Heat;  // of `geodesics` (the landmark fields)
 };
 
 Matcher::Matcher(const Mesh& source, const Mesh& target, MatchOptions options)
@@ -62,6 +65,8 @@ void Matcher::stage_prepare() {
     s->unit.V /= std::sqrt(area);
     GeodesicFieldOptions go;
     go.threads = options_.threads;
+    go.method = m.V.rows() <= options_.exact_landmarks_max_vertices ? FieldMethod::Exact : FieldMethod::Heat;
+    s->method = go.method;
     s->geodesics = std::make_unique<GeodesicFieldSolver>(s->unit, go);
     LandmarkOptions lo;
     lo.count = std::min(options_.landmarks, static_cast<int>(m.V.rows()));
@@ -79,15 +84,21 @@ void Matcher::stage_prepare() {
 void Matcher::stage_features() {
   const auto t0 = std::chrono::steady_clock::now();
   report(MatchStage::Features, 0);
-  FeaturePointOptions fo;
-  fo.count = std::min({options_.feature_points, static_cast<int>(source_.V.rows()), static_cast<int>(target_.V.rows())});
+  // Source: the `feature_points` most extreme points (farthest points if the shape has fewer
+  // extrema); target: `target_candidates` of them, so that every repeatable source extremum
+  // finds its partner even when the extrema's order differs between the shapes.
+  FeaturePointOptions fo = options_.features;
+  fo.count = std::min(options_.feature_points, static_cast<int>(source_.V.rows()));
   result_.source_features = shape_feature_points(*s_->bounds, fo);
+  fo.count = std::min(std::max(options_.target_candidates, options_.feature_points), static_cast<int>(target_.V.rows()));
   result_.target_features = shape_feature_points(*t_->bounds, fo);
-  // PMF samples: the features, then farthest points by d_min.
+  if (result_.source_features.size() < 3 || result_.target_features.size() < 3)
+    throw Error(ErrorKind::InvalidMesh, "fewer than 3 feature points found on a shape");
+  // Samples (PMF, distortion): the features, then farthest points by d_min.
   auto samples = [&](Shape& sh, const std::vector<int>& features) {
     const GeodesicBounds& B = *sh.bounds;
     const int n = B.num_vertices();
-    const int want = std::min(std::max(options_.pmf_samples, static_cast<int>(features.size())), n);
+    const int want = std::min(std::max(std::max(options_.pmf_samples, options_.verify_samples), static_cast<int>(features.size())), n);
     std::vector<int> S = features;
     std::vector<float> nearest(static_cast<std::size_t>(n), std::numeric_limits<float>::infinity());
     for (int v : S)
@@ -98,6 +109,7 @@ void Matcher::stage_features() {
       for (int u = 0; u < n; ++u) nearest[static_cast<std::size_t>(u)] = std::min(nearest[static_cast<std::size_t>(u)], B.lower(v, u));
     }
     sh.samples = S;
+    sh.sample_distances = point_distances(B, S);
   };
   samples(*s_, result_.source_features);
   report(MatchStage::Features, 0.5);
@@ -108,21 +120,78 @@ void Matcher::stage_features() {
 void Matcher::stage_qap() {
   const auto t0 = std::chrono::steady_clock::now();
   report(MatchStage::Qap, 0);
-  const Eigen::MatrixXd Ds = point_distances(*s_->geodesics, result_.source_features);
-  const Eigen::MatrixXd Dt = point_distances(*t_->geodesics, result_.target_features);
-  const QapProblem P = isometry_qap(Ds, Dt);
-  QapSearchOptions so;
-  so.k_best = options_.k_best;
-  so.time_limit = options_.qap_time_limit;
-  const QapSearchResult r = solve_qap_exact(P, so);
+  // Distances between the feature points from their fields (both directions averaged, as
+  // point_distances does); the fields are kept for the distortion check below.
+  auto distances = [&](Shape& sh, const std::vector<int>& pts) {
+    if (options_.feature_geodesics == sh.method) {
+      sh.feature_fields = sh.geodesics->fields(pts);
+    } else {
+      GeodesicFieldOptions go;
+      go.method = options_.feature_geodesics;
+      go.threads = options_.threads;
+      sh.feature_fields = GeodesicFieldSolver(sh.unit, go).fields(pts);
+    }
+    const Eigen::Index m = static_cast<Eigen::Index>(pts.size());
+    Eigen::MatrixXd D(m, m);
+    for (Eigen::Index i = 0; i < m; ++i)
+      for (Eigen::Index j = 0; j < m; ++j)
+        D(i, j) = i == j ? 0.0 : 0.5 * (sh.feature_fields(pts[static_cast<std::size_t>(j)], i) + sh.feature_fields(pts[static_cast<std::size_t>(i)], j));
+    return D;
+  };
+  const Eigen::MatrixXd Ds = distances(*s_, result_.source_features);
+  const Eigen::MatrixXd Dt = distances(*t_, result_.target_features);
+  const int ns = static_cast<int>(Ds.rows());
+  // The partial isometric QAM (Eq. 6.21 with the kernel of Eq. 6.24): the `qam_pairs` most
+  // consistent feature pairs, solved exactly; many near-identical matchings (one point
+  // swapped for a neighbour) are enumerated, so the k best *distinct* hypotheses are taken:
+  // a matching is dropped if it agrees with a cheaper kept one on more than half its pairs.
+  IsometryQamOptions qo;
+  qo.pairs = std::min({options_.qam_pairs, ns, static_cast<int>(Dt.rows())});
+  qo.k_best = std::max(options_.k_best * 20, 50);
+  qo.sigma = options_.qap_sigma_scale * 0.5 * (nearest_neighbour_scale(Ds) + nearest_neighbour_scale(Dt));
+  result_.qap_history.clear();
+  qo.on_improve = [&](long long nodes, double cost) {
+    QapProgress ev;
+    ev.phase = QapProgress::Phase::Search;
+    ev.nodes = nodes;
+    ev.lower_bound = 0;  // every term of the cost is ≥ 0
+    ev.upper_bound = cost;
+    ev.seconds = since(t0);
+    result_.qap_history.push_back(ev);
+    return report(MatchStage::Qap, 0.1);
+  };
+  const IsometryQamResult r = isometry_qam(Ds, Dt, qo);
   result_.solutions.clear();
-  for (const QapCandidate& c : r.k_best) result_.solutions.push_back({c.permutation, c.cost});
-  if (result_.solutions.empty()) result_.solutions.push_back({r.permutation, r.upper_bound});
+  std::vector<std::vector<int>> kept;
+  for (const IsometryQamMatching& mt : r.best) {
+    std::vector<int> perm(static_cast<std::size_t>(ns), -1);
+    for (const auto& [p, q] : mt.pairs) perm[static_cast<std::size_t>(p)] = q;
+    bool distinct = true;
+    for (const std::vector<int>& k : kept) {
+      int agree = 0;
+      for (int i = 0; i < ns; ++i) agree += perm[static_cast<std::size_t>(i)] >= 0 && perm[static_cast<std::size_t>(i)] == k[static_cast<std::size_t>(i)];
+      if (2 * agree > qo.pairs) distinct = false;
+    }
+    if (!distinct) continue;
+    kept.push_back(perm);
+    result_.solutions.push_back({perm, mt.cost});
+    if (static_cast<int>(result_.solutions.size()) >= options_.k_best) break;
+  }
+  if (result_.solutions.empty()) throw Error(ErrorKind::Numerical, "the feature QAM found no matching");
   result_.qap_lower_bound = r.lower_bound;
-  result_.qap_upper_bound = r.upper_bound;
-  result_.qap_gap = r.gap;
-  result_.qap_certified = r.certified_optimal;
+  result_.qap_upper_bound = r.best.front().cost;
+  result_.qap_certified = r.complete;
+  result_.qap_gap = r.best.front().cost > 0 ? std::max(0.0, (r.best.front().cost - r.lower_bound) / r.best.front().cost) : 0.0;
+  result_.qap_nodes = r.nodes;
+  QapProgress ev;
+  ev.phase = QapProgress::Phase::Search;
+  ev.nodes = r.nodes;
+  ev.lower_bound = r.lower_bound;
+  ev.upper_bound = r.best.front().cost;
+  ev.seconds = since(t0);
+  result_.qap_history.push_back(ev);
   result_.chosen = 0;
+  result_.distortion.clear();
   result_.seconds[2] = since(t0);
 }
 
@@ -130,7 +199,7 @@ double Matcher::pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, 
   const std::vector<int>& perm = result_.solutions[static_cast<std::size_t>(solution)].permutation;
   sparse.clear();
   for (std::size_t i = 0; i < perm.size(); ++i)
-    sparse.emplace_back(result_.source_features[i], result_.target_features[static_cast<std::size_t>(perm[i])]);
+    if (perm[i] >= 0) sparse.emplace_back(result_.source_features[i], result_.target_features[static_cast<std::size_t>(perm[i])]);
   // User edits: drop removed source vertices, add the given pairs.
   sparse.erase(std::remove_if(sparse.begin(), sparse.end(),
                               [&](const std::pair<int, int>& c) { return std::find(removed_.begin(), removed_.end(), c.first) != removed_.end(); }),
@@ -187,10 +256,14 @@ void Matcher::stage_pmf() {
 
 void Matcher::stage_align() {
   const auto t0 = std::chrono::steady_clock::now();
-  report(MatchStage::Align, 0);
+  report(verifying_ >= 0 ? MatchStage::Qap : MatchStage::Align, verifying_ >= 0 ? 0.5 : 0.0);
   AlignmentOptions ao = options_.alignment;
   const int iterations = std::max(1, ao.iterations);
-  ao.progress = [&](int it, double) { return report(MatchStage::Align, static_cast<double>(it) / iterations); };
+  // While verifying QAM hypotheses (run()), the alignments belong to the qap stage.
+  ao.progress = [&](int it, double) {
+    return verifying_ >= 0 ? report(MatchStage::Qap, 0.5 + 0.5 * (verifying_ + static_cast<double>(it) / iterations) / static_cast<double>(result_.solutions.size()))
+                           : report(MatchStage::Align, static_cast<double>(it) / iterations);
+  };
   const AlignmentResult r = align_green(s_->spectrum, t_->spectrum, result_.dense_constraints, {}, ao);
   result_.source_to_target = r.source_to_target;
   result_.target_to_source = r.target_to_source;
@@ -202,10 +275,46 @@ const MatchResult& Matcher::run() {
   stage_prepare();
   stage_features();
   stage_qap();
+  if (options_.select_by_distortion && result_.solutions.size() > 1) {
+    // Each hypothesis is aligned with few iterations and scored by the isometric distortion
+    // of its dense map; the best one is then aligned in full.
+    const auto tv = std::chrono::steady_clock::now();
+    const int saved = options_.alignment.iterations;
+    options_.alignment.iterations = std::min(saved, options_.verify_iterations);
+    result_.distortion.clear();
+    for (int q = 0; q < static_cast<int>(result_.solutions.size()); ++q) {
+      verifying_ = q;
+      result_.chosen = q;
+      pmf_for(q, result_.sparse, result_.dense_constraints);
+      stage_align();
+      result_.distortion.push_back(map_distortion(result_.source_to_target));
+    }
+    verifying_ = -1;
+    options_.alignment.iterations = saved;
+    // The cheapest QAM hypothesis whose distortion is within (1 + verify_tie) of the lowest.
+    const double lowest = *std::min_element(result_.distortion.begin(), result_.distortion.end());
+    result_.chosen = 0;
+    while (result_.distortion[static_cast<std::size_t>(result_.chosen)] > lowest * (1 + options_.verify_tie)) ++result_.chosen;
+    result_.seconds[2] += since(tv);
+  }
   stage_pmf();
   stage_align();
   report(MatchStage::Align, 1.0);
   return result_;
+}
+
+double Matcher::map_distortion(const std::vector<int>& map) const {
+  // Mean |d(x, y) − d'(T x, T y)| over pairs of the source samples (landmark bounds d_min).
+  const std::vector<int>& S = s_->samples;
+  const int ns = static_cast<int>(S.size());
+  double sum = 0;
+  long long cnt = 0;
+  for (int a = 0; a < ns; ++a)
+    for (int b = a + 1; b < ns; ++b) {
+      sum += std::abs(s_->sample_distances(a, b) - t_->bounds->lower(map[static_cast<std::size_t>(S[static_cast<std::size_t>(a)])], map[static_cast<std::size_t>(S[static_cast<std::size_t>(b)])]));
+      ++cnt;
+    }
+  return cnt ? sum / static_cast<double>(cnt) : 0.0;
 }
 
 const MatchResult& Matcher::rerun(int chosen, const std::vector<std::pair<int, int>>& added, const std::vector<int>& removed) {
@@ -218,6 +327,7 @@ const MatchResult& Matcher::rerun(int chosen, const std::vector<std::pair<int, i
       throw Error(ErrorKind::Usage, "correspondence (" + std::to_string(a) + ", " + std::to_string(b) + ") is out of range");
   result_.chosen = chosen;
   user_choice_ = true;
+  verifying_ = -1;
   added_ = added;
   removed_ = removed;
   stage_pmf();

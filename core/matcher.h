@@ -22,6 +22,7 @@
 #include "green_alignment.h"
 #include "mesh.h"
 #include "qap_search.h"
+#include "shape_qap.h"
 #include "spectral_shape.h"
 
 namespace meshmatch {
@@ -30,17 +31,45 @@ enum class MatchStage { Prepare = 0, Features = 1, Qap = 2, Pmf = 3, Align = 4 }
 const char* match_stage_name(MatchStage s);  // "prepare", "features", "qap", "pmf", "align"
 
 struct MatchOptions {
-  int feature_points = 12;   // QAP size n (n² lifted variables)
-  int k_best = 3;            // QAP solutions to enumerate
-  double qap_time_limit = 20;
-  int landmarks = 64;        // landmark fields per shape for the bounds
-  bool pmf = true;           // grow the QAP matches with the Product Manifold Filter
+  // Feature points (§6.4.2: extrema of the average geodesic distance, then farthest points):
+  // `feature_points` on the source, `target_candidates` on the target; the partial QAM
+  // (isometry_qam, Eq. 6.21 with the kernel of Eq. 6.24) matches the `qam_pairs` most
+  // consistent of them exactly.
+  int feature_points = 8;
+  int target_candidates = 12;
+  int qam_pairs = 6;
+  int k_best = 5;            // distinct QAM hypotheses offered (symmetric flips are usually among them)
+  FeaturePointOptions features;  // count is overridden by the numbers above
+  double qap_sigma_scale = 1;    // σ of Eq. 6.24 = this × the mean nearest-feature distance
+  double qap_time_limit = 20;    // (kept for the API; the QAM search is bounded by nodes)
+  // Landmark fields per shape for the bounds (feature detection, distortion check): exact
+  // geodesics on meshes up to exact_landmarks_max_vertices vertices, the heat method above
+  // (measured: heat-method AGD extrema move by up to 0.2·√area on TOSCA 5k remeshes, which
+  // breaks feature repeatability; exact fields cost ~0.1 s each at 5k vertices).
+  int landmarks = 48;
+  int exact_landmarks_max_vertices = 15000;
+  // Geodesics between the feature points. Exact (Chen–Han/ICH, ch. 3) by default: the heat
+  // method's local errors (measured up to 3× too short between nearby extremities on TOSCA
+  // 5k meshes) make the QAM distances inconsistent between shapes.
+  FieldMethod feature_geodesics = FieldMethod::Exact;
+  // Grow the matches with the Product Manifold Filter (Eq. 6.25–6.27) before the alignment.
+  // Off by default: measured on TOSCA/FAUST pairs, the alignment from the sparse pairs alone
+  // is more accurate (the PMF's kernel mixes up symmetric parts; see the issue note).
+  bool pmf = false;
   int pmf_samples = 200;
   int eigenpairs = 20;       // k of the Green's embedding
-  // Among the k best QAP solutions, take the one whose PMF result has the lowest product-
-  // manifold energy (Eq. 6.25) rather than simply the cheapest QAP solution: the PMF energy
-  // measures the consistency of a few hundred matches, the QAP only of the feature points.
-  bool select_by_pmf = false;  // measured: not better on TOSCA/FAUST pairs (see the issue note)
+  // Among the k best QAM hypotheses, take the one whose dense map (Green's alignment with
+  // verify_iterations iterations) has the lowest isometric distortion: the mean
+  // |d(x, y) − d'(T x, T y)| over pairs of verify_samples farthest-point samples (landmark
+  // bounds d_min, Eq. 3.3). The QAM cost only sees the feature points, which are never
+  // perfectly repeatable; the distortion measures the whole surface. Symmetric flips score
+  // (nearly) equal: the cheapest hypothesis whose distortion is within a factor
+  // (1 + verify_tie) of the lowest is taken.
+  bool select_by_distortion = true;
+  int verify_iterations = 5;
+  int verify_samples = 300;
+  double verify_tie = 0.1;
+  bool select_by_pmf = false;  // (with pmf) choose by the PMF energy instead: measured worse
   AlignmentOptions alignment;
   int threads = 0;
   // Called with the stage and a fraction of it; return false to cancel (Error Cancelled).
@@ -48,7 +77,7 @@ struct MatchOptions {
 };
 
 struct MatchSolution {
-  std::vector<int> permutation;  // feature i of the source ↔ feature permutation[i] of the target
+  std::vector<int> permutation;  // source feature i ↔ target feature permutation[i] (−1: not matched)
   double cost = 0;
 };
 
@@ -56,6 +85,8 @@ struct MatchResult {
   std::vector<int> source_features, target_features;  // vertex ids
   std::vector<MatchSolution> solutions;               // ascending cost (k best)
   std::vector<double> pmf_energy;                     // per solution (when select_by_pmf), else empty
+  std::vector<double> distortion;                     // per solution (when select_by_distortion), else empty
+  long long qap_nodes = 0;                            // branch-and-bound nodes of the QAM search
   int chosen = 0;                                     // index into solutions
   double qap_lower_bound = 0, qap_upper_bound = 0, qap_gap = 0;
   bool qap_certified = false;
@@ -85,6 +116,7 @@ class Matcher {
   void stage_features();
   void stage_qap();
   void stage_pmf();
+  double map_distortion(const std::vector<int>& source_to_target) const;
   double pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, std::vector<std::pair<int, int>>& dense);
   void stage_align();
   bool report(MatchStage s, double f) const;
@@ -97,6 +129,7 @@ class Matcher {
   std::vector<std::pair<int, int>> added_;
   std::vector<int> removed_;
   bool user_choice_ = false;
+  int verifying_ = -1;  // hypothesis being verified in run(), else −1
   MatchResult result_;
 };
 

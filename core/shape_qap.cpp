@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 
 #include "error.h"
@@ -150,6 +151,75 @@ PmfResult product_manifold_filter(const Eigen::MatrixXd& Ds, const Eigen::Matrix
     X.clear();
     for (int p = 0; p < n; ++p) X.emplace_back(p, res.match[static_cast<std::size_t>(p)]);
   }
+  return res;
+}
+
+}  // namespace meshmatch
+
+namespace meshmatch {
+
+IsometryQamResult isometry_qam(const Eigen::MatrixXd& Ds, const Eigen::MatrixXd& Dt, const IsometryQamOptions& o) {
+  const int n = static_cast<int>(Ds.rows()), m = static_cast<int>(Dt.rows());
+  if (Ds.cols() != n || Dt.cols() != m) throw Error(ErrorKind::Usage, "isometry QAM: distance matrices must be square");
+  if (o.pairs < 2 || o.pairs > std::min(n, m)) throw Error(ErrorKind::Usage, "isometry QAM: need 2 ≤ pairs ≤ min(#source, #target) points");
+  if (o.k_best < 1) throw Error(ErrorKind::Usage, "isometry QAM: k_best must be at least 1");
+  IsometryQamResult res;
+  res.sigma = o.sigma > 0 ? o.sigma : 0.5 * (nearest_neighbour_scale(Ds) + nearest_neighbour_scale(Dt));
+  if (!(res.sigma > 0)) throw Error(ErrorKind::InvalidMesh, "isometry QAM: the points coincide (σ = 0)");
+  const double inv_s2 = 1.0 / (res.sigma * res.sigma);
+  const int k = o.pairs;
+  // Pair term of (p,q) with (r,s), counted twice (t≠u and u≠t), precomputed: index ((p*m+q)*n+r)*m+s.
+  std::vector<double> term(static_cast<std::size_t>(n) * m * n * m);
+  for (int p = 0; p < n; ++p)
+    for (int q = 0; q < m; ++q)
+      for (int r = 0; r < n; ++r)
+        for (int s = 0; s < m; ++s) {
+          const double e = Ds(p, r) - Dt(q, s);
+          term[((static_cast<std::size_t>(p) * m + q) * n + r) * m + s] = 2.0 * (1.0 - std::exp(-e * e * inv_s2));
+        }
+  std::vector<IsometryQamMatching>& best = res.best;  // kept sorted, ≤ k_best
+  auto worst = [&]() { return static_cast<int>(best.size()) < o.k_best ? std::numeric_limits<double>::infinity() : best.back().cost; };
+  std::vector<std::pair<int, int>> cur;
+  std::vector<char> used(static_cast<std::size_t>(m), 0);
+  bool aborted = false;
+  double pruned_min = std::numeric_limits<double>::infinity();  // smallest bound of a subtree cut by the budget
+  // Depth-first: source point i is matched to a free target or skipped.
+  std::function<void(int, double)> dfs = [&](int i, double cost) {
+    if (aborted) { pruned_min = std::min(pruned_min, cost); return; }
+    if (++res.nodes > o.max_nodes) { aborted = true; pruned_min = std::min(pruned_min, cost); return; }
+    const int have = static_cast<int>(cur.size());
+    if (have == k) {
+      const bool improves = best.empty() || cost < best.front().cost;
+      IsometryQamMatching mt{cur, cost};
+      auto it = std::upper_bound(best.begin(), best.end(), cost, [](double c, const IsometryQamMatching& x) { return c < x.cost; });
+      best.insert(it, std::move(mt));
+      if (static_cast<int>(best.size()) > o.k_best) best.pop_back();
+      if (improves && o.on_improve && !o.on_improve(res.nodes, cost)) throw Error(ErrorKind::Cancelled, "feature matching cancelled");
+      return;
+    }
+    if (n - i < k - have) return;  // not enough source points left
+    // Children ordered by their cost (best first) so good matchings are found early.
+    std::vector<std::pair<double, int>> kids;
+    for (int q = 0; q < m; ++q) {
+      if (used[static_cast<std::size_t>(q)]) continue;
+      double c = cost;
+      for (const auto& [r, s] : cur) c += term[((static_cast<std::size_t>(i) * m + q) * n + r) * m + s];
+      if (c < worst()) kids.emplace_back(c, q);
+    }
+    std::sort(kids.begin(), kids.end());
+    for (const auto& [c, q] : kids) {
+      if (!(c < worst())) break;
+      used[static_cast<std::size_t>(q)] = 1;
+      cur.emplace_back(i, q);
+      dfs(i + 1, c);
+      cur.pop_back();
+      used[static_cast<std::size_t>(q)] = 0;
+    }
+    if (n - i - 1 >= k - have) dfs(i + 1, cost);  // skip source point i
+  };
+  dfs(0, 0.0);
+  res.complete = !aborted;
+  res.lower_bound = best.empty() ? pruned_min : (aborted ? std::min(best[0].cost, pruned_min) : best[0].cost);
   return res;
 }
 

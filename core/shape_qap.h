@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <functional>
 #include <utility>
 #include <vector>
 
@@ -64,5 +65,45 @@ struct PmfResult {
 // Iterates LAPs until the assignment is stationary.
 PmfResult product_manifold_filter(const Eigen::MatrixXd& D_source, const Eigen::MatrixXd& D_target,
                                   const std::vector<std::pair<int, int>>& seeds, const PmfOptions& options = {});
+
+}  // namespace meshmatch
+
+namespace meshmatch {
+
+// ---------------------------------------------------------------------------------------
+// Partial isometric matching: the quadratic assignment matching (QAM, Eq. 6.21) of `pairs`
+// source points to distinct target points, with the distortion kernel of Eq. 6.24,
+//     cost = Σ_{t≠u} 1 − exp(−(d_{p_t p_u} − d'_{q_t q_u})² / σ²),
+// i.e. choose WHICH `pairs` source points to match as well as where. Feature points are never
+// perfectly repeatable between two shapes (remeshing and pose move the extrema of the average
+// geodesic distance, and the farthest-point fill is arbitrary), and in a square QAP every
+// unrepeatable point adds ~2n distorted terms; the QAM matches the most consistent subset and
+// ignores the rest. Solved exactly by depth-first branch and bound (the terms are ≥ 0, so
+// the partial cost is a lower bound; source points in the given order, each matched or
+// skipped), enumerating the k_best cheapest matchings. An equivalent QAP of size n + m −
+// pairs exists (Theorem 21, qam_to_qap), but its dummy rows make branch and bound revisit
+// (m − pairs)! equivalent permutations; this search visits each matching once.
+struct IsometryQamOptions {
+  int pairs = 6;          // k of Eq. 6.21
+  int k_best = 10;        // matchings to enumerate
+  double sigma = 0;       // ≤ 0: mean nearest-neighbour distance of both point sets
+  long long max_nodes = 50'000'000;  // search budget; beyond it the result is not certified
+  // Called whenever the cheapest matching found so far improves (nodes visited, its cost);
+  // return false to cancel (Error Cancelled). The valid lower bound during the search is 0
+  // (all terms are ≥ 0); at the end it is the optimum.
+  std::function<bool(long long, double)> on_improve;
+};
+struct IsometryQamMatching {
+  std::vector<std::pair<int, int>> pairs;  // (source point, target point), by source point
+  double cost = 0;
+};
+struct IsometryQamResult {
+  std::vector<IsometryQamMatching> best;   // ascending cost
+  double lower_bound = 0;                  // valid bound on the optimum (= best[0].cost when complete)
+  bool complete = false;                   // the tree was fully explored: best[0] is optimal
+  long long nodes = 0;
+  double sigma = 0;
+};
+IsometryQamResult isometry_qam(const Eigen::MatrixXd& D_source, const Eigen::MatrixXd& D_target, const IsometryQamOptions& options = {});
 
 }  // namespace meshmatch

@@ -27,13 +27,22 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
     assert.ok(j.qap.lower_bound <= j.qap.upper_bound + 1e-9);
     assert.equal(typeof j.qap.certified_optimal, 'boolean');
     const report = JSON.parse(readFileSync(rep, 'utf8'));
-    assert.equal(report.sparse.length, j.source_features.length);
+    // The partial QAM matches a subset of the source features (−1 = not matched).
+    const perm = j.qap.solutions[j.qap.chosen].permutation;
+    assert.equal(perm.length, j.source_features.length);
+    assert.equal(report.sparse.length, perm.filter((q) => q >= 0).length);
+    for (let i = 0; i < perm.length; i++)
+      if (perm[i] >= 0) assert.ok(report.sparse.some(([s, t]) => s === j.source_features[i] && t === j.target_features[perm[i]]));
     const m = readFileSync(map, 'utf8').trim().split('\n').map(Number);
     assert.equal(m.length, 4344);
-    // Measured: mean normalized geodesic error 0.021, 100 % under 0.25 (heat geodesics).
-    const e = JSON.parse(run('evaluate', a, b, map, '--gt', 'identity', '--field', 'heat', '--max-pairs', '300').stdout);
-    assert.ok(e.mean_error < 0.06, `mean error ${e.mean_error}`);
-    assert.ok(e['fraction_under_0.25'] > 0.95);
+    // Kim protocol against the dense ground truth and its left/right-flipped version (the
+    // TOSCA 5k correspondence files cover the same wolf meshes, vertex for vertex): an intrinsic
+    // matcher cannot tell a symmetric flip from the truth. Measured: 99.8 % under 0.25.
+    const c5k = resolve(tosca, '..', 'tosca_5k_bcicp', 'corres');
+    const e = JSON.parse(run('evaluate', a, b, map, '--gt-src', join(c5k, 'wolf0.vts'), '--gt-tgt', join(c5k, 'wolf1.vts'),
+      '--gt-sym-tgt', join(c5k, 'wolf1.sym.vts'), '--field', 'heat', '--max-pairs', '300').stdout);
+    const best = Math.max(e['fraction_under_0.25'], e.symmetric['fraction_under_0.25']);
+    assert.ok(best > 0.95, `fraction under 0.25: ${e['fraction_under_0.25']} (flipped ${e.symmetric['fraction_under_0.25']})`);
     // Picking another QAP solution re-runs from the PMF stage.
     const r2 = run('match', a, b, '--out', join(tmp, 'm2.txt'), '--k-best', '3', '--solution', '2');
     assert.equal(r2.status, 0, r2.stderr);

@@ -1,9 +1,11 @@
 // Shape-matching QAPs (thesis §6.4.2): feature points, the isometry QAP (Eq. 6.24), PMF.
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <fstream>
 #include <numeric>
 #include <random>
 
+#include "error.h"
 #include "mesh_io.h"
 #include "qap_problem.h"
 #include "shape_qap.h"
@@ -97,4 +99,69 @@ TEST_CASE("feature points are extremal and spread; PMF grows seeds into the true
   once.max_iterations = 2;
   const PmfResult again = product_manifold_filter(point_distances(ba, S), point_distances(bb, T), all, once);
   CHECK(again.match == r.match);
+}
+
+TEST_CASE("partial isometry QAM: exact k best against brute force over all partial matchings", "[shapeqap]") {
+  // Random planar point sets: the target holds a noisy, permuted copy of 5 of the 6 source
+  // points plus 2 unrelated ones, so the best 4-pair matching must avoid the outliers.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> U(0, 1);
+  std::normal_distribution<double> N(0, 0.01);
+  const int n = 6, m = 7, k = 4;
+  std::vector<Eigen::Vector2d> ps(n), pt(m);
+  for (auto& p : ps) p = {U(rng), U(rng)};
+  const std::vector<int> image = {3, 0, 6, 1, 5};  // source i < 5 → target image[i]; source 5 has no partner
+  for (int i = 0; i < 5; ++i) pt[static_cast<std::size_t>(image[static_cast<std::size_t>(i)])] = ps[static_cast<std::size_t>(i)] + Eigen::Vector2d(N(rng), N(rng));
+  pt[2] = {U(rng), U(rng)};
+  pt[4] = {U(rng), U(rng)};
+  Eigen::MatrixXd Ds(n, n), Dt(m, m);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) Ds(i, j) = (ps[i] - ps[j]).norm();
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < m; ++j) Dt(i, j) = (pt[i] - pt[j]).norm();
+  IsometryQamOptions o;
+  o.pairs = k;
+  o.k_best = 25;
+  const IsometryQamResult r = isometry_qam(Ds, Dt, o);
+  REQUIRE(r.complete);
+  REQUIRE(r.best.size() == 25);
+  // Brute force: every k-subset of source points, every injective assignment.
+  const double s2 = r.sigma * r.sigma;
+  std::vector<double> all;
+  std::vector<int> sub(static_cast<std::size_t>(n), 0);
+  std::fill(sub.begin(), sub.begin() + k, 1);
+  std::sort(sub.begin(), sub.end());
+  do {
+    std::vector<int> src;
+    for (int i = 0; i < n; ++i)
+      if (sub[static_cast<std::size_t>(i)]) src.push_back(i);
+    std::vector<int> tg(static_cast<std::size_t>(m));
+    std::iota(tg.begin(), tg.end(), 0);
+    // injective maps src → targets: permutations of the targets, first k entries, deduplicated
+    std::vector<std::vector<int>> seen;
+    do {
+      std::vector<int> head(tg.begin(), tg.begin() + k);
+      if (!seen.empty() && seen.back() == head) continue;
+      seen.push_back(head);
+      double c = 0;
+      for (int a = 0; a < k; ++a)
+        for (int b = 0; b < k; ++b)
+          if (a != b) {
+            const double e = Ds(src[a], src[b]) - Dt(head[a], head[b]);
+            c += 1 - std::exp(-e * e / s2);
+          }
+      all.push_back(c);
+    } while (std::next_permutation(tg.begin(), tg.end()));
+  } while (std::next_permutation(sub.begin(), sub.end()));
+  std::sort(all.begin(), all.end());
+  for (int i = 0; i < 25; ++i) REQUIRE(r.best[static_cast<std::size_t>(i)].cost == Approx(all[static_cast<std::size_t>(i)]).margin(1e-9));
+  REQUIRE(r.lower_bound == Approx(all[0]).margin(1e-12));
+  // The optimum matches 4 of the 5 true pairs and neither the source outlier nor the target ones.
+  for (const auto& [p, q] : r.best[0].pairs) {
+    REQUIRE(p < 5);
+    REQUIRE(q == image[static_cast<std::size_t>(p)]);
+  }
+  // Usage errors.
+  o.pairs = 7;
+  REQUIRE_THROWS_AS(isometry_qam(Ds, Dt, o), Error);
 }

@@ -1,0 +1,100 @@
+// The automatic matcher (thesis ch. 7.1) against ground truth on real pairs of every dataset
+// family with dense ground truth: the Kim et al. protocol (fraction of points whose mapped
+// point lies within 0.25·√area of the true one, geodesically), allowing the symmetric flip
+// where the data set provides it. Thresholds sit below the measured values (see the comments;
+// `bench/match_bench.cpp` prints the table for all pairs, including the ones that fail).
+#include <catch2/catch.hpp>
+#include <fstream>
+#include <string>
+
+#include "error.h"
+#include "map_evaluation.h"
+#include "matcher.h"
+#include "mesh_io.h"
+
+using namespace meshmatch;
+
+namespace {
+bool have(const std::string& path) { return std::ifstream(path).good(); }
+
+// Fraction under 0.25 against the ground truth and (if given) its flipped version: the best.
+double kim_fraction(const Mesh& S, const Mesh& T, const MatchResult& r, const std::string& dir, const std::string& a,
+                    const std::string& b) {
+  std::vector<Correspondences> gts;
+  const int ns = static_cast<int>(S.V.rows()), nt = static_cast<int>(T.V.rows());
+  if (a.empty()) {
+    gts.push_back(identity_correspondences(ns, nt));
+  } else {
+    const std::vector<int> s = read_vertex_ids(dir + "corres/" + a + ".vts", ns);
+    gts.push_back(correspondences_from_ids(s, read_vertex_ids(dir + "corres/" + b + ".vts", nt)));
+    if (have(dir + "corres/" + b + ".sym.vts")) gts.push_back(correspondences_from_ids(s, read_vertex_ids(dir + "corres/" + b + ".sym.vts", nt)));
+  }
+  MapEvaluationOptions eo;
+  eo.method = FieldMethod::Heat;
+  eo.max_pairs = 300;
+  const std::vector<std::vector<int>> maps(gts.size(), r.source_to_target);
+  double best = 0;
+  for (const MapEvaluation& e : evaluate_maps(T, maps, gts, eo)) best = std::max(best, e.fraction_below_025);
+  return best;
+}
+}  // namespace
+
+TEST_CASE("matcher: accuracy on TOSCA, FAUST and SCAPE pairs (Kim protocol, symmetric flip allowed)", "[matcher][shared]") {
+  const std::string root = std::string(MESHMATCH_SHARED_DATA) + "/";
+  if (!have(root + "tosca_5k_bcicp/wolf0.off")) {
+    WARN("../shared/data not present: skipped");
+    return;
+  }
+  struct Case { std::string dir, a, b; bool identity; double min_fraction; };
+  // Measured (this build, 300 evaluated points): wolf 0.998, centaur 1.000, horse 0.995,
+  // FAUST 000→011 0.958, SCAPE 000→001 0.968.
+  const std::vector<Case> cases = {
+      {"tosca_5k_bcicp/", "wolf0", "wolf1", false, 0.95},
+      {"tosca_5k_bcicp/", "centaur0", "centaur1", false, 0.95},
+      {"tosca_5k_bcicp/", "horse0", "horse5", false, 0.95},
+      {"faust_5k_bcicp/", "tr_reg_000", "tr_reg_011", false, 0.9},
+      {"scape/", "mesh000", "mesh001", true, 0.9},
+  };
+  for (const Case& c : cases) {
+    const std::string dir = root + c.dir;
+    const Mesh S = read_mesh_file(dir + c.a + ".off"), T = read_mesh_file(dir + c.b + ".off");
+    Matcher m(S, T);
+    const MatchResult& r = m.run();
+    INFO(c.dir << c.a << " → " << c.b);
+    REQUIRE(r.qap_certified);
+    REQUIRE(r.qap_lower_bound <= r.qap_upper_bound + 1e-12);
+    REQUIRE(r.solutions.size() >= 2);
+    for (std::size_t i = 1; i < r.solutions.size(); ++i) REQUIRE(r.solutions[i].cost >= r.solutions[i - 1].cost);
+    REQUIRE(r.distortion.size() == r.solutions.size());
+    REQUIRE(r.source_to_target.size() == static_cast<std::size_t>(S.V.rows()));
+    const double f = kim_fraction(S, T, r, dir, c.identity ? "" : c.a, c.identity ? "" : c.b);
+    INFO("fraction under 0.25: " << f);
+    CHECK(f >= c.min_fraction);
+  }
+}
+
+TEST_CASE("matcher: user edits re-run from the PMF stage; bad edits are usage errors", "[matcher][shared]") {
+  const std::string dir = std::string(MESHMATCH_SHARED_DATA) + "/tosca_5k_bcicp/";
+  if (!have(dir + "wolf0.off")) {
+    WARN("../shared/data not present: skipped");
+    return;
+  }
+  const Mesh S = read_mesh_file(dir + "wolf0.off"), T = read_mesh_file(dir + "wolf1.off");
+  Matcher m(S, T);
+  const MatchResult first = m.run();
+  REQUIRE(first.solutions.size() >= 2);
+  // Another solution: the sparse pairs are exactly that solution's.
+  const MatchResult& r1 = m.rerun(1, {});
+  REQUIRE(r1.chosen == 1);
+  std::size_t matched = 0;
+  for (int q : r1.solutions[1].permutation) matched += q >= 0;
+  REQUIRE(r1.sparse.size() == matched);
+  // An added pair replaces the feature pair of its source vertex; a removed one disappears.
+  const int v = first.sparse[0].first;
+  const MatchResult& r2 = m.rerun(first.chosen, {{v, 17}, {5, 6}}, {first.sparse[1].first});
+  REQUIRE(std::count(r2.sparse.begin(), r2.sparse.end(), std::make_pair(v, 17)) == 1);
+  REQUIRE(std::count(r2.sparse.begin(), r2.sparse.end(), std::make_pair(5, 6)) == 1);
+  for (const auto& p : r2.sparse) REQUIRE(p.first != first.sparse[1].first);
+  REQUIRE_THROWS_AS(m.rerun(99, {}), Error);
+  REQUIRE_THROWS_AS(m.rerun(0, {{0, 1 << 20}}), Error);
+}
