@@ -1,12 +1,15 @@
-// meshmatch web page: loads meshes into the WebAssembly engine (running in a Web Worker), shows the
-// mesh report, computes the Laplace-Beltrami spectrum and colors the mesh by an eigenfunction;
-// geodesic distance fields and landmark bounds (thesis ch. 3) from a clicked vertex; and the
-// Green's-function alignment of two meshes (ch. 5) from clicked or example constraints, shown
-// as a color transfer and as the source blended onto the target.
+// meshmatch web page: loads meshes into the WebAssembly engine (running in a Web Worker). Three
+// tabs: Match (match.mjs: the automatic matcher of two meshes, thesis ch. 7.1, and the QAP solver
+// panel), Shape (the mesh report, the Laplace-Beltrami spectrum and eigenfunction colours,
+// geodesic distance fields and landmark bounds (ch. 3) from a clicked vertex) and Align A → B
+// (the Green's-function alignment of two meshes (ch. 5) from clicked or example constraints,
+// shown as a color transfer and as the source blended onto the target).
 //
-// Test hooks: window.__meshmatch (see `hook` below; plain data), window.__meshmatchTest (helpers:
-// screen positions of vertices) and data-testid attributes in index.html.
+// Test hooks: window.__meshmatch (see `hook` below and match.mjs; plain data),
+// window.__meshmatchTest (helpers: screen positions of vertices, the match data) and data-testid
+// attributes in index.html.
 import { Viewer } from './viewer.mjs';
+import { createMatchUi } from './match.mjs';
 import { colorEigenfunction, cssFieldGradient, cssGradient, positionColors } from './colormap.mjs';
 
 const K_DEFAULT = 30;
@@ -37,7 +40,7 @@ const ui = {
   report: $('report'), canvas: $('canvas'), resetView: $('reset-view'),
   caption: $('mesh-caption'), busy: $('busy'), busyLabel: $('busy-label'),
   dropOverlay: $('drop-overlay'), help: $('help'), viewport: $('viewport'),
-  viewSingle: $('view-single'), viewPair: $('view-pair'),
+  viewSingle: $('view-single'), viewPair: $('view-pair'), viewMatch: $('view-match'), matchView: $('match-view'),
   geoCount: $('geo-count'), geoMethod: $('geo-method'), geoLandmarks: $('geo-landmarks'), geoInfo: $('geo-info'),
   geoProgress: $('geo-progress'), geoProgressBar: $('geo-progress-bar'), geoProgressLabel: $('geo-progress-label'),
   geoMode: $('geo-mode'), geoReadout: $('geo-readout'),
@@ -63,7 +66,7 @@ const hook = {
   seconds: null,          // engine time of the spectrum shown
   renders: 0,             // frames drawn so far
   errors: 0,              // failures shown so far
-  view: 'single',         // 'single' (one shape) | 'pair' (alignment: source and target)
+  view: 'match',          // the tab: 'match' (matcher) | 'single' (one shape) | 'pair' (alignment: source and target)
   colorMode: 'eigen',     // single view: 'eigen' (eigenfunction) | 'geodesic' (distance field / bounds)
   geodesic: {
     state: 'idle',        // 'idle' | 'computing' | 'ready' | 'error'
@@ -101,6 +104,8 @@ const engineStarted = new Promise((r) => { engineStartedResolve = r; }); // sett
 let mm = null;        // the meshmatch module
 let engine = null;
 let viewer = null;
+let matchUi = null;   // the Match tab (match.mjs)
+let loadedForMatch = null; // entries being put into the match slots (never pruned)
 const entries = new Map(); // key -> { key, name, label, id, report, geometry, spectra: Map(k -> Promise), uploaded }
 let current = null;        // entry shown
 let shown = null;          // spectrum result shown, or null
@@ -379,7 +384,7 @@ async function show(entry, fit = true) {
   hook.meshName = entry.name;
   hook.report = entry.report;
   renderReport(entry.report);
-  setView('single', false);
+  if (hook.view !== 'match') setView('single', false); // the Match tab stays; the Shape tab shows it later
   hook.colorMode = 'eigen';
   Viewer.resetColors(entry.geometry);
   viewer?.setGeometry(entry.geometry, fit);
@@ -458,7 +463,7 @@ function pruneUploaded() {
   const up = [...entries.values()].filter((e) => e.uploaded);
   while (up.length > MAX_UPLOADED) {
     const old = up.shift();
-    if (old === current) continue;
+    if (old === current || matchUi?.uses(old) || loadedForMatch?.includes(old) || old === pair.source || old === pair.target) continue;
     entries.delete(old.key);
     ui.shape.querySelector(`option[value="${CSS.escape(old.key)}"]`)?.remove();
     old.geometry.dispose();
@@ -527,8 +532,46 @@ async function loadDefaults() {
     addOption(e, true);
   }
   refreshAlignOptions();
+  // The automatic match of the default pair starts by itself (unless meshes were dropped meanwhile).
+  if (matchUi && !matchUi.source && !matchUi.target) matchUi.setSlots(entries.get('A'), entries.get('B'));
   if (!current) await show(entries.get(DEFAULTS[0].key)); // a dropped file may already be shown
   else updateState();
+}
+
+/** Loads files into the engine and the mesh lists (for the Match tab); rejects after showing the error. */
+async function loadFiles(files) {
+  await engineStarted;
+  if (!engine) throw new Error('no engine');
+  pendingLoads++;
+  updateState();
+  const loaded = [];
+  try {
+    for (const file of files) {
+      try {
+        const bytes = new Uint8Array(await file.arrayBuffer());
+        loaded.push(await loadEntry(`file-${++uploadCount}`, file.name, `file: ${file.name}`, bytes, true));
+      } catch (e) {
+        showError(e, `cannot open ${file.name}`);
+        throw e;
+      }
+    }
+  } catch (e) {
+    for (const en of loaded) { en.geometry.dispose(); engine.freeMesh(en.id).catch(() => {}); }
+    throw e;
+  } finally {
+    pendingLoads--;
+    updateState();
+  }
+  for (const en of loaded) {
+    entries.set(en.key, en);
+    addOption(en);
+  }
+  loadedForMatch = loaded;
+  pruneUploaded();
+  loadedForMatch = null;
+  refreshAlignOptions();
+  succeeded();
+  return loaded;
 }
 
 function errorWithKind(e, kind) {
@@ -538,10 +581,19 @@ function errorWithKind(e, kind) {
 
 // ------------------------------------------------------------------ views
 function setView(v, render = true) {
+  const was = hook.view;
   hook.view = v;
+  document.body.dataset.view = v;
   ui.viewport.dataset.view = v;
+  ui.viewport.hidden = v === 'match';
+  ui.matchView.hidden = v !== 'match';
+  ui.viewMatch.setAttribute('aria-pressed', String(v === 'match'));
   ui.viewSingle.setAttribute('aria-pressed', String(v === 'single'));
   ui.viewPair.setAttribute('aria-pressed', String(v === 'pair'));
+  if (v === 'match') {
+    if (was !== 'match') matchUi?.activate();
+    return;
+  }
   ui.help.textContent = v === 'pair'
     ? 'drag: orbit · right-drag / shift-drag: pan · wheel: zoom · R: reset view · click a point on one mesh, then its partner on the other'
     : 'drag: orbit · right-drag / shift-drag: pan · wheel: zoom · R: reset view · click: distance field from a vertex · shift-click: pin a second point';
@@ -553,6 +605,7 @@ function showSingleView() {
   setView('single');
   viewer?.setGeometry(current.geometry, true);
   viewer?.setSlotMaterial(0, hook.colorMode === 'geodesic' ? 'field' : 'vertex');
+  viewer?.colorsChanged(0); // colours may have changed while another tab was shown
   updateSingleMarkers();
   renderCaption();
   updateState();
@@ -826,6 +879,7 @@ function refreshAlignOptions() {
   if (pair.source) ui.alignSource.value = pair.source.key;
   if (pair.target) ui.alignTarget.value = pair.target.key;
   if (changed) resetPair();
+  matchUi?.refreshOptions();
   updateState();
 }
 
@@ -1109,6 +1163,7 @@ function setPairView(v) {
 
 function wireAlign() {
   ui.viewSingle.addEventListener('click', () => showSingleView());
+  ui.viewMatch.addEventListener('click', () => { setView('match'); updateState(); });
   ui.viewPair.addEventListener('click', () => showPairView());
   const pick = (sel, role) => sel.addEventListener('change', () => {
     const e = entries.get(sel.value);
@@ -1184,7 +1239,12 @@ function wireUi() {
     const t = ev.target;
     if (t instanceof HTMLElement && (t.isContentEditable || /^(INPUT|SELECT|TEXTAREA)$/.test(t.tagName)) &&
         !(t instanceof HTMLInputElement && t.type === 'range')) return;
-    if (ev.key === 'r' || ev.key === 'R') { viewer?.resetView(); ev.preventDefault(); }
+    if (ev.key === 'r' || ev.key === 'R') {
+      if (hook.view === 'match') matchUi?.resetView(); else viewer?.resetView();
+      ev.preventDefault();
+      return;
+    }
+    if (hook.view === 'match' && matchUi?.handleKey(ev)) ev.preventDefault();
   });
 
   // Drag and drop anywhere on the page.
@@ -1209,15 +1269,38 @@ function wireUi() {
     ev.preventDefault();
     depth = 0;
     ui.dropOverlay.hidden = true;
-    const f = ev.dataTransfer?.files?.[0];
-    if (f) openFile(f);
+    const files = [...(ev.dataTransfer?.files ?? [])];
+    if (!files.length) return;
+    const t = ev.target instanceof Element ? ev.target : null;
+    const inTools = Boolean(t?.closest('#viewport'));
+    const inMatch = Boolean(t?.closest('#match-view'));
+    if (matchUi && (files.length >= 2 || inMatch || (!inTools && hook.view === 'match'))) {
+      // Two files: source and target. One: replaces the mesh of the view it lands on (else the selected slot).
+      const pane = t?.closest('[data-slot]');
+      const side = pane?.dataset.slot ?? matchUi.selected;
+      if (hook.view !== 'match') { setView('match'); updateState(); }
+      matchUi.openFiles(files, side);
+      return;
+    }
+    openFile(files[0]);
   });
   window.addEventListener('pagehide', () => engine?.terminate());
 }
 
 async function main() {
   wireUi();
+  setView('match');
   updateState();
+  matchUi = createMatchUi({
+    hook,
+    engine: () => engine,
+    entries: () => [...ui.shape.options].map((o) => entries.get(o.value)).filter(Boolean),
+    entry: (key) => entries.get(key) ?? null,
+    loadFiles,
+    showError, clearError,
+    isActive: () => hook.view === 'match',
+    onChange: () => updateState(),
+  });
   try {
     viewer = new Viewer(ui.canvas, { onRender: () => { hook.renders++; }, onPick, onHover,
       hoverActive: () => hook.view === 'single' && hook.colorMode === 'geodesic' && Boolean(current?.geo.field) && !current.geo.pinned,
@@ -1247,6 +1330,7 @@ async function main() {
   }
   hook.threaded = Boolean(engine.threaded);
   renderBuild();
+  matchUi.refreshOptions();
   updateState();
   await loadDefaults();
 }

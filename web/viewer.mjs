@@ -1,6 +1,7 @@
 // three.js viewer: one or more meshes ("slots", e.g. a source and a target side by side), vertex
-// colors or a scalar field (1D colormap texture with isolines), marker dots, OrbitControls,
-// on-demand rendering, click and hover picking of vertices.
+// colors, a scalar field (1D colormap texture with isolines) or a checkerboard of transferred
+// coordinates, marker dots, OrbitControls (linkable between two viewers), on-demand rendering,
+// click and hover picking of vertices, projection of points for overlays.
 import * as THREE from 'three';
 import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
 import { fieldTextureRGBA, FIELD_UNREACHABLE_U, fieldU } from './colormap.mjs';
@@ -9,10 +10,13 @@ const NEUTRAL = new THREE.Color(0xc9c2b8); // sRGB; converted to linear by three
 const CLICK_SLOP = 5; // px a pointer may move between down and up and still count as a click
 
 export class Viewer {
+  static CHECKER_SCALE = 12; // checker squares per source bounding-box diagonal
   /**
    * @param {HTMLCanvasElement} canvas
    * @param {{ onRender?: () => void, onPick?: (hit, ev) => void, onHover?: (hit) => void,
-   *   hoverActive?: () => boolean }} [opts]  hoverActive: whether hovering needs a pick at all
+   *   hoverActive?: () => boolean, onViewChange?: (viewer) => void }} [opts]  hoverActive: whether
+   *   hovering needs a pick at all; onViewChange: after the camera moved (not by copyViewFrom), for
+   *   linked views
    * Throws when no WebGL context can be created.
    */
   constructor(canvas, opts = {}) {
@@ -51,6 +55,11 @@ export class Viewer {
     this.fieldMaterial = new THREE.MeshStandardMaterial({
       map: tex, roughness: 0.62, metalness: 0.0, side: THREE.DoubleSide,
     });
+    // Checkerboard transfer: a solid checker of the per-vertex 'srcpos' attribute (normalized
+    // source positions; on the target, those of its mapped source vertex), evaluated per
+    // fragment so that the squares stay crisp; optionally modulating the vertex colors.
+    this.checkerMaterial = Viewer.checkerMaterial(true);
+    this.checkerPlainMaterial = Viewer.checkerMaterial(false);
     this.markerGeometry = new THREE.IcosahedronGeometry(1, 2);
     this.slots = []; // { mesh: THREE.Mesh, markers: Map(name -> THREE.InstancedMesh) }
     this.mesh = null; // slot 0's mesh (kept for compatibility)
@@ -58,7 +67,12 @@ export class Viewer {
     this.controls = new OrbitControls(this.camera, canvas);
     this.controls.enableDamping = false;
     this.controls.screenSpacePanning = true;
-    this.controls.addEventListener('change', () => this.requestRender());
+    this.onViewChange = opts.onViewChange ?? null; // (viewer) after the user (or resetView) moved the camera
+    this.syncing = false;
+    this.controls.addEventListener('change', () => {
+      this.requestRender();
+      if (!this.syncing) this.onViewChange?.(this);
+    });
 
     this.home = { radius: 1, target: new THREE.Vector3(), distance: null };
     this.resetView();
@@ -198,12 +212,69 @@ export class Viewer {
     ];
   }
 
-  /** 'vertex' (vertex colors) or 'field' (Viewer.setField values) for a slot. */
+  /**
+   * 'vertex' (vertex colors), 'field' (Viewer.setField values), 'checker' (vertex colors times a
+   * checkerboard of the 'srcpos' attribute) or 'checker-plain' (the checkerboard alone) for a slot.
+   */
   setSlotMaterial(slot, kind) {
     const s = this.slots[slot];
     if (!s) return;
-    s.mesh.material = kind === 'field' ? this.fieldMaterial : this.material;
+    s.mesh.material = kind === 'field' ? this.fieldMaterial : kind === 'checker' ? this.checkerMaterial
+      : kind === 'checker-plain' ? this.checkerPlainMaterial : this.material;
     this.requestRender();
+  }
+
+  static checkerMaterial(useColor) {
+    const m = new THREE.MeshStandardMaterial({
+      vertexColors: true, roughness: 0.62, metalness: 0.0, side: THREE.DoubleSide,
+    });
+    m.onBeforeCompile = (shader) => {
+      shader.uniforms.uCheckerScale = { value: Viewer.CHECKER_SCALE };
+      shader.uniforms.uUseColor = { value: useColor ? 1 : 0 };
+      shader.vertexShader = shader.vertexShader
+        .replace('#include <common>', '#include <common>\nattribute vec3 srcpos;\nvarying vec3 vSrcpos;')
+        .replace('#include <begin_vertex>', '#include <begin_vertex>\nvSrcpos = srcpos;');
+      shader.fragmentShader = shader.fragmentShader
+        .replace('#include <common>', '#include <common>\nvarying vec3 vSrcpos;\nuniform float uCheckerScale;\nuniform float uUseColor;')
+        .replace('#include <color_fragment>', [
+          '#include <color_fragment>',
+          'vec3 cq = floor(vSrcpos * uCheckerScale);',
+          'float cc = mod(cq.x + cq.y + cq.z, 2.0);',
+          'vec3 cbase = uUseColor > 0.5 ? diffuseColor.rgb : vec3(0.78);',
+          'diffuseColor.rgb = cbase * mix(0.22, 1.0, cc);',
+        ].join('\n'));
+    };
+    m.customProgramCacheKey = () => 'meshmatch-checker';
+    return m;
+  }
+
+  /**
+   * Sets the 'srcpos' attribute of a geometry (checkerboard coordinates): srcpos[j] = normalized
+   * position of source vertex map[j] (map: null for the identity), normalized by the source's
+   * bounding box (centre, diagonal).
+   */
+  static setCheckerCoords(geometry, sourcePositions, map = null) {
+    const n = geometry.getAttribute('position').count;
+    let attr = geometry.getAttribute('srcpos');
+    if (!attr || attr.count !== n) {
+      attr = new THREE.BufferAttribute(new Float32Array(3 * n), 3);
+      geometry.setAttribute('srcpos', attr);
+    }
+    const m = sourcePositions.length / 3;
+    const lo = [Infinity, Infinity, Infinity], hi = [-Infinity, -Infinity, -Infinity];
+    for (let i = 0; i < m; i++) for (let c = 0; c < 3; c++) {
+      const x = sourcePositions[3 * i + c];
+      if (x < lo[c]) lo[c] = x;
+      if (x > hi[c]) hi[c] = x;
+    }
+    const diag = Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]) || 1;
+    const mid = [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2];
+    const a = attr.array;
+    for (let j = 0; j < n; j++) {
+      const i = map ? map[j] : j;
+      for (let c = 0; c < 3; c++) a[3 * j + c] = i >= 0 && i < m ? (sourcePositions[3 * i + c] - mid[c]) / diag : 0;
+    }
+    attr.needsUpdate = true;
   }
 
   colorsChanged(slot = null) {
@@ -263,6 +334,55 @@ export class Viewer {
   }
 
   clearMarkers(slot, name) { this.setMarkers(slot, name, null); }
+
+  /**
+   * Client coordinates of a local point of a slot: { x, y, inFront } (inFront: in the view
+   * frustum's depth range), without any occlusion test; null for a missing slot.
+   */
+  project(slot, point) {
+    const s = this.slots[slot];
+    if (!s) return null;
+    const p = new THREE.Vector3(point[0], point[1], point[2]).add(s.mesh.position);
+    this.camera.updateMatrixWorld();
+    const q = p.project(this.camera);
+    const rect = this.canvas.getBoundingClientRect();
+    return { x: rect.left + ((q.x + 1) / 2) * rect.width, y: rect.top + ((1 - q.y) / 2) * rect.height,
+      inFront: q.z >= -1 && q.z <= 1 };
+  }
+
+  /** Whether a local point of a slot is hidden behind the surface (one raycast). */
+  occluded(slot, point) {
+    const s = this.slots[slot];
+    if (!s) return true;
+    const p = new THREE.Vector3(point[0], point[1], point[2]).add(s.mesh.position);
+    this.camera.updateMatrixWorld();
+    const dir = p.clone().sub(this.camera.position);
+    const dist = dir.length();
+    this.raycaster.set(this.camera.position, dir.normalize());
+    const hits = this.raycaster.intersectObject(s.mesh, false);
+    if (!hits.length) return false;
+    return hits[0].distance < dist - 0.02 * (s.mesh.geometry.boundingSphere?.radius || 1);
+  }
+
+  /**
+   * Puts this camera where `other`'s is, relative to each viewer's home view (target and
+   * radius): linked cameras of two side-by-side views. Does not call onViewChange.
+   */
+  copyViewFrom(other) {
+    const k = this.home.radius / (other.home.radius || 1);
+    const offset = other.camera.position.clone().sub(other.controls.target).multiplyScalar(k);
+    const target = other.controls.target.clone().sub(other.home.target).multiplyScalar(k).add(this.home.target);
+    this.syncing = true;
+    this.controls.target.copy(target);
+    this.camera.position.copy(target).add(offset);
+    this.camera.up.copy(other.camera.up);
+    this.camera.near = other.camera.near * k;
+    this.camera.far = other.camera.far * k;
+    this.camera.updateProjectionMatrix();
+    this.controls.update();
+    this.syncing = false;
+    this.requestRender();
+  }
 
   fit(geometry) {
     const s = geometry.boundingSphere;

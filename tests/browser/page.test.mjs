@@ -270,6 +270,11 @@ describe('web page in Chromium', { timeout: 10 * 60_000 }, () => {
   test('default mesh loads, eigenvalues appear, threaded build runs', async () => {
     await page.goto(origin + '/');
     await waitReady('default_a.glb');
+    // The page opens on the Match tab; the shape tools are on the Shape tab.
+    assert.equal((await hook()).view, 'match');
+    await page.locator('[data-testid=view-single]').click();
+    await page.waitForFunction(() => window.__meshmatch.view === 'single', null, { timeout: WAIT });
+    assert.ok(await page.locator('[data-testid=canvas]').isVisible(), 'the shape view is shown');
     const h = await hook();
     assert.equal(await page.evaluate(() => crossOriginIsolated), true, 'crossOriginIsolated');
     assert.equal(h.threaded, true, 'threaded engine');
