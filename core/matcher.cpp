@@ -147,7 +147,7 @@ void Matcher::stage_qap() {
   // a matching is dropped if it agrees with a cheaper kept one on more than half its pairs.
   IsometryQamOptions qo;
   qo.pairs = std::min({options_.qam_pairs, ns, static_cast<int>(Dt.rows())});
-  qo.k_best = std::max(options_.k_best * 20, 50);
+  qo.k_best = std::max(options_.k_best * 60, 200);
   qo.sigma = options_.qap_sigma_scale * 0.5 * (nearest_neighbour_scale(Ds) + nearest_neighbour_scale(Dt));
   result_.qap_history.clear();
   qo.on_improve = [&](long long nodes, double cost) {
@@ -264,7 +264,32 @@ void Matcher::stage_align() {
     return verifying_ >= 0 ? report(MatchStage::Qap, 0.5 + 0.5 * (verifying_ + static_cast<double>(it) / iterations) / static_cast<double>(result_.solutions.size()))
                            : report(MatchStage::Align, static_cast<double>(it) / iterations);
   };
-  const AlignmentResult r = align_green(s_->spectrum, t_->spectrum, result_.dense_constraints, {}, ao);
+  AlignmentResult r = align_green(s_->spectrum, t_->spectrum, result_.dense_constraints, {}, ao);
+  // Refinement: the samples whose image under the current map is geodesically consistent with
+  // the other samples' images (per-sample distortion below the median) become constraints
+  // too, and the alignment is solved again — a few correct-but-imprecise sparse pairs otherwise
+  // leave parts of the shape (tails, fingers) misaligned.
+  const int rounds = verifying_ >= 0 ? 0 : options_.refine_rounds;
+  for (int round = 0; round < rounds; ++round) {
+    const std::vector<int>& S = s_->samples;
+    const int ns = std::min(static_cast<int>(S.size()), std::max(2, options_.refine_samples));
+    std::vector<double> dist(static_cast<std::size_t>(ns), 0.0);
+    for (int a = 0; a < ns; ++a) {
+      const int ta = r.source_to_target[static_cast<std::size_t>(S[static_cast<std::size_t>(a)])];
+      double sum = 0;
+      for (int b = 0; b < static_cast<int>(S.size()); ++b)
+        sum += std::abs(s_->sample_distances(a, b) - t_->bounds->lower(ta, r.source_to_target[static_cast<std::size_t>(S[static_cast<std::size_t>(b)])]));
+      dist[static_cast<std::size_t>(a)] = sum / static_cast<double>(S.size());
+    }
+    std::vector<double> sorted = dist;
+    std::nth_element(sorted.begin(), sorted.begin() + ns / 2, sorted.end());
+    const double median = sorted[static_cast<std::size_t>(ns / 2)];
+    std::vector<std::pair<int, int>> constraints = result_.dense_constraints;
+    for (int a = 0; a < ns; ++a)
+      if (dist[static_cast<std::size_t>(a)] <= median)
+        constraints.emplace_back(S[static_cast<std::size_t>(a)], r.source_to_target[static_cast<std::size_t>(S[static_cast<std::size_t>(a)])]);
+    r = align_green(s_->spectrum, t_->spectrum, constraints, {}, ao);
+  }
   result_.source_to_target = r.source_to_target;
   result_.target_to_source = r.target_to_source;
   result_.alignment_energy = r.energy;
@@ -282,25 +307,83 @@ const MatchResult& Matcher::run() {
     const int saved = options_.alignment.iterations;
     options_.alignment.iterations = std::min(saved, options_.verify_iterations);
     result_.distortion.clear();
+    result_.orientation.clear();
     for (int q = 0; q < static_cast<int>(result_.solutions.size()); ++q) {
       verifying_ = q;
       result_.chosen = q;
       pmf_for(q, result_.sparse, result_.dense_constraints);
       stage_align();
       result_.distortion.push_back(map_distortion(result_.source_to_target));
+      result_.orientation.push_back(orientation_score(result_.source_to_target));
     }
     verifying_ = -1;
     options_.alignment.iterations = saved;
-    // The cheapest QAM hypothesis whose distortion is within (1 + verify_tie) of the lowest.
+    // The cheapest QAM hypothesis whose distortion is within (1 + verify_tie) of the lowest,
+    // preferring orientation-preserving ones (a mirror image has the same distortion).
     const double lowest = *std::min_element(result_.distortion.begin(), result_.distortion.end());
-    result_.chosen = 0;
-    while (result_.distortion[static_cast<std::size_t>(result_.chosen)] > lowest * (1 + options_.verify_tie)) ++result_.chosen;
+    int pick = -1, fallback = -1;
+    for (int q = 0; q < static_cast<int>(result_.distortion.size()); ++q) {
+      if (result_.distortion[static_cast<std::size_t>(q)] > lowest * (1 + options_.verify_tie)) continue;
+      if (fallback < 0) fallback = q;
+      if (pick < 0 && result_.orientation[static_cast<std::size_t>(q)] > options_.orientation_threshold) pick = q;
+    }
+    // Switch only on clear evidence: the cheapest tied hypothesis reverses the orientation and
+    // another tied one clearly preserves it.
+    const bool reversed = result_.orientation[static_cast<std::size_t>(fallback)] < -options_.orientation_threshold;
+    result_.chosen = options_.prefer_orientation && reversed && pick >= 0 ? pick : fallback;
     result_.seconds[2] += since(tv);
   }
   stage_pmf();
   stage_align();
   report(MatchStage::Align, 1.0);
   return result_;
+}
+
+double Matcher::orientation_score(const std::vector<int>& map) const {
+  // Relative orientation of the map at the scale of the farthest-point samples: for each sample
+  // a with its two geodesically nearest samples b, c, the sign of the triangle (a, b, c)
+  // against the surface normal at a, times the sign of the image triangle (T a, T b, T c)
+  // against the normal at T a. Averaged: +1 for an orientation-preserving map, −1 for a
+  // reflection. Intrinsic measures cannot tell the mirror image of a bilaterally symmetric
+  // shape from the truth; this can (for consistently oriented meshes; the global winding
+  // cancels). Sample scale, because a dense map is noisy at the scale of single triangles.
+  auto normals = [](const Mesh& M) {
+    Eigen::MatrixXd N = Eigen::MatrixXd::Zero(M.V.rows(), 3);
+    for (Eigen::Index f = 0; f < M.F.rows(); ++f) {
+      const Eigen::Vector3d a = M.V.row(M.F(f, 0)).transpose(), b = M.V.row(M.F(f, 1)).transpose(), c = M.V.row(M.F(f, 2)).transpose();
+      const Eigen::RowVector3d n = (b - a).cross(c - a).transpose();  // area-weighted
+      for (int k = 0; k < 3; ++k) N.row(M.F(f, k)) += n;
+    }
+    return N;
+  };
+  const Mesh& S = s_->unit;
+  const Mesh& T = t_->unit;
+  const Eigen::MatrixXd NS = normals(S), NT = normals(T);
+  const std::vector<int>& X = s_->samples;
+  const int ns = static_cast<int>(X.size());
+  auto sign = [](const Mesh& M, const Eigen::MatrixXd& N, int a, int b, int c) {
+    const Eigen::Vector3d pa = M.V.row(a).transpose(), pb = M.V.row(b).transpose(), pc = M.V.row(c).transpose();
+    const double d = N.row(a).dot((pb - pa).cross(pc - pa).transpose());
+    return d > 0 ? 1 : d < 0 ? -1 : 0;
+  };
+  long long sum = 0, count = 0;
+  for (int a = 0; a < ns; ++a) {
+    int b = -1, c = -1;
+    for (int x = 0; x < ns; ++x) {
+      if (x == a) continue;
+      if (b < 0 || s_->sample_distances(a, x) < s_->sample_distances(a, b)) c = b, b = x;
+      else if (c < 0 || s_->sample_distances(a, x) < s_->sample_distances(a, c)) c = x;
+    }
+    if (b < 0 || c < 0) continue;
+    const int va = X[static_cast<std::size_t>(a)], vb = X[static_cast<std::size_t>(b)], vc = X[static_cast<std::size_t>(c)];
+    const int ta = map[static_cast<std::size_t>(va)], tb = map[static_cast<std::size_t>(vb)], tc = map[static_cast<std::size_t>(vc)];
+    if (ta == tb || tb == tc || ta == tc) continue;
+    const int o = sign(S, NS, va, vb, vc) * sign(T, NT, ta, tb, tc);
+    if (o == 0) continue;
+    sum += o;
+    ++count;
+  }
+  return count ? static_cast<double>(sum) / static_cast<double>(count) : 0.0;
 }
 
 double Matcher::map_distortion(const std::vector<int>& map) const {

@@ -35,9 +35,9 @@ struct MatchOptions {
   // `feature_points` on the source, `target_candidates` on the target; the partial QAM
   // (isometry_qam, Eq. 6.21 with the kernel of Eq. 6.24) matches the `qam_pairs` most
   // consistent of them exactly.
-  int feature_points = 8;
-  int target_candidates = 12;
-  int qam_pairs = 6;
+  int feature_points = 10;
+  int target_candidates = 14;
+  int qam_pairs = 8;
   int k_best = 5;            // distinct QAM hypotheses offered (symmetric flips are usually among them)
   FeaturePointOptions features;  // count is overridden by the numbers above
   double qap_sigma_scale = 1;    // σ of Eq. 6.24 = this × the mean nearest-feature distance
@@ -69,6 +69,16 @@ struct MatchOptions {
   int verify_iterations = 5;
   int verify_samples = 300;
   double verify_tie = 0.1;
+  // Among the tied hypotheses, if the cheapest clearly reverses orientation (orientation score
+  // < −threshold: most sample triangles are mirrored) and another clearly preserves it
+  // (> threshold), take the latter, so that a bilaterally symmetric pair is not matched
+  // mirror-wise. Needs consistently oriented meshes.
+  bool prefer_orientation = true;
+  double orientation_threshold = 0.5;  // |score| above this counts as clear evidence
+  // Refinement rounds of the final alignment: the refine_samples farthest-point samples whose
+  // images are geodesically consistent (below-median distortion) are added as constraints.
+  int refine_rounds = 0;
+  int refine_samples = 100;
   bool select_by_pmf = false;  // (with pmf) choose by the PMF energy instead: measured worse
   AlignmentOptions alignment;
   int threads = 0;
@@ -86,6 +96,7 @@ struct MatchResult {
   std::vector<MatchSolution> solutions;               // ascending cost (k best)
   std::vector<double> pmf_energy;                     // per solution (when select_by_pmf), else empty
   std::vector<double> distortion;                     // per solution (when select_by_distortion), else empty
+  std::vector<double> orientation;                    // per solution: orientation score in [−1, 1] of its map
   long long qap_nodes = 0;                            // branch-and-bound nodes of the QAM search
   int chosen = 0;                                     // index into solutions
   double qap_lower_bound = 0, qap_upper_bound = 0, qap_gap = 0;
@@ -117,6 +128,7 @@ class Matcher {
   void stage_qap();
   void stage_pmf();
   double map_distortion(const std::vector<int>& source_to_target) const;
+  double orientation_score(const std::vector<int>& source_to_target) const;
   double pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, std::vector<std::pair<int, int>>& dense);
   void stage_align();
   bool report(MatchStage s, double f) const;

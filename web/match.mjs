@@ -41,16 +41,15 @@ const vertexPosition = (geometry, v) => {
 
 /** Permutation p composed with q⁻¹ is an involution ≠ id: a swap of pairs (a symmetric flip?). */
 function isPairSwap(p, q) {
-  const n = p.length;
-  const qinv = new Int32Array(n);
-  for (let i = 0; i < n; i++) qinv[q[i]] = i;
-  // σ(j) = p(q⁻¹(j)) on target labels
-  const sigma = new Int32Array(n);
-  for (let j = 0; j < n; j++) sigma[j] = p[qinv[j]];
+  // p, q: source feature → target feature (−1: not matched). On the features matched by both,
+  // the relabelling of target features σ: q(i) ↦ p(i) must be a product of swaps (σ∘σ = id
+  // where defined) that moves something — the typical left/right flip.
+  const sigma = new Map();
+  for (let i = 0; i < p.length; i++) if (p[i] >= 0 && q[i] >= 0) sigma.set(q[i], p[i]);
   let moved = 0;
-  for (let j = 0; j < n; j++) {
-    if (sigma[sigma[j]] !== j) return false;
-    if (sigma[j] !== j) moved++;
+  for (const [a, b] of sigma) {
+    if (sigma.has(b) && sigma.get(b) !== a) return false;
+    if (a !== b) moved++;
   }
   return moved > 0;
 }
@@ -366,6 +365,7 @@ export function createMatchUi(ctx) {
       const perm = r.solutions[r.chosen]?.permutation ?? r.solutions[0].permutation;
       nFeatures = perm.length;
       for (let i = 0; i < perm.length; i++) {
+        if (perm[i] < 0) continue;  // the partial QAM leaves some source features unmatched
         const s = r.sourceFeatures[i], t = r.targetFeatures[perm[i]];
         if (st.removed.has(s) || st.added.has(s)) continue;
         out.push({ number: i + 1, source: s, target: t, origin: 'qap', feature: i });
@@ -746,7 +746,7 @@ export function createMatchUi(ctx) {
     return r.solutions.map((s, i) => {
       let differs = 0;
       for (let j = 0; j < s.permutation.length; j++) if (s.permutation[j] !== best[j]) differs++;
-      return { index: i, cost: s.cost, differs, flip: i > 0 && isPairSwap(s.permutation, best) };
+      return { index: i, cost: s.cost, differs, flip: i > 0 && isPairSwap(s.permutation, best), permutation: Array.from(s.permutation) };
     });
   }
 

@@ -22,8 +22,9 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
     assert.equal(r.status, 0, r.stderr);
     const j = JSON.parse(r.stdout);
     for (const s of ['prepare', 'features', 'qap', 'pmf', 'align']) assert.ok(j.seconds[s] >= 0, s);
-    assert.equal(j.qap.solutions.length, 3);
-    for (let i = 1; i < 3; i++) assert.ok(j.qap.solutions[i].cost >= j.qap.solutions[i - 1].cost);
+    // k best distinct hypotheses (fewer when the QAM has fewer distinct ones)
+    assert.ok(j.qap.solutions.length >= 2 && j.qap.solutions.length <= 3, `${j.qap.solutions.length} solutions`);
+    for (let i = 1; i < j.qap.solutions.length; i++) assert.ok(j.qap.solutions[i].cost >= j.qap.solutions[i - 1].cost);
     assert.ok(j.qap.lower_bound <= j.qap.upper_bound + 1e-9);
     assert.equal(typeof j.qap.certified_optimal, 'boolean');
     const report = JSON.parse(readFileSync(rep, 'utf8'));
@@ -44,9 +45,9 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
     const best = Math.max(e['fraction_under_0.25'], e.symmetric['fraction_under_0.25']);
     assert.ok(best > 0.95, `fraction under 0.25: ${e['fraction_under_0.25']} (flipped ${e.symmetric['fraction_under_0.25']})`);
     // Picking another QAP solution re-runs from the PMF stage.
-    const r2 = run('match', a, b, '--out', join(tmp, 'm2.txt'), '--k-best', '3', '--solution', '2');
+    const r2 = run('match', a, b, '--out', join(tmp, 'm2.txt'), '--k-best', '3', '--solution', '1');
     assert.equal(r2.status, 0, r2.stderr);
-    assert.equal(JSON.parse(r2.stdout).qap.chosen, 2);
+    assert.equal(JSON.parse(r2.stdout).qap.chosen, 1);
   } finally {
     rmSync(tmp, { recursive: true, force: true });
   }

@@ -1,0 +1,120 @@
+// The automatic matcher benchmark (thesis ch. 7.1; issue "automatic matcher" item 6), native.
+//
+//   meshmatch_bench_match [--quick] [--out DIR] [--data DIR]
+//
+// Every pair runs `Matcher` with default options (no user input) and is evaluated in the
+// protocol of Kim, Lipman & Funkhouser 2011: geodesic distance on the target between the
+// mapped and the true point, divided by √area, over (up to 400 evenly spaced) ground-truth
+// points; "<0.25" is the fraction under 0.25. "flip allowed" takes, per pair, the better of
+// the ground truth and its left/right-symmetric version (the .sym.vts files; SCAPE and
+// SHREC'07 have none). Target geodesics by the heat method (≈1–3 % distance error).
+// Prints a markdown table (also written to DIR/match_accuracy.md, default bench/out) with the
+// per-stage seconds, and per dataset the mean fraction; the targets of the issue are
+// TOSCA ≥ 0.99, SCAPE ≥ 0.93, SHREC'07 ≥ 0.81 (Blended Intrinsic Maps: 0.992 / 0.925 / 0.801).
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <map>
+#include <sstream>
+#include <string>
+#include <sys/stat.h>
+#include <vector>
+
+#include "map_evaluation.h"
+#include "matcher.h"
+#include "mesh_io.h"
+
+using namespace meshmatch;
+using clk = std::chrono::steady_clock;
+
+namespace {
+struct Pair {
+  std::string dataset, dir, a, b;
+  bool identity;  // same vertex order (SCAPE); else corres/<a>.vts ↔ corres/<b>.vts
+};
+bool exists(const std::string& p) { return std::ifstream(p).good(); }
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::string data = "../shared/data", out = "bench/out";  // run from the repository root
+  bool quick = false;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--quick")) quick = true;
+    else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
+    else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
+    else {
+      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--out DIR] [--data DIR]\n");
+      return 2;
+    }
+  }
+  std::vector<Pair> pairs = {
+      {"TOSCA", "tosca_5k_bcicp", "cat0", "cat1", false},       {"TOSCA", "tosca_5k_bcicp", "cat0", "cat3", false},
+      {"TOSCA", "tosca_5k_bcicp", "centaur0", "centaur1", false}, {"TOSCA", "tosca_5k_bcicp", "horse0", "horse5", false},
+      {"TOSCA", "tosca_5k_bcicp", "wolf0", "wolf1", false},     {"TOSCA", "tosca_5k_bcicp", "michael0", "michael1", false},
+      {"TOSCA", "tosca_5k_bcicp", "victoria0", "victoria1", false},
+      {"FAUST", "faust_5k_bcicp", "tr_reg_000", "tr_reg_011", false}, {"FAUST", "faust_5k_bcicp", "tr_reg_020", "tr_reg_032", false},
+      {"SCAPE", "scape", "mesh000", "mesh001", true},           {"SCAPE", "scape", "mesh000", "mesh004", true},
+      {"SHREC'07", "shrec07_watertight", "381", "382", false},  {"SHREC'07", "shrec07_watertight", "381", "385", false},
+      {"SHREC'07", "shrec07_watertight", "241", "242", false},
+  };
+  if (quick) pairs = {pairs[2], pairs[7], pairs[9], pairs[12]};
+  if (!exists(data + "/tosca_5k_bcicp/cat0.off")) {
+    std::fprintf(stderr, "meshmatch_bench_match: %s has no shared data\n", data.c_str());
+    return 1;
+  }
+  std::ostringstream md;
+  md << "| dataset | pair | vertices | <0.25 | <0.25 flip allowed | mean error | QAM certified | chosen / k | prepare | features | qap | pmf | align | total s |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  std::map<std::string, std::vector<double>> plain, flip;
+  std::printf("%s", md.str().c_str());
+  for (const Pair& p : pairs) {
+    const std::string dir = data + "/" + p.dir + "/";
+    const Mesh S = read_mesh_file(dir + p.a + ".off"), T = read_mesh_file(dir + p.b + ".off");
+    const auto t0 = clk::now();
+    Matcher m(S, T);
+    const MatchResult& r = m.run();
+    const double total = std::chrono::duration<double>(clk::now() - t0).count();
+    const int ns = static_cast<int>(S.V.rows()), nt = static_cast<int>(T.V.rows());
+    std::vector<Correspondences> gts;
+    if (p.identity) {
+      gts.push_back(identity_correspondences(ns, nt));
+    } else {
+      const std::vector<int> s = read_vertex_ids(dir + "corres/" + p.a + ".vts", ns);
+      gts.push_back(correspondences_from_ids(s, read_vertex_ids(dir + "corres/" + p.b + ".vts", nt)));
+      if (exists(dir + "corres/" + p.b + ".sym.vts")) gts.push_back(correspondences_from_ids(s, read_vertex_ids(dir + "corres/" + p.b + ".sym.vts", nt)));
+    }
+    MapEvaluationOptions eo;
+    eo.method = FieldMethod::Heat;
+    eo.max_pairs = 400;
+    const std::vector<std::vector<int>> maps(gts.size(), r.source_to_target);
+    const std::vector<MapEvaluation> ev = evaluate_maps(T, maps, gts, eo);
+    const double f = ev[0].fraction_below_025;
+    const double fs = ev.size() > 1 ? std::max(f, ev[1].fraction_below_025) : f;
+    const double mean = ev.size() > 1 && ev[1].fraction_below_025 > f ? ev[1].mean : ev[0].mean;
+    plain[p.dataset].push_back(f);
+    flip[p.dataset].push_back(fs);
+    char line[512];
+    std::snprintf(line, sizeof line, "| %s | %s → %s | %d / %d | %.3f | %.3f | %.3f | %s | %d / %zu | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n",
+                  p.dataset.c_str(), p.a.c_str(), p.b.c_str(), ns, nt, f, fs, mean, r.qap_certified ? "yes" : "no", r.chosen,
+                  r.solutions.size(), r.seconds[0], r.seconds[1], r.seconds[2], r.seconds[3], r.seconds[4], total);
+    md << line;
+    std::printf("%s", line);
+    std::fflush(stdout);
+  }
+  md << "\n| dataset | pairs | mean <0.25 | mean <0.25 flip allowed | target |\n|---|---|---|---|---|\n";
+  const std::map<std::string, std::string> target = {{"TOSCA", "0.99"}, {"SCAPE", "0.93"}, {"SHREC'07", "0.81"}, {"FAUST", "–"}};
+  for (const auto& [d, v] : plain) {
+    double a = 0, b = 0;
+    for (double x : v) a += x;
+    for (double x : flip[d]) b += x;
+    char line[256];
+    std::snprintf(line, sizeof line, "| %s | %zu | %.3f | %.3f | %s |\n", d.c_str(), v.size(), a / v.size(), b / v.size(), target.at(d).c_str());
+    md << line;
+  }
+  std::printf("%s", md.str().substr(md.str().find("\n| dataset | pairs")).c_str());
+  mkdir(out.c_str(), 0755);
+  std::ofstream(out + "/match_accuracy.md") << md.str();
+  return 0;
+}
