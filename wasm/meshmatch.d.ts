@@ -289,13 +289,13 @@ export interface MatchProgressEvent {
 
 /** Options left out take the engine's defaults (core/matcher.h MatchOptions; values below as of this build). */
 export interface MatchOptions {
-  /** Source feature points: the QAP/QAM size (default: the engine's, 8 in this build). */
+  /** Source feature points (default 10; the target gets 14 candidates and the exact partial QAM matches the 8 most consistent pairs). */
   featurePoints?: number;
-  /** QAP solutions (hypotheses) offered, at most (default: the engine's, 5 in this build). */
+  /** Distinct QAM hypotheses offered, at most (default 5); each is verified by the distortion of its dense map. */
   kBest?: number;
-  /** Landmarks per shape for the geodesic bounds (default 64). */
+  /** Landmarks per shape for the geodesic bounds (default 48; exact fields up to 15 000 vertices, heat method above). */
   landmarks?: number;
-  /** Grow the QAP matches with the Product Manifold Filter (default: the engine's, false in this build). */
+  /** Grow the QAP matches with the Product Manifold Filter (default false: measured less accurate than the sparse pairs alone). */
   pmf?: boolean;
   /** PMF samples per shape (default 200). */
   pmfSamples?: number;
@@ -303,7 +303,7 @@ export interface MatchOptions {
   eigenpairs?: number;
   /** Alignment iterations (default 20). */
   iterations?: number;
-  /** Seconds for the QAP (default 20). */
+  /** Seconds for the QAP (default 20; the feature QAM search is bounded by nodes instead). */
   qapTimeLimit?: number;
   onProgress?: (p: MatchProgressEvent) => void;
   signal?: AbortSignal;
