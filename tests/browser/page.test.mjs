@@ -13,9 +13,9 @@ import { existsSync, mkdtempSync, readFileSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
-import { inflateSync } from 'node:zlib';
 import http from 'node:http';
 import { chromium } from 'playwright-core';
+import { decodePng, diffFraction, randomBytes } from './harness.mjs';
 
 const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..', '..');
 const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
@@ -23,56 +23,6 @@ const CLI = join(ROOT, 'build', 'native', 'meshmatch');
 const FAUST = resolve(ROOT, '..', 'shared', 'data', 'faust_reg_6890', 'tr_reg_000.off');
 const WAIT = 90_000; // generous: 2 slow cores, software WebGL
 
-// ------------------------------------------------------------------ PNG decoding (8-bit, no interlace)
-function decodePng(buf) {
-  const sig = [137, 80, 78, 71, 13, 10, 26, 10];
-  assert.ok(sig.every((b, i) => buf[i] === b), 'not a PNG');
-  let off = 8, width = 0, height = 0, depth = 0, ctype = 0, interlace = 0;
-  const idat = [];
-  while (off < buf.length) {
-    const len = buf.readUInt32BE(off);
-    const type = buf.toString('latin1', off + 4, off + 8);
-    const data = buf.subarray(off + 8, off + 8 + len);
-    if (type === 'IHDR') {
-      width = data.readUInt32BE(0); height = data.readUInt32BE(4);
-      depth = data[8]; ctype = data[9]; interlace = data[12];
-    } else if (type === 'IDAT') idat.push(data);
-    else if (type === 'IEND') break;
-    off += 12 + len;
-  }
-  assert.equal(depth, 8, 'PNG bit depth');
-  assert.equal(interlace, 0, 'PNG interlace');
-  const channels = { 0: 1, 2: 3, 4: 2, 6: 4 }[ctype];
-  assert.ok(channels, `PNG color type ${ctype}`);
-  const raw = inflateSync(Buffer.concat(idat));
-  const stride = width * channels;
-  const px = Buffer.alloc(height * stride);
-  for (let y = 0; y < height; y++) {
-    const f = raw[y * (stride + 1)];
-    const src = raw.subarray(y * (stride + 1) + 1, (y + 1) * (stride + 1));
-    const dst = px.subarray(y * stride, (y + 1) * stride);
-    const up = y > 0 ? px.subarray((y - 1) * stride, y * stride) : null;
-    for (let x = 0; x < stride; x++) {
-      const a = x >= channels ? dst[x - channels] : 0;
-      const b = up ? up[x] : 0;
-      const c = up && x >= channels ? up[x - channels] : 0;
-      let v = src[x];
-      if (f === 1) v += a;
-      else if (f === 2) v += b;
-      else if (f === 3) v += (a + b) >> 1;
-      else if (f === 4) {
-        const p = a + b - c, pa = Math.abs(p - a), pb = Math.abs(p - b), pc = Math.abs(p - c);
-        v += pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
-      } else if (f !== 0) throw new Error(`PNG filter ${f}`);
-      dst[x] = v & 255;
-    }
-  }
-  const rgb = new Uint8Array(width * height * 3);
-  for (let i = 0; i < width * height; i++) {
-    for (let c = 0; c < 3; c++) rgb[i * 3 + c] = channels >= 3 ? px[i * channels + c] : px[i * channels];
-  }
-  return { width, height, rgb };
-}
 
 // Statistics of a canvas picture: colormapped pixels are strongly saturated, the page background
 // behind the (transparent) canvas is a dark, nearly gray gradient.
@@ -93,18 +43,6 @@ function pictureStats(img) {
   return { n, saturated, reddish, bluish, colours: buckets.size };
 }
 
-function diffFraction(a, b) {
-  assert.equal(a.width, b.width);
-  assert.equal(a.height, b.height);
-  let d = 0;
-  const n = a.width * a.height;
-  for (let i = 0; i < n; i++) {
-    const e = Math.abs(a.rgb[i * 3] - b.rgb[i * 3]) + Math.abs(a.rgb[i * 3 + 1] - b.rgb[i * 3 + 1]) +
-      Math.abs(a.rgb[i * 3 + 2] - b.rgb[i * 3 + 2]);
-    if (e > 30) d++;
-  }
-  return d / n;
-}
 
 // ------------------------------------------------------------------ helpers
 function httpGet(url) {
@@ -117,16 +55,6 @@ function httpGet(url) {
   });
 }
 
-// Deterministic pseudo-random bytes (xorshift32).
-function randomBytes(n, seed = 0x1234567) {
-  const out = Buffer.alloc(n);
-  let x = seed;
-  for (let i = 0; i < n; i++) {
-    x ^= x << 13; x >>>= 0; x ^= x >>> 17; x ^= x << 5; x >>>= 0;
-    out[i] = x & 255;
-  }
-  return out;
-}
 
 // ------------------------------------------------------------------ the suite
 describe('web page in Chromium', { timeout: 10 * 60_000 }, () => {
