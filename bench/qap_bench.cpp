@@ -58,14 +58,8 @@ const char* kColors[] = {"#7f7f7f", "#1f77b4", "#2ca02c", "#d62728", "#9467bd"};
 // optimal_values.tsv: set, name, n, OPT, BKS, ...; the main QAPLIB set, n ≤ max_n, known optimum.
 std::vector<Instance> read_instances(const std::string& dir, int max_n) {
   std::vector<Instance> out;
-  std::ifstream in(dir + "/optimal_values.tsv");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> c;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, '\t')) c.push_back(cell);
+  if (!std::ifstream(dir + "/optimal_values.tsv").good()) return out;
+  for (const std::vector<std::string>& c : read_tsv_rows(dir + "/optimal_values.tsv")) {
     if (c.size() < 5 || c[0] != "QAPLIB") continue;
     Instance I;
     I.name = c[1];

@@ -118,4 +118,19 @@ ResolvedSolution qaplib_resolve_solution(const QapProblem& P, const QaplibSoluti
   return inverse.cost < direct.cost ? inverse : direct;
 }
 
+std::vector<std::vector<std::string>> read_tsv_rows(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw Error(ErrorKind::Io, "cannot open '" + path + "'");
+  std::vector<std::vector<std::string>> rows;
+  std::string line, cell;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> c;
+    std::stringstream ss(line);
+    while (std::getline(ss, cell, '\t')) c.push_back(cell);
+    rows.push_back(std::move(c));
+  }
+  return rows;
+}
+
 }  // namespace meshmatch

@@ -38,4 +38,9 @@ struct ResolvedSolution {
 // the listed one); if neither has it (e.g. kra32.sln), returns the cheaper with matches=false.
 ResolvedSolution qaplib_resolve_solution(const QapProblem& P, const QaplibSolution& sol);
 
+// The rows of a tab-separated table such as ../shared/data/qaplib/optimal_values.tsv (set,
+// name, n, OPT, BKS, …), split into cells; empty lines and '#' comments skipped. Throws Error
+// (Io) when the file cannot be opened.
+std::vector<std::vector<std::string>> read_tsv_rows(const std::string& path);
+
 }  // namespace meshmatch

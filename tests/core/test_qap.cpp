@@ -50,14 +50,7 @@ struct Instance {
 // 18a/19a have OPT 0 = unknown. The brute-force column wins when present (esc8f: 6, not 18).
 std::vector<Instance> instances(int max_n) {
   std::vector<Instance> out;
-  std::ifstream in(qaplib_dir() + "/optimal_values.tsv");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> c;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, '\t')) c.push_back(cell);
+  for (const std::vector<std::string>& c : read_tsv_rows(qaplib_dir() + "/optimal_values.tsv")) {
     if (c.size() < 5) continue;
     Instance I;
     I.name = c[1];

@@ -24,16 +24,9 @@ std::string qaplib_dir() { return std::string(MESHMATCH_SHARED_DATA) + "/qaplib"
 
 // The optimum column (OPT) of optimal_values.tsv; < 0 when the instance is missing.
 double known_optimum(const std::string& name) {
-  std::ifstream in(qaplib_dir() + "/optimal_values.tsv");
-  std::string line;
-  while (std::getline(in, line)) {
-    if (line.empty() || line[0] == '#') continue;
-    std::vector<std::string> c;
-    std::stringstream ss(line);
-    std::string cell;
-    while (std::getline(ss, cell, '\t')) c.push_back(cell);
+  if (!std::ifstream(qaplib_dir() + "/optimal_values.tsv").good()) return -1;
+  for (const std::vector<std::string>& c : read_tsv_rows(qaplib_dir() + "/optimal_values.tsv"))
     if (c.size() >= 4 && c[0] == "QAPLIB" && c[1] == name) return std::stod(c[3]);
-  }
   return -1;
 }
 
