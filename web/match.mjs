@@ -619,17 +619,7 @@ export function createMatchUi(ctx) {
     cancelRun();
     const src = st.source, tgt = st.target;
     const old = st.result;
-    const token = ++st.token;
-    const abort = new AbortController();
-    st.abort = abort;
-    st.running = 'match';
-    hook.match.state = 'running';
-    hook.match.run = 'match';
-    hook.match.progress = [];
-    resetStages('match');
-    ui.status.textContent = 'matching…';
-    ctx.clearError();
-    updateUi();
+    const { token, abort } = beginRun('match', 'matching…');
     const t0 = performance.now();
     try {
       const r = await eng.match(src.id, tgt.id, { onProgress: (p) => { if (token === st.token) onStageProgress(p); }, signal: abort.signal });
@@ -667,21 +657,27 @@ export function createMatchUi(ctx) {
     }
   }
 
+  /** Common start of a match / rematch: a new token and AbortController, state and stage bars reset. */
+  function beginRun(kind, status) {
+    const token = ++st.token;
+    const abort = new AbortController();
+    st.abort = abort;
+    st.running = kind;
+    hook.match.state = 'running';
+    hook.match.run = kind;
+    hook.match.progress = [];
+    resetStages(kind);
+    ui.status.textContent = status;
+    ctx.clearError();
+    updateUi();
+    return { token, abort };
+  }
+
   async function rematch(solution) {
     const eng = engine();
     const r0 = currentResult();
     if (!eng || !r0 || busy()) return;
-    const token = ++st.token;
-    const abort = new AbortController();
-    st.abort = abort;
-    st.running = 'rematch';
-    hook.match.state = 'running';
-    hook.match.run = 'rematch';
-    hook.match.progress = [];
-    resetStages('rematch');
-    ui.status.textContent = solution !== r0.chosen ? `solution #${solution + 1}…` : 're-running…';
-    ctx.clearError();
-    updateUi();
+    const { token, abort } = beginRun('rematch', solution !== r0.chosen ? `solution #${solution + 1}…` : 're-running…');
     renderCorrespondences();
     const sig = editsSig();
     const t0 = performance.now();
