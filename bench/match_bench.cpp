@@ -7,7 +7,9 @@
 // mapped and the true point, divided by √area, over (up to 400 evenly spaced) ground-truth
 // points; "<0.25" is the fraction under 0.25. "flip allowed" takes, per pair, the better of
 // the ground truth and its left/right-symmetric version (the .sym.vts files; SCAPE and
-// SHREC'07 have none). Target geodesics by the heat method (≈1–3 % distance error).
+// SHREC'07 have none). Target geodesics are exact (window propagation): the heat method is off
+// by 5–10 % of the diameter on some TOSCA 5k remeshes (victoria1: mean error 11 of 130, max 86)
+// and turned correct maps into apparent failures.
 // Prints a markdown table (also written to DIR/match_accuracy.md, default bench/out) with the
 // per-stage seconds, and per dataset the mean fraction; the targets of the issue are
 // TOSCA ≥ 0.99, SCAPE ≥ 0.93, SHREC'07 ≥ 0.81 (Blended Intrinsic Maps: 0.992 / 0.925 / 0.801).
@@ -32,7 +34,8 @@ using clk = std::chrono::steady_clock;
 namespace {
 struct Pair {
   std::string dataset, dir, a, b;
-  bool identity;  // same vertex order (SCAPE); else corres/<a>.vts ↔ corres/<b>.vts
+  bool identity;  // same vertex order (SCAPE, TOSCA hires); else corres/<a>.vts ↔ corres/<b>.vts
+  bool held_out = false;  // not used while choosing the defaults of MatchOptions
 };
 bool exists(const std::string& p) { return std::ifstream(p).good(); }
 }  // namespace
@@ -58,6 +61,14 @@ int main(int argc, char** argv) {
       {"SCAPE", "scape", "mesh000", "mesh001", true},           {"SCAPE", "scape", "mesh000", "mesh004", true},
       {"SHREC'07", "shrec07_watertight", "381", "382", false},  {"SHREC'07", "shrec07_watertight", "381", "385", false},
       {"SHREC'07", "shrec07_watertight", "241", "242", false},
+      {"TOSCA", "tosca_hires", "cat0", "cat1", true},           {"TOSCA", "tosca_hires", "horse0", "horse5", true},
+      // Held out: pairs that were not looked at while the defaults were set.
+      {"TOSCA", "tosca_5k_bcicp", "cat0", "cat2", false, true},  {"TOSCA", "tosca_5k_bcicp", "centaur0", "centaur2", false, true},
+      {"TOSCA", "tosca_5k_bcicp", "horse0", "horse6", false, true}, {"TOSCA", "tosca_5k_bcicp", "michael0", "michael2", false, true},
+      {"TOSCA", "tosca_5k_bcicp", "victoria0", "victoria2", false, true},
+      {"FAUST", "faust_5k_bcicp", "tr_reg_000", "tr_reg_021", false, true}, {"FAUST", "faust_5k_bcicp", "tr_reg_010", "tr_reg_033", false, true},
+      {"SCAPE", "scape", "mesh000", "mesh002", true, true},     {"SCAPE", "scape", "mesh000", "mesh005", true, true},
+      {"SHREC'07", "shrec07_watertight", "383", "386", false, true}, {"SHREC'07", "shrec07_watertight", "243", "245", false, true},
   };
   if (quick) pairs = {pairs[2], pairs[7], pairs[9], pairs[12]};
   if (!exists(data + "/tosca_5k_bcicp/cat0.off")) {
@@ -86,18 +97,20 @@ int main(int argc, char** argv) {
       if (exists(dir + "corres/" + p.b + ".sym.vts")) gts.push_back(correspondences_from_ids(s, read_vertex_ids(dir + "corres/" + p.b + ".sym.vts", nt)));
     }
     MapEvaluationOptions eo;
-    eo.method = FieldMethod::Heat;
-    eo.max_pairs = 400;
+    eo.method = FieldMethod::Exact;
+    eo.max_pairs = nt > 15000 ? 150 : 400;  // exact fields cost ~0.7 s each at 28k vertices
     const std::vector<std::vector<int>> maps(gts.size(), r.source_to_target);
     const std::vector<MapEvaluation> ev = evaluate_maps(T, maps, gts, eo);
     const double f = ev[0].fraction_below_025;
     const double fs = ev.size() > 1 ? std::max(f, ev[1].fraction_below_025) : f;
     const double mean = ev.size() > 1 && ev[1].fraction_below_025 > f ? ev[1].mean : ev[0].mean;
-    plain[p.dataset].push_back(f);
-    flip[p.dataset].push_back(fs);
+    for (const std::string& key : {p.dataset + (p.held_out ? " (held out)" : " (tuned on)"), p.dataset + " (all)"}) {
+      plain[key].push_back(f);
+      flip[key].push_back(fs);
+    }
     char line[512];
-    std::snprintf(line, sizeof line, "| %s | %s → %s | %d / %d | %.3f | %.3f | %.3f | %s | %d / %zu | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n",
-                  p.dataset.c_str(), p.a.c_str(), p.b.c_str(), ns, nt, f, fs, mean, r.qap_certified ? "yes" : "no", r.chosen,
+    std::snprintf(line, sizeof line, "| %s | %s/%s → %s | %d / %d | %.3f | %.3f | %.3f | %s | %d / %zu | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n",
+                  p.dataset.c_str(), p.dir.c_str(), p.a.c_str(), p.b.c_str(), ns, nt, f, fs, mean, r.qap_certified ? "yes" : "no", r.chosen,
                   r.solutions.size(), r.seconds[0], r.seconds[1], r.seconds[2], r.seconds[3], r.seconds[4], total);
     md << line;
     std::printf("%s", line);
@@ -110,7 +123,7 @@ int main(int argc, char** argv) {
     for (double x : v) a += x;
     for (double x : flip[d]) b += x;
     char line[256];
-    std::snprintf(line, sizeof line, "| %s | %zu | %.3f | %.3f | %s |\n", d.c_str(), v.size(), a / v.size(), b / v.size(), target.at(d).c_str());
+    std::snprintf(line, sizeof line, "| %s | %zu | %.3f | %.3f | %s |\n", d.c_str(), v.size(), a / v.size(), b / v.size(), target.at(d.substr(0, d.find(' '))).c_str());
     md << line;
   }
   std::printf("%s", md.str().substr(md.str().find("\n| dataset | pairs")).c_str());

@@ -168,7 +168,7 @@ function evaluate(p, map) {
     file = path.join(tmp, 'eval_map.txt');
     fs.writeFileSync(file, Array.from(map).join('\n') + '\n');
   }
-  const ev = (gt) => JSON.parse(execFileSync(cli, ['evaluate', p.src, p.tgt, file, ...gt, '--field', 'heat', '--max-pairs', '300'],
+  const ev = (gt) => JSON.parse(execFileSync(cli, ['evaluate', p.src, p.tgt, file, ...gt, '--field', 'exact', '--max-pairs', '300'],
     { encoding: 'utf8', maxBuffer: 1 << 26 }).trim().split('\n').at(-1));
   const j = ev(p.gt);
   const r = { mean: j.mean_error, under: j['fraction_under_0.25'], meanSym: j.with_symmetry?.mean_error, underSym: j.with_symmetry?.['fraction_under_0.25'] };

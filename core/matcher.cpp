@@ -318,25 +318,36 @@ const MatchResult& Matcher::run() {
     }
     verifying_ = -1;
     options_.alignment.iterations = saved;
-    // The cheapest QAM hypothesis whose distortion is within (1 + verify_tie) of the lowest,
-    // preferring orientation-preserving ones (a mirror image has the same distortion).
-    const double lowest = *std::min_element(result_.distortion.begin(), result_.distortion.end());
-    int pick = -1, fallback = -1;
-    for (int q = 0; q < static_cast<int>(result_.distortion.size()); ++q) {
-      if (result_.distortion[static_cast<std::size_t>(q)] > lowest * (1 + options_.verify_tie)) continue;
-      if (fallback < 0) fallback = q;
-      if (pick < 0 && result_.orientation[static_cast<std::size_t>(q)] > options_.orientation_threshold) pick = q;
-    }
-    // Switch only on clear evidence: the cheapest tied hypothesis reverses the orientation and
-    // another tied one clearly preserves it.
-    const bool reversed = result_.orientation[static_cast<std::size_t>(fallback)] < -options_.orientation_threshold;
-    result_.chosen = options_.prefer_orientation && reversed && pick >= 0 ? pick : fallback;
+    result_.chosen = select_hypothesis();
     result_.seconds[2] += since(tv);
   }
   stage_pmf();
   stage_align();
   report(MatchStage::Align, 1.0);
   return result_;
+}
+
+int Matcher::select_hypothesis() const {
+  // Among the hypotheses whose QAM cost is within verify_cost_ratio of the cheapest: the
+  // cheapest one whose distortion is within (1 + verify_tie) of the lowest, then the mirror
+  // check (see MatchOptions). Solutions are sorted by cost, so "cheapest" = lowest index.
+  const std::vector<MatchSolution>& sol = result_.solutions;
+  const std::vector<double>& d = result_.distortion;
+  const std::vector<double>& o = result_.orientation;
+  auto competes = [&](std::size_t q) { return sol[q].cost <= options_.verify_cost_ratio * sol.front().cost + 1e-12; };
+  double lowest = d.front();
+  for (std::size_t q = 1; q < sol.size(); ++q)
+    if (competes(q)) lowest = std::min(lowest, d[q]);
+  std::size_t base = 0;
+  while (base + 1 < sol.size() && d[base] > (1 + options_.verify_tie) * lowest) ++base;
+  if (!options_.prefer_orientation || o[base] >= -options_.orientation_threshold) return static_cast<int>(base);
+  int mirror = -1;
+  for (std::size_t q = 0; q < sol.size(); ++q) {
+    if (q == base || !competes(q) || o[q] <= options_.orientation_threshold) continue;
+    if (d[q] > options_.mirror_distortion_ratio * d[base]) continue;
+    if (mirror < 0 || d[q] < d[static_cast<std::size_t>(mirror)]) mirror = static_cast<int>(q);
+  }
+  return mirror >= 0 ? mirror : static_cast<int>(base);
 }
 
 double Matcher::orientation_score(const std::vector<int>& map) const {
@@ -356,9 +367,21 @@ double Matcher::orientation_score(const std::vector<int>& map) const {
     }
     return N;
   };
+  // Winding: the sign of the enclosed volume (Σ a·(b×c)/6 over faces), so that an inward-wound
+  // mesh does not turn every score around; open meshes with ~no enclosed volume count as +1.
+  auto winding = [](const Mesh& M) {
+    double v = 0, area = 0;
+    for (Eigen::Index f = 0; f < M.F.rows(); ++f) {
+      const Eigen::Vector3d a = M.V.row(M.F(f, 0)).transpose(), b = M.V.row(M.F(f, 1)).transpose(), c = M.V.row(M.F(f, 2)).transpose();
+      v += a.dot(b.cross(c)) / 6;
+      area += 0.5 * (b - a).cross(c - a).norm();
+    }
+    return v < -1e-3 * std::pow(area, 1.5) ? -1 : 1;
+  };
   const Mesh& S = s_->unit;
   const Mesh& T = t_->unit;
   const Eigen::MatrixXd NS = normals(S), NT = normals(T);
+  const int wind = winding(S) * winding(T);
   const std::vector<int>& X = s_->samples;
   const int ns = static_cast<int>(X.size());
   auto sign = [](const Mesh& M, const Eigen::MatrixXd& N, int a, int b, int c) {
@@ -378,7 +401,7 @@ double Matcher::orientation_score(const std::vector<int>& map) const {
     const int va = X[static_cast<std::size_t>(a)], vb = X[static_cast<std::size_t>(b)], vc = X[static_cast<std::size_t>(c)];
     const int ta = map[static_cast<std::size_t>(va)], tb = map[static_cast<std::size_t>(vb)], tc = map[static_cast<std::size_t>(vc)];
     if (ta == tb || tb == tc || ta == tc) continue;
-    const int o = sign(S, NS, va, vb, vc) * sign(T, NT, ta, tb, tc);
+    const int o = wind * sign(S, NS, va, vb, vc) * sign(T, NT, ta, tb, tc);
     if (o == 0) continue;
     sum += o;
     ++count;

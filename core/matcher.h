@@ -38,16 +38,19 @@ struct MatchOptions {
   int feature_points = 10;
   int target_candidates = 14;
   int qam_pairs = 8;
-  int k_best = 5;            // distinct QAM hypotheses offered (symmetric flips are usually among them)
+  int k_best = 8;            // distinct QAM hypotheses offered (symmetric flips are usually among them;
+                             // TOSCA cat0→3: only the 7th is right, at 1.75× the cheapest cost)
   FeaturePointOptions features;  // count is overridden by the numbers above
   double qap_sigma_scale = 1;    // σ of Eq. 6.24 = this × the mean nearest-feature distance
   double qap_time_limit = 20;    // (kept for the API; the QAM search is bounded by nodes)
   // Landmark fields per shape for the bounds (feature detection, distortion check): exact
   // geodesics on meshes up to exact_landmarks_max_vertices vertices, the heat method above
   // (measured: heat-method AGD extrema move by up to 0.2·√area on TOSCA 5k remeshes, which
-  // breaks feature repeatability; exact fields cost ~0.1 s each at 5k vertices).
+  // breaks feature repeatability; exact fields cost ~0.1 s each at 5k vertices). 30 000
+  // covers the TOSCA high-resolution meshes (19k–28k): there heat landmarks gave 0.60 on
+  // horse0→5 and exact ones 1.00, at ~0.7 s per field (28k).
   int landmarks = 48;
-  int exact_landmarks_max_vertices = 15000;
+  int exact_landmarks_max_vertices = 30000;
   // Geodesics between the feature points. Exact (Chen–Han/ICH, ch. 3) by default: the heat
   // method's local errors (measured up to 3× too short between nearby extremities on TOSCA
   // 5k meshes) make the QAM distances inconsistent between shapes.
@@ -62,22 +65,33 @@ struct MatchOptions {
   // verify_iterations iterations) has the lowest isometric distortion: the mean
   // |d(x, y) − d'(T x, T y)| over pairs of verify_samples farthest-point samples (landmark
   // bounds d_min, Eq. 3.3). The QAM cost only sees the feature points, which are never
-  // perfectly repeatable; the distortion measures the whole surface. Symmetric flips score
-  // (nearly) equal: the cheapest hypothesis whose distortion is within a factor
-  // (1 + verify_tie) of the lowest is taken.
+  // perfectly repeatable; the distortion measures the whole surface. Only hypotheses whose QAM
+  // cost is at most verify_cost_ratio × the cheapest compete: one that is far worse at the
+  // features is wrong there, and a lower dense distortion is then an artefact of the
+  // interpolation (TOSCA victoria: legs swapped, cost 1.01 against 0.23, distortion 0.029
+  // against 0.036). Distortions within a factor (1 + verify_tie) count as equal, and the
+  // cheapest of those is taken.
   bool select_by_distortion = true;
   int verify_iterations = 5;
   int verify_samples = 300;
-  double verify_tie = 0.1;
-  // Among the tied hypotheses, if the cheapest clearly reverses orientation (orientation score
-  // < −threshold: most sample triangles are mirrored) and another clearly preserves it
-  // (> threshold), take the latter, so that a bilaterally symmetric pair is not matched
-  // mirror-wise. Needs consistently oriented meshes.
+  double verify_cost_ratio = 2.0;
+  double verify_tie = 0.05;
+  // Symmetric flips have (nearly) equal distortion, so the pick may be the mirror image.
+  // If the chosen hypothesis clearly reverses orientation (orientation score < −threshold: most
+  // sample triangles are mirrored) and another competing one clearly preserves it (score >
+  // threshold) with distortion at most mirror_distortion_ratio × the chosen one's, the latter
+  // is taken. The score's sign is relative to each mesh's winding (sign of the enclosed
+  // volume), so inward-wound meshes are handled. The threshold was set on the benchmark pairs
+  // (bench/README.md): scores of true mirror pairs were ±0.38…0.65; on non-isometric pairs
+  // (SHREC'07) scores of ±0.1…0.33 carry no information.
   bool prefer_orientation = true;
-  double orientation_threshold = 0.5;  // |score| above this counts as clear evidence
+  double mirror_distortion_ratio = 1.5;
+  double orientation_threshold = 0.35;
   // Refinement rounds of the final alignment: the refine_samples farthest-point samples whose
   // images are geodesically consistent (below-median distortion) are added as constraints.
-  int refine_rounds = 0;
+  // One round: TOSCA centaur0→1 0.91 → 1.00 under 0.25 (exact-geodesic evaluation); a second
+  // round changed nothing measurable.
+  int refine_rounds = 1;
   int refine_samples = 100;
   bool select_by_pmf = false;  // (with pmf) choose by the PMF energy instead: measured worse
   AlignmentOptions alignment;
@@ -129,6 +143,7 @@ class Matcher {
   void stage_pmf();
   double map_distortion(const std::vector<int>& source_to_target) const;
   double orientation_score(const std::vector<int>& source_to_target) const;
+  int select_hypothesis() const;
   double pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, std::vector<std::pair<int, int>>& dense);
   void stage_align();
   bool report(MatchStage s, double f) const;

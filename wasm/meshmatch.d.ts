@@ -291,9 +291,9 @@ export interface MatchProgressEvent {
 export interface MatchOptions {
   /** Source feature points (default 10; the target gets 14 candidates and the exact partial QAM matches the 8 most consistent pairs). */
   featurePoints?: number;
-  /** Distinct QAM hypotheses offered, at most (default 5); each is verified by the distortion of its dense map. */
+  /** Distinct QAM hypotheses offered, at most (default 8); each is verified by the distortion of its dense map. */
   kBest?: number;
-  /** Landmarks per shape for the geodesic bounds (default 48; exact fields up to 15 000 vertices, heat method above). */
+  /** Landmarks per shape for the geodesic bounds (default 48; exact fields up to 30 000 vertices, heat method above). */
   landmarks?: number;
   /** Grow the QAP matches with the Product Manifold Filter (default false: measured less accurate than the sparse pairs alone). */
   pmf?: boolean;

@@ -19,7 +19,7 @@ bool have(const std::string& path) { return std::ifstream(path).good(); }
 
 // Fraction under 0.25 against the ground truth and (if given) its flipped version: the best.
 double kim_fraction(const Mesh& S, const Mesh& T, const MatchResult& r, const std::string& dir, const std::string& a,
-                    const std::string& b) {
+                    const std::string& b, bool allow_flip = true) {
   std::vector<Correspondences> gts;
   const int ns = static_cast<int>(S.V.rows()), nt = static_cast<int>(T.V.rows());
   if (a.empty()) {
@@ -27,10 +27,10 @@ double kim_fraction(const Mesh& S, const Mesh& T, const MatchResult& r, const st
   } else {
     const std::vector<int> s = read_vertex_ids(dir + "corres/" + a + ".vts", ns);
     gts.push_back(correspondences_from_ids(s, read_vertex_ids(dir + "corres/" + b + ".vts", nt)));
-    if (have(dir + "corres/" + b + ".sym.vts")) gts.push_back(correspondences_from_ids(s, read_vertex_ids(dir + "corres/" + b + ".sym.vts", nt)));
+    if (allow_flip && have(dir + "corres/" + b + ".sym.vts")) gts.push_back(correspondences_from_ids(s, read_vertex_ids(dir + "corres/" + b + ".sym.vts", nt)));
   }
   MapEvaluationOptions eo;
-  eo.method = FieldMethod::Heat;
+  eo.method = FieldMethod::Exact;  // the heat method is off by up to 5–10 % on TOSCA 5k remeshes
   eo.max_pairs = 300;
   const std::vector<std::vector<int>> maps(gts.size(), r.source_to_target);
   double best = 0;
@@ -46,16 +46,19 @@ TEST_CASE("matcher: accuracy on TOSCA, FAUST and SCAPE pairs (Kim protocol, symm
     return;
   }
   struct Case { std::string dir, a, b; bool identity; double min_fraction; };
-  // Measured (default options, 400 evaluated points, flip allowed): wolf 0.998, centaur 0.902,
-  // horse 0.995, cat 0.983, FAUST 000→011 1.000, SCAPE 000→004 0.770. (SCAPE 000→001 gives
-  // 0.217: the hypothesis with the best distortion maps front and back mirror-wise; see
-  // bench/match_bench.cpp for every pair.)
+  // Measured (default options, exact geodesics, flip allowed; bench/match_bench.cpp prints
+  // every pair): wolf, centaur, horse, cat0→3 and FAUST 000→011 1.000, cat0→1 0.998,
+  // victoria 0.995, SCAPE 000→004 0.770. (SCAPE 000→001 gives 0.217: the orientation check
+  // prefers the hypothesis that maps it mirror-wise, see bench/README.md.) cat0→3 needs the 7th
+  // hypothesis (k_best = 8), victoria the cost ratio of the selection (MatchOptions).
   const std::vector<Case> cases = {
       {"tosca_5k_bcicp/", "wolf0", "wolf1", false, 0.95},
-      {"tosca_5k_bcicp/", "centaur0", "centaur1", false, 0.85},
+      {"tosca_5k_bcicp/", "centaur0", "centaur1", false, 0.95},
       {"tosca_5k_bcicp/", "horse0", "horse5", false, 0.95},
-      {"tosca_5k_bcicp/", "cat0", "cat1", false, 0.9},
-      {"faust_5k_bcicp/", "tr_reg_000", "tr_reg_011", false, 0.9},
+      {"tosca_5k_bcicp/", "cat0", "cat1", false, 0.95},
+      {"tosca_5k_bcicp/", "cat0", "cat3", false, 0.95},
+      {"tosca_5k_bcicp/", "victoria0", "victoria1", false, 0.95},
+      {"faust_5k_bcicp/", "tr_reg_000", "tr_reg_011", false, 0.95},
       {"scape/", "mesh000", "mesh004", true, 0.7},
   };
   for (const Case& c : cases) {
@@ -100,4 +103,30 @@ TEST_CASE("matcher: user edits re-run from the PMF stage; bad edits are usage er
   for (const auto& p : r2.sparse) REQUIRE(p.first != first.sparse[1].first);
   REQUIRE_THROWS_AS(m.rerun(99, {}), Error);
   REQUIRE_THROWS_AS(m.rerun(0, {{0, 1 << 20}}), Error);
+}
+
+TEST_CASE("matcher: the mirror-image hypothesis is rejected by orientation, whatever the winding", "[matcher][shared]") {
+  // FAUST 020 → 032: the mirror image has the lower distortion (0.022 against 0.029 for the true
+  // map), so only the orientation check picks the true map (measured 1.000 without flip, the
+  // mirror 0.390). Reversing every face of the target (inward winding) must not change that.
+  const std::string dir = std::string(MESHMATCH_SHARED_DATA) + "/faust_5k_bcicp/";
+  if (!have(dir + "tr_reg_020.off")) {
+    WARN("../shared/data not present: skipped");
+    return;
+  }
+  const Mesh S = read_mesh_file(dir + "tr_reg_020.off");
+  Mesh T = read_mesh_file(dir + "tr_reg_032.off");
+  Matcher m(S, T);
+  const MatchResult r = m.run();
+  const double f = kim_fraction(S, T, r, dir, "tr_reg_020", "tr_reg_032", false);
+  INFO("fraction under 0.25 without flip: " << f << ", chosen " << r.chosen);
+  CHECK(f >= 0.9);
+  REQUIRE(r.orientation.size() == r.solutions.size());
+  CHECK(r.orientation[static_cast<std::size_t>(r.chosen)] > 0);
+  T.F.col(1).swap(T.F.col(2));
+  Matcher inward(S, T);
+  const MatchResult& ri = inward.run();
+  CHECK(ri.chosen == r.chosen);
+  CHECK(ri.orientation[static_cast<std::size_t>(ri.chosen)] > 0);
+  CHECK(kim_fraction(S, T, ri, dir, "tr_reg_020", "tr_reg_032", false) >= 0.9);
 }
