@@ -249,7 +249,7 @@ let md = `# End-to-end matching: WebAssembly vs native CLI\n\n` +
   `process (native, incl. reading the meshes) or the \`match()\` call (WASM, incl. the worker round trip and the transfer ` +
   `of the maps); best of ${repeats} by total. Native geodesic batches use all cores (${os.cpus().length}); the WASM st build ` +
   `runs on one thread. Heap: WASM memory after the run (= its peak); native: peak RSS of the process. Accuracy ` +
-  `(\`meshmatch evaluate\`, heat geodesics, 300 ground-truth pairs): mean normalized geodesic error and fraction under 0.25 ` +
+  `(\`meshmatch evaluate\`, exact geodesics, 300 ground-truth pairs): mean normalized geodesic error and fraction under 0.25 ` +
   `(in parentheses: allowing the symmetric flip per point, where a dense flipped ground truth exists); last column: mean ` +
   `error against the direct and against the left/right-flipped ground truth (BCICP .sym.vts, or the TOSCA landmarks with ` +
   `their .sym.info pairs) — a map that is the symmetric flip has the second number small. ` +
