@@ -12,8 +12,11 @@ import { chromium } from 'playwright-core';
 export const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..', '..');
 export const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 
-/** Starts the server and a browser page. Returns { origin, page, context, requests, consoleErrors, pageErrors, close }. */
-export async function openPage() {
+/**
+ * Starts the server and a browser page. Returns { origin, page, context, requests, consoleErrors, pageErrors, close }.
+ * `viewport` and `acceptDownloads` go to the browser context.
+ */
+export async function openPage({ viewport = { width: 1400, height: 860 }, acceptDownloads = true } = {}) {
   if (!existsSync(join(ROOT, 'dist', 'index.html'))) {
     execFileSync('bash', [join(ROOT, 'scripts', 'build_web.sh')], { cwd: ROOT, stdio: 'inherit' });
   }
@@ -43,7 +46,8 @@ export async function openPage() {
       '--disable-background-networking', '--disable-component-update', '--disable-sync',
       '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
   });
-  const context = await browser.newContext({ viewport: { width: 1400, height: 860 }, deviceScaleFactor: 1, acceptDownloads: true });
+  // chromium.launch gives the browser a fresh temporary user data dir (removed on close).
+  const context = await browser.newContext({ viewport, deviceScaleFactor: 1, acceptDownloads });
   const requests = [], consoleErrors = [], pageErrors = [];
   const onConsole = (where) => (msg) => {
     if (msg.type() === 'error') consoleErrors.push(`${where}: ${msg.text()}`);

@@ -8,17 +8,15 @@
 // Starts scripts/serve.mjs on a random port; everything is closed again even when a test fails.
 import { test, describe, before, after } from 'node:test';
 import assert from 'node:assert/strict';
-import { spawn, execFileSync } from 'node:child_process';
+import { execFileSync } from 'node:child_process';
 import { existsSync, mkdtempSync, readFileSync, rmSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
 import http from 'node:http';
-import { chromium } from 'playwright-core';
-import { decodePng, diffFraction, randomBytes } from './harness.mjs';
+import { decodePng, diffFraction, openPage, randomBytes } from './harness.mjs';
 
 const ROOT = resolve(dirname(fileURLToPath(import.meta.url)), '..', '..');
-const CHROMIUM = process.env.CHROMIUM ?? '/usr/bin/chromium';
 const CLI = join(ROOT, 'build', 'native', 'meshmatch');
 const FAUST = resolve(ROOT, '..', 'shared', 'data', 'faust_reg_6890', 'tr_reg_000.off');
 const WAIT = 90_000; // generous: 2 slow cores, software WebGL
@@ -58,17 +56,14 @@ function httpGet(url) {
 
 // ------------------------------------------------------------------ the suite
 describe('web page in Chromium', { timeout: 10 * 60_000 }, () => {
-  let server = null;
   let origin = null;
-  let browser = null;
   let context = null;
   let page = null;
+  let closePage = null;
   let tmp = null;
-  const requests = [];
-  const consoleErrors = [];
-  const pageErrors = [];
-  const killServer = () => { if (server && server.exitCode === null) server.kill('SIGTERM'); };
-  process.on('exit', killServer);
+  let requests = [];
+  let consoleErrors = [];
+  let pageErrors = [];
 
   const hook = () => page.evaluate(() => {
     const h = window.__meshmatch;
@@ -106,59 +101,12 @@ describe('web page in Chromium', { timeout: 10 * 60_000 }, () => {
 
   before(async () => {
     tmp = mkdtempSync(join(tmpdir(), 'meshmatch-browser-'));
-    if (!existsSync(join(ROOT, 'dist', 'index.html'))) {
-      execFileSync('bash', [join(ROOT, 'scripts', 'build_web.sh')], { cwd: ROOT, stdio: 'inherit' });
-    }
-    assert.ok(existsSync(join(ROOT, 'dist', 'meshmatch', 'meshmatch.mjs')),
-      'dist/meshmatch/meshmatch.mjs is missing: run scripts/build_wasm.sh');
-    assert.ok(existsSync(CHROMIUM), `${CHROMIUM} is missing`);
-
-    server = spawn(process.execPath, [join(ROOT, 'scripts', 'serve.mjs'), '0'], {
-      cwd: ROOT, stdio: ['ignore', 'pipe', 'pipe'],
-    });
-    origin = await new Promise((res, rej) => {
-      let out = '', err = '';
-      const timer = setTimeout(() => rej(new Error(`serve.mjs did not start: ${out} ${err}`)), 15_000);
-      server.stderr.on('data', (d) => { err += d; });
-      server.stdout.on('data', (d) => {
-        out += d;
-        const m = /meshmatch: serving (http:\/\/127\.0\.0\.1:\d+)\/\n/.exec(out);
-        if (m) { clearTimeout(timer); res(m[1]); }
-      });
-      server.on('exit', (code) => { clearTimeout(timer); rej(new Error(`serve.mjs exited (${code}): ${err}`)); });
-    });
-
-    // chromium.launch gives the browser a fresh temporary user data dir (removed on close).
-    browser = await chromium.launch({
-      executablePath: CHROMIUM,
-      headless: true,
-      args: ['--no-sandbox', '--disable-gpu', '--disable-quic', '--no-first-run',
-        '--disable-background-networking', '--disable-component-update', '--disable-sync',
-        '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
-    });
-    context = await browser.newContext({ viewport: { width: 1280, height: 800 }, deviceScaleFactor: 1 });
-    const onConsole = (where) => (msg) => {
-      if (msg.type() === 'error') consoleErrors.push(`${where}: ${msg.text()}`);
-    };
-    context.on('request', (r) => requests.push(r.url()));
-    context.on('console', onConsole('context'));
-    context.on('weberror', (e) => pageErrors.push(`weberror: ${e.error()?.message ?? e}`));
-    page = await context.newPage();
-    page.on('pageerror', (e) => pageErrors.push(`pageerror: ${e.message}`));
-    page.on('worker', (w) => w.on('console', onConsole(`worker ${w.url()}`)));
-    page.on('crash', () => pageErrors.push('page crashed'));
+    ({ origin, page, context, requests, consoleErrors, pageErrors, close: closePage } =
+      await openPage({ viewport: { width: 1280, height: 800 }, acceptDownloads: false }));
   });
 
   after(async () => {
-    try { await context?.close(); } catch { /* ignore */ }
-    try { await browser?.close(); } catch { /* ignore */ }
-    if (server && server.exitCode === null) {
-      const exited = new Promise((r) => server.once('exit', r));
-      server.kill('SIGTERM');
-      await Promise.race([exited, new Promise((r) => setTimeout(r, 3000))]);
-      if (server.exitCode === null) server.kill('SIGKILL');
-    }
-    process.off('exit', killServer);
+    await closePage?.();
     if (tmp) rmSync(tmp, { recursive: true, force: true });
   });
 
