@@ -634,23 +634,10 @@ export function createMatchUi(ctx) {
       st.appliedSig = editsSig();
       st.pending = null;
       st.selectedCorr = null;
-      finishStages(r, 'match');
-      hook.match.state = 'done';
-      hook.match.runs++;
-      ui.status.textContent = `done in ${st.wall.toFixed(1)} s`;
-      renderResult();
-      applyColors();
+      endRunDone(r, 'match', `done in ${st.wall.toFixed(1)} s`);
     } catch (e) {
       if (token !== st.token) return;
-      failStages();
-      if (e?.kind === 'cancelled') {
-        hook.match.state = 'cancelled';
-        ui.status.textContent = 'cancelled';
-      } else {
-        hook.match.state = 'error';
-        ui.status.textContent = 'failed';
-        ctx.showError(e, `match ${src.name} → ${tgt.name}`);
-      }
+      if (endRunFailed(e, 'cancelled')) ctx.showError(e, `match ${src.name} → ${tgt.name}`);
     } finally {
       if (token === st.token) { st.running = null; st.abort = null; }
       updateUi();
@@ -673,6 +660,25 @@ export function createMatchUi(ctx) {
     return { token, abort };
   }
 
+  /** Common end of a successful match / rematch. */
+  function endRunDone(r, kind, status) {
+    finishStages(r, kind);
+    hook.match.state = 'done';
+    hook.match.runs++;
+    ui.status.textContent = status;
+    renderResult();
+    applyColors();
+  }
+
+  /** Common end of a failed match / rematch; returns true for an error (false: cancelled). */
+  function endRunFailed(e, cancelledStatus) {
+    failStages();
+    const cancelled = e?.kind === 'cancelled';
+    hook.match.state = cancelled ? 'cancelled' : 'error';
+    ui.status.textContent = cancelled ? cancelledStatus : 'failed';
+    return !cancelled;
+  }
+
   async function rematch(solution) {
     const eng = engine();
     const r0 = currentResult();
@@ -691,25 +697,12 @@ export function createMatchUi(ctx) {
       st.wall = (performance.now() - t0) / 1000;
       st.appliedSig = sig;
       st.selectedCorr = null;
-      finishStages(r, 'rematch');
-      hook.match.state = 'done';
-      hook.match.runs++;
-      ui.status.textContent = `re-run in ${st.wall.toFixed(1)} s`;
-      renderResult();
-      applyColors();
+      endRunDone(r, 'rematch', `re-run in ${st.wall.toFixed(1)} s`);
     } catch (e) {
       if (token !== st.token) return;
-      failStages();
-      if (e?.kind === 'cancelled') {
-        hook.match.state = 'cancelled';
-        ui.status.textContent = 'cancelled (the previous map is kept)';
-        finishStages(st.result, 'rematch', true);
-      } else {
-        hook.match.state = 'error';
-        ui.status.textContent = 'failed';
-        // (a match is lost when the engine worker was restarted, e.g. by a cancel without SharedArrayBuffer)
-        ctx.showError(e, e?.kind === 'usage' ? 're-run (press Match again)' : 're-run');
-      }
+      if (!endRunFailed(e, 'cancelled (the previous map is kept)')) finishStages(st.result, 'rematch', true);
+      // (a match is lost when the engine worker was restarted, e.g. by a cancel without SharedArrayBuffer)
+      else ctx.showError(e, e?.kind === 'usage' ? 're-run (press Match again)' : 're-run');
     } finally {
       if (token === st.token) { st.running = null; st.abort = null; }
       updateUi();
