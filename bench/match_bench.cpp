@@ -76,7 +76,7 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::ostringstream md;
-  md << "| dataset | pair | vertices | <0.25 | <0.25 flip allowed | mean error | QAM certified | chosen / k | prepare | features | qap | pmf | align | total s |\n"
+  md << "| dataset | pair | vertices | <0.25 | <0.25 flip allowed | mean error | QAM certified | chosen / solutions | prepare | features | qap | pmf | align | total s |\n"
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   std::map<std::string, std::vector<double>> plain, flip;
   std::printf("%s", md.str().c_str());
@@ -108,10 +108,13 @@ int main(int argc, char** argv) {
       plain[key].push_back(f);
       flip[key].push_back(fs);
     }
+    // "chosen / solutions": the index used, of the k QAM hypotheses plus any symmetric flips
+    // ("f": the chosen one is a flip, MatchSolution::flipped_from).
+    const bool flipped = r.solutions[static_cast<std::size_t>(r.chosen)].flipped_from >= 0;
     char line[512];
-    std::snprintf(line, sizeof line, "| %s | %s/%s → %s | %d / %d | %.3f | %.3f | %.3f | %s | %d / %zu | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n",
+    std::snprintf(line, sizeof line, "| %s | %s/%s → %s | %d / %d | %.3f | %.3f | %.3f | %s | %d%s / %zu | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n",
                   p.dataset.c_str(), p.dir.c_str(), p.a.c_str(), p.b.c_str(), ns, nt, f, fs, mean, r.qap_certified ? "yes" : "no", r.chosen,
-                  r.solutions.size(), r.seconds[0], r.seconds[1], r.seconds[2], r.seconds[3], r.seconds[4], total);
+                  flipped ? "f" : "", r.solutions.size(), r.seconds[0], r.seconds[1], r.seconds[2], r.seconds[3], r.seconds[4], total);
     md << line;
     std::printf("%s", line);
     std::fflush(stdout);

@@ -35,7 +35,7 @@ int cmd_match(int argc, char** argv) {
   write_map(a.options.at("--out"), r.source_to_target);
   if (a.options.count("--out-reverse")) write_map(a.options.at("--out-reverse"), r.target_to_source);
   json sols = json::array();
-  for (const MatchSolution& s : r.solutions) sols.push_back({{"permutation", s.permutation}, {"cost", s.cost}});
+  for (const MatchSolution& s : r.solutions) sols.push_back({{"permutation", s.permutation}, {"cost", s.cost}, {"flipped_from", s.flipped_from}});
   json stages = json::object();
   for (int s = 0; s < 5; ++s) stages[match_stage_name(static_cast<MatchStage>(s))] = r.seconds[s];
   json j{{"source_vertices", src.V.rows()},

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "error.h"
+#include "map_orientation.h"
 #include "mesh_report.h"
 #include "shape_qap.h"
 
@@ -30,6 +31,7 @@ struct Matcher::Shape {
   std::vector<int> samples;  // PMF samples: the feature points first, then farthest points
   Eigen::MatrixXd sample_distances;  // d_min between the samples (Eq. 3.3)
   Eigen::MatrixXd feature_fields;    // #V × #features geodesic distances from the features
+  Eigen::MatrixXd feature_distances;  // #features² (symmetrized), as given to the QAM
   FieldMethod method = FieldMethod::Heat;  // of `geodesics` (the landmark fields)
 };
 
@@ -138,8 +140,10 @@ void Matcher::stage_qap() {
         D(i, j) = i == j ? 0.0 : 0.5 * (sh.feature_fields(pts[static_cast<std::size_t>(j)], i) + sh.feature_fields(pts[static_cast<std::size_t>(i)], j));
     return D;
   };
-  const Eigen::MatrixXd Ds = distances(*s_, result_.source_features);
-  const Eigen::MatrixXd Dt = distances(*t_, result_.target_features);
+  s_->feature_distances = distances(*s_, result_.source_features);
+  t_->feature_distances = distances(*t_, result_.target_features);
+  const Eigen::MatrixXd& Ds = s_->feature_distances;
+  const Eigen::MatrixXd& Dt = t_->feature_distances;
   const int ns = static_cast<int>(Ds.rows());
   // The partial isometric QAM (Eq. 6.21 with the kernel of Eq. 6.24): the `qam_pairs` most
   // consistent feature pairs, solved exactly; many near-identical matchings (one point
@@ -149,6 +153,8 @@ void Matcher::stage_qap() {
   qo.pairs = std::min({options_.qam_pairs, ns, static_cast<int>(Dt.rows())});
   qo.k_best = std::max(options_.k_best * 60, 200);
   qo.sigma = options_.qap_sigma_scale * 0.5 * (nearest_neighbour_scale(Ds) + nearest_neighbour_scale(Dt));
+  qam_sigma_ = qo.sigma;
+  qam_pairs_ = qo.pairs;
   result_.qap_history.clear();
   qo.on_improve = [&](long long nodes, double cost) {
     QapProgress ev;
@@ -308,14 +314,8 @@ const MatchResult& Matcher::run() {
     options_.alignment.iterations = std::min(saved, options_.verify_iterations);
     result_.distortion.clear();
     result_.orientation.clear();
-    for (int q = 0; q < static_cast<int>(result_.solutions.size()); ++q) {
-      verifying_ = q;
-      result_.chosen = q;
-      pmf_for(q, result_.sparse, result_.dense_constraints);
-      stage_align();
-      result_.distortion.push_back(map_distortion(result_.source_to_target));
-      result_.orientation.push_back(orientation_score(result_.source_to_target));
-    }
+    for (int q = 0; q < static_cast<int>(result_.solutions.size()); ++q) verify_hypothesis(q);
+    if (options_.prefer_orientation && options_.symmetric_flips) add_flipped_hypotheses();
     verifying_ = -1;
     options_.alignment.iterations = saved;
     result_.chosen = select_hypothesis();
@@ -327,86 +327,137 @@ const MatchResult& Matcher::run() {
   return result_;
 }
 
+void Matcher::verify_hypothesis(int q) {
+  verifying_ = q;
+  result_.chosen = q;
+  pmf_for(q, result_.sparse, result_.dense_constraints);
+  stage_align();
+  result_.distortion.push_back(map_distortion(result_.source_to_target));
+  result_.orientation.push_back(orientation_score(result_.source_to_target));
+}
+
+bool Matcher::competes(std::size_t q) const {
+  // A flipped hypothesis competes if the one it was made from does.
+  const std::vector<MatchSolution>& sol = result_.solutions;
+  const std::size_t base = sol[q].flipped_from >= 0 ? static_cast<std::size_t>(sol[q].flipped_from) : q;
+  return base == 0 || sol[base].cost <= options_.verify_cost_ratio * sol.front().cost + 1e-12;
+}
+
+void Matcher::add_flipped_hypotheses() {
+  const std::size_t n = result_.solutions.size();
+  const std::vector<double>& d = result_.distortion;
+  const std::vector<double>& o = result_.orientation;
+  std::vector<std::size_t> order;
+  for (std::size_t q = 0; q < n; ++q)
+    if (competes(q)) order.push_back(q);
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return d[a] < d[b]; });
+  if (order.empty() || o[order.front()] > -options_.orientation_threshold) return;  // no mirror problem
+  // The source's symmetries: cheapest self-matchings of its features that agree with the
+  // identity on at most half of the pairs (every subset of the identity costs 0).
+  const Eigen::MatrixXd& Ds = s_->feature_distances;
+  const int m = static_cast<int>(Ds.rows());
+  IsometryQamOptions qo;
+  qo.pairs = std::min(qam_pairs_, m);
+  qo.k_best = std::max(options_.k_best * 60, 200);
+  qo.sigma = qam_sigma_;
+  qo.on_improve = [&](long long, double) { return report(MatchStage::Qap, 0.5); };
+  const IsometryQamResult self = isometry_qam(Ds, Ds, qo);
+  std::vector<std::vector<int>> symmetries;
+  for (const IsometryQamMatching& mt : self.best) {
+    std::vector<int> sigma(static_cast<std::size_t>(m), -1);
+    int fixed = 0;
+    for (const auto& [p, q] : mt.pairs) sigma[static_cast<std::size_t>(p)] = q, fixed += p == q;
+    if (2 * fixed > qo.pairs) continue;
+    bool distinct = true;
+    for (const std::vector<int>& k : symmetries) {
+      int agree = 0;
+      for (int i = 0; i < m; ++i) agree += sigma[static_cast<std::size_t>(i)] >= 0 && sigma[static_cast<std::size_t>(i)] == k[static_cast<std::size_t>(i)];
+      if (2 * agree > qo.pairs) distinct = false;
+    }
+    if (!distinct) continue;
+    symmetries.push_back(sigma);
+    if (static_cast<int>(symmetries.size()) >= options_.flip_symmetries) break;
+  }
+  const Eigen::MatrixXd& Dt = t_->feature_distances;
+  int made = 0;
+  for (std::size_t q : order) {
+    if (made >= options_.flip_hypotheses * static_cast<int>(symmetries.size())) break;
+    if (o[q] > -options_.orientation_threshold || result_.solutions[q].flipped_from >= 0) continue;
+    for (const std::vector<int>& sigma : symmetries) {
+      // (π∘σ)(i) = π(σ(i)): source feature i goes where its mirror partner went.
+      const std::vector<int>& pi = result_.solutions[q].permutation;
+      std::vector<int> flipped(pi.size(), -1);
+      std::vector<std::pair<int, int>> pairs;
+      for (std::size_t i = 0; i < pi.size(); ++i) {
+        const int si = sigma[i];
+        if (si >= 0 && pi[static_cast<std::size_t>(si)] >= 0) {
+          flipped[i] = pi[static_cast<std::size_t>(si)];
+          pairs.emplace_back(static_cast<int>(i), flipped[i]);
+        }
+      }
+      ++made;
+      if (pairs.size() < 3) continue;
+      bool known = false;
+      for (const MatchSolution& x : result_.solutions) known = known || x.permutation == flipped;
+      if (known) continue;
+      double cost = 0;  // Eq. 6.24 over the kept pairs (Σ_{t≠u}, as isometry_qam)
+      for (const auto& [a, b] : pairs)
+        for (const auto& [c, e] : pairs)
+          if (a != c) {
+            const double diff = Ds(a, c) - Dt(b, e);
+            cost += 1 - std::exp(-diff * diff / (qam_sigma_ * qam_sigma_));
+          }
+      result_.solutions.push_back({flipped, cost, static_cast<int>(q)});
+      verify_hypothesis(static_cast<int>(result_.solutions.size()) - 1);
+    }
+  }
+}
+
 int Matcher::select_hypothesis() const {
-  // Among the hypotheses whose QAM cost is within verify_cost_ratio of the cheapest: the
-  // cheapest one whose distortion is within (1 + verify_tie) of the lowest, then the mirror
-  // check (see MatchOptions). Solutions are sorted by cost, so "cheapest" = lowest index.
+  // Competing: the hypotheses whose QAM cost is within verify_cost_ratio of the cheapest (a
+  // flipped one: if the one it came from competes). Orientation (with prefer_orientation):
+  // if the lowest-distortion competitor clearly reverses orientation (score ≤ −threshold) and
+  // some competitor clearly preserves it (≥ threshold) with distortion at most
+  // mirror_distortion_ratio × the lowest, only those stay; otherwise the clear reversers are
+  // dropped. Then the cheapest remaining one whose distortion is within (1 + verify_tie) of the
+  // lowest remaining. QAM solutions are sorted by cost and flipped ones come after them, so
+  // "cheapest" = lowest index.
   const std::vector<MatchSolution>& sol = result_.solutions;
   const std::vector<double>& d = result_.distortion;
   const std::vector<double>& o = result_.orientation;
-  auto competes = [&](std::size_t q) { return sol[q].cost <= options_.verify_cost_ratio * sol.front().cost + 1e-12; };
-  double lowest = d.front();
-  for (std::size_t q = 1; q < sol.size(); ++q)
-    if (competes(q)) lowest = std::min(lowest, d[q]);
-  std::size_t base = 0;
-  while (base + 1 < sol.size() && d[base] > (1 + options_.verify_tie) * lowest) ++base;
-  if (!options_.prefer_orientation || o[base] >= -options_.orientation_threshold) return static_cast<int>(base);
-  int mirror = -1;
-  for (std::size_t q = 0; q < sol.size(); ++q) {
-    if (q == base || !competes(q) || o[q] <= options_.orientation_threshold) continue;
-    if (d[q] > options_.mirror_distortion_ratio * d[base]) continue;
-    if (mirror < 0 || d[q] < d[static_cast<std::size_t>(mirror)]) mirror = static_cast<int>(q);
+  std::vector<std::size_t> candidates;
+  for (std::size_t q = 0; q < sol.size(); ++q)
+    if (competes(q)) candidates.push_back(q);
+  auto lowest_of = [&](const std::vector<std::size_t>& set) {
+    std::size_t best = set.front();
+    for (std::size_t q : set)
+      if (d[q] < d[best]) best = q;
+    return best;
+  };
+  if (options_.prefer_orientation) {
+    const std::size_t low = lowest_of(candidates);
+    const double threshold = options_.orientation_threshold;
+    std::vector<std::size_t> keep;
+    if (o[low] <= -threshold) {
+      for (std::size_t q : candidates)
+        if (o[q] >= threshold && d[q] <= options_.mirror_distortion_ratio * d[low]) keep.push_back(q);
+    } else {
+      for (std::size_t q : candidates)
+        if (o[q] > -threshold) keep.push_back(q);
+    }
+    if (!keep.empty()) candidates = keep;
   }
-  return mirror >= 0 ? mirror : static_cast<int>(base);
+  const double lowest = d[lowest_of(candidates)];
+  for (std::size_t q : candidates)
+    if (d[q] <= (1 + options_.verify_tie) * lowest) return static_cast<int>(q);
+  return static_cast<int>(candidates.front());
 }
 
 double Matcher::orientation_score(const std::vector<int>& map) const {
-  // Relative orientation of the map at the scale of the farthest-point samples: for each sample
-  // a with its two geodesically nearest samples b, c, the sign of the triangle (a, b, c)
-  // against the surface normal at a, times the sign of the image triangle (T a, T b, T c)
-  // against the normal at T a. Averaged: +1 for an orientation-preserving map, −1 for a
-  // reflection. Intrinsic measures cannot tell the mirror image of a bilaterally symmetric
-  // shape from the truth; this can (for consistently oriented meshes; the global winding
-  // cancels). Sample scale, because a dense map is noisy at the scale of single triangles.
-  auto normals = [](const Mesh& M) {
-    Eigen::MatrixXd N = Eigen::MatrixXd::Zero(M.V.rows(), 3);
-    for (Eigen::Index f = 0; f < M.F.rows(); ++f) {
-      const Eigen::Vector3d a = M.V.row(M.F(f, 0)).transpose(), b = M.V.row(M.F(f, 1)).transpose(), c = M.V.row(M.F(f, 2)).transpose();
-      const Eigen::RowVector3d n = (b - a).cross(c - a).transpose();  // area-weighted
-      for (int k = 0; k < 3; ++k) N.row(M.F(f, k)) += n;
-    }
-    return N;
-  };
-  // Winding: the sign of the enclosed volume (Σ a·(b×c)/6 over faces), so that an inward-wound
-  // mesh does not turn every score around; open meshes with ~no enclosed volume count as +1.
-  auto winding = [](const Mesh& M) {
-    double v = 0, area = 0;
-    for (Eigen::Index f = 0; f < M.F.rows(); ++f) {
-      const Eigen::Vector3d a = M.V.row(M.F(f, 0)).transpose(), b = M.V.row(M.F(f, 1)).transpose(), c = M.V.row(M.F(f, 2)).transpose();
-      v += a.dot(b.cross(c)) / 6;
-      area += 0.5 * (b - a).cross(c - a).norm();
-    }
-    return v < -1e-3 * std::pow(area, 1.5) ? -1 : 1;
-  };
-  const Mesh& S = s_->unit;
-  const Mesh& T = t_->unit;
-  const Eigen::MatrixXd NS = normals(S), NT = normals(T);
-  const int wind = winding(S) * winding(T);
-  const std::vector<int>& X = s_->samples;
-  const int ns = static_cast<int>(X.size());
-  auto sign = [](const Mesh& M, const Eigen::MatrixXd& N, int a, int b, int c) {
-    const Eigen::Vector3d pa = M.V.row(a).transpose(), pb = M.V.row(b).transpose(), pc = M.V.row(c).transpose();
-    const double d = N.row(a).dot((pb - pa).cross(pc - pa).transpose());
-    return d > 0 ? 1 : d < 0 ? -1 : 0;
-  };
-  long long sum = 0, count = 0;
-  for (int a = 0; a < ns; ++a) {
-    int b = -1, c = -1;
-    for (int x = 0; x < ns; ++x) {
-      if (x == a) continue;
-      if (b < 0 || s_->sample_distances(a, x) < s_->sample_distances(a, b)) c = b, b = x;
-      else if (c < 0 || s_->sample_distances(a, x) < s_->sample_distances(a, c)) c = x;
-    }
-    if (b < 0 || c < 0) continue;
-    const int va = X[static_cast<std::size_t>(a)], vb = X[static_cast<std::size_t>(b)], vc = X[static_cast<std::size_t>(c)];
-    const int ta = map[static_cast<std::size_t>(va)], tb = map[static_cast<std::size_t>(vb)], tc = map[static_cast<std::size_t>(vc)];
-    if (ta == tb || tb == tc || ta == tc) continue;
-    const int o = wind * sign(S, NS, va, vb, vc) * sign(T, NT, ta, tb, tc);
-    if (o == 0) continue;
-    sum += o;
-    ++count;
-  }
-  return count ? static_cast<double>(sum) / static_cast<double>(count) : 0.0;
+  // Local Jacobian signs of the dense map on small geodesic disks (core/map_orientation.h),
+  // relative to each mesh's winding. Intrinsic measures cannot tell the mirror image of a
+  // bilaterally symmetric shape from the truth; this can.
+  return map_orientation(s_->unit, t_->unit, map, options_.orientation).score;
 }
 
 double Matcher::map_distortion(const std::vector<int>& map) const {

@@ -20,6 +20,7 @@
 
 #include "geodesic_bounds.h"
 #include "green_alignment.h"
+#include "map_orientation.h"
 #include "mesh.h"
 #include "qap_search.h"
 #include "shape_qap.h"
@@ -76,17 +77,30 @@ struct MatchOptions {
   int verify_samples = 300;
   double verify_cost_ratio = 2.0;
   double verify_tie = 0.05;
-  // Symmetric flips have (nearly) equal distortion, so the pick may be the mirror image.
-  // If the chosen hypothesis clearly reverses orientation (orientation score < −threshold: most
-  // sample triangles are mirrored) and another competing one clearly preserves it (score >
-  // threshold) with distortion at most mirror_distortion_ratio × the chosen one's, the latter
-  // is taken. The score's sign is relative to each mesh's winding (sign of the enclosed
-  // volume), so inward-wound meshes are handled. The threshold was set on the benchmark pairs
-  // (bench/README.md): scores of true mirror pairs were ±0.38…0.65; on non-isometric pairs
-  // (SHREC'07) scores of ±0.1…0.33 carry no information.
+  // Mirror images have (nearly) the same distortion as the true map: intrinsic measures cannot
+  // tell them apart. The orientation score (map_orientation: the sign of the map's Jacobian on
+  // small geodesic disks, relative to each mesh's winding) can: +1 preserving, −1 mirror.
+  // Measured on the verification maps of the TOSCA/FAUST/SCAPE benchmark pairs: correct maps
+  // +0.5…+1.0, mirror images −0.5…−1.0, maps wrong elsewhere (legs swapped) ≈ 0; the ground
+  // truth scores +1.000 and its symmetric flip −1.000. With prefer_orientation: if the
+  // lowest-distortion competing hypothesis scores ≤ −orientation_threshold and some competing
+  // one ≥ orientation_threshold with distortion ≤ mirror_distortion_ratio × the lowest, only
+  // those compete; otherwise the ones scoring ≤ −orientation_threshold are dropped. Then the
+  // cost/tie rule above.
   bool prefer_orientation = true;
   double mirror_distortion_ratio = 1.5;
-  double orientation_threshold = 0.35;
+  double orientation_threshold = 0.5;
+  MapOrientationOptions orientation;
+  // Symmetric flips. If the lowest-distortion competing hypothesis reverses orientation (score
+  // ≤ −orientation_threshold), the QAM never offered its orientation-preserving twin. The
+  // source's intrinsic symmetries are then found as the cheapest matchings of the source
+  // features to themselves that are not (near) the identity (isometry_qam with the same
+  // kernel), and each of the flip_hypotheses lowest-distortion reversing hypotheses π is
+  // composed with each of flip_symmetries symmetries σ: π∘σ is verified like the others and
+  // appended to the solutions (MatchSolution::flipped_from).
+  bool symmetric_flips = true;
+  int flip_hypotheses = 2;
+  int flip_symmetries = 2;
   // Refinement rounds of the final alignment: the refine_samples farthest-point samples whose
   // images are geodesically consistent (below-median distortion) are added as constraints.
   // One round: TOSCA centaur0→1 0.91 → 1.00 under 0.25 (exact-geodesic evaluation); a second
@@ -102,12 +116,14 @@ struct MatchOptions {
 
 struct MatchSolution {
   std::vector<int> permutation;  // source feature i ↔ target feature permutation[i] (−1: not matched)
-  double cost = 0;
+  double cost = 0;               // QAM cost (Eq. 6.24 kernel) of the matched pairs
+  int flipped_from = -1;         // ≥ 0: not a QAM solution but that solution composed with a
+                                 // source symmetry (MatchOptions::symmetric_flips)
 };
 
 struct MatchResult {
   std::vector<int> source_features, target_features;  // vertex ids
-  std::vector<MatchSolution> solutions;               // ascending cost (k best)
+  std::vector<MatchSolution> solutions;               // the k best QAM solutions, ascending cost, then any flipped ones
   std::vector<double> pmf_energy;                     // per solution (when select_by_pmf), else empty
   std::vector<double> distortion;                     // per solution (when select_by_distortion), else empty
   std::vector<double> orientation;                    // per solution: orientation score in [−1, 1] of its map
@@ -144,6 +160,9 @@ class Matcher {
   double map_distortion(const std::vector<int>& source_to_target) const;
   double orientation_score(const std::vector<int>& source_to_target) const;
   int select_hypothesis() const;
+  void add_flipped_hypotheses();
+  void verify_hypothesis(int q);
+  bool competes(std::size_t q) const;
   double pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, std::vector<std::pair<int, int>>& dense);
   void stage_align();
   bool report(MatchStage s, double f) const;
@@ -157,6 +176,8 @@ class Matcher {
   std::vector<int> removed_;
   bool user_choice_ = false;
   int verifying_ = -1;  // hypothesis being verified in run(), else −1
+  double qam_sigma_ = 0;  // the QAM's kernel width and pair count (for the flipped hypotheses)
+  int qam_pairs_ = 0;
   MatchResult result_;
 };
 

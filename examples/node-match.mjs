@@ -51,7 +51,9 @@ try {
     stages,
     featurePoints: m.sourceFeatures.length,
     qap: { lowerBound: m.qap.lowerBound, upperBound: m.qap.upperBound, gap: m.qap.gap, certified: m.qap.certified },
-    solutions: m.solutions.map((s) => s.cost),
+    // the k best QAP solutions' costs; symmetric flips of them (if the best was a mirror image) after them
+    solutions: m.solutions.filter((s) => s.flippedFrom < 0).map((s) => s.cost),
+    flips: m.solutions.filter((s) => s.flippedFrom >= 0).length,
     chosen: m.chosen,
     sparse: m.sparse.length / 2,
     dense: m.dense.length / 2,

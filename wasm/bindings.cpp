@@ -810,9 +810,12 @@ val match_val(int id, const MatchEntry& m) {
     val x = val::object();
     x.set("permutation", typed_copy("Int32Array", s.permutation.data(), s.permutation.size()));
     x.set("cost", s.cost);
+    x.set("flippedFrom", s.flipped_from);
     sols.call<void>("push", x);
   }
   o.set("solutions", sols);
+  o.set("distortion", typed_copy("Float64Array", r.distortion.data(), r.distortion.size()));
+  o.set("orientation", typed_copy("Float64Array", r.orientation.data(), r.orientation.size()));
   o.set("chosen", r.chosen);
   o.set("sparse", pairs_val(r.sparse));
   o.set("dense", pairs_val(r.dense_constraints));
@@ -858,8 +861,8 @@ struct MatchProgressScope {
   MatchProgressScope& operator=(const MatchProgressScope&) = delete;
 };
 
-// engine.match. o: { featurePoints, kBest, landmarks, pmf, pmfSamples, eigenpairs, iterations,
-// qapTimeLimit }, each a value (meshmatch.mjs validated it) or undefined / null: then the
+// engine.match. o: { featurePoints, kBest, landmarks, pmf, symmetricFlips, pmfSamples, eigenpairs,
+// iterations, qapTimeLimit }, each a value (meshmatch.mjs validated it) or undefined / null: then the
 // default of core/matcher.h's MatchOptions holds. progress: (stage, fraction) => any.
 bool given(const val& v) { return !v.isUndefined() && !v.isNull(); }
 val match(int source_id, int target_id, val o, val progress) {
@@ -879,6 +882,7 @@ val match(int source_id, int target_id, val o, val progress) {
     int_in("kBest", 1, 100, mo.k_best);
     int_in("landmarks", 1, 10000, mo.landmarks);
     if (given(o["pmf"])) mo.pmf = o["pmf"].as<bool>();
+    if (given(o["symmetricFlips"])) mo.symmetric_flips = o["symmetricFlips"].as<bool>();
     int_in("pmfSamples", 1, 100000, mo.pmf_samples);
     int_in("eigenpairs", 3, 500, mo.eigenpairs);
     if (mo.eigenpairs > src.mesh.num_vertices() || mo.eigenpairs > tgt.mesh.num_vertices())

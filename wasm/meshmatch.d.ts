@@ -233,6 +233,11 @@ export interface QapSolution {
   cost: number;
 }
 
+export interface MatchSolution extends QapSolution {
+  /** −1 for a QAP solution; k ≥ 0: solution k composed with a source symmetry (its orientation-preserving twin). */
+  flippedFrom: number;
+}
+
 /** The bound curve: one entry per progress event (whether or not onProgress was given). */
 export interface QapHistory {
   iteration: Int32Array;
@@ -297,6 +302,12 @@ export interface MatchOptions {
   landmarks?: number;
   /** Grow the QAP matches with the Product Manifold Filter (default false: measured less accurate than the sparse pairs alone). */
   pmf?: boolean;
+  /**
+   * When the lowest-distortion hypothesis reverses orientation (a mirror image), also try it
+   * composed with the source's intrinsic symmetries, appended to `solutions` with
+   * `flippedFrom` set (default true).
+   */
+  symmetricFlips?: boolean;
   /** PMF samples per shape (default 200). */
   pmfSamples?: number;
   /** Eigenpairs of the Green's embedding (default 20). */
@@ -331,8 +342,14 @@ export interface Match {
   /** Feature-point vertex ids. */
   sourceFeatures: Int32Array;
   targetFeatures: Int32Array;
-  /** k best QAP solutions, ascending cost (sourceFeatures[i] ↔ targetFeatures[permutation[i]]; −1: i unmatched). */
-  solutions: QapSolution[];
+  /**
+   * The k best QAP solutions, ascending cost (sourceFeatures[i] ↔ targetFeatures[permutation[i]];
+   * −1: i unmatched), then any symmetric flips (flippedFrom ≥ 0, see MatchOptions.symmetricFlips).
+   */
+  solutions: MatchSolution[];
+  /** Per solution: isometric distortion of its verification map (lower is better), and its orientation score in [−1, 1] (−1: mirror image). Empty if there was one solution. */
+  distortion: Float64Array;
+  orientation: Float64Array;
   /** Which solution the dense map uses. */
   chosen: number;
   /** s0, t0, s1, t1, …: the chosen solution's vertex pairs plus user edits. */

@@ -735,7 +735,10 @@ export function createMatchUi(ctx) {
     return r.solutions.map((s, i) => {
       let differs = 0;
       for (let j = 0; j < s.permutation.length; j++) if (s.permutation[j] !== best[j]) differs++;
-      return { index: i, cost: s.cost, differs, flip: i > 0 && isPairSwap(s.permutation, best), permutation: Array.from(s.permutation) };
+      return {
+        index: i, cost: s.cost, differs, flip: i > 0 && isPairSwap(s.permutation, best), permutation: Array.from(s.permutation),
+        flippedFrom: s.flippedFrom ?? -1, orientation: r.orientation?.[i] ?? null, distortion: r.distortion?.[i] ?? null,
+      };
     });
   }
 
@@ -795,7 +798,8 @@ export function createMatchUi(ctx) {
     }
     const head = document.createElement('div');
     head.className = 'solutions-head';
-    head.textContent = `${r.solutions.length} best QAP solutions`;
+    const flips = r.solutions.filter((s) => (s.flippedFrom ?? -1) >= 0).length;
+    head.textContent = `${r.solutions.length - flips} best QAP solutions${flips ? ` + ${flips} symmetric flip${flips === 1 ? '' : 's'}` : ''}`;
     ui.solutions.append(head);
     const best = r.solutions[0]?.cost ?? 0;
     for (const s of solutionInfo(r)) {
@@ -825,7 +829,10 @@ export function createMatchUi(ctx) {
       }
       const bottom = document.createElement('div');
       bottom.className = 'sol-bottom';
-      bottom.textContent = s.index === 0 ? 'best' : `+${pct(best ? (s.cost - best) / Math.abs(best) : 0)} · ${s.differs} feature${s.differs === 1 ? '' : 's'} differ${s.differs === 1 ? 's' : ''}${s.flip ? ' · symmetric flip?' : ''}`;
+      const mirror = s.orientation !== null && s.orientation <= -0.5 ? ' · mirror image?' : '';
+      bottom.textContent = s.flippedFrom >= 0 ? `#${s.flippedFrom + 1} flipped by the source's symmetry${mirror}`
+        : s.index === 0 ? `best${mirror}`
+          : `+${pct(best ? (s.cost - best) / Math.abs(best) : 0)} · ${s.differs} feature${s.differs === 1 ? '' : 's'} differ${s.differs === 1 ? 's' : ''}${s.flip ? ' · symmetric flip?' : ''}${mirror}`;
       b.append(top, bottom);
       b.addEventListener('click', () => { if (s.index !== r.chosen || hook.match.dirty) rematch(s.index); });
       ui.solutions.append(b);
@@ -857,7 +864,10 @@ export function createMatchUi(ctx) {
       qap: {
         featurePoints: r.sourceFeatures.length,
         lowerBound: r.qap.lowerBound, upperBound: r.qap.upperBound, gap: r.qap.gap, certified: r.qap.certified,
-        solutions: r.solutions.map((s) => ({ cost: s.cost, permutation: Array.from(s.permutation) })),
+        solutions: r.solutions.map((s, i) => ({
+          cost: s.cost, permutation: Array.from(s.permutation), flippedFrom: s.flippedFrom ?? -1,
+          distortion: r.distortion?.[i] ?? null, orientation: r.orientation?.[i] ?? null,
+        })),
         history: r.qap.history ? { iteration: Array.from(r.qap.history.iteration ?? []), lower: Array.from(r.qap.history.lower ?? []),
           upper: Array.from(r.qap.history.upper ?? []) } : null,
       },

@@ -162,7 +162,8 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     assert.equal(r.vertices.source, N);
     assert.equal(r.vertices.target, N);
     assert.ok(r.solutions.length >= 2, `${r.solutions.length} QAP solutions`);
-    for (let i = 1; i < r.solutions.length; i++) assert.ok(r.solutions[i].cost >= r.solutions[i - 1].cost, 'ascending cost');
+    for (let i = 1; i < r.solutions.length; i++)
+      if (r.solutions[i].flippedFrom < 0) assert.ok(r.solutions[i].cost >= r.solutions[i - 1].cost, 'ascending cost (QAP solutions come first)');
     assert.ok(r.chosen >= 0 && r.chosen < r.solutions.length);
     assert.ok(r.qap.lowerBound <= r.qap.upperBound + 1e-9 * Math.abs(r.qap.upperBound), JSON.stringify(r.qap));
     assert.ok(Math.abs(r.qap.upperBound - r.solutions[0].cost) <= 1e-9 * Math.abs(r.solutions[0].cost) + 1e-12);

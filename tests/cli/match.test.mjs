@@ -23,8 +23,11 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
     const j = JSON.parse(r.stdout);
     for (const s of ['prepare', 'features', 'qap', 'pmf', 'align']) assert.ok(j.seconds[s] >= 0, s);
     // k best distinct hypotheses (fewer when the QAM has fewer distinct ones)
-    assert.ok(j.qap.solutions.length >= 2 && j.qap.solutions.length <= 3, `${j.qap.solutions.length} solutions`);
-    for (let i = 1; i < j.qap.solutions.length; i++) assert.ok(j.qap.solutions[i].cost >= j.qap.solutions[i - 1].cost);
+    // (then any symmetric flips of them: flipped_from ≥ 0)
+    const qam = j.qap.solutions.filter((s) => s.flipped_from < 0);
+    assert.ok(qam.length >= 2 && qam.length <= 3, `${qam.length} solutions`);
+    for (let i = 1; i < qam.length; i++) assert.ok(qam[i].cost >= qam[i - 1].cost);
+    for (let i = 0; i < j.qap.solutions.length; i++) assert.equal(j.qap.solutions[i].flipped_from < 0, i < qam.length);
     assert.ok(j.qap.lower_bound <= j.qap.upper_bound + 1e-9);
     assert.equal(typeof j.qap.certified_optimal, 'boolean');
     const report = JSON.parse(readFileSync(rep, 'utf8'));

@@ -70,7 +70,12 @@ TEST_CASE("matcher: accuracy on TOSCA, FAUST and SCAPE pairs (Kim protocol, symm
     REQUIRE(r.qap_certified);
     REQUIRE(r.qap_lower_bound <= r.qap_upper_bound + 1e-12);
     REQUIRE(r.solutions.size() >= 2);
-    for (std::size_t i = 1; i < r.solutions.size(); ++i) REQUIRE(r.solutions[i].cost >= r.solutions[i - 1].cost);
+    // The QAM solutions in ascending cost, then any symmetric flips of them.
+    for (std::size_t i = 1; i < r.solutions.size(); ++i) {
+      if (r.solutions[i].flipped_from < 0) REQUIRE(r.solutions[i - 1].flipped_from < 0);
+      if (r.solutions[i].flipped_from < 0) REQUIRE(r.solutions[i].cost >= r.solutions[i - 1].cost);
+      else REQUIRE(r.solutions[i].flipped_from < static_cast<int>(i));
+    }
     REQUIRE(r.distortion.size() == r.solutions.size());
     REQUIRE(r.source_to_target.size() == static_cast<std::size_t>(S.V.rows()));
     const double f = kim_fraction(S, T, r, dir, c.identity ? "" : c.a, c.identity ? "" : c.b);
@@ -129,4 +134,33 @@ TEST_CASE("matcher: the mirror-image hypothesis is rejected by orientation, what
   CHECK(ri.chosen == r.chosen);
   CHECK(ri.orientation[static_cast<std::size_t>(ri.chosen)] > 0);
   CHECK(kim_fraction(S, T, ri, dir, "tr_reg_020", "tr_reg_032", false) >= 0.9);
+}
+
+TEST_CASE("matcher: a mirror-image pick is composed with the source's symmetry", "[matcher][shared]") {
+  // TOSCA centaur0 → centaur1: the lowest-distortion QAM hypothesis is the mirror image
+  // (orientation −1.0, 0.57 under 0.25 without flip), and no competing QAM hypothesis is both
+  // orientation-preserving and as good. Its composition with the source's symmetry (a flipped
+  // hypothesis, appended after the QAM ones) is the true map: measured 1.000 without flip.
+  // Without symmetric flips only QAM solutions are offered.
+  const std::string dir = std::string(MESHMATCH_SHARED_DATA) + "/tosca_5k_bcicp/";
+  if (!have(dir + "centaur0.off")) {
+    WARN("../shared/data not present: skipped");
+    return;
+  }
+  const Mesh S = read_mesh_file(dir + "centaur0.off"), T = read_mesh_file(dir + "centaur1.off");
+  Matcher m(S, T);
+  const MatchResult r = m.run();
+  const int k = MatchOptions{}.k_best;
+  INFO("chosen " << r.chosen << " of " << r.solutions.size());
+  REQUIRE(static_cast<int>(r.solutions.size()) > k);
+  for (int q = 0; q < static_cast<int>(r.solutions.size()); ++q) CHECK((r.solutions[static_cast<std::size_t>(q)].flipped_from >= 0) == (q >= k));
+  CHECK(r.solutions[static_cast<std::size_t>(r.chosen)].flipped_from >= 0);
+  CHECK(r.orientation[static_cast<std::size_t>(r.chosen)] >= 0.5);
+  CHECK(kim_fraction(S, T, r, dir, "centaur0", "centaur1", false) >= 0.95);
+  MatchOptions no;
+  no.symmetric_flips = false;
+  Matcher plain(S, T, no);
+  const MatchResult& rp = plain.run();
+  CHECK(static_cast<int>(rp.solutions.size()) <= k);
+  for (const MatchSolution& s : rp.solutions) CHECK(s.flipped_from == -1);
 }

@@ -89,15 +89,22 @@ for (const build of BUILDS) {
       assert.ok(m.sourceToTarget.every((t) => t >= 0 && t < B.length / 3));
       const nf = m.sourceFeatures.length, nt = m.targetFeatures.length;
       assert.ok(nf >= 3 && nt >= 3, `${nf} / ${nt} feature points`);
-      assert.equal(m.solutions.length, K, 'solutions.length === kBest');
+      // The k best QAP solutions (ascending cost), then any symmetric flips of them.
+      const nq = m.solutions.filter((s) => s.flippedFrom < 0).length;
+      assert.equal(nq, K, 'QAP solutions === kBest');
+      for (let k = 0; k < m.solutions.length; ++k) assert.equal(m.solutions[k].flippedFrom < 0, k < K, 'flips come after the QAP solutions');
+      for (let k = K; k < m.solutions.length; ++k) assert.ok(m.solutions[k].flippedFrom >= 0 && m.solutions[k].flippedFrom < K);
       for (let k = 1; k < K; ++k) assert.ok(m.solutions[k].cost >= m.solutions[k - 1].cost, 'ascending cost');
+      assert.ok(m.distortion instanceof Float64Array && m.distortion.length === m.solutions.length);
+      assert.ok(m.orientation instanceof Float64Array && m.orientation.length === m.solutions.length);
+      assert.ok([...m.orientation].every((o) => o >= -1 && o <= 1));
       for (const s of m.solutions) {
         assert.ok(s.permutation instanceof Int32Array && s.permutation.length === nf);
         const used = [...s.permutation].filter((p) => p >= 0);
         assert.ok(used.length >= 3 && used.every((p) => p < nt) && new Set(used).size === used.length);
       }
       // The matcher may pick another of the k best than the cheapest (core/matcher.h).
-      assert.ok(Number.isInteger(m.chosen) && m.chosen >= 0 && m.chosen < K);
+      assert.ok(Number.isInteger(m.chosen) && m.chosen >= 0 && m.chosen < m.solutions.length);
       assert.equal(m.qap.certified, true);
       assert.ok(m.qap.lowerBound <= m.qap.upperBound + 1e-9);
       assert.equal(m.qap.upperBound, m.solutions[0].cost);
@@ -147,7 +154,7 @@ for (const build of BUILDS) {
       const r3 = await engine.rematch(m.id, { solution: other, added: [v, v], removed: [s0] });
       assert.equal(r3.sparse.length, r2.sparse.length - 2);
       assert.ok(!pairsOf(r3.sparse).some(([s]) => s === s0));
-      await assert.rejects(engine.rematch(m.id, { solution: K }), isKind('usage'));
+      await assert.rejects(engine.rematch(m.id, { solution: m.solutions.length }), isKind('usage'));
       await assert.rejects(engine.rematch(m.id, { added: [0] }), isKind('usage'));
       await assert.rejects(engine.rematch(m.id, { added: [0, 1e7] }), isKind('usage'));
 
@@ -178,8 +185,10 @@ for (const build of BUILDS) {
       });
       await assert.rejects(p, isKind('cancelled'));
       assert.ok(t0 !== undefined && performance.now() - t0 < 1000, 'rejected promptly after the abort');
-      const m = await engine.match(a.id, b.id, { pmf: false, iterations: 5, kBest: 2 });
-      assert.equal(m.solutions.length, 2);
+      const m = await engine.match(a.id, b.id, { pmf: false, iterations: 5, kBest: 2, symmetricFlips: false });
+      assert.equal(m.solutions.length, 2, 'no symmetric flips when symmetricFlips is false');
+      assert.ok(m.solutions.every((s) => s.flippedFrom === -1));
+      await assert.rejects(engine.match(a.id, b.id, { symmetricFlips: 1 }), isKind('usage'));
       assert.ok((await engine.memoryStats()).wasmHeapBytes >= 64 << 20);
       await engine.freeMatch(m.id);
       await assert.rejects(engine.match(a.id, 9999), isKind('usage'));
