@@ -1,6 +1,9 @@
 // The automatic matcher benchmark (thesis ch. 7.1; issue "automatic matcher" item 6), native.
 //
-//   meshmatch_bench_match [--quick] [--out DIR] [--data DIR]
+//   meshmatch_bench_match [--quick] [--group 0|1|2] [--out DIR] [--data DIR]
+//
+// Pairs in three groups (summaries per group): tuned on, held out, fresh (see Pair::group);
+// --group runs one of them.
 //
 // Every pair runs `Matcher` with default options (no user input) and is evaluated in the
 // protocol of Kim, Lipman & Funkhouser 2011: geodesic distance on the target between the
@@ -13,7 +16,9 @@
 // Prints a markdown table (also written to DIR/match_accuracy.md, default bench/out) with the
 // per-stage seconds, and per dataset the mean fraction; the targets of the issue are
 // TOSCA ≥ 0.99, SCAPE ≥ 0.93, SHREC'07 ≥ 0.81 (Blended Intrinsic Maps: 0.992 / 0.925 / 0.801).
+#include <algorithm>
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -35,7 +40,11 @@ namespace {
 struct Pair {
   std::string dataset, dir, a, b;
   bool identity;  // same vertex order (SCAPE, TOSCA hires); else corres/<a>.vts ↔ corres/<b>.vts
-  bool held_out = false;  // not used while choosing the defaults of MatchOptions
+  // 0: the defaults of MatchOptions were tuned on it; 1: held out when they were set (11 Dec),
+  // but looked at since (13 Dec: the orientation filter and symmetric flips were designed on
+  // centaur0 → 2 and cat0 → 2); 2: fresh, added 13 Dec 14:15 and first run with the code it
+  // reports on.
+  int group = 0;
 };
 bool exists(const std::string& p) { return std::ifstream(p).good(); }
 }  // namespace
@@ -43,12 +52,14 @@ bool exists(const std::string& p) { return std::ifstream(p).good(); }
 int main(int argc, char** argv) {
   std::string data = "../shared/data", out = "bench/out";  // run from the repository root
   bool quick = false;
+  int only_group = -1;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
+    else if (!std::strcmp(argv[i], "--group") && i + 1 < argc) only_group = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
     else {
-      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--out DIR] [--data DIR]\n");
+      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2] [--out DIR] [--data DIR]\n");
       return 2;
     }
   }
@@ -62,15 +73,23 @@ int main(int argc, char** argv) {
       {"SHREC'07", "shrec07_watertight", "381", "382", false},  {"SHREC'07", "shrec07_watertight", "381", "385", false},
       {"SHREC'07", "shrec07_watertight", "241", "242", false},
       {"TOSCA", "tosca_hires", "cat0", "cat1", true},           {"TOSCA", "tosca_hires", "horse0", "horse5", true},
-      // Held out: pairs that were not looked at while the defaults were set.
+      // Held out (group 1): not looked at while the defaults were set on 11 Dec.
       {"TOSCA", "tosca_5k_bcicp", "cat0", "cat2", false, true},  {"TOSCA", "tosca_5k_bcicp", "centaur0", "centaur2", false, true},
       {"TOSCA", "tosca_5k_bcicp", "horse0", "horse6", false, true}, {"TOSCA", "tosca_5k_bcicp", "michael0", "michael2", false, true},
       {"TOSCA", "tosca_5k_bcicp", "victoria0", "victoria2", false, true},
       {"FAUST", "faust_5k_bcicp", "tr_reg_000", "tr_reg_021", false, true}, {"FAUST", "faust_5k_bcicp", "tr_reg_010", "tr_reg_033", false, true},
       {"SCAPE", "scape", "mesh000", "mesh002", true, true},     {"SCAPE", "scape", "mesh000", "mesh005", true, true},
       {"SHREC'07", "shrec07_watertight", "383", "386", false, true}, {"SHREC'07", "shrec07_watertight", "243", "245", false, true},
+      // Fresh (group 2).
+      {"TOSCA", "tosca_5k_bcicp", "cat0", "cat4", false, 2},    {"TOSCA", "tosca_5k_bcicp", "michael0", "michael3", false, 2},
+      {"TOSCA", "tosca_5k_bcicp", "cat1", "cat2", false, 2},    {"TOSCA", "tosca_5k_bcicp", "victoria1", "victoria2", false, 2},
+      {"TOSCA", "tosca_5k_bcicp", "centaur1", "centaur2", false, 2},
+      {"FAUST", "faust_5k_bcicp", "tr_reg_001", "tr_reg_042", false, 2}, {"FAUST", "faust_5k_bcicp", "tr_reg_003", "tr_reg_023", false, 2},
+      {"SCAPE", "scape", "mesh000", "mesh003", true, 2},         {"SCAPE", "scape", "mesh000", "mesh006", true, 2},
+      {"SHREC'07", "shrec07_watertight", "384", "387", false, 2}, {"SHREC'07", "shrec07_watertight", "244", "247", false, 2},
   };
   if (quick) pairs = {pairs[2], pairs[7], pairs[9], pairs[12]};
+  if (only_group >= 0) pairs.erase(std::remove_if(pairs.begin(), pairs.end(), [&](const Pair& p) { return p.group != only_group; }), pairs.end());
   if (!exists(data + "/tosca_5k_bcicp/cat0.off")) {
     std::fprintf(stderr, "meshmatch_bench_match: %s has no shared data\n", data.c_str());
     return 1;
@@ -104,7 +123,7 @@ int main(int argc, char** argv) {
     const double f = ev[0].fraction_below_025;
     const double fs = ev.size() > 1 ? std::max(f, ev[1].fraction_below_025) : f;
     const double mean = ev.size() > 1 && ev[1].fraction_below_025 > f ? ev[1].mean : ev[0].mean;
-    for (const std::string& key : {p.dataset + (p.held_out ? " (held out)" : " (tuned on)"), p.dataset + " (all)"}) {
+    for (const std::string& key : {p.dataset + (p.group == 2 ? " (fresh)" : p.group == 1 ? " (held out)" : " (tuned on)"), p.dataset + " (all)"}) {
       plain[key].push_back(f);
       flip[key].push_back(fs);
     }
