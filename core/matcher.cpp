@@ -318,7 +318,24 @@ const MatchResult& Matcher::run() {
     if (options_.prefer_orientation && options_.symmetric_flips) add_flipped_hypotheses();
     verifying_ = -1;
     options_.alignment.iterations = saved;
-    result_.chosen = select_hypothesis();
+    std::vector<std::size_t> ties;
+    result_.chosen = select_hypothesis(&ties);
+    if (options_.resolve_ties && ties.size() > 1) {
+      // A closer look at hypotheses whose verification distortions tie: each aligned in full
+      // (all iterations), the lowest distortion wins.
+      double best = std::numeric_limits<double>::infinity();
+      int pick = result_.chosen;
+      for (std::size_t q : ties) {
+        verifying_ = static_cast<int>(q);
+        result_.chosen = static_cast<int>(q);
+        pmf_for(static_cast<int>(q), result_.sparse, result_.dense_constraints);
+        stage_align();
+        const double dq = map_distortion(result_.source_to_target);
+        if (dq < best) best = dq, pick = static_cast<int>(q);
+      }
+      verifying_ = -1;
+      result_.chosen = pick;
+    }
     result_.seconds[2] += since(tv);
   }
   stage_pmf();
@@ -413,7 +430,7 @@ void Matcher::add_flipped_hypotheses() {
   }
 }
 
-int Matcher::select_hypothesis() const {
+int Matcher::select_hypothesis(std::vector<std::size_t>* ties) const {
   // Competing: the hypotheses whose QAM cost is within verify_cost_ratio of the cheapest (a
   // flipped one: if the one it came from competes). Orientation (with prefer_orientation):
   // if the lowest-distortion competitor clearly reverses orientation (score ≤ −threshold) and
@@ -448,9 +465,13 @@ int Matcher::select_hypothesis() const {
     if (!keep.empty()) candidates = keep;
   }
   const double lowest = d[lowest_of(candidates)];
+  int pick = -1;
   for (std::size_t q : candidates)
-    if (d[q] <= (1 + options_.verify_tie) * lowest) return static_cast<int>(q);
-  return static_cast<int>(candidates.front());
+    if (d[q] <= (1 + options_.verify_tie) * lowest) {
+      if (pick < 0) pick = static_cast<int>(q);
+      if (ties) ties->push_back(q);
+    }
+  return pick >= 0 ? pick : static_cast<int>(candidates.front());
 }
 
 double Matcher::orientation_score(const std::vector<int>& map) const {

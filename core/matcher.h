@@ -70,8 +70,8 @@ struct MatchOptions {
   // cost is at most verify_cost_ratio × the cheapest compete: one that is far worse at the
   // features is wrong there, and a lower dense distortion is then an artefact of the
   // interpolation (TOSCA victoria: legs swapped, cost 1.01 against 0.23, distortion 0.029
-  // against 0.036). Distortions within a factor (1 + verify_tie) count as equal, and the
-  // cheapest of those is taken.
+  // against 0.036). Distortions within a factor (1 + verify_tie) count as equal: those get a
+  // closer look (resolve_ties), or else the cheapest of them is taken.
   bool select_by_distortion = true;
   int verify_iterations = 5;
   int verify_samples = 300;
@@ -99,6 +99,13 @@ struct MatchOptions {
   // composed with each of flip_symmetries symmetries σ: π∘σ is verified like the others and
   // appended to the solutions (MatchSolution::flipped_from).
   bool symmetric_flips = true;
+  // Hypotheses whose verification distortions tie (within verify_tie) are looked at closer:
+  // each is aligned with all alignment.iterations and the lowest distortion then wins, instead
+  // of the cheapest. TOSCA hires cat0 → 1: hypotheses 1 (wrong) and 4 (right) tie at 0.0595
+  // against 0.0591 after verify_iterations; the closer look takes 4 (0.10 → 1.00 under 0.25).
+  // Measured on 33 benchmark pairs (13 Dec): also SHREC'07 243 → 245 0.25 → 0.67, but SCAPE
+  // 000 → 004 0.78 → 0.66; the others unchanged.
+  bool resolve_ties = true;
   int flip_hypotheses = 2;
   int flip_symmetries = 2;
   // Refinement rounds of the final alignment: the refine_samples farthest-point samples whose
@@ -159,7 +166,7 @@ class Matcher {
   void stage_pmf();
   double map_distortion(const std::vector<int>& source_to_target) const;
   double orientation_score(const std::vector<int>& source_to_target) const;
-  int select_hypothesis() const;
+  int select_hypothesis(std::vector<std::size_t>* ties = nullptr) const;
   void add_flipped_hypotheses();
   void verify_hypothesis(int q);
   bool competes(std::size_t q) const;
