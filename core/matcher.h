@@ -103,8 +103,9 @@ struct MatchOptions {
   // each is aligned with all alignment.iterations and the lowest distortion then wins, instead
   // of the cheapest. TOSCA hires cat0 → 1: hypotheses 1 (wrong) and 4 (right) tie at 0.0595
   // against 0.0591 after verify_iterations; the closer look takes 4 (0.10 → 1.00 under 0.25).
-  // Measured on 33 benchmark pairs (13 Dec): also SHREC'07 243 → 245 0.25 → 0.67, but SCAPE
-  // 000 → 004 0.78 → 0.66; the others unchanged.
+  // Measured on the 38 benchmark pairs (13 Dec, bench/README.md): also SHREC'07 243 → 245
+  // 0.25 → 0.67 and SCAPE 000 → 003 0.76 → 1.00, but SCAPE 000 → 004 0.77 → 0.66 and 000 → 006
+  // 0.97 → 0.31 (its tied hypotheses are partly wrong in different ways); the others unchanged.
   bool resolve_ties = true;
   int flip_hypotheses = 2;
   int flip_symmetries = 2;
