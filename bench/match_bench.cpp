@@ -1,8 +1,8 @@
 // The automatic matcher benchmark (thesis ch. 7.1; issue "automatic matcher" item 6), native.
 //
-//   meshmatch_bench_match [--quick] [--group 0|1|2] [--out DIR] [--data DIR]
+//   meshmatch_bench_match [--quick] [--group 0|1|2|3] [--out DIR] [--data DIR]
 //
-// Pairs in three groups (summaries per group): tuned on, held out, fresh (see Pair::group);
+// Pairs in four groups (summaries per group): tuned on, held out, fresh, fresh 2 (see Pair::group);
 // --group runs one of them.
 //
 // Every pair runs `Matcher` with default options (no user input) and is evaluated in the
@@ -43,7 +43,8 @@ struct Pair {
   // 0: the defaults of MatchOptions were tuned on it; 1: held out when they were set (11 Dec),
   // but looked at since (13 Dec: the orientation filter and symmetric flips were designed on
   // centaur0 → 2 and cat0 → 2); 2: fresh, added 13 Dec 14:15 and first run with the code it
-  // reports on.
+  // reported on then (looked at since: the orientation constraints and the selection by
+  // curvature were set on groups 0–2 on 13 Dec 16:30); 3: fresh, added 13 Dec 16:50.
   int group = 0;
 };
 bool exists(const std::string& p) { return std::ifstream(p).good(); }
@@ -59,7 +60,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
     else {
-      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2] [--out DIR] [--data DIR]\n");
+      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3] [--out DIR] [--data DIR]\n");
       return 2;
     }
   }
@@ -87,6 +88,13 @@ int main(int argc, char** argv) {
       {"FAUST", "faust_5k_bcicp", "tr_reg_001", "tr_reg_042", false, 2}, {"FAUST", "faust_5k_bcicp", "tr_reg_003", "tr_reg_023", false, 2},
       {"SCAPE", "scape", "mesh000", "mesh003", true, 2},         {"SCAPE", "scape", "mesh000", "mesh006", true, 2},
       {"SHREC'07", "shrec07_watertight", "384", "387", false, 2}, {"SHREC'07", "shrec07_watertight", "244", "247", false, 2},
+      // Fresh (group 3): first run with the orientation constraints and the selection by
+      // curvature, after those were set on the 38 pairs above (13 Dec).
+      {"TOSCA", "tosca_5k_bcicp", "michael1", "michael2", false, 3}, {"TOSCA", "tosca_5k_bcicp", "michael2", "michael3", false, 3},
+      {"TOSCA", "tosca_5k_bcicp", "cat2", "cat3", false, 3},    {"TOSCA", "tosca_5k_bcicp", "horse5", "horse6", false, 3},
+      {"FAUST", "faust_5k_bcicp", "tr_reg_002", "tr_reg_013", false, 3}, {"FAUST", "faust_5k_bcicp", "tr_reg_012", "tr_reg_031", false, 3},
+      {"SCAPE", "scape", "mesh001", "mesh002", true, 3},         {"SCAPE", "scape", "mesh003", "mesh005", true, 3},
+      {"SHREC'07", "shrec07_watertight", "246", "248", false, 3}, {"SHREC'07", "shrec07_watertight", "382", "388", false, 3},
   };
   if (quick) pairs = {pairs[2], pairs[7], pairs[9], pairs[12]};
   if (only_group >= 0) pairs.erase(std::remove_if(pairs.begin(), pairs.end(), [&](const Pair& p) { return p.group != only_group; }), pairs.end());
@@ -123,7 +131,7 @@ int main(int argc, char** argv) {
     const double f = ev[0].fraction_below_025;
     const double fs = ev.size() > 1 ? std::max(f, ev[1].fraction_below_025) : f;
     const double mean = ev.size() > 1 && ev[1].fraction_below_025 > f ? ev[1].mean : ev[0].mean;
-    for (const std::string& key : {p.dataset + (p.group == 2 ? " (fresh)" : p.group == 1 ? " (held out)" : " (tuned on)"), p.dataset + " (all)"}) {
+    for (const std::string& key : {p.dataset + (p.group == 3 ? " (fresh 2)" : p.group == 2 ? " (fresh)" : p.group == 1 ? " (held out)" : " (tuned on)"), p.dataset + " (all)"}) {
       plain[key].push_back(f);
       flip[key].push_back(fs);
     }

@@ -44,7 +44,7 @@ int cmd_match(int argc, char** argv) {
          {"target_features", r.target_features},
          {"qap", {{"lower_bound", r.qap_lower_bound}, {"upper_bound", r.qap_upper_bound}, {"gap", r.qap_gap},
                   {"certified_optimal", r.qap_certified}, {"solutions", sols}, {"chosen", r.chosen},
-                  {"distortion", r.distortion}, {"orientation", r.orientation}, {"nodes", r.qap_nodes}}},
+                  {"distortion", r.distortion}, {"orientation", r.orientation}, {"curvature", r.curvature}, {"nodes", r.qap_nodes}}},
          {"sparse", r.sparse},
          {"dense_constraints", r.dense_constraints.size()},
          {"alignment_energy", r.alignment_energy},

@@ -7,7 +7,9 @@
 
 #include "error.h"
 #include "map_orientation.h"
+#include "mean_curvature.h"
 #include "mesh_report.h"
+#include "orientation_functions.h"
 #include "shape_qap.h"
 
 namespace meshmatch {
@@ -33,6 +35,8 @@ struct Matcher::Shape {
   Eigen::MatrixXd feature_fields;    // #V × #features geodesic distances from the features
   Eigen::MatrixXd feature_distances;  // #features² (symmetrized), as given to the QAM
   FieldMethod method = FieldMethod::Heat;  // of `geodesics` (the landmark fields)
+  int winding = 1;                          // mesh_winding(unit)
+  MeanCurvatureResult curvature;            // of unit
 };
 
 Matcher::Matcher(const Mesh& source, const Mesh& target, MatchOptions options)
@@ -65,6 +69,8 @@ void Matcher::stage_prepare() {
     if (!(area > 0)) throw Error(ErrorKind::InvalidMesh, "the mesh has no area");
     s->unit = m;
     s->unit.V /= std::sqrt(area);
+    s->winding = mesh_winding(s->unit);
+    s->curvature = mean_curvature(s->unit);
     GeodesicFieldOptions go;
     go.threads = options_.threads;
     go.method = m.V.rows() <= options_.exact_landmarks_max_vertices ? FieldMethod::Exact : FieldMethod::Heat;
@@ -270,7 +276,8 @@ void Matcher::stage_align() {
     return verifying_ >= 0 ? report(MatchStage::Qap, 0.5 + 0.5 * (verifying_ + static_cast<double>(it) / iterations) / static_cast<double>(result_.solutions.size()))
                            : report(MatchStage::Align, static_cast<double>(it) / iterations);
   };
-  AlignmentResult r = align_green(s_->spectrum, t_->spectrum, result_.dense_constraints, {}, ao);
+  const std::vector<FunctionalConstraint> oriented = orientation_constraints();
+  AlignmentResult r = align_green(s_->spectrum, t_->spectrum, result_.dense_constraints, oriented, ao);
   // Refinement: the samples whose image under the current map is geodesically consistent with
   // the other samples' images (per-sample distortion below the median) become constraints
   // too, and the alignment is solved again — a few correct-but-imprecise sparse pairs otherwise
@@ -294,12 +301,38 @@ void Matcher::stage_align() {
     for (int a = 0; a < ns; ++a)
       if (dist[static_cast<std::size_t>(a)] <= median)
         constraints.emplace_back(S[static_cast<std::size_t>(a)], r.source_to_target[static_cast<std::size_t>(S[static_cast<std::size_t>(a)])]);
-    r = align_green(s_->spectrum, t_->spectrum, constraints, {}, ao);
+    r = align_green(s_->spectrum, t_->spectrum, constraints, oriented, ao);
   }
   result_.source_to_target = r.source_to_target;
   result_.target_to_source = r.target_to_source;
   result_.alignment_energy = r.energy;
   result_.seconds[4] = since(t0);
+}
+
+std::vector<FunctionalConstraint> Matcher::orientation_constraints() const {
+  // The matched feature pairs of result_.sparse (user-added pairs that are not feature points
+  // have no distance fields here and are left out), then every pair (a, b) of them gives the
+  // signed area functions ⟨n, ∇d_a × ∇d_b⟩ on both shapes (core/orientation_functions.h).
+  std::vector<FunctionalConstraint> out;
+  if (!(options_.orientation_weight > 0) || s_->feature_fields.cols() == 0 || t_->feature_fields.cols() == 0) return out;
+  std::vector<int> fs, ft;
+  for (const auto& [a, b] : result_.sparse) {
+    const auto i = std::find(result_.source_features.begin(), result_.source_features.end(), a);
+    const auto j = std::find(result_.target_features.begin(), result_.target_features.end(), b);
+    if (i == result_.source_features.end() || j == result_.target_features.end()) continue;
+    fs.push_back(static_cast<int>(i - result_.source_features.begin()));
+    ft.push_back(static_cast<int>(j - result_.target_features.begin()));
+  }
+  std::vector<std::pair<int, int>> ps, pt;
+  for (std::size_t a = 0; a < fs.size(); ++a)
+    for (std::size_t b = a + 1; b < fs.size(); ++b) ps.emplace_back(fs[a], fs[b]), pt.emplace_back(ft[a], ft[b]);
+  if (ps.empty()) return out;
+  const Eigen::MatrixXd Ws = orientation_functions(s_->unit, s_->feature_fields, ps, s_->winding);
+  const Eigen::MatrixXd Wt = orientation_functions(t_->unit, t_->feature_fields, pt, t_->winding);
+  const double scale = std::sqrt(options_.orientation_weight);
+  for (std::size_t p = 0; p < ps.size(); ++p)
+    out.push_back({scale * Ws.col(static_cast<Eigen::Index>(p)), scale * Wt.col(static_cast<Eigen::Index>(p))});
+  return out;
 }
 
 const MatchResult& Matcher::run() {
@@ -314,13 +347,14 @@ const MatchResult& Matcher::run() {
     options_.alignment.iterations = std::min(saved, options_.verify_iterations);
     result_.distortion.clear();
     result_.orientation.clear();
+    result_.curvature.clear();
     for (int q = 0; q < static_cast<int>(result_.solutions.size()); ++q) verify_hypothesis(q);
     if (options_.prefer_orientation && options_.symmetric_flips) add_flipped_hypotheses();
     verifying_ = -1;
     options_.alignment.iterations = saved;
     std::vector<std::size_t> ties;
     result_.chosen = select_hypothesis(&ties);
-    if (options_.resolve_ties && ties.size() > 1) {
+    if (options_.resolve_ties && !options_.select_by_curvature && ties.size() > 1) {
       // A closer look at hypotheses whose verification distortions tie: each aligned in full
       // (all iterations), the lowest distortion wins.
       double best = std::numeric_limits<double>::infinity();
@@ -351,6 +385,7 @@ void Matcher::verify_hypothesis(int q) {
   stage_align();
   result_.distortion.push_back(map_distortion(result_.source_to_target));
   result_.orientation.push_back(orientation_score(result_.source_to_target));
+  result_.curvature.push_back(map_correlation(s_->curvature.H, s_->curvature.mass, t_->curvature.H, result_.source_to_target));
 }
 
 bool Matcher::competes(std::size_t q) const {
@@ -451,9 +486,23 @@ int Matcher::select_hypothesis(std::vector<std::size_t>* ties) const {
       if (d[q] < d[best]) best = q;
     return best;
   };
+  const double threshold = options_.orientation_threshold;
+  const std::vector<double>& h = result_.curvature;
+  if (options_.select_by_curvature && h.size() == sol.size()) {
+    // Drop the clear mirror images, then the highest h − λ ln(d / d_lowest).
+    std::vector<std::size_t> keep;
+    for (std::size_t q : candidates)
+      if (!options_.prefer_orientation || o[q] > -threshold) keep.push_back(q);
+    if (!keep.empty()) candidates = keep;
+    const double lowest = std::max(d[lowest_of(candidates)], 1e-300);
+    auto score = [&](std::size_t q) { return h[q] - options_.curvature_distortion_weight * std::log(std::max(d[q], lowest) / lowest); };
+    std::size_t pick = candidates.front();
+    for (std::size_t q : candidates)
+      if (score(q) > score(pick)) pick = q;
+    return static_cast<int>(pick);
+  }
   if (options_.prefer_orientation) {
     const std::size_t low = lowest_of(candidates);
-    const double threshold = options_.orientation_threshold;
     std::vector<std::size_t> keep;
     if (o[low] <= -threshold) {
       for (std::size_t q : candidates)

@@ -106,6 +106,7 @@ struct MatchOptions {
   // Measured on the 38 benchmark pairs (13 Dec, bench/README.md): also SHREC'07 243 → 245
   // 0.25 → 0.67 and SCAPE 000 → 003 0.76 → 1.00, but SCAPE 000 → 004 0.77 → 0.66 and 000 → 006
   // 0.97 → 0.31 (its tied hypotheses are partly wrong in different ways); the others unchanged.
+  // (Only with select_by_curvature off.)
   bool resolve_ties = true;
   int flip_hypotheses = 2;
   int flip_symmetries = 2;
@@ -113,6 +114,33 @@ struct MatchOptions {
   // images are geodesically consistent (below-median distortion) are added as constraints.
   // One round: TOSCA centaur0→1 0.91 → 1.00 under 0.25 (exact-geodesic evaluation); a second
   // round changed nothing measurable.
+  // Orientation constraints: every pair (a, b) of matched feature points gives the signed area
+  // functions ⟨n, ∇d_a × ∇d_b⟩ of their geodesic distance fields on both shapes, odd under
+  // reflections (core/orientation_functions.h), added to every alignment (verification and
+  // final) as functional constraints (Eq. 5.26) with this total weight; 0 turns them off.
+  // Without them the alignment of a human from hands, feet and head (near one plane) leaves
+  // the sign of the front/back-odd embedding directions free and often comes out partly
+  // mirrored front to back. Measured (13 Dec, heat-geodesic evaluation, best of the offered
+  // hypotheses per pair): TOSCA michael0→2 0.94 → 0.99, FAUST 010→033 0.90 → 1.00, 000→021
+  // 0.90 → 1.00, 001→042 0.90 → 0.99, SCAPE 000→001 0.95 → 1.00, 000→005 0.95 → 1.00; 0.933 →
+  // 0.941 averaged over the 38 benchmark pairs (SHREC'07 384→387 0.95 → 0.62, a flip that is
+  // no longer offered). The hypotheses then all come out orientation-preserving, so a human's
+  // left/right-swapped hypothesis becomes its 180°-turned twin (front ↔ back), which the
+  // distortion does not see (SCAPE 000→001: twin 0.017, truth 0.031) and the curvature does.
+  double orientation_weight = 0.01;
+  // Selection by curvature: after dropping the clear mirror images (orientation score ≤
+  // −orientation_threshold, with prefer_orientation), the competing hypothesis with the highest
+  //   h − curvature_distortion_weight · ln(d / d_lowest),
+  // h its curvature agreement (MatchResult::curvature: the area-weighted correlation of the two
+  // mean curvatures under its verification map, core/mean_curvature.h), d its distortion: 10 %
+  // more distortion costs 0.01 of correlation, twice the distortion 0.07. Off: the
+  // distortion/tie rule above. Measured on the 38 benchmark pairs (13 Dec, heat-geodesic
+  // evaluation, the per-hypothesis accuracies of one run, simulated): weights 0.07 to 0.12 all
+  // give 0.859 averaged; 0.03 gives 0.842 (SHREC'07 381 → 382 takes a flat-curvature wrong
+  // one), 0.2 gives 0.842 (SCAPE 000 → 001 takes the turned twin, whose distortion is 0.55×
+  // the truth's); the distortion rule 0.759 with the orientation constraints.
+  bool select_by_curvature = true;
+  double curvature_distortion_weight = 0.1;
   int refine_rounds = 1;
   int refine_samples = 100;
   bool select_by_pmf = false;  // (with pmf) choose by the PMF energy instead: measured worse
@@ -135,6 +163,7 @@ struct MatchResult {
   std::vector<double> pmf_energy;                     // per solution (when select_by_pmf), else empty
   std::vector<double> distortion;                     // per solution (when select_by_distortion), else empty
   std::vector<double> orientation;                    // per solution: orientation score in [−1, 1] of its map
+  std::vector<double> curvature;                      // per solution: mean-curvature correlation of its map (map_correlation)
   long long qap_nodes = 0;                            // branch-and-bound nodes of the QAM search
   int chosen = 0;                                     // index into solutions
   double qap_lower_bound = 0, qap_upper_bound = 0, qap_gap = 0;
@@ -166,6 +195,7 @@ class Matcher {
   void stage_qap();
   void stage_pmf();
   double map_distortion(const std::vector<int>& source_to_target) const;
+  std::vector<FunctionalConstraint> orientation_constraints() const;
   double orientation_score(const std::vector<int>& source_to_target) const;
   int select_hypothesis(std::vector<std::size_t>* ties = nullptr) const;
   void add_flipped_hypotheses();

@@ -816,6 +816,7 @@ val match_val(int id, const MatchEntry& m) {
   o.set("solutions", sols);
   o.set("distortion", typed_copy("Float64Array", r.distortion.data(), r.distortion.size()));
   o.set("orientation", typed_copy("Float64Array", r.orientation.data(), r.orientation.size()));
+  o.set("curvature", typed_copy("Float64Array", r.curvature.data(), r.curvature.size()));
   o.set("chosen", r.chosen);
   o.set("sparse", pairs_val(r.sparse));
   o.set("dense", pairs_val(r.dense_constraints));

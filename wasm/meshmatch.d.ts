@@ -350,6 +350,8 @@ export interface Match {
   /** Per solution: isometric distortion of its verification map (lower is better), and its orientation score in [−1, 1] (−1: mirror image). Empty if there was one solution. */
   distortion: Float64Array;
   orientation: Float64Array;
+  /** Per solution: area-weighted correlation in [−1, 1] of the two shapes' mean curvatures under its verification map (higher is better; tells a human's map from its 180°-turned twin). */
+  curvature: Float64Array;
   /** Which solution the dense map uses. */
   chosen: number;
   /** s0, t0, s1, t1, …: the chosen solution's vertex pairs plus user edits. */

@@ -737,7 +737,7 @@ export function createMatchUi(ctx) {
       for (let j = 0; j < s.permutation.length; j++) if (s.permutation[j] !== best[j]) differs++;
       return {
         index: i, cost: s.cost, differs, flip: i > 0 && isPairSwap(s.permutation, best), permutation: Array.from(s.permutation),
-        flippedFrom: s.flippedFrom ?? -1, orientation: r.orientation?.[i] ?? null, distortion: r.distortion?.[i] ?? null,
+        flippedFrom: s.flippedFrom ?? -1, orientation: r.orientation?.[i] ?? null, distortion: r.distortion?.[i] ?? null, curvature: r.curvature?.[i] ?? null,
       };
     });
   }
@@ -809,7 +809,9 @@ export function createMatchUi(ctx) {
       b.dataset.testid = `solution-${s.index}`;
       b.setAttribute('aria-pressed', String(s.index === r.chosen));
       b.disabled = busy();
-      b.title = s.index === r.chosen ? 'the map shown uses this solution' : 'use this solution (re-runs PMF and the alignment)';
+      const scores = [s.distortion !== null ? `distortion ${fmt(s.distortion)}` : '', s.curvature !== null ? `curvature agreement ${fmt(s.curvature)}` : '',
+        s.orientation !== null ? `orientation ${fmt(s.orientation)}` : ''].filter(Boolean).join(', ');
+      b.title = (s.index === r.chosen ? 'the map shown uses this solution' : 'use this solution (re-runs PMF and the alignment)') + (scores ? ` — ${scores}` : '');
       const top = document.createElement('div');
       top.className = 'sol-top';
       const rank = document.createElement('span');
@@ -866,7 +868,7 @@ export function createMatchUi(ctx) {
         lowerBound: r.qap.lowerBound, upperBound: r.qap.upperBound, gap: r.qap.gap, certified: r.qap.certified,
         solutions: r.solutions.map((s, i) => ({
           cost: s.cost, permutation: Array.from(s.permutation), flippedFrom: s.flippedFrom ?? -1,
-          distortion: r.distortion?.[i] ?? null, orientation: r.orientation?.[i] ?? null,
+          distortion: r.distortion?.[i] ?? null, orientation: r.orientation?.[i] ?? null, curvature: r.curvature?.[i] ?? null,
         })),
         history: r.qap.history ? { iteration: Array.from(r.qap.history.iteration ?? []), lower: Array.from(r.qap.history.lower ?? []),
           upper: Array.from(r.qap.history.upper ?? []) } : null,

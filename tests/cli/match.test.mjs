@@ -30,6 +30,9 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
     for (let i = 0; i < j.qap.solutions.length; i++) assert.equal(j.qap.solutions[i].flipped_from < 0, i < qam.length);
     assert.ok(j.qap.lower_bound <= j.qap.upper_bound + 1e-9);
     assert.equal(typeof j.qap.certified_optimal, 'boolean');
+    // Per solution: distortion, orientation and curvature agreement of its verification map.
+    for (const key of ['distortion', 'orientation', 'curvature']) assert.equal(j.qap[key].length, j.qap.solutions.length, key);
+    assert.ok(j.qap.curvature.every((h) => h >= -1 && h <= 1));
     const report = JSON.parse(readFileSync(rep, 'utf8'));
     // The partial QAM matches a subset of the source features (−1 = not matched).
     const perm = j.qap.solutions[j.qap.chosen].permutation;

@@ -98,6 +98,8 @@ for (const build of BUILDS) {
       assert.ok(m.distortion instanceof Float64Array && m.distortion.length === m.solutions.length);
       assert.ok(m.orientation instanceof Float64Array && m.orientation.length === m.solutions.length);
       assert.ok([...m.orientation].every((o) => o >= -1 && o <= 1));
+      assert.ok(m.curvature instanceof Float64Array && m.curvature.length === m.solutions.length);
+      assert.ok([...m.curvature].every((h) => h >= -1 && h <= 1));
       for (const s of m.solutions) {
         assert.ok(s.permutation instanceof Int32Array && s.permutation.length === nf);
         const used = [...s.permutation].filter((p) => p >= 0);
