@@ -108,4 +108,11 @@ inline Mesh float_exact(Mesh m) {
   return m;
 }
 
+// The identity vertex map of a mesh onto itself (or a copy with the same vertex order).
+inline std::vector<int> identity_map(const Mesh& m) {
+  std::vector<int> map(static_cast<std::size_t>(m.V.rows()));
+  for (std::size_t i = 0; i < map.size(); ++i) map[i] = static_cast<int>(i);
+  return map;
+}
+
 }  // namespace meshmatch::test

@@ -13,11 +13,6 @@
 using namespace meshmatch;
 
 namespace {
-std::vector<int> identity(const Mesh& m) {
-  std::vector<int> map(static_cast<std::size_t>(m.V.rows()));
-  for (std::size_t i = 0; i < map.size(); ++i) map[i] = static_cast<int>(i);
-  return map;
-}
 // x → −x with every face reversed: the mirror image, still wound the same way (outward).
 Mesh mirrored(Mesh m) {
   m.V.col(0) *= -1;
@@ -32,7 +27,7 @@ Mesh reversed_faces(Mesh m) {
 
 TEST_CASE("map orientation: identity and rigid motions preserve, reflections reverse", "[orientation]") {
   const Mesh torus = test::torus(2.0, 0.7, 64, 24);
-  const std::vector<int> id = identity(torus);
+  const std::vector<int> id = test::identity_map(torus);
   CHECK(map_orientation(torus, torus, id).score == Approx(1.0));
   Mesh moved = torus;
   const Eigen::Matrix3d R = Eigen::AngleAxisd(1.1, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
@@ -60,10 +55,10 @@ TEST_CASE("map orientation: relative to each mesh's winding", "[orientation]") {
   const Mesh inward = reversed_faces(s);
   CHECK(mesh_winding(s) == 1);
   CHECK(mesh_winding(inward) == -1);
-  const MapOrientationResult r = map_orientation(s, inward, identity(s));
+  const MapOrientationResult r = map_orientation(s, inward, test::identity_map(s));
   CHECK(r.winding == -1);
   CHECK(r.score == Approx(1.0));
-  CHECK(map_orientation(inward, inward, identity(s)).score == Approx(1.0));
+  CHECK(map_orientation(inward, inward, test::identity_map(s)).score == Approx(1.0));
 }
 
 TEST_CASE("map orientation: robust to per-vertex jitter of a dense map", "[orientation]") {
@@ -74,7 +69,7 @@ TEST_CASE("map orientation: robust to per-vertex jitter of a dense map", "[orien
   for (Eigen::Index f = 0; f < torus.F.rows(); ++f)
     for (int k = 0; k < 3; ++k) ring[static_cast<std::size_t>(torus.F(f, k))].push_back(torus.F(f, (k + 1) % 3));
   std::mt19937 rng(7);
-  std::vector<int> jitter = identity(torus);
+  std::vector<int> jitter = test::identity_map(torus);
   for (std::size_t i = 0; i < jitter.size(); ++i) {
     const std::size_t pick = std::uniform_int_distribution<std::size_t>(0, ring[i].size())(rng);
     if (pick < ring[i].size()) jitter[i] = ring[i][pick];
@@ -86,12 +81,12 @@ TEST_CASE("map orientation: robust to per-vertex jitter of a dense map", "[orien
 TEST_CASE("map orientation: bad input and point clouds", "[orientation]") {
   const Mesh s = test::icosphere(2);
   CHECK_THROWS_AS(map_orientation(s, s, std::vector<int>(3, 0)), Error);
-  std::vector<int> bad = identity(s);
+  std::vector<int> bad = test::identity_map(s);
   bad[5] = static_cast<int>(s.V.rows());
   CHECK_THROWS_AS(map_orientation(s, s, bad), Error);
   Mesh cloud = s;
   cloud.F.resize(0, 3);
-  const MapOrientationResult r = map_orientation(cloud, cloud, identity(s));
+  const MapOrientationResult r = map_orientation(cloud, cloud, test::identity_map(s));
   CHECK(r.score == 0.0);
   CHECK(r.preserving + r.reversing == 0);
 }
@@ -103,6 +98,6 @@ TEST_CASE("map orientation: a SCAPE scan and its mirror image", "[orientation]")
     return;
   }
   const Mesh s = read_mesh_file(a), t = read_mesh_file(b);  // same connectivity: identity is the truth
-  CHECK(map_orientation(s, t, identity(s)).score > 0.95);
-  CHECK(map_orientation(s, mirrored(t), identity(s)).score < -0.95);
+  CHECK(map_orientation(s, t, test::identity_map(s)).score > 0.95);
+  CHECK(map_orientation(s, mirrored(t), test::identity_map(s)).score < -0.95);
 }

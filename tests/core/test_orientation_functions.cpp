@@ -12,14 +12,6 @@
 
 using namespace meshmatch;
 
-namespace {
-std::vector<int> identity(const Mesh& m) {
-  std::vector<int> map(static_cast<std::size_t>(m.V.rows()));
-  for (std::size_t i = 0; i < map.size(); ++i) map[i] = static_cast<int>(i);
-  return map;
-}
-}  // namespace
-
 TEST_CASE("orientation functions: coordinate functions on a plane give ±1", "[orientation]") {
   const Mesh plane = test::rectangle(2.0, 1.0, 20, 10);
   Eigen::MatrixXd fields(plane.V.rows(), 3);
@@ -101,7 +93,7 @@ TEST_CASE("mean curvature: sphere 1/r, torus equators, plane 0, winding", "[orie
 TEST_CASE("map correlation: identity 1, negated −1, constant 0, bad maps rejected", "[orientation]") {
   const Mesh torus = test::torus(2.0, 0.7, 64, 24);
   const MeanCurvatureResult h = mean_curvature(torus);
-  const std::vector<int> id = identity(torus);
+  const std::vector<int> id = test::identity_map(torus);
   CHECK(map_correlation(h.H, h.mass, h.H, id) == Approx(1.0));
   CHECK(map_correlation(h.H, h.mass, -h.H, id) == Approx(-1.0));
   CHECK(map_correlation(h.H, h.mass, Eigen::VectorXd::Constant(h.H.size(), 2.0), id) == 0.0);
