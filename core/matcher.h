@@ -6,7 +6,12 @@
 //   qap       the isometry QAP of Eq. 6.24 on them, solved exactly with its certificate and
 //             the k best solutions (symmetric flips are usually among them) (ch. 6)
 //   pmf       the Product Manifold Filter grows the chosen solution to a few hundred matches
-//   align     Green's-function alignment from those matches → dense maps (ch. 5)
+//   align     Green's-function alignment from those matches → dense maps (ch. 5), with
+//             orientation constraints (Eq. 5.26) from the matched features' distance fields
+//
+// Each of the k best hypotheses is verified by a short alignment and scored by the isometric
+// distortion, the orientation and the mean-curvature agreement of its dense map; the best is
+// aligned in full.
 //
 // The user may pick another QAP solution, add or remove correspondences and re-run from the
 // stage that depends on them only (Matcher::run_from).
