@@ -403,7 +403,8 @@ void Matcher::add_flipped_hypotheses() {
   for (std::size_t q = 0; q < n; ++q)
     if (competes(q)) order.push_back(q);
   std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return d[a] < d[b]; });
-  if (order.empty() || o[order.front()] > -options_.orientation_threshold) return;  // no mirror problem
+  const bool always = options_.symmetric_flips_always;
+  if (order.empty() || (!always && o[order.front()] > -options_.orientation_threshold)) return;  // no mirror problem
   // The source's symmetries: cheapest self-matchings of its features that agree with the
   // identity on at most half of the pairs (every subset of the identity costs 0).
   const Eigen::MatrixXd& Ds = s_->feature_distances;
@@ -434,7 +435,7 @@ void Matcher::add_flipped_hypotheses() {
   int made = 0;
   for (std::size_t q : order) {
     if (made >= options_.flip_hypotheses * static_cast<int>(symmetries.size())) break;
-    if (o[q] > -options_.orientation_threshold || result_.solutions[q].flipped_from >= 0) continue;
+    if ((!always && o[q] > -options_.orientation_threshold) || result_.solutions[q].flipped_from >= 0) continue;
     for (const std::vector<int>& sigma : symmetries) {
       // (π∘σ)(i) = π(σ(i)): source feature i goes where its mirror partner went.
       const std::vector<int>& pi = result_.solutions[q].permutation;

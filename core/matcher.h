@@ -104,6 +104,10 @@ struct MatchOptions {
   // composed with each of flip_symmetries symmetries σ: π∘σ is verified like the others and
   // appended to the solutions (MatchSolution::flipped_from).
   bool symmetric_flips = true;
+  // Also when no hypothesis reverses orientation: the flip_hypotheses lowest-distortion ones
+  // (with the orientation constraints a left/right-swapped hypothesis no longer comes out as a
+  // mirror image, so the trigger above rarely fires).
+  bool symmetric_flips_always = false;
   // Hypotheses whose verification distortions tie (within verify_tie) are looked at closer:
   // each is aligned with all alignment.iterations and the lowest distortion then wins, instead
   // of the cheapest. TOSCA hires cat0 → 1: hypotheses 1 (wrong) and 4 (right) tie at 0.0595
