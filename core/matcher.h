@@ -104,10 +104,13 @@ struct MatchOptions {
   // composed with each of flip_symmetries symmetries σ: π∘σ is verified like the others and
   // appended to the solutions (MatchSolution::flipped_from).
   bool symmetric_flips = true;
-  // Also when no hypothesis reverses orientation: the flip_hypotheses lowest-distortion ones
-  // (with the orientation constraints a left/right-swapped hypothesis no longer comes out as a
-  // mirror image, so the trigger above rarely fires).
-  bool symmetric_flips_always = false;
+  // Also when no hypothesis reverses orientation: the flip_hypotheses lowest-distortion ones are
+  // flipped (with the orientation constraints a left/right-swapped hypothesis no longer comes
+  // out as a mirror image, so the trigger above rarely fires). Measured on the 48 benchmark
+  // pairs (13 Dec, exact evaluation): SCAPE 000 → 004 0.63 → 1.00, SHREC'07 381 → 385 0.86 →
+  // 0.95, TOSCA horse0 → 6 0.89 → 1.00, FLIPS_MORE; costs a self-QAM and up to
+  // flip_hypotheses × flip_symmetries more verifications.
+  bool symmetric_flips_always = true;
   // Hypotheses whose verification distortions tie (within verify_tie) are looked at closer:
   // each is aligned with all alignment.iterations and the lowest distortion then wins, instead
   // of the cheapest. TOSCA hires cat0 → 1: hypotheses 1 (wrong) and 4 (right) tie at 0.0595

@@ -51,7 +51,7 @@ TEST_CASE("matcher: accuracy on TOSCA, FAUST and SCAPE pairs (Kim protocol, symm
   // every pair): see bench/README.md. michael0→2 needs the orientation constraints (0.29
   // without: the alignment comes out partly mirrored front to back) and the selection by
   // curvature. cat0→3 measured 0.92 (its 4th hypothesis; the 7th gives 1.00; k_best = 8),
-  // SCAPE 000→004 0.63 (its 4th hypothesis would give 1.00, the selection takes the 1st),
+  // SCAPE 000→004 1.00 through a symmetric flip (0.63 without symmetric_flips_always),
   // victoria needs the cost ratio of the selection.
   const std::vector<Case> cases = {
       {"tosca_5k_bcicp/", "wolf0", "wolf1", false, 0.95},
@@ -62,7 +62,7 @@ TEST_CASE("matcher: accuracy on TOSCA, FAUST and SCAPE pairs (Kim protocol, symm
       {"tosca_5k_bcicp/", "victoria0", "victoria1", false, 0.95},
       {"tosca_5k_bcicp/", "michael0", "michael2", false, 0.95},
       {"faust_5k_bcicp/", "tr_reg_000", "tr_reg_011", false, 0.95},
-      {"scape/", "mesh000", "mesh004", true, 0.6},
+      {"scape/", "mesh000", "mesh004", true, 0.9},
   };
   for (const Case& c : cases) {
     const std::string dir = root + c.dir;
@@ -159,6 +159,7 @@ TEST_CASE("matcher: a mirror-image pick is composed with the source's symmetry",
   MatchOptions mo;
   mo.orientation_weight = 0;
   mo.select_by_curvature = false;
+  mo.symmetric_flips_always = false;
   Matcher m(S, T, mo);
   const MatchResult r = m.run();
   const int k = MatchOptions{}.k_best;
