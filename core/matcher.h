@@ -107,9 +107,10 @@ struct MatchOptions {
   // Also when no hypothesis reverses orientation: the flip_hypotheses lowest-distortion ones are
   // flipped (with the orientation constraints a left/right-swapped hypothesis no longer comes
   // out as a mirror image, so the trigger above rarely fires). Measured on the 48 benchmark
-  // pairs (13 Dec, exact evaluation): SCAPE 000 → 004 0.63 → 1.00, SHREC'07 381 → 385 0.86 →
-  // 0.95, TOSCA horse0 → 6 0.89 → 1.00, FLIPS_MORE; costs a self-QAM and up to
-  // flip_hypotheses × flip_symmetries more verifications.
+  // pairs (13 Dec, exact evaluation): TOSCA victoria1 → 2 0.73 → 0.99, michael1 → 2 0.62 →
+  // 0.99, horse0 → 6 0.89 → 1.00, FAUST 001 → 042 0.18 → 0.73, SCAPE 000 → 004 0.63 → 1.00,
+  // SHREC'07 381 → 385 0.86 → 0.95, but 381 → 382 0.95 → 0.71; +1.5 summed over the 48. Costs
+  // a self-QAM and up to flip_hypotheses × flip_symmetries more verifications.
   bool symmetric_flips_always = true;
   // Hypotheses whose verification distortions tie (within verify_tie) are looked at closer:
   // each is aligned with all alignment.iterations and the lowest distortion then wins, instead
