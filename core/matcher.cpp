@@ -4,12 +4,16 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <thread>
+#include <atomic>
+#include <exception>
 
 #include "error.h"
 #include "map_orientation.h"
 #include "mean_curvature.h"
 #include "mesh_report.h"
 #include "orientation_functions.h"
+#include "parallel.h"
 #include "shape_qap.h"
 
 namespace meshmatch {
@@ -63,29 +67,83 @@ double since(std::chrono::steady_clock::time_point t) {
 void Matcher::stage_prepare() {
   const auto t0 = std::chrono::steady_clock::now();
   report(MatchStage::Prepare, 0);
-  auto make = [&](const Mesh& m, double base) {
+  // Per shape: its progress in [0, 1] (landmark fields 0 … 0.9, spectrum 0.9 … 1) and a cancel
+  // flag. The two shapes are independent; with two threads allowed (and both meshes at most
+  // parallel_prepare_max_vertices) the target is prepared on a second thread. The landmark
+  // fields are farthest-point samples (each field picks the next landmark), so they cannot be
+  // split within a shape. Only the calling thread calls report() (the WASM build's progress
+  // callback is JavaScript, callable from the worker's own thread only).
+  std::atomic<double> progress[2] = {{0.0}, {0.0}};
+  std::atomic<bool> cancel{false};
+  const std::thread::id caller = std::this_thread::get_id();
+  double reported = 0;
+  auto report_both = [&]() {  // monotone, from the calling thread only
+    reported = std::max(reported, 0.5 * (progress[0].load() + progress[1].load()));
+    report(MatchStage::Prepare, reported);
+  };
+  auto make = [&](const Mesh& m, int which) {
     auto s = std::make_unique<Shape>();
     const double area = mesh_report(m).area;
-    if (!(area > 0)) throw Error(ErrorKind::InvalidMesh, "the mesh has no area");
+    if (!(area > 0)) throw Error(ErrorKind::InvalidMesh, std::string("the ") + (which ? "target" : "source") + " mesh has no area");
     s->unit = m;
     s->unit.V /= std::sqrt(area);
     s->winding = mesh_winding(s->unit);
     s->curvature = mean_curvature(s->unit);
     GeodesicFieldOptions go;
-    go.threads = options_.threads;
+    go.threads = options_.threads;  // (the landmark fields come one at a time: no threads)
     go.method = m.V.rows() <= options_.exact_landmarks_max_vertices ? FieldMethod::Exact : FieldMethod::Heat;
     s->method = go.method;
     s->geodesics = std::make_unique<GeodesicFieldSolver>(s->unit, go);
     LandmarkOptions lo;
     lo.count = std::min(options_.landmarks, static_cast<int>(m.V.rows()));
     lo.seed = 1;
-    lo.progress = [&](double f) { return report(MatchStage::Prepare, base + 0.35 * f); };
+    lo.progress = [&, which](double f) {
+      progress[which].store(0.9 * f);
+      if (std::this_thread::get_id() == caller) report_both();  // throws Cancelled if asked to
+      return !cancel.load();
+    };
     s->bounds = std::make_unique<GeodesicBounds>(landmark_bounds(*s->geodesics, lo).bounds);
     s->spectrum = spectral_shape(s->unit, options_.eigenpairs);
+    progress[which].store(1.0);
     return s;
   };
-  s_ = make(source_, 0.0);
-  t_ = make(target_, 0.5);
+  const int cap = max_threads_cap().load();
+  int threads = options_.threads > 0 ? options_.threads : default_threads();
+  if (cap > 0) threads = std::min(threads, cap);
+  const int limit = options_.parallel_prepare_max_vertices;
+  if (threads >= 2 && source_.V.rows() <= limit && target_.V.rows() <= limit) {
+    std::unique_ptr<Shape> target;
+    std::exception_ptr target_error;
+    std::atomic<bool> done{false};
+    // The target's shape on a second thread (which starts no further threads: the WASM build's
+    // pthreads come from a fixed pool), the source on this one.
+    std::thread worker([&]() {
+      try {
+        target = make(target_, 1);
+      } catch (...) {
+        target_error = std::current_exception();
+      }
+      done.store(true);
+    });
+    try {
+      s_ = make(source_, 0);
+      while (!done.load()) {
+        report_both();
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    } catch (...) {
+      cancel.store(true);
+      worker.join();
+      throw;
+    }
+    worker.join();
+    if (target_error) std::rethrow_exception(target_error);
+    t_ = std::move(target);
+  } else {
+    s_ = make(source_, 0);
+    t_ = make(target_, 1);
+  }
+  report_both();
   result_.seconds[0] = since(t0);
 }
 
@@ -207,7 +265,7 @@ void Matcher::stage_qap() {
   result_.seconds[2] = since(t0);
 }
 
-double Matcher::pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, std::vector<std::pair<int, int>>& dense) {
+double Matcher::pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, std::vector<std::pair<int, int>>& dense) const {
   const std::vector<int>& perm = result_.solutions[static_cast<std::size_t>(solution)].permutation;
   sparse.clear();
   for (std::size_t i = 0; i < perm.size(); ++i)
@@ -266,23 +324,18 @@ void Matcher::stage_pmf() {
   result_.seconds[3] = since(t0);
 }
 
-void Matcher::stage_align() {
-  const auto t0 = std::chrono::steady_clock::now();
-  report(verifying_ >= 0 ? MatchStage::Qap : MatchStage::Align, verifying_ >= 0 ? 0.5 : 0.0);
+AlignmentResult Matcher::align(const std::vector<std::pair<int, int>>& sparse, const std::vector<std::pair<int, int>>& dense,
+                               int iterations, int rounds, const std::function<bool(double)>& progress) const {
   AlignmentOptions ao = options_.alignment;
-  const int iterations = std::max(1, ao.iterations);
-  // While verifying QAM hypotheses (run()), the alignments belong to the qap stage.
-  ao.progress = [&](int it, double) {
-    return verifying_ >= 0 ? report(MatchStage::Qap, 0.5 + 0.5 * (verifying_ + static_cast<double>(it) / iterations) / static_cast<double>(result_.solutions.size()))
-                           : report(MatchStage::Align, static_cast<double>(it) / iterations);
-  };
-  const std::vector<FunctionalConstraint> oriented = orientation_constraints();
-  AlignmentResult r = align_green(s_->spectrum, t_->spectrum, result_.dense_constraints, oriented, ao);
+  ao.iterations = iterations;
+  const int its = std::max(1, iterations);
+  ao.progress = [&](int it, double) { return progress(static_cast<double>(it) / its); };
+  const std::vector<FunctionalConstraint> oriented = orientation_constraints(sparse);
+  AlignmentResult r = align_green(s_->spectrum, t_->spectrum, dense, oriented, ao);
   // Refinement: the samples whose image under the current map is geodesically consistent with
   // the other samples' images (per-sample distortion below the median) become constraints
   // too, and the alignment is solved again — a few correct-but-imprecise sparse pairs otherwise
   // leave parts of the shape (tails, fingers) misaligned.
-  const int rounds = verifying_ >= 0 ? 0 : options_.refine_rounds;
   for (int round = 0; round < rounds; ++round) {
     const std::vector<int>& S = s_->samples;
     const int ns = std::min(static_cast<int>(S.size()), std::max(2, options_.refine_samples));
@@ -297,26 +350,34 @@ void Matcher::stage_align() {
     std::vector<double> sorted = dist;
     std::nth_element(sorted.begin(), sorted.begin() + ns / 2, sorted.end());
     const double median = sorted[static_cast<std::size_t>(ns / 2)];
-    std::vector<std::pair<int, int>> constraints = result_.dense_constraints;
+    std::vector<std::pair<int, int>> constraints = dense;
     for (int a = 0; a < ns; ++a)
       if (dist[static_cast<std::size_t>(a)] <= median)
         constraints.emplace_back(S[static_cast<std::size_t>(a)], r.source_to_target[static_cast<std::size_t>(S[static_cast<std::size_t>(a)])]);
     r = align_green(s_->spectrum, t_->spectrum, constraints, oriented, ao);
   }
+  return r;
+}
+
+void Matcher::stage_align() {
+  const auto t0 = std::chrono::steady_clock::now();
+  report(MatchStage::Align, 0.0);
+  const AlignmentResult r = align(result_.sparse, result_.dense_constraints, options_.alignment.iterations, options_.refine_rounds,
+                                  [&](double f) { return report(MatchStage::Align, f); });
   result_.source_to_target = r.source_to_target;
   result_.target_to_source = r.target_to_source;
   result_.alignment_energy = r.energy;
   result_.seconds[4] = since(t0);
 }
 
-std::vector<FunctionalConstraint> Matcher::orientation_constraints() const {
-  // The matched feature pairs of result_.sparse (user-added pairs that are not feature points
+std::vector<FunctionalConstraint> Matcher::orientation_constraints(const std::vector<std::pair<int, int>>& sparse) const {
+  // The matched feature pairs of `sparse` (user-added pairs that are not feature points
   // have no distance fields here and are left out), then every pair (a, b) of them gives the
   // signed area functions ⟨n, ∇d_a × ∇d_b⟩ on both shapes (core/orientation_functions.h).
   std::vector<FunctionalConstraint> out;
   if (!(options_.orientation_weight > 0) || s_->feature_fields.cols() == 0 || t_->feature_fields.cols() == 0) return out;
   std::vector<int> fs, ft;
-  for (const auto& [a, b] : result_.sparse) {
+  for (const auto& [a, b] : sparse) {
     const auto i = std::find(result_.source_features.begin(), result_.source_features.end(), a);
     const auto j = std::find(result_.target_features.begin(), result_.target_features.end(), b);
     if (i == result_.source_features.end() || j == result_.target_features.end()) continue;
@@ -343,15 +404,16 @@ const MatchResult& Matcher::run() {
     // Each hypothesis is aligned with few iterations and scored by the isometric distortion
     // of its dense map; the best one is then aligned in full.
     const auto tv = std::chrono::steady_clock::now();
-    const int saved = options_.alignment.iterations;
-    options_.alignment.iterations = std::min(saved, options_.verify_iterations);
     result_.distortion.clear();
     result_.orientation.clear();
     result_.curvature.clear();
-    for (int q = 0; q < static_cast<int>(result_.solutions.size()); ++q) verify_hypothesis(q);
+    // Only the competing hypotheses (QAM cost ≤ verify_cost_ratio × the cheapest) can be
+    // chosen, so the others are not verified (NaN scores) unless verify_all.
+    std::vector<int> qs;
+    for (int q = 0; q < static_cast<int>(result_.solutions.size()); ++q)
+      if (options_.verify_all || competes(static_cast<std::size_t>(q))) qs.push_back(q);
+    verify_batch(qs, 0.5, 0.85);
     if (options_.prefer_orientation && options_.symmetric_flips) add_flipped_hypotheses();
-    verifying_ = -1;
-    options_.alignment.iterations = saved;
     std::vector<std::size_t> ties;
     result_.chosen = select_hypothesis(&ties);
     if (options_.resolve_ties && !options_.select_by_curvature && ties.size() > 1) {
@@ -359,15 +421,16 @@ const MatchResult& Matcher::run() {
       // (all iterations), the lowest distortion wins.
       double best = std::numeric_limits<double>::infinity();
       int pick = result_.chosen;
-      for (std::size_t q : ties) {
-        verifying_ = static_cast<int>(q);
-        result_.chosen = static_cast<int>(q);
-        pmf_for(static_cast<int>(q), result_.sparse, result_.dense_constraints);
-        stage_align();
-        const double dq = map_distortion(result_.source_to_target);
-        if (dq < best) best = dq, pick = static_cast<int>(q);
+      for (std::size_t k = 0; k < ties.size(); ++k) {
+        const int q = static_cast<int>(ties[k]);
+        std::vector<std::pair<int, int>> sp, de;
+        pmf_for(q, sp, de);
+        const AlignmentResult r = align(sp, de, options_.alignment.iterations, 0, [&](double f) {
+          return report(MatchStage::Qap, 0.95 + 0.05 * (static_cast<double>(k) + f) / static_cast<double>(ties.size()));
+        });
+        const double dq = map_distortion(r.source_to_target);
+        if (dq < best) best = dq, pick = q;
       }
-      verifying_ = -1;
       result_.chosen = pick;
     }
     result_.seconds[2] += since(tv);
@@ -378,14 +441,53 @@ const MatchResult& Matcher::run() {
   return result_;
 }
 
-void Matcher::verify_hypothesis(int q) {
-  verifying_ = q;
-  result_.chosen = q;
-  pmf_for(q, result_.sparse, result_.dense_constraints);
-  stage_align();
-  result_.distortion.push_back(map_distortion(result_.source_to_target));
-  result_.orientation.push_back(orientation_score(result_.source_to_target));
-  result_.curvature.push_back(map_correlation(s_->curvature.H, s_->curvature.mass, t_->curvature.H, result_.source_to_target));
+Matcher::Verification Matcher::verify(int q, const std::function<bool(double)>& progress) const {
+  std::vector<std::pair<int, int>> sparse, dense;
+  pmf_for(q, sparse, dense);
+  const AlignmentResult r = align(sparse, dense, std::min(options_.alignment.iterations, options_.verify_iterations), 0, progress);
+  return {map_distortion(r.source_to_target), orientation_score(r.source_to_target),
+          map_correlation(s_->curvature.H, s_->curvature.mass, t_->curvature.H, r.source_to_target)};
+}
+
+void Matcher::verify_batch(const std::vector<int>& qs, double from, double to) {
+  // The verifications are independent (const reads of the shapes): parallel_for over them.
+  // Progress goes from `from` to `to` of the qap stage and, as cancellation, is reported from
+  // the calling thread only (the WASM build's callback is JavaScript); the other threads stop
+  // at their next alignment iteration once a verification failed or was cancelled.
+  const std::size_t n = result_.solutions.size();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  result_.distortion.resize(n, nan);
+  result_.orientation.resize(n, nan);
+  result_.curvature.resize(n, nan);
+  if (qs.empty()) return;
+  std::vector<Verification> out(qs.size());
+  std::atomic<bool> stop{false};
+  std::atomic<int> finished{0};
+  const std::thread::id caller = std::this_thread::get_id();
+  double reported = from;
+  parallel_for(static_cast<int>(qs.size()), options_.threads, [&](int i) {
+    auto progress = [&](double f) {
+      if (std::this_thread::get_id() == caller) {
+        reported = std::max(reported, from + (to - from) * std::min(1.0, (finished.load() + f) / static_cast<double>(qs.size())));
+        report(MatchStage::Qap, reported);
+      }
+      return !stop.load();
+    };
+    try {
+      out[static_cast<std::size_t>(i)] = verify(qs[static_cast<std::size_t>(i)], progress);
+    } catch (...) {
+      stop.store(true);
+      throw;
+    }
+    finished.fetch_add(1);
+  });
+  for (std::size_t i = 0; i < qs.size(); ++i) {
+    const std::size_t q = static_cast<std::size_t>(qs[i]);
+    result_.distortion[q] = out[i].distortion;
+    result_.orientation[q] = out[i].orientation;
+    result_.curvature[q] = out[i].curvature;
+  }
+  report(MatchStage::Qap, to);
 }
 
 bool Matcher::competes(std::size_t q) const {
@@ -433,6 +535,7 @@ void Matcher::add_flipped_hypotheses() {
   }
   const Eigen::MatrixXd& Dt = t_->feature_distances;
   int made = 0;
+  std::vector<int> added;  // the new solutions, verified together at the end
   for (std::size_t q : order) {
     if (made >= options_.flip_hypotheses * static_cast<int>(symmetries.size())) break;
     if ((!always && o[q] > -options_.orientation_threshold) || result_.solutions[q].flipped_from >= 0) continue;
@@ -461,9 +564,10 @@ void Matcher::add_flipped_hypotheses() {
             cost += 1 - std::exp(-diff * diff / (qam_sigma_ * qam_sigma_));
           }
       result_.solutions.push_back({flipped, cost, static_cast<int>(q)});
-      verify_hypothesis(static_cast<int>(result_.solutions.size()) - 1);
+      added.push_back(static_cast<int>(result_.solutions.size()) - 1);
     }
   }
+  verify_batch(added, 0.85, 0.95);
 }
 
 int Matcher::select_hypothesis(std::vector<std::size_t>* ties) const {
@@ -555,7 +659,6 @@ const MatchResult& Matcher::rerun(int chosen, const std::vector<std::pair<int, i
       throw Error(ErrorKind::Usage, "correspondence (" + std::to_string(a) + ", " + std::to_string(b) + ") is out of range");
   result_.chosen = chosen;
   user_choice_ = true;
-  verifying_ = -1;
   added_ = added;
   removed_ = removed;
   stage_pmf();

@@ -57,6 +57,12 @@ struct MatchOptions {
   // horse0→5 and exact ones 1.00, at ~0.7 s per field (28k).
   int landmarks = 48;
   int exact_landmarks_max_vertices = 30000;
+  // With two or more threads (threads, capped by parallel.h's set_max_threads), the two shapes
+  // are prepared concurrently when both have at most this many vertices (above it the memory
+  // of two simultaneous preparations counts more: the WASM heap of a 50k pair is near 1 GB).
+  // The landmark fields are farthest-point samples, sequential within a shape, so this is the
+  // prepare stage's only parallelism.
+  int parallel_prepare_max_vertices = 30000;
   // Geodesics between the feature points. Exact (Chen–Han/ICH, ch. 3) by default: the heat
   // method's local errors (measured up to 3× too short between nearby extremities on TOSCA
   // 5k meshes) make the QAM distances inconsistent between shapes.
@@ -81,6 +87,10 @@ struct MatchOptions {
   int verify_iterations = 5;
   int verify_samples = 300;
   double verify_cost_ratio = 2.0;
+  // Also verify the hypotheses that do not compete (cost above verify_cost_ratio × the
+  // cheapest): they are never chosen, so by default they are skipped and their distortion,
+  // orientation and curvature are NaN (the choice is the same either way).
+  bool verify_all = false;
   double verify_tie = 0.05;
   // Mirror images have (nearly) the same distortion as the true map: intrinsic measures cannot
   // tell them apart. The orientation score (map_orientation: the sign of the map's Jacobian on
@@ -174,9 +184,11 @@ struct MatchResult {
   std::vector<int> source_features, target_features;  // vertex ids
   std::vector<MatchSolution> solutions;               // the k best QAM solutions, ascending cost, then any flipped ones
   std::vector<double> pmf_energy;                     // per solution (when select_by_pmf), else empty
-  std::vector<double> distortion;                     // per solution (when select_by_distortion), else empty
-  std::vector<double> orientation;                    // per solution: orientation score in [−1, 1] of its map
-  std::vector<double> curvature;                      // per solution: mean-curvature correlation of its map (map_correlation)
+  // Per solution (when select_by_distortion and there are several, else empty); NaN for the
+  // ones not verified (not competing, MatchOptions::verify_all):
+  std::vector<double> distortion;                     // isometric distortion of its verification map
+  std::vector<double> orientation;                    // orientation score in [−1, 1] of that map
+  std::vector<double> curvature;                      // mean-curvature correlation of that map (map_correlation)
   long long qap_nodes = 0;                            // branch-and-bound nodes of the QAM search
   int chosen = 0;                                     // index into solutions
   double qap_lower_bound = 0, qap_upper_bound = 0, qap_gap = 0;
@@ -208,13 +220,24 @@ class Matcher {
   void stage_qap();
   void stage_pmf();
   double map_distortion(const std::vector<int>& source_to_target) const;
-  std::vector<FunctionalConstraint> orientation_constraints() const;
+  std::vector<FunctionalConstraint> orientation_constraints(const std::vector<std::pair<int, int>>& sparse) const;
   double orientation_score(const std::vector<int>& source_to_target) const;
   int select_hypothesis(std::vector<std::size_t>* ties = nullptr) const;
   void add_flipped_hypotheses();
-  void verify_hypothesis(int q);
+  struct Verification {
+    double distortion = 0, orientation = 0, curvature = 0;
+  };
+  // A hypothesis's short alignment (verify_iterations) and its scores; thread-safe (const).
+  Verification verify(int q, const std::function<bool(double)>& progress) const;
+  // Verifies the solutions qs (in parallel), storing their scores; the qap stage's progress
+  // runs from `from` to `to`. Scores of solutions not verified are NaN.
+  void verify_batch(const std::vector<int>& qs, double from, double to);
+  // Green's alignment from these pairs with the orientation constraints, then `rounds`
+  // refinement rounds; progress(fraction) may cancel.
+  AlignmentResult align(const std::vector<std::pair<int, int>>& sparse, const std::vector<std::pair<int, int>>& dense,
+                        int iterations, int rounds, const std::function<bool(double)>& progress) const;
   bool competes(std::size_t q) const;
-  double pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, std::vector<std::pair<int, int>>& dense);
+  double pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, std::vector<std::pair<int, int>>& dense) const;
   void stage_align();
   bool report(MatchStage s, double f) const;
 
@@ -226,7 +249,6 @@ class Matcher {
   std::vector<std::pair<int, int>> added_;
   std::vector<int> removed_;
   bool user_choice_ = false;
-  int verifying_ = -1;  // hypothesis being verified in run(), else −1
   double qam_sigma_ = 0;  // the QAM's kernel width and pair count (for the flipped hypotheses)
   int qam_pairs_ = 0;
   MatchResult result_;

@@ -4,6 +4,8 @@
 // where the data set provides it. Thresholds sit below the measured values (see the comments;
 // `bench/match_bench.cpp` prints the table for all pairs, including the ones that fail).
 #include <catch2/catch.hpp>
+#include <chrono>
+#include <cmath>
 #include <fstream>
 #include <string>
 
@@ -12,6 +14,7 @@
 #include "map_orientation.h"
 #include "matcher.h"
 #include "mesh_io.h"
+#include "shapes.h"
 
 using namespace meshmatch;
 
@@ -80,6 +83,15 @@ TEST_CASE("matcher: accuracy on TOSCA, FAUST and SCAPE pairs (Kim protocol, symm
       else REQUIRE(r.solutions[i].flipped_from < static_cast<int>(i));
     }
     REQUIRE(r.distortion.size() == r.solutions.size());
+    // Only the competing hypotheses (cost ≤ 2× the cheapest; a flip: if its origin competes)
+    // are verified; the others have NaN scores and are never chosen.
+    for (std::size_t i = 0; i < r.solutions.size(); ++i) {
+      const int base = r.solutions[i].flipped_from >= 0 ? r.solutions[i].flipped_from : static_cast<int>(i);
+      const bool competes = base == 0 || r.solutions[static_cast<std::size_t>(base)].cost <= 2 * r.solutions[0].cost + 1e-12;
+      CHECK(std::isfinite(r.distortion[i]) == competes);
+      CHECK(std::isfinite(r.curvature[i]) == competes);
+    }
+    CHECK(std::isfinite(r.distortion[static_cast<std::size_t>(r.chosen)]));
     REQUIRE(r.source_to_target.size() == static_cast<std::size_t>(S.V.rows()));
     const double f = kim_fraction(S, T, r, dir, c.identity ? "" : c.a, c.identity ? "" : c.b);
     INFO("fraction under 0.25: " << f);
@@ -229,4 +241,68 @@ TEST_CASE("matcher: orientation constraints straighten a partly mirrored human m
   CHECK(with >= 0.9);
   CHECK(without < 0.5);
   CHECK(kim_fraction(S, T, r, dir, "michael0", "michael3", false) >= 0.95);
+}
+
+TEST_CASE("matcher: progress is monotone, cancelling during prepare stops it, errors of the concurrent target surface", "[matcher]") {
+  // An ellipsoid (semi-axes 1, 0.7, 0.5) and a rotated, scaled copy, 642 vertices each; one
+  // thread (shapes one after the other) and two (the target prepared on a second thread).
+  Mesh S = test::icosphere(3);
+  S.V.col(1) *= 0.7;
+  S.V.col(2) *= 0.5;
+  Mesh T = S;
+  T.V = (T.V * Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix().transpose()) * 2.0;
+  for (int threads : {1, 2}) {
+    INFO("threads " << threads);
+    MatchOptions mo;
+    mo.threads = threads;
+    mo.k_best = 2;
+    std::vector<std::pair<int, double>> events;
+    mo.progress = [&](MatchStage st, double f) {
+      events.emplace_back(static_cast<int>(st), f);
+      return true;
+    };
+    Matcher m(S, T, mo);
+    const MatchResult& r = m.run();
+    REQUIRE(r.source_to_target.size() == static_cast<std::size_t>(S.V.rows()));
+    REQUIRE(!events.empty());
+    CHECK(events.front() == std::make_pair(0, 0.0));
+    CHECK(events.back() == std::make_pair(static_cast<int>(MatchStage::Align), 1.0));
+    bool prepare_done = false;
+    for (std::size_t i = 0; i < events.size(); ++i) {
+      CHECK(events[i].second >= 0);
+      CHECK(events[i].second <= 1);
+      if (i > 0) CHECK(events[i].first >= events[i - 1].first);
+      if (i > 0 && events[i].first == 0) CHECK(events[i].second >= events[i - 1].second);
+      prepare_done = prepare_done || (events[i].first == 0 && events[i].second == 1.0);
+    }
+    CHECK(prepare_done);
+    // Cancel once the prepare stage has made some progress: Cancelled, promptly.
+    MatchOptions mc = mo;
+    std::chrono::steady_clock::time_point asked;
+    bool cancelled = false;
+    mc.progress = [&](MatchStage st, double f) {
+      if (st == MatchStage::Prepare && f > 0.05 && !cancelled) cancelled = true, asked = std::chrono::steady_clock::now();
+      return !cancelled;
+    };
+    Matcher mm(S, T, mc);
+    try {
+      mm.run();
+      FAIL("not cancelled");
+    } catch (const Error& e) {
+      CHECK(e.kind() == ErrorKind::Cancelled);
+    }
+    REQUIRE(cancelled);
+    CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - asked).count() < 1.0);
+    // A target without area: InvalidMesh (thrown on the second thread with threads = 2).
+    Mesh flat = T;
+    flat.V.setZero();
+    Matcher bad(S, flat, mo);
+    try {
+      bad.run();
+      FAIL("no error");
+    } catch (const Error& e) {
+      CHECK(e.kind() == ErrorKind::InvalidMesh);
+      CHECK(std::string(e.what()).find("target") != std::string::npos);
+    }
+  }
 }
