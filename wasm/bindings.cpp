@@ -862,8 +862,8 @@ struct MatchProgressScope {
   MatchProgressScope& operator=(const MatchProgressScope&) = delete;
 };
 
-// engine.match. o: { featurePoints, kBest, landmarks, pmf, symmetricFlips, pmfSamples, eigenpairs,
-// iterations, qapTimeLimit }, each a value (meshmatch.mjs validated it) or undefined / null: then the
+// engine.match. o: { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways,
+// selectByCurvature, verifyAll, orientationWeight, pmfSamples, eigenpairs, iterations, qapTimeLimit }, each a value (meshmatch.mjs validated it) or undefined / null: then the
 // default of core/matcher.h's MatchOptions holds. progress: (stage, fraction) => any.
 bool given(const val& v) { return !v.isUndefined() && !v.isNull(); }
 val match(int source_id, int target_id, val o, val progress) {
@@ -884,6 +884,13 @@ val match(int source_id, int target_id, val o, val progress) {
     int_in("landmarks", 1, 10000, mo.landmarks);
     if (given(o["pmf"])) mo.pmf = o["pmf"].as<bool>();
     if (given(o["symmetricFlips"])) mo.symmetric_flips = o["symmetricFlips"].as<bool>();
+    if (given(o["symmetricFlipsAlways"])) mo.symmetric_flips_always = o["symmetricFlipsAlways"].as<bool>();
+    if (given(o["selectByCurvature"])) mo.select_by_curvature = o["selectByCurvature"].as<bool>();
+    if (given(o["verifyAll"])) mo.verify_all = o["verifyAll"].as<bool>();
+    if (given(o["orientationWeight"])) {
+      mo.orientation_weight = o["orientationWeight"].as<double>();
+      if (!(mo.orientation_weight >= 0) || mo.orientation_weight > 100) throw Error(ErrorKind::Usage, "orientationWeight must be in [0, 100]");
+    }
     int_in("pmfSamples", 1, 100000, mo.pmf_samples);
     int_in("eigenpairs", 3, 500, mo.eigenpairs);
     if (mo.eigenpairs > src.mesh.num_vertices() || mo.eigenpairs > tgt.mesh.num_vertices())

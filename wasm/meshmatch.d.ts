@@ -303,11 +303,25 @@ export interface MatchOptions {
   /** Grow the QAP matches with the Product Manifold Filter (default false: measured less accurate than the sparse pairs alone). */
   pmf?: boolean;
   /**
-   * When the lowest-distortion hypothesis reverses orientation (a mirror image), also try it
-   * composed with the source's intrinsic symmetries, appended to `solutions` with
-   * `flippedFrom` set (default true).
+   * Symmetric flips: hypotheses composed with the source's intrinsic symmetries, appended to
+   * `solutions` with `flippedFrom` set (default true). With `symmetricFlipsAlways` (default
+   * true) the two lowest-distortion hypotheses are always flipped; without it only when the
+   * lowest-distortion one reverses orientation (a mirror image).
    */
   symmetricFlips?: boolean;
+  symmetricFlipsAlways?: boolean;
+  /**
+   * Choose among the competing hypotheses by the mean-curvature agreement of their maps,
+   * penalized by log distortion (default true); false: by distortion alone.
+   */
+  selectByCurvature?: boolean;
+  /** Also verify hypotheses whose QAP cost is above twice the cheapest (default false: they are never chosen, and their scores are NaN). */
+  verifyAll?: boolean;
+  /**
+   * Weight of the orientation constraints (signed-area functions of the matched features'
+   * distance fields, which fix front/back mirror ambiguities) in every alignment (default 0.01; 0: off).
+   */
+  orientationWeight?: number;
   /** PMF samples per shape (default 200). */
   pmfSamples?: number;
   /** Eigenpairs of the Green's embedding (default 20). */
@@ -347,7 +361,11 @@ export interface Match {
    * −1: i unmatched), then any symmetric flips (flippedFrom ≥ 0, see MatchOptions.symmetricFlips).
    */
   solutions: MatchSolution[];
-  /** Per solution: isometric distortion of its verification map (lower is better), and its orientation score in [−1, 1] (−1: mirror image). Empty if there was one solution. */
+  /**
+   * Per solution: isometric distortion of its verification map (lower is better), and its
+   * orientation score in [−1, 1] (−1: mirror image). Empty if there was one solution; NaN for
+   * solutions not verified (QAP cost above twice the cheapest, unless `verifyAll`).
+   */
   distortion: Float64Array;
   orientation: Float64Array;
   /** Per solution: area-weighted correlation in [−1, 1] of the two shapes' mean curvatures under its verification map (higher is better; tells a human's map from its 180°-turned twin). */

@@ -561,8 +561,8 @@ class Engine {
    * @returns {Promise<Match>}
    */
   // Options left undefined take the engine's defaults (core/matcher.h MatchOptions).
-  match(sourceId, targetId, { featurePoints, kBest, landmarks, pmf, symmetricFlips, pmfSamples, eigenpairs, iterations,
-    qapTimeLimit, onProgress = undefined, signal = undefined } = {}) {
+  match(sourceId, targetId, { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll,
+    orientationWeight, pmfSamples, eigenpairs, iterations, qapTimeLimit, onProgress = undefined, signal = undefined } = {}) {
     let options;
     const opt = (v, check) => { if (v !== undefined && v !== null) check(v); };
     try {
@@ -572,14 +572,17 @@ class Engine {
       opt(kBest, (v) => checkInt(v, 'kBest', 1, 100));
       opt(landmarks, (v) => checkInt(v, 'landmarks', 1, 10000));
       opt(pmf, (v) => { if (typeof v !== 'boolean') throw usage('pmf must be a boolean'); });
-      opt(symmetricFlips, (v) => { if (typeof v !== 'boolean') throw usage('symmetricFlips must be a boolean'); });
+      for (const [name, v] of Object.entries({ symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll }))
+        opt(v, (x) => { if (typeof x !== 'boolean') throw usage(`${name} must be a boolean`); });
+      opt(orientationWeight, (v) => checkNumber(v, 'orientationWeight', 0, 100));
       opt(pmfSamples, (v) => checkInt(v, 'pmfSamples', 1, 100000));
       opt(eigenpairs, (v) => checkInt(v, 'eigenpairs', 3, 500));
       opt(iterations, (v) => checkInt(v, 'iterations', 0, 1000));
       opt(qapTimeLimit, (v) => checkNumber(v, 'qapTimeLimit', Number.MIN_VALUE, 86400));
       checkProgress(onProgress);
       checkSignal(signal);
-      options = { featurePoints, kBest, landmarks, pmf, symmetricFlips, pmfSamples, eigenpairs, iterations, qapTimeLimit };
+      options = { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll, orientationWeight,
+        pmfSamples, eigenpairs, iterations, qapTimeLimit };
     } catch (e) {
       return Promise.reject(e);
     }

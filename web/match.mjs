@@ -730,6 +730,9 @@ export function createMatchUi(ctx) {
   }
 
   // ---------------------------------------------------------------- the result: summary, strip, plot, exports
+  // A hypothesis's verification score, or null (not verified: its QAP cost is too far above the cheapest).
+  const score = (a, i) => (a && Number.isFinite(a[i]) ? a[i] : null);
+
   function solutionInfo(r) {
     const best = r.solutions[0]?.permutation;
     return r.solutions.map((s, i) => {
@@ -737,7 +740,7 @@ export function createMatchUi(ctx) {
       for (let j = 0; j < s.permutation.length; j++) if (s.permutation[j] !== best[j]) differs++;
       return {
         index: i, cost: s.cost, differs, flip: i > 0 && isPairSwap(s.permutation, best), permutation: Array.from(s.permutation),
-        flippedFrom: s.flippedFrom ?? -1, orientation: r.orientation?.[i] ?? null, distortion: r.distortion?.[i] ?? null, curvature: r.curvature?.[i] ?? null,
+        flippedFrom: s.flippedFrom ?? -1, orientation: score(r.orientation, i), distortion: score(r.distortion, i), curvature: score(r.curvature, i),
       };
     });
   }
@@ -810,7 +813,8 @@ export function createMatchUi(ctx) {
       b.setAttribute('aria-pressed', String(s.index === r.chosen));
       b.disabled = busy();
       const scores = [s.distortion !== null ? `distortion ${fmt(s.distortion)}` : '', s.curvature !== null ? `curvature agreement ${fmt(s.curvature)}` : '',
-        s.orientation !== null ? `orientation ${fmt(s.orientation)}` : ''].filter(Boolean).join(', ');
+        s.orientation !== null ? `orientation ${fmt(s.orientation)}` : ''].filter(Boolean).join(', ') ||
+        (r.distortion?.length ? 'not verified: QAP cost more than twice the cheapest' : '');
       b.title = (s.index === r.chosen ? 'the map shown uses this solution' : 'use this solution (re-runs PMF and the alignment)') + (scores ? ` — ${scores}` : '');
       const top = document.createElement('div');
       top.className = 'sol-top';
@@ -868,7 +872,7 @@ export function createMatchUi(ctx) {
         lowerBound: r.qap.lowerBound, upperBound: r.qap.upperBound, gap: r.qap.gap, certified: r.qap.certified,
         solutions: r.solutions.map((s, i) => ({
           cost: s.cost, permutation: Array.from(s.permutation), flippedFrom: s.flippedFrom ?? -1,
-          distortion: r.distortion?.[i] ?? null, orientation: r.orientation?.[i] ?? null, curvature: r.curvature?.[i] ?? null,
+          distortion: score(r.distortion, i), orientation: score(r.orientation, i), curvature: score(r.curvature, i),
         })),
         history: r.qap.history ? { iteration: Array.from(r.qap.history.iteration ?? []), lower: Array.from(r.qap.history.lower ?? []),
           upper: Array.from(r.qap.history.upper ?? []) } : null,

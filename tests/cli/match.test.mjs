@@ -32,7 +32,9 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
     assert.equal(typeof j.qap.certified_optimal, 'boolean');
     // Per solution: distortion, orientation and curvature agreement of its verification map.
     for (const key of ['distortion', 'orientation', 'curvature']) assert.equal(j.qap[key].length, j.qap.solutions.length, key);
-    assert.ok(j.qap.curvature.every((h) => h >= -1 && h <= 1));
+    // (null: not verified, its QAP cost is above twice the cheapest)
+    assert.ok(j.qap.curvature.every((h, i) => (h === null) === (j.qap.distortion[i] === null) && (h === null || (h >= -1 && h <= 1))));
+    assert.notEqual(j.qap.curvature[j.qap.chosen], null);
     const report = JSON.parse(readFileSync(rep, 'utf8'));
     // The partial QAM matches a subset of the source features (−1 = not matched).
     const perm = j.qap.solutions[j.qap.chosen].permutation;

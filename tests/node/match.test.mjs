@@ -97,9 +97,23 @@ for (const build of BUILDS) {
       for (let k = 1; k < K; ++k) assert.ok(m.solutions[k].cost >= m.solutions[k - 1].cost, 'ascending cost');
       assert.ok(m.distortion instanceof Float64Array && m.distortion.length === m.solutions.length);
       assert.ok(m.orientation instanceof Float64Array && m.orientation.length === m.solutions.length);
-      assert.ok([...m.orientation].every((o) => o >= -1 && o <= 1));
       assert.ok(m.curvature instanceof Float64Array && m.curvature.length === m.solutions.length);
-      assert.ok([...m.curvature].every((h) => h >= -1 && h <= 1));
+      // Only the competing hypotheses (QAP cost ≤ 2× the cheapest; a flip: if its origin
+      // competes) are verified; the others have NaN scores.
+      const competes = (k) => {
+        const base = m.solutions[k].flippedFrom >= 0 ? m.solutions[k].flippedFrom : k;
+        return base === 0 || m.solutions[base].cost <= 2 * m.solutions[0].cost + 1e-12;
+      };
+      for (let k = 0; k < m.solutions.length; ++k) {
+        for (const [key, a] of [['distortion', m.distortion], ['orientation', m.orientation], ['curvature', m.curvature]])
+          assert.equal(Number.isFinite(a[k]), competes(k), `${key}[${k}] verified iff competing`);
+        if (competes(k)) {
+          assert.ok(m.distortion[k] >= 0);
+          assert.ok(m.orientation[k] >= -1 && m.orientation[k] <= 1);
+          assert.ok(m.curvature[k] >= -1 && m.curvature[k] <= 1);
+        }
+      }
+      assert.ok(competes(m.chosen), 'the chosen solution competes');
       for (const s of m.solutions) {
         assert.ok(s.permutation instanceof Int32Array && s.permutation.length === nf);
         const used = [...s.permutation].filter((p) => p >= 0);
@@ -187,10 +201,28 @@ for (const build of BUILDS) {
       });
       await assert.rejects(p, isKind('cancelled'));
       assert.ok(t0 !== undefined && performance.now() - t0 < 1000, 'rejected promptly after the abort');
-      const m = await engine.match(a.id, b.id, { pmf: false, iterations: 5, kBest: 2, symmetricFlips: false });
+      // During prepare (in the threaded build the target is prepared on a second thread).
+      const ac2 = new AbortController();
+      let t1;
+      const p2 = engine.match(a.id, b.id, {
+        signal: ac2.signal,
+        onProgress: (e) => {
+          if (e.stage === 'prepare' && e.fraction > 0 && !ac2.signal.aborted) {
+            t1 = performance.now();
+            ac2.abort();
+          }
+        },
+      });
+      await assert.rejects(p2, isKind('cancelled'));
+      assert.ok(t1 !== undefined && performance.now() - t1 < 1000, 'rejected promptly after an abort during prepare');
+      const m = await engine.match(a.id, b.id, { pmf: false, iterations: 5, kBest: 2, symmetricFlips: false, verifyAll: true });
       assert.equal(m.solutions.length, 2, 'no symmetric flips when symmetricFlips is false');
       assert.ok(m.solutions.every((s) => s.flippedFrom === -1));
+      assert.ok([...m.distortion, ...m.orientation, ...m.curvature].every(Number.isFinite), 'verifyAll verifies every solution');
       await assert.rejects(engine.match(a.id, b.id, { symmetricFlips: 1 }), isKind('usage'));
+      await assert.rejects(engine.match(a.id, b.id, { verifyAll: 'yes' }), isKind('usage'));
+      await assert.rejects(engine.match(a.id, b.id, { selectByCurvature: 0 }), isKind('usage'));
+      await assert.rejects(engine.match(a.id, b.id, { orientationWeight: -1 }), isKind('usage'));
       assert.ok((await engine.memoryStats()).wasmHeapBytes >= 64 << 20);
       await engine.freeMatch(m.id);
       await assert.rejects(engine.match(a.id, 9999), isKind('usage'));
