@@ -1,6 +1,6 @@
 // Green's-alignment benchmark (thesis ch. 5, Fig. 5.8 and Fig. 5.12), native.
 //
-//   meshmatch_bench_alignment [--quick] [--timing-only] [--out DIR] [--data DIR]
+//   meshmatch_bench_alignment [--quick] [--timing-only] [--heat] [--out DIR] [--data DIR]
 //
 // --timing-only runs only the last part, the ~28k-vertex timing (for
 // bench/alignment_wasm_bench.mjs, which compares it with the WebAssembly engine).
@@ -9,12 +9,15 @@
 // (biharmonic metric) among the source's ground-truth points and mapped by the ground truth;
 // Green vs delta embedding, α = 0 and 1, k ∈ {5, 10, 20, 40}. Error: geodesic distance on the
 // target between mapped and true point / √area (Kim et al.), mean over (up to 300) ground-truth
-// points not used as constraints; target geodesics by the heat method (≈1–2 % distance error).
+// points not used as constraints; exact target geodesics (Chen–Han/ICH; the fields from the
+// true points are computed once per pair for all its maps), or with --heat the heat method
+// (≈1–2 % distance error, but locally up to 3× too short near extremities).
 // Then Fig. 5.12 (TOSCA: HKS descriptors + 1 point) and the timing of a ~28k-vertex pair.
 #include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <deque>
 #include <fstream>
 #include <map>
 #include <string>
@@ -59,11 +62,12 @@ struct Cell {
 }  // namespace
 
 int main(int argc, char** argv) {
-  bool quick = false, timing_only = false;
+  bool quick = false, timing_only = false, heat = false;
   std::string out = "bench/out", data = "../shared/data";
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--timing-only")) timing_only = true;
+    else if (!std::strcmp(argv[i], "--heat")) heat = true;
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
   }
@@ -106,7 +110,7 @@ int main(int argc, char** argv) {
       l.spec = spectral_shape(l.mesh, 40);
       return cache.emplace(rel, std::move(l)).first->second;
     };
-    std::vector<Cell> cells;
+    std::deque<Cell> cells;  // (a deque: references stay valid as cells are added)
     auto cell = [&](const std::string& ds, const char* emb, double alpha, int c, int k) -> Cell& {
       for (Cell& x : cells)
         if (x.dataset == ds && x.embedding == emb && x.alpha == alpha && x.constraints == c && x.k == k) return x;
@@ -114,9 +118,9 @@ int main(int argc, char** argv) {
       return cells.back();
     };
     MapEvaluationOptions eo;
-    eo.method = FieldMethod::Heat;
+    eo.method = heat ? FieldMethod::Heat : FieldMethod::Exact;
     eo.max_pairs = 300;
-    std::printf("== Fig. 5.8: mean normalized geodesic error (heat-method geodesics on the target)\n");
+    std::printf("== Fig. 5.8: mean normalized geodesic error (%s geodesics on the target)\n", heat ? "heat-method" : "exact");
     const auto tstart = clk::now();
     for (const Pair& p : pairs) {
       const Loaded &A = load(p.a), &B = load(p.b);
@@ -127,6 +131,10 @@ int main(int argc, char** argv) {
       Eigen::MatrixXd Egt(static_cast<Eigen::Index>(gt_src.size()), E.cols());
       for (std::size_t i = 0; i < gt_src.size(); ++i) Egt.row(static_cast<Eigen::Index>(i)) = E.row(gt_src[i]);
       const std::vector<int> order = farthest_point_samples(Egt, 6, 5);
+      // All maps of this pair, evaluated at once (one set of target fields).
+      std::vector<std::vector<int>> maps;
+      std::vector<Correspondences> evals;
+      std::vector<Cell*> of;
       for (int nc : {3, 6}) {
         std::vector<std::pair<int, int>> C;
         std::vector<char> used(p.gt.size(), 0);
@@ -144,13 +152,16 @@ int main(int argc, char** argv) {
               AlignmentOptions o;
               o.embedding = !std::strcmp(emb, "green") ? EmbeddingKind::Green : EmbeddingKind::Delta;
               o.alpha = alpha;
-              const AlignmentResult r = align_green(M, N, C, {}, o);
-              const double e = evaluate_map(B.mesh, r.source_to_target, eval, eo).mean;
-              Cell& x = cell(p.dataset, emb, alpha, nc, k);
-              x.error_sum += e;
-              x.count++;
+              maps.push_back(align_green(M, N, C, {}, o).source_to_target);
+              evals.push_back(eval);
+              of.push_back(&cell(p.dataset, emb, alpha, nc, k));
             }
         }
+      }
+      const std::vector<MapEvaluation> ev = evaluate_maps(B.mesh, maps, evals, eo);
+      for (std::size_t i = 0; i < ev.size(); ++i) {
+        of[i]->error_sum += ev[i].mean;
+        of[i]->count++;
       }
       std::printf("  %s %s → %s done (%.0f s)\n", p.dataset.c_str(), p.a.c_str(), p.b.c_str(),
                   std::chrono::duration<double>(clk::now() - tstart).count());
