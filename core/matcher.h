@@ -9,9 +9,13 @@
 //   align     Green's-function alignment from those matches → dense maps (ch. 5), with
 //             orientation constraints (Eq. 5.26) from the matched features' distance fields
 //
-// Each of the k best hypotheses is verified by a short alignment and scored by the isometric
-// distortion, the orientation and the mean-curvature agreement of its dense map; the best is
-// aligned in full.
+// Each competing one of the k best hypotheses is verified by a short alignment and scored by
+// the isometric distortion, the orientation and the mean-curvature agreement of its dense map;
+// the best is aligned in full.
+//
+// Threads (MatchOptions::threads, 0 = all, capped by parallel.h's set_max_threads): the two
+// shapes are prepared concurrently, the feature fields and the verifications run in parallel;
+// progress and cancellation are reported from the calling thread only.
 //
 // The user may pick another QAP solution, add or remove correspondences and re-run from the
 // stage that depends on them only (Matcher::run_from).
