@@ -41,6 +41,16 @@ double kim_fraction(const Mesh& S, const Mesh& T, const MatchResult& r, const st
   for (const MapEvaluation& e : evaluate_maps(T, maps, gts, eo)) best = std::max(best, e.fraction_below_025);
   return best;
 }
+// Runs the matcher, expecting a meshmatch::Error: its kind and message (Usage, "" if none came).
+std::pair<ErrorKind, std::string> run_error(Matcher& m) {
+  try {
+    m.run();
+  } catch (const Error& e) {
+    return {e.kind(), e.what()};
+  }
+  FAIL("no error");
+  return {ErrorKind::Usage, ""};
+}
 }  // namespace
 
 TEST_CASE("matcher: accuracy on TOSCA, FAUST and SCAPE pairs (Kim protocol, symmetric flip allowed)", "[matcher][shared]") {
@@ -285,24 +295,15 @@ TEST_CASE("matcher: progress is monotone, cancelling during prepare stops it, er
       return !cancelled;
     };
     Matcher mm(S, T, mc);
-    try {
-      mm.run();
-      FAIL("not cancelled");
-    } catch (const Error& e) {
-      CHECK(e.kind() == ErrorKind::Cancelled);
-    }
+    CHECK(run_error(mm).first == ErrorKind::Cancelled);
     REQUIRE(cancelled);
     CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - asked).count() < 1.0);
     // A target without area: InvalidMesh (thrown on the second thread with threads = 2).
     Mesh flat = T;
     flat.V.setZero();
     Matcher bad(S, flat, mo);
-    try {
-      bad.run();
-      FAIL("no error");
-    } catch (const Error& e) {
-      CHECK(e.kind() == ErrorKind::InvalidMesh);
-      CHECK(std::string(e.what()).find("target") != std::string::npos);
-    }
+    const auto [kind, message] = run_error(bad);
+    CHECK(kind == ErrorKind::InvalidMesh);
+    CHECK(message.find("target") != std::string::npos);
   }
 }
