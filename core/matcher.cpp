@@ -1,12 +1,13 @@
 #include "matcher.h"
 
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
-#include <limits>
-#include <thread>
-#include <atomic>
 #include <exception>
+#include <limits>
+#include <system_error>
+#include <thread>
 
 #include "error.h"
 #include "map_orientation.h"
@@ -117,14 +118,20 @@ void Matcher::stage_prepare() {
     std::atomic<bool> done{false};
     // The target's shape on a second thread (which starts no further threads: the WASM build's
     // pthreads come from a fixed pool), the source on this one.
-    std::thread worker([&]() {
-      try {
-        target = make(target_, 1);
-      } catch (...) {
-        target_error = std::current_exception();
-      }
+    std::thread worker;
+    try {
+      worker = std::thread([&]() {
+        try {
+          target = make(target_, 1);
+        } catch (...) {
+          target_error = std::current_exception();
+        }
+        done.store(true);
+      });
+    } catch (const std::system_error&) {  // no thread to be had: one after the other
+      target = make(target_, 1);
       done.store(true);
-    });
+    }
     try {
       s_ = make(source_, 0);
       while (!done.load()) {
@@ -133,10 +140,10 @@ void Matcher::stage_prepare() {
       }
     } catch (...) {
       cancel.store(true);
-      worker.join();
+      if (worker.joinable()) worker.join();
       throw;
     }
-    worker.join();
+    if (worker.joinable()) worker.join();
     if (target_error) std::rethrow_exception(target_error);
     t_ = std::move(target);
   } else {
