@@ -863,7 +863,8 @@ struct MatchProgressScope {
 };
 
 // engine.match. o: { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways,
-// selectByCurvature, verifyAll, orientationWeight, pmfSamples, eigenpairs, iterations, qapTimeLimit }, each a value (meshmatch.mjs validated it) or undefined / null: then the
+// selectByCurvature, verifyAll, orientationWeight, pmfSamples, eigenpairs, iterations,
+// qapTimeLimit }, each a value (meshmatch.mjs validated it) or undefined / null: then the
 // default of core/matcher.h's MatchOptions holds. progress: (stage, fraction) => any.
 bool given(const val& v) { return !v.isUndefined() && !v.isNull(); }
 val match(int source_id, int target_id, val o, val progress) {
