@@ -49,9 +49,6 @@ inline void to_frame(double ox, double oy, double ux, double uy, double side_x, 
 ExactGeodesicSolver::ExactGeodesicSolver(const Mesh& mesh, ExactGeodesicOptions options)
     : mesh_(mesh), topo_(mesh_topology(mesh)), options_(options) {
   const std::size_t nv = static_cast<std::size_t>(mesh.V.rows());
-  pseudo_source_.resize(nv);
-  for (std::size_t v = 0; v < nv; ++v)
-    pseudo_source_[v] = topo_.boundary[v] || topo_.angle_sum[v] > 2.0 * M_PI + 1e-9;
   // Angular position of every corner in the fan around its vertex (interior manifold
   // vertices whose faces form one closed cycle only).
   fan_start_.assign(static_cast<std::size_t>(3 * mesh.F.rows()), 0.0);
@@ -73,6 +70,13 @@ ExactGeodesicSolver::ExactGeodesicSolver(const Mesh& mesh, ExactGeodesicOptions 
     }
     fan_ok_[v] = h == first && steps + 1 == e - b;
   }
+  // Pseudo-sources (geodesics may bend there): saddles, boundary vertices, and vertices whose
+  // faces do not form one closed fan (non-manifold, e.g. two fans meeting at a vertex, as in
+  // meshes built over point clouds): windows cannot pass such a vertex, only a vertex source can.
+  pseudo_source_.resize(nv);
+  for (std::size_t v = 0; v < nv; ++v)
+    pseudo_source_[v] = topo_.boundary[v] || topo_.angle_sum[v] > 2.0 * M_PI + 1e-9 ||
+                        (!fan_ok_[v] && topo_.vertex_face_start[v + 1] > topo_.vertex_face_start[v]);
 }
 
 Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, ExactGeodesicStats* stats) const {
@@ -249,6 +253,37 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
       double px, py;
       to_frame(L, 0.0, (cx - L) / lBC, cy / lBC, 0.0, 0.0, sx, sy, px, py);
       emit(hBC, m1 * lBC, ms * lBC, px, py, w.sigma);
+    }
+  }
+  // Vertices no window reached although an edge path leads there: Dijkstra along the edges
+  // from every reached vertex (their exact distances stay as they are).
+  bool missed = false;
+  for (int v = 0; v < nv && !missed; ++v) missed = !std::isfinite(dist[v]);
+  if (missed) {
+    std::vector<std::vector<std::pair<int, double>>> adj(static_cast<std::size_t>(nv));
+    for (Eigen::Index f = 0; f < F.rows(); ++f)
+      for (int c = 0; c < 3; ++c) {
+        const int a = F(f, c), b = F(f, (c + 1) % 3);
+        const double l = len[static_cast<std::size_t>(3 * f + c)];
+        adj[static_cast<std::size_t>(a)].emplace_back(b, l);
+        adj[static_cast<std::size_t>(b)].emplace_back(a, l);
+      }
+    std::vector<char> exact(static_cast<std::size_t>(nv));
+    std::priority_queue<std::pair<double, int>, std::vector<std::pair<double, int>>, std::greater<>> q;
+    for (int v = 0; v < nv; ++v) {
+      exact[static_cast<std::size_t>(v)] = std::isfinite(dist[v]);
+      if (exact[static_cast<std::size_t>(v)]) q.push({dist[v], v});
+    }
+    while (!q.empty()) {
+      const auto [d, v] = q.top();
+      q.pop();
+      if (d > dist[v]) continue;
+      for (const auto& [w, l] : adj[static_cast<std::size_t>(v)])
+        if (!exact[static_cast<std::size_t>(w)] && d + l < dist[w]) {
+          if (!std::isfinite(dist[w])) ++st.graph_filled;
+          dist[w] = d + l;
+          q.push({dist[w], w});
+        }
     }
   }
   if (stats) *stats = st;

@@ -10,7 +10,10 @@
 //
 // Result: the exact length of the shortest path on the piecewise-flat surface from the
 // nearest source to every vertex. Worst-case O(n² log n) windows; typical meshes are far
-// below (see bench/). Unreachable vertices (other components) get +inf.
+// below (see bench/). Unreachable vertices (other components) get +inf. Vertices of the
+// source's component that no window reaches (seen on meshes built over point clouds, around
+// inconsistently wound or non-manifold patches) get edge-path (Dijkstra) distances from the
+// reached ones instead, an upper bound; ExactGeodesicStats::graph_filled counts them.
 #pragma once
 
 #include <Eigen/Core>
@@ -35,6 +38,7 @@ struct ExactGeodesicStats {
   long long windows_created = 0;
   long long windows_propagated = 0;
   long long vertex_sources = 0;  // pseudo-source events processed
+  long long graph_filled = 0;    // vertices given edge-path distances (see above)
 };
 
 // Precomputes the adjacency once; distances() is const and may be called from several
