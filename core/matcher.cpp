@@ -15,6 +15,7 @@
 #include "mesh_report.h"
 #include "orientation_functions.h"
 #include "parallel.h"
+#include "point_cloud_mesh.h"
 #include "shape_qap.h"
 
 namespace meshmatch {
@@ -42,12 +43,11 @@ struct Matcher::Shape {
   FieldMethod method = FieldMethod::Heat;  // of `geodesics` (the landmark fields)
   int winding = 1;                          // mesh_winding(unit)
   MeanCurvatureResult curvature;            // of unit
+  int point_cloud_faces = 0;                // > 0: the input was a point cloud, meshed into unit
 };
 
 Matcher::Matcher(const Mesh& source, const Mesh& target, MatchOptions options)
     : source_(source), target_(target), options_(std::move(options)) {
-  if (source.F.rows() == 0 || target.F.rows() == 0)
-    throw Error(ErrorKind::Unsupported, "the automatic matcher needs triangle meshes (point clouds have no geodesics here)");
   if (options_.feature_points < 3) throw Error(ErrorKind::Usage, "at least 3 feature points are needed");
   if (options_.k_best < 1) throw Error(ErrorKind::Usage, "k_best must be at least 1");
 }
@@ -84,14 +84,27 @@ void Matcher::stage_prepare() {
   };
   auto make = [&](const Mesh& m, int which) {
     auto s = std::make_unique<Shape>();
-    const double area = mesh_report(m).area;
-    if (!(area > 0)) throw Error(ErrorKind::InvalidMesh, std::string("the ") + (which ? "target" : "source") + " mesh has no area");
-    s->unit = m;
+    const char* name = which ? "target" : "source";
+    if (m.F.rows() == 0) {  // a point cloud: meshed over its points (same vertices, same order)
+      try {
+        PointCloudMeshResult pm = point_cloud_mesh(m.V, options_.point_cloud);
+        s->unit = std::move(pm.mesh);
+      } catch (const Error& e) {
+        throw Error(e.kind(), std::string("the ") + name + " point cloud: " + e.what());
+      }
+      s->point_cloud_faces = static_cast<int>(s->unit.F.rows());
+    } else {
+      s->unit = m;
+    }
+    const double area = mesh_report(s->unit).area;
+    if (!(area > 0)) throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh has no area");
     s->unit.V /= std::sqrt(area);
     s->winding = mesh_winding(s->unit);
     s->curvature = mean_curvature(s->unit);
     GeodesicFieldOptions go;
     go.threads = options_.threads;  // (the landmark fields come one at a time: no threads)
+    // (Point clouds' meshes too: window propagation treats their few non-manifold edges as
+    // boundary, see mesh_topology.h.)
     go.method = m.V.rows() <= options_.exact_landmarks_max_vertices ? FieldMethod::Exact : FieldMethod::Heat;
     s->method = go.method;
     s->geodesics = std::make_unique<GeodesicFieldSolver>(s->unit, go);
@@ -151,6 +164,8 @@ void Matcher::stage_prepare() {
     t_ = make(target_, 1);
   }
   report_both();
+  result_.source_point_cloud_faces = s_->point_cloud_faces;
+  result_.target_point_cloud_faces = t_->point_cloud_faces;
   result_.seconds[0] = since(t0);
 }
 

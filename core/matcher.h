@@ -9,6 +9,9 @@
 //   align     Green's-function alignment from those matches → dense maps (ch. 5), with
 //             orientation constraints (Eq. 5.26) from the matched features' distance fields
 //
+// A point cloud (no triangles) is first meshed over its points (point_cloud_mesh.h), so every
+// stage applies to it unchanged; its maps are per point.
+//
 // Each competing one of the k best hypotheses is verified by a short alignment and scored by
 // the isometric distortion, the orientation and the mean-curvature agreement of its dense map;
 // the best is aligned in full.
@@ -31,6 +34,7 @@
 #include "green_alignment.h"
 #include "map_orientation.h"
 #include "mesh.h"
+#include "point_cloud_mesh.h"
 #include "qap_search.h"
 #include "shape_qap.h"
 #include "spectral_shape.h"
@@ -67,6 +71,9 @@ struct MatchOptions {
   // The landmark fields are farthest-point samples, sequential within a shape, so this is the
   // prepare stage's only parallelism.
   int parallel_prepare_max_vertices = 30000;
+  // A shape without triangles (a point cloud) is meshed over its points first
+  // (point_cloud_mesh.h: local tangent-plane Delaunay umbrellas); its map is still per point.
+  PointCloudMeshOptions point_cloud;
   // Geodesics between the feature points. Exact (Chen–Han/ICH, ch. 3) by default: the heat
   // method's local errors (measured up to 3× too short between nearby extremities on TOSCA
   // 5k meshes) make the QAM distances inconsistent between shapes.
@@ -203,6 +210,8 @@ struct MatchResult {
   std::vector<int> source_to_target, target_to_source;
   std::vector<double> alignment_energy;
   double seconds[5] = {0, 0, 0, 0, 0};                // per MatchStage
+  // > 0: that shape was a point cloud, meshed into this many triangles (MatchOptions::point_cloud)
+  int source_point_cloud_faces = 0, target_point_cloud_faces = 0;
 };
 
 class Matcher {

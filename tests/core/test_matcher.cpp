@@ -15,6 +15,7 @@
 #include "matcher.h"
 #include "mesh_io.h"
 #include "shapes.h"
+#include "surface_sampling.h"
 
 using namespace meshmatch;
 
@@ -305,5 +306,49 @@ TEST_CASE("matcher: progress is monotone, cancelling during prepare stops it, er
     const auto [kind, message] = run_error(bad);
     CHECK(kind == ErrorKind::InvalidMesh);
     CHECK(message.find("target") != std::string::npos);
+  }
+}
+
+TEST_CASE("matcher: point clouds (a sampled source, a target without faces) against the meshes' ground truth", "[matcher][shared]") {
+  const std::string dir = std::string(MESHMATCH_SHARED_DATA) + "/faust_5k_bcicp/";
+  if (!have(dir + "tr_reg_000.off")) {
+    WARN("../shared/data not present: skipped");
+    return;
+  }
+  const Mesh S = read_mesh_file(dir + "tr_reg_000.off"), T = read_mesh_file(dir + "tr_reg_011.off");
+  const std::vector<int> sv = read_vertex_ids(dir + "corres/tr_reg_000.vts", static_cast<int>(S.V.rows()));
+  const std::vector<int> tv = read_vertex_ids(dir + "corres/tr_reg_011.vts", static_cast<int>(T.V.rows()));
+  MapEvaluationOptions eo;
+  eo.method = FieldMethod::Exact;
+  eo.max_pairs = 300;
+  {
+    // 5000 points sampled on the source surface; ground truth through the nearest sample.
+    // Measured (bench/match_bench.cpp --points 5000): 1.000 under 0.25, mean error 0.035.
+    const SurfaceSamples samples = sample_surface(S, 5000, 1);
+    Mesh cloud;
+    cloud.V = samples.points;
+    Matcher m(cloud, T);
+    const MatchResult& r = m.run();
+    CHECK(r.source_point_cloud_faces > 0.95 * (2 * 5000 - 4));
+    CHECK(r.target_point_cloud_faces == 0);
+    REQUIRE(r.source_to_target.size() == 5000);
+    REQUIRE(r.target_to_source.size() == static_cast<std::size_t>(T.V.rows()));
+    for (int t : r.target_to_source) REQUIRE((t >= 0 && t < 5000));
+    const Correspondences gt = correspondences_from_ids(nearest_samples(samples, S, sv), tv);
+    const MapEvaluation e = evaluate_maps(T, {r.source_to_target}, {gt}, eo)[0];
+    INFO("fraction under 0.25: " << e.fraction_below_025 << ", mean " << e.mean);
+    CHECK(e.fraction_below_025 >= 0.9);
+  }
+  {
+    // The target's vertices without its faces: same vertex ids, so the same ground truth.
+    Mesh cloud;
+    cloud.V = T.V;
+    Matcher m(S, cloud);
+    const MatchResult& r = m.run();
+    CHECK(r.source_point_cloud_faces == 0);
+    CHECK(r.target_point_cloud_faces > 0.95 * (2 * T.V.rows() - 4));
+    const MapEvaluation e = evaluate_maps(T, {r.source_to_target}, {correspondences_from_ids(sv, tv)}, eo)[0];
+    INFO("fraction under 0.25: " << e.fraction_below_025 << ", mean " << e.mean);
+    CHECK(e.fraction_below_025 >= 0.9);
   }
 }
