@@ -25,7 +25,9 @@ int cmd_match(int argc, char** argv) {
   if (a.options.count("--time-limit")) o.qap_time_limit = static_cast<double>(parse_int(a.options.at("--time-limit"), "--time-limit", 1, 3600));
   int solution = 0;
   if (a.options.count("--solution")) solution = static_cast<int>(parse_int(a.options.at("--solution"), "--solution", 0, 99));
-  const Mesh src = read_mesh_file(a.positional[0]), tgt = read_mesh_file(a.positional[1]);
+  MeshReadOptions ro;
+  ro.allow_points = true;  // point clouds (PLY without faces, .xyz) are meshed over their points
+  const Mesh src = read_mesh_file(a.positional[0], ro), tgt = read_mesh_file(a.positional[1], ro);
   std::vector<std::pair<int, int>> added;
   if (a.options.count("--constraints")) added = read_vertex_pairs(a.options.at("--constraints"), src.V.rows(), tgt.V.rows());
   Matcher m(src, tgt, o);
@@ -49,6 +51,8 @@ int cmd_match(int argc, char** argv) {
          {"dense_constraints", r.dense_constraints.size()},
          {"alignment_energy", r.alignment_energy},
          {"seconds", stages},
+         {"source_point_cloud_faces", r.source_point_cloud_faces},
+         {"target_point_cloud_faces", r.target_point_cloud_faces},
          {"out", a.options.at("--out")}};
   if (a.options.count("--report")) {
     std::ofstream rep(a.options.at("--report"));

@@ -61,6 +61,42 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
   }
 });
 
+test('match a point cloud (.xyz of wolf0\'s vertices) → wolf1: meshed, per-point map, accurate', { skip: !have && 'no ../shared/data' }, () => {
+  const tmp = mkdtempSync(join(tmpdir(), 'meshmatch-match-'));
+  try {
+    const a = join(tosca, 'wolf0.off'), b = join(tosca, 'wolf1.off');
+    // wolf0 without its faces: the vertex lines of the OFF file.
+    const lines = readFileSync(a, 'utf8').trim().split('\n');
+    const n = Number(lines[1].trim().split(/\s+/)[0]);
+    const xyz = join(tmp, 'wolf0.xyz'), map = join(tmp, 'map.txt');
+    writeFileSync(xyz, lines.slice(2, 2 + n).join('\n') + '\n');
+    const r = run('match', xyz, b, '--out', map);
+    assert.equal(r.status, 0, r.stderr);
+    const j = JSON.parse(r.stdout);
+    assert.equal(j.source_vertices, n);
+    // Meshed over its points (a closed surface: about 2n − 4 triangles); the target is a mesh.
+    assert.ok(j.source_point_cloud_faces > 1.8 * n && j.source_point_cloud_faces < 2.1 * n, `${j.source_point_cloud_faces} faces`);
+    assert.equal(j.target_point_cloud_faces, 0);
+    const m = readFileSync(map, 'utf8').trim().split('\n').map(Number);
+    assert.equal(m.length, n);
+    // The same ground truth as the mesh (same vertices, same order). Measured: 100 % under 0.25.
+    const c5k = resolve(tosca, '..', 'tosca_5k_bcicp', 'corres');
+    const e = JSON.parse(run('evaluate', a, b, map, '--gt-src', join(c5k, 'wolf0.vts'), '--gt-tgt', join(c5k, 'wolf1.vts'),
+      '--gt-sym-tgt', join(c5k, 'wolf1.sym.vts'), '--field', 'heat', '--max-pairs', '300').stdout);
+    const best = Math.max(e['fraction_under_0.25'], e.symmetric['fraction_under_0.25']);
+    assert.ok(best > 0.9, `fraction under 0.25: ${e['fraction_under_0.25']} (flipped ${e.symmetric['fraction_under_0.25']})`);
+    // A cloud too small to mesh: invalid input (exit 3), naming the source.
+    writeFileSync(xyz, '0 0 0\n1 0 0\n0 1 0\n0 0 1\n');
+    const bad = run('match', xyz, b, '--out', map);
+    assert.equal(bad.status, 3);
+    const last = JSON.parse(bad.stderr.trim().split('\n').pop());
+    assert.equal(last.kind, 'invalid_mesh');
+    assert.match(last.error, /source point cloud/);
+  } finally {
+    rmSync(tmp, { recursive: true, force: true });
+  }
+});
+
 test('match errors: usage 2 and bad constraints 3/parse', () => {
   const tmp = mkdtempSync(join(tmpdir(), 'meshmatch-match-'));
   try {
