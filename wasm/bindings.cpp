@@ -41,6 +41,7 @@
 #include "mesh_io.h"
 #include "mesh_report.h"
 #include "parallel.h"
+#include "point_cloud_mesh.h"
 #include "qap_problem.h"
 #include "qap_relaxation.h"
 #include "qap_search.h"
@@ -62,6 +63,7 @@ struct Entry {
   meshmatch::Mesh mesh;
   meshmatch::MeshReport report;
   meshmatch::MeshReadStats stats;
+  bool point_cloud = false;  // read without faces and meshed by point_cloud_mesh
   // Geodesic field solvers (heat: factorizations; exact: adjacency), keyed by method and heat
   // time scale, most recently used last; at most kMaxSolvers are kept.
   struct Solver {
@@ -185,7 +187,7 @@ meshmatch::WeldMode weld_mode(const std::string& s) {
   throw Error(ErrorKind::Usage, "weld must be 'auto', 'always' or 'never', got '" + s + "'");
 }
 
-// bytes: a Uint8Array; format: "off" | "ply" | "obj" | "gltf" | "glb"; weld: see weld_mode.
+// bytes: a Uint8Array; format: "off" | "ply" | "obj" | "gltf" | "glb" | "xyz"; weld: see weld_mode.
 // forced_id > 0: use this id (the JS side reloads meshes under their old ids after it had to
 // recreate the worker); otherwise the next free one.
 val load_mesh(val bytes, std::string format, std::string weld, int forced_id) {
@@ -197,8 +199,15 @@ val load_mesh(val bytes, std::string format, std::string weld, int forced_id) {
     std::vector<std::uint8_t> data(size);
     if (size > 0) val(emscripten::typed_memory_view(size, data.data())).call<void>("set", bytes);
     auto e = std::make_unique<Entry>();
+    options.allow_points = true;
     e->mesh = meshmatch::read_mesh(data.data(), data.size(), f, options, &e->stats);
     std::vector<std::uint8_t>().swap(data);
+    // A point cloud (PLY without faces, .xyz, OBJ/OFF without faces) is meshed over its points
+    // (same vertices, same order), so that every call and the viewers work on it unchanged.
+    if (e->mesh.F.rows() == 0) {
+      e->mesh = meshmatch::point_cloud_mesh(e->mesh.V).mesh;
+      e->point_cloud = true;
+    }
     e->report = meshmatch::mesh_report(e->mesh);
     if (forced_id > 0 && table().count(forced_id)) throw Error(ErrorKind::Usage, "mesh id " + std::to_string(forced_id) + " is in use");
     const int id = forced_id > 0 ? forced_id : next_id++;
@@ -206,7 +215,9 @@ val load_mesh(val bytes, std::string format, std::string weld, int forced_id) {
     val o = val::object();
     o.set("ok", true);
     o.set("id", id);
-    o.set("report", report_val(e->report, e->stats));
+    val report = report_val(e->report, e->stats);
+    report.set("point_cloud", e->point_cloud);
+    o.set("report", report);
     table().emplace(id, std::move(e));
     return o;
   });

@@ -19,7 +19,7 @@ export class MeshmatchError extends Error {
   kind: MeshmatchErrorKind;
 }
 
-export type MeshFormat = 'off' | 'ply' | 'obj' | 'gltf' | 'glb';
+export type MeshFormat = 'off' | 'ply' | 'obj' | 'gltf' | 'glb' | 'xyz';
 
 /**
  * The format from a format name ('GLB') or a file name, path or URL ('a/b.Off').
@@ -29,7 +29,7 @@ export function formatFromName(nameOrPath: string | URL): MeshFormat;
 
 export type WeldMode = 'auto' | 'always' | 'never';
 
-/** Same keys and values as `meshmatch info MESH`. */
+/** Same keys and values as `meshmatch info MESH`, plus `point_cloud`. */
 export interface MeshReport {
   vertices: number;
   faces: number;
@@ -50,6 +50,12 @@ export interface MeshReport {
   mean_edge_length: number;
   manifold: boolean;
   welded_vertices: number;
+  /**
+   * The file had points only (PLY without faces, .xyz, OFF/OBJ without faces): the engine meshed
+   * them (local tangent-plane Delaunay umbrellas, same vertices in the same order), and the
+   * other keys describe that mesh. Maps are then per input point.
+   */
+  point_cloud: boolean;
 }
 
 export interface LoadedMesh {

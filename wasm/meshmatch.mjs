@@ -36,9 +36,9 @@ export class MeshmatchError extends Error {
   }
 }
 
-const FORMATS = ['off', 'ply', 'obj', 'gltf', 'glb'];
+const FORMATS = ['off', 'ply', 'obj', 'gltf', 'glb', 'xyz'];
 
-/** 'off' | 'ply' | 'obj' | 'gltf' | 'glb' from a format name ("GLB") or a file name / path / URL ("a/b.Off"). */
+/** 'off' | 'ply' | 'obj' | 'gltf' | 'glb' | 'xyz' from a format name ("GLB") or a file name / path / URL ("a/b.Off"). */
 export function formatFromName(nameOrPath) {
   if (typeof nameOrPath !== 'string' && !(nameOrPath instanceof URL))
     throw new MeshmatchError('unsupported', `cannot tell the mesh format of ${String(nameOrPath)}`);
@@ -50,7 +50,7 @@ export function formatFromName(nameOrPath) {
   if (FORMATS.includes(ext)) return ext;
   throw new MeshmatchError(
     'unsupported',
-    `unsupported mesh format '${String(nameOrPath)}' (expected .off, .ply, .obj, .gltf or .glb)`,
+    `unsupported mesh format '${String(nameOrPath)}' (expected .off, .ply, .obj, .gltf, .glb or .xyz)`,
   );
 }
 

@@ -225,7 +225,8 @@ const fmtNum = (x, digits = 5) => {
 };
 
 const REPORT_ROWS = [
-  ['vertices', 'vertices'], ['faces', 'faces'], ['edges', 'edges'], ['components', 'components'],
+  ['vertices', 'vertices'], ['point_cloud', 'point cloud (meshed over its points)'], ['faces', 'faces'],
+  ['edges', 'edges'], ['components', 'components'],
   ['genus', 'genus'], ['euler_characteristic', 'Euler characteristic'], ['manifold', 'manifold'],
   ['boundary_loops', 'boundary loops'], ['boundary_edges', 'boundary edges'],
   ['non_manifold_edges', 'non-manifold edges'], ['non_manifold_vertices', 'non-manifold vertices'],
@@ -234,7 +235,7 @@ const REPORT_ROWS = [
   ['area', 'surface area'], ['bbox_diagonal', 'bounding box diagonal'], ['mean_edge_length', 'mean edge length'],
 ];
 const BAD_IF_NONZERO = new Set(['non_manifold_edges', 'non_manifold_vertices', 'inconsistent_edges', 'degenerate_faces']);
-const WARN_IF_NONZERO = new Set(['boundary_loops', 'boundary_edges', 'unreferenced_vertices', 'welded_vertices']);
+const WARN_IF_NONZERO = new Set(['point_cloud', 'boundary_loops', 'boundary_edges', 'unreferenced_vertices', 'welded_vertices']);
 
 function renderReport(report) {
   const body = ui.report.tBodies[0];

@@ -344,11 +344,13 @@ export function createMatchUi(ctx) {
   function renderCaptions() {
     const cap = (el, e, side) => {
       el.replaceChildren();
-      if (!e) { el.textContent = `${side}: drop a mesh here`; return; }
+      if (!e) { el.textContent = `${side}: drop a mesh or point cloud here`; return; }
       const strong = document.createElement('strong');
       strong.textContent = e.name;
       const small = document.createElement('small');
-      small.textContent = `  ${side} · ${fmt(e.report.vertices)} vertices`;
+      small.textContent = e.report.point_cloud
+        ? `  ${side} · point cloud of ${fmt(e.report.vertices)} points, meshed over them`
+        : `  ${side} · ${fmt(e.report.vertices)} vertices`;
       el.append(strong, small);
     };
     cap(ui.captionS, st.source, 'source');

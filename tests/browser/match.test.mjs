@@ -446,6 +446,23 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     assert.ok(acc > 0.9, `B → B: ${acc}`);
   });
 
+  test('a point cloud (.xyz) dropped on the source view is meshed and matched', async () => {
+    const runs = (await match()).runs;
+    // The current target's vertices without faces (bent2.glb): the map should be near the identity.
+    const P = (await data()).targetPositions;
+    let text = '';
+    for (let i = 0; i < P.length / 3; i++) text += `${P[3 * i]} ${P[3 * i + 1]} ${P[3 * i + 2]}\n`;
+    await drop('[data-testid=canvas-source]', [['cloud.xyz', Buffer.from(text)]]);
+    await page.waitForFunction((n) => window.__meshmatch.match.runs > n && window.__meshmatch.match.state === 'done'
+      && window.__meshmatch.match.source?.name === 'cloud.xyz', runs, { timeout: WAIT });
+    const d = await data();
+    assert.equal(d.sourcePositions.length, P.length, 'one vertex per point');
+    const acc = indexAccuracy(d.sourceToTarget, d.targetPositions, 0.05);
+    assert.ok(acc > 0.9, `cloud → B: ${acc}`);
+    // The caption says it was a point cloud.
+    assert.match(await page.locator('[data-testid=caption-source]').innerText(), /cloud\.xyz.*point cloud of [\d,]+ points/s);
+  });
+
   test('a malformed drop shows a parse error and keeps the match; Cancel keeps the previous map', async () => {
     const before = await match();
     const errors = await page.evaluate(() => window.__meshmatch.errors);

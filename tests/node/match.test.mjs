@@ -1,7 +1,7 @@
 // The automatic matcher in the WASM engine (thesis ch. 7.1) on the default pair (vertex i of A ↔
 // vertex i of B): accuracy of the dense map against that ground truth (or its left–right
 // mirror), k best solutions, rematch with another solution and with an added correspondence,
-// progress stages in order, cancellation, freeMesh freeing matches — both builds.
+// progress stages in order, cancellation, freeMesh freeing matches, a point cloud source — both builds.
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
 import path from 'node:path';
@@ -185,6 +185,31 @@ for (const build of BUILDS) {
       await assert.rejects(engine.freeMatch(m2.id), isKind('usage'));
       await engine.freeMatch(m.id);
       await assert.rejects(engine.rematch(m.id, {}), isKind('usage'));
+    });
+
+    test('a point cloud (.xyz: A\'s vertices, no faces) is meshed on load and matched like a mesh', async () => {
+      const n = A.length / 3;
+      let text = '# A without its faces\n';
+      for (let i = 0; i < n; ++i) text += `${A[3 * i]} ${A[3 * i + 1]} ${A[3 * i + 2]}\n`;
+      const c = await engine.loadMesh(new TextEncoder().encode(text), 'xyz');
+      assert.equal(c.report.point_cloud, true);
+      assert.equal(a.report.point_cloud, false);
+      assert.equal(c.report.vertices, n);
+      // Meshed over the same points, in order: a closed surface has 2n − 4 triangles.
+      assert.ok(c.report.faces > 0.95 * (2 * n - 4) && c.report.faces <= 2 * n + 50, `${c.report.faces} faces for ${n} points`);
+      assert.equal(c.report.components, 1);
+      assert.ok(Math.abs(c.report.area / a.report.area - 1) < 0.05, `area ${c.report.area} vs the mesh's ${a.report.area}`);
+      assert.deepEqual((await engine.geometry(c.id)).positions, A);
+      const m = await engine.match(c.id, b.id, {});
+      assert.equal(m.sourceToTarget.length, n);
+      const eId = meanError(m.sourceToTarget), eMirror = meanError(m.sourceToTarget, (i) => mirror[i]);
+      assert.ok(Math.min(eId, eMirror) < 0.09, `mean error ${eId.toFixed(3)} (identity), ${eMirror.toFixed(3)} (mirror)`);
+      await engine.freeMesh(c.id);
+      // Too few points, and points on a line, are invalid meshes (typed errors, the engine goes on).
+      await assert.rejects(engine.loadMesh(new TextEncoder().encode('0 0 0\n1 0 0\n0 1 0\n0 0 1\n1 1 1\n'), 'xyz'), isKind('invalid_mesh'));
+      let line = '';
+      for (let i = 0; i < 40; ++i) line += `${i} ${2 * i} ${3 * i}\n`;
+      await assert.rejects(engine.loadMesh(new TextEncoder().encode(line), 'xyz'), isKind('invalid_mesh'));
     });
 
     test('abort → cancelled, the engine still matches afterwards; bad options → usage', async () => {
