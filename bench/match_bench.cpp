@@ -1,6 +1,6 @@
 // The automatic matcher benchmark (thesis ch. 7.1; issue "automatic matcher" item 6), native.
 //
-//   meshmatch_bench_match [--quick] [--group 0|1|2|3] [--out DIR] [--data DIR]
+//   meshmatch_bench_match [--quick] [--group 0|1|2|3] [--points N] [--out DIR] [--data DIR]
 //
 // Pairs in four groups (summaries per group): tuned on, held out, fresh, fresh 2 (see Pair::group);
 // --group runs one of them.
@@ -13,6 +13,12 @@
 // SHREC'07 have none). Target geodesics are exact (window propagation): the heat method is off
 // by 5–10 % of the diameter on some TOSCA 5k remeshes (victoria1: mean error 11 of 130, max 86)
 // and turned correct maps into apparent failures.
+// --points N: the source is a point cloud instead, N points sampled uniformly on the source
+// mesh's surface (surface_sampling.h, seed 1; N = 0: the source mesh's vertices without its
+// faces), meshed by the matcher (point_cloud_mesh.h). A ground-truth pair (source vertex v,
+// target vertex w) becomes (the sample nearest to v, w), so the error includes the sampling
+// offset (about half the sample spacing, ~0.01·√area at 5000 points). Written to
+// DIR/match_accuracy_points.md.
 // Prints a markdown table (also written to DIR/match_accuracy.md, default bench/out) with the
 // per-stage seconds, and per dataset the mean fraction; the targets of the issue are
 // TOSCA ≥ 0.99, SCAPE ≥ 0.93, SHREC'07 ≥ 0.81 (Blended Intrinsic Maps: 0.992 / 0.925 / 0.801).
@@ -32,6 +38,7 @@
 #include "map_evaluation.h"
 #include "matcher.h"
 #include "mesh_io.h"
+#include "surface_sampling.h"
 
 using namespace meshmatch;
 using clk = std::chrono::steady_clock;
@@ -54,13 +61,15 @@ int main(int argc, char** argv) {
   std::string data = "../shared/data", out = "bench/out";  // run from the repository root
   bool quick = false;
   int only_group = -1;
+  int points = -1;  // ≥ 0: point-cloud sources (see --points)
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--group") && i + 1 < argc) only_group = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--points") && i + 1 < argc) points = std::max(0, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
     else {
-      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3] [--out DIR] [--data DIR]\n");
+      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3] [--points N] [--out DIR] [--data DIR]\n");
       return 2;
     }
   }
@@ -103,6 +112,8 @@ int main(int argc, char** argv) {
     return 1;
   }
   std::ostringstream md;
+  if (points >= 0)
+    md << "Sources are point clouds: " << (points > 0 ? std::to_string(points) + " points sampled on the source surface" : std::string("the source vertices without faces")) << ".\n\n";
   md << "| dataset | pair | vertices | <0.25 | <0.25 flip allowed | mean error | QAM certified | chosen / solutions | prepare | features | qap | pmf | align | total s |\n"
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   std::map<std::string, std::vector<double>> plain, flip;
@@ -110,11 +121,20 @@ int main(int argc, char** argv) {
   for (const Pair& p : pairs) {
     const std::string dir = data + "/" + p.dir + "/";
     const Mesh S = read_mesh_file(dir + p.a + ".off"), T = read_mesh_file(dir + p.b + ".off");
+    Mesh cloud;  // --points: the source as a point cloud
+    SurfaceSamples samples;
+    if (points > 0) {
+      samples = sample_surface(S, points, 1);
+      cloud.V = samples.points;
+    } else if (points == 0) {
+      cloud.V = S.V;
+    }
     const auto t0 = clk::now();
-    Matcher m(S, T);
+    Matcher m(points >= 0 ? cloud : S, T);
     const MatchResult& r = m.run();
     const double total = std::chrono::duration<double>(clk::now() - t0).count();
     const int ns = static_cast<int>(S.V.rows()), nt = static_cast<int>(T.V.rows());
+    const int ncloud = points > 0 ? points : ns;
     std::vector<Correspondences> gts;
     if (p.identity) {
       gts.push_back(identity_correspondences(ns, nt));
@@ -122,6 +142,14 @@ int main(int argc, char** argv) {
       const std::vector<int> s = read_vertex_ids(dir + "corres/" + p.a + ".vts", ns);
       gts.push_back(correspondences_from_ids(s, read_vertex_ids(dir + "corres/" + p.b + ".vts", nt)));
       if (exists(dir + "corres/" + p.b + ".sym.vts")) gts.push_back(correspondences_from_ids(s, read_vertex_ids(dir + "corres/" + p.b + ".sym.vts", nt)));
+    }
+    if (points > 0) {  // source vertex → its nearest sample
+      for (Correspondences& gt : gts) {
+        std::vector<int> sv;
+        for (const auto& pr : gt) sv.push_back(pr.first);
+        const std::vector<int> near = nearest_samples(samples, S, sv);
+        for (std::size_t i = 0; i < gt.size(); ++i) gt[i].first = near[i];
+      }
     }
     MapEvaluationOptions eo;
     eo.method = FieldMethod::Exact;
@@ -140,7 +168,7 @@ int main(int argc, char** argv) {
     const bool flipped = r.solutions[static_cast<std::size_t>(r.chosen)].flipped_from >= 0;
     char line[512];
     std::snprintf(line, sizeof line, "| %s | %s/%s → %s | %d / %d | %.3f | %.3f | %.3f | %s | %d%s / %zu | %.2f | %.2f | %.2f | %.2f | %.2f | %.2f |\n",
-                  p.dataset.c_str(), p.dir.c_str(), p.a.c_str(), p.b.c_str(), ns, nt, f, fs, mean, r.qap_certified ? "yes" : "no", r.chosen,
+                  p.dataset.c_str(), p.dir.c_str(), p.a.c_str(), p.b.c_str(), ncloud, nt, f, fs, mean, r.qap_certified ? "yes" : "no", r.chosen,
                   flipped ? "f" : "", r.solutions.size(), r.seconds[0], r.seconds[1], r.seconds[2], r.seconds[3], r.seconds[4], total);
     md << line;
     std::printf("%s", line);
@@ -158,6 +186,6 @@ int main(int argc, char** argv) {
   }
   std::printf("%s", md.str().substr(md.str().find("\n| dataset | pairs")).c_str());
   mkdir(out.c_str(), 0755);
-  std::ofstream(out + "/match_accuracy.md") << md.str();
+  std::ofstream(out + (points >= 0 ? "/match_accuracy_points.md" : "/match_accuracy.md")) << md.str();
   return 0;
 }
