@@ -19,6 +19,7 @@
 #include "laplacian.h"
 #include "mesh_io.h"
 #include "mesh_report.h"
+#include "point_cloud_mesh.h"
 #include "spectrum.h"
 #include "cli_common.h"
 
@@ -39,7 +40,7 @@ namespace {
 
 const char* kUsage =
     "usage:\n"
-    "  meshmatch info MESH [--weld auto|always|never]\n"
+    "  meshmatch info MESH [--weld auto|always|never]   (a point cloud: the mesh built over it)\n"
     "  meshmatch spectrum MESH [--k K] [--vectors FILE] [--weld auto|always|never]\n"
     "  meshmatch distance MESH --source V [--field heat|exact] [--time-scale T]\n"
     "  meshmatch geodesic MESH --landmarks N --pairs PAIRS [--field heat|exact] [--seed S]\n"
@@ -97,9 +98,14 @@ const std::string& one_mesh(const Args& a) {
 int cmd_info(int argc, char** argv) {
   const Args a = parse(argc, argv, {"--weld"});
   meshmatch::MeshReadStats stats;
-  const meshmatch::Mesh m = meshmatch::read_mesh_file(one_mesh(a), read_options(a), &stats);
+  meshmatch::MeshReadOptions ro = read_options(a);
+  ro.allow_points = true;  // a point cloud is reported as the mesh `match` builds over it
+  meshmatch::Mesh m = meshmatch::read_mesh_file(one_mesh(a), ro, &stats);
+  const bool point_cloud = m.F.rows() == 0;
+  if (point_cloud) m = meshmatch::point_cloud_mesh(m.V).mesh;
   json j = report_json(meshmatch::mesh_report(m));
   j["welded_vertices"] = stats.welded_vertices;
+  j["point_cloud"] = point_cloud;
   std::cout << j.dump() << "\n";
   return 0;
 }

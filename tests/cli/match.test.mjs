@@ -70,9 +70,15 @@ test('match a point cloud (.xyz of wolf0\'s vertices) → wolf1: meshed, per-poi
     const n = Number(lines[1].trim().split(/\s+/)[0]);
     const xyz = join(tmp, 'wolf0.xyz'), map = join(tmp, 'map.txt');
     writeFileSync(xyz, lines.slice(2, 2 + n).join('\n') + '\n');
+    // `info` reports the mesh built over the points.
+    const info = JSON.parse(run('info', xyz).stdout);
+    assert.equal(info.point_cloud, true);
+    assert.equal(info.vertices, n);
+    assert.equal(JSON.parse(run('info', a).stdout).point_cloud, false);
     const r = run('match', xyz, b, '--out', map);
     assert.equal(r.status, 0, r.stderr);
     const j = JSON.parse(r.stdout);
+    assert.equal(j.source_point_cloud_faces, info.faces);
     assert.equal(j.source_vertices, n);
     // Meshed over its points (a closed surface: about 2n − 4 triangles); the target is a mesh.
     assert.ok(j.source_point_cloud_faces > 1.8 * n && j.source_point_cloud_faces < 2.1 * n, `${j.source_point_cloud_faces} faces`);
