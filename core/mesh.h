@@ -14,6 +14,10 @@ using Faces = Eigen::Matrix<int, Eigen::Dynamic, 3, Eigen::RowMajor>;
 struct Mesh {
   Vertices V;
   Faces F;
+  // Per-vertex normals of a point cloud (#V×3), as read from its file (PLY nx/ny/nz, the 4th
+  // to 6th columns of .xyz), else empty. Only point_cloud_mesh uses them; readers keep them
+  // for point clouds only, and only when every one is finite and non-zero.
+  Vertices N;
   Eigen::Index num_vertices() const { return V.rows(); }
   Eigen::Index num_faces() const { return F.rows(); }
 };

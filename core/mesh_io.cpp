@@ -66,6 +66,16 @@ static Mesh finish(Mesh mesh, MeshFormat format, const MeshReadOptions& options,
                     (options.weld == WeldMode::Auto &&
                      (format == MeshFormat::Gltf || format == MeshFormat::Glb || format == MeshFormat::Obj));
   if (stats) stats->file_vertices = static_cast<std::size_t>(mesh.V.rows());
+  // Normals are kept for point clouds only (they orient and separate the umbrellas of
+  // point_cloud_mesh), and only if all of them are usable.
+  if (mesh.N.rows() > 0) {
+    bool usable = mesh.F.rows() == 0 && mesh.N.rows() == mesh.V.rows();
+    for (Eigen::Index i = 0; usable && i < mesh.N.rows(); ++i) {
+      const double len = mesh.N.row(i).norm();
+      usable = std::isfinite(len) && len > 0;
+    }
+    if (!usable) mesh.N.resize(0, 3);
+  }
   if (!weld) return mesh;
   if (mesh.F.rows() == 0) return mesh;  // a point cloud: nothing to weld
   WeldResult w = weld_vertices(mesh, options.weld_tolerance);
@@ -93,8 +103,10 @@ Mesh read_mesh(const std::uint8_t* data, std::size_t size, MeshFormat format, co
 }
 
 Mesh read_xyz(const std::uint8_t* data, std::size_t size, const ReadLimits& limits) {
-  // One point per line: x y z [anything else], '#' comments.
-  std::vector<double> v;
+  // One point per line: x y z [nx ny nz [anything else]], '#' comments. Normals count only
+  // when every line has them.
+  std::vector<double> v, nv;
+  bool normals = true;
   const char* p = reinterpret_cast<const char*>(data);
   const char* end = p + size;
   int lineno = 0;
@@ -106,17 +118,22 @@ Mesh read_xyz(const std::uint8_t* data, std::size_t size, const ReadLimits& limi
     ++lineno;
     const auto hash = line.find('#');
     if (hash != std::string::npos) line.resize(hash);
-    double x, y, z;
+    double x, y, z, nx, ny, nz;
     char extra;
-    const int got = std::sscanf(line.c_str(), " %lf %lf %lf", &x, &y, &z);
+    const int got = std::sscanf(line.c_str(), " %lf %lf %lf %lf %lf %lf", &x, &y, &z, &nx, &ny, &nz);
     if (got == EOF || (got == 0 && std::sscanf(line.c_str(), " %c", &extra) != 1)) continue;
-    if (got != 3) throw Error(ErrorKind::Parse, "XYZ: line " + std::to_string(lineno) + " is not 'x y z'");
+    if (got < 3) throw Error(ErrorKind::Parse, "XYZ: line " + std::to_string(lineno) + " is not 'x y z'");
     v.insert(v.end(), {x, y, z});
+    if (got == 6 && normals)
+      nv.insert(nv.end(), {nx, ny, nz});
+    else
+      normals = false;
     if (v.size() / 3 > limits.max_vertices) throw Error(ErrorKind::TooLarge, "XYZ: too many points");
   }
   Mesh m;
   m.V = Eigen::Map<Vertices>(v.data(), static_cast<Eigen::Index>(v.size() / 3), 3);
   m.F.resize(0, 3);
+  if (normals && nv.size() == v.size()) m.N = Eigen::Map<Vertices>(nv.data(), m.V.rows(), 3);
   return m;
 }
 

@@ -23,7 +23,7 @@ namespace meshmatch {
 
 enum class MeshFormat { Off, Ply, Obj, Gltf, Glb, Xyz };
 
-// "off" | "ply" | "obj" | "gltf" | "glb" | "xyz" (points only: one "x y z" per line)
+// "off" | "ply" | "obj" | "gltf" | "glb" | "xyz" (points only: one "x y z [nx ny nz]" per line)
 const char* format_name(MeshFormat f);
 // From a name ("glb") or a path's extension ("a/b.GLB"); throws Error(Unsupported).
 MeshFormat format_from_name(const std::string& name_or_path);

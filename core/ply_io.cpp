@@ -1,5 +1,6 @@
 // PLY reader and writer: ASCII, binary_little_endian and binary_big_endian 1.0. Reads the
-// x/y/z properties of "vertex" and the vertex_indices (or vertex_index) list of "face";
+// x/y/z (and, for point clouds, nx/ny/nz) properties of "vertex" and the vertex_indices (or
+// vertex_index) list of "face";
 // every other element and property is skipped. Polygons are fan-triangulated.
 #include <cstdio>
 #include <cstring>
@@ -157,7 +158,7 @@ Mesh read_ply(const std::uint8_t* data, std::size_t size, const ReadLimits& limi
   if (!have_format) fail("missing 'format' line");
 
   // --- locate what we need ---
-  int vx = -1, vy = -1, vz = -1, fidx = -1;
+  int vx = -1, vy = -1, vz = -1, fidx = -1, nx = -1, ny = -1, nz = -1;
   const Element* vert = nullptr;
   const Element* face = nullptr;
   for (const Element& e : elements) {
@@ -167,6 +168,9 @@ Mesh read_ply(const std::uint8_t* data, std::size_t size, const ReadLimits& limi
         if (e.props[i].name == "x" && !e.props[i].is_list) vx = static_cast<int>(i);
         if (e.props[i].name == "y" && !e.props[i].is_list) vy = static_cast<int>(i);
         if (e.props[i].name == "z" && !e.props[i].is_list) vz = static_cast<int>(i);
+        if (e.props[i].name == "nx" && !e.props[i].is_list) nx = static_cast<int>(i);
+        if (e.props[i].name == "ny" && !e.props[i].is_list) ny = static_cast<int>(i);
+        if (e.props[i].name == "nz" && !e.props[i].is_list) nz = static_cast<int>(i);
       }
     } else if (e.name == "face") {
       face = &e;
@@ -195,6 +199,8 @@ Mesh read_ply(const std::uint8_t* data, std::size_t size, const ReadLimits& limi
 
   Mesh m;
   m.V.resize(static_cast<Eigen::Index>(vert->count), 3);
+  const bool with_normals = nx >= 0 && ny >= 0 && nz >= 0;  // (kept for point clouds only: mesh_io's finish)
+  if (with_normals) m.N.resize(static_cast<Eigen::Index>(vert->count), 3);
   std::vector<int> tri;
   std::vector<long long> poly;
   const long long nv = static_cast<long long>(vert->count);
@@ -237,6 +243,11 @@ Mesh read_ply(const std::uint8_t* data, std::size_t size, const ReadLimits& limi
               if (static_cast<int>(pi) == vx) m.V(static_cast<Eigen::Index>(r), 0) = v;
               if (static_cast<int>(pi) == vy) m.V(static_cast<Eigen::Index>(r), 1) = v;
               if (static_cast<int>(pi) == vz) m.V(static_cast<Eigen::Index>(r), 2) = v;
+              if (with_normals) {
+                if (static_cast<int>(pi) == nx) m.N(static_cast<Eigen::Index>(r), 0) = v;
+                if (static_cast<int>(pi) == ny) m.N(static_cast<Eigen::Index>(r), 1) = v;
+                if (static_cast<int>(pi) == nz) m.N(static_cast<Eigen::Index>(r), 2) = v;
+              }
             }
           }
         }
@@ -268,6 +279,11 @@ Mesh read_ply(const std::uint8_t* data, std::size_t size, const ReadLimits& limi
               if (static_cast<int>(pi) == vx) m.V(static_cast<Eigen::Index>(r), 0) = v;
               if (static_cast<int>(pi) == vy) m.V(static_cast<Eigen::Index>(r), 1) = v;
               if (static_cast<int>(pi) == vz) m.V(static_cast<Eigen::Index>(r), 2) = v;
+              if (with_normals) {
+                if (static_cast<int>(pi) == nx) m.N(static_cast<Eigen::Index>(r), 0) = v;
+                if (static_cast<int>(pi) == ny) m.N(static_cast<Eigen::Index>(r), 1) = v;
+                if (static_cast<int>(pi) == nz) m.N(static_cast<Eigen::Index>(r), 2) = v;
+              }
             }
           }
         }

@@ -146,3 +146,36 @@ TEST_CASE("format names and extensions", "[io]") {
   CHECK(format_from_name("ply") == MeshFormat::Ply);
   CHECK_THROWS_AS(format_from_name("mesh.stl"), Error);
 }
+
+TEST_CASE("point clouds: normals from .xyz columns 4-6 and PLY nx/ny/nz, kept only when all usable", "[io][pointcloud]") {
+  MeshReadOptions ro;
+  ro.allow_points = true;
+  auto read = [&](const std::string& text, MeshFormat f) {
+    return read_mesh(reinterpret_cast<const std::uint8_t*>(text.data()), text.size(), f, ro);
+  };
+  const Mesh plain = read("0 0 0\n1 0 0\n0 1 0 # a comment\n", MeshFormat::Xyz);
+  CHECK(plain.V.rows() == 3);
+  CHECK(plain.N.rows() == 0);
+  const Mesh with = read("# x y z nx ny nz\n0 0 0 0 0 1\n1 0 0 0 0 2\n0 1 0 0.5 0 -1\n", MeshFormat::Xyz);
+  REQUIRE(with.N.rows() == 3);
+  CHECK(with.N.row(1) == Eigen::RowVector3d(0, 0, 2));  // (as read; point_cloud_mesh normalizes)
+  CHECK(with.N.row(2) == Eigen::RowVector3d(0.5, 0, -1));
+  CHECK(read("0 0 0 0 0 1\n1 0 0\n0 1 0 0 0 1\n", MeshFormat::Xyz).N.rows() == 0);        // not on every line
+  CHECK(read("0 0 0 0 0 1\n1 0 0 0 0 0\n0 1 0 0 0 1\n", MeshFormat::Xyz).N.rows() == 0);  // a zero normal
+  CHECK(read("0 0 0 0 0 1\n1 0 0 nan 0 1\n0 1 0 0 0 1\n", MeshFormat::Xyz).N.rows() == 0);
+  const std::string ply_points =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "property float nx\nproperty float ny\nproperty float nz\nend_header\n0 0 0 0 0 1\n1 0 0 0 1 0\n0 1 0 1 0 0\n";
+  const Mesh ply = read(ply_points, MeshFormat::Ply);
+  REQUIRE(ply.N.rows() == 3);
+  CHECK(ply.N.row(1) == Eigen::RowVector3d(0, 1, 0));
+  CHECK(ply.V.row(2) == Eigen::RowVector3d(0, 1, 0));
+  // A mesh with normals: they are not kept (the engine derives everything from the faces).
+  const std::string ply_mesh =
+      "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+      "property float nx\nproperty float ny\nproperty float nz\nelement face 1\nproperty list uchar int vertex_indices\n"
+      "end_header\n0 0 0 0 0 1\n1 0 0 0 0 1\n0 1 0 0 0 1\n3 0 1 2\n";
+  const Mesh tri = read(ply_mesh, MeshFormat::Ply);
+  CHECK(tri.F.rows() == 1);
+  CHECK(tri.N.rows() == 0);
+}
