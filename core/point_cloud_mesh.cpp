@@ -54,10 +54,14 @@ std::vector<int> convex_hull(const std::vector<Eigen::Vector2d>& pts) {
 
 }  // namespace
 
-PointCloudMeshResult point_cloud_mesh(const Vertices& P, const PointCloudMeshOptions& o) {
+PointCloudMeshResult point_cloud_mesh(const Vertices& P, const PointCloudMeshOptions& o) { return point_cloud_mesh(P, Vertices(), o); }
+
+PointCloudMeshResult point_cloud_mesh(const Vertices& P, const Vertices& given_normals, const PointCloudMeshOptions& o) {
   if (o.neighbours < 4 || o.neighbours > 64) throw Error(ErrorKind::Usage, "point cloud mesh: neighbours must be in [4, 64]");
   if (o.min_votes < 1 || o.min_votes > 3) throw Error(ErrorKind::Usage, "point cloud mesh: min_votes must be 1, 2 or 3");
   if (!(o.max_tilt_degrees > 0 && o.max_tilt_degrees <= 90)) throw Error(ErrorKind::Usage, "point cloud mesh: max_tilt_degrees must be in (0, 90]");
+  if (!(o.max_normal_angle_degrees > 0 && o.max_normal_angle_degrees <= 180))
+    throw Error(ErrorKind::Usage, "point cloud mesh: max_normal_angle_degrees must be in (0, 180]");
   const int n = static_cast<int>(P.rows());
   const int k = o.neighbours;
   if (n < k + 1) throw Error(ErrorKind::InvalidMesh, "a point cloud needs at least " + std::to_string(k + 1) + " points, got " + std::to_string(n));
@@ -67,27 +71,54 @@ PointCloudMeshResult point_cloud_mesh(const Vertices& P, const PointCloudMeshOpt
   if (!(diag > 0)) throw Error(ErrorKind::InvalidMesh, "the point cloud has no extent (all points coincide)");
   const double tiny = 1e-9 * diag;
 
-  // k nearest neighbours (without the point itself).
+  // 1. Normals: the given ones (unit length; here), else PCA (below, from the neighbours).
+  const bool given = given_normals.rows() > 0;
+  if (given && given_normals.rows() != n)
+    throw Error(ErrorKind::Usage, "point cloud mesh: " + std::to_string(given_normals.rows()) + " normals for " + std::to_string(n) + " points");
+  std::vector<Eigen::Vector3d> normal(static_cast<std::size_t>(n));
+  if (given)
+    for (int i = 0; i < n; ++i) {
+      const Eigen::Vector3d g = given_normals.row(i).transpose();
+      const double len = g.norm();
+      if (!std::isfinite(len) || !(len > 0))
+        throw Error(ErrorKind::InvalidMesh, "normal " + std::to_string(i) + " of the point cloud is zero or not finite");
+      normal[static_cast<std::size_t>(i)] = g / len;
+    }
+  const double min_normal_dot = !given || o.max_normal_angle_degrees >= 180 ? -2.0 : std::cos(o.max_normal_angle_degrees * M_PI / 180.0);
+  auto compatible = [&](int i, int q) { return normal[static_cast<std::size_t>(i)].dot(normal[static_cast<std::size_t>(q)]) >= min_normal_dot; };
+
+  // k nearest neighbours (without the point itself). With given normals: the k nearest of
+  // those whose normal is compatible (max_normal_angle_degrees) among the 4k nearest, then
+  // the other ones: near a second sheet half of the plain k nearest can lie on it.
   using Tree = nanoflann::KDTreeEigenMatrixAdaptor<Vertices, 3, nanoflann::metric_L2, true>;
   Tree tree(3, std::cref(P), 10);
   std::vector<int> knn(static_cast<std::size_t>(n) * k);
   {
-    std::vector<Eigen::Index> idx(static_cast<std::size_t>(k + 1));
-    std::vector<double> d2(static_cast<std::size_t>(k + 1));
+    const int wide = given && min_normal_dot > -2 ? std::min(n, 4 * k + 1) : k + 1;
+    std::vector<Eigen::Index> idx(static_cast<std::size_t>(wide));
+    std::vector<double> d2(static_cast<std::size_t>(wide));
+    std::vector<int> rest;
     for (int i = 0; i < n; ++i) {
-      tree.query(P.row(i).data(), static_cast<std::size_t>(k + 1), idx.data(), d2.data());
-      const std::size_t got = idx.size();  // (n > k: always k + 1 found)
+      tree.query(P.row(i).data(), static_cast<std::size_t>(wide), idx.data(), d2.data());
       int c = 0;
-      for (std::size_t j = 0; j < got && c < k; ++j)
-        if (idx[j] != i) knn[static_cast<std::size_t>(i) * k + c++] = static_cast<int>(idx[j]);
+      rest.clear();
+      for (std::size_t j = 0; j < idx.size(); ++j) {
+        const int q = static_cast<int>(idx[j]);
+        if (q == i) continue;
+        if (compatible(i, q)) {
+          if (c < k) knn[static_cast<std::size_t>(i) * k + c++] = q;
+        } else {
+          rest.push_back(q);
+        }
+      }
+      for (std::size_t j = 0; j < rest.size() && c < k; ++j) knn[static_cast<std::size_t>(i) * k + c++] = rest[j];
       for (; c < k; ++c) knn[static_cast<std::size_t>(i) * k + c] = i;  // (only with duplicates of i)
     }
   }
   auto nb = [&](int i, int j) { return knn[static_cast<std::size_t>(i) * k + j]; };
 
-  // 1. PCA normals.
-  std::vector<Eigen::Vector3d> normal(static_cast<std::size_t>(n));
-  for (int i = 0; i < n; ++i) {
+  // PCA normals: the smallest principal axis of the point and its neighbours.
+  for (int i = 0; i < n && !given; ++i) {
     Eigen::Vector3d mean = P.row(i).transpose();
     for (int j = 0; j < k; ++j) mean += P.row(nb(i, j)).transpose();
     mean /= k + 1;
@@ -100,7 +131,7 @@ PointCloudMeshResult point_cloud_mesh(const Vertices& P, const PointCloudMeshOpt
     normal[static_cast<std::size_t>(i)] = es.eigenvectors().col(0);  // smallest eigenvalue
   }
 
-  // Orientation: maximal spanning tree of |n_i · n_j| on the symmetrized kNN graph (Prim),
+  // Orientation: maximal spanning tree of the weights below on the symmetrized kNN graph (Prim),
   // seeded in every part at its highest point with the normal pointing up.
   std::vector<std::vector<int>> adj(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i)
@@ -135,12 +166,27 @@ PointCloudMeshResult point_cloud_mesh(const Vertices& P, const PointCloudMeshOpt
     }
     result.normal_parts = parts;
     using Item = std::pair<double, std::pair<int, int>>;  // (weight, (from, to))
+    // |n_a · n_b|, less where b lies across the surface from a rather than along it (the edge
+    // off both tangent planes: the other side of a thin tail or finger, whose normals are as
+    // parallel as a neighbour's but point the other way). Measured on 5000 samples of TOSCA
+    // shapes, vertices whose mesh normal ends up on the wrong side: cat2 8.8 % → 6.0 %,
+    // victoria1 18 % → 5.2 %, michael1 4.9 % → 3.4 % (|n_a · n_b| alone → this).
+    auto weight = [&](int a, int b) {
+      const Eigen::Vector3d& na = normal[static_cast<std::size_t>(a)];
+      const Eigen::Vector3d& nb2 = normal[static_cast<std::size_t>(b)];
+      const double w = std::abs(na.dot(nb2));
+      const Eigen::Vector3d e = (P.row(b) - P.row(a)).transpose();
+      const double len = e.norm();
+      if (!(len > tiny)) return w;
+      return w * (1 - std::max(std::abs(na.dot(e)), std::abs(nb2.dot(e))) / len);
+    };
     std::priority_queue<Item> heap;
     for (int top : seed) {
+      if (given) break;  // (given normals are oriented already)
       if (normal[static_cast<std::size_t>(top)].z() < 0) normal[static_cast<std::size_t>(top)] = -normal[static_cast<std::size_t>(top)];
       done[static_cast<std::size_t>(top)] = 1;
       for (int w : adj[static_cast<std::size_t>(top)])
-        heap.push({std::abs(normal[static_cast<std::size_t>(top)].dot(normal[static_cast<std::size_t>(w)])), {top, w}});
+        heap.push({weight(top, w), {top, w}});
       while (!heap.empty()) {
         const auto [from, to] = heap.top().second;
         heap.pop();
@@ -149,20 +195,21 @@ PointCloudMeshResult point_cloud_mesh(const Vertices& P, const PointCloudMeshOpt
         if (normal[static_cast<std::size_t>(from)].dot(normal[static_cast<std::size_t>(to)]) < 0) normal[static_cast<std::size_t>(to)] = -normal[static_cast<std::size_t>(to)];
         for (int w : adj[static_cast<std::size_t>(to)])
           if (!done[static_cast<std::size_t>(w)])
-            heap.push({std::abs(normal[static_cast<std::size_t>(to)].dot(normal[static_cast<std::size_t>(w)])), {to, w}});
+            heap.push({weight(to, w), {to, w}});
       }
     }
   }
 
   // 2. Umbrellas: Delaunay neighbours of i in its tangent plane, via inversion and a hull.
   const double max_tilt = std::tan(o.max_tilt_degrees * M_PI / 180.0);
+  const double inf = std::numeric_limits<double>::infinity();
   std::vector<Vote> votes;
   votes.reserve(static_cast<std::size_t>(n) * 7);
   std::vector<Eigen::Vector2d> inv;
   std::vector<int> who;
   // Adds the umbrella triangles of point i (neighbours tilted by more than `tilt` left out);
   // returns how many.
-  auto umbrella = [&](int i, double tilt) {
+  auto umbrella = [&](int i, double tilt, double normal_dot) {
     const Eigen::Vector3d ni = normal[static_cast<std::size_t>(i)];
     const Eigen::Vector3d u = ni.unitOrthogonal(), v = ni.cross(u);
     inv.clear();
@@ -173,6 +220,7 @@ PointCloudMeshResult point_cloud_mesh(const Vertices& P, const PointCloudMeshOpt
       const Eigen::Vector2d t(d.dot(u), d.dot(v));
       const double tl = t.norm();
       if (!(tl > tiny) || std::abs(d.dot(ni)) > tilt * tl) continue;
+      if (ni.dot(normal[static_cast<std::size_t>(q)]) < normal_dot) continue;
       inv.push_back(t / (tl * tl));
       who.push_back(q);
     }
@@ -201,7 +249,7 @@ PointCloudMeshResult point_cloud_mesh(const Vertices& P, const PointCloudMeshOpt
     return added;
   };
   for (int i = 0; i < n; ++i)
-    if (umbrella(i, max_tilt) == 0) umbrella(i, std::numeric_limits<double>::infinity());  // (all tilted: keep them)
+    if (umbrella(i, max_tilt, min_normal_dot) == 0 && umbrella(i, inf, min_normal_dot) == 0) umbrella(i, inf, -2.0);  // (all left out: keep them)
 
   // 3. Votes per distinct triangle, then a greedy selection: most votes first (then the
   // shortest longest edge), a triangle being accepted when at each of its corners it covers an

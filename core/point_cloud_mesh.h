@@ -7,9 +7,10 @@
 // a Laplacian for them (§5.6). This builds a mesh over the points so that all of the pipeline
 // applies unchanged:
 //
-//   1. normals n_i: the smallest principal axis of each point's k nearest neighbours, oriented
+//   1. normals n_i (unless given): the smallest principal axis of each point's k nearest neighbours, oriented
 //      consistently by propagation along a maximal spanning tree of |n_i · n_j| over the kNN
-//      graph (Hoppe et al. 1992), one tree per connected part;
+//      graph (Hoppe et al. 1992), one tree per connected part, with edges that leave the
+//      tangent planes (across a thin part) weighted down;
 //   2. umbrella of point i: its neighbours projected to the plane ⟂ n_i, and the triangles
 //      (i, a, b) of their 2D Delaunay triangulation that contain i. These are read off the
 //      convex hull of the neighbours inverted in the unit circle around i (q ↦ q / |q|²):
@@ -43,6 +44,16 @@ struct PointCloudMeshOptions {
   int min_votes = 1;              // of 3: a triangle is a candidate when this many of its corners' umbrellas hold it
   double max_tilt_degrees = 40;   // neighbours further out of the tangent plane are not used
   int max_hole_edges = 12;        // boundary loops up to this long are closed (< 3: none)
+  // With given normals: a point's k neighbours are the nearest whose normal is turned by at
+  // most this from its own (among its 4k nearest), and only those span its umbrella (unless
+  // that leaves none). Two sheets of a surface closer than the sampling density (a hand
+  // resting on a thigh, legs pressed together) face opposite ways, so they stay apart; the
+  // estimated normals cannot tell (their orientation propagates across such gaps), so without
+  // given normals there is no such test. Measured on 5000 samples of TOSCA michael1 (exact
+  // geodesics on the mesh over them against the original's, unit area): mean error 0.047
+  // with estimated normals, 0.028 with given ones at 60° (thin fingers lose their neighbours
+  // around the curve), 0.009 at 90°, 0.011 at 120°.
+  double max_normal_angle_degrees = 90;
 };
 
 struct PointCloudMeshResult {
@@ -59,5 +70,10 @@ struct PointCloudMeshResult {
 // cloud with no extent, or a point whose neighbours all coincide with it or lie on a line
 // through it (no umbrella); Error(Usage) for options out of range.
 PointCloudMeshResult point_cloud_mesh(const Vertices& points, const PointCloudMeshOptions& options = {});
+// The same with the points' normals (#points × 3, e.g. a scanner's; Mesh::N), or estimated
+// ones when `normals` is empty. Given normals replace step 1 (their orientation is taken as
+// it is) and separate opposite sheets (max_normal_angle_degrees). Throws Error(Usage) for a
+// row count other than the points', Error(InvalidMesh) for a zero or non-finite normal.
+PointCloudMeshResult point_cloud_mesh(const Vertices& points, const Vertices& normals, const PointCloudMeshOptions& options = {});
 
 }  // namespace meshmatch

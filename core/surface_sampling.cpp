@@ -35,6 +35,7 @@ SurfaceSamples sample_surface(const Mesh& M, int count, std::uint64_t seed) {
   out.points.resize(count, 3);
   out.face.resize(static_cast<std::size_t>(count));
   out.nearest.resize(static_cast<std::size_t>(count));
+  out.normals.resize(count, 3);
   for (int i = 0; i < count; ++i) {
     const double x = rng.next() * acc;
     const int f = static_cast<int>(std::min<std::ptrdiff_t>(std::upper_bound(cum.begin(), cum.end(), x) - cum.begin(), M.F.rows() - 1));
@@ -43,6 +44,9 @@ SurfaceSamples sample_surface(const Mesh& M, int count, std::uint64_t seed) {
     const double w[3] = {1 - u - v, u, v};
     out.points.row(i) = w[0] * M.V.row(M.F(f, 0)) + w[1] * M.V.row(M.F(f, 1)) + w[2] * M.V.row(M.F(f, 2));
     out.face[static_cast<std::size_t>(i)] = f;
+    const Eigen::Vector3d a = M.V.row(M.F(f, 0)).transpose(), b = M.V.row(M.F(f, 1)).transpose(), c = M.V.row(M.F(f, 2)).transpose();
+    const Eigen::Vector3d nf = (b - a).cross(c - a);
+    out.normals.row(i) = nf.norm() > 0 ? (nf / nf.norm()).transpose() : Eigen::RowVector3d(0, 0, 1);
     out.nearest[static_cast<std::size_t>(i)] = M.F(f, static_cast<int>(std::max_element(w, w + 3) - w));
   }
   return out;

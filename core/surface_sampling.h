@@ -14,6 +14,7 @@ struct SurfaceSamples {
   Vertices points;             // count × 3
   std::vector<int> face;       // per point: the triangle it lies in
   std::vector<int> nearest;    // per point: the corner of that triangle with the largest barycentric weight
+  Vertices normals;            // per point: the unit normal of that triangle (its winding), as a scanner would give
 };
 
 // `count` independent uniform samples (face by area, then uniform barycentric coordinates),

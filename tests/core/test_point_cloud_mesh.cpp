@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "error.h"
+#include "geodesic_distance.h"
 #include "laplacian.h"
 #include "mesh_report.h"
 #include "point_cloud_mesh.h"
@@ -112,6 +113,44 @@ TEST_CASE("point cloud mesh of two distant spheres keeps two components", "[poin
   CHECK(mesh_report(r.mesh).components == 2);
 }
 
+TEST_CASE("point cloud mesh with given normals keeps two close sheets apart", "[pointcloud]") {
+  // A pancake: the unit sphere flattened to half-thickness 0.02. Its 2000 samples are ~0.056
+  // apart, more than the 0.04 between the two sides, so positions alone cannot tell the sides
+  // apart; the samples' normals (of their triangles, outward) can. The geodesic between the
+  // centres of the two sides runs around the rim: 2 (twice the radius) plus a little.
+  Mesh pancake = icosphere(4);
+  pancake.V.col(2) *= 0.02;
+  const SurfaceSamples s = sample_surface(pancake, 2000, 7);
+  auto nearest = [&](double side) {  // the sample on that side nearest to the axis
+    int best = -1;
+    for (int i = 0; i < 2000; ++i)
+      if (s.points(i, 2) * side > 0 && (best < 0 || s.points.row(i).head<2>().norm() < s.points.row(best).head<2>().norm())) best = i;
+    return best;
+  };
+  const int top = nearest(1), bottom = nearest(-1);
+  GeodesicFieldOptions go;
+  go.method = FieldMethod::Exact;
+  auto across = [&](const Mesh& m) { return GeodesicFieldSolver(m, go).field({top})[bottom]; };
+  const PointCloudMeshResult with = point_cloud_mesh(s.points, s.normals);
+  const PointCloudMeshResult without = point_cloud_mesh(s.points);
+  const double d_with = across(with.mesh), d_without = across(without.mesh);
+  INFO("top-bottom geodesic with normals " << d_with << ", estimated normals " << d_without);
+  CHECK(d_with > 1.9);  // (measured 2.03)
+  CHECK(d_with < 2.2);
+  CHECK(d_without < 1.0);  // (why given normals matter: the estimated ones join the sides)
+  const MeshReport rw = mesh_report(with.mesh);
+  INFO("area " << rw.area << ", volume " << signed_volume(with.mesh) << ", boundary edges " << rw.boundary_edges);
+  CHECK(rw.components == 1);
+  CHECK(rw.inconsistent_edges == 0);
+  // The flattened spheroid (semi-axes 1, 1, 0.02): area 2π(1 + (1 − e²) atanh(e) / e), volume
+  // 4π/3 · 0.02. The rim, thinner than the sample spacing, is cut off in places (measured: area
+  // 0.93, volume 0.79 of these; the estimated normals' mesh is not a pancake at all).
+  const double e = std::sqrt(1 - 0.02 * 0.02), area = 2 * M_PI * (1 + (1 - e * e) * std::atanh(e) / e);
+  CHECK(rw.area == Approx(area).epsilon(0.1));
+  CHECK(signed_volume(with.mesh) > 0.65 * 4 * M_PI / 3 * 0.02);
+  CHECK(signed_volume(with.mesh) < 1.05 * 4 * M_PI / 3 * 0.02);
+}
+
 TEST_CASE("point cloud mesh: typed errors for bad clouds and options", "[pointcloud]") {
   auto kind_of = [](auto&& f) -> int {  // the kind thrown, −1 if none
     try {
@@ -142,4 +181,15 @@ TEST_CASE("point cloud mesh: typed errors for bad clouds and options", "[pointcl
   o = {};
   o.max_tilt_degrees = 0;
   CHECK(kind_of([&] { point_cloud_mesh(ok, o); }) == usage);
+  o = {};
+  o.max_normal_angle_degrees = 0;
+  CHECK(kind_of([&] { point_cloud_mesh(ok, o); }) == usage);
+  // Normals: one per point, finite and non-zero.
+  Vertices normals = ok;
+  CHECK(point_cloud_mesh(ok, normals).mesh.F.rows() > 0);
+  CHECK(kind_of([&] { point_cloud_mesh(ok, Vertices(normals.topRows(199))); }) == usage);
+  normals.row(5).setZero();
+  CHECK(kind_of([&] { point_cloud_mesh(ok, normals); }) == invalid);
+  normals.row(5) << 0, std::nan(""), 1;
+  CHECK(kind_of([&] { point_cloud_mesh(ok, normals); }) == invalid);
 }
