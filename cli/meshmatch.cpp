@@ -101,11 +101,12 @@ int cmd_info(int argc, char** argv) {
   meshmatch::MeshReadOptions ro = read_options(a);
   ro.allow_points = true;  // a point cloud is reported as the mesh `match` builds over it
   meshmatch::Mesh m = meshmatch::read_mesh_file(one_mesh(a), ro, &stats);
-  const bool point_cloud = m.F.rows() == 0;
-  if (point_cloud) m = meshmatch::point_cloud_mesh(m.V).mesh;
+  const bool point_cloud = m.F.rows() == 0, normals = point_cloud && m.N.rows() > 0;
+  if (point_cloud) m = meshmatch::point_cloud_mesh(m.V, m.N).mesh;
   json j = report_json(meshmatch::mesh_report(m));
   j["welded_vertices"] = stats.welded_vertices;
   j["point_cloud"] = point_cloud;
+  j["point_cloud_normals"] = normals;  // the cloud's file gave normals, and the mesh over it used them
   std::cout << j.dump() << "\n";
   return 0;
 }

@@ -87,7 +87,7 @@ void Matcher::stage_prepare() {
     const char* name = which ? "target" : "source";
     if (m.F.rows() == 0) {  // a point cloud: meshed over its points (same vertices, same order)
       try {
-        PointCloudMeshResult pm = point_cloud_mesh(m.V, options_.point_cloud);
+        PointCloudMeshResult pm = point_cloud_mesh(m.V, m.N, options_.point_cloud);
         s->unit = std::move(pm.mesh);
       } catch (const Error& e) {
         throw Error(e.kind(), std::string("the ") + name + " point cloud: " + e.what());

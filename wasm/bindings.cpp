@@ -64,6 +64,7 @@ struct Entry {
   meshmatch::MeshReport report;
   meshmatch::MeshReadStats stats;
   bool point_cloud = false;  // read without faces and meshed by point_cloud_mesh
+  bool point_cloud_normals = false;  // … with the normals its file gave
   // Geodesic field solvers (heat: factorizations; exact: adjacency), keyed by method and heat
   // time scale, most recently used last; at most kMaxSolvers are kept.
   struct Solver {
@@ -205,7 +206,8 @@ val load_mesh(val bytes, std::string format, std::string weld, int forced_id) {
     // A point cloud (PLY without faces, .xyz, OBJ/OFF without faces) is meshed over its points
     // (same vertices, same order), so that every call and the viewers work on it unchanged.
     if (e->mesh.F.rows() == 0) {
-      e->mesh = meshmatch::point_cloud_mesh(e->mesh.V).mesh;
+      e->point_cloud_normals = e->mesh.N.rows() > 0;
+      e->mesh = meshmatch::point_cloud_mesh(e->mesh.V, e->mesh.N).mesh;
       e->point_cloud = true;
     }
     e->report = meshmatch::mesh_report(e->mesh);
@@ -217,6 +219,7 @@ val load_mesh(val bytes, std::string format, std::string weld, int forced_id) {
     o.set("id", id);
     val report = report_val(e->report, e->stats);
     report.set("point_cloud", e->point_cloud);
+    report.set("point_cloud_normals", e->point_cloud_normals);
     o.set("report", report);
     table().emplace(id, std::move(e));
     return o;
@@ -720,7 +723,8 @@ val qap(std::string text, val options, val progress) {
 // them: the mesh scaled to unit area, the heat method, 64 farthest-point landmarks (seed 1).
 const Entry::UnitGeodesics& unit_geodesics(Entry& e, const std::function<bool(double)>& poll) {
   if (e.unit) return *e.unit;
-  if (e.mesh.F.rows() == 0) throw Error(ErrorKind::Unsupported, "shape QAPs need triangle meshes (point clouds have no geodesics here)");
+  // (Point clouds are meshed on load, so every entry has triangles.)
+  if (e.mesh.F.rows() == 0) throw Error(ErrorKind::InvalidMesh, "the mesh has no triangles");
   const double area = e.report.area;
   if (!(area > 0)) throw Error(ErrorKind::InvalidMesh, "the mesh has no area");
   auto u = std::make_unique<Entry::UnitGeodesics>();

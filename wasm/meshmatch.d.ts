@@ -29,7 +29,7 @@ export function formatFromName(nameOrPath: string | URL): MeshFormat;
 
 export type WeldMode = 'auto' | 'always' | 'never';
 
-/** Same keys and values as `meshmatch info MESH`, plus `point_cloud`. */
+/** Same keys and values as `meshmatch info MESH`. */
 export interface MeshReport {
   vertices: number;
   faces: number;
@@ -56,6 +56,12 @@ export interface MeshReport {
    * other keys describe that mesh. Maps are then per input point.
    */
   point_cloud: boolean;
+  /**
+   * A point cloud whose file gave normals (PLY nx/ny/nz, or x y z nx ny nz lines in .xyz, all
+   * finite and non-zero): the mesh over it used them, which keeps surfaces that nearly touch
+   * (a hand on a thigh) apart. Without them normals are estimated, and such surfaces get joined.
+   */
+  point_cloud_normals: boolean;
 }
 
 export interface LoadedMesh {

@@ -225,7 +225,7 @@ const fmtNum = (x, digits = 5) => {
 };
 
 const REPORT_ROWS = [
-  ['vertices', 'vertices'], ['point_cloud', 'point cloud (meshed over its points)'], ['faces', 'faces'],
+  ['vertices', 'vertices'], ['point_cloud', 'point cloud (meshed over its points)'], ['point_cloud_normals', 'point cloud normals used'], ['faces', 'faces'],
   ['edges', 'edges'], ['components', 'components'],
   ['genus', 'genus'], ['euler_characteristic', 'Euler characteristic'], ['manifold', 'manifold'],
   ['boundary_loops', 'boundary loops'], ['boundary_edges', 'boundary edges'],

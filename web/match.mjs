@@ -349,7 +349,7 @@ export function createMatchUi(ctx) {
       strong.textContent = e.name;
       const small = document.createElement('small');
       small.textContent = e.report.point_cloud
-        ? `  ${side} · point cloud of ${fmt(e.report.vertices)} points, meshed over them`
+        ? `  ${side} · point cloud of ${fmt(e.report.vertices)} points, meshed over them${e.report.point_cloud_normals ? ' with their normals' : ''}`
         : `  ${side} · ${fmt(e.report.vertices)} vertices`;
       el.append(strong, small);
     };

@@ -352,3 +352,31 @@ TEST_CASE("matcher: point clouds (a sampled source, a target without faces) agai
     CHECK(e.fraction_below_025 >= 0.9);
   }
 }
+
+TEST_CASE("matcher: a sampled point cloud with normals, where surfaces nearly touch (TOSCA michael1 → 2)", "[matcher][shared]") {
+  // michael1's hands come within ~0.01·√area of its thighs, closer than 5000 samples are
+  // spaced (~0.014·√area): with estimated normals the mesh over the samples joins them and the
+  // match fails (bench --points 5000: 0.51 under 0.25). The samples' normals keep them apart.
+  const std::string dir = std::string(MESHMATCH_SHARED_DATA) + "/tosca_5k_bcicp/";
+  if (!have(dir + "michael1.off")) {
+    WARN("../shared/data not present: skipped");
+    return;
+  }
+  const Mesh S = read_mesh_file(dir + "michael1.off"), T = read_mesh_file(dir + "michael2.off");
+  const std::vector<int> sv = read_vertex_ids(dir + "corres/michael1.vts", static_cast<int>(S.V.rows()));
+  const std::vector<int> tv = read_vertex_ids(dir + "corres/michael2.vts", static_cast<int>(T.V.rows()));
+  const SurfaceSamples samples = sample_surface(S, 5000, 1);
+  Mesh cloud;
+  cloud.V = samples.points;
+  cloud.N = samples.normals;
+  Matcher m(cloud, T);
+  const MatchResult& r = m.run();
+  CHECK(r.source_point_cloud_faces > 0.95 * (2 * 5000 - 4));
+  MapEvaluationOptions eo;
+  eo.method = FieldMethod::Exact;
+  eo.max_pairs = 200;
+  const Correspondences gt = correspondences_from_ids(nearest_samples(samples, S, sv), tv);
+  const MapEvaluation e = evaluate_maps(T, {r.source_to_target}, {gt}, eo)[0];
+  INFO("fraction under 0.25: " << e.fraction_below_025 << ", mean " << e.mean);
+  CHECK(e.fraction_below_025 >= 0.9);
+}

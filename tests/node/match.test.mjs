@@ -193,7 +193,9 @@ for (const build of BUILDS) {
       for (let i = 0; i < n; ++i) text += `${A[3 * i]} ${A[3 * i + 1]} ${A[3 * i + 2]}\n`;
       const c = await engine.loadMesh(new TextEncoder().encode(text), 'xyz');
       assert.equal(c.report.point_cloud, true);
+      assert.equal(c.report.point_cloud_normals, false);
       assert.equal(a.report.point_cloud, false);
+      assert.equal(a.report.point_cloud_normals, false);
       assert.equal(c.report.vertices, n);
       // Meshed over the same points, in order: a closed surface has 2n − 4 triangles.
       assert.ok(c.report.faces > 0.95 * (2 * n - 4) && c.report.faces <= 2 * n + 50, `${c.report.faces} faces for ${n} points`);
@@ -205,6 +207,27 @@ for (const build of BUILDS) {
       const eId = meanError(m.sourceToTarget), eMirror = meanError(m.sourceToTarget, (i) => mirror[i]);
       assert.ok(Math.min(eId, eMirror) < 0.09, `mean error ${eId.toFixed(3)} (identity), ${eMirror.toFixed(3)} (mirror)`);
       await engine.freeMesh(c.id);
+      // With normals (x y z nx ny nz: A's area-weighted vertex normals) they are used.
+      const { indices } = await engine.geometry(a.id);
+      const nrm = new Float64Array(3 * n);
+      for (let f = 0; f < indices.length; f += 3) {
+        const [i, j, k] = [indices[f], indices[f + 1], indices[f + 2]];
+        const u = [0, 1, 2].map((d) => A[3 * j + d] - A[3 * i + d]), w = [0, 1, 2].map((d) => A[3 * k + d] - A[3 * i + d]);
+        const cr = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
+        for (const v of [i, j, k]) for (let d = 0; d < 3; ++d) nrm[3 * v + d] += cr[d];
+      }
+      let withNormals = '';
+      for (let i = 0; i < n; ++i) withNormals += `${A[3 * i]} ${A[3 * i + 1]} ${A[3 * i + 2]} ${nrm[3 * i]} ${nrm[3 * i + 1]} ${nrm[3 * i + 2]}\n`;
+      const cn = await engine.loadMesh(new TextEncoder().encode(withNormals), 'xyz');
+      assert.equal(cn.report.point_cloud, true);
+      assert.equal(cn.report.point_cloud_normals, true);
+      assert.equal(cn.report.components, 1);
+      assert.equal(cn.report.inconsistent_edges, 0);
+      assert.ok(Math.abs(cn.report.area / a.report.area - 1) < 0.05, `area ${cn.report.area} vs the mesh's ${a.report.area}`);
+      const mn = await engine.match(cn.id, b.id, {});
+      const en = Math.min(meanError(mn.sourceToTarget), meanError(mn.sourceToTarget, (i) => mirror[i]));
+      assert.ok(en < 0.09, `mean error with normals ${en.toFixed(3)}`);
+      await engine.freeMesh(cn.id);
       // Too few points, and points on a line, are invalid meshes (typed errors, the engine goes on).
       await assert.rejects(engine.loadMesh(new TextEncoder().encode('0 0 0\n1 0 0\n0 1 0\n0 0 1\n1 1 1\n'), 'xyz'), isKind('invalid_mesh'));
       let line = '';
