@@ -1,6 +1,6 @@
 // The automatic matcher benchmark (thesis ch. 7.1; issue "automatic matcher" item 6), native.
 //
-//   meshmatch_bench_match [--quick] [--group 0|1|2|3] [--points N] [--out DIR] [--data DIR]
+//   meshmatch_bench_match [--quick] [--group 0|1|2|3] [--points N [--normals]] [--out DIR] [--data DIR]
 //
 // Pairs in four groups (summaries per group): tuned on, held out, fresh, fresh 2 (see Pair::group);
 // --group runs one of them.
@@ -18,7 +18,9 @@
 // faces), meshed by the matcher (point_cloud_mesh.h). A ground-truth pair (source vertex v,
 // target vertex w) becomes (the sample nearest to v, w), so the error includes the sampling
 // offset (about half the sample spacing, ~0.01·√area at 5000 points). Written to
-// DIR/match_accuracy_points.md.
+// DIR/match_accuracy_points.md. With --normals the cloud carries normals, as a scanner's would:
+// each sample its triangle's (N = 0: the area-weighted vertex normals), so point_cloud_mesh
+// uses them instead of estimating them (DIR/match_accuracy_points_normals.md).
 // Prints a markdown table (also written to DIR/match_accuracy.md, default bench/out) with the
 // per-stage seconds, and per dataset the mean fraction; the targets of the issue are
 // TOSCA ≥ 0.99, SCAPE ≥ 0.93, SHREC'07 ≥ 0.81 (Blended Intrinsic Maps: 0.992 / 0.925 / 0.801).
@@ -62,14 +64,16 @@ int main(int argc, char** argv) {
   bool quick = false;
   int only_group = -1;
   int points = -1;  // ≥ 0: point-cloud sources (see --points)
+  bool normals = false;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--group") && i + 1 < argc) only_group = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--points") && i + 1 < argc) points = std::max(0, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--normals")) normals = true;
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
     else {
-      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3] [--points N] [--out DIR] [--data DIR]\n");
+      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3] [--points N [--normals]] [--out DIR] [--data DIR]\n");
       return 2;
     }
   }
@@ -113,7 +117,8 @@ int main(int argc, char** argv) {
   }
   std::ostringstream md;
   if (points >= 0)
-    md << "Sources are point clouds: " << (points > 0 ? std::to_string(points) + " points sampled on the source surface" : std::string("the source vertices without faces")) << ".\n\n";
+    md << "Sources are point clouds: " << (points > 0 ? std::to_string(points) + " points sampled on the source surface" : std::string("the source vertices without faces"))
+       << (normals ? ", with their surface normals" : "") << ".\n\n";
   md << "| dataset | pair | vertices | <0.25 | <0.25 flip allowed | mean error | QAM certified | chosen / solutions | prepare | features | qap | pmf | align | total s |\n"
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   std::map<std::string, std::vector<double>> plain, flip;
@@ -126,8 +131,16 @@ int main(int argc, char** argv) {
     if (points > 0) {
       samples = sample_surface(S, points, 1);
       cloud.V = samples.points;
+      if (normals) cloud.N = samples.normals;
     } else if (points == 0) {
       cloud.V = S.V;
+      if (normals) {
+        cloud.N = Vertices::Zero(S.V.rows(), 3);
+        for (Eigen::Index f = 0; f < S.F.rows(); ++f) {
+          const Eigen::RowVector3d a = S.V.row(S.F(f, 0)), b = S.V.row(S.F(f, 1)), c = S.V.row(S.F(f, 2));
+          for (int k = 0; k < 3; ++k) cloud.N.row(S.F(f, k)) += (b - a).cross(c - a);
+        }
+      }
     }
     const auto t0 = clk::now();
     Matcher m(points >= 0 ? cloud : S, T);
@@ -186,6 +199,6 @@ int main(int argc, char** argv) {
   }
   std::printf("%s", md.str().substr(md.str().find("\n| dataset | pairs")).c_str());
   mkdir(out.c_str(), 0755);
-  std::ofstream(out + (points >= 0 ? "/match_accuracy_points.md" : "/match_accuracy.md")) << md.str();
+  std::ofstream(out + (points < 0 ? "/match_accuracy.md" : normals ? "/match_accuracy_points_normals.md" : "/match_accuracy_points.md")) << md.str();
   return 0;
 }
