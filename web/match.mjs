@@ -1208,6 +1208,7 @@ export function createMatchUi(ctx) {
         sparse: Array.from(r.sparse), dense: Array.from(r.dense),
         sourcePositions: Array.from(st.source.geometry.getAttribute('position').array),
         targetPositions: Array.from(st.target.geometry.getAttribute('position').array),
+        targetIndices: Array.from(st.target.geometry.getIndex()?.array ?? []),
       };
     },
   });
