@@ -201,6 +201,18 @@ Mesh read_ply(const std::uint8_t* data, std::size_t size, const ReadLimits& limi
   m.V.resize(static_cast<Eigen::Index>(vert->count), 3);
   const bool with_normals = nx >= 0 && ny >= 0 && nz >= 0;  // (kept for point clouds only: mesh_io's finish)
   if (with_normals) m.N.resize(static_cast<Eigen::Index>(vert->count), 3);
+  // Property pi of vertex r (both encodings).
+  auto store_vertex = [&](unsigned long long r, int pi, double v) {
+    const Eigen::Index row = static_cast<Eigen::Index>(r);
+    if (pi == vx) m.V(row, 0) = v;
+    if (pi == vy) m.V(row, 1) = v;
+    if (pi == vz) m.V(row, 2) = v;
+    if (with_normals) {
+      if (pi == nx) m.N(row, 0) = v;
+      if (pi == ny) m.N(row, 1) = v;
+      if (pi == nz) m.N(row, 2) = v;
+    }
+  };
   std::vector<int> tri;
   std::vector<long long> poly;
   const long long nv = static_cast<long long>(vert->count);
@@ -239,16 +251,7 @@ Mesh read_ply(const std::uint8_t* data, std::size_t size, const ReadLimits& limi
             if (is_f && static_cast<int>(pi) == fidx) emit_face(r);
           } else {
             const double v = s.read_double("property value");
-            if (is_v) {
-              if (static_cast<int>(pi) == vx) m.V(static_cast<Eigen::Index>(r), 0) = v;
-              if (static_cast<int>(pi) == vy) m.V(static_cast<Eigen::Index>(r), 1) = v;
-              if (static_cast<int>(pi) == vz) m.V(static_cast<Eigen::Index>(r), 2) = v;
-              if (with_normals) {
-                if (static_cast<int>(pi) == nx) m.N(static_cast<Eigen::Index>(r), 0) = v;
-                if (static_cast<int>(pi) == ny) m.N(static_cast<Eigen::Index>(r), 1) = v;
-                if (static_cast<int>(pi) == nz) m.N(static_cast<Eigen::Index>(r), 2) = v;
-              }
-            }
+            if (is_v) store_vertex(r, static_cast<int>(pi), v);
           }
         }
       }
@@ -275,16 +278,7 @@ Mesh read_ply(const std::uint8_t* data, std::size_t size, const ReadLimits& limi
             if (keep) emit_face(r);
           } else {
             const double v = br.read(p.type);
-            if (is_v) {
-              if (static_cast<int>(pi) == vx) m.V(static_cast<Eigen::Index>(r), 0) = v;
-              if (static_cast<int>(pi) == vy) m.V(static_cast<Eigen::Index>(r), 1) = v;
-              if (static_cast<int>(pi) == vz) m.V(static_cast<Eigen::Index>(r), 2) = v;
-              if (with_normals) {
-                if (static_cast<int>(pi) == nx) m.N(static_cast<Eigen::Index>(r), 0) = v;
-                if (static_cast<int>(pi) == ny) m.N(static_cast<Eigen::Index>(r), 1) = v;
-                if (static_cast<int>(pi) == nz) m.N(static_cast<Eigen::Index>(r), 2) = v;
-              }
-            }
+            if (is_v) store_vertex(r, static_cast<int>(pi), v);
           }
         }
       }

@@ -182,7 +182,7 @@ PointCloudMeshResult point_cloud_mesh(const Vertices& P, const Vertices& given_n
     };
     std::priority_queue<Item> heap;
     for (int top : seed) {
-      if (given) break;  // (given normals are oriented already)
+      if (given) break;  // (given normals are oriented already: parts counted, nothing propagated)
       if (normal[static_cast<std::size_t>(top)].z() < 0) normal[static_cast<std::size_t>(top)] = -normal[static_cast<std::size_t>(top)];
       done[static_cast<std::size_t>(top)] = 1;
       for (int w : adj[static_cast<std::size_t>(top)])

@@ -14,6 +14,7 @@ import { mkdtempSync, readFileSync, rmSync, writeFileSync } from 'node:fs';
 import { tmpdir } from 'node:os';
 import { join } from 'node:path';
 import { ROOT, openPage, assertLocalRequests, decodePng, pictureStats, diffFraction, randomBytes } from './harness.mjs';
+import { vertexNormals, xyzText } from '../lib/point_cloud.mjs';
 
 const WAIT = 180_000; // 2 slow cores, software WebGL
 const N = 3394;       // vertices of each default mesh
@@ -463,17 +464,8 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     assert.match(await page.locator('[data-testid=caption-source]').innerText(), /cloud\.xyz.*point cloud of [\d,]+ points/s);
     assert.doesNotMatch(await page.locator('[data-testid=caption-source]').innerText(), /with their normals/);
     // The same points with normals (x y z nx ny nz: the target's area-weighted vertex normals).
-    const F = d.targetIndices;
-    assert.ok(F.length > 0);
-    const N = new Float64Array(P.length);
-    for (let f = 0; f < F.length; f += 3) {
-      const [i, j, k] = [F[f], F[f + 1], F[f + 2]];
-      const u = [0, 1, 2].map((c) => P[3 * j + c] - P[3 * i + c]), w = [0, 1, 2].map((c) => P[3 * k + c] - P[3 * i + c]);
-      const cr = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
-      for (const v of [i, j, k]) for (let c = 0; c < 3; ++c) N[3 * v + c] += cr[c];
-    }
-    let withNormals = '';
-    for (let i = 0; i < P.length / 3; i++) withNormals += `${P[3 * i]} ${P[3 * i + 1]} ${P[3 * i + 2]} ${N[3 * i]} ${N[3 * i + 1]} ${N[3 * i + 2]}\n`;
+    assert.ok(d.targetIndices.length > 0);
+    const withNormals = xyzText(P, vertexNormals(P, d.targetIndices));
     const runs2 = (await match()).runs;
     await drop('[data-testid=canvas-source]', [['cloudn.xyz', Buffer.from(withNormals)]]);
     await page.waitForFunction((n) => window.__meshmatch.match.runs > n && window.__meshmatch.match.state === 'done'

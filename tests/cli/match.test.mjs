@@ -6,6 +6,7 @@ import { existsSync, mkdtempSync, readFileSync, rmSync, writeFileSync } from 'no
 import { tmpdir } from 'node:os';
 import { dirname, join, resolve } from 'node:path';
 import { fileURLToPath } from 'node:url';
+import { vertexNormals, xyzText } from '../lib/point_cloud.mjs';
 
 const root = resolve(dirname(fileURLToPath(import.meta.url)), '..', '..');
 const bin = join(root, 'build', 'native', 'meshmatch');
@@ -78,18 +79,10 @@ test('match a point cloud (.xyz of wolf0\'s vertices) → wolf1: meshed, per-poi
     assert.equal(JSON.parse(run('info', a).stdout).point_cloud, false);
     // With normals (x y z nx ny nz; wolf0's area-weighted vertex normals) `info` says they were used.
     {
-      const P = lines.slice(2, 2 + n).map((l) => l.trim().split(/\s+/).map(Number));
-      const N = P.map(() => [0, 0, 0]);
-      for (const l of lines.slice(2 + n)) {
-        const f = l.trim().split(/\s+/).map(Number);
-        if (f[0] !== 3) continue;
-        const [p, q, r] = [P[f[1]], P[f[2]], P[f[3]]];
-        const u = [0, 1, 2].map((d) => q[d] - p[d]), w = [0, 1, 2].map((d) => r[d] - p[d]);
-        const c = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
-        for (const v of [f[1], f[2], f[3]]) for (let d = 0; d < 3; ++d) N[v][d] += c[d];
-      }
+      const P = lines.slice(2, 2 + n).flatMap((l) => l.trim().split(/\s+/).map(Number));
+      const F = lines.slice(2 + n).map((l) => l.trim().split(/\s+/).map(Number)).filter((f) => f[0] === 3).flatMap((f) => f.slice(1, 4));
       const xyzn = join(tmp, 'wolf0n.xyz');
-      writeFileSync(xyzn, P.map((p, i) => `${p.join(' ')} ${N[i].join(' ')}`).join('\n') + '\n');
+      writeFileSync(xyzn, xyzText(P, vertexNormals(P, F)));
       const infoN = JSON.parse(run('info', xyzn).stdout);
       assert.equal(infoN.point_cloud, true);
       assert.equal(infoN.point_cloud_normals, true);

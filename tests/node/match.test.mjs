@@ -8,6 +8,7 @@ import path from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
 import { api, BUILDS, root } from './helpers.mjs';
+import { vertexNormals, xyzText } from '../lib/point_cloud.mjs';
 
 const { createEngine, MeshmatchError } = api;
 const DEFAULT_A = path.join(root, 'web', 'assets', 'default_a.glb');
@@ -208,16 +209,7 @@ for (const build of BUILDS) {
       assert.ok(Math.min(eId, eMirror) < 0.09, `mean error ${eId.toFixed(3)} (identity), ${eMirror.toFixed(3)} (mirror)`);
       await engine.freeMesh(c.id);
       // With normals (x y z nx ny nz: A's area-weighted vertex normals) they are used.
-      const { indices } = await engine.geometry(a.id);
-      const nrm = new Float64Array(3 * n);
-      for (let f = 0; f < indices.length; f += 3) {
-        const [i, j, k] = [indices[f], indices[f + 1], indices[f + 2]];
-        const u = [0, 1, 2].map((d) => A[3 * j + d] - A[3 * i + d]), w = [0, 1, 2].map((d) => A[3 * k + d] - A[3 * i + d]);
-        const cr = [u[1] * w[2] - u[2] * w[1], u[2] * w[0] - u[0] * w[2], u[0] * w[1] - u[1] * w[0]];
-        for (const v of [i, j, k]) for (let d = 0; d < 3; ++d) nrm[3 * v + d] += cr[d];
-      }
-      let withNormals = '';
-      for (let i = 0; i < n; ++i) withNormals += `${A[3 * i]} ${A[3 * i + 1]} ${A[3 * i + 2]} ${nrm[3 * i]} ${nrm[3 * i + 1]} ${nrm[3 * i + 2]}\n`;
+      const withNormals = xyzText(A, vertexNormals(A, (await engine.geometry(a.id)).indices));
       const cn = await engine.loadMesh(new TextEncoder().encode(withNormals), 'xyz');
       assert.equal(cn.report.point_cloud, true);
       assert.equal(cn.report.point_cloud_normals, true);
