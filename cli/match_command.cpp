@@ -16,13 +16,15 @@ namespace meshmatch::cli {
 
 int cmd_match(int argc, char** argv) {
   const Args a = parse(argc, argv, {"--out", "--report", "--k-best", "--constraints", "--points", "--solution",
-                                    "--time-limit", "--out-reverse", "--weld"});
+                                    "--time-limit", "--out-reverse", "--weld"},
+                          {"--no-trilaterate"});
   if (a.positional.size() != 2) throw Error(ErrorKind::Usage, "match needs SRC and TGT meshes");
   if (!a.options.count("--out")) throw Error(ErrorKind::Usage, "--out MAP is required");
   MatchOptions o;
   if (a.options.count("--k-best")) o.k_best = static_cast<int>(parse_int(a.options.at("--k-best"), "--k-best", 1, 100));
   if (a.options.count("--points")) o.feature_points = static_cast<int>(parse_int(a.options.at("--points"), "--points", 3, 30));
   if (a.options.count("--time-limit")) o.qap_time_limit = static_cast<double>(parse_int(a.options.at("--time-limit"), "--time-limit", 1, 3600));
+  if (a.options.count("--no-trilaterate")) o.trilaterate = false;
   int solution = 0;
   if (a.options.count("--solution")) solution = static_cast<int>(parse_int(a.options.at("--solution"), "--solution", 0, 99));
   MeshReadOptions ro;
@@ -50,6 +52,7 @@ int cmd_match(int argc, char** argv) {
          {"sparse", r.sparse},
          {"dense_constraints", r.dense_constraints.size()},
          {"alignment_energy", r.alignment_energy},
+         {"trilateration", {{"anchors", r.trilateration_anchors}, {"moved", r.trilateration_moved}, {"fields", r.trilateration_fields}}},
          {"seconds", stages},
          {"source_point_cloud_faces", r.source_point_cloud_faces},
          {"target_point_cloud_faces", r.target_point_cloud_faces},

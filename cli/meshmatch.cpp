@@ -50,7 +50,7 @@ const char* kUsage =
     "  meshmatch evaluate SRC TGT MAP (--gt identity|MAP | --gt-src A.vts --gt-tgt B.vts [--gt-sym-tgt S.vts])\n"
     "                  [--gt-base auto|0|1] [--field exact|heat] [--max-pairs N]\n"
     "  meshmatch qap FILE.dat [--relaxation glb|lin|sdp-r3|fastbqp|tight] [--exact] [--k-best K] [--time-limit S] [--seed S]\n"
-    "  meshmatch match SRC TGT --out MAP [--report REPORT.json] [--k-best K] [--constraints PAIRS]\n"
+    "  meshmatch match SRC TGT --out MAP [--report REPORT.json] [--k-best K] [--constraints PAIRS] [--no-trilaterate]\n"
     "                  [--points N] [--solution I] [--time-limit S] [--out-reverse MAP]\n"
     "  meshmatch convert IN OUT            (format of each from its extension)\n"
     "  meshmatch --version | --help\n"

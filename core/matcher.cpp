@@ -389,6 +389,42 @@ void Matcher::stage_align() {
   result_.source_to_target = r.source_to_target;
   result_.target_to_source = r.target_to_source;
   result_.alignment_energy = r.energy;
+  result_.trilateration_anchors = 0;
+  result_.trilateration_moved = 0;
+  result_.trilateration_fields = 0;
+  if (options_.trilaterate) {
+    // Source fields of the landmarks (the bounds' rows) → trilaterated maps.
+    const GeodesicBounds& B = *s_->bounds;
+    const int ns = B.num_vertices();
+    const int k = options_.trilateration_anchors > 0 ? std::min(options_.trilateration_anchors, B.num_landmarks()) : B.num_landmarks();
+    Eigen::MatrixXd Fs(ns, k);
+    for (int v = 0; v < ns; ++v)
+      for (int i = 0; i < k; ++i) Fs(v, i) = B.row(v)[i];
+    const std::vector<int> anchors(B.landmarks().begin(), B.landmarks().begin() + k);
+    TrilaterationResult tr = trilaterate_map(Fs, anchors, *t_->geodesics, result_.source_to_target, options_.trilateration, result_.target_to_source);
+    result_.trilateration_anchors = static_cast<int>(tr.anchors_used.size());
+    result_.trilateration_fields = tr.fields_computed;
+    if (options_.trilateration_realign) {
+      std::vector<std::pair<int, int>> constraints = result_.dense_constraints;
+      const std::vector<int>& S = s_->samples;
+      const int m = std::min(static_cast<int>(S.size()), std::max(2, options_.refine_samples));
+      for (int a = 0; a < m; ++a) constraints.emplace_back(S[static_cast<std::size_t>(a)], tr.source_to_target[static_cast<std::size_t>(S[static_cast<std::size_t>(a)])]);
+      AlignmentOptions ao = options_.alignment;
+      const AlignmentResult r2 = align_green(s_->spectrum, t_->spectrum, constraints, orientation_constraints(result_.sparse), ao);
+      result_.source_to_target = r2.source_to_target;
+      result_.target_to_source = r2.target_to_source;
+    } else {
+      result_.source_to_target = std::move(tr.source_to_target);
+      result_.target_to_source = std::move(tr.target_to_source);
+    }
+    std::size_t moved = 0;
+    for (std::size_t v = 0; v < r.source_to_target.size(); ++v) moved += r.source_to_target[v] != result_.source_to_target[v];
+    result_.trilateration_moved = r.source_to_target.empty() ? 0.0 : static_cast<double>(moved) / static_cast<double>(r.source_to_target.size());
+    for (const auto& [a, b] : added_) {  // the user's pairs stay as given
+      result_.source_to_target[static_cast<std::size_t>(a)] = b;
+      result_.target_to_source[static_cast<std::size_t>(b)] = a;
+    }
+  }
   result_.seconds[4] = since(t0);
 }
 
@@ -429,6 +465,7 @@ const MatchResult& Matcher::run() {
     result_.distortion.clear();
     result_.orientation.clear();
     result_.curvature.clear();
+    result_.verification_maps.clear();
     // Only the competing hypotheses (QAM cost ≤ verify_cost_ratio × the cheapest) can be
     // chosen, so the others are not verified (NaN scores) unless verify_all.
     std::vector<int> qs;
@@ -467,8 +504,10 @@ Matcher::Verification Matcher::verify(int q, const std::function<bool(double)>& 
   std::vector<std::pair<int, int>> sparse, dense;
   pmf_for(q, sparse, dense);
   const AlignmentResult r = align(sparse, dense, std::min(options_.alignment.iterations, options_.verify_iterations), 0, progress);
-  return {map_distortion(r.source_to_target), orientation_score(r.source_to_target),
-          map_correlation(s_->curvature.H, s_->curvature.mass, t_->curvature.H, r.source_to_target)};
+  Verification v{map_distortion(r.source_to_target), orientation_score(r.source_to_target),
+                 map_correlation(s_->curvature.H, s_->curvature.mass, t_->curvature.H, r.source_to_target), {}};
+  if (options_.keep_verification_maps) v.map = r.source_to_target;
+  return v;
 }
 
 void Matcher::verify_batch(const std::vector<int>& qs, double from, double to) {
@@ -481,6 +520,7 @@ void Matcher::verify_batch(const std::vector<int>& qs, double from, double to) {
   result_.distortion.resize(n, nan);
   result_.orientation.resize(n, nan);
   result_.curvature.resize(n, nan);
+  if (options_.keep_verification_maps) result_.verification_maps.resize(n);
   if (qs.empty()) return;
   std::vector<Verification> out(qs.size());
   std::atomic<bool> stop{false};
@@ -508,6 +548,7 @@ void Matcher::verify_batch(const std::vector<int>& qs, double from, double to) {
     result_.distortion[q] = out[i].distortion;
     result_.orientation[q] = out[i].orientation;
     result_.curvature[q] = out[i].curvature;
+    if (options_.keep_verification_maps) result_.verification_maps[q] = std::move(out[i].map);
   }
   report(MatchStage::Qap, to);
 }

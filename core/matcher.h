@@ -31,6 +31,7 @@
 #include <vector>
 
 #include "geodesic_bounds.h"
+#include "geodesic_trilateration.h"
 #include "green_alignment.h"
 #include "map_orientation.h"
 #include "mesh.h"
@@ -102,6 +103,9 @@ struct MatchOptions {
   // cheapest): they are never chosen, so by default they are skipped and their distortion,
   // orientation and curvature are NaN (the choice is the same either way).
   bool verify_all = false;
+  // Keep each verified hypothesis's dense verification map (MatchResult::verification_maps):
+  // #solutions × #source vertices ints, for previews of the k best solutions and diagnostics.
+  bool keep_verification_maps = false;
   double verify_tie = 0.05;
   // Mirror images have (nearly) the same distortion as the true map: intrinsic measures cannot
   // tell them apart. The orientation score (map_orientation: the sign of the map's Jacobian on
@@ -178,6 +182,24 @@ struct MatchOptions {
   int refine_rounds = 1;
   int refine_samples = 100;
   bool select_by_pmf = false;  // (with pmf) choose by the PMF energy instead: measured worse
+  // Trilateration of the final map (core/geodesic_trilateration.h): anchors are the source's
+  // landmarks (their fields are the prepare stage's), the target fields come from the anchors'
+  // images (two batches of `landmarks` fields, exact up to exact_landmarks_max_vertices); each
+  // point goes where its distances to the 70 % most consistent anchors' images match its
+  // distances to the anchors, with distances as 0.1·ln(1 + d/0.1) (d in √area units).
+  // Measured (14 Dec, exact evaluation, 150 ground-truth points, on 12 pairs first): TOSCA
+  // centaur0 → 2 0.77 → 1.00, cat0 → 2 0.93 → 1.00, cat0 → 3 0.91 → 0.96, SHREC'07 381 → 382
+  // 0.71 → 0.91; cat1 → 2 0.71 → 0.65. With 1 iteration instead of 2 most of the gain is lost
+  // (centaur0 → 2 0.83); with the distances as they are, good maps lose precision (centaur0 →
+  // 1 1.00 → 0.97). User-added pairs are kept as given.
+  bool trilaterate = true;
+  TrilaterationOptions trilateration = {0.7, 2, 0.1, 0.0, 0.02};
+  int trilateration_anchors = 0;  // the first this many landmarks (farthest-point order); 0 = all
+  // Then align again (Green's, with the orientation constraints) with the trilaterated images
+  // of the refine_samples first samples as extra constraints, rather than taking the
+  // trilaterated map itself: the same accuracy, smoother (mean error of correct maps: horse0 →
+  // 5 0.038 → 0.030, centaur0 → 1 0.032 → 0.029; without trilateration 0.024 and 0.025).
+  bool trilateration_realign = true;
   AlignmentOptions alignment;
   int threads = 0;
   // Called with the stage and a fraction of it; return false to cancel (Error Cancelled).
@@ -200,6 +222,7 @@ struct MatchResult {
   std::vector<double> distortion;                     // isometric distortion of its verification map
   std::vector<double> orientation;                    // orientation score in [−1, 1] of that map
   std::vector<double> curvature;                      // mean-curvature correlation of that map (map_correlation)
+  std::vector<std::vector<int>> verification_maps;    // (keep_verification_maps) per solution; empty if not verified
   long long qap_nodes = 0;                            // branch-and-bound nodes of the QAM search
   int chosen = 0;                                     // index into solutions
   double qap_lower_bound = 0, qap_upper_bound = 0, qap_gap = 0;
@@ -209,6 +232,11 @@ struct MatchResult {
   std::vector<std::pair<int, int>> dense_constraints; // what the alignment used (PMF output or sparse)
   std::vector<int> source_to_target, target_to_source;
   std::vector<double> alignment_energy;
+  // Trilateration of the final map (MatchOptions::trilaterate): anchors it used (0: not run) and
+  // the fraction of source vertices whose image it changed.
+  int trilateration_anchors = 0;
+  double trilateration_moved = 0;
+  int trilateration_fields = 0;  // target distance fields it computed
   double seconds[5] = {0, 0, 0, 0, 0};                // per MatchStage
   // > 0: that shape was a point cloud, meshed into this many triangles (MatchOptions::point_cloud)
   int source_point_cloud_faces = 0, target_point_cloud_faces = 0;
@@ -239,6 +267,7 @@ class Matcher {
   void add_flipped_hypotheses();
   struct Verification {
     double distortion = 0, orientation = 0, curvature = 0;
+    std::vector<int> map;  // kept only with keep_verification_maps
   };
   // A hypothesis's short alignment (verify_iterations) and its scores; thread-safe (const).
   Verification verify(int q, const std::function<bool(double)>& progress) const;

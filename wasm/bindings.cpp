@@ -842,6 +842,11 @@ val match_val(int id, const MatchEntry& m) {
   q.set("certified", r.qap_certified);
   q.set("history", history_val(r.qap_history));
   o.set("qap", q);
+  val tri = val::object();
+  tri.set("anchors", r.trilateration_anchors);
+  tri.set("moved", r.trilateration_moved);
+  tri.set("fields", r.trilateration_fields);
+  o.set("trilateration", tri);
   val sec = val::object();
   const char* names[5] = {"prepare", "features", "qap", "pmf", "align"};
   double total = 0;
@@ -878,7 +883,7 @@ struct MatchProgressScope {
 };
 
 // engine.match. o: { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways,
-// selectByCurvature, verifyAll, orientationWeight, pmfSamples, eigenpairs, iterations,
+// selectByCurvature, verifyAll, trilaterate, orientationWeight, pmfSamples, eigenpairs, iterations,
 // qapTimeLimit }, each a value (meshmatch.mjs validated it) or undefined / null: then the
 // default of core/matcher.h's MatchOptions holds. progress: (stage, fraction) => any.
 bool given(const val& v) { return !v.isUndefined() && !v.isNull(); }
@@ -903,6 +908,7 @@ val match(int source_id, int target_id, val o, val progress) {
     if (given(o["symmetricFlipsAlways"])) mo.symmetric_flips_always = o["symmetricFlipsAlways"].as<bool>();
     if (given(o["selectByCurvature"])) mo.select_by_curvature = o["selectByCurvature"].as<bool>();
     if (given(o["verifyAll"])) mo.verify_all = o["verifyAll"].as<bool>();
+    if (given(o["trilaterate"])) mo.trilaterate = o["trilaterate"].as<bool>();
     if (given(o["orientationWeight"])) {
       mo.orientation_weight = o["orientationWeight"].as<double>();
       if (!(mo.orientation_weight >= 0) || mo.orientation_weight > 100) throw Error(ErrorKind::Usage, "orientationWeight must be in [0, 100]");

@@ -330,6 +330,13 @@ export interface MatchOptions {
   /** Also verify hypotheses whose QAP cost is above twice the cheapest (default false: they are never chosen, and their scores are NaN). */
   verifyAll?: boolean;
   /**
+   * Refine the final map by geodesic trilateration (default true): each point goes where its
+   * geodesic distances to the consistent landmark images match its distances to the source's
+   * landmarks (core/geodesic_trilateration.h). Repairs misplaced parts (tails, legs) of a
+   * correct hypothesis; costs two batches of landmark distance fields on the target.
+   */
+  trilaterate?: boolean;
+  /**
    * Weight of the orientation constraints (signed-area functions of the matched features'
    * distance fields, which fix front/back mirror ambiguities) in every alignment (default 0.01; 0: off).
    */
@@ -382,6 +389,8 @@ export interface Match {
   orientation: Float64Array;
   /** Per solution: area-weighted correlation in [−1, 1] of the two shapes' mean curvatures under its verification map (higher is better; tells a human's map from its 180°-turned twin). */
   curvature: Float64Array;
+  /** The final map's trilateration (MatchOptions trilaterate): anchors used (0: off), the fraction of source vertices it moved, target distance fields it computed. */
+  trilateration: { anchors: number; moved: number; fields: number };
   /** Which solution the dense map uses. */
   chosen: number;
   /** s0, t0, s1, t1, …: the chosen solution's vertex pairs plus user edits. */

@@ -562,7 +562,7 @@ class Engine {
    */
   // Options left undefined take the engine's defaults (core/matcher.h MatchOptions).
   match(sourceId, targetId, { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll,
-    orientationWeight, pmfSamples, eigenpairs, iterations, qapTimeLimit, onProgress = undefined, signal = undefined } = {}) {
+    trilaterate, orientationWeight, pmfSamples, eigenpairs, iterations, qapTimeLimit, onProgress = undefined, signal = undefined } = {}) {
     let options;
     const opt = (v, check) => { if (v !== undefined && v !== null) check(v); };
     try {
@@ -572,7 +572,7 @@ class Engine {
       opt(kBest, (v) => checkInt(v, 'kBest', 1, 100));
       opt(landmarks, (v) => checkInt(v, 'landmarks', 1, 10000));
       opt(pmf, (v) => { if (typeof v !== 'boolean') throw usage('pmf must be a boolean'); });
-      for (const [name, v] of Object.entries({ symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll }))
+      for (const [name, v] of Object.entries({ symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll, trilaterate }))
         opt(v, (x) => { if (typeof x !== 'boolean') throw usage(`${name} must be a boolean`); });
       opt(orientationWeight, (v) => checkNumber(v, 'orientationWeight', 0, 100));
       opt(pmfSamples, (v) => checkInt(v, 'pmfSamples', 1, 100000));
@@ -581,7 +581,7 @@ class Engine {
       opt(qapTimeLimit, (v) => checkNumber(v, 'qapTimeLimit', Number.MIN_VALUE, 86400));
       checkProgress(onProgress);
       checkSignal(signal);
-      options = { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll, orientationWeight,
+      options = { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll, trilaterate, orientationWeight,
         pmfSamples, eigenpairs, iterations, qapTimeLimit };
     } catch (e) {
       return Promise.reject(e);

@@ -767,6 +767,7 @@ export function createMatchUi(ctx) {
       qap: { lowerBound: r.qap.lowerBound, upperBound: r.qap.upperBound, gap: r.qap.gap, certified: r.qap.certified,
         historyLength: r.qap.history?.lower?.length ?? 0 },
       vertices: { source: r.sourceToTarget.length, target: r.targetToSource.length },
+      trilateration: r.trilateration ? { ...r.trilateration } : null,
     };
     const line = (...parts) => {
       const d = document.createElement('div');
@@ -782,6 +783,8 @@ export function createMatchUi(ctx) {
     line(['QAP lower ', false], [fmt(r.qap.lowerBound), true], [' · upper ', false], [fmt(r.qap.upperBound), true],
       [' · gap ', false], [pct(r.qap.gap), true], [r.qap.certified ? ' · certified optimal' : ' · not certified', !r.qap.certified]);
     line([`${r.sparse.length / 2} sparse → ${r.dense.length / 2} PMF matches → dense map (${fmt(r.sourceToTarget.length)} + ${fmt(r.targetToSource.length)} vertices)`, false]);
+    if (r.trilateration?.anchors > 0)
+      line(['trilaterated from ', false], [`${r.trilateration.anchors} landmarks`, true], [` · ${pct(r.trilateration.moved)} of the points moved`, false]);
     line(['engine ', false], [`${r.seconds.total.toFixed(2)} s`, true], [` · wall ${st.wall.toFixed(2)} s`, false]);
     renderMarkers();
   }
@@ -884,6 +887,7 @@ export function createMatchUi(ctx) {
       edits: { added: [...st.added].map(([s, t]) => [s, t]), removed: [...st.removed] },
       sparseMatches: r.sparse.length / 2,
       denseMatches: r.dense.length / 2,
+      trilateration: r.trilateration ? { ...r.trilateration } : null,
     };
   }
 

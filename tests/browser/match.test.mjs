@@ -410,6 +410,10 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     assert.equal(rep.chosenSolution, m.result.chosen);
     assert.equal(rep.qap.solutions.length, m.result.solutions.length);
     assert.equal(rep.source.vertices, N);
+    // The final map was trilaterated (core/geodesic_trilateration.h); the summary says so.
+    assert.ok(rep.trilateration.anchors >= 3, JSON.stringify(rep.trilateration));
+    assert.deepEqual(rep.trilateration, m.result.trilateration);
+    assert.match(await page.locator('[data-testid=match-summary]').textContent(), /trilaterated from \d+ landmarks/);
     assert.deepEqual(rep.edits, m.edits);
   });
 

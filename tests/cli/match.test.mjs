@@ -36,6 +36,8 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
     // (null: not verified, its QAP cost is above twice the cheapest)
     assert.ok(j.qap.curvature.every((h, i) => (h === null) === (j.qap.distortion[i] === null) && (h === null || (h >= -1 && h <= 1))));
     assert.notEqual(j.qap.curvature[j.qap.chosen], null);
+    // The final map was trilaterated (core/geodesic_trilateration.h).
+    assert.ok(j.trilateration.anchors >= 3 && j.trilateration.moved >= 0 && j.trilateration.moved <= 1 && j.trilateration.fields >= 48, JSON.stringify(j.trilateration));
     const report = JSON.parse(readFileSync(rep, 'utf8'));
     // The partial QAM matches a subset of the source features (−1 = not matched).
     const perm = j.qap.solutions[j.qap.chosen].permutation;
@@ -57,6 +59,10 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
     const r2 = run('match', a, b, '--out', join(tmp, 'm2.txt'), '--k-best', '3', '--solution', '1');
     assert.equal(r2.status, 0, r2.stderr);
     assert.equal(JSON.parse(r2.stdout).qap.chosen, 1);
+    // --no-trilaterate: the Green's alignment's map as it is.
+    const r3 = run('match', a, b, '--out', join(tmp, 'm3.txt'), '--k-best', '3', '--no-trilaterate');
+    assert.equal(r3.status, 0, r3.stderr);
+    assert.deepEqual(JSON.parse(r3.stdout).trilateration, { anchors: 0, moved: 0, fields: 0 });
   } finally {
     rmSync(tmp, { recursive: true, force: true });
   }

@@ -380,3 +380,34 @@ TEST_CASE("matcher: a sampled point cloud with normals, where surfaces nearly to
   INFO("fraction under 0.25: " << e.fraction_below_025 << ", mean " << e.mean);
   CHECK(e.fraction_below_025 >= 0.9);
 }
+
+TEST_CASE("matcher: trilateration repairs a partly misplaced map and keeps user pairs (TOSCA centaur0 → 2)", "[matcher][shared]") {
+  // The chosen hypothesis is right, but its Green's alignment leaves part of the body
+  // misplaced: 0.79 under 0.25 (bench/README.md, 13 Dec). Trilateration from the consistent
+  // landmark images (core/geodesic_trilateration.h) measured 1.00 (14 Dec).
+  const std::string dir = std::string(MESHMATCH_SHARED_DATA) + "/tosca_5k_bcicp/";
+  if (!have(dir + "centaur0.off")) {
+    WARN("../shared/data not present: skipped");
+    return;
+  }
+  const Mesh S = read_mesh_file(dir + "centaur0.off"), T = read_mesh_file(dir + "centaur2.off");
+  MatchOptions off;
+  off.trilaterate = false;
+  Matcher plain(S, T, off), tri(S, T);
+  const MatchResult& a = plain.run();
+  const MatchResult& b = tri.run();
+  REQUIRE(a.chosen == b.chosen);  // trilateration only touches the final map
+  CHECK(a.trilateration_anchors == 0);
+  CHECK(b.trilateration_anchors == 34);  // round(0.7 × 48 landmarks)
+  CHECK(b.trilateration_moved > 0.05);
+  REQUIRE(b.target_to_source.size() == static_cast<std::size_t>(T.V.rows()));
+  const double fa = kim_fraction(S, T, a, dir, "centaur0", "centaur2");
+  const double fb = kim_fraction(S, T, b, dir, "centaur0", "centaur2");
+  INFO("without " << fa << ", with " << fb);
+  CHECK(fa < 0.9);
+  CHECK(fb >= 0.95);
+  // A user-added pair is kept as given, in both directions.
+  const MatchResult& c = tri.rerun(b.chosen, {{100, 200}});
+  CHECK(c.source_to_target[100] == 200);
+  CHECK(c.target_to_source[200] == 100);
+}

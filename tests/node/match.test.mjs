@@ -133,6 +133,10 @@ for (const build of BUILDS) {
       assert.ok(m.dense.length >= m.sparse.length);
       for (const k of [...STAGES, 'total']) assert.ok(m.seconds[k] >= 0, k);
       assert.ok(Math.abs(m.seconds.total - STAGES.reduce((s, k) => s + m.seconds[k], 0)) < 1e-9);
+      // The final map was trilaterated from the 70 % most consistent of the landmarks.
+      assert.ok(m.trilateration.anchors >= 3, `${m.trilateration.anchors} anchors`);
+      assert.ok(m.trilateration.moved >= 0 && m.trilateration.moved <= 1);
+      assert.ok(m.trilateration.fields >= m.trilateration.anchors, `${m.trilateration.fields} fields`);
 
       // Accuracy: small against the ground truth or against its mirror image (symmetric flip).
       const eId = meanError(m.sourceToTarget), eMirror = meanError(m.sourceToTarget, (i) => mirror[i]);
@@ -261,6 +265,7 @@ for (const build of BUILDS) {
       assert.ok([...m.distortion, ...m.orientation, ...m.curvature].every(Number.isFinite), 'verifyAll verifies every solution');
       await assert.rejects(engine.match(a.id, b.id, { symmetricFlips: 1 }), isKind('usage'));
       await assert.rejects(engine.match(a.id, b.id, { verifyAll: 'yes' }), isKind('usage'));
+      await assert.rejects(engine.match(a.id, b.id, { trilaterate: 1 }), isKind('usage'));
       await assert.rejects(engine.match(a.id, b.id, { selectByCurvature: 0 }), isKind('usage'));
       await assert.rejects(engine.match(a.id, b.id, { orientationWeight: -1 }), isKind('usage'));
       assert.ok((await engine.memoryStats()).wasmHeapBytes >= 64 << 20);
