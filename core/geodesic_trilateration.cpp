@@ -21,21 +21,26 @@ using KDTree = nanoflann::KDTreeEigenMatrixAdaptor<RowMat, -1, nanoflann::metric
 
 // The rows of F restricted to the columns `use`; +inf (a vertex its anchor cannot reach) becomes
 // `far`, on both shapes alike, so unreachable parts stay apart from reachable ones.
-RowMat columns(const Eigen::MatrixXd& F, const std::vector<int>& use, double far, double c) {
+template <class M>
+RowMat columns(const M& F, const std::vector<int>& use, double far, double c) {
   RowMat E(F.rows(), static_cast<Eigen::Index>(use.size()));
   for (Eigen::Index v = 0; v < F.rows(); ++v)
     for (std::size_t i = 0; i < use.size(); ++i) {
-      const double x = F(v, use[i]);
+      const double x = static_cast<double>(F(v, use[i]));
       const double d = std::isfinite(x) ? x : far;
       E(v, static_cast<Eigen::Index>(i)) = c > 0 ? c * std::log1p(d / c) : d;
     }
   return E;
 }
 
-double largest_finite(const Eigen::MatrixXd& F) {
+template <class M>
+double largest_finite(const M& F) {
   double m = 0;
-  for (Eigen::Index i = 0; i < F.size(); ++i)
-    if (std::isfinite(F.data()[i])) m = std::max(m, F.data()[i]);
+  for (Eigen::Index r = 0; r < F.rows(); ++r)
+    for (Eigen::Index c = 0; c < F.cols(); ++c) {
+      const double x = static_cast<double>(F(r, c));
+      if (std::isfinite(x)) m = std::max(m, x);
+    }
   return m;
 }
 
@@ -62,7 +67,7 @@ std::vector<int> nearest_rows(const RowMat& data, const RowMat& queries, const s
 
 }  // namespace
 
-TrilaterationResult trilaterate_map(const Eigen::MatrixXd& source_fields, const std::vector<int>& anchors,
+TrilaterationResult trilaterate_map(const Eigen::Ref<const RowMatrixXf>& source_fields, const std::vector<int>& anchors,
                                     const GeodesicFieldSolver& target, const std::vector<int>& source_to_target,
                                     const TrilaterationOptions& options, const std::vector<int>& target_to_source) {
   const Eigen::Index ns = source_fields.rows();
@@ -110,11 +115,15 @@ TrilaterationResult trilaterate_map(const Eigen::MatrixXd& source_fields, const 
       }
     }
     if (it > 0 && redo.empty()) break;  // a fixed point: nothing would change
-    std::vector<int> sources;
-    for (int i : redo) sources.push_back(images[static_cast<std::size_t>(i)]);
-    const Eigen::MatrixXd fresh = target.fields(sources);
+    // In batches of 8 fields, so that a large mesh's transient memory stays small (the WASM
+    // heap's high-water mark is what counts).
     if (Ft.size() == 0) Ft.resize(nt, K);
-    for (std::size_t j = 0; j < redo.size(); ++j) Ft.col(redo[j]) = fresh.col(static_cast<Eigen::Index>(j));
+    for (std::size_t from = 0; from < redo.size(); from += 8) {
+      std::vector<int> sources;
+      for (std::size_t j = from; j < std::min(redo.size(), from + 8); ++j) sources.push_back(images[static_cast<std::size_t>(redo[j])]);
+      const Eigen::MatrixXd fresh = target.fields(sources);
+      for (std::size_t j = 0; j < sources.size(); ++j) Ft.col(redo[from + j]) = fresh.col(static_cast<Eigen::Index>(j));
+    }
     res.fields_computed += static_cast<int>(redo.size());
     const double far = 2 * std::max({largest_finite(source_fields), largest_finite(Ft), 1e-12});
     auto fin = [far](double x) { return std::isfinite(x) ? x : far; };
@@ -123,7 +132,7 @@ TrilaterationResult trilaterate_map(const Eigen::MatrixXd& source_fields, const 
     for (int i = 0; i < K; ++i) {
       double sum = 0;
       for (int j = 0; j < K; ++j)
-        sum += std::abs(fin(source_fields(anchors[static_cast<std::size_t>(j)], i)) - fin(Ft(images[static_cast<std::size_t>(j)], i)));
+        sum += std::abs(fin(static_cast<double>(source_fields(anchors[static_cast<std::size_t>(j)], i))) - fin(Ft(images[static_cast<std::size_t>(j)], i)));
       res.anchor_distortion[static_cast<std::size_t>(i)] = sum / K;
     }
     std::vector<int> order(static_cast<std::size_t>(K));
@@ -133,6 +142,8 @@ TrilaterationResult trilaterate_map(const Eigen::MatrixXd& source_fields, const 
     });
     res.anchors_used.assign(order.begin(), order.begin() + keep);
     std::sort(res.anchors_used.begin(), res.anchors_used.end());
+    Es.resize(0, 0);  // (the previous iteration's, before the new ones are built)
+    Et.resize(0, 0);
     Es = columns(source_fields, res.anchors_used, far, options.distance_scale);
     Et = columns(Ft, res.anchors_used, far, options.distance_scale);
     res.source_to_target = nearest_rows(Et, Es, res.source_to_target, options.keep_tolerance);

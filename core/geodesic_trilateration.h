@@ -54,14 +54,17 @@ struct TrilaterationResult {
   int fields_computed = 0;                // target fields computed over all iterations
 };
 
-// source_fields: #Vs × K, column i the geodesic distances from source vertex anchors[i];
+using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// source_fields: #Vs × K, column i the geodesic distances from source vertex anchors[i]
+// (float, vertex-major: GeodesicBounds' storage can be passed without a copy);
 // target: the target's field solver (exact or heat); source_to_target: the map to refine
 // (#Vs entries). Both meshes should be at the same scale (the matcher's unit-area copies).
 // Throws Error(Usage) on inconsistent sizes or out-of-range vertices. Unreachable vertices
 // (+inf in a field: another connected component) get one large distance on both shapes.
 // target_to_source: the current inverse map (#Vt entries) kept by the same rule, or empty: the
 // inverse is then trilaterated from scratch.
-TrilaterationResult trilaterate_map(const Eigen::MatrixXd& source_fields, const std::vector<int>& anchors,
+TrilaterationResult trilaterate_map(const Eigen::Ref<const RowMatrixXf>& source_fields, const std::vector<int>& anchors,
                                     const GeodesicFieldSolver& target, const std::vector<int>& source_to_target,
                                     const TrilaterationOptions& options = {}, const std::vector<int>& target_to_source = {});
 

@@ -392,14 +392,15 @@ void Matcher::stage_align() {
   result_.trilateration_anchors = 0;
   result_.trilateration_moved = 0;
   result_.trilateration_fields = 0;
-  if (options_.trilaterate) {
+  if (options_.trilaterate && s_->method == FieldMethod::Exact && t_->method == FieldMethod::Exact &&
+      t_->unit.V.rows() <= options_.trilateration_max_vertices) {
     // Source fields of the landmarks (the bounds' rows) → trilaterated maps.
     const GeodesicBounds& B = *s_->bounds;
-    const int ns = B.num_vertices();
-    const int k = options_.trilateration_anchors > 0 ? std::min(options_.trilateration_anchors, B.num_landmarks()) : B.num_landmarks();
-    Eigen::MatrixXd Fs(ns, k);
-    for (int v = 0; v < ns; ++v)
-      for (int i = 0; i < k; ++i) Fs(v, i) = B.row(v)[i];
+    const int ns = B.num_vertices(), all = B.num_landmarks();
+    const int k = options_.trilateration_anchors > 0 ? std::min(options_.trilateration_anchors, all) : all;
+    // The bounds' float rows as they are (#V × all, vertex-major), no copy; the first k columns.
+    const Eigen::Map<const RowMatrixXf> rows(B.row(0), ns, all);
+    const auto Fs = rows.leftCols(k);
     const std::vector<int> anchors(B.landmarks().begin(), B.landmarks().begin() + k);
     TrilaterationResult tr = trilaterate_map(Fs, anchors, *t_->geodesics, result_.source_to_target, options_.trilateration, result_.target_to_source);
     result_.trilateration_anchors = static_cast<int>(tr.anchors_used.size());

@@ -7,7 +7,9 @@
 //             the k best solutions (symmetric flips are usually among them) (ch. 6)
 //   pmf       the Product Manifold Filter grows the chosen solution to a few hundred matches
 //   align     Green's-function alignment from those matches → dense maps (ch. 5), with
-//             orientation constraints (Eq. 5.26) from the matched features' distance fields
+//             orientation constraints (Eq. 5.26) from the matched features' distance fields;
+//             then geodesic trilateration from the consistent landmark images
+//             (geodesic_trilateration.h) and a last alignment from its samples
 //
 // A point cloud (no triangles) is first meshed over its points (point_cloud_mesh.h), so every
 // stage applies to it unchanged; its maps are per point.
@@ -195,6 +197,11 @@ struct MatchOptions {
   bool trilaterate = true;
   TrilaterationOptions trilateration = {0.7, 2, 0.1, 0.0, 0.02};
   int trilateration_anchors = 0;  // the first this many landmarks (farthest-point order); 0 = all
+  // Only where both shapes' fields are exact (≤ exact_landmarks_max_vertices) and the target has
+  // at most this many vertices: heat-method fields are off by up to ~8 % on remeshed shapes,
+  // and on a 50k pair the extra fields and embeddings pushed the threaded WASM heap over 1 GB
+  // (984–1056 MiB measured, 14 Dec).
+  int trilateration_max_vertices = 30000;
   // Then align again (Green's, with the orientation constraints) with the trilaterated images
   // of the refine_samples first samples as extra constraints, rather than taking the
   // trilaterated map itself: the same accuracy, smoother (mean error of correct maps: horse0 →

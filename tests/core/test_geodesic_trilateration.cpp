@@ -58,7 +58,7 @@ TEST_CASE("trilateration: an exact isometry is a fixed point, in both directions
   const Mesh copy = shuffled(torus, perm);
   const std::vector<int> anchors = random_anchors(static_cast<int>(torus.V.rows()), 24, 3);
   const GeodesicFieldSolver S(torus, exact()), T(copy, exact());
-  const Eigen::MatrixXd Fs = S.fields(anchors);
+  const RowMatrixXf Fs = S.fields(anchors).cast<float>();
   for (double scale : {0.0, 0.3}) {
     TrilaterationOptions o;
     o.distance_scale = scale;
@@ -69,7 +69,7 @@ TEST_CASE("trilateration: an exact isometry is a fixed point, in both directions
     for (std::size_t v = 0; v < perm.size(); ++v) inverse[static_cast<std::size_t>(perm[v])] = static_cast<int>(v);
     CHECK(agreement(r.target_to_source, inverse) == 1.0);
     CHECK(r.anchors_used.size() == 17);  // round(0.7 × 24)
-    for (double e : r.anchor_distortion) CHECK(e < 1e-9);
+    for (double e : r.anchor_distortion) CHECK(e < 1e-6);  // (float source fields)
     CHECK(r.fields_computed == 24);  // the second iteration moves no anchor: no new fields
   }
 }
@@ -102,7 +102,7 @@ TEST_CASE("trilateration: a map wrong on a third of the surface is repaired", "[
   TrilaterationOptions o;
   o.keep_fraction = 0.6;
   o.iterations = 1;
-  const TrilaterationResult r = trilaterate_map(S.fields(anchors), anchors, T, map, o);
+  const TrilaterationResult r = trilaterate_map(S.fields(anchors).cast<float>(), anchors, T, map, o);
   // The wrong anchors are the least consistent ones and are left out; the rest locate every
   // vertex exactly.
   for (int i : r.anchors_used) CHECK(map[static_cast<std::size_t>(anchors[static_cast<std::size_t>(i)])] == perm[static_cast<std::size_t>(anchors[static_cast<std::size_t>(i)])]);
@@ -111,12 +111,12 @@ TEST_CASE("trilateration: a map wrong on a third of the surface is repaired", "[
   // recomputes the fields of the anchors that were wrong.
   o.iterations = 2;
   o.reuse_radius = 0.05;
-  const TrilaterationResult r2 = trilaterate_map(S.fields(anchors), anchors, T, map, o);
+  const TrilaterationResult r2 = trilaterate_map(S.fields(anchors).cast<float>(), anchors, T, map, o);
   CHECK(agreement(r2.source_to_target, perm) == 1.0);
   CHECK(r2.fields_computed == 30 + wrong_anchors);
   // The kept-tolerance rule leaves right images alone and still moves the wrong ones.
   o.keep_tolerance = 0.01;
-  const TrilaterationResult r3 = trilaterate_map(S.fields(anchors), anchors, T, map, o);
+  const TrilaterationResult r3 = trilaterate_map(S.fields(anchors).cast<float>(), anchors, T, map, o);
   CHECK(agreement(r3.source_to_target, perm) == 1.0);
 }
 
@@ -126,7 +126,7 @@ TEST_CASE("trilateration: two components, one reached by no anchor", "[trilatera
   const int na = static_cast<int>(a.V.rows()), n = static_cast<int>(two.V.rows());
   const std::vector<int> anchors = random_anchors(na, 12, 9);  // all on the first torus
   const GeodesicFieldSolver S(two, exact());
-  const Eigen::MatrixXd Fs = S.fields(anchors);
+  const RowMatrixXf Fs = S.fields(anchors).cast<float>();
   REQUIRE(std::isinf(Fs(na, 0)));
   const TrilaterationResult r = trilaterate_map(Fs, anchors, S, test::identity_map(two));
   // The first torus is located exactly; the unreachable one stays on the unreachable one.
@@ -143,7 +143,7 @@ TEST_CASE("trilateration: bad input gives typed errors", "[trilateration]") {
   const Mesh torus = test::torus(2.0, 0.7, 24, 10);
   const GeodesicFieldSolver S(torus, exact());
   const std::vector<int> anchors = random_anchors(static_cast<int>(torus.V.rows()), 6, 1);
-  const Eigen::MatrixXd Fs = S.fields(anchors);
+  const RowMatrixXf Fs = S.fields(anchors).cast<float>();
   const std::vector<int> id = test::identity_map(torus);
   auto usage = [](const std::function<void()>& f) {
     try {
