@@ -123,6 +123,9 @@ TrilaterationResult trilaterate_map(const Eigen::Ref<const RowMatrixXf>& source_
       for (std::size_t j = from; j < std::min(redo.size(), from + 8); ++j) sources.push_back(images[static_cast<std::size_t>(redo[j])]);
       const Eigen::MatrixXd fresh = target.fields(sources);
       for (std::size_t j = 0; j < sources.size(); ++j) Ft.col(redo[from + j]) = fresh.col(static_cast<Eigen::Index>(j));
+      const double done = (static_cast<double>(it) + static_cast<double>(from + sources.size()) / static_cast<double>(redo.size())) /
+                          static_cast<double>(options.iterations);
+      if (options.progress && !options.progress(done)) throw Error(ErrorKind::Cancelled, "trilateration cancelled");
     }
     res.fields_computed += static_cast<int>(redo.size());
     const double far = 2 * std::max({largest_finite(source_fields), largest_finite(Ft), 1e-12});

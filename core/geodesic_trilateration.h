@@ -22,6 +22,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <functional>
 #include <vector>
 
 #include "geodesic_distance.h"
@@ -45,6 +46,10 @@ struct TrilaterationOptions {
   // of its previous one keeps the previous image and field (0: recompute all). Where the map was
   // right most anchors barely move, so an iteration then costs a few fields, not K.
   double reuse_radius = 0;
+  // Called from the calling thread after each batch of target fields with the fraction done
+  // (of all iterations; the second one's field count is only known when it starts); return
+  // false to cancel (Error Cancelled). Empty: no reporting.
+  std::function<bool(double)> progress;
 };
 
 struct TrilaterationResult {

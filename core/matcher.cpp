@@ -351,14 +351,16 @@ AlignmentResult Matcher::align(const std::vector<std::pair<int, int>>& sparse, c
   AlignmentOptions ao = options_.alignment;
   ao.iterations = iterations;
   const int its = std::max(1, iterations);
-  ao.progress = [&](int it, double) { return progress(static_cast<double>(it) / its); };
+  int round = 0;  // the progress runs once over all solves (the first and `rounds` refinements)
+  ao.progress = [&](int it, double) { return progress((round + static_cast<double>(it) / its) / (rounds + 1)); };
   const std::vector<FunctionalConstraint> oriented = orientation_constraints(sparse);
   AlignmentResult r = align_green(s_->spectrum, t_->spectrum, dense, oriented, ao);
   // Refinement: the samples whose image under the current map is geodesically consistent with
   // the other samples' images (per-sample distortion below the median) become constraints
   // too, and the alignment is solved again — a few correct-but-imprecise sparse pairs otherwise
   // leave parts of the shape (tails, fingers) misaligned.
-  for (int round = 0; round < rounds; ++round) {
+  for (; round < rounds;) {
+    ++round;
     const std::vector<int>& S = s_->samples;
     const int ns = std::min(static_cast<int>(S.size()), std::max(2, options_.refine_samples));
     std::vector<double> dist(static_cast<std::size_t>(ns), 0.0);
@@ -384,16 +386,20 @@ AlignmentResult Matcher::align(const std::vector<std::pair<int, int>>& sparse, c
 void Matcher::stage_align() {
   const auto t0 = std::chrono::steady_clock::now();
   report(MatchStage::Align, 0.0);
+  const bool trilaterate = options_.trilaterate && s_->method == FieldMethod::Exact && t_->method == FieldMethod::Exact &&
+                           t_->unit.V.rows() <= options_.trilateration_max_vertices;
+  // The stage's progress: the alignment, then (when trilaterating) the target fields and the
+  // re-alignment — each part reports and may cancel (the fields are most of the time at 28k).
+  const double a_end = trilaterate ? 0.3 : 1.0, t_end = 0.9;
   const AlignmentResult r = align(result_.sparse, result_.dense_constraints, options_.alignment.iterations, options_.refine_rounds,
-                                  [&](double f) { return report(MatchStage::Align, f); });
+                                  [&](double f) { return report(MatchStage::Align, a_end * f); });
   result_.source_to_target = r.source_to_target;
   result_.target_to_source = r.target_to_source;
   result_.alignment_energy = r.energy;
   result_.trilateration_anchors = 0;
   result_.trilateration_moved = 0;
   result_.trilateration_fields = 0;
-  if (options_.trilaterate && s_->method == FieldMethod::Exact && t_->method == FieldMethod::Exact &&
-      t_->unit.V.rows() <= options_.trilateration_max_vertices) {
+  if (trilaterate) {
     // Source fields of the landmarks (the bounds' rows) → trilaterated maps.
     const GeodesicBounds& B = *s_->bounds;
     const int ns = B.num_vertices(), all = B.num_landmarks();
@@ -402,7 +408,9 @@ void Matcher::stage_align() {
     const Eigen::Map<const RowMatrixXf> rows(B.row(0), ns, all);
     const auto Fs = rows.leftCols(k);
     const std::vector<int> anchors(B.landmarks().begin(), B.landmarks().begin() + k);
-    TrilaterationResult tr = trilaterate_map(Fs, anchors, *t_->geodesics, result_.source_to_target, options_.trilateration, result_.target_to_source);
+    TrilaterationOptions to = options_.trilateration;
+    to.progress = [&](double f) { return report(MatchStage::Align, a_end + (t_end - a_end) * f); };
+    TrilaterationResult tr = trilaterate_map(Fs, anchors, *t_->geodesics, result_.source_to_target, to, result_.target_to_source);
     result_.trilateration_anchors = static_cast<int>(tr.anchors_used.size());
     result_.trilateration_fields = tr.fields_computed;
     if (options_.trilateration_realign) {
@@ -411,6 +419,8 @@ void Matcher::stage_align() {
       const int m = std::min(static_cast<int>(S.size()), std::max(2, options_.refine_samples));
       for (int a = 0; a < m; ++a) constraints.emplace_back(S[static_cast<std::size_t>(a)], tr.source_to_target[static_cast<std::size_t>(S[static_cast<std::size_t>(a)])]);
       AlignmentOptions ao = options_.alignment;
+      const int its = std::max(1, ao.iterations);
+      ao.progress = [&](int it, double) { return report(MatchStage::Align, t_end + (1 - t_end) * static_cast<double>(it) / its); };
       const AlignmentResult r2 = align_green(s_->spectrum, t_->spectrum, constraints, orientation_constraints(result_.sparse), ao);
       result_.source_to_target = r2.source_to_target;
       result_.target_to_source = r2.target_to_source;

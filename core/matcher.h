@@ -195,7 +195,7 @@ struct MatchOptions {
   // (centaur0 → 2 0.83); with the distances as they are, good maps lose precision (centaur0 →
   // 1 1.00 → 0.97). User-added pairs are kept as given.
   bool trilaterate = true;
-  TrilaterationOptions trilateration = {0.7, 2, 0.1, 0.0, 0.02};
+  TrilaterationOptions trilateration = {0.7, 2, 0.1, 0.0, 0.02, {}};
   int trilateration_anchors = 0;  // the first this many landmarks (farthest-point order); 0 = all
   // Only where both shapes' fields are exact (≤ exact_landmarks_max_vertices) and the target has
   // at most this many vertices: heat-method fields are off by up to ~8 % on remeshed shapes,

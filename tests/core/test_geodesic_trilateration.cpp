@@ -114,6 +114,29 @@ TEST_CASE("trilateration: a map wrong on a third of the surface is repaired", "[
   const TrilaterationResult r2 = trilaterate_map(S.fields(anchors).cast<float>(), anchors, T, map, o);
   CHECK(agreement(r2.source_to_target, perm) == 1.0);
   CHECK(r2.fields_computed == 30 + wrong_anchors);
+  // Progress: after each batch of 8 fields, increasing, ending at 1 (the second iteration's
+  // batches included); returning false cancels.
+  std::vector<double> seen;
+  o.progress = [&](double f) {
+    seen.push_back(f);
+    return true;
+  };
+  const TrilaterationResult r4 = trilaterate_map(S.fields(anchors).cast<float>(), anchors, T, map, o);
+  CHECK(r4.source_to_target == r2.source_to_target);
+  CHECK(seen.size() == 4 + static_cast<std::size_t>((wrong_anchors + 7) / 8));  // 30 fields: 4 batches
+  CHECK(std::is_sorted(seen.begin(), seen.end()));
+  CHECK(seen.back() == Approx(1.0));
+  CHECK(seen.front() == Approx(8.0 / 30.0 / 2.0));
+  int calls = 0;
+  o.progress = [&](double) { return ++calls < 2; };
+  try {
+    trilaterate_map(S.fields(anchors).cast<float>(), anchors, T, map, o);
+    FAIL("not cancelled");
+  } catch (const Error& e) {
+    CHECK(e.kind() == ErrorKind::Cancelled);
+  }
+  CHECK(calls == 2);
+  o.progress = nullptr;
   // The kept-tolerance rule leaves right images alone and still moves the wrong ones.
   o.keep_tolerance = 0.01;
   const TrilaterationResult r3 = trilaterate_map(S.fields(anchors).cast<float>(), anchors, T, map, o);

@@ -254,7 +254,7 @@ TEST_CASE("matcher: orientation constraints straighten a partly mirrored human m
   CHECK(kim_fraction(S, T, r, dir, "michael0", "michael3", false) >= 0.95);
 }
 
-TEST_CASE("matcher: progress is monotone, cancelling during prepare stops it, errors of the concurrent target surface", "[matcher]") {
+TEST_CASE("matcher: progress is monotone, cancelling during prepare or trilateration stops it, errors of the concurrent target surface", "[matcher]") {
   // An ellipsoid (semi-axes 1, 0.7, 0.5) and a rotated, scaled copy, 642 vertices each; one
   // thread (shapes one after the other) and two (the target prepared on a second thread).
   Mesh S = test::icosphere(3);
@@ -279,14 +279,32 @@ TEST_CASE("matcher: progress is monotone, cancelling during prepare stops it, er
     CHECK(events.front() == std::make_pair(0, 0.0));
     CHECK(events.back() == std::make_pair(static_cast<int>(MatchStage::Align), 1.0));
     bool prepare_done = false;
+    int trilateration_events = 0;  // the align stage's part between the alignment and the re-alignment
+    const int align = static_cast<int>(MatchStage::Align);
     for (std::size_t i = 0; i < events.size(); ++i) {
       CHECK(events[i].second >= 0);
       CHECK(events[i].second <= 1);
       if (i > 0) CHECK(events[i].first >= events[i - 1].first);
-      if (i > 0 && events[i].first == 0) CHECK(events[i].second >= events[i - 1].second);
+      if (i > 0 && (events[i].first == 0 || events[i].first == align) && events[i].first == events[i - 1].first)
+        CHECK(events[i].second >= events[i - 1].second);
       prepare_done = prepare_done || (events[i].first == 0 && events[i].second == 1.0);
+      trilateration_events += events[i].first == align && events[i].second > 0.3 && events[i].second < 0.9;
     }
     CHECK(prepare_done);
+    REQUIRE(r.trilateration_fields > 0);
+    // One per batch of 8 fields (the last batch may report the end of the part, 0.9).
+    CHECK(r.trilateration_fields >= 48);
+    CHECK(trilateration_events >= (r.trilateration_fields - 1) / 8);
+    // Cancelling during the trilateration (its fields): Cancelled.
+    MatchOptions ma = mo;
+    bool asked_align = false;
+    ma.progress = [&](MatchStage st, double f) {
+      asked_align = asked_align || (st == MatchStage::Align && f > 0.3);
+      return !asked_align;
+    };
+    Matcher ml(S, T, ma);
+    CHECK(run_error(ml).first == ErrorKind::Cancelled);
+    CHECK(asked_align);
     // Cancel once the prepare stage has made some progress: Cancelled, promptly.
     MatchOptions mc = mo;
     std::chrono::steady_clock::time_point asked;
