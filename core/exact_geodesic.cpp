@@ -1,6 +1,8 @@
 #include "exact_geodesic.h"
 
+#include <algorithm>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <queue>
 
@@ -10,19 +12,88 @@ namespace meshmatch {
 
 namespace {
 
+// sqrt(x² + y²): std::hypot guards against overflow, which unit-scale edge frames cannot
+// reach, and costs several times more (a libm call in the WASM build) — it was called a few
+// times per window.
+inline double norm2(double x, double y) { return std::sqrt(x * x + y * y); }
+
 struct Window {
   int he;         // half-edge A→B of face he/3; the window propagates into that face
   double b0, b1;  // interval on the edge, measured from A
   double sx, sy;  // unfolded pseudo-source in the edge's frame (A at 0, B at (L,0), face at y > 0; sy ≤ 0)
   double sigma;   // geodesic distance from the source to the pseudo-source
-  double d0() const { return std::hypot(b0 - sx, sy); }
-  double d1() const { return std::hypot(b1 - sx, sy); }
+  double d0() const { return norm2(b0 - sx, sy); }
+  double d1() const { return norm2(b1 - sx, sy); }
 };
 
 struct Event {
   double key;
   int id;  // ≥ 0: window index; < 0: vertex -(id+1)
   bool operator>(const Event& o) const { return key > o.key; }
+};
+
+// The event queue over storage it does not own (kept between calls, see distances()).
+// Strict: a binary min-heap, events in order of their smallest distance (as in ICH).
+// Bucketed: events in buckets of `width` by distance, the buckets in order, each bucket in
+// insertion order — the idea of Xu et al.'s fast wavefront propagation (2015): the heap's
+// sifting was ~35 % of the time, and the order only matters for efficiency, not for the
+// result (every filter compares against lengths of real paths; a vertex improved later is
+// queued again). New events never lie below the current bucket except by rounding; those go
+// into it.
+class EventQueue {
+ public:
+  EventQueue(std::vector<Event>& heap, std::vector<std::vector<Event>>& buckets, double width)
+      : heap_(heap), buckets_(buckets), inv_width_(width > 0 ? 1.0 / width : 0.0) {
+    heap_.clear();
+    for (auto& b : buckets_) b.clear();
+  }
+  bool empty() {
+    if (inv_width_ == 0) return heap_.empty();
+    while (cur_ < buckets_.size() && head_ >= buckets_[cur_].size()) {
+      buckets_[cur_].clear();
+      ++cur_;
+      head_ = 0;
+    }
+    return cur_ >= buckets_.size();
+  }
+  // The next event; call after empty() returned false.
+  Event take() {
+    if (inv_width_ == 0) {
+      std::pop_heap(heap_.begin(), heap_.end(), std::greater<Event>());
+      const Event e = heap_.back();
+      heap_.pop_back();
+      return e;
+    }
+    return buckets_[cur_][head_++];
+  }
+  void push(const Event& e) {
+    if (inv_width_ == 0) {
+      heap_.push_back(e);
+      std::push_heap(heap_.begin(), heap_.end(), std::greater<Event>());
+      return;
+    }
+    const double k = e.key * inv_width_;
+    std::size_t b = k < static_cast<double>(cur_) ? cur_ : static_cast<std::size_t>(k);
+    if (b >= buckets_.size()) buckets_.resize(b + 1);
+    buckets_[b].push_back(e);
+  }
+
+ private:
+  std::vector<Event>& heap_;
+  std::vector<std::vector<Event>>& buckets_;
+  double inv_width_;
+  std::size_t cur_ = 0, head_ = 0;
+};
+
+struct Scratch {
+  std::vector<Window> windows;
+  std::vector<Event> heap;
+  std::vector<std::vector<Event>> buckets;
+  std::size_t bytes() const {
+    std::size_t n = windows.capacity() * sizeof(Window) + heap.capacity() * sizeof(Event);
+    for (const auto& b : buckets) n += b.capacity() * sizeof(Event);
+    return n;
+  }
 };
 
 inline double min_distance(const Window& w) {
@@ -87,8 +158,13 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
   const auto& F = mesh_.F;
   const auto& len = topo_.length;
   const auto& opp = topo_.opposite;
-  std::vector<Window> windows;
-  std::priority_queue<Event, std::vector<Event>, std::greater<Event>> queue;
+  // The windows and the event heap live in per-thread scratch storage kept between calls:
+  // growing them afresh (≈ 40 windows per vertex, 10 MB at 5k vertices) was ~60 % of the time
+  // natively at 5k (page faults and copies on every reallocation; 95 → 36 ms per field).
+  thread_local Scratch scratch;
+  std::vector<Window>& windows = scratch.windows;
+  EventQueue queue(scratch.heap, scratch.buckets, options_.strict_order ? 0.0 : options_.bucket_width * topo_.mean_edge_length);
+  windows.clear();
   ExactGeodesicStats st;
   const double budget = options_.max_windows_per_vertex * nv;
   // Per half-edge h (= per corner C opposite h): the best distance to C by a window on h,
@@ -131,8 +207,7 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
   }
 
   while (!queue.empty()) {
-    const Event ev = queue.top();
-    queue.pop();
+    const Event ev = queue.take();
     if (ev.id < 0) {
       const int v = -ev.id - 1;
       if (ev.key > dist[v] + tol) continue;  // stale
@@ -205,7 +280,7 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
     // Rays through vertices are common (regular grids); a slack of 1e-9·L lets the windows
     // on either side of such a ray see C. The distance error this can cause is O(slack).
     const double slack = 1e-9 * L;
-    const double dC = w.sigma + std::hypot(cx - sx, cy - sy);
+    const double dC = w.sigma + norm2(cx - sx, cy - sy);
     const bool sees_C = xC >= w.b0 - slack && xC <= w.b1 + slack;
     if (sees_C) {
       // Back direction C→s inside the corner at C (which spans C→A .. C→B).
@@ -287,6 +362,9 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
     }
   }
   if (stats) *stats = st;
+  // Kept for the next call unless large (a 28k-vertex mesh needs ~110 MB): in the WASM build
+  // memory held by every pool thread would add to the heap's high-water mark.
+  if (scratch.bytes() > (std::size_t{64} << 20)) scratch = Scratch{};
   return dist;
 }
 

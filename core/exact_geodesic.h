@@ -32,6 +32,12 @@ struct ExactGeodesicOptions {
   // arriving path on both sides). Exact, and ~8× fewer windows on noisy scans; false emits
   // everywhere (the reference behaviour, kept for tests).
   bool saddle_shadow_cone = true;
+  // Process the windows strictly in order of distance (a binary heap, as in ICH); false: in
+  // buckets of bucket_width × the mean edge length, in order of the buckets (fast wavefront
+  // propagation, Xu et al. 2015). Both give the same distances (the order changes only how
+  // many windows are made); the buckets are faster (5k vertices: see bench/README.md).
+  bool strict_order = false;
+  double bucket_width = 0.5;
 };
 
 struct ExactGeodesicStats {

@@ -119,6 +119,36 @@ TEST_CASE("shadow-cone emission at saddles gives the same distances as emitting 
   }
 }
 
+TEST_CASE("bucketed processing order gives the strict order's distances; scratch reuse is clean", "[geodesic][exact]") {
+  Mesh noisy = test::torus(2, 0.7, 48, 20);
+  std::mt19937 rng(5);
+  std::normal_distribution<double> N(0.0, 0.01);
+  for (Eigen::Index i = 0; i < noisy.V.rows(); ++i)
+    for (int c = 0; c < 3; ++c) noisy.V(i, c) += N(rng);
+  const Mesh sphere = test::icosphere(4);
+  ExactGeodesicOptions strict;
+  strict.strict_order = true;
+  for (const Mesh* m : std::vector<const Mesh*>{&noisy, &sphere}) {
+    ExactGeodesicSolver bucketed(*m), heap(*m, strict);
+    for (double width : {0.1, 0.5, 3.0}) {
+      ExactGeodesicOptions o;
+      o.bucket_width = width;
+      ExactGeodesicSolver b(*m, o);
+      for (std::vector<int> src : {std::vector<int>{0}, std::vector<int>{17, 400}}) {
+        const Eigen::VectorXd ref = heap.distances(src), got = b.distances(src);
+        INFO("width " << width << " sources " << src.size());
+        CHECK((ref - got).cwiseAbs().maxCoeff() < 1e-12);
+      }
+    }
+    // The per-thread scratch (kept between calls) leaves nothing behind: the same field again,
+    // after fields of another mesh on this thread, is bit-identical.
+    const Eigen::VectorXd first = bucketed.distances({3});
+    ExactGeodesicSolver other(m == &noisy ? sphere : noisy);
+    other.distances({1});
+    CHECK(bucketed.distances({3}) == first);
+  }
+}
+
 TEST_CASE("exact geodesics on a regular grid: rays along edges and through vertices", "[geodesic][exact]") {
   // The degenerate case for window propagation: many shortest paths pass exactly through
   // vertices and along edges.
