@@ -12,7 +12,8 @@
 //    against exact geodesics, plus the log–log slopes; a markdown table and an SVG plot go
 //    to DIR (default bench/out).
 // 2. Timings on the ~28k-vertex TOSCA cat: heat factorization, one heat field, one exact
-//    field, batches on 1 and 2 threads, and bound queries per second with 128 landmarks.
+//    field, batches on 1 and 2 threads, the exact solver's strict (heap) against its bucketed
+//    event order (also on the 5k cat), and bound queries per second with 128 landmarks.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -25,6 +26,7 @@
 #include <vector>
 
 #include "geodesic_bounds.h"
+#include "exact_geodesic.h"
 #include "geodesic_distance.h"
 #include "mesh_io.h"
 
@@ -229,6 +231,31 @@ int main(int argc, char** argv) {
               t_factor, 1e3 * t_heat, src.size(), t_b1, t_b2, t_b1 / t_b2);
   std::printf("exact: one field %.3f s; batch of %zu: 1 thread %.3f s, 2 threads %.3f s (speed-up %.2fx)\n", t_ex, esrc.size(),
               t_ex * esrc.size(), t_ex2, t_ex * esrc.size() / t_ex2);
+  // The exact solver's event order (ExactGeodesicOptions::strict_order): the ICH binary heap
+  // against distance buckets, one thread, the same sources on both, here and on a 5k remesh.
+  {
+    const Mesh cat5k = read_mesh_file(data + "/tosca_5k_bcicp/cat0.off");
+    for (const Mesh* m : {&cat, &cat5k}) {
+      ExactGeodesicOptions strict;
+      strict.strict_order = true;
+      const ExactGeodesicSolver heap(*m, strict), buckets(*m);
+      std::vector<int> s;
+      const int n = m == &cat ? (quick ? 2 : 6) : 20;
+      for (int i = 0; i < n; ++i) s.push_back((i * 7919) % static_cast<int>(m->V.rows()));
+      double th = 0, tb = 0, diff = 0;
+      for (int v : s) {
+        t0 = clk::now();
+        const Eigen::VectorXd a = heap.distances({v});
+        th += since(t0);
+        t0 = clk::now();
+        const Eigen::VectorXd b = buckets.distances({v});
+        tb += since(t0);
+        diff = std::max(diff, (a - b).cwiseAbs().maxCoeff());
+      }
+      std::printf("exact, %d vertices, one field: strict order (heap) %.1f ms, buckets %.1f ms (%.2fx faster), max difference %.1e\n",
+                  static_cast<int>(m->V.rows()), 1e3 * th / n, 1e3 * tb / n, th / tb, diff);
+    }
+  }
   LandmarkOptions l128;
   l128.count = 128;
   const LandmarkBoundsResult r = landmark_bounds(heat1, l128);
