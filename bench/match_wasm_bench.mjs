@@ -3,7 +3,7 @@
 // st and mt builds), per stage, and the peak WebAssembly heap.
 //
 //   node bench/match_wasm_bench.mjs [--pairs 5k,28k,50k] [--builds st,mt] [--repeats 1]
-//        [--data DIR] [--out bench/out] [--quick] [--no-native]
+//        [--data DIR] [--out bench/out] [--quick] [--no-native] [--no-eval]
 //
 // Pairs (DIR = ../shared/data):
 //   5k   tosca_5k_bcicp cat0 → cat1 (independently remeshed, ~5 000 vertices each)
@@ -40,6 +40,7 @@ const pairNames = opt('--pairs', quick ? '5k' : '5k,28k,50k').split(',').filter(
 const builds = opt('--builds', 'st,mt').split(',').filter(Boolean);
 const repeats = Number(opt('--repeats', '1'));
 const native = !flag('--no-native');
+const noEval = flag('--no-eval');  // timings and heap only (evaluating the 50k maps takes minutes)
 const data = path.resolve(opt('--data', path.join(root, '..', 'shared', 'data')));
 const outDir = path.resolve(opt('--out', path.join(root, 'bench', 'out')));
 const cli = path.join(root, 'build', 'native', 'meshmatch');
@@ -163,6 +164,7 @@ const PAIRS = {
 // flip } where flip = errors against the direct / the flipped ground truth (p.flipGt if given:
 // landmarks, else p.gt's own .sym.vts).
 function evaluate(p, map) {
+  if (noEval) return { mean: NaN, under: NaN };
   let file = map;
   if (typeof map !== 'string') {
     file = path.join(tmp, 'eval_map.txt');

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <queue>
 
 #include "error.h"
@@ -42,15 +43,15 @@ struct Event {
 // into it.
 class EventQueue {
  public:
-  EventQueue(std::vector<Event>& heap, std::vector<std::vector<Event>>& buckets, double width)
-      : heap_(heap), buckets_(buckets), inv_width_(width > 0 ? 1.0 / width : 0.0) {
+  EventQueue(std::vector<Event>& heap, std::vector<std::vector<Event>>& buckets, std::vector<std::vector<Event>>& spare, double width)
+      : heap_(heap), buckets_(buckets), spare_(spare), inv_width_(width > 0 ? 1.0 / width : 0.0) {
     heap_.clear();
-    for (auto& b : buckets_) b.clear();
+    for (auto& b : buckets_) retire(b);
   }
   bool empty() {
     if (inv_width_ == 0) return heap_.empty();
     while (cur_ < buckets_.size() && head_ >= buckets_[cur_].size()) {
-      buckets_[cur_].clear();
+      retire(buckets_[cur_]);
       ++cur_;
       head_ = 0;
     }
@@ -75,23 +76,61 @@ class EventQueue {
     const double k = e.key * inv_width_;
     std::size_t b = k < static_cast<double>(cur_) ? cur_ : static_cast<std::size_t>(k);
     if (b >= buckets_.size()) buckets_.resize(b + 1);
-    buckets_[b].push_back(e);
+    std::vector<Event>& bucket = buckets_[b];
+    if (bucket.capacity() == 0 && !spare_.empty()) {  // storage of a finished bucket
+      bucket.swap(spare_.back());
+      spare_.pop_back();
+    }
+    bucket.push_back(e);
   }
 
  private:
+  // A finished bucket's storage goes to the spare list, for the buckets still to come: the
+  // events held at any time stay those of the frontier, as with the heap (keeping every
+  // bucket's capacity would hold all events ever queued: +50–100 MB per field at 50k vertices).
+  void retire(std::vector<Event>& b) {
+    if (b.capacity() == 0) return;
+    b.clear();
+    spare_.emplace_back();
+    spare_.back().swap(b);
+  }
   std::vector<Event>& heap_;
   std::vector<std::vector<Event>>& buckets_;
+  std::vector<std::vector<Event>>& spare_;
   double inv_width_;
   std::size_t cur_ = 0, head_ = 0;
 };
 
+// Windows in fixed blocks of 2^14 (768 KB): no reallocation copies, no 1.5× peak while a
+// vector regrows, and equal-sized blocks that the allocator reuses (the WASM heap's high-water
+// mark counts).
+class WindowStore {
+ public:
+  static constexpr int kShift = 14;
+  static constexpr std::size_t kBlock = std::size_t{1} << kShift;
+  void clear() { size_ = 0; }
+  std::size_t size() const { return size_; }
+  std::size_t bytes() const { return blocks_.size() * kBlock * sizeof(Window); }
+  void push_back(const Window& w) {
+    if ((size_ >> kShift) >= blocks_.size()) blocks_.emplace_back(new Window[kBlock]);
+    blocks_[size_ >> kShift][size_ & (kBlock - 1)] = w;
+    ++size_;
+  }
+  const Window& operator[](std::size_t i) const { return blocks_[i >> kShift][i & (kBlock - 1)]; }
+
+ private:
+  std::vector<std::unique_ptr<Window[]>> blocks_;
+  std::size_t size_ = 0;
+};
+
 struct Scratch {
-  std::vector<Window> windows;
+  WindowStore windows;
   std::vector<Event> heap;
-  std::vector<std::vector<Event>> buckets;
+  std::vector<std::vector<Event>> buckets, spare;
   std::size_t bytes() const {
-    std::size_t n = windows.capacity() * sizeof(Window) + heap.capacity() * sizeof(Event);
+    std::size_t n = windows.bytes() + heap.capacity() * sizeof(Event);
     for (const auto& b : buckets) n += b.capacity() * sizeof(Event);
+    for (const auto& b : spare) n += b.capacity() * sizeof(Event);
     return n;
   }
 };
@@ -162,8 +201,8 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
   // growing them afresh (≈ 40 windows per vertex, 10 MB at 5k vertices) was ~60 % of the time
   // natively at 5k (page faults and copies on every reallocation; 95 → 36 ms per field).
   thread_local Scratch scratch;
-  std::vector<Window>& windows = scratch.windows;
-  EventQueue queue(scratch.heap, scratch.buckets, options_.strict_order ? 0.0 : options_.bucket_width * topo_.mean_edge_length);
+  WindowStore& windows = scratch.windows;
+  EventQueue queue(scratch.heap, scratch.buckets, scratch.spare, options_.strict_order ? 0.0 : options_.bucket_width * topo_.mean_edge_length);
   windows.clear();
   ExactGeodesicStats st;
   const double budget = options_.max_windows_per_vertex * nv;
@@ -362,10 +401,14 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
     }
   }
   if (stats) *stats = st;
-  // Kept for the next call unless large (a 28k-vertex mesh needs ~110 MB): in the WASM build
-  // memory held by every pool thread would add to the heap's high-water mark.
-  if (scratch.bytes() > (std::size_t{64} << 20)) scratch = Scratch{};
+  // Kept for the next call unless over the limit (a 28k-vertex mesh needs ~110 MB).
+  if (scratch.bytes() > exact_geodesic_scratch_limit().load()) scratch = Scratch{};
   return dist;
+}
+
+std::atomic<std::size_t>& exact_geodesic_scratch_limit() {
+  static std::atomic<std::size_t> limit{std::size_t{1} << 30};
+  return limit;
 }
 
 Eigen::VectorXd exact_geodesic_distance(const Mesh& mesh, const std::vector<int>& sources) {

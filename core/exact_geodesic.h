@@ -17,6 +17,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <atomic>
+#include <cstddef>
 #include <vector>
 
 #include "mesh.h"
@@ -63,6 +65,13 @@ class ExactGeodesicSolver {
   std::vector<double> fan_start_;    // per corner: angle of its first edge around the vertex
   std::vector<char> fan_ok_;         // per vertex: the fan is one closed cycle
 };
+
+// Each thread keeps the solver's working storage (windows, events) between calls, which is
+// most of the speed on small meshes (no regrowth, no page faults), up to this many bytes
+// (default 1 GiB; storage beyond it is freed after the call). Process-wide; embedders with a
+// tight heap whose threads live on (the WASM build: pool workers, whose memory would add to the
+// heap's high-water mark) lower it once at start-up.
+std::atomic<std::size_t>& exact_geodesic_scratch_limit();
 
 // Convenience for a single call.
 Eigen::VectorXd exact_geodesic_distance(const Mesh& mesh, const std::vector<int>& sources);
