@@ -43,8 +43,12 @@ struct Event {
 // into it.
 class EventQueue {
  public:
-  EventQueue(std::vector<Event>& heap, std::vector<std::vector<Event>>& buckets, std::vector<std::vector<Event>>& spare, double width)
-      : heap_(heap), buckets_(buckets), spare_(spare), inv_width_(width > 0 ? 1.0 / width : 0.0) {
+  // max_key: no real distance exceeds it (keys above, or NaN from a degenerate face, are put
+  // into the last or the current bucket instead of indexing far out).
+  EventQueue(std::vector<Event>& heap, std::vector<std::vector<Event>>& buckets, std::vector<std::vector<Event>>& spare, double width,
+             double max_key)
+      : heap_(heap), buckets_(buckets), spare_(spare), inv_width_(width > 0 ? 1.0 / width : 0.0),
+        last_(width > 0 ? static_cast<std::size_t>(std::min(1e8, std::max(1.0, max_key / width)) + 1) : 0) {
     heap_.clear();
     for (auto& b : buckets_) retire(b);
   }
@@ -74,7 +78,7 @@ class EventQueue {
       return;
     }
     const double k = e.key * inv_width_;
-    std::size_t b = k < static_cast<double>(cur_) ? cur_ : static_cast<std::size_t>(k);
+    const std::size_t b = !(k >= static_cast<double>(cur_)) ? cur_ : k >= static_cast<double>(last_) ? std::max(cur_, last_) : static_cast<std::size_t>(k);
     if (b >= buckets_.size()) buckets_.resize(b + 1);
     std::vector<Event>& bucket = buckets_[b];
     if (bucket.capacity() == 0 && !spare_.empty()) {  // storage of a finished bucket
@@ -98,6 +102,7 @@ class EventQueue {
   std::vector<std::vector<Event>>& buckets_;
   std::vector<std::vector<Event>>& spare_;
   double inv_width_;
+  std::size_t last_;
   std::size_t cur_ = 0, head_ = 0;
 };
 
@@ -202,7 +207,8 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
   // natively at 5k (page faults and copies on every reallocation; 95 → 36 ms per field).
   thread_local Scratch scratch;
   WindowStore& windows = scratch.windows;
-  EventQueue queue(scratch.heap, scratch.buckets, scratch.spare, options_.strict_order ? 0.0 : options_.bucket_width * topo_.mean_edge_length);
+  EventQueue queue(scratch.heap, scratch.buckets, scratch.spare, options_.strict_order ? 0.0 : options_.bucket_width * topo_.mean_edge_length,
+                   topo_.mean_edge_length * static_cast<double>(topo_.length.size()));  // ≥ the sum of all edges
   windows.clear();
   ExactGeodesicStats st;
   const double budget = options_.max_windows_per_vertex * nv;
