@@ -51,6 +51,7 @@ class EventQueue {
         last_(width > 0 ? static_cast<std::size_t>(std::min(1e8, std::max(1.0, max_key / width)) + 1) : 0) {
     heap_.clear();
     for (auto& b : buckets_) retire(b);
+    buckets_.clear();  // (a larger mesh's bucket count would otherwise be walked through)
   }
   bool empty() {
     if (inv_width_ == 0) return heap_.empty();
