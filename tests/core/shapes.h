@@ -4,6 +4,7 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <map>
+#include <random>
 #include <utility>
 #include <vector>
 
@@ -113,6 +114,16 @@ inline std::vector<int> identity_map(const Mesh& m) {
   std::vector<int> map(static_cast<std::size_t>(m.V.rows()));
   for (std::size_t i = 0; i < map.size(); ++i) map[i] = static_cast<int>(i);
   return map;
+}
+
+// The mesh with every vertex coordinate moved by Gaussian noise of deviation sigma (seeded):
+// many saddles everywhere, the hard case for window propagation.
+inline Mesh jittered(Mesh m, double sigma, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> N(0.0, sigma);
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i)
+    for (int c = 0; c < 3; ++c) m.V(i, c) += N(rng);
+  return m;
 }
 
 }  // namespace meshmatch::test

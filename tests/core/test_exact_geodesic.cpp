@@ -103,11 +103,7 @@ TEST_CASE("exact geodesics are symmetric and below graph distances", "[geodesic]
 }
 
 TEST_CASE("shadow-cone emission at saddles gives the same distances as emitting everywhere", "[geodesic][exact]") {
-  Mesh m = test::torus(2, 0.7, 48, 20);
-  std::mt19937 rng(11);
-  std::normal_distribution<double> N(0.0, 0.01);
-  for (Eigen::Index i = 0; i < m.V.rows(); ++i)
-    for (int c = 0; c < 3; ++c) m.V(i, c) += N(rng);  // noise: many saddles everywhere
+  const Mesh m = test::jittered(test::torus(2, 0.7, 48, 20), 0.01, 11);  // noise: many saddles everywhere
   ExactGeodesicOptions all;
   all.saddle_shadow_cone = false;
   ExactGeodesicSolver fast(m), ref(m, all);
@@ -120,11 +116,7 @@ TEST_CASE("shadow-cone emission at saddles gives the same distances as emitting 
 }
 
 TEST_CASE("bucketed processing order gives the strict order's distances; scratch reuse is clean", "[geodesic][exact]") {
-  Mesh noisy = test::torus(2, 0.7, 48, 20);
-  std::mt19937 rng(5);
-  std::normal_distribution<double> N(0.0, 0.01);
-  for (Eigen::Index i = 0; i < noisy.V.rows(); ++i)
-    for (int c = 0; c < 3; ++c) noisy.V(i, c) += N(rng);
+  const Mesh noisy = test::jittered(test::torus(2, 0.7, 48, 20), 0.01, 5);
   const Mesh sphere = test::icosphere(4);
   ExactGeodesicOptions strict;
   strict.strict_order = true;

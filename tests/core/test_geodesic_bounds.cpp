@@ -30,11 +30,7 @@ struct Fixture {
 }  // namespace
 
 TEST_CASE("exact landmark fields: d_min ≤ d ≤ d_max, exact at landmarks, gap ≤ 2 min landmark distance", "[bounds]") {
-  Mesh m = test::torus(2, 0.7, 48, 20);
-  std::mt19937 rng(5);
-  std::normal_distribution<double> N(0.0, 0.01);
-  for (Eigen::Index i = 0; i < m.V.rows(); ++i)
-    for (int c = 0; c < 3; ++c) m.V(i, c) += N(rng);
+  const Mesh m = test::jittered(test::torus(2, 0.7, 48, 20), 0.01, 5);
   Fixture fx(m, 24);
   const GeodesicBounds& B = fx.bounds;
   REQUIRE(B.num_landmarks() == 24);
@@ -44,6 +40,7 @@ TEST_CASE("exact landmark fields: d_min ≤ d ≤ d_max, exact at landmarks, gap
   CHECK(std::unique(lm.begin(), lm.end()) == lm.end());
 
   const int n = static_cast<int>(m.V.rows());
+  std::mt19937 rng(6);  // the query pairs
   std::uniform_int_distribution<int> U(0, n - 1);
   const float ftol = 1e-5f;  // float32 storage
   int checked = 0;
