@@ -207,6 +207,14 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
   // growing them afresh (≈ 40 windows per vertex, 10 MB at 5k vertices) was ~60 % of the time
   // natively at 5k (page faults and copies on every reallocation; 95 → 36 ms per field).
   thread_local Scratch scratch;
+  // Kept for the next call unless over the limit (a 28k-vertex mesh needs ~80 MB), on every
+  // exit, an error (window budget, bad source) included.
+  struct Trim {
+    Scratch& s;
+    ~Trim() {
+      if (s.bytes() > exact_geodesic_scratch_limit().load()) s = Scratch{};
+    }
+  } trim{scratch};
   WindowStore& windows = scratch.windows;
   EventQueue queue(scratch.heap, scratch.buckets, scratch.spare, options_.strict_order ? 0.0 : options_.bucket_width * topo_.mean_edge_length,
                    topo_.mean_edge_length * static_cast<double>(topo_.length.size()));  // ≥ the sum of all edges
@@ -408,8 +416,6 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
     }
   }
   if (stats) *stats = st;
-  // Kept for the next call unless over the limit (a 28k-vertex mesh needs ~110 MB).
-  if (scratch.bytes() > exact_geodesic_scratch_limit().load()) scratch = Scratch{};
   return dist;
 }
 

@@ -99,7 +99,7 @@ int pool_threads = 1;
 [[maybe_unused]] const bool cap_initialized = [] {
   meshmatch::set_max_threads(1);
   // The exact geodesic solver's per-thread storage outlives each call in every pool worker;
-  // kept only while small (5k vertices: ~13 MB), so that a 28k mesh's ~110 MB per worker does
+  // kept only while small (5k vertices: ~13 MB), so that a 28k mesh's ~80 MB per worker does
   // not stay allocated next to the later stages' memory.
   meshmatch::exact_geodesic_scratch_limit().store(std::size_t{64} << 20);
   return true;
