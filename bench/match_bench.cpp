@@ -1,6 +1,6 @@
 // The automatic matcher benchmark (thesis ch. 7.1; issue "automatic matcher" item 6), native.
 //
-//   meshmatch_bench_match [--quick] [--group 0|1|2|3] [--points N [--normals]] [--out DIR] [--data DIR]
+//   meshmatch_bench_match [--quick] [--group 0|1|2|3] [--points N [--normals]] [--finalists N] [--out DIR] [--data DIR]
 //
 // Pairs in four groups (summaries per group): tuned on, held out, fresh, fresh 2 (see Pair::group);
 // --group runs one of them.
@@ -65,11 +65,13 @@ int main(int argc, char** argv) {
   int only_group = -1;
   int points = -1;  // ≥ 0: point-cloud sources (see --points)
   bool normals = false;
+  int finalists = 1;  // MatchOptions::finalists (--finalists N; default off)
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--group") && i + 1 < argc) only_group = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--points") && i + 1 < argc) points = std::max(0, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--normals")) normals = true;
+    else if (!std::strcmp(argv[i], "--finalists") && i + 1 < argc) finalists = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
     else {
@@ -143,7 +145,9 @@ int main(int argc, char** argv) {
       }
     }
     const auto t0 = clk::now();
-    Matcher m(points >= 0 ? cloud : S, T);
+    MatchOptions mo;
+    mo.finalists = finalists;
+    Matcher m(points >= 0 ? cloud : S, T, mo);
     const MatchResult& r = m.run();
     const double total = std::chrono::duration<double>(clk::now() - t0).count();
     const int ns = static_cast<int>(S.V.rows()), nt = static_cast<int>(T.V.rows());

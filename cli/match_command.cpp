@@ -16,7 +16,7 @@ namespace meshmatch::cli {
 
 int cmd_match(int argc, char** argv) {
   const Args a = parse(argc, argv, {"--out", "--report", "--k-best", "--constraints", "--points", "--solution",
-                                    "--time-limit", "--out-reverse", "--weld"},
+                                    "--time-limit", "--out-reverse", "--weld", "--finalists"},
                           {"--no-trilaterate"});
   if (a.positional.size() != 2) throw Error(ErrorKind::Usage, "match needs SRC and TGT meshes");
   if (!a.options.count("--out")) throw Error(ErrorKind::Usage, "--out MAP is required");
@@ -25,6 +25,7 @@ int cmd_match(int argc, char** argv) {
   if (a.options.count("--points")) o.feature_points = static_cast<int>(parse_int(a.options.at("--points"), "--points", 3, 30));
   if (a.options.count("--time-limit")) o.qap_time_limit = static_cast<double>(parse_int(a.options.at("--time-limit"), "--time-limit", 1, 3600));
   if (a.options.count("--no-trilaterate")) o.trilaterate = false;
+  if (a.options.count("--finalists")) o.finalists = static_cast<int>(parse_int(a.options.at("--finalists"), "--finalists", 1, 100));
   int solution = 0;
   if (a.options.count("--solution")) solution = static_cast<int>(parse_int(a.options.at("--solution"), "--solution", 0, 99));
   MeshReadOptions ro;
@@ -48,7 +49,9 @@ int cmd_match(int argc, char** argv) {
          {"target_features", r.target_features},
          {"qap", {{"lower_bound", r.qap_lower_bound}, {"upper_bound", r.qap_upper_bound}, {"gap", r.qap_gap},
                   {"certified_optimal", r.qap_certified}, {"solutions", sols}, {"chosen", r.chosen},
-                  {"distortion", r.distortion}, {"orientation", r.orientation}, {"curvature", r.curvature}, {"nodes", r.qap_nodes}}},
+                  {"distortion", r.distortion}, {"orientation", r.orientation}, {"curvature", r.curvature},
+                  {"final_distortion", r.final_distortion}, {"final_curvature", r.final_curvature},
+                  {"finalist_fields", r.finalist_fields}, {"finalist_fields_shared", r.finalist_fields_shared}, {"nodes", r.qap_nodes}}},
          {"sparse", r.sparse},
          {"dense_constraints", r.dense_constraints.size()},
          {"alignment_energy", r.alignment_energy},

@@ -67,6 +67,30 @@ std::vector<int> nearest_rows(const RowMat& data, const RowMat& queries, const s
 
 }  // namespace
 
+int TrilaterationFieldCache::find(int v, double radius) const {
+  int best = -1;
+  double bd = radius;
+  for (std::size_t k = 0; k < fields.size(); ++k) {
+    if (v < 0 || v >= fields[k].size()) continue;
+    const double d = sources[k] == v ? 0.0 : fields[k][v];
+    if (d <= bd) bd = d, best = static_cast<int>(k);
+  }
+  return best;
+}
+
+void TrilaterationFieldCache::add(int source, const Eigen::VectorXd& field) {
+  const std::size_t b = static_cast<std::size_t>(field.size()) * sizeof(double);
+  if (bytes() + b > max_bytes) return;
+  sources.push_back(source);
+  fields.push_back(field);
+}
+
+std::size_t TrilaterationFieldCache::bytes() const {
+  std::size_t b = 0;
+  for (const Eigen::VectorXd& f : fields) b += static_cast<std::size_t>(f.size()) * sizeof(double);
+  return b;
+}
+
 TrilaterationResult trilaterate_map(const Eigen::Ref<const RowMatrixXf>& source_fields, const std::vector<int>& anchors,
                                     const GeodesicFieldSolver& target, const std::vector<int>& source_to_target,
                                     const TrilaterationOptions& options, const std::vector<int>& target_to_source) {
@@ -118,16 +142,34 @@ TrilaterationResult trilaterate_map(const Eigen::Ref<const RowMatrixXf>& source_
     // In batches of 8 fields, so that a large mesh's transient memory stays small (the WASM
     // heap's high-water mark is what counts).
     if (Ft.size() == 0) Ft.resize(nt, K);
+    std::size_t fresh_count = redo.size();
+    if (options.cache) {
+      std::vector<int> rest;
+      for (int i : redo) {
+        const int k = options.cache->find(images[static_cast<std::size_t>(i)], options.reuse_radius);
+        if (k < 0) {
+          rest.push_back(i);
+          continue;
+        }
+        Ft.col(i) = options.cache->fields[static_cast<std::size_t>(k)];
+        ++options.cache->hits;
+      }
+      redo.swap(rest);
+      fresh_count = redo.size();
+    }
     for (std::size_t from = 0; from < redo.size(); from += 8) {
       std::vector<int> sources;
       for (std::size_t j = from; j < std::min(redo.size(), from + 8); ++j) sources.push_back(images[static_cast<std::size_t>(redo[j])]);
       const Eigen::MatrixXd fresh = target.fields(sources);
-      for (std::size_t j = 0; j < sources.size(); ++j) Ft.col(redo[from + j]) = fresh.col(static_cast<Eigen::Index>(j));
+      for (std::size_t j = 0; j < sources.size(); ++j) {
+        Ft.col(redo[from + j]) = fresh.col(static_cast<Eigen::Index>(j));
+        if (options.cache) options.cache->add(sources[j], fresh.col(static_cast<Eigen::Index>(j)));
+      }
       const double done = (static_cast<double>(it) + static_cast<double>(from + sources.size()) / static_cast<double>(redo.size())) /
                           static_cast<double>(options.iterations);
       if (options.progress && !options.progress(done)) throw Error(ErrorKind::Cancelled, "trilateration cancelled");
     }
-    res.fields_computed += static_cast<int>(redo.size());
+    res.fields_computed += static_cast<int>(fresh_count);
     const double far = 2 * std::max({largest_finite(source_fields), largest_finite(Ft), 1e-12});
     auto fin = [far](double x) { return std::isfinite(x) ? x : far; };
     // Consistency of each anchor with the others: mean |d_S(a_i, a_j) − d_T(b_i, b_j)|.

@@ -29,6 +29,22 @@
 
 namespace meshmatch {
 
+// Target fields kept across calls (the matcher's finalists: hypotheses that agree on most of
+// the shape have anchor images close to each other's). A call looks an anchor's image up
+// before computing its field: a kept field whose source lies within reuse_radius of the image
+// (read off that field; 0: only the image itself) is used instead, the approximation the
+// second iteration's reuse makes. Fields are added until max_bytes.
+struct TrilaterationFieldCache {
+  std::size_t max_bytes = std::size_t(64) << 20;
+  std::vector<int> sources;
+  std::vector<Eigen::VectorXd> fields;
+  int hits = 0;  // fields taken from the cache
+  // Index of a kept field whose source is within `radius` of vertex v (the nearest), or −1.
+  int find(int v, double radius) const;
+  void add(int source, const Eigen::VectorXd& field);
+  std::size_t bytes() const;
+};
+
 struct TrilaterationOptions {
   // Fraction of the anchors kept (the most consistent ones) in each iteration; at least 3.
   double keep_fraction = 0.7;
@@ -50,6 +66,7 @@ struct TrilaterationOptions {
   // (of all iterations; the second one's field count is only known when it starts); return
   // false to cancel (Error Cancelled). Empty: no reporting.
   std::function<bool(double)> progress;
+  TrilaterationFieldCache* cache = nullptr;  // not owned; null: none
 };
 
 struct TrilaterationResult {

@@ -55,6 +55,7 @@ Matcher::Matcher(const Mesh& source, const Mesh& target, MatchOptions options)
 Matcher::~Matcher() = default;
 
 bool Matcher::report(MatchStage s, double f) const {
+  if (s == MatchStage::Align) f = align_from_ + (align_to_ - align_from_) * f;
   if (options_.progress && !options_.progress(s, f)) throw Error(ErrorKind::Cancelled, std::string("matching cancelled during ") + match_stage_name(s));
   return true;
 }
@@ -410,6 +411,7 @@ void Matcher::stage_align() {
     const std::vector<int> anchors(B.landmarks().begin(), B.landmarks().begin() + k);
     TrilaterationOptions to = options_.trilateration;
     to.progress = [&](double f) { return report(MatchStage::Align, a_end + (t_end - a_end) * f); };
+    to.cache = field_cache_;
     TrilaterationResult tr = trilaterate_map(Fs, anchors, *t_->geodesics, result_.source_to_target, to, result_.target_to_source);
     result_.trilateration_anchors = static_cast<int>(tr.anchors_used.size());
     result_.trilateration_fields = tr.fields_computed;
@@ -505,8 +507,16 @@ const MatchResult& Matcher::run() {
     }
     result_.seconds[2] += since(tv);
   }
-  stage_pmf();
-  stage_align();
+  result_.final_distortion.clear();
+  result_.final_curvature.clear();
+  result_.finalist_fields = result_.finalist_fields_shared = 0;
+  if (options_.finalists > 1 && options_.select_by_distortion && options_.select_by_curvature && result_.curvature.size() == result_.solutions.size() &&
+      result_.solutions.size() > 1) {
+    choose_among_finalists();
+  } else {
+    stage_pmf();
+    stage_align();
+  }
   report(MatchStage::Align, 1.0);
   return result_;
 }
@@ -667,19 +677,7 @@ int Matcher::select_hypothesis(std::vector<std::size_t>* ties) const {
   };
   const double threshold = options_.orientation_threshold;
   const std::vector<double>& h = result_.curvature;
-  if (options_.select_by_curvature && h.size() == sol.size()) {
-    // Drop the clear mirror images, then the highest h − λ ln(d / d_lowest).
-    std::vector<std::size_t> keep;
-    for (std::size_t q : candidates)
-      if (!options_.prefer_orientation || o[q] > -threshold) keep.push_back(q);
-    if (!keep.empty()) candidates = keep;
-    const double lowest = std::max(d[lowest_of(candidates)], 1e-300);
-    auto score = [&](std::size_t q) { return h[q] - options_.curvature_distortion_weight * std::log(std::max(d[q], lowest) / lowest); };
-    std::size_t pick = candidates.front();
-    for (std::size_t q : candidates)
-      if (score(q) > score(pick)) pick = q;
-    return static_cast<int>(pick);
-  }
+  if (options_.select_by_curvature && h.size() == sol.size()) return rank_candidates().front().first;
   if (options_.prefer_orientation) {
     const std::size_t low = lowest_of(candidates);
     std::vector<std::size_t> keep;
@@ -700,6 +698,104 @@ int Matcher::select_hypothesis(std::vector<std::size_t>* ties) const {
       if (ties) ties->push_back(q);
     }
   return pick >= 0 ? pick : static_cast<int>(candidates.front());
+}
+
+namespace {
+// The selection score of MatchOptions::select_by_curvature: h − λ ln(d / d_lowest), d_lowest the
+// lowest distortion among `set`. Returns (index, score), best first; equal scores keep the
+// order of `set`.
+std::vector<std::pair<int, double>> rank_by_curvature(const std::vector<std::size_t>& set, const std::vector<double>& d,
+                                                      const std::vector<double>& h, double weight) {
+  double lowest = std::numeric_limits<double>::infinity();
+  for (std::size_t q : set) lowest = std::min(lowest, d[q]);
+  lowest = std::max(lowest, 1e-300);
+  std::vector<std::pair<int, double>> out;
+  for (std::size_t q : set) out.emplace_back(static_cast<int>(q), h[q] - weight * std::log(std::max(d[q], lowest) / lowest));
+  std::stable_sort(out.begin(), out.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  return out;
+}
+}  // namespace
+
+std::vector<std::pair<int, double>> Matcher::rank_candidates() const {
+  // The competing hypotheses without the clear mirror images (with prefer_orientation), ranked
+  // by the curvature score of their verification maps.
+  std::vector<std::size_t> candidates, keep;
+  for (std::size_t q = 0; q < result_.solutions.size(); ++q)
+    if (competes(q)) candidates.push_back(q);
+  for (std::size_t q : candidates)
+    if (!options_.prefer_orientation || result_.orientation[q] > -options_.orientation_threshold) keep.push_back(q);
+  if (!keep.empty()) candidates = keep;
+  return rank_by_curvature(candidates, result_.distortion, result_.curvature, options_.curvature_distortion_weight);
+}
+
+void Matcher::choose_among_finalists() {
+  // MatchOptions::finalists: the best few competing hypotheses by their verification maps each
+  // get the whole final stage; the same score on the final maps decides. The final stage's
+  // outputs of each are kept until the winner is known, the winner's are restored.
+  std::vector<std::pair<int, double>> ranked = rank_candidates();
+  std::vector<int> fin;
+  for (const auto& [q, sc] : ranked)
+    if (static_cast<int>(fin.size()) < options_.finalists && ranked.front().second - sc <= options_.finalist_margin) fin.push_back(q);
+  if (fin.size() < 2) {
+    stage_pmf();
+    stage_align();
+    return;
+  }
+  struct Final {
+    std::vector<std::pair<int, int>> sparse, dense;
+    std::vector<int> s2t, t2s;
+    std::vector<double> energy;
+    int anchors = 0, fields = 0;
+    double moved = 0;
+  };
+  const std::size_t n = result_.solutions.size();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> fd(n, nan), fh(n, nan);
+  std::vector<Final> finals;
+  double pmf_s = 0, align_s = 0;
+  // Anchor images the finalists share (within the trilateration's reuse_radius) share fields.
+  TrilaterationFieldCache cache;
+  field_cache_ = &cache;
+  struct Reset {
+    Matcher* m;
+    ~Reset() { m->field_cache_ = nullptr, m->align_from_ = 0, m->align_to_ = 1; }
+  } reset{this};
+  for (std::size_t k = 0; k < fin.size(); ++k) {
+    align_from_ = static_cast<double>(k) / static_cast<double>(fin.size());
+    align_to_ = static_cast<double>(k + 1) / static_cast<double>(fin.size());
+    result_.chosen = fin[k];
+    stage_pmf();
+    stage_align();
+    pmf_s += result_.seconds[3];
+    align_s += result_.seconds[4];
+    const std::size_t q = static_cast<std::size_t>(fin[k]);
+    fd[q] = map_distortion(result_.source_to_target);
+    fh[q] = map_correlation(s_->curvature.H, s_->curvature.mass, t_->curvature.H, result_.source_to_target);
+    finals.push_back({result_.sparse, result_.dense_constraints, result_.source_to_target, result_.target_to_source,
+                      result_.alignment_energy, result_.trilateration_anchors, result_.trilateration_fields, result_.trilateration_moved});
+  }
+  align_from_ = 0;
+  align_to_ = 1;
+  std::vector<std::size_t> set(fin.begin(), fin.end());
+  const int win = rank_by_curvature(set, fd, fh, options_.curvature_distortion_weight).front().first;
+  const std::size_t w = static_cast<std::size_t>(std::find(fin.begin(), fin.end(), win) - fin.begin());
+  Final& f = finals[w];
+  result_.chosen = win;
+  result_.sparse = std::move(f.sparse);
+  result_.dense_constraints = std::move(f.dense);
+  result_.source_to_target = std::move(f.s2t);
+  result_.target_to_source = std::move(f.t2s);
+  result_.alignment_energy = std::move(f.energy);
+  result_.trilateration_anchors = f.anchors;
+  result_.trilateration_fields = f.fields;
+  result_.trilateration_moved = f.moved;
+  result_.finalist_fields = 0;
+  for (const Final& x : finals) result_.finalist_fields += x.fields;
+  result_.finalist_fields_shared = cache.hits;
+  result_.final_distortion = std::move(fd);
+  result_.final_curvature = std::move(fh);
+  result_.seconds[3] = pmf_s;
+  result_.seconds[4] = align_s;
 }
 
 double Matcher::orientation_score(const std::vector<int>& map) const {
@@ -733,6 +829,8 @@ const MatchResult& Matcher::rerun(int chosen, const std::vector<std::pair<int, i
       throw Error(ErrorKind::Usage, "correspondence (" + std::to_string(a) + ", " + std::to_string(b) + ") is out of range");
   result_.chosen = chosen;
   user_choice_ = true;
+  align_from_ = 0;
+  align_to_ = 1;
   added_ = added;
   removed_ = removed;
   stage_pmf();

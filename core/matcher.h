@@ -183,6 +183,23 @@ struct MatchOptions {
   double curvature_distortion_weight = 0.1;
   int refine_rounds = 1;
   int refine_samples = 100;
+  // Finalists. The verification maps (verify_iterations, no refinement, no trilateration) are
+  // rough: on partly matched shapes the selection score above separates their hypotheses by
+  // less than it varies (TOSCA cat1 → 2: its best verification map is 0.79 under 0.25 and ranks
+  // fourth). So the `finalists` best competing hypotheses by that score, those within
+  // finalist_margin of the best, each get the whole final stage (alignment, refinement,
+  // trilateration, re-alignment), and the same score on their final maps decides
+  // (MatchResult::final_distortion / final_curvature). 1 turns it off; each finalist costs one
+  // align stage (the finalists' trilaterations share target fields whose sources lie within
+  // the reuse_radius: TrilaterationFieldCache). Only with select_by_curvature and for run()
+  // (rerun() takes the solution given). Off by default: measured (16 Dec, exact evaluation,
+  // 3 finalists) it fixes TOSCA cat0 → 4 (0.55 → 0.94 under 0.25) and cat0 → 3 (0.96 → 1.00)
+  // and SHREC'07 243 → 245 gains (0.25 → 0.42), but SHREC'07 241 → 242 falls 0.75 → 0.17 and
+  // cat1 → 2 0.65 → 0.01; the other 9 of 14 pairs looked at keep their choice. On 6 of the 7
+  // worst benchmark pairs a hypothesis among the 4 best is right (0.76–1.00): the score on
+  // the final maps does not find it either.
+  int finalists = 1;
+  double finalist_margin = 0.1;
   bool select_by_pmf = false;  // (with pmf) choose by the PMF energy instead: measured worse
   // Trilateration of the final map (core/geodesic_trilateration.h): anchors are the source's
   // landmarks (their fields are the prepare stage's), the target fields come from the anchors'
@@ -230,6 +247,9 @@ struct MatchResult {
   std::vector<double> orientation;                    // orientation score in [−1, 1] of that map
   std::vector<double> curvature;                      // mean-curvature correlation of that map (map_correlation)
   std::vector<std::vector<int>> verification_maps;    // (keep_verification_maps) per solution; empty if not verified
+  // Per solution, of its final map when it was a finalist (MatchOptions::finalists), else NaN;
+  // empty when there were no finalists.
+  std::vector<double> final_distortion, final_curvature;
   long long qap_nodes = 0;                            // branch-and-bound nodes of the QAM search
   int chosen = 0;                                     // index into solutions
   double qap_lower_bound = 0, qap_upper_bound = 0, qap_gap = 0;
@@ -244,6 +264,8 @@ struct MatchResult {
   int trilateration_anchors = 0;
   double trilateration_moved = 0;
   int trilateration_fields = 0;  // target distance fields it computed
+  // With finalists: target fields computed for all of them, and taken from another's instead.
+  int finalist_fields = 0, finalist_fields_shared = 0;
   double seconds[5] = {0, 0, 0, 0, 0};                // per MatchStage
   // > 0: that shape was a point cloud, meshed into this many triangles (MatchOptions::point_cloud)
   int source_point_cloud_faces = 0, target_point_cloud_faces = 0;
@@ -289,6 +311,8 @@ class Matcher {
   double pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, std::vector<std::pair<int, int>>& dense) const;
   void stage_align();
   bool report(MatchStage s, double f) const;
+  std::vector<std::pair<int, double>> rank_candidates() const;
+  void choose_among_finalists();
 
   struct Shape;
   const Mesh& source_;
@@ -300,6 +324,9 @@ class Matcher {
   bool user_choice_ = false;
   double qam_sigma_ = 0;  // the QAM's kernel width and pair count (for the flipped hypotheses)
   int qam_pairs_ = 0;
+  // The part of the Align stage's progress that stage_align() reports into (finalists).
+  double align_from_ = 0, align_to_ = 1;
+  TrilaterationFieldCache* field_cache_ = nullptr;  // target fields shared by the finalists' trilaterations
   MatchResult result_;
 };
 

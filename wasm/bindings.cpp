@@ -837,6 +837,8 @@ val match_val(int id, const MatchEntry& m) {
   o.set("distortion", typed_copy("Float64Array", r.distortion.data(), r.distortion.size()));
   o.set("orientation", typed_copy("Float64Array", r.orientation.data(), r.orientation.size()));
   o.set("curvature", typed_copy("Float64Array", r.curvature.data(), r.curvature.size()));
+  o.set("finalDistortion", typed_copy("Float64Array", r.final_distortion.data(), r.final_distortion.size()));
+  o.set("finalCurvature", typed_copy("Float64Array", r.final_curvature.data(), r.final_curvature.size()));
   o.set("chosen", r.chosen);
   o.set("sparse", pairs_val(r.sparse));
   o.set("dense", pairs_val(r.dense_constraints));
@@ -888,7 +890,7 @@ struct MatchProgressScope {
 };
 
 // engine.match. o: { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways,
-// selectByCurvature, verifyAll, trilaterate, orientationWeight, pmfSamples, eigenpairs, iterations,
+// selectByCurvature, verifyAll, trilaterate, finalists, orientationWeight, pmfSamples, eigenpairs, iterations,
 // qapTimeLimit }, each a value (meshmatch.mjs validated it) or undefined / null: then the
 // default of core/matcher.h's MatchOptions holds. progress: (stage, fraction) => any.
 bool given(const val& v) { return !v.isUndefined() && !v.isNull(); }
@@ -907,6 +909,7 @@ val match(int source_id, int target_id, val o, val progress) {
     };
     int_in("featurePoints", 3, 30, mo.feature_points);
     int_in("kBest", 1, 100, mo.k_best);
+    int_in("finalists", 1, 100, mo.finalists);
     int_in("landmarks", 1, 10000, mo.landmarks);
     if (given(o["pmf"])) mo.pmf = o["pmf"].as<bool>();
     if (given(o["symmetricFlips"])) mo.symmetric_flips = o["symmetricFlips"].as<bool>();

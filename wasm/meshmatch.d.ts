@@ -330,6 +330,13 @@ export interface MatchOptions {
   /** Also verify hypotheses whose QAP cost is above twice the cheapest (default false: they are never chosen, and their scores are NaN). */
   verifyAll?: boolean;
   /**
+   * Finalists (default 1: off; measured mixed, see core/matcher.h): the best this many competing hypotheses by the selection score
+   * of their rough verification maps (those within 0.1 of the best) each get the whole final
+   * stage, and the same score on their final maps decides (`finalDistortion`, `finalCurvature`).
+   * Each finalist costs one more align stage.
+   */
+  finalists?: number;
+  /**
    * Refine the final map by geodesic trilateration (default true): each point goes where its
    * geodesic distances to the consistent landmark images match its distances to the source's
    * landmarks (core/geodesic_trilateration.h). Repairs misplaced parts (tails, legs) of a
@@ -389,6 +396,12 @@ export interface Match {
   orientation: Float64Array;
   /** Per solution: area-weighted correlation in [−1, 1] of the two shapes' mean curvatures under its verification map (higher is better; tells a human's map from its 180°-turned twin). */
   curvature: Float64Array;
+  /**
+   * Per solution, of its final map when it was a finalist (options.finalists), else NaN; empty
+   * when there were none: distortion (lower is better) and curvature agreement (higher is better).
+   */
+  finalDistortion: Float64Array;
+  finalCurvature: Float64Array;
   /** The final map's trilateration (MatchOptions trilaterate): anchors used (0: off), the fraction of source vertices it moved, target distance fields it computed. */
   trilateration: { anchors: number; moved: number; fields: number };
   /** Which solution the dense map uses. */

@@ -137,6 +137,41 @@ TEST_CASE("trilateration: a map wrong on a third of the surface is repaired", "[
   }
   CHECK(calls == 2);
   o.progress = nullptr;
+  // A field cache shared by calls (the matcher's finalists): a second identical call takes
+  // every field from it and gives the same maps; with room for no field nothing is kept.
+  {
+    TrilaterationFieldCache cache;
+    TrilaterationOptions oc = o;
+    oc.cache = &cache;
+    const TrilaterationResult c1 = trilaterate_map(S.fields(anchors).cast<float>(), anchors, T, map, oc);
+    CHECK(c1.source_to_target == r2.source_to_target);
+    CHECK(c1.fields_computed == r2.fields_computed);
+    CHECK(static_cast<int>(cache.fields.size()) == r2.fields_computed);
+    CHECK(cache.bytes() == cache.fields.size() * static_cast<std::size_t>(copy.V.rows()) * sizeof(double));
+    CHECK(cache.hits == 0);
+    const TrilaterationResult c2 = trilaterate_map(S.fields(anchors).cast<float>(), anchors, T, map, oc);
+    CHECK(c2.source_to_target == c1.source_to_target);
+    CHECK(c2.target_to_source == c1.target_to_source);
+    CHECK(c2.fields_computed == 0);
+    CHECK(cache.hits == r2.fields_computed);
+    // The lookup: the kept field nearest to the vertex, within the radius (0: its own source).
+    const int src = cache.sources.front();
+    CHECK(cache.find(src, 0.0) == 0);
+    const Eigen::VectorXd& f0 = cache.fields.front();
+    int near = -1;
+    for (int v = 0; v < n; ++v)
+      if (v != src && f0[v] > 0 && (near < 0 || f0[v] < f0[near])) near = v;
+    REQUIRE(near >= 0);
+    CHECK(cache.find(near, 0.5 * f0[near]) != 0);
+    CHECK(cache.find(near, f0[near]) >= 0);
+    TrilaterationFieldCache tiny;
+    tiny.max_bytes = 100;
+    oc.cache = &tiny;
+    const TrilaterationResult c3 = trilaterate_map(S.fields(anchors).cast<float>(), anchors, T, map, oc);
+    CHECK(c3.source_to_target == r2.source_to_target);
+    CHECK(tiny.fields.empty());
+    CHECK(tiny.hits == 0);
+  }
   // The kept-tolerance rule leaves right images alone and still moves the wrong ones.
   o.keep_tolerance = 0.01;
   const TrilaterationResult r3 = trilaterate_map(S.fields(anchors).cast<float>(), anchors, T, map, o);

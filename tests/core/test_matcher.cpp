@@ -4,6 +4,7 @@
 // where the data set provides it. Thresholds sit below the measured values (see the comments;
 // `bench/match_bench.cpp` prints the table for all pairs, including the ones that fail).
 #include <catch2/catch.hpp>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
@@ -428,4 +429,65 @@ TEST_CASE("matcher: trilateration repairs a partly misplaced map and keeps user 
   const MatchResult& c = tri.rerun(b.chosen, {{100, 200}});
   CHECK(c.source_to_target[100] == 200);
   CHECK(c.target_to_source[200] == 100);
+}
+
+TEST_CASE("matcher: finalists decide on their final maps (TOSCA cat0 → 4)", "[matcher][shared]") {
+  // The chosen hypothesis by the rough verification maps is partly wrong (0.55–0.59 under
+  // 0.25, 16 Dec); the one ranked second has the best final map (0.94–0.96).
+  const std::string dir = std::string(MESHMATCH_SHARED_DATA) + "/tosca_5k_bcicp/";
+  if (!have(dir + "cat0.off")) {
+    WARN("../shared/data not present: skipped");
+    return;
+  }
+  const Mesh S = read_mesh_file(dir + "cat0.off"), T = read_mesh_file(dir + "cat4.off");
+  Matcher plain(S, T);
+  const MatchResult& a = plain.run();
+  CHECK(a.final_distortion.empty());
+  CHECK(a.finalist_fields == 0);
+  MatchOptions mo;
+  mo.finalists = 3;
+  std::vector<std::pair<int, double>> events;
+  mo.progress = [&](MatchStage st, double f) {
+    events.emplace_back(static_cast<int>(st), f);
+    return true;
+  };
+  Matcher fin(S, T, mo);
+  const MatchResult& b = fin.run();
+  REQUIRE(b.final_distortion.size() == b.solutions.size());
+  REQUIRE(b.final_curvature.size() == b.solutions.size());
+  // The finalists: at most 3, all competing and verified, the plain choice among them; the
+  // winner has the best h − 0.1 ln(d / d_lowest) on the final maps.
+  std::vector<std::size_t> fs;
+  for (std::size_t q = 0; q < b.solutions.size(); ++q)
+    if (std::isfinite(b.final_distortion[q])) {
+      fs.push_back(q);
+      CHECK(std::isfinite(b.distortion[q]));
+    }
+  REQUIRE(fs.size() >= 2);
+  CHECK(fs.size() <= 3);
+  CHECK(std::isfinite(b.final_distortion[static_cast<std::size_t>(a.chosen)]));
+  REQUIRE(std::isfinite(b.final_distortion[static_cast<std::size_t>(b.chosen)]));
+  double low = 1e300;
+  for (std::size_t q : fs) low = std::min(low, b.final_distortion[q]);
+  auto score = [&](std::size_t q) { return b.final_curvature[q] - 0.1 * std::log(b.final_distortion[q] / low); };
+  for (std::size_t q : fs) CHECK(score(static_cast<std::size_t>(b.chosen)) >= score(q));
+  // The winner's own sparse pairs and fields are what the result holds.
+  const MatchSolution& w = b.solutions[static_cast<std::size_t>(b.chosen)];
+  for (const auto& [s, t] : b.sparse) {
+    const auto i = std::find(b.source_features.begin(), b.source_features.end(), s) - b.source_features.begin();
+    REQUIRE(i < static_cast<long>(b.source_features.size()));
+    CHECK(b.target_features[static_cast<std::size_t>(w.permutation[static_cast<std::size_t>(i)])] == t);
+  }
+  CHECK(b.finalist_fields > b.trilateration_fields);
+  CHECK(b.finalist_fields_shared >= 0);
+  // The align stage's progress runs once over all finalists.
+  const int align = static_cast<int>(MatchStage::Align);
+  for (std::size_t i = 1; i < events.size(); ++i)
+    if (events[i].first == align && events[i - 1].first == align) CHECK(events[i].second >= events[i - 1].second - 1e-12);
+  CHECK(events.back() == std::make_pair(align, 1.0));
+  const double fa = kim_fraction(S, T, a, dir, "cat0", "cat4");
+  const double fb = kim_fraction(S, T, b, dir, "cat0", "cat4");
+  INFO("plain " << fa << " (solution " << a.chosen << "), finalists " << fb << " (solution " << b.chosen << ")");
+  CHECK(fa < 0.75);
+  CHECK(fb >= 0.9);
 }
