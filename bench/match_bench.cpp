@@ -189,6 +189,13 @@ int main(int argc, char** argv) {
                   flipped ? "f" : "", r.solutions.size(), r.seconds[0], r.seconds[1], r.seconds[2], r.seconds[3], r.seconds[4], total);
     md << line;
     std::printf("%s", line);
+    if (!r.final_cycle.empty()) {  // (stdout only) the finalists: solution, cycle error, curvature agreement
+      std::printf("    finalists:");
+      for (std::size_t q = 0; q < r.final_cycle.size(); ++q)
+        if (std::isfinite(r.final_cycle[q])) std::printf(" %zu%s cycle %.4f curv %.3f orient %+.2f;", q, static_cast<int>(q) == r.chosen ? "*" : "", r.final_cycle[q], r.final_curvature[q],
+                                                        r.final_orientation.empty() ? 0.0 : r.final_orientation[q]);
+      std::printf(" fields %d (shared %d)\n", r.finalist_fields, r.finalist_fields_shared);
+    }
     std::fflush(stdout);
   }
   md << "\n| dataset | pairs | mean <0.25 | mean <0.25 flip allowed | target |\n|---|---|---|---|---|\n";

@@ -3,7 +3,7 @@
 // st and mt builds), per stage, and the peak WebAssembly heap.
 //
 //   node bench/match_wasm_bench.mjs [--pairs 5k,28k,50k] [--builds st,mt] [--repeats 1]
-//        [--data DIR] [--out bench/out] [--quick] [--no-native] [--no-eval]
+//        [--data DIR] [--out bench/out] [--quick] [--no-native] [--no-eval] [--finalists N]
 //
 // Pairs (DIR = ../shared/data):
 //   5k   tosca_5k_bcicp cat0 → cat1 (independently remeshed, ~5 000 vertices each)
@@ -40,7 +40,8 @@ const pairNames = opt('--pairs', quick ? '5k' : '5k,28k,50k').split(',').filter(
 const builds = opt('--builds', 'st,mt').split(',').filter(Boolean);
 const repeats = Number(opt('--repeats', '1'));
 const native = !flag('--no-native');
-const noEval = flag('--no-eval');  // timings and heap only (evaluating the 50k maps takes minutes)
+const noEval = flag('--no-eval');
+const finalists = opt('--finalists', '');  // MatchOptions::finalists on both sides ('': the default)  // timings and heap only (evaluating the 50k maps takes minutes)
 const data = path.resolve(opt('--data', path.join(root, '..', 'shared', 'data')));
 const outDir = path.resolve(opt('--out', path.join(root, 'bench', 'out')));
 const cli = path.join(root, 'build', 'native', 'meshmatch');
@@ -186,7 +187,7 @@ function evaluate(p, map) {
 const hasTime = fs.existsSync('/usr/bin/time');
 function runNative(p) {
   const map = path.join(tmp, 'map.txt'), rep = path.join(tmp, 'report.json');
-  const argv = ['match', p.src, p.tgt, '--out', map, '--report', rep];
+  const argv = ['match', p.src, p.tgt, '--out', map, '--report', rep, ...(finalists ? ['--finalists', finalists] : [])];
   const t0 = performance.now();
   const r = hasTime ? spawnSync('/usr/bin/time', ['-v', cli, ...argv], { encoding: 'utf8', maxBuffer: 1 << 26 })
     : spawnSync(cli, argv, { encoding: 'utf8', maxBuffer: 1 << 26 });
@@ -205,7 +206,7 @@ async function runWasm(p, build) {
     const a = await engine.loadMesh(fs.readFileSync(p.src), 'off');
     const b = await engine.loadMesh(fs.readFileSync(p.tgt), 'off');
     const t0 = performance.now();
-    const m = await engine.match(a.id, b.id);
+    const m = await engine.match(a.id, b.id, finalists ? { finalists: Number(finalists) } : {});
     const wall = (performance.now() - t0) / 1000;
     const mem = await engine.memoryStats();
     const stages = Object.fromEntries(STAGES.map((s) => [s, m.seconds[s]]));

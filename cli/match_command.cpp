@@ -51,6 +51,7 @@ int cmd_match(int argc, char** argv) {
                   {"certified_optimal", r.qap_certified}, {"solutions", sols}, {"chosen", r.chosen},
                   {"distortion", r.distortion}, {"orientation", r.orientation}, {"curvature", r.curvature},
                   {"final_distortion", r.final_distortion}, {"final_curvature", r.final_curvature},
+                  {"final_cycle", r.final_cycle}, {"final_orientation", r.final_orientation},
                   {"finalist_fields", r.finalist_fields}, {"finalist_fields_shared", r.finalist_fields_shared}, {"nodes", r.qap_nodes}}},
          {"sparse", r.sparse},
          {"dense_constraints", r.dense_constraints.size()},

@@ -509,8 +509,11 @@ const MatchResult& Matcher::run() {
   }
   result_.final_distortion.clear();
   result_.final_curvature.clear();
+  result_.final_cycle.clear();
+  result_.final_orientation.clear();
   result_.finalist_fields = result_.finalist_fields_shared = 0;
-  if (options_.finalists > 1 && options_.select_by_distortion && options_.select_by_curvature && result_.curvature.size() == result_.solutions.size() &&
+  if (options_.finalists > 1 && s_->unit.V.rows() <= options_.finalists_max_vertices && t_->unit.V.rows() <= options_.finalists_max_vertices &&
+      options_.select_by_distortion && options_.select_by_curvature && result_.curvature.size() == result_.solutions.size() &&
       result_.solutions.size() > 1) {
     choose_among_finalists();
   } else {
@@ -750,7 +753,7 @@ void Matcher::choose_among_finalists() {
   };
   const std::size_t n = result_.solutions.size();
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  std::vector<double> fd(n, nan), fh(n, nan);
+  std::vector<double> fd(n, nan), fh(n, nan), fc(n, nan), fo(n, nan);
   std::vector<Final> finals;
   double pmf_s = 0, align_s = 0;
   // Anchor images the finalists share (within the trilateration's reuse_radius) share fields.
@@ -771,13 +774,34 @@ void Matcher::choose_among_finalists() {
     const std::size_t q = static_cast<std::size_t>(fin[k]);
     fd[q] = map_distortion(result_.source_to_target);
     fh[q] = map_correlation(s_->curvature.H, s_->curvature.mass, t_->curvature.H, result_.source_to_target);
+    fc[q] = cycle_error(result_.source_to_target, result_.target_to_source);
+    fo[q] = orientation_score(result_.source_to_target);
     finals.push_back({result_.sparse, result_.dense_constraints, result_.source_to_target, result_.target_to_source,
                       result_.alignment_energy, result_.trilateration_anchors, result_.trilateration_fields, result_.trilateration_moved});
   }
   align_from_ = 0;
   align_to_ = 1;
   std::vector<std::size_t> set(fin.begin(), fin.end());
-  const int win = rank_by_curvature(set, fd, fh, options_.curvature_distortion_weight).front().first;
+  int win = fin.front();
+  if (options_.finalist_score == MatchOptions::FinalistScore::Curvature) {
+    win = rank_by_curvature(set, fd, fh, options_.curvature_distortion_weight).front().first;
+  } else {
+    // The clearly orientation-preserving finalists, else the not clearly reversing ones, else
+    // all; among them the lowest cycle error (ties: the better verification rank).
+    const double th = options_.orientation_threshold;
+    std::vector<int> pool;
+    for (int q : fin)
+      if (fo[static_cast<std::size_t>(q)] >= th) pool.push_back(q);
+    if (pool.empty())
+      for (int q : fin)
+        if (fo[static_cast<std::size_t>(q)] > -th) pool.push_back(q);
+    if (pool.empty()) pool = fin;
+    int low = pool.front();
+    for (int q : pool)
+      if (fc[static_cast<std::size_t>(q)] < fc[static_cast<std::size_t>(low)]) low = q;
+    // The best-ranked finalist stays unless another is clearly closer to a bijection.
+    if (fc[static_cast<std::size_t>(low)] < options_.finalist_cycle_ratio * fc[static_cast<std::size_t>(fin.front())]) win = low;
+  }
   const std::size_t w = static_cast<std::size_t>(std::find(fin.begin(), fin.end(), win) - fin.begin());
   Final& f = finals[w];
   result_.chosen = win;
@@ -794,6 +818,8 @@ void Matcher::choose_among_finalists() {
   result_.finalist_fields_shared = cache.hits;
   result_.final_distortion = std::move(fd);
   result_.final_curvature = std::move(fh);
+  result_.final_cycle = std::move(fc);
+  result_.final_orientation = std::move(fo);
   result_.seconds[3] = pmf_s;
   result_.seconds[4] = align_s;
 }
@@ -803,6 +829,15 @@ double Matcher::orientation_score(const std::vector<int>& map) const {
   // relative to each mesh's winding. Intrinsic measures cannot tell the mirror image of a
   // bilaterally symmetric shape from the truth; this can.
   return map_orientation(s_->unit, t_->unit, map, options_.orientation).score;
+}
+
+double Matcher::cycle_error(const std::vector<int>& s2t, const std::vector<int>& t2s) const {
+  // Mean d(x, T⁻¹(T(x))) over the samples of both shapes (landmark lower bounds, Eq. 3.3).
+  double sum = 0;
+  std::size_t cnt = 0;
+  for (int x : s_->samples) sum += s_->bounds->lower(x, t2s[static_cast<std::size_t>(s2t[static_cast<std::size_t>(x)])]), ++cnt;
+  for (int y : t_->samples) sum += t_->bounds->lower(y, s2t[static_cast<std::size_t>(t2s[static_cast<std::size_t>(y)])]), ++cnt;
+  return cnt ? sum / static_cast<double>(cnt) : 0.0;
 }
 
 double Matcher::map_distortion(const std::vector<int>& map) const {

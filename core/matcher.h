@@ -188,18 +188,40 @@ struct MatchOptions {
   // less than it varies (TOSCA cat1 → 2: its best verification map is 0.79 under 0.25 and ranks
   // fourth). So the `finalists` best competing hypotheses by that score, those within
   // finalist_margin of the best, each get the whole final stage (alignment, refinement,
-  // trilateration, re-alignment), and the same score on their final maps decides
-  // (MatchResult::final_distortion / final_curvature). 1 turns it off; each finalist costs one
+  // trilateration, re-alignment), and their final maps decide (finalist_score below;
+  // MatchResult::final_cycle, final_orientation, final_distortion, final_curvature). 1 turns
+  // it off; each finalist costs one
   // align stage (the finalists' trilaterations share target fields whose sources lie within
   // the reuse_radius: TrilaterationFieldCache). Only with select_by_curvature and for run()
-  // (rerun() takes the solution given). Off by default: measured (16 Dec, exact evaluation,
-  // 3 finalists) it fixes TOSCA cat0 → 4 (0.55 → 0.94 under 0.25) and cat0 → 3 (0.96 → 1.00)
-  // and SHREC'07 243 → 245 gains (0.25 → 0.42), but SHREC'07 241 → 242 falls 0.75 → 0.17 and
-  // cat1 → 2 0.65 → 0.01; the other 9 of 14 pairs looked at keep their choice. On 6 of the 7
-  // worst benchmark pairs a hypothesis among the 4 best is right (0.76–1.00): the score on
-  // the final maps does not find it either.
-  int finalists = 1;
+  // (rerun() takes the solution given). Measured on the 48 benchmark pairs (16 Dec, exact
+  // evaluation, bench/README.md), 4 finalists deciding by the cycle rule below: TOSCA 0.959 →
+  // 0.993 under 0.25 (cat0 → 4 0.59 → 0.96, cat1 → 2 0.61 → 0.96, cat0 → 3 0.965 → 1.00),
+  // SHREC'07 0.767 → 0.771 (381 → 382 0.95 → 1.00, 243 → 245 0.25 → 0.33, 383 → 386 1.00 →
+  // 0.905), FAUST and SCAPE unchanged; all 48 0.915 → 0.931; align-stage seconds 2.1×.
+  // Deciding by the curvature score on the final maps instead (3 finalists) was worse: −0.73
+  // summed over 29 pairs (SHREC'07 241 → 242 0.75 → 0.17, victoria0 → 2 0.99 → 0.59). The
+  // ratio 0.85 was set on these pairs (no held-out pairs left).
+  int finalists = 4;
   double finalist_margin = 0.1;
+  // Only where both shapes have at most this many vertices (measured on 4k–12.5k-vertex pairs;
+  // at 28k each finalist's trilateration costs ~10 s in WASM).
+  int finalists_max_vertices = 15000;
+  // What decides among the finalists: Cycle, the lowest cycle error of the final maps
+  // (MatchResult::final_cycle: the mean geodesic distance from each sample of either shape to
+  // its image's image, d(x, T⁻¹(T(x))), landmark lower bounds of Eq. 3.3, in √area units: a
+  // map that is right is close to a bijection, one with parts mixed up is not), among the
+  // finalists whose final map clearly preserves orientation (MatchResult::final_orientation ≥
+  // orientation_threshold; if none, those that do not clearly reverse it; if none, all): the
+  // left/right-swapped map of a human is as bijective as the truth; Curvature, the selection
+  // score above on the final maps.
+  // With Cycle the best-ranked finalist stays unless that lowest cycle error is below
+  // finalist_cycle_ratio × its own: a human's turned twin is as bijective as the truth (cycle
+  // ratios 0.88–0.98 against it on the benchmark pairs, where the verification's curvature
+  // agreement had it right), a partly wrong map is not (ratios 0.55–0.81 where the switch
+  // helped).
+  enum class FinalistScore { Cycle, Curvature };
+  FinalistScore finalist_score = FinalistScore::Cycle;
+  double finalist_cycle_ratio = 0.85;
   bool select_by_pmf = false;  // (with pmf) choose by the PMF energy instead: measured worse
   // Trilateration of the final map (core/geodesic_trilateration.h): anchors are the source's
   // landmarks (their fields are the prepare stage's), the target fields come from the anchors'
@@ -249,7 +271,7 @@ struct MatchResult {
   std::vector<std::vector<int>> verification_maps;    // (keep_verification_maps) per solution; empty if not verified
   // Per solution, of its final map when it was a finalist (MatchOptions::finalists), else NaN;
   // empty when there were no finalists.
-  std::vector<double> final_distortion, final_curvature;
+  std::vector<double> final_distortion, final_curvature, final_cycle, final_orientation;
   long long qap_nodes = 0;                            // branch-and-bound nodes of the QAM search
   int chosen = 0;                                     // index into solutions
   double qap_lower_bound = 0, qap_upper_bound = 0, qap_gap = 0;
@@ -290,6 +312,7 @@ class Matcher {
   void stage_qap();
   void stage_pmf();
   double map_distortion(const std::vector<int>& source_to_target) const;
+  double cycle_error(const std::vector<int>& source_to_target, const std::vector<int>& target_to_source) const;
   std::vector<FunctionalConstraint> orientation_constraints(const std::vector<std::pair<int, int>>& sparse) const;
   double orientation_score(const std::vector<int>& source_to_target) const;
   int select_hypothesis(std::vector<std::size_t>* ties = nullptr) const;

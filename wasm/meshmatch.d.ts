@@ -330,10 +330,11 @@ export interface MatchOptions {
   /** Also verify hypotheses whose QAP cost is above twice the cheapest (default false: they are never chosen, and their scores are NaN). */
   verifyAll?: boolean;
   /**
-   * Finalists (default 1: off; measured mixed, see core/matcher.h): the best this many competing hypotheses by the selection score
-   * of their rough verification maps (those within 0.1 of the best) each get the whole final
-   * stage, and the same score on their final maps decides (`finalDistortion`, `finalCurvature`).
-   * Each finalist costs one more align stage.
+   * Finalists (default 4; 1: off; only where both meshes have at most 15 000 vertices): the
+   * best this many competing hypotheses by the selection score of their rough verification maps
+   * (those within 0.1 of the best) each get the whole final stage; the best-ranked one stays
+   * unless another orientation-preserving final map has a cycle error below 0.85× its own
+   * (`finalCycle`, `finalOrientation`). Each finalist costs one more align stage.
    */
   finalists?: number;
   /**
@@ -398,10 +399,14 @@ export interface Match {
   curvature: Float64Array;
   /**
    * Per solution, of its final map when it was a finalist (options.finalists), else NaN; empty
-   * when there were none: distortion (lower is better) and curvature agreement (higher is better).
+   * when there were none: distortion (lower is better), curvature agreement (higher is better),
+   * cycle error (mean geodesic distance of a sample to its image's image, √area units; lower is
+   * better: what decides) and orientation score (−1 mirror … +1; clear mirrors do not win).
    */
   finalDistortion: Float64Array;
   finalCurvature: Float64Array;
+  finalCycle: Float64Array;
+  finalOrientation: Float64Array;
   /** The final map's trilateration (MatchOptions trilaterate): anchors used (0: off), the fraction of source vertices it moved, target distance fields it computed. */
   trilateration: { anchors: number; moved: number; fields: number };
   /** Which solution the dense map uses. */

@@ -744,6 +744,7 @@ export function createMatchUi(ctx) {
         index: i, cost: s.cost, differs, flip: i > 0 && isPairSwap(s.permutation, best), permutation: Array.from(s.permutation),
         flippedFrom: s.flippedFrom ?? -1, orientation: score(r.orientation, i), distortion: score(r.distortion, i), curvature: score(r.curvature, i),
         finalDistortion: score(r.finalDistortion, i), finalCurvature: score(r.finalCurvature, i),
+        finalCycle: score(r.finalCycle, i), finalOrientation: score(r.finalOrientation, i),
       };
     });
   }
@@ -820,7 +821,7 @@ export function createMatchUi(ctx) {
       b.disabled = busy();
       const scores = [s.distortion !== null ? `distortion ${fmt(s.distortion)}` : '', s.curvature !== null ? `curvature agreement ${fmt(s.curvature)}` : '',
         s.orientation !== null ? `orientation ${fmt(s.orientation)}` : '',
-        s.finalDistortion !== null ? `finalist: final map distortion ${fmt(s.finalDistortion)}, curvature agreement ${fmt(s.finalCurvature)}` : ''].filter(Boolean).join(', ') ||
+        s.finalCycle !== null ? `finalist: final map cycle error ${fmt(s.finalCycle)}, orientation ${fmt(s.finalOrientation)}, distortion ${fmt(s.finalDistortion)}` : ''].filter(Boolean).join(', ') ||
         (r.distortion?.length ? 'not verified: QAP cost more than twice the cheapest' : '');
       b.title = (s.index === r.chosen ? 'the map shown uses this solution' : 'use this solution (re-runs PMF and the alignment)') + (scores ? ` — ${scores}` : '');
       const top = document.createElement('div');
@@ -881,6 +882,7 @@ export function createMatchUi(ctx) {
           cost: s.cost, permutation: Array.from(s.permutation), flippedFrom: s.flippedFrom ?? -1,
           distortion: score(r.distortion, i), orientation: score(r.orientation, i), curvature: score(r.curvature, i),
           finalDistortion: score(r.finalDistortion, i), finalCurvature: score(r.finalCurvature, i),
+          finalCycle: score(r.finalCycle, i), finalOrientation: score(r.finalOrientation, i),
         })),
         history: r.qap.history ? { iteration: Array.from(r.qap.history.iteration ?? []), lower: Array.from(r.qap.history.lower ?? []),
           upper: Array.from(r.qap.history.upper ?? []) } : null,

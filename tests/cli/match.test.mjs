@@ -60,10 +60,10 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
     assert.equal(r2.status, 0, r2.stderr);
     assert.equal(JSON.parse(r2.stdout).qap.chosen, 1);
     // --no-trilaterate: the Green's alignment's map as it is.
-    const r3 = run('match', a, b, '--out', join(tmp, 'm3.txt'), '--k-best', '3', '--no-trilaterate');
+    const r3 = run('match', a, b, '--out', join(tmp, 'm3.txt'), '--k-best', '3', '--no-trilaterate', '--finalists', '1');
     assert.equal(r3.status, 0, r3.stderr);
     assert.deepEqual(JSON.parse(r3.stdout).trilateration, { anchors: 0, moved: 0, fields: 0 });
-    assert.deepEqual(JSON.parse(r3.stdout).qap.final_distortion, []);  // finalists off by default
+    assert.deepEqual(JSON.parse(r3.stdout).qap.final_distortion, []);  // --finalists 1: off
     // --finalists 3 on cat0 → cat4 (three hypotheses within the margin): the finalists'
     // final-map scores (null for the others), the winner among them.
     const r4 = run('match', resolve(c5k, '..', 'cat0.off'), resolve(c5k, '..', 'cat4.off'), '--out', join(tmp, 'm4.txt'), '--finalists', '3');
@@ -74,6 +74,7 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
     const n4 = q4.final_distortion.filter((d) => d !== null).length;
     assert.ok(n4 >= 2 && n4 <= 3, `${n4} finalists`);
     assert.notEqual(q4.final_distortion[q4.chosen], null);
+    assert.ok(q4.final_cycle[q4.chosen] >= 0 && q4.final_orientation[q4.chosen] >= 0.5);
     assert.ok(q4.finalist_fields > 0);
     const r5 = run('match', a, b, '--out', join(tmp, 'm5.txt'), '--finalists', '0');
     assert.equal(r5.status, 2);

@@ -268,6 +268,7 @@ TEST_CASE("matcher: progress is monotone, cancelling during prepare or trilatera
     MatchOptions mo;
     mo.threads = threads;
     mo.k_best = 2;
+    mo.finalists = 1;  // one align stage: its parts' progress is counted below (finalists: their own test)
     std::vector<std::pair<int, double>> events;
     mo.progress = [&](MatchStage st, double f) {
       events.emplace_back(static_cast<int>(st), f);
@@ -410,9 +411,10 @@ TEST_CASE("matcher: trilateration repairs a partly misplaced map and keeps user 
     return;
   }
   const Mesh S = read_mesh_file(dir + "centaur0.off"), T = read_mesh_file(dir + "centaur2.off");
-  MatchOptions off;
+  MatchOptions off, on;
   off.trilaterate = false;
-  Matcher plain(S, T, off), tri(S, T);
+  off.finalists = on.finalists = 1;  // the same hypothesis either way (finalists compare final maps)
+  Matcher plain(S, T, off), tri(S, T, on);
   const MatchResult& a = plain.run();
   const MatchResult& b = tri.run();
   REQUIRE(a.chosen == b.chosen);  // trilateration only touches the final map
@@ -433,14 +435,17 @@ TEST_CASE("matcher: trilateration repairs a partly misplaced map and keeps user 
 
 TEST_CASE("matcher: finalists decide on their final maps (TOSCA cat0 → 4)", "[matcher][shared]") {
   // The chosen hypothesis by the rough verification maps is partly wrong (0.55–0.59 under
-  // 0.25, 16 Dec); the one ranked second has the best final map (0.94–0.96).
+  // 0.25, 16 Dec); another finalist's final map is right (0.94–0.96) and the closest to a
+  // bijection (cycle error 0.029 against 0.036–0.037).
   const std::string dir = std::string(MESHMATCH_SHARED_DATA) + "/tosca_5k_bcicp/";
   if (!have(dir + "cat0.off")) {
     WARN("../shared/data not present: skipped");
     return;
   }
   const Mesh S = read_mesh_file(dir + "cat0.off"), T = read_mesh_file(dir + "cat4.off");
-  Matcher plain(S, T);
+  MatchOptions off;
+  off.finalists = 1;
+  Matcher plain(S, T, off);
   const MatchResult& a = plain.run();
   CHECK(a.final_distortion.empty());
   CHECK(a.finalist_fields == 0);
@@ -455,8 +460,11 @@ TEST_CASE("matcher: finalists decide on their final maps (TOSCA cat0 → 4)", "[
   const MatchResult& b = fin.run();
   REQUIRE(b.final_distortion.size() == b.solutions.size());
   REQUIRE(b.final_curvature.size() == b.solutions.size());
-  // The finalists: at most 3, all competing and verified, the plain choice among them; the
-  // winner has the best h − 0.1 ln(d / d_lowest) on the final maps.
+  REQUIRE(b.final_cycle.size() == b.solutions.size());
+  REQUIRE(b.final_orientation.size() == b.solutions.size());
+  // The finalists: at most 3, all competing and verified, the plain choice among them. The
+  // winner is the plain choice unless the lowest cycle error among those whose final map
+  // preserves orientation is below 0.85 × the plain choice's: then that one.
   std::vector<std::size_t> fs;
   for (std::size_t q = 0; q < b.solutions.size(); ++q)
     if (std::isfinite(b.final_distortion[q])) {
@@ -467,10 +475,18 @@ TEST_CASE("matcher: finalists decide on their final maps (TOSCA cat0 → 4)", "[
   CHECK(fs.size() <= 3);
   CHECK(std::isfinite(b.final_distortion[static_cast<std::size_t>(a.chosen)]));
   REQUIRE(std::isfinite(b.final_distortion[static_cast<std::size_t>(b.chosen)]));
-  double low = 1e300;
-  for (std::size_t q : fs) low = std::min(low, b.final_distortion[q]);
-  auto score = [&](std::size_t q) { return b.final_curvature[q] - 0.1 * std::log(b.final_distortion[q] / low); };
-  for (std::size_t q : fs) CHECK(score(static_cast<std::size_t>(b.chosen)) >= score(q));
+  const std::size_t win = static_cast<std::size_t>(b.chosen);
+  CHECK(b.final_orientation[win] >= 0.5);
+  for (std::size_t q : fs) {
+    CHECK(std::isfinite(b.final_cycle[q]));
+    CHECK(b.final_cycle[q] >= 0);
+    CHECK(b.final_orientation[q] >= -1);
+    CHECK(b.final_orientation[q] <= 1);
+    if (b.final_orientation[q] >= 0.5) CHECK(b.final_cycle[win] <= b.final_cycle[q]);
+  }
+  // A right map is nearly a bijection: here the winner is another finalist, clearly closer.
+  CHECK(b.chosen != a.chosen);
+  CHECK(b.final_cycle[win] < 0.85 * b.final_cycle[static_cast<std::size_t>(a.chosen)]);
   // The winner's own sparse pairs and fields are what the result holds.
   const MatchSolution& w = b.solutions[static_cast<std::size_t>(b.chosen)];
   for (const auto& [s, t] : b.sparse) {

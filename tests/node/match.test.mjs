@@ -263,15 +263,20 @@ for (const build of BUILDS) {
       assert.equal(m.solutions.length, 2, 'no symmetric flips when symmetricFlips is false');
       assert.ok(m.solutions.every((s) => s.flippedFrom === -1));
       assert.ok([...m.distortion, ...m.orientation, ...m.curvature].every(Number.isFinite), 'verifyAll verifies every solution');
-      assert.ok(m.finalDistortion instanceof Float64Array && m.finalDistortion.length === 0, 'finalists are off by default');
-      assert.ok(m.finalCurvature instanceof Float64Array && m.finalCurvature.length === 0);
+      const m1 = await engine.match(a.id, b.id, { pmf: false, iterations: 5, kBest: 2, finalists: 1 });
+      for (const key of ['finalDistortion', 'finalCurvature', 'finalCycle', 'finalOrientation'])
+        assert.ok(m1[key] instanceof Float64Array && m1[key].length === 0, `finalists: 1 turns them off (${key})`);
+      await engine.freeMatch(m1.id);
       const mf = await engine.match(a.id, b.id, { pmf: false, iterations: 5, kBest: 3, finalists: 3 });
       assert.ok(mf.finalDistortion instanceof Float64Array && mf.finalCurvature instanceof Float64Array);
+      assert.ok(mf.finalCycle instanceof Float64Array && mf.finalOrientation instanceof Float64Array);
+      assert.equal(mf.finalCycle.length, mf.finalDistortion.length);
       assert.ok(mf.finalDistortion.length === 0 || mf.finalDistortion.length === mf.solutions.length);
       if (mf.finalDistortion.length) {
         const n = [...mf.finalDistortion].filter(Number.isFinite).length;
         assert.ok(n >= 2 && n <= 3, `${n} finalists`);
         assert.ok(Number.isFinite(mf.finalDistortion[mf.chosen]) && Number.isFinite(mf.finalCurvature[mf.chosen]));
+        assert.ok(mf.finalCycle[mf.chosen] >= 0 && Math.abs(mf.finalOrientation[mf.chosen]) <= 1);
       }
       await engine.freeMatch(mf.id);
       await assert.rejects(engine.match(a.id, b.id, { finalists: 0 }), isKind('usage'));
