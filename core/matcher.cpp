@@ -733,8 +733,8 @@ std::vector<std::pair<int, double>> Matcher::rank_candidates() const {
 
 void Matcher::choose_among_finalists() {
   // MatchOptions::finalists: the best few competing hypotheses by their verification maps each
-  // get the whole final stage; the same score on the final maps decides. The final stage's
-  // outputs of each are kept until the winner is known, the winner's are restored.
+  // get the whole final stage; their final maps decide (MatchOptions::finalist_score). The
+  // final stage's outputs of each are kept until the winner is known, the winner's are restored.
   std::vector<std::pair<int, double>> ranked = rank_candidates();
   std::vector<int> fin;
   for (const auto& [q, sc] : ranked)
@@ -779,8 +779,6 @@ void Matcher::choose_among_finalists() {
     finals.push_back({result_.sparse, result_.dense_constraints, result_.source_to_target, result_.target_to_source,
                       result_.alignment_energy, result_.trilateration_anchors, result_.trilateration_fields, result_.trilateration_moved});
   }
-  align_from_ = 0;
-  align_to_ = 1;
   std::vector<std::size_t> set(fin.begin(), fin.end());
   int win = fin.front();
   if (options_.finalist_score == MatchOptions::FinalistScore::Curvature) {
