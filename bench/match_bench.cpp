@@ -1,9 +1,10 @@
 // The automatic matcher benchmark (thesis ch. 7.1; issue "automatic matcher" item 6), native.
 //
-//   meshmatch_bench_match [--quick] [--group 0|1|2|3] [--points N [--normals]] [--finalists N] [--out DIR] [--data DIR]
+//   meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--out DIR] [--data DIR]
 //
-// Pairs in four groups (summaries per group): tuned on, held out, fresh, fresh 2 (see Pair::group);
-// --group runs one of them.
+// Pairs in five groups (summaries per group): tuned on, held out, fresh, fresh 2, fresh 3 (see Pair::group);
+// --group runs one of them. --finalists N, --prune-ratio R: MatchOptions::finalists and
+// finalist_prune_ratio (defaults 4 and 1.5; 1 and inf turn them off).
 //
 // Every pair runs `Matcher` with default options (no user input) and is evaluated in the
 // protocol of Kim, Lipman & Funkhouser 2011: geodesic distance on the target between the
@@ -53,7 +54,8 @@ struct Pair {
   // but looked at since (13 Dec: the orientation filter and symmetric flips were designed on
   // centaur0 → 2 and cat0 → 2); 2: fresh, added 13 Dec 14:15 and first run with the code it
   // reported on then (looked at since: the orientation constraints and the selection by
-  // curvature were set on groups 0–2 on 13 Dec 16:30); 3: fresh, added 13 Dec 16:50.
+  // curvature were set on groups 0–2 on 13 Dec 16:30); 3: fresh, added 13 Dec 16:50 (the
+  // finalists' rule was set on groups 0–3 on 16 Dec); 4: fresh, added 16 Dec 20:40.
   int group = 0;
 };
 bool exists(const std::string& p) { return std::ifstream(p).good(); }
@@ -65,17 +67,19 @@ int main(int argc, char** argv) {
   int only_group = -1;
   int points = -1;  // ≥ 0: point-cloud sources (see --points)
   bool normals = false;
-  int finalists = 1;  // MatchOptions::finalists (--finalists N; default off)
+  int finalists = MatchOptions{}.finalists;  // --finalists N (1: off)
+  double prune = MatchOptions{}.finalist_prune_ratio;  // --prune-ratio R (inf: off)
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--group") && i + 1 < argc) only_group = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--points") && i + 1 < argc) points = std::max(0, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--normals")) normals = true;
     else if (!std::strcmp(argv[i], "--finalists") && i + 1 < argc) finalists = std::max(1, std::atoi(argv[++i]));
+    else if (!std::strcmp(argv[i], "--prune-ratio") && i + 1 < argc) prune = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
     else {
-      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3] [--points N [--normals]] [--out DIR] [--data DIR]\n");
+      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--out DIR] [--data DIR]\n");
       return 2;
     }
   }
@@ -110,6 +114,16 @@ int main(int argc, char** argv) {
       {"FAUST", "faust_5k_bcicp", "tr_reg_002", "tr_reg_013", false, 3}, {"FAUST", "faust_5k_bcicp", "tr_reg_012", "tr_reg_031", false, 3},
       {"SCAPE", "scape", "mesh001", "mesh002", true, 3},         {"SCAPE", "scape", "mesh003", "mesh005", true, 3},
       {"SHREC'07", "shrec07_watertight", "246", "248", false, 3}, {"SHREC'07", "shrec07_watertight", "382", "388", false, 3},
+      // Fresh (group 4): added 16 Dec 20:40, after the finalists' rule was set on the 48 pairs
+      // above, and first run with it.
+      {"TOSCA", "tosca_5k_bcicp", "cat1", "cat3", false, 4},    {"TOSCA", "tosca_5k_bcicp", "cat2", "cat4", false, 4},
+      {"TOSCA", "tosca_5k_bcicp", "cat3", "cat4", false, 4},    {"TOSCA", "tosca_5k_bcicp", "michael1", "michael3", false, 4},
+      {"FAUST", "faust_5k_bcicp", "tr_reg_022", "tr_reg_030", false, 4}, {"FAUST", "faust_5k_bcicp", "tr_reg_040", "tr_reg_043", false, 4},
+      {"FAUST", "faust_5k_bcicp", "tr_reg_041", "tr_reg_001", false, 4},
+      {"SCAPE", "scape", "mesh002", "mesh004", true, 4},         {"SCAPE", "scape", "mesh004", "mesh006", true, 4},
+      {"SCAPE", "scape", "mesh001", "mesh005", true, 4},
+      {"SHREC'07", "shrec07_watertight", "385", "387", false, 4}, {"SHREC'07", "shrec07_watertight", "383", "388", false, 4},
+      {"SHREC'07", "shrec07_watertight", "242", "246", false, 4}, {"SHREC'07", "shrec07_watertight", "241", "248", false, 4},
   };
   if (quick) pairs = {pairs[2], pairs[7], pairs[9], pairs[12]};
   if (only_group >= 0) pairs.erase(std::remove_if(pairs.begin(), pairs.end(), [&](const Pair& p) { return p.group != only_group; }), pairs.end());
@@ -147,6 +161,7 @@ int main(int argc, char** argv) {
     const auto t0 = clk::now();
     MatchOptions mo;
     mo.finalists = finalists;
+    mo.finalist_prune_ratio = prune;
     Matcher m(points >= 0 ? cloud : S, T, mo);
     const MatchResult& r = m.run();
     const double total = std::chrono::duration<double>(clk::now() - t0).count();
@@ -176,7 +191,7 @@ int main(int argc, char** argv) {
     const double f = ev[0].fraction_below_025;
     const double fs = ev.size() > 1 ? std::max(f, ev[1].fraction_below_025) : f;
     const double mean = ev.size() > 1 && ev[1].fraction_below_025 > f ? ev[1].mean : ev[0].mean;
-    for (const std::string& key : {p.dataset + (p.group == 3 ? " (fresh 2)" : p.group == 2 ? " (fresh)" : p.group == 1 ? " (held out)" : " (tuned on)"), p.dataset + " (all)"}) {
+    for (const std::string& key : {p.dataset + (p.group == 4 ? " (fresh 3)" : p.group == 3 ? " (fresh 2)" : p.group == 2 ? " (fresh)" : p.group == 1 ? " (held out)" : " (tuned on)"), p.dataset + " (all)"}) {
       plain[key].push_back(f);
       flip[key].push_back(fs);
     }
@@ -192,8 +207,11 @@ int main(int argc, char** argv) {
     if (!r.final_cycle.empty()) {  // (stdout only) the finalists: solution, cycle error, curvature agreement
       std::printf("    finalists:");
       for (std::size_t q = 0; q < r.final_cycle.size(); ++q)
-        if (std::isfinite(r.final_cycle[q])) std::printf(" %zu%s cycle %.4f curv %.3f orient %+.2f;", q, static_cast<int>(q) == r.chosen ? "*" : "", r.final_cycle[q], r.final_curvature[q],
-                                                        r.final_orientation.empty() ? 0.0 : r.final_orientation[q]);
+        if (std::isfinite(r.final_cycle[q]))
+          std::printf(" %zu%s cycle %.4f (aligned %.4f) curv %.3f orient %+.2f;", q, static_cast<int>(q) == r.chosen ? "*" : "", r.final_cycle[q], r.early_cycle[q], r.final_curvature[q],
+                      r.final_orientation[q]);
+        else if (std::isfinite(r.early_cycle[q]))
+          std::printf(" %zu stopped aligned: cycle %.4f orient %+.2f;", q, r.early_cycle[q], r.early_orientation[q]);
       std::printf(" fields %d (shared %d)\n", r.finalist_fields, r.finalist_fields_shared);
     }
     std::fflush(stdout);

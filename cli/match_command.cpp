@@ -52,6 +52,7 @@ int cmd_match(int argc, char** argv) {
                   {"distortion", r.distortion}, {"orientation", r.orientation}, {"curvature", r.curvature},
                   {"final_distortion", r.final_distortion}, {"final_curvature", r.final_curvature},
                   {"final_cycle", r.final_cycle}, {"final_orientation", r.final_orientation},
+                  {"early_cycle", r.early_cycle}, {"early_orientation", r.early_orientation},
                   {"finalist_fields", r.finalist_fields}, {"finalist_fields_shared", r.finalist_fields_shared}, {"nodes", r.qap_nodes}}},
          {"sparse", r.sparse},
          {"dense_constraints", r.dense_constraints.size()},

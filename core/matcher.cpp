@@ -384,7 +384,7 @@ AlignmentResult Matcher::align(const std::vector<std::pair<int, int>>& sparse, c
   return r;
 }
 
-void Matcher::stage_align() {
+bool Matcher::stage_align(const std::function<bool(const std::vector<int>&, const std::vector<int>&)>& checkpoint) {
   const auto t0 = std::chrono::steady_clock::now();
   report(MatchStage::Align, 0.0);
   const bool trilaterate = options_.trilaterate && s_->method == FieldMethod::Exact && t_->method == FieldMethod::Exact &&
@@ -400,6 +400,10 @@ void Matcher::stage_align() {
   result_.trilateration_anchors = 0;
   result_.trilateration_moved = 0;
   result_.trilateration_fields = 0;
+  if (trilaterate && checkpoint && !checkpoint(result_.source_to_target, result_.target_to_source)) {
+    result_.seconds[4] = since(t0);
+    return false;
+  }
   if (trilaterate) {
     // Source fields of the landmarks (the bounds' rows) → trilaterated maps.
     const GeodesicBounds& B = *s_->bounds;
@@ -439,6 +443,7 @@ void Matcher::stage_align() {
     }
   }
   result_.seconds[4] = since(t0);
+  return true;
 }
 
 std::vector<FunctionalConstraint> Matcher::orientation_constraints(const std::vector<std::pair<int, int>>& sparse) const {
@@ -511,6 +516,8 @@ const MatchResult& Matcher::run() {
   result_.final_curvature.clear();
   result_.final_cycle.clear();
   result_.final_orientation.clear();
+  result_.early_cycle.clear();
+  result_.early_orientation.clear();
   result_.finalist_fields = result_.finalist_fields_shared = 0;
   if (options_.finalists > 1 && s_->unit.V.rows() <= options_.finalists_max_vertices && t_->unit.V.rows() <= options_.finalists_max_vertices &&
       options_.select_by_distortion && options_.select_by_curvature && result_.curvature.size() == result_.solutions.size() &&
@@ -733,7 +740,8 @@ std::vector<std::pair<int, double>> Matcher::rank_candidates() const {
 
 void Matcher::choose_among_finalists() {
   // MatchOptions::finalists: the best few competing hypotheses by their verification maps each
-  // get the whole final stage; their final maps decide (MatchOptions::finalist_score). The
+  // get the final stage; their final maps decide (MatchOptions::finalist_score). A challenger
+  // whose map after the alignment clearly cannot win stops there (finalist_prune_ratio). The
   // final stage's outputs of each are kept until the winner is known, the winner's are restored.
   std::vector<std::pair<int, double>> ranked = rank_candidates();
   std::vector<int> fin;
@@ -753,7 +761,7 @@ void Matcher::choose_among_finalists() {
   };
   const std::size_t n = result_.solutions.size();
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  std::vector<double> fd(n, nan), fh(n, nan), fc(n, nan), fo(n, nan);
+  std::vector<double> fd(n, nan), fh(n, nan), fc(n, nan), fo(n, nan), ec(n, nan), eo(n, nan);
   std::vector<Final> finals;
   double pmf_s = 0, align_s = 0;
   // Anchor images the finalists share (within the trilateration's reuse_radius) share fields.
@@ -767,11 +775,21 @@ void Matcher::choose_among_finalists() {
     align_from_ = static_cast<double>(k) / static_cast<double>(fin.size());
     align_to_ = static_cast<double>(k + 1) / static_cast<double>(fin.size());
     result_.chosen = fin[k];
+    const std::size_t q = static_cast<std::size_t>(fin[k]);
     stage_pmf();
-    stage_align();
+    // The checkpoint after the alignment (MatchOptions::finalist_prune_ratio): the best-ranked
+    // (k = 0) always goes on; a challenger stops there if its map clearly cannot win.
+    const bool full = stage_align([&](const std::vector<int>& s2t, const std::vector<int>& t2s) {
+      ec[q] = cycle_error(s2t, t2s);
+      eo[q] = orientation_score(s2t);
+      return k == 0 || !(ec[q] > options_.finalist_prune_ratio * ec[static_cast<std::size_t>(fin.front())] || eo[q] <= -options_.orientation_threshold);
+    });
     pmf_s += result_.seconds[3];
     align_s += result_.seconds[4];
-    const std::size_t q = static_cast<std::size_t>(fin[k]);
+    if (!full) {
+      finals.emplace_back();
+      continue;
+    }
     fd[q] = map_distortion(result_.source_to_target);
     fh[q] = map_correlation(s_->curvature.H, s_->curvature.mass, t_->curvature.H, result_.source_to_target);
     fc[q] = cycle_error(result_.source_to_target, result_.target_to_source);
@@ -779,21 +797,24 @@ void Matcher::choose_among_finalists() {
     finals.push_back({result_.sparse, result_.dense_constraints, result_.source_to_target, result_.target_to_source,
                       result_.alignment_energy, result_.trilateration_anchors, result_.trilateration_fields, result_.trilateration_moved});
   }
-  std::vector<std::size_t> set(fin.begin(), fin.end());
+  std::vector<int> done;  // the finalists not stopped at the checkpoint (the best-ranked first)
+  for (int q : fin)
+    if (std::isfinite(fc[static_cast<std::size_t>(q)])) done.push_back(q);
   int win = fin.front();
   if (options_.finalist_score == MatchOptions::FinalistScore::Curvature) {
+    const std::vector<std::size_t> set(done.begin(), done.end());
     win = rank_by_curvature(set, fd, fh, options_.curvature_distortion_weight).front().first;
   } else {
     // The clearly orientation-preserving finalists, else the not clearly reversing ones, else
     // all; among them the lowest cycle error (ties: the better verification rank).
     const double th = options_.orientation_threshold;
     std::vector<int> pool;
-    for (int q : fin)
+    for (int q : done)
       if (fo[static_cast<std::size_t>(q)] >= th) pool.push_back(q);
     if (pool.empty())
-      for (int q : fin)
+      for (int q : done)
         if (fo[static_cast<std::size_t>(q)] > -th) pool.push_back(q);
-    if (pool.empty()) pool = fin;
+    if (pool.empty()) pool = done;
     int low = pool.front();
     for (int q : pool)
       if (fc[static_cast<std::size_t>(q)] < fc[static_cast<std::size_t>(low)]) low = q;
@@ -818,6 +839,8 @@ void Matcher::choose_among_finalists() {
   result_.final_curvature = std::move(fh);
   result_.final_cycle = std::move(fc);
   result_.final_orientation = std::move(fo);
+  result_.early_cycle = std::move(ec);
+  result_.early_orientation = std::move(eo);
   result_.seconds[3] = pmf_s;
   result_.seconds[4] = align_s;
 }

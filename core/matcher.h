@@ -200,7 +200,10 @@ struct MatchOptions {
   // 0.905), FAUST and SCAPE unchanged; all 48 0.915 → 0.931; align-stage seconds 2.1×.
   // Deciding by the curvature score on the final maps instead (3 finalists) was worse: −0.73
   // summed over 29 pairs (SHREC'07 241 → 242 0.75 → 0.17, victoria0 → 2 0.99 → 0.59). The
-  // ratio 0.85 was set on these pairs (no held-out pairs left).
+  // ratio 0.85 was set on these pairs. On 14 fresh pairs added afterwards (benchmark group 4)
+  // the finalists changed 2: TOSCA cat1 → 3 0.86 → 0.90, FAUST 041 → 001 0.46 → 0.20 (a turned
+  // twin won, cycle ratio 0.73 against a partly wrong best-ranked map): 0.783 → 0.767 over the
+  // 14, 0.801 → 0.818 with the flip allowed.
   int finalists = 4;
   double finalist_margin = 0.1;
   // Only where both shapes have at most this many vertices (measured on 4k–12.5k-vertex pairs;
@@ -222,6 +225,16 @@ struct MatchOptions {
   enum class FinalistScore { Cycle, Curvature };
   FinalistScore finalist_score = FinalistScore::Cycle;
   double finalist_cycle_ratio = 0.85;
+  // A challenger (a finalist other than the best-ranked, which runs first) stops after its
+  // alignment and refinement, before the trilateration and re-alignment (about 2/3 of its
+  // cost), where its map there clearly cannot win: a cycle error above finalist_prune_ratio ×
+  // the best-ranked's at the same point, or an orientation score ≤ −orientation_threshold
+  // (MatchResult::early_cycle, early_orientation; a stopped one has NaN final scores). Measured
+  // on the 46 benchmark pairs ≤ 15k vertices (16 Dec, 95 challengers): no finalist that won had
+  // a ratio above 1.30 there, although the trilateration lowers a map's ratio by up to 2.4×
+  // (SHREC'07 381 → 382: 1.43 → 0.61); 1.5 stops 22 of them, both on the 5k cat0 → 1 pair of
+  // the WASM benchmark. ∞ turns it off.
+  double finalist_prune_ratio = 1.5;
   bool select_by_pmf = false;  // (with pmf) choose by the PMF energy instead: measured worse
   // Trilateration of the final map (core/geodesic_trilateration.h): anchors are the source's
   // landmarks (their fields are the prepare stage's), the target fields come from the anchors'
@@ -272,6 +285,10 @@ struct MatchResult {
   // Per solution, of its final map when it was a finalist (MatchOptions::finalists), else NaN;
   // empty when there were no finalists.
   std::vector<double> final_distortion, final_curvature, final_cycle, final_orientation;
+  // Per solution, a finalist's cycle error and orientation score after its alignment, before
+  // the trilateration (MatchOptions::finalist_prune_ratio), else NaN; empty without finalists.
+  // A finalist stopped there has NaN final scores.
+  std::vector<double> early_cycle, early_orientation;
   long long qap_nodes = 0;                            // branch-and-bound nodes of the QAM search
   int chosen = 0;                                     // index into solutions
   double qap_lower_bound = 0, qap_upper_bound = 0, qap_gap = 0;
@@ -332,7 +349,9 @@ class Matcher {
                         int iterations, int rounds, const std::function<bool(double)>& progress) const;
   bool competes(std::size_t q) const;
   double pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, std::vector<std::pair<int, int>>& dense) const;
-  void stage_align();
+  // `checkpoint`, if given, sees the map after the alignment, before the trilateration (only
+  // when that runs); false stops the stage there (the map stays the aligned one): returns false.
+  bool stage_align(const std::function<bool(const std::vector<int>& s2t, const std::vector<int>& t2s)>& checkpoint = {});
   bool report(MatchStage s, double f) const;
   std::vector<std::pair<int, double>> rank_candidates() const;
   void choose_among_finalists();

@@ -841,6 +841,8 @@ val match_val(int id, const MatchEntry& m) {
   o.set("finalCurvature", typed_copy("Float64Array", r.final_curvature.data(), r.final_curvature.size()));
   o.set("finalCycle", typed_copy("Float64Array", r.final_cycle.data(), r.final_cycle.size()));
   o.set("finalOrientation", typed_copy("Float64Array", r.final_orientation.data(), r.final_orientation.size()));
+  o.set("earlyCycle", typed_copy("Float64Array", r.early_cycle.data(), r.early_cycle.size()));
+  o.set("earlyOrientation", typed_copy("Float64Array", r.early_orientation.data(), r.early_orientation.size()));
   o.set("chosen", r.chosen);
   o.set("sparse", pairs_val(r.sparse));
   o.set("dense", pairs_val(r.dense_constraints));

@@ -334,7 +334,10 @@ export interface MatchOptions {
    * best this many competing hypotheses by the selection score of their rough verification maps
    * (those within 0.1 of the best) each get the whole final stage; the best-ranked one stays
    * unless another orientation-preserving final map has a cycle error below 0.85× its own
-   * (`finalCycle`, `finalOrientation`). Each finalist costs one more align stage.
+   * (`finalCycle`, `finalOrientation`). Each finalist costs one more align stage, less where it
+   * stops after the alignment, before the trilateration, because its map there clearly cannot
+   * win: a cycle error above 1.5× the best-ranked's there, or a clearly reversed orientation
+   * (`earlyCycle`, `earlyOrientation`).
    */
   finalists?: number;
   /**
@@ -407,6 +410,14 @@ export interface Match {
   finalCurvature: Float64Array;
   finalCycle: Float64Array;
   finalOrientation: Float64Array;
+  /**
+   * Per solution, a finalist's cycle error and orientation score after its alignment, before
+   * the trilateration, else NaN; empty when there were none. A finalist with these but NaN final
+   * scores stopped there: it could not win (cycle error above 1.5× the best-ranked's there, or
+   * orientation ≤ −0.5).
+   */
+  earlyCycle: Float64Array;
+  earlyOrientation: Float64Array;
   /** The final map's trilateration (MatchOptions trilaterate): anchors used (0: off), the fraction of source vertices it moved, target distance fields it computed. */
   trilateration: { anchors: number; moved: number; fields: number };
   /** Which solution the dense map uses. */

@@ -745,6 +745,7 @@ export function createMatchUi(ctx) {
         flippedFrom: s.flippedFrom ?? -1, orientation: score(r.orientation, i), distortion: score(r.distortion, i), curvature: score(r.curvature, i),
         finalDistortion: score(r.finalDistortion, i), finalCurvature: score(r.finalCurvature, i),
         finalCycle: score(r.finalCycle, i), finalOrientation: score(r.finalOrientation, i),
+        earlyCycle: score(r.earlyCycle, i), earlyOrientation: score(r.earlyOrientation, i),
       };
     });
   }
@@ -821,7 +822,8 @@ export function createMatchUi(ctx) {
       b.disabled = busy();
       const scores = [s.distortion !== null ? `distortion ${fmt(s.distortion)}` : '', s.curvature !== null ? `curvature agreement ${fmt(s.curvature)}` : '',
         s.orientation !== null ? `orientation ${fmt(s.orientation)}` : '',
-        s.finalCycle !== null ? `finalist: final map cycle error ${fmt(s.finalCycle)}, orientation ${fmt(s.finalOrientation)}, distortion ${fmt(s.finalDistortion)}` : ''].filter(Boolean).join(', ') ||
+        s.finalCycle !== null ? `finalist: final map cycle error ${fmt(s.finalCycle)}, orientation ${fmt(s.finalOrientation)}, distortion ${fmt(s.finalDistortion)}`
+          : s.earlyCycle !== null ? `finalist stopped after its alignment (could not win): cycle error ${fmt(s.earlyCycle)}, orientation ${fmt(s.earlyOrientation)}` : ''].filter(Boolean).join(', ') ||
         (r.distortion?.length ? 'not verified: QAP cost more than twice the cheapest' : '');
       b.title = (s.index === r.chosen ? 'the map shown uses this solution' : 'use this solution (re-runs PMF and the alignment)') + (scores ? ` — ${scores}` : '');
       const top = document.createElement('div');
@@ -883,6 +885,7 @@ export function createMatchUi(ctx) {
           distortion: score(r.distortion, i), orientation: score(r.orientation, i), curvature: score(r.curvature, i),
           finalDistortion: score(r.finalDistortion, i), finalCurvature: score(r.finalCurvature, i),
           finalCycle: score(r.finalCycle, i), finalOrientation: score(r.finalOrientation, i),
+          earlyCycle: score(r.earlyCycle, i), earlyOrientation: score(r.earlyOrientation, i),
         })),
         history: r.qap.history ? { iteration: Array.from(r.qap.history.iteration ?? []), lower: Array.from(r.qap.history.lower ?? []),
           upper: Array.from(r.qap.history.upper ?? []) } : null,

@@ -76,6 +76,9 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
     assert.notEqual(q4.final_distortion[q4.chosen], null);
     assert.ok(q4.final_cycle[q4.chosen] >= 0 && q4.final_orientation[q4.chosen] >= 0.5);
     assert.ok(q4.finalist_fields > 0);
+    assert.equal(q4.early_cycle.length, q4.solutions.length);  // after the alignment, before the trilateration
+    assert.ok(q4.early_cycle[q4.chosen] > 0);
+    q4.final_cycle.forEach((c, q) => { if (c !== null) assert.notEqual(q4.early_cycle[q], null); });
     const r5 = run('match', a, b, '--out', join(tmp, 'm5.txt'), '--finalists', '0');
     assert.equal(r5.status, 2);
   } finally {

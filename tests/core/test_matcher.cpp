@@ -506,4 +506,30 @@ TEST_CASE("matcher: finalists decide on their final maps (TOSCA cat0 → 4)", "[
   INFO("plain " << fa << " (solution " << a.chosen << "), finalists " << fb << " (solution " << b.chosen << ")");
   CHECK(fa < 0.75);
   CHECK(fb >= 0.9);
+  // Every finalist's map after the alignment was scored; one stopped there (no final scores)
+  // clearly could not win (MatchOptions::finalist_prune_ratio 1.5, orientation_threshold 0.5).
+  REQUIRE(b.early_cycle.size() == b.solutions.size());
+  REQUIRE(b.early_orientation.size() == b.solutions.size());
+  const double e0 = b.early_cycle[static_cast<std::size_t>(a.chosen)];
+  REQUIRE(std::isfinite(e0));
+  for (std::size_t q = 0; q < b.solutions.size(); ++q) {
+    if (std::isfinite(b.final_cycle[q])) CHECK(std::isfinite(b.early_cycle[q]));
+    if (std::isfinite(b.early_cycle[q]) && !std::isfinite(b.final_cycle[q])) CHECK((b.early_cycle[q] > 1.5 * e0 || b.early_orientation[q] <= -0.5));
+  }
+  // With a prune ratio of 0 every challenger stops after its alignment, and the result is the
+  // plain run's: the best-ranked finalist's final stage is the one that ran without finalists.
+  MatchOptions stop;
+  stop.finalists = 3;
+  stop.finalist_prune_ratio = 0;
+  Matcher pruned(S, T, stop);
+  const MatchResult& c = pruned.run();
+  CHECK(c.chosen == a.chosen);
+  int early = 0, full = 0;
+  for (std::size_t q = 0; q < c.solutions.size(); ++q) early += std::isfinite(c.early_cycle[q]), full += std::isfinite(c.final_cycle[q]);
+  CHECK(early == static_cast<int>(fs.size()));
+  CHECK(full == 1);
+  CHECK(std::isfinite(c.final_cycle[static_cast<std::size_t>(a.chosen)]));
+  CHECK(c.source_to_target == a.source_to_target);
+  CHECK(c.target_to_source == a.target_to_source);
+  CHECK(c.finalist_fields == a.trilateration_fields);
 }

@@ -264,7 +264,7 @@ for (const build of BUILDS) {
       assert.ok(m.solutions.every((s) => s.flippedFrom === -1));
       assert.ok([...m.distortion, ...m.orientation, ...m.curvature].every(Number.isFinite), 'verifyAll verifies every solution');
       const m1 = await engine.match(a.id, b.id, { pmf: false, iterations: 5, kBest: 2, finalists: 1 });
-      for (const key of ['finalDistortion', 'finalCurvature', 'finalCycle', 'finalOrientation'])
+      for (const key of ['finalDistortion', 'finalCurvature', 'finalCycle', 'finalOrientation', 'earlyCycle', 'earlyOrientation'])
         assert.ok(m1[key] instanceof Float64Array && m1[key].length === 0, `finalists: 1 turns them off (${key})`);
       await engine.freeMatch(m1.id);
       const mf = await engine.match(a.id, b.id, { pmf: false, iterations: 5, kBest: 3, finalists: 3 });
@@ -277,6 +277,10 @@ for (const build of BUILDS) {
         assert.ok(n >= 2 && n <= 3, `${n} finalists`);
         assert.ok(Number.isFinite(mf.finalDistortion[mf.chosen]) && Number.isFinite(mf.finalCurvature[mf.chosen]));
         assert.ok(mf.finalCycle[mf.chosen] >= 0 && Math.abs(mf.finalOrientation[mf.chosen]) <= 1);
+        // Each finalist was scored after its alignment; a final score implies an early one.
+        assert.equal(mf.earlyCycle.length, mf.solutions.length);
+        assert.ok(Number.isFinite(mf.earlyCycle[mf.chosen]) && Math.abs(mf.earlyOrientation[mf.chosen]) <= 1);
+        for (let q = 0; q < mf.solutions.length; q++) if (Number.isFinite(mf.finalCycle[q])) assert.ok(Number.isFinite(mf.earlyCycle[q]), `early score of ${q}`);
       }
       await engine.freeMatch(mf.id);
       await assert.rejects(engine.match(a.id, b.id, { finalists: 0 }), isKind('usage'));
