@@ -1,10 +1,11 @@
 // The automatic matcher benchmark (thesis ch. 7.1; issue "automatic matcher" item 6), native.
 //
-//   meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--out DIR] [--data DIR]
+//   meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--out DIR] [--data DIR]
 //
 // Pairs in five groups (summaries per group): tuned on, held out, fresh, fresh 2, fresh 3 (see Pair::group);
-// --group runs one of them. --finalists N, --prune-ratio R: MatchOptions::finalists and
-// finalist_prune_ratio (defaults 4 and 1.5; 1 and inf turn them off).
+// --group runs one of them. --finalists N, --prune-ratio R, --cost-ratio R: MatchOptions::
+// finalists, finalist_prune_ratio and verify_cost_ratio (defaults 4, 1.5 and 2; finalists 1 and
+// prune ratio inf turn those off).
 //
 // Every pair runs `Matcher` with default options (no user input) and is evaluated in the
 // protocol of Kim, Lipman & Funkhouser 2011: geodesic distance on the target between the
@@ -69,6 +70,7 @@ int main(int argc, char** argv) {
   bool normals = false;
   int finalists = MatchOptions{}.finalists;  // --finalists N (1: off)
   double prune = MatchOptions{}.finalist_prune_ratio;  // --prune-ratio R (inf: off)
+  double cost_ratio = MatchOptions{}.verify_cost_ratio;  // --cost-ratio R
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--group") && i + 1 < argc) only_group = std::atoi(argv[++i]);
@@ -76,10 +78,11 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--normals")) normals = true;
     else if (!std::strcmp(argv[i], "--finalists") && i + 1 < argc) finalists = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--prune-ratio") && i + 1 < argc) prune = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--cost-ratio") && i + 1 < argc) cost_ratio = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
     else {
-      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--out DIR] [--data DIR]\n");
+      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--out DIR] [--data DIR]\n");
       return 2;
     }
   }
@@ -162,6 +165,7 @@ int main(int argc, char** argv) {
     MatchOptions mo;
     mo.finalists = finalists;
     mo.finalist_prune_ratio = prune;
+    mo.verify_cost_ratio = cost_ratio;
     Matcher m(points >= 0 ? cloud : S, T, mo);
     const MatchResult& r = m.run();
     const double total = std::chrono::duration<double>(clk::now() - t0).count();

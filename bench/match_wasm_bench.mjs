@@ -2,11 +2,13 @@
 // meshmatch — end-to-end matcher benchmark (thesis ch. 7.1): native CLI vs WebAssembly (Node,
 // st and mt builds), per stage, and the peak WebAssembly heap.
 //
-//   node bench/match_wasm_bench.mjs [--pairs 5k,28k,50k] [--builds st,mt] [--repeats 1]
+//   node bench/match_wasm_bench.mjs [--pairs 5k,12k,28k,50k] [--builds st,mt] [--repeats 1]
 //        [--data DIR] [--out bench/out] [--quick] [--no-native] [--no-eval] [--finalists N]
 //
 // Pairs (DIR = ../shared/data):
 //   5k   tosca_5k_bcicp cat0 → cat1 (independently remeshed, ~5 000 vertices each)
+//   12k  scape mesh000 → mesh004 (12 500 vertices, same vertex order: the largest size where
+//        the finalists run, MatchOptions::finalists_max_vertices 15 000)
 //   28k  tosca_hires cat0 → cat1 (27 894 vertices, same vertex order)
 //   50k  tosca_hires michael0 (52 565 vertices) → a copy of it with the vertices randomly
 //        reordered (faces renumbered and shuffled) and every coordinate jittered by Gaussian
@@ -24,7 +26,7 @@
 // target between the mapped and the true image ÷ √area, heat-method geodesics, 300 evenly spaced
 // ground-truth pairs): mean error and fraction under 0.25, and for the 5k pair also allowing the
 // symmetric flip (BCICP .sym.vts). Ground truth: the BCICP .vts files (5k), same vertex order
-// (28k), the permutation (50k). Flip check: the mean error against the direct and against the
+// (12k, 28k), the permutation (50k). Flip check: the mean error against the direct and against the
 // left/right-flipped ground truth (5k: the BCICP .sym.vts; 28k and 50k: the TOSCA landmarks and
 // their .sym.info pairs).
 // Results: stdout and OUT/match_wasm.md. --quick: the 5k pair only.
@@ -36,7 +38,7 @@ import { argParser, root } from './cli_args.mjs';
 
 const { opt, flag } = argParser();
 const quick = flag('--quick');
-const pairNames = opt('--pairs', quick ? '5k' : '5k,28k,50k').split(',').filter(Boolean);
+const pairNames = opt('--pairs', quick ? '5k' : '5k,12k,28k,50k').split(',').filter(Boolean);
 const builds = opt('--builds', 'st,mt').split(',').filter(Boolean);
 const repeats = Number(opt('--repeats', '1'));
 const native = !flag('--no-native');
@@ -143,6 +145,11 @@ const PAIRS = {
     return { label: 'TOSCA 5k cat0 → cat1 (BCICP remeshed)', src, tgt, S, T,
       gt: ['--gt-src', c('cat0.vts'), '--gt-tgt', c('cat1.vts'), '--gt-sym-tgt', c('cat1.sym.vts'), '--gt-base', '1'] };
   },
+  '12k': () => {
+    const src = path.join(data, 'scape', 'mesh000.off'), tgt = path.join(data, 'scape', 'mesh004.off');
+    const S = readOff(src), T = readOff(tgt);
+    return { label: 'SCAPE mesh000 → mesh004 (finalists run)', src, tgt, S, T, gt: ['--gt', 'identity'] };
+  },
   '28k': () => {
     const src = path.join(data, 'tosca_hires', 'cat0.off'), tgt = path.join(data, 'tosca_hires', 'cat1.off');
     const S = readOff(src), T = readOff(tgt);
@@ -222,7 +229,7 @@ console.log(`node ${process.version}, ${os.cpus()[0]?.model ?? 'cpu'} x${os.cpus
 const rows = [];
 try {
   for (const name of pairNames) {
-    if (!PAIRS[name]) throw new Error(`unknown pair ${name} (5k, 28k, 50k)`);
+    if (!PAIRS[name]) throw new Error(`unknown pair ${name} (5k, 12k, 28k, 50k)`);
     const p = PAIRS[name]();
     console.log(`${name}: ${p.label} (${p.S.nv} → ${p.T.nv} vertices)`);
     const runs = { native: [], ...Object.fromEntries(builds.map((b) => [b, []])) };
