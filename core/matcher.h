@@ -287,7 +287,8 @@ struct MatchResult {
   std::vector<double> final_distortion, final_curvature, final_cycle, final_orientation;
   // Per solution, a finalist's cycle error and orientation score after its alignment, before
   // the trilateration (MatchOptions::finalist_prune_ratio), else NaN; empty without finalists.
-  // A finalist stopped there has NaN final scores.
+  // A finalist stopped there has NaN final scores. NaN for all where the trilateration does not
+  // run (then there is nothing to stop before).
   std::vector<double> early_cycle, early_orientation;
   long long qap_nodes = 0;                            // branch-and-bound nodes of the QAM search
   int chosen = 0;                                     // index into solutions

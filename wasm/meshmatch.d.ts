@@ -414,7 +414,8 @@ export interface Match {
    * Per solution, a finalist's cycle error and orientation score after its alignment, before
    * the trilateration, else NaN; empty when there were none. A finalist with these but NaN final
    * scores stopped there: it could not win (cycle error above 1.5× the best-ranked's there, or
-   * orientation ≤ −0.5).
+   * orientation ≤ −0.5). All NaN where the trilateration does not run (`trilaterate: false`, or
+   * shapes without exact landmark fields).
    */
   earlyCycle: Float64Array;
   earlyOrientation: Float64Array;
