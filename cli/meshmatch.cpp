@@ -51,7 +51,7 @@ const char* kUsage =
     "                  [--gt-base auto|0|1] [--field exact|heat] [--max-pairs N]\n"
     "  meshmatch qap FILE.dat [--relaxation glb|lin|sdp-r3|fastbqp|tight] [--exact] [--k-best K] [--time-limit S] [--seed S]\n"
     "  meshmatch match SRC TGT --out MAP [--report REPORT.json] [--k-best K] [--constraints PAIRS] [--no-trilaterate]\n"
-    "                  [--points N] [--solution I] [--time-limit S] [--out-reverse MAP] [--finalists N]\n"
+    "                  [--points N] [--solution I] [--time-limit S] [--out-reverse MAP] [--finalists N] [--whole]\n"
     "  meshmatch convert IN OUT            (format of each from its extension)\n"
     "  meshmatch --version | --help\n"
     "MESH: .off .ply .obj .gltf .glb. Output: JSON on stdout.\n"

@@ -6,12 +6,14 @@
 #include <cmath>
 #include <exception>
 #include <limits>
+#include <numeric>
 #include <system_error>
 #include <thread>
 
 #include "error.h"
 #include "map_orientation.h"
 #include "mean_curvature.h"
+#include "mesh_components.h"
 #include "mesh_report.h"
 #include "orientation_functions.h"
 #include "parallel.h"
@@ -44,6 +46,7 @@ struct Matcher::Shape {
   int winding = 1;                          // mesh_winding(unit)
   MeanCurvatureResult curvature;            // of unit
   int point_cloud_faces = 0;                // > 0: the input was a point cloud, meshed into unit
+  LargestComponentResult part;              // unit's component of the input (its mesh moved into unit)
 };
 
 Matcher::Matcher(const Mesh& source, const Mesh& target, MatchOptions options)
@@ -97,6 +100,16 @@ void Matcher::stage_prepare() {
     } else {
       s->unit = m;
     }
+    if (options_.largest_component) {
+      s->part = largest_component(s->unit);
+      if (!s->part.whole) s->unit = std::move(s->part.mesh);
+      s->part.mesh = Mesh{};
+    } else {
+      s->part = LargestComponentResult{};
+      s->part.to_input.resize(static_cast<std::size_t>(s->unit.V.rows()));
+      std::iota(s->part.to_input.begin(), s->part.to_input.end(), 0);
+      s->part.from_input = s->part.to_input;
+    }
     const double area = mesh_report(s->unit).area;
     if (!(area > 0)) throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh has no area");
     s->unit.V /= std::sqrt(area);
@@ -106,11 +119,11 @@ void Matcher::stage_prepare() {
     go.threads = options_.threads;  // (the landmark fields come one at a time: no threads)
     // (Point clouds' meshes too: window propagation treats their few non-manifold edges as
     // boundary, see mesh_topology.h.)
-    go.method = m.V.rows() <= options_.exact_landmarks_max_vertices ? FieldMethod::Exact : FieldMethod::Heat;
+    go.method = s->unit.V.rows() <= options_.exact_landmarks_max_vertices ? FieldMethod::Exact : FieldMethod::Heat;
     s->method = go.method;
     s->geodesics = std::make_unique<GeodesicFieldSolver>(s->unit, go);
     LandmarkOptions lo;
-    lo.count = std::min(options_.landmarks, static_cast<int>(m.V.rows()));
+    lo.count = std::min(options_.landmarks, static_cast<int>(s->unit.V.rows()));
     lo.seed = 1;
     lo.progress = [&, which](double f) {
       progress[which].store(0.9 * f);
@@ -118,7 +131,12 @@ void Matcher::stage_prepare() {
       return !cancel.load();
     };
     s->bounds = std::make_unique<GeodesicBounds>(landmark_bounds(*s->geodesics, lo).bounds);
-    s->spectrum = spectral_shape(s->unit, options_.eigenpairs);
+    try {
+      s->spectrum = spectral_shape(s->unit, options_.eigenpairs);
+    } catch (const Error& e) {
+      if (e.kind() != ErrorKind::InvalidMesh) throw;
+      throw Error(e.kind(), std::string("the ") + name + ": " + e.what());
+    }
     progress[which].store(1.0);
     return s;
   };
@@ -167,6 +185,13 @@ void Matcher::stage_prepare() {
   report_both();
   result_.source_point_cloud_faces = s_->point_cloud_faces;
   result_.target_point_cloud_faces = t_->point_cloud_faces;
+  result_.source_components = s_->part.components;
+  result_.target_components = t_->part.components;
+  result_.source_vertices_matched = static_cast<int>(s_->unit.V.rows());
+  result_.target_vertices_matched = static_cast<int>(t_->unit.V.rows());
+  result_.source_area_matched = s_->part.area_fraction;
+  result_.target_area_matched = t_->part.area_fraction;
+  partial_ = !s_->part.whole || !t_->part.whole;
   result_.seconds[0] = since(t0);
 }
 
@@ -177,9 +202,9 @@ void Matcher::stage_features() {
   // extrema); target: `target_candidates` of them, so that every repeatable source extremum
   // finds its partner even when the extrema's order differs between the shapes.
   FeaturePointOptions fo = options_.features;
-  fo.count = std::min(options_.feature_points, static_cast<int>(source_.V.rows()));
+  fo.count = std::min(options_.feature_points, static_cast<int>(s_->unit.V.rows()));
   result_.source_features = shape_feature_points(*s_->bounds, fo);
-  fo.count = std::min(std::max(options_.target_candidates, options_.feature_points), static_cast<int>(target_.V.rows()));
+  fo.count = std::min(std::max(options_.target_candidates, options_.feature_points), static_cast<int>(t_->unit.V.rows()));
   result_.target_features = shape_feature_points(*t_->bounds, fo);
   if (result_.source_features.size() < 3 || result_.target_features.size() < 3)
     throw Error(ErrorKind::InvalidMesh, "fewer than 3 feature points found on a shape");
@@ -527,8 +552,33 @@ const MatchResult& Matcher::run() {
     stage_pmf();
     stage_align();
   }
+  publish();
   report(MatchStage::Align, 1.0);
-  return result_;
+  return result();
+}
+
+void Matcher::publish() {
+  // MatchOptions::largest_component: the matcher ran on the shapes' largest components; every
+  // vertex index of the result goes back to the inputs'. The maps extend to the other vertices
+  // through their nearest component vertices (extend_map).
+  if (!partial_) return;
+  const LargestComponentResult &S = s_->part, &T = t_->part;
+  published_ = result_;
+  MatchResult& p = published_;
+  auto ids = [](std::vector<int>& v, const LargestComponentResult& c) {
+    for (int& x : v) x = c.to_input[static_cast<std::size_t>(x)];
+  };
+  auto pairs = [&](std::vector<std::pair<int, int>>& v) {
+    for (auto& [a, b] : v) a = S.to_input[static_cast<std::size_t>(a)], b = T.to_input[static_cast<std::size_t>(b)];
+  };
+  ids(p.source_features, S);
+  ids(p.target_features, T);
+  pairs(p.sparse);
+  pairs(p.dense_constraints);
+  if (!result_.source_to_target.empty()) p.source_to_target = extend_map(result_.source_to_target, S, T);
+  if (!result_.target_to_source.empty()) p.target_to_source = extend_map(result_.target_to_source, T, S);
+  for (std::vector<int>& m : p.verification_maps)
+    if (!m.empty()) m = extend_map(m, S, T);
 }
 
 Matcher::Verification Matcher::verify(int q, const std::function<bool(double)>& progress) const {
@@ -887,12 +937,19 @@ const MatchResult& Matcher::rerun(int chosen, const std::vector<std::pair<int, i
   user_choice_ = true;
   align_from_ = 0;
   align_to_ = 1;
-  added_ = added;
-  removed_ = removed;
+  // (Input vertex indices → the matched components': a vertex off the component acts as its
+  // nearest component vertex, MatchOptions::largest_component.)
+  added_.clear();
+  for (const auto& [a, b] : added)
+    added_.emplace_back(s_->part.from_input[static_cast<std::size_t>(a)], t_->part.from_input[static_cast<std::size_t>(b)]);
+  removed_.clear();
+  for (int v : removed)
+    if (v >= 0 && v < source_.V.rows()) removed_.push_back(s_->part.from_input[static_cast<std::size_t>(v)]);
   stage_pmf();
   stage_align();
+  publish();
   report(MatchStage::Align, 1.0);
-  return result_;
+  return result();
 }
 
 }  // namespace meshmatch

@@ -77,6 +77,14 @@ struct MatchOptions {
   // A shape without triangles (a point cloud) is meshed over its points first
   // (point_cloud_mesh.h: local tangent-plane Delaunay umbrellas); its map is still per point.
   PointCloudMeshOptions point_cloud;
+  // A shape of several connected components (separate eyes or teeth, loose scan fragments, or
+  // a point cloud meshed into pieces) is matched by its largest component by area
+  // (core/mesh_components.h); each vertex of the others, and each vertex in no face, takes the
+  // image of the component's vertex nearest to it in space, in both maps (MatchResult::
+  // source_components …). Constraints and removals given on such a vertex act on that nearest
+  // vertex. false: several components are an error (InvalidMesh), as Green's functions need a
+  // connected shape.
+  bool largest_component = true;
   // Geodesics between the feature points. Exact (Chen–Han/ICH, ch. 3) by default: the heat
   // method's local errors (measured up to 3× too short between nearby extremities on TOSCA
   // 5k meshes) make the QAM distances inconsistent between shapes.
@@ -309,6 +317,13 @@ struct MatchResult {
   double seconds[5] = {0, 0, 0, 0, 0};                // per MatchStage
   // > 0: that shape was a point cloud, meshed into this many triangles (MatchOptions::point_cloud)
   int source_point_cloud_faces = 0, target_point_cloud_faces = 0;
+  // Each input's connected components (MatchOptions::largest_component), the vertices of the
+  // one matched (the largest by area; the input's vertex count when it is one component with
+  // every vertex in a face) and that component's share of the input's area. Every index in
+  // this result refers to the inputs' vertices.
+  int source_components = 1, target_components = 1;
+  int source_vertices_matched = 0, target_vertices_matched = 0;
+  double source_area_matched = 1, target_area_matched = 1;
 };
 
 class Matcher {
@@ -322,7 +337,7 @@ class Matcher {
   // `removed` source vertices whose correspondences are dropped.
   const MatchResult& rerun(int chosen, const std::vector<std::pair<int, int>>& added,
                            const std::vector<int>& removed = {});
-  const MatchResult& result() const { return result_; }
+  const MatchResult& result() const { return partial_ ? published_ : result_; }
 
  private:
   void stage_prepare();
@@ -370,7 +385,12 @@ class Matcher {
   // The part of the Align stage's progress that stage_align() reports into (finalists).
   double align_from_ = 0, align_to_ = 1;
   TrilaterationFieldCache* field_cache_ = nullptr;  // target fields shared by the finalists' trilaterations
-  MatchResult result_;
+  MatchResult result_;  // in the matched components' vertex indices
+  // MatchOptions::largest_component: where a shape is not matched whole, result_ with every
+  // vertex index taken back to the inputs' (publish()).
+  bool partial_ = false;
+  MatchResult published_;
+  void publish();
 };
 
 }  // namespace meshmatch

@@ -95,6 +95,8 @@ double nearest_neighbour_scale(const Eigen::MatrixXd& D) {
 QapProblem isometry_qap(const Eigen::MatrixXd& Ds, const Eigen::MatrixXd& Dt, double sigma) {
   const int n = static_cast<int>(Ds.rows());
   if (Ds.cols() != n || Dt.rows() != n || Dt.cols() != n) throw Error(ErrorKind::Usage, "isometry QAP: both point sets need the same size");
+  if (!Ds.allFinite() || !Dt.allFinite())
+    throw Error(ErrorKind::InvalidMesh, "isometry QAP: some points have no finite geodesic distance between them (a mesh of several connected components?)");
   if (sigma <= 0) sigma = 0.5 * (nearest_neighbour_scale(Ds) + nearest_neighbour_scale(Dt));
   if (!(sigma > 0)) throw Error(ErrorKind::InvalidMesh, "isometry QAP: the points coincide (σ = 0)");
   Eigen::MatrixXd K(n * n, n * n);

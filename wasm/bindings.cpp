@@ -858,6 +858,17 @@ val match_val(int id, const MatchEntry& m) {
   tri.set("moved", r.trilateration_moved);
   tri.set("fields", r.trilateration_fields);
   o.set("trilateration", tri);
+  auto part = [](int count, int vertices, double area) {
+    val c = val::object();
+    c.set("count", count);
+    c.set("verticesMatched", vertices);
+    c.set("areaMatched", area);
+    return c;
+  };
+  val comps = val::object();
+  comps.set("source", part(r.source_components, r.source_vertices_matched, r.source_area_matched));
+  comps.set("target", part(r.target_components, r.target_vertices_matched, r.target_area_matched));
+  o.set("components", comps);
   val sec = val::object();
   const char* names[5] = {"prepare", "features", "qap", "pmf", "align"};
   double total = 0;
@@ -894,7 +905,7 @@ struct MatchProgressScope {
 };
 
 // engine.match. o: { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways,
-// selectByCurvature, verifyAll, trilaterate, finalists, orientationWeight, pmfSamples, eigenpairs, iterations,
+// selectByCurvature, verifyAll, trilaterate, largestComponent, finalists, orientationWeight, pmfSamples, eigenpairs, iterations,
 // qapTimeLimit }, each a value (meshmatch.mjs validated it) or undefined / null: then the
 // default of core/matcher.h's MatchOptions holds. progress: (stage, fraction) => any.
 bool given(const val& v) { return !v.isUndefined() && !v.isNull(); }
@@ -921,6 +932,7 @@ val match(int source_id, int target_id, val o, val progress) {
     if (given(o["selectByCurvature"])) mo.select_by_curvature = o["selectByCurvature"].as<bool>();
     if (given(o["verifyAll"])) mo.verify_all = o["verifyAll"].as<bool>();
     if (given(o["trilaterate"])) mo.trilaterate = o["trilaterate"].as<bool>();
+    if (given(o["largestComponent"])) mo.largest_component = o["largestComponent"].as<bool>();
     if (given(o["orientationWeight"])) {
       mo.orientation_weight = o["orientationWeight"].as<double>();
       if (!(mo.orientation_weight >= 0) || mo.orientation_weight > 100) throw Error(ErrorKind::Usage, "orientationWeight must be in [0, 100]");

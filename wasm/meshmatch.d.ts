@@ -348,6 +348,13 @@ export interface MatchOptions {
    */
   trilaterate?: boolean;
   /**
+   * A mesh of several connected components (separate eyes, loose scan fragments) is matched by
+   * its largest component by area; the vertices of the others (and vertices in no face) take
+   * the image of that component's nearest vertex in both maps (default true; `Match.components`
+   * says what was matched). false: such a mesh is an error (kind 'invalid_mesh').
+   */
+  largestComponent?: boolean;
+  /**
    * Weight of the orientation constraints (signed-area functions of the matched features'
    * distance fields, which fix front/back mirror ambiguities) in every alignment (default 0.01; 0: off).
    */
@@ -421,6 +428,13 @@ export interface Match {
   earlyOrientation: Float64Array;
   /** The final map's trilateration (MatchOptions trilaterate): anchors used (0: off), the fraction of source vertices it moved, target distance fields it computed. */
   trilateration: { anchors: number; moved: number; fields: number };
+  /**
+   * Each mesh's connected components (MatchOptions largestComponent): how many, the vertices of
+   * the one matched (the whole mesh's count when it is one component with every vertex in a
+   * face) and that component's share of the surface area. Every vertex index of the result
+   * refers to the whole meshes.
+   */
+  components: { source: MatchedPart; target: MatchedPart };
   /** Which solution the dense map uses. */
   chosen: number;
   /** s0, t0, s1, t1, …: the chosen solution's vertex pairs plus user edits. */
@@ -430,6 +444,15 @@ export interface Match {
   qap: { lowerBound: number; upperBound: number; gap: number; certified: boolean; history: QapHistory };
   /** Per stage (of the latest run of each), and their sum. */
   seconds: { prepare: number; features: number; qap: number; pmf: number; align: number; total: number };
+}
+
+export interface MatchedPart {
+  /** Connected components of the mesh's faces. */
+  count: number;
+  /** Vertices of the component matched. */
+  verticesMatched: number;
+  /** Its share of the mesh's surface area, in (0, 1]. */
+  areaMatched: number;
 }
 
 export interface Alignment {

@@ -771,6 +771,7 @@ export function createMatchUi(ctx) {
         historyLength: r.qap.history?.lower?.length ?? 0 },
       vertices: { source: r.sourceToTarget.length, target: r.targetToSource.length },
       trilateration: r.trilateration ? { ...r.trilateration } : null,
+      components: r.components ? { source: { ...r.components.source }, target: { ...r.components.target } } : null,
     };
     const line = (...parts) => {
       const d = document.createElement('div');
@@ -786,6 +787,11 @@ export function createMatchUi(ctx) {
     line(['QAP lower ', false], [fmt(r.qap.lowerBound), true], [' · upper ', false], [fmt(r.qap.upperBound), true],
       [' · gap ', false], [pct(r.qap.gap), true], [r.qap.certified ? ' · certified optimal' : ' · not certified', !r.qap.certified]);
     line([`${r.sparse.length / 2} sparse → ${r.dense.length / 2} PMF matches → dense map (${fmt(r.sourceToTarget.length)} + ${fmt(r.targetToSource.length)} vertices)`, false]);
+    for (const [side, c, total] of [['source', r.components?.source, r.sourceToTarget.length], ['target', r.components?.target, r.targetToSource.length]]) {
+      if (c && c.verticesMatched < total)
+        line([`${side}: `, false], [c.count > 1 ? `${c.count} components` : 'vertices in no face', true],
+          [` · matched the largest (${pct(c.areaMatched)} of the area, ${fmt(c.verticesMatched)} of ${fmt(total)} vertices); the rest follow their nearest points`, false]);
+    }
     if (r.trilateration?.anchors > 0)
       line(['trilaterated from ', false], [`${r.trilateration.anchors} landmarks`, true], [` · ${pct(r.trilateration.moved)} of the points moved`, false]);
     line(['engine ', false], [`${r.seconds.total.toFixed(2)} s`, true], [` · wall ${st.wall.toFixed(2)} s`, false]);
@@ -896,6 +902,7 @@ export function createMatchUi(ctx) {
       sparseMatches: r.sparse.length / 2,
       denseMatches: r.dense.length / 2,
       trilateration: r.trilateration ? { ...r.trilateration } : null,
+      components: r.components ? { source: { ...r.components.source }, target: { ...r.components.target } } : null,
     };
   }
 

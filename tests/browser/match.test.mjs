@@ -578,6 +578,35 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     await page.locator('[data-testid=qap-show]').check();
   });
 
+  test('a target of two components: the largest is matched, the summary says so, the extra part gets a map too', async () => {
+    const runs = (await match()).runs;
+    // The current target (bent2.glb) with a small tetrahedron beside it, as OFF.
+    const d0 = await data();
+    const P = d0.targetPositions, I = d0.targetIndices, n = P.length / 3, f = I.length / 3;
+    let xmax = -Infinity;
+    for (let i = 0; i < n; i++) xmax = Math.max(xmax, P[3 * i]);
+    const tet = [[xmax + 0.05, 0, 0], [xmax + 0.1, 0, 0], [xmax + 0.05, 0.05, 0], [xmax + 0.05, 0, 0.05]];
+    let text = `OFF\n${n + 4} ${f + 4} 0\n`;
+    for (let i = 0; i < n; i++) text += `${P[3 * i]} ${P[3 * i + 1]} ${P[3 * i + 2]}\n`;
+    for (const v of tet) text += `${v.join(' ')}\n`;
+    for (let t = 0; t < f; t++) text += `3 ${I[3 * t]} ${I[3 * t + 1]} ${I[3 * t + 2]}\n`;
+    for (const [a, b, c] of [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]) text += `3 ${n + a} ${n + b} ${n + c}\n`;
+    await drop('[data-testid=canvas-target]', [['two_parts.off', Buffer.from(text)]]);
+    await page.waitForFunction((k) => window.__meshmatch.match.runs > k && window.__meshmatch.match.state === 'done'
+      && window.__meshmatch.match.target?.name === 'two_parts.off', runs, { timeout: WAIT });
+    const m = await match();
+    assert.equal(m.result.components.target.count, 2);
+    assert.equal(m.result.components.target.verticesMatched, n);
+    assert.equal(m.result.components.source.count, 1);
+    assert.equal(m.result.vertices.target, n + 4);
+    const d = await data();
+    assert.equal(d.targetPositions.length, 3 * (n + 4));
+    assert.match(await page.locator('[data-testid=match-summary]').innerText(), /target: 2 components · matched the largest \([\d.]+ % of the area, [\d,]+ of [\d,]+ vertices\)/);
+    // The map onto the main part is still near the identity (the source is the cloud of these vertices).
+    const acc = indexAccuracy(d.sourceToTarget, d.targetPositions, 0.05);
+    assert.ok(acc > 0.9, `cloud → two parts: ${acc}`);
+  });
+
   test('the other tabs still work next to the matcher', async () => {
     await page.locator('[data-testid=view-single]').click();
     await page.waitForFunction(() => window.__meshmatch.view === 'single', null, { timeout: WAIT });

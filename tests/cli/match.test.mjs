@@ -160,3 +160,49 @@ test('match errors: usage 2 and bad constraints 3/parse', () => {
     rmSync(tmp, { recursive: true, force: true });
   }
 });
+
+test('match a mesh of two components: the largest is matched, the rest follows; --whole makes it an error', () => {
+  const tmp = mkdtempSync(join(tmpdir(), 'meshmatch-match-'));
+  try {
+    // The default pair (web/assets), the target with a small tetrahedron added after its vertices.
+    const a = join(root, 'web', 'assets', 'default_a.glb'), b = join(root, 'web', 'assets', 'default_b.glb');
+    const off = join(tmp, 'b.off'), two = join(tmp, 'b2.off');
+    assert.equal(run('convert', b, off).status, 0);
+    const lines = readFileSync(off, 'utf8').trim().split('\n').filter((l) => !l.startsWith('#'));
+    const [n, f] = lines[1].trim().split(/\s+/).map(Number);
+    const P = lines.slice(2, 2 + n).map((l) => l.trim().split(/\s+/).map(Number));
+    const x = Math.max(...P.map((p) => p[0])) + 0.05;
+    const tet = [[x, 0, 0], [x + 0.05, 0, 0], [x, 0.05, 0], [x, 0, 0.05]];
+    writeFileSync(two, ['OFF', `${n + 4} ${f + 4} 0`, ...lines.slice(2, 2 + n), ...tet.map((v) => v.join(' ')), ...lines.slice(2 + n, 2 + n + f),
+      ...[[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]].map((t) => `3 ${t.map((k) => n + k).join(' ')}`)].join('\n') + '\n');
+    const read = (p) => readFileSync(p, 'utf8').trim().split('\n').map(Number);
+    const r1 = run('match', a, off, '--out', join(tmp, 'm1'), '--out-reverse', join(tmp, 'r1'));
+    assert.equal(r1.status, 0, r1.stderr);
+    const r2 = run('match', a, two, '--out', join(tmp, 'm2'), '--out-reverse', join(tmp, 'r2'));
+    assert.equal(r2.status, 0, r2.stderr);
+    const j = JSON.parse(r2.stdout);
+    assert.equal(j.components.source.count, 1);
+    assert.equal(j.components.target.count, 2);
+    assert.equal(j.components.target.vertices_matched, n);
+    assert.ok(j.components.target.area_matched > 0.99 && j.components.target.area_matched < 1, `${j.components.target.area_matched}`);
+    assert.deepEqual(JSON.parse(r1.stdout).components.target, { count: 1, vertices_matched: n, area_matched: 1 });
+    // The same map on the target's main component; the tetrahedron takes its nearest vertex's image.
+    assert.deepEqual(read(join(tmp, 'm2')), read(join(tmp, 'm1')));
+    const back1 = read(join(tmp, 'r1')), back2 = read(join(tmp, 'r2'));
+    assert.equal(back2.length, n + 4);
+    assert.deepEqual(back2.slice(0, n), back1);
+    for (let k = 0; k < 4; ++k) {
+      let near = 0;
+      for (let i = 1; i < n; ++i)
+        if (P[i].reduce((s, c, d) => s + (c - tet[k][d]) ** 2, 0) < P[near].reduce((s, c, d) => s + (c - tet[k][d]) ** 2, 0)) near = i;
+      assert.equal(back2[n + k], back1[near], `tetrahedron vertex ${k}`);
+    }
+    const strict = run('match', a, two, '--out', join(tmp, 'm3'), '--whole');
+    assert.equal(strict.status, 3);
+    const last = JSON.parse(strict.stderr.trim().split('\n').pop());
+    assert.equal(last.kind, 'invalid_mesh');
+    assert.match(last.error, /target.*2 connected components/);
+  } finally {
+    rmSync(tmp, { recursive: true, force: true });
+  }
+});

@@ -2,6 +2,7 @@
 #include <catch2/catch.hpp>
 #include <algorithm>
 #include <fstream>
+#include <limits>
 #include <numeric>
 #include <random>
 
@@ -45,6 +46,15 @@ TEST_CASE("isometry QAP: an isometric copy is matched by its true permutation (c
   const QapProblem Q = isometry_qap(D, Dt);
   CHECK(qap_cost(Q, perm) == Approx(0.0).margin(1e-12));
   CHECK(brute_force(Q) == perm);
+  // Points on different components (infinite geodesic distance): a typed error, not a NaN cost.
+  Eigen::MatrixXd Dinf = Dt;
+  Dinf(0, 1) = Dinf(1, 0) = std::numeric_limits<double>::infinity();
+  CHECK_THROWS_AS(isometry_qap(D, Dinf), Error);
+  try {
+    isometry_qap(D, Dinf);
+  } catch (const Error& e) {
+    CHECK(e.kind() == ErrorKind::InvalidMesh);
+  }
 }
 
 TEST_CASE("feature points are extremal and spread; PMF grows seeds into the true matching", "[shapeqap][shared]") {

@@ -231,6 +231,48 @@ for (const build of BUILDS) {
       await assert.rejects(engine.loadMesh(new TextEncoder().encode(line), 'xyz'), isKind('invalid_mesh'));
     });
 
+    test('a mesh of two components is matched by its largest one, the other follows its nearest points', async () => {
+      // B plus a small tetrahedron beside it (its vertices last): the map on B's vertices must be
+      // the one of B alone; the tetrahedron's vertices take their nearest B vertex's image.
+      const { positions: P, indices: I } = await engine.geometry(b.id);
+      const n = P.length / 3, f = I.length / 3;
+      let xmax = -Infinity;
+      for (let i = 0; i < n; ++i) xmax = Math.max(xmax, P[3 * i]);
+      const tet = [[xmax + 0.05 * diag, 0, 0], [xmax + 0.1 * diag, 0, 0], [xmax + 0.05 * diag, 0.05 * diag, 0], [xmax + 0.05 * diag, 0, 0.05 * diag]];
+      let text = `OFF\n${n + 4} ${f + 4} 0\n`;
+      for (let i = 0; i < n; ++i) text += `${P[3 * i]} ${P[3 * i + 1]} ${P[3 * i + 2]}\n`;
+      for (const v of tet) text += `${v.join(' ')}\n`;
+      for (let t = 0; t < f; ++t) text += `3 ${I[3 * t]} ${I[3 * t + 1]} ${I[3 * t + 2]}\n`;
+      for (const [p, q, r] of [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]) text += `3 ${n + p} ${n + q} ${n + r}\n`;
+      const b2 = await engine.loadMesh(new TextEncoder().encode(text), 'off');
+      assert.equal(b2.report.components, 2);
+      assert.equal(b2.report.vertices, n + 4);
+      const plain = await engine.match(a.id, b.id, {});
+      const m = await engine.match(a.id, b2.id, {});
+      assert.deepEqual(plain.components.target, { count: 1, verticesMatched: n, areaMatched: 1 });
+      assert.equal(m.components.source.count, 1);
+      assert.equal(m.components.target.count, 2);
+      assert.equal(m.components.target.verticesMatched, n);
+      assert.ok(m.components.target.areaMatched > 0.95 && m.components.target.areaMatched < 1, `${m.components.target.areaMatched}`);
+      assert.deepEqual(m.sourceToTarget, plain.sourceToTarget);
+      assert.equal(m.targetToSource.length, n + 4);
+      assert.deepEqual(m.targetToSource.subarray(0, n), plain.targetToSource);
+      for (let k = 0; k < 4; ++k) {
+        let best = Infinity, near = -1;
+        for (let i = 0; i < n; ++i) {
+          const d = (P[3 * i] - tet[k][0]) ** 2 + (P[3 * i + 1] - tet[k][1]) ** 2 + (P[3 * i + 2] - tet[k][2]) ** 2;
+          if (d < best) best = d, near = i;
+        }
+        assert.equal(m.targetToSource[n + k], plain.targetToSource[near], `tetrahedron vertex ${k}`);
+      }
+      // Off: a typed error, and the engine goes on.
+      await assert.rejects(engine.match(a.id, b2.id, { largestComponent: false }), isKind('invalid_mesh'));
+      await assert.rejects(engine.match(a.id, b2.id, { largestComponent: 1 }), isKind('usage'));
+      await engine.freeMatch(m.id);
+      await engine.freeMatch(plain.id);
+      await engine.freeMesh(b2.id);
+    });
+
     test('abort → cancelled, the engine still matches afterwards; bad options → usage', async () => {
       const ac = new AbortController();
       let t0;
