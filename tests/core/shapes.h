@@ -126,4 +126,15 @@ inline Mesh jittered(Mesh m, double sigma, unsigned seed) {
   return m;
 }
 
+// An ellipsoid (semi-axes 1, 0.7, 0.5; 642 vertices) and a copy rotated 0.3 rad about z and
+// scaled 2×, vertex for vertex: a small matcher pair with known ground truth.
+inline std::pair<Mesh, Mesh> ellipsoid_pair() {
+  Mesh S = icosphere(3);
+  S.V.col(1) *= 0.7;
+  S.V.col(2) *= 0.5;
+  Mesh T = S;
+  T.V = (T.V * Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix().transpose()) * 2.0;
+  return {S, T};
+}
+
 }  // namespace meshmatch::test

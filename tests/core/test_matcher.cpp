@@ -258,11 +258,7 @@ TEST_CASE("matcher: orientation constraints straighten a partly mirrored human m
 TEST_CASE("matcher: progress is monotone, cancelling during prepare or trilateration stops it, errors of the concurrent target surface", "[matcher]") {
   // An ellipsoid (semi-axes 1, 0.7, 0.5) and a rotated, scaled copy, 642 vertices each; one
   // thread (shapes one after the other) and two (the target prepared on a second thread).
-  Mesh S = test::icosphere(3);
-  S.V.col(1) *= 0.7;
-  S.V.col(2) *= 0.5;
-  Mesh T = S;
-  T.V = (T.V * Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix().transpose()) * 2.0;
+  const auto [S, T] = test::ellipsoid_pair();
   for (int threads : {1, 2}) {
     INFO("threads " << threads);
     MatchOptions mo;

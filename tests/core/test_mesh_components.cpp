@@ -120,11 +120,7 @@ TEST_CASE("largest_component: vertices in no face follow their nearest vertex", 
 TEST_CASE("matcher: meshes of several components give the main components' map, in the inputs' indices", "[components][matcher]") {
   // The ellipsoid pair of the progress test (642 vertices each), each with a small sphere added:
   // first in the source (shifting the ellipsoid's indices), last in the target.
-  Mesh S = test::icosphere(3);
-  S.V.col(1) *= 0.7;
-  S.V.col(2) *= 0.5;
-  Mesh T = S;
-  T.V = (T.V * Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix().transpose()) * 2.0;
+  const auto [S, T] = test::ellipsoid_pair();
   const Mesh bead = scaled(test::icosphere(1), 0.1);  // 42 vertices
   const Mesh S2 = test::disjoint_union(bead, S, Eigen::RowVector3d(0, 0, 0));
   const Mesh T2 = test::disjoint_union(T, bead, Eigen::RowVector3d(0, 0, 1.5));
