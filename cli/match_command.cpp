@@ -62,8 +62,8 @@ int cmd_match(int argc, char** argv) {
          {"seconds", stages},
          {"source_point_cloud_faces", r.source_point_cloud_faces},
          {"target_point_cloud_faces", r.target_point_cloud_faces},
-         {"components", {{"source", {{"count", r.source_components}, {"vertices_matched", r.source_vertices_matched}, {"area_matched", r.source_area_matched}}},
-                         {"target", {{"count", r.target_components}, {"vertices_matched", r.target_vertices_matched}, {"area_matched", r.target_area_matched}}}}},
+         {"components", {{"source", {{"count", r.source_components}, {"vertices_matched", r.source_vertices_matched}, {"area_matched", r.source_area_matched}, {"faces_reoriented", r.source_faces_reoriented}, {"vertices_welded", r.source_vertices_welded}}},
+                         {"target", {{"count", r.target_components}, {"vertices_matched", r.target_vertices_matched}, {"area_matched", r.target_area_matched}, {"faces_reoriented", r.target_faces_reoriented}, {"vertices_welded", r.target_vertices_welded}}}}},
          {"out", a.options.at("--out")}};
   if (a.options.count("--report")) {
     std::ofstream rep(a.options.at("--report"));

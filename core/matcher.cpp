@@ -13,7 +13,9 @@
 #include "error.h"
 #include "map_orientation.h"
 #include "mean_curvature.h"
+#include "face_orientation.h"
 #include "mesh_components.h"
+#include "weld.h"
 #include "mesh_report.h"
 #include "orientation_functions.h"
 #include "parallel.h"
@@ -47,6 +49,8 @@ struct Matcher::Shape {
   MeanCurvatureResult curvature;            // of unit
   int point_cloud_faces = 0;                // > 0: the input was a point cloud, meshed into unit
   LargestComponentResult part;              // unit's component of the input (its mesh moved into unit)
+  std::size_t faces_reoriented = 0;         // of unit, by orient_faces
+  std::size_t welded = 0;                   // input vertices merged into coincident ones (a soup joined)
 };
 
 Matcher::Matcher(const Mesh& source, const Mesh& target, MatchOptions options)
@@ -102,6 +106,28 @@ void Matcher::stage_prepare() {
     }
     if (options_.largest_component) {
       s->part = largest_component(s->unit);
+      if (s->part.components > 1) {
+        // Pieces that only touch at coincident vertices (a triangle soup: OFF and PLY files are
+        // read as stored, core/mesh_io.h) are one surface: weld them (core/weld.h) when that
+        // joins components, and compose input → welded → component vertex ids.
+        WeldResult w = weld_vertices(s->unit);
+        if (w.merged > 0) {
+          LargestComponentResult joined = largest_component(w.mesh);
+          if (joined.components < s->part.components) {
+            std::vector<int> first(static_cast<std::size_t>(w.mesh.V.rows()), -1);  // welded → its first input vertex
+            for (std::size_t i = 0; i < w.old_to_new.size(); ++i)
+              if (first[static_cast<std::size_t>(w.old_to_new[i])] < 0) first[static_cast<std::size_t>(w.old_to_new[i])] = static_cast<int>(i);
+            for (int& k : joined.to_input) k = first[static_cast<std::size_t>(k)];
+            std::vector<int> from(w.old_to_new.size());
+            for (std::size_t i = 0; i < from.size(); ++i) from[i] = joined.from_input[static_cast<std::size_t>(w.old_to_new[i])];
+            joined.from_input = std::move(from);
+            if (joined.whole) joined.mesh = std::move(w.mesh);
+            joined.whole = false;  // vertex ids differ from the input's
+            s->welded = w.merged;
+            s->part = std::move(joined);
+          }
+        }
+      }
       if (!s->part.whole) s->unit = std::move(s->part.mesh);
       s->part.mesh = Mesh{};
     } else {
@@ -110,8 +136,31 @@ void Matcher::stage_prepare() {
       std::iota(s->part.to_input.begin(), s->part.to_input.end(), 0);
       s->part.from_input = s->part.to_input;
     }
-    const double area = mesh_report(s->unit).area;
+    // Normals (mean curvature, the orientation functions and test) need one winding across
+    // the surface: faces wound against their neighbours are turned (core/face_orientation.h).
+    {
+      FaceOrientationResult fo = orient_faces(s->unit);
+      s->faces_reoriented = fo.flipped;
+      if (fo.flipped > 0) s->unit.F = std::move(fo.faces);
+    }
+    double area = mesh_report(s->unit).area;
+    if (!(area > 0 && std::isfinite(area))) {
+      // Coordinates so large (≳1e150) or small (≲1e-150) that the area over- or underflows:
+      // scale by the largest coordinate first (normal meshes never come here, so their
+      // results stay bit for bit the same).
+      const double m = s->unit.V.cwiseAbs().maxCoeff();
+      if (m > 0 && std::isfinite(m)) {
+        s->unit.V /= m;
+        area = mesh_report(s->unit).area;
+      }
+    }
     if (!(area > 0)) throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh has no area");
+    if (!std::isfinite(area))
+      throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh's area overflows (coordinates near the double range)");
+    if (s->unit.V.rows() < options_.eigenpairs)
+      throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh is too small to match: " + std::to_string(s->unit.V.rows()) +
+                                              (s->part.whole ? "" : " vertices on its largest component") + (s->part.whole ? " vertices" : "") +
+                                              ", at least " + std::to_string(options_.eigenpairs) + " are needed (one per eigenpair)");
     s->unit.V /= std::sqrt(area);
     s->winding = mesh_winding(s->unit);
     s->curvature = mean_curvature(s->unit);
@@ -191,6 +240,10 @@ void Matcher::stage_prepare() {
   result_.target_vertices_matched = static_cast<int>(t_->unit.V.rows());
   result_.source_area_matched = s_->part.area_fraction;
   result_.target_area_matched = t_->part.area_fraction;
+  result_.source_vertices_welded = static_cast<int>(s_->welded);
+  result_.target_vertices_welded = static_cast<int>(t_->welded);
+  result_.source_faces_reoriented = static_cast<int>(s_->faces_reoriented);
+  result_.target_faces_reoriented = static_cast<int>(t_->faces_reoriented);
   partial_ = !s_->part.whole || !t_->part.whole;
   result_.seconds[0] = since(t0);
 }

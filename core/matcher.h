@@ -82,8 +82,9 @@ struct MatchOptions {
   // (core/mesh_components.h); each vertex of the others, and each vertex in no face, takes the
   // image of the component's vertex nearest to it in space, in both maps (MatchResult::
   // source_components …). Constraints and removals given on such a vertex act on that nearest
-  // vertex. false: several components are an error (InvalidMesh), as Green's functions need a
-  // connected shape.
+  // vertex. Components that touch at coincident vertices (a triangle soup) are welded into one
+  // first (MatchResult::source_vertices_welded). false: several components are an error
+  // (InvalidMesh), as Green's functions need a connected shape.
   bool largest_component = true;
   // Geodesics between the feature points. Exact (Chen–Han/ICH, ch. 3) by default: the heat
   // method's local errors (measured up to 3× too short between nearby extremities on TOSCA
@@ -324,6 +325,12 @@ struct MatchResult {
   int source_components = 1, target_components = 1;
   int source_vertices_matched = 0, target_vertices_matched = 0;
   double source_area_matched = 1, target_area_matched = 1;
+  // Faces of the matched component wound against their neighbours and turned before matching
+  // (core/face_orientation.h; 0 for a consistently oriented mesh).
+  int source_faces_reoriented = 0, target_faces_reoriented = 0;
+  // Input vertices merged into coincident ones because that joined components (a triangle
+  // soup, or pieces touching at duplicated vertices); the counts above are after the join.
+  int source_vertices_welded = 0, target_vertices_welded = 0;
 };
 
 class Matcher {

@@ -38,10 +38,15 @@ WeldResult weld_vertices(const Mesh& mesh, double relative_tolerance) {
   grid.reserve(static_cast<std::size_t>(n));
   std::vector<Eigen::RowVector3d> kept;
   kept.reserve(static_cast<std::size_t>(n));
+  // Cell indices are clamped far inside the int64 range: a coordinate range that overflows
+  // (|x| near 1e308, so hi − lo is infinite) must not turn into an out-of-range cast.
+  auto cell_of = [&](double x, double l) {
+    const double q = std::floor((x - l) / cell);
+    constexpr double limit = 4.0e18;
+    return static_cast<std::int64_t>(q >= limit ? limit : (q <= -limit ? -limit : (q == q ? q : 0.0)));
+  };
   auto key_of = [&](const Eigen::RowVector3d& p) {
-    return std::array<std::int64_t, 3>{static_cast<std::int64_t>(std::floor((p[0] - lo[0]) / cell)),
-                                       static_cast<std::int64_t>(std::floor((p[1] - lo[1]) / cell)),
-                                       static_cast<std::int64_t>(std::floor((p[2] - lo[2]) / cell))};
+    return std::array<std::int64_t, 3>{cell_of(p[0], lo[0]), cell_of(p[1], lo[1]), cell_of(p[2], lo[2])};
   };
   for (Eigen::Index i = 0; i < n; ++i) {
     const Eigen::RowVector3d p = mesh.V.row(i);

@@ -858,16 +858,18 @@ val match_val(int id, const MatchEntry& m) {
   tri.set("moved", r.trilateration_moved);
   tri.set("fields", r.trilateration_fields);
   o.set("trilateration", tri);
-  auto part = [](int count, int vertices, double area) {
+  auto part = [](int count, int vertices, double area, int reoriented, int welded) {
     val c = val::object();
     c.set("count", count);
     c.set("verticesMatched", vertices);
     c.set("areaMatched", area);
+    c.set("facesReoriented", reoriented);
+    c.set("verticesWelded", welded);
     return c;
   };
   val comps = val::object();
-  comps.set("source", part(r.source_components, r.source_vertices_matched, r.source_area_matched));
-  comps.set("target", part(r.target_components, r.target_vertices_matched, r.target_area_matched));
+  comps.set("source", part(r.source_components, r.source_vertices_matched, r.source_area_matched, r.source_faces_reoriented, r.source_vertices_welded));
+  comps.set("target", part(r.target_components, r.target_vertices_matched, r.target_area_matched, r.target_faces_reoriented, r.target_vertices_welded));
   o.set("components", comps);
   val sec = val::object();
   const char* names[5] = {"prepare", "features", "qap", "pmf", "align"};
@@ -939,7 +941,8 @@ val match(int source_id, int target_id, val o, val progress) {
     }
     int_in("pmfSamples", 1, 100000, mo.pmf_samples);
     int_in("eigenpairs", 3, 500, mo.eigenpairs);
-    if (mo.eigenpairs > src.mesh.num_vertices() || mo.eigenpairs > tgt.mesh.num_vertices())
+    // (A mesh smaller than the default basis is the matcher's invalid_mesh error: "too small".)
+    if (given(o["eigenpairs"]) && (mo.eigenpairs > src.mesh.num_vertices() || mo.eigenpairs > tgt.mesh.num_vertices()))
       throw Error(ErrorKind::Usage, "eigenpairs exceeds a mesh's vertex count");
     int_in("iterations", 0, 1000, mo.alignment.iterations);
     if (given(o["qapTimeLimit"])) {

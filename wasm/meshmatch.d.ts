@@ -431,8 +431,9 @@ export interface Match {
   /**
    * Each mesh's connected components (MatchOptions largestComponent): how many, the vertices of
    * the one matched (the whole mesh's count when it is one component with every vertex in a
-   * face) and that component's share of the surface area. Every vertex index of the result
-   * refers to the whole meshes.
+   * face), that component's share of the surface area and how many of its faces were turned to
+   * agree in orientation with their neighbours. Every vertex index of the result refers to the
+   * whole meshes.
    */
   components: { source: MatchedPart; target: MatchedPart };
   /** Which solution the dense map uses. */
@@ -453,6 +454,13 @@ export interface MatchedPart {
   verticesMatched: number;
   /** Its share of the mesh's surface area, in (0, 1]. */
   areaMatched: number;
+  /** Its faces wound against their neighbours, turned before matching (0 for a consistently oriented mesh). */
+  facesReoriented: number;
+  /**
+   * Vertices merged into coincident ones before matching because that joined components (a
+   * triangle soup: OFF and PLY are read as stored); `count` is after the join.
+   */
+  verticesWelded: number;
 }
 
 export interface Alignment {

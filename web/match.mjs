@@ -788,9 +788,13 @@ export function createMatchUi(ctx) {
       [' · gap ', false], [pct(r.qap.gap), true], [r.qap.certified ? ' · certified optimal' : ' · not certified', !r.qap.certified]);
     line([`${r.sparse.length / 2} sparse → ${r.dense.length / 2} PMF matches → dense map (${fmt(r.sourceToTarget.length)} + ${fmt(r.targetToSource.length)} vertices)`, false]);
     for (const [side, c, total] of [['source', r.components?.source, r.sourceToTarget.length], ['target', r.components?.target, r.targetToSource.length]]) {
-      if (c && c.verticesMatched < total)
+      if (c && c.verticesMatched + (c.verticesWelded ?? 0) < total)
         line([`${side}: `, false], [c.count > 1 ? `${c.count} components` : 'vertices in no face', true],
           [` · matched the largest (${pct(c.areaMatched)} of the area, ${fmt(c.verticesMatched)} of ${fmt(total)} vertices); the rest follow their nearest points`, false]);
+      if (c?.verticesWelded > 0)
+        line([`${side}: `, false], [`${fmt(c.verticesWelded)} coincident vertices`, true], [' welded, joining pieces that only touched there', false]);
+      if (c?.facesReoriented > 0)
+        line([`${side}: `, false], [`${fmt(c.facesReoriented)} faces`, true], [' were wound against their neighbours and turned before matching', false]);
     }
     if (r.trilateration?.anchors > 0)
       line(['trilaterated from ', false], [`${r.trilateration.anchors} landmarks`, true], [` · ${pct(r.trilateration.moved)} of the points moved`, false]);

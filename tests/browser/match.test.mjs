@@ -578,9 +578,10 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     await page.locator('[data-testid=qap-show]').check();
   });
 
-  test('a target of two components: the largest is matched, the summary says so, the extra part gets a map too', async () => {
+  test('a target of two components with scrambled windings: the largest is matched, its faces turned, the summary says so', async () => {
     const runs = (await match()).runs;
-    // The current target (bent2.glb) with a small tetrahedron beside it, as OFF.
+    // The current target (bent2.glb) with a small tetrahedron beside it, as OFF, every third
+    // face of the main part wound the other way.
     const d0 = await data();
     const P = d0.targetPositions, I = d0.targetIndices, n = P.length / 3, f = I.length / 3;
     let xmax = -Infinity;
@@ -589,7 +590,7 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     let text = `OFF\n${n + 4} ${f + 4} 0\n`;
     for (let i = 0; i < n; i++) text += `${P[3 * i]} ${P[3 * i + 1]} ${P[3 * i + 2]}\n`;
     for (const v of tet) text += `${v.join(' ')}\n`;
-    for (let t = 0; t < f; t++) text += `3 ${I[3 * t]} ${I[3 * t + 1]} ${I[3 * t + 2]}\n`;
+    for (let t = 0; t < f; t++) text += t % 3 ? `3 ${I[3 * t]} ${I[3 * t + 1]} ${I[3 * t + 2]}\n` : `3 ${I[3 * t]} ${I[3 * t + 2]} ${I[3 * t + 1]}\n`;
     for (const [a, b, c] of [[0, 2, 1], [0, 1, 3], [0, 3, 2], [1, 2, 3]]) text += `3 ${n + a} ${n + b} ${n + c}\n`;
     await drop('[data-testid=canvas-target]', [['two_parts.off', Buffer.from(text)]]);
     await page.waitForFunction((k) => window.__meshmatch.match.runs > k && window.__meshmatch.match.state === 'done'
@@ -601,7 +602,10 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     assert.equal(m.result.vertices.target, n + 4);
     const d = await data();
     assert.equal(d.targetPositions.length, 3 * (n + 4));
-    assert.match(await page.locator('[data-testid=match-summary]').innerText(), /target: 2 components · matched the largest \([\d.]+ % of the area, [\d,]+ of [\d,]+ vertices\)/);
+    const summary = await page.locator('[data-testid=match-summary]').innerText();
+    assert.match(summary, /target: 2 components · matched the largest \([\d.]+ % of the area, [\d,]+ of [\d,]+ vertices\)/);
+    assert.equal(m.result.components.target.facesReoriented, Math.ceil(f / 3));
+    assert.match(summary, /target: [\d,]+ faces were wound against their neighbours and turned before matching/);
     // The map onto the main part is still near the identity (the source is the cloud of these vertices).
     const acc = indexAccuracy(d.sourceToTarget, d.targetPositions, 0.05);
     assert.ok(acc > 0.9, `cloud → two parts: ${acc}`);

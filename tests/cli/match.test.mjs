@@ -185,7 +185,7 @@ test('match a mesh of two components: the largest is matched, the rest follows; 
     assert.equal(j.components.target.count, 2);
     assert.equal(j.components.target.vertices_matched, n);
     assert.ok(j.components.target.area_matched > 0.99 && j.components.target.area_matched < 1, `${j.components.target.area_matched}`);
-    assert.deepEqual(JSON.parse(r1.stdout).components.target, { count: 1, vertices_matched: n, area_matched: 1 });
+    assert.deepEqual(JSON.parse(r1.stdout).components.target, { count: 1, vertices_matched: n, area_matched: 1, faces_reoriented: 0, vertices_welded: 0 });
     // The same map on the target's main component; the tetrahedron takes its nearest vertex's image.
     assert.deepEqual(read(join(tmp, 'm2')), read(join(tmp, 'm1')));
     const back1 = read(join(tmp, 'r1')), back2 = read(join(tmp, 'r2'));
@@ -202,6 +202,20 @@ test('match a mesh of two components: the largest is matched, the rest follows; 
     const last = JSON.parse(strict.stderr.trim().split('\n').pop());
     assert.equal(last.kind, 'invalid_mesh');
     assert.match(last.error, /target.*2 connected components/);
+    // Every third face reversed: turned back before matching, the same map.
+    const flipped = join(tmp, 'b3.off');
+    writeFileSync(flipped, ['OFF', `${n} ${f} 0`, ...lines.slice(2, 2 + n),
+      ...lines.slice(2 + n, 2 + n + f).map((l, t) => { const [k, p, q, r] = l.trim().split(/\s+/); return t % 3 ? l : `${k} ${p} ${r} ${q}`; })].join('\n') + '\n');
+    const r4 = run('match', a, flipped, '--out', join(tmp, 'm4'));
+    assert.equal(r4.status, 0, r4.stderr);
+    assert.equal(JSON.parse(r4.stdout).components.target.faces_reoriented, Math.ceil(f / 3));
+    assert.deepEqual(read(join(tmp, 'm4')), read(join(tmp, 'm1')));
+    // A tetrahedron is too small to match: invalid input (exit 3), not bad usage.
+    const tiny = join(tmp, 'tet.off');
+    writeFileSync(tiny, 'OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n');
+    const r5 = run('match', a, tiny, '--out', join(tmp, 'm5'));
+    assert.equal(r5.status, 3);
+    assert.equal(JSON.parse(r5.stderr.trim().split('\n').pop()).kind, 'invalid_mesh');
   } finally {
     rmSync(tmp, { recursive: true, force: true });
   }

@@ -180,3 +180,38 @@ TEST_CASE("matcher: meshes of several components give the main components' map, 
     CHECK(std::string(e.what()).find("2 connected components") != std::string::npos);
   }
 }
+
+TEST_CASE("matcher: a triangle soup (every face its own vertices) is welded and gets the indexed mesh's map", "[components][matcher]") {
+  const auto [S, T] = test::ellipsoid_pair();
+  Mesh soup;
+  soup.V.resize(3 * S.F.rows(), 3);
+  soup.F.resize(S.F.rows(), 3);
+  std::vector<int> orig(static_cast<std::size_t>(3 * S.F.rows())), first(static_cast<std::size_t>(S.V.rows()), -1);
+  for (Eigen::Index f = 0; f < S.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) {
+      const int k = static_cast<int>(3 * f + c);
+      soup.V.row(k) = S.V.row(S.F(f, c));
+      soup.F(f, c) = k;
+      orig[static_cast<std::size_t>(k)] = S.F(f, c);
+      if (first[static_cast<std::size_t>(S.F(f, c))] < 0) first[static_cast<std::size_t>(S.F(f, c))] = k;
+    }
+  MatchOptions mo;
+  mo.threads = 1;
+  mo.k_best = 2;
+  const MatchResult a = Matcher(S, T, mo).run();
+  const MatchResult b = Matcher(soup, T, mo).run();
+  CHECK(a.source_vertices_welded == 0);
+  CHECK(b.source_vertices_welded == static_cast<int>(soup.V.rows() - S.V.rows()));
+  CHECK(b.source_components == 1);
+  CHECK(b.source_vertices_matched == static_cast<int>(S.V.rows()));
+  REQUIRE(b.source_to_target.size() == static_cast<std::size_t>(soup.V.rows()));
+  // (The welded mesh numbers its vertices by first use in the faces, so solutions may be
+  // listed in another order; the maps must agree all the same.)
+  for (std::size_t k = 0; k < orig.size(); ++k) REQUIRE(b.source_to_target[k] == a.source_to_target[static_cast<std::size_t>(orig[k])]);
+  for (std::size_t j = 0; j < a.target_to_source.size(); ++j)
+    REQUIRE(b.target_to_source[j] == first[static_cast<std::size_t>(a.target_to_source[j])]);
+  // Without the weld (largest_component off) the soup stays an error.
+  MatchOptions strict = mo;
+  strict.largest_component = false;
+  CHECK_THROWS_AS(Matcher(soup, T, strict).run(), Error);
+}

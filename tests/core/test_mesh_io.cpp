@@ -9,6 +9,7 @@
 #include "mesh_io.h"
 #include "mesh_report.h"
 #include "spectrum.h"
+#include "weld.h"
 #include "shapes.h"
 
 using namespace meshmatch;
@@ -178,4 +179,19 @@ TEST_CASE("point clouds: normals from .xyz columns 4-6 and PLY nx/ny/nz, kept on
   const Mesh tri = read(ply_mesh, MeshFormat::Ply);
   CHECK(tri.F.rows() == 1);
   CHECK(tri.N.rows() == 0);
+}
+
+TEST_CASE("weld_vertices: coordinates spanning the whole double range (cell indices clamped)", "[io]") {
+  // hi − lo overflows to infinity here; the grid cell of every vertex used to be an
+  // out-of-range double → int64 cast (found by a mutation fuzzer under UBSan).
+  Mesh m;
+  m.V.resize(6, 3);
+  m.V << -1e308, 0, 0,  1e308, 0, 0,  0, 1e308, 0,  -1e308, 0, 0,  0, 0, 1,  0, 0, 1;
+  m.F.resize(2, 3);
+  m.F << 0, 1, 2,  3, 4, 2;
+  const WeldResult w = weld_vertices(m);
+  REQUIRE(w.mesh.V.rows() == 4);  // vertex 3 = vertex 0, vertex 5 = vertex 4; the rest distinct
+  CHECK(w.merged == 2);
+  CHECK(w.old_to_new == std::vector<int>{0, 1, 2, 0, 3, 3});
+  CHECK(w.mesh.F.rows() == 2);
 }

@@ -249,7 +249,7 @@ for (const build of BUILDS) {
       assert.equal(b2.report.vertices, n + 4);
       const plain = await engine.match(a.id, b.id, {});
       const m = await engine.match(a.id, b2.id, {});
-      assert.deepEqual(plain.components.target, { count: 1, verticesMatched: n, areaMatched: 1 });
+      assert.deepEqual(plain.components.target, { count: 1, verticesMatched: n, areaMatched: 1, facesReoriented: 0, verticesWelded: 0 });
       assert.equal(m.components.source.count, 1);
       assert.equal(m.components.target.count, 2);
       assert.equal(m.components.target.verticesMatched, n);
@@ -271,6 +271,52 @@ for (const build of BUILDS) {
       await engine.freeMatch(m.id);
       await engine.freeMatch(plain.id);
       await engine.freeMesh(b2.id);
+    });
+
+    test('faces wound against their neighbours are turned, a triangle soup is welded: the same maps; a tetrahedron is too small', async () => {
+      // B as OFF (same vertices, same order) with every third face reversed: mean curvature and
+      // the orientation test would see noise; the matcher must give B's own map.
+      const { positions: P, indices: I } = await engine.geometry(b.id);
+      const n = P.length / 3, f = I.length / 3;
+      let text = `OFF\n${n} ${f} 0\n`;
+      for (let i = 0; i < n; ++i) text += `${P[3 * i]} ${P[3 * i + 1]} ${P[3 * i + 2]}\n`;
+      for (let t = 0; t < f; ++t) text += t % 3 ? `3 ${I[3 * t]} ${I[3 * t + 1]} ${I[3 * t + 2]}\n` : `3 ${I[3 * t]} ${I[3 * t + 2]} ${I[3 * t + 1]}\n`;
+      const b2 = await engine.loadMesh(new TextEncoder().encode(text), 'off');
+      assert.ok(b2.report.inconsistent_edges > 0, 'the scrambled mesh has inconsistent edges');
+      const plain = await engine.match(a.id, b.id, {});
+      const m = await engine.match(a.id, b2.id, {});
+      assert.equal(plain.components.target.facesReoriented, 0);
+      assert.equal(m.components.target.facesReoriented, Math.ceil(f / 3));
+      assert.equal(m.components.source.facesReoriented, 0);
+      assert.deepEqual(m.sourceToTarget, plain.sourceToTarget);
+      assert.deepEqual(m.targetToSource, plain.targetToSource);
+      // B as a triangle soup (every face its own three vertices, as OFF keeps them): welded back
+      // into B's mesh with its vertices renumbered by first use, so the map is B's up to the
+      // matcher's dependence on vertex order (landmark seeds, ties): as accurate, not the same.
+      let soup = `OFF\n${3 * f} ${f} 0\n`;
+      for (let t = 0; t < 3 * f; ++t) soup += `${P[3 * I[t]]} ${P[3 * I[t] + 1]} ${P[3 * I[t] + 2]}\n`;
+      for (let t = 0; t < f; ++t) soup += `3 ${3 * t} ${3 * t + 1} ${3 * t + 2}\n`;
+      const b3 = await engine.loadMesh(new TextEncoder().encode(soup), 'off');
+      assert.equal(b3.report.components, f);
+      const ms = await engine.match(a.id, b3.id, {});
+      assert.equal(ms.components.target.verticesWelded, 3 * f - n);
+      assert.equal(ms.components.target.count, 1);
+      assert.equal(ms.sourceToTarget.length, plain.sourceToTarget.length);
+      assert.equal(ms.targetToSource.length, 3 * f);
+      const inB = ms.sourceToTarget.map((t) => I[t]);
+      const eSoup = Math.min(meanError(inB), meanError(inB, (i) => mirror[i]));
+      assert.ok(eSoup < 0.09, `soup: mean error ${eSoup.toFixed(3)}`);
+      // Copies of one vertex share its image.
+      for (let t = 0; t < 3 * f; ++t)
+        if (I[t] === I[0]) assert.equal(ms.targetToSource[t], ms.targetToSource[0], `copies of vertex ${I[0]}`);
+      await engine.freeMatch(ms.id);
+      await engine.freeMesh(b3.id);
+      await engine.freeMatch(m.id);
+      await engine.freeMatch(plain.id);
+      await engine.freeMesh(b2.id);
+      const tet = await engine.loadMesh(new TextEncoder().encode('OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n'), 'off');
+      await assert.rejects(engine.match(a.id, tet.id, {}), (e) => isKind('invalid_mesh')(e) && /target mesh is too small to match: 4 vertices/.test(e.message));
+      await engine.freeMesh(tet.id);
     });
 
     test('abort → cancelled, the engine still matches afterwards; bad options → usage', async () => {
