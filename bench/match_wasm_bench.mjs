@@ -2,7 +2,7 @@
 // meshmatch — end-to-end matcher benchmark (thesis ch. 7.1): native CLI vs WebAssembly (Node,
 // st and mt builds), per stage, and the peak WebAssembly heap.
 //
-//   node bench/match_wasm_bench.mjs [--pairs 5k,12k,28k,50k] [--builds st,mt] [--repeats 1]
+//   node bench/match_wasm_bench.mjs [--pairs 5k,12k,28k,50k,200k] [--builds st,mt] [--repeats 1]
 //        [--data DIR] [--out bench/out] [--quick] [--no-native] [--no-eval] [--finalists N]
 //
 // Pairs (DIR = ../shared/data):
@@ -14,6 +14,10 @@
 //        reordered (faces renumbered and shuffled) and every coordinate jittered by Gaussian
 //        noise of σ = 0.05 × the mean edge length (seeded, written to a temporary OFF file), so
 //        that nothing can be matched by index.
+//   200k that copy → michael0 subdivided at its edge midpoints (210 160 vertices): both above
+//        MatchOptions::max_vertices, so both are matched as simplified copies of 50 000 vertices;
+//        evaluated with heat-method geodesics (exact ones on 210k vertices take too long).
+//        Not in the default list: --pairs 200k.
 // Native: `build/native/meshmatch match SRC TGT --out MAP --report R.json`; the per-stage
 // seconds come from the report's "seconds" (timed in C++), the wall time includes reading the
 // meshes and process start; the peak resident set from /usr/bin/time -v where available.
@@ -166,7 +170,48 @@ const PAIRS = {
     return { label: `TOSCA michael0 → reordered copy, jitter σ = 0.05 × mean edge`, src, tgt, S, T: j.mesh, gt: ['--gt', gtMap],
       flipGt: landmarkGt('michael', j.perm) };
   },
+  '200k': () => {
+    // Beyond MatchOptions::max_vertices (50 000): the target is michael0 subdivided once (every
+    // triangle into four at its edge midpoints: 210 160 vertices, the first 52 565 the original
+    // ones), the source the 50k pair's reordered, jittered copy. Both are matched as simplified
+    // copies (core/mesh_simplify.h). Ground truth: copy vertex perm[i] ↔ original vertex i.
+    const S0 = readOff(path.join(data, 'tosca_hires', 'michael0.off'));
+    const j = jitteredCopy(S0, 7);
+    const src = path.join(tmp, 'michael0_jittered_reordered.off');
+    writeOff(src, j.mesh);
+    const T = subdivided(S0);
+    const tgt = path.join(tmp, 'michael0_subdivided.off');
+    writeOff(tgt, T);
+    const gt = new Int32Array(S0.nv);
+    for (let i = 0; i < S0.nv; ++i) gt[j.perm[i]] = i;
+    const gtMap = path.join(tmp, 'michael0_copy_to_subdivided_gt.txt');
+    fs.writeFileSync(gtMap, Array.from(gt).join('\n') + '\n');
+    return { label: 'TOSCA michael0 jittered copy (52 565) → michael0 subdivided (210 160), both simplified to 50 000', src, tgt, S: j.mesh, T,
+      gt: ['--gt', gtMap], field: 'heat' };
+  },
 };
+
+// Midpoint subdivision: each triangle into four; the input's vertices keep their indices.
+function subdivided(m) {
+  const mid = new Map();
+  const V = Array.from(m.V), F = [];
+  const at = (a, b) => {
+    const key = a < b ? a * m.nv + b : b * m.nv + a;
+    let k = mid.get(key);
+    if (k === undefined) {
+      k = V.length / 3;
+      for (let c = 0; c < 3; ++c) V.push(0.5 * (m.V[3 * a + c] + m.V[3 * b + c]));
+      mid.set(key, k);
+    }
+    return k;
+  };
+  for (let f = 0; f < m.nf; ++f) {
+    const [a, b, c] = [m.F[3 * f], m.F[3 * f + 1], m.F[3 * f + 2]];
+    const ab = at(a, b), bc = at(b, c), ca = at(c, a);
+    F.push(a, ab, ca, ab, b, bc, ca, bc, c, ab, bc, ca);
+  }
+  return { V: Float64Array.from(V), F: Int32Array.from(F), nv: V.length / 3, nf: F.length / 3 };
+}
 
 // `meshmatch evaluate` of a map (array or file) against p.gt: { mean, under, meanSym, underSym,
 // flip } where flip = errors against the direct / the flipped ground truth (p.flipGt if given:
@@ -178,7 +223,7 @@ function evaluate(p, map) {
     file = path.join(tmp, 'eval_map.txt');
     fs.writeFileSync(file, Array.from(map).join('\n') + '\n');
   }
-  const ev = (gt) => JSON.parse(execFileSync(cli, ['evaluate', p.src, p.tgt, file, ...gt, '--field', 'exact', '--max-pairs', '300'],
+  const ev = (gt) => JSON.parse(execFileSync(cli, ['evaluate', p.src, p.tgt, file, ...gt, '--field', p.field ?? 'exact', '--max-pairs', '300'],
     { encoding: 'utf8', maxBuffer: 1 << 26 }).trim().split('\n').at(-1));
   const j = ev(p.gt);
   const r = { mean: j.mean_error, under: j['fraction_under_0.25'], meanSym: j.with_symmetry?.mean_error, underSym: j.with_symmetry?.['fraction_under_0.25'] };

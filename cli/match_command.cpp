@@ -16,7 +16,7 @@ namespace meshmatch::cli {
 
 int cmd_match(int argc, char** argv) {
   const Args a = parse(argc, argv, {"--out", "--report", "--k-best", "--constraints", "--points", "--solution",
-                                    "--time-limit", "--out-reverse", "--weld", "--finalists"},
+                                    "--time-limit", "--out-reverse", "--weld", "--finalists", "--max-vertices"},
                           {"--no-trilaterate", "--whole"});
   if (a.positional.size() != 2) throw Error(ErrorKind::Usage, "match needs SRC and TGT meshes");
   if (!a.options.count("--out")) throw Error(ErrorKind::Usage, "--out MAP is required");
@@ -27,6 +27,8 @@ int cmd_match(int argc, char** argv) {
   if (a.options.count("--no-trilaterate")) o.trilaterate = false;
   if (a.options.count("--whole")) o.largest_component = false;  // several components: an error
   if (a.options.count("--finalists")) o.finalists = static_cast<int>(parse_int(a.options.at("--finalists"), "--finalists", 1, 100));
+  if (a.options.count("--max-vertices")) o.max_vertices = static_cast<int>(parse_int(a.options.at("--max-vertices"), "--max-vertices", 0, 100'000'000));
+  if (o.max_vertices > 0 && o.max_vertices < 100) throw Error(ErrorKind::Usage, "--max-vertices must be 0 (never simplify) or at least 100");
   int solution = 0;
   if (a.options.count("--solution")) solution = static_cast<int>(parse_int(a.options.at("--solution"), "--solution", 0, 99));
   MeshReadOptions ro;
@@ -62,8 +64,8 @@ int cmd_match(int argc, char** argv) {
          {"seconds", stages},
          {"source_point_cloud_faces", r.source_point_cloud_faces},
          {"target_point_cloud_faces", r.target_point_cloud_faces},
-         {"components", {{"source", {{"count", r.source_components}, {"vertices_matched", r.source_vertices_matched}, {"area_matched", r.source_area_matched}, {"faces_reoriented", r.source_faces_reoriented}, {"vertices_welded", r.source_vertices_welded}}},
-                         {"target", {{"count", r.target_components}, {"vertices_matched", r.target_vertices_matched}, {"area_matched", r.target_area_matched}, {"faces_reoriented", r.target_faces_reoriented}, {"vertices_welded", r.target_vertices_welded}}}}},
+         {"components", {{"source", {{"count", r.source_components}, {"vertices_matched", r.source_vertices_matched}, {"area_matched", r.source_area_matched}, {"faces_reoriented", r.source_faces_reoriented}, {"vertices_welded", r.source_vertices_welded}, {"simplified_from", r.source_simplified_from}}},
+                         {"target", {{"count", r.target_components}, {"vertices_matched", r.target_vertices_matched}, {"area_matched", r.target_area_matched}, {"faces_reoriented", r.target_faces_reoriented}, {"vertices_welded", r.target_vertices_welded}, {"simplified_from", r.target_simplified_from}}}}},
          {"out", a.options.at("--out")}};
   if (a.options.count("--report")) {
     std::ofstream rep(a.options.at("--report"));

@@ -15,6 +15,7 @@
 #include "mean_curvature.h"
 #include "face_orientation.h"
 #include "mesh_components.h"
+#include "mesh_simplify.h"
 #include "weld.h"
 #include "mesh_report.h"
 #include "orientation_functions.h"
@@ -51,11 +52,13 @@ struct Matcher::Shape {
   LargestComponentResult part;              // unit's component of the input (its mesh moved into unit)
   std::size_t faces_reoriented = 0;         // of unit, by orient_faces
   std::size_t welded = 0;                   // input vertices merged into coincident ones (a soup joined)
+  int simplified_from = 0;                  // > 0: unit is a simplified copy of a component this large
 };
 
 Matcher::Matcher(const Mesh& source, const Mesh& target, MatchOptions options)
     : source_(source), target_(target), options_(std::move(options)) {
   if (options_.feature_points < 3) throw Error(ErrorKind::Usage, "at least 3 feature points are needed");
+  if (options_.max_vertices < 0) throw Error(ErrorKind::Usage, "max_vertices must be 0 (never simplify) or positive");
   if (options_.k_best < 1) throw Error(ErrorKind::Usage, "k_best must be at least 1");
 }
 
@@ -138,7 +141,9 @@ void Matcher::stage_prepare() {
     }
     // Normals (mean curvature, the orientation functions and test) need one winding across
     // the surface: faces wound against their neighbours are turned (core/face_orientation.h).
-    {
+    // Not a point cloud's mesh: point_cloud_mesh winds each triangle by the points' normals,
+    // and propagating across its few non-manifold folds would turn whole patches inward.
+    if (s->point_cloud_faces == 0) {
       FaceOrientationResult fo = orient_faces(s->unit);
       s->faces_reoriented = fo.flipped;
       if (fo.flipped > 0) s->unit.F = std::move(fo.faces);
@@ -157,6 +162,26 @@ void Matcher::stage_prepare() {
     if (!(area > 0)) throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh has no area");
     if (!std::isfinite(area))
       throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh's area overflows (coordinates near the double range)");
+    if (options_.max_vertices > 0 && s->unit.V.rows() > options_.max_vertices) {
+      // A large mesh is matched as a simplified copy (core/mesh_simplify.h: its vertices are a
+      // subset of the component's); every other vertex follows the vertex it was collapsed into.
+      SimplifyOptions so = options_.simplify;
+      so.progress = [&, which](double f) {  // the first 10 % of this shape's preparation
+        progress[which].store(0.1 * std::min(f, 1.0));
+        if (std::this_thread::get_id() == caller) report_both();  // throws Cancelled if asked to
+        return !cancel.load();
+      };
+      SimplifyResult sr = simplify_mesh(s->unit, std::max(options_.max_vertices, 4), so);
+      if (sr.simplified) {
+        s->simplified_from = static_cast<int>(s->unit.V.rows());
+        for (int& k : sr.to_input) k = s->part.to_input[static_cast<std::size_t>(k)];
+        for (int& k : s->part.from_input) k = sr.from_input[static_cast<std::size_t>(k)];
+        s->part.to_input = std::move(sr.to_input);
+        s->part.whole = false;
+        s->unit = std::move(sr.mesh);
+        area = mesh_report(s->unit).area;
+      }
+    }
     if (s->unit.V.rows() < options_.eigenpairs)
       throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh is too small to match: " + std::to_string(s->unit.V.rows()) +
                                               (s->part.whole ? "" : " vertices on its largest component") + (s->part.whole ? " vertices" : "") +
@@ -174,8 +199,9 @@ void Matcher::stage_prepare() {
     LandmarkOptions lo;
     lo.count = std::min(options_.landmarks, static_cast<int>(s->unit.V.rows()));
     lo.seed = 1;
-    lo.progress = [&, which](double f) {
-      progress[which].store(0.9 * f);
+    const double from = s->simplified_from > 0 ? 0.1 : 0.0;  // after a simplification
+    lo.progress = [&, which, from](double f) {
+      progress[which].store(from + (0.9 - from) * f);
       if (std::this_thread::get_id() == caller) report_both();  // throws Cancelled if asked to
       return !cancel.load();
     };
@@ -240,6 +266,8 @@ void Matcher::stage_prepare() {
   result_.target_vertices_matched = static_cast<int>(t_->unit.V.rows());
   result_.source_area_matched = s_->part.area_fraction;
   result_.target_area_matched = t_->part.area_fraction;
+  result_.source_simplified_from = s_->simplified_from;
+  result_.target_simplified_from = t_->simplified_from;
   result_.source_vertices_welded = static_cast<int>(s_->welded);
   result_.target_vertices_welded = static_cast<int>(t_->welded);
   result_.source_faces_reoriented = static_cast<int>(s_->faces_reoriented);

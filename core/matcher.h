@@ -37,6 +37,7 @@
 #include "green_alignment.h"
 #include "map_orientation.h"
 #include "mesh.h"
+#include "mesh_simplify.h"
 #include "point_cloud_mesh.h"
 #include "qap_search.h"
 #include "shape_qap.h"
@@ -86,6 +87,15 @@ struct MatchOptions {
   // first (MatchResult::source_vertices_welded). false: several components are an error
   // (InvalidMesh), as Green's functions need a connected shape.
   bool largest_component = true;
+  // A shape (its matched component) with more vertices than this is matched as a simplified
+  // copy of max_vertices vertices (quadric half-edge collapse, core/mesh_simplify.h: its
+  // vertices are a subset of the input's, genus and boundaries kept); each removed vertex
+  // takes the image of the kept vertex nearest to it (over the surface), in both maps, and constraints given
+  // on it act on that vertex (MatchResult::source_simplified_from). 50000: the largest size
+  // measured (≈45 s and ≤ 1 GB in WebAssembly); a 500k-vertex scan simplifies in ~10 s.
+  // 0: never simplify.
+  int max_vertices = 50000;
+  SimplifyOptions simplify;
   // Geodesics between the feature points. Exact (Chen–Han/ICH, ch. 3) by default: the heat
   // method's local errors (measured up to 3× too short between nearby extremities on TOSCA
   // 5k meshes) make the QAM distances inconsistent between shapes.
@@ -331,6 +341,9 @@ struct MatchResult {
   // Input vertices merged into coincident ones because that joined components (a triangle
   // soup, or pieces touching at duplicated vertices); the counts above are after the join.
   int source_vertices_welded = 0, target_vertices_welded = 0;
+  // > 0: that shape's component had this many vertices and was matched as a simplified copy of
+  // *_vertices_matched vertices (MatchOptions::max_vertices).
+  int source_simplified_from = 0, target_simplified_from = 0;
 };
 
 class Matcher {

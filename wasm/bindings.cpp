@@ -858,18 +858,19 @@ val match_val(int id, const MatchEntry& m) {
   tri.set("moved", r.trilateration_moved);
   tri.set("fields", r.trilateration_fields);
   o.set("trilateration", tri);
-  auto part = [](int count, int vertices, double area, int reoriented, int welded) {
+  auto part = [](int count, int vertices, double area, int reoriented, int welded, int simplified) {
     val c = val::object();
     c.set("count", count);
     c.set("verticesMatched", vertices);
     c.set("areaMatched", area);
     c.set("facesReoriented", reoriented);
     c.set("verticesWelded", welded);
+    c.set("simplifiedFrom", simplified);
     return c;
   };
   val comps = val::object();
-  comps.set("source", part(r.source_components, r.source_vertices_matched, r.source_area_matched, r.source_faces_reoriented, r.source_vertices_welded));
-  comps.set("target", part(r.target_components, r.target_vertices_matched, r.target_area_matched, r.target_faces_reoriented, r.target_vertices_welded));
+  comps.set("source", part(r.source_components, r.source_vertices_matched, r.source_area_matched, r.source_faces_reoriented, r.source_vertices_welded, r.source_simplified_from));
+  comps.set("target", part(r.target_components, r.target_vertices_matched, r.target_area_matched, r.target_faces_reoriented, r.target_vertices_welded, r.target_simplified_from));
   o.set("components", comps);
   val sec = val::object();
   const char* names[5] = {"prepare", "features", "qap", "pmf", "align"};
@@ -940,6 +941,10 @@ val match(int source_id, int target_id, val o, val progress) {
       if (!(mo.orientation_weight >= 0) || mo.orientation_weight > 100) throw Error(ErrorKind::Usage, "orientationWeight must be in [0, 100]");
     }
     int_in("pmfSamples", 1, 100000, mo.pmf_samples);
+    if (given(o["maxVertices"])) {
+      int_in("maxVertices", 0, 100000000, mo.max_vertices);
+      if (mo.max_vertices > 0 && mo.max_vertices < 100) throw Error(ErrorKind::Usage, "maxVertices must be 0 (never simplify) or at least 100");
+    }
     int_in("eigenpairs", 3, 500, mo.eigenpairs);
     // (A mesh smaller than the default basis is the matcher's invalid_mesh error: "too small".)
     if (given(o["eigenpairs"]) && (mo.eigenpairs > src.mesh.num_vertices() || mo.eigenpairs > tgt.mesh.num_vertices()))

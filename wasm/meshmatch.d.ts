@@ -355,6 +355,14 @@ export interface MatchOptions {
    */
   largestComponent?: boolean;
   /**
+   * A mesh (its matched component) with more vertices is matched as a simplified copy of this
+   * many (quadric half-edge collapse: a subset of its vertices, genus and boundaries kept); every
+   * removed vertex takes the image of the kept vertex nearest to it (default 50000, about 45 s
+   * and ≤ 1 GB per pair; 0: never simplify; otherwise at least 100). `Match.components.*.simplifiedFrom`
+   * says when it happened.
+   */
+  maxVertices?: number;
+  /**
    * Weight of the orientation constraints (signed-area functions of the matched features'
    * distance fields, which fix front/back mirror ambiguities) in every alignment (default 0.01; 0: off).
    */
@@ -461,6 +469,8 @@ export interface MatchedPart {
    * triangle soup: OFF and PLY are read as stored); `count` is after the join.
    */
   verticesWelded: number;
+  /** > 0: the component had this many vertices and was matched as a simplified copy of `verticesMatched` (option maxVertices). */
+  simplifiedFrom: number;
 }
 
 export interface Alignment {

@@ -562,7 +562,7 @@ class Engine {
    */
   // Options left undefined take the engine's defaults (core/matcher.h MatchOptions).
   match(sourceId, targetId, { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll,
-    trilaterate, largestComponent, finalists, orientationWeight, pmfSamples, eigenpairs, iterations, qapTimeLimit, onProgress = undefined, signal = undefined } = {}) {
+    trilaterate, largestComponent, maxVertices, finalists, orientationWeight, pmfSamples, eigenpairs, iterations, qapTimeLimit, onProgress = undefined, signal = undefined } = {}) {
     let options;
     const opt = (v, check) => { if (v !== undefined && v !== null) check(v); };
     try {
@@ -575,6 +575,10 @@ class Engine {
       opt(pmf, (v) => { if (typeof v !== 'boolean') throw usage('pmf must be a boolean'); });
       for (const [name, v] of Object.entries({ symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll, trilaterate, largestComponent }))
         opt(v, (x) => { if (typeof x !== 'boolean') throw usage(`${name} must be a boolean`); });
+      opt(maxVertices, (v) => {
+        checkInt(v, 'maxVertices', 0, 100000000);
+        if (v > 0 && v < 100) throw usage('maxVertices must be 0 (never simplify) or at least 100');
+      });
       opt(orientationWeight, (v) => checkNumber(v, 'orientationWeight', 0, 100));
       opt(pmfSamples, (v) => checkInt(v, 'pmfSamples', 1, 100000));
       opt(eigenpairs, (v) => checkInt(v, 'eigenpairs', 3, 500));
@@ -582,7 +586,7 @@ class Engine {
       opt(qapTimeLimit, (v) => checkNumber(v, 'qapTimeLimit', Number.MIN_VALUE, 86400));
       checkProgress(onProgress);
       checkSignal(signal);
-      options = { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll, trilaterate, largestComponent, finalists, orientationWeight,
+      options = { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll, trilaterate, largestComponent, maxVertices, finalists, orientationWeight,
         pmfSamples, eigenpairs, iterations, qapTimeLimit };
     } catch (e) {
       return Promise.reject(e);

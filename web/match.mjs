@@ -788,9 +788,13 @@ export function createMatchUi(ctx) {
       [' · gap ', false], [pct(r.qap.gap), true], [r.qap.certified ? ' · certified optimal' : ' · not certified', !r.qap.certified]);
     line([`${r.sparse.length / 2} sparse → ${r.dense.length / 2} PMF matches → dense map (${fmt(r.sourceToTarget.length)} + ${fmt(r.targetToSource.length)} vertices)`, false]);
     for (const [side, c, total] of [['source', r.components?.source, r.sourceToTarget.length], ['target', r.components?.target, r.targetToSource.length]]) {
-      if (c && c.verticesMatched + (c.verticesWelded ?? 0) < total)
+      const piece = c?.simplifiedFrom > 0 ? c.simplifiedFrom : c?.verticesMatched;
+      if (c && (c.count > 1 || piece + (c.verticesWelded ?? 0) < total))
         line([`${side}: `, false], [c.count > 1 ? `${c.count} components` : 'vertices in no face', true],
-          [` · matched the largest (${pct(c.areaMatched)} of the area, ${fmt(c.verticesMatched)} of ${fmt(total)} vertices); the rest follow their nearest points`, false]);
+          [` · matched the largest (${pct(c.areaMatched)} of the area, ${fmt(piece)} of ${fmt(total)} vertices); the rest follow their nearest points`, false]);
+      if (c?.simplifiedFrom > 0)
+        line([`${side}: `, false], [`simplified from ${fmt(c.simplifiedFrom)} to ${fmt(c.verticesMatched)} vertices`, true],
+          [' for matching; the others follow their nearest kept vertex', false]);
       if (c?.verticesWelded > 0)
         line([`${side}: `, false], [`${fmt(c.verticesWelded)} coincident vertices`, true], [' welded, joining pieces that only touched there', false]);
       if (c?.facesReoriented > 0)

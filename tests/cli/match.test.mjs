@@ -185,7 +185,7 @@ test('match a mesh of two components: the largest is matched, the rest follows; 
     assert.equal(j.components.target.count, 2);
     assert.equal(j.components.target.vertices_matched, n);
     assert.ok(j.components.target.area_matched > 0.99 && j.components.target.area_matched < 1, `${j.components.target.area_matched}`);
-    assert.deepEqual(JSON.parse(r1.stdout).components.target, { count: 1, vertices_matched: n, area_matched: 1, faces_reoriented: 0, vertices_welded: 0 });
+    assert.deepEqual(JSON.parse(r1.stdout).components.target, { count: 1, vertices_matched: n, area_matched: 1, faces_reoriented: 0, vertices_welded: 0, simplified_from: 0 });
     // The same map on the target's main component; the tetrahedron takes its nearest vertex's image.
     assert.deepEqual(read(join(tmp, 'm2')), read(join(tmp, 'm1')));
     const back1 = read(join(tmp, 'r1')), back2 = read(join(tmp, 'r2'));
@@ -210,6 +210,15 @@ test('match a mesh of two components: the largest is matched, the rest follows; 
     assert.equal(r4.status, 0, r4.stderr);
     assert.equal(JSON.parse(r4.stdout).components.target.faces_reoriented, Math.ceil(f / 3));
     assert.deepEqual(read(join(tmp, 'm4')), read(join(tmp, 'm1')));
+    // --max-vertices: matched as a simplified copy, the map still has one entry per vertex.
+    const r6 = run('match', a, off, '--out', join(tmp, 'm6'), '--max-vertices', '1000');
+    assert.equal(r6.status, 0, r6.stderr);
+    const j6 = JSON.parse(r6.stdout).components.target;
+    assert.equal(j6.simplified_from, n);
+    assert.ok(j6.vertices_matched <= 1000, `${j6.vertices_matched}`);
+    assert.equal(read(join(tmp, 'm6')).length, read(join(tmp, 'm1')).length);
+    assert.ok(read(join(tmp, 'm6')).every((t) => Number.isInteger(t) && t >= 0 && t < n));
+    assert.equal(run('match', a, off, '--out', join(tmp, 'm7'), '--max-vertices', '50').status, 2);
     // A tetrahedron is too small to match: invalid input (exit 3), not bad usage.
     const tiny = join(tmp, 'tet.off');
     writeFileSync(tiny, 'OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n');

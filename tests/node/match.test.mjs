@@ -249,7 +249,7 @@ for (const build of BUILDS) {
       assert.equal(b2.report.vertices, n + 4);
       const plain = await engine.match(a.id, b.id, {});
       const m = await engine.match(a.id, b2.id, {});
-      assert.deepEqual(plain.components.target, { count: 1, verticesMatched: n, areaMatched: 1, facesReoriented: 0, verticesWelded: 0 });
+      assert.deepEqual(plain.components.target, { count: 1, verticesMatched: n, areaMatched: 1, facesReoriented: 0, verticesWelded: 0, simplifiedFrom: 0 });
       assert.equal(m.components.source.count, 1);
       assert.equal(m.components.target.count, 2);
       assert.equal(m.components.target.verticesMatched, n);
@@ -317,6 +317,24 @@ for (const build of BUILDS) {
       const tet = await engine.loadMesh(new TextEncoder().encode('OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1 3\n3 0 3 2\n3 1 2 3\n'), 'off');
       await assert.rejects(engine.match(a.id, tet.id, {}), (e) => isKind('invalid_mesh')(e) && /target mesh is too small to match: 4 vertices/.test(e.message));
       await engine.freeMesh(tet.id);
+    });
+
+    test('maxVertices: both meshes matched as simplified copies, the map still covers and fits every vertex', async () => {
+      const n = A.length / 3;
+      const m = await engine.match(a.id, b.id, { maxVertices: 1200 });
+      assert.equal(m.components.source.simplifiedFrom, n);
+      assert.equal(m.components.target.simplifiedFrom, B.length / 3);
+      assert.ok(m.components.source.verticesMatched <= 1200, `${m.components.source.verticesMatched}`);
+      assert.equal(m.sourceToTarget.length, n);
+      assert.equal(m.targetToSource.length, B.length / 3);
+      const e = Math.min(meanError(m.sourceToTarget), meanError(m.sourceToTarget, (i) => mirror[i]));
+      assert.ok(e < 0.09, `simplified: mean error ${e.toFixed(3)}`);
+      await engine.freeMatch(m.id);
+      await assert.rejects(engine.match(a.id, b.id, { maxVertices: 50 }), isKind('usage'));
+      await assert.rejects(engine.match(a.id, b.id, { maxVertices: 1.5 }), isKind('usage'));
+      const plain = await engine.match(a.id, b.id, { maxVertices: 0 });
+      assert.equal(plain.components.source.simplifiedFrom, 0);
+      await engine.freeMatch(plain.id);
     });
 
     test('abort → cancelled, the engine still matches afterwards; bad options → usage', async () => {
