@@ -164,7 +164,7 @@ void Matcher::stage_prepare() {
       throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh's area overflows (coordinates near the double range)");
     if (options_.max_vertices > 0 && s->unit.V.rows() > options_.max_vertices) {
       // A large mesh is matched as a simplified copy (core/mesh_simplify.h: its vertices are a
-      // subset of the component's); every other vertex follows the vertex it was collapsed into.
+      // subset of the component's); every other vertex follows its nearest kept vertex.
       SimplifyOptions so = options_.simplify;
       so.progress = [&, which](double f) {  // the first 10 % of this shape's preparation
         progress[which].store(0.1 * std::min(f, 1.0));
@@ -175,7 +175,11 @@ void Matcher::stage_prepare() {
       if (sr.simplified) {
         s->simplified_from = static_cast<int>(s->unit.V.rows());
         for (int& k : sr.to_input) k = s->part.to_input[static_cast<std::size_t>(k)];
-        for (int& k : s->part.from_input) k = sr.from_input[static_cast<std::size_t>(k)];
+        for (int& k : s->part.from_input) {
+          k = sr.from_input[static_cast<std::size_t>(k)];
+          if (k < 0)  // only without largest_component, which drops such vertices
+            throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh has vertices in no face (option largest_component off)");
+        }
         s->part.to_input = std::move(sr.to_input);
         s->part.whole = false;
         s->unit = std::move(sr.mesh);
@@ -184,8 +188,8 @@ void Matcher::stage_prepare() {
     }
     if (s->unit.V.rows() < options_.eigenpairs)
       throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh is too small to match: " + std::to_string(s->unit.V.rows()) +
-                                              (s->part.whole ? "" : " vertices on its largest component") + (s->part.whole ? " vertices" : "") +
-                                              ", at least " + std::to_string(options_.eigenpairs) + " are needed (one per eigenpair)");
+                                              (s->part.whole ? " vertices" : " vertices on its largest component") + ", at least " +
+                                              std::to_string(options_.eigenpairs) + " are needed (one per eigenpair)");
     s->unit.V /= std::sqrt(area);
     s->winding = mesh_winding(s->unit);
     s->curvature = mean_curvature(s->unit);

@@ -8,6 +8,7 @@
 #include <utility>
 #include <vector>
 
+#include "matcher.h"
 #include "mesh.h"
 
 namespace meshmatch::test {
@@ -135,6 +136,23 @@ inline std::pair<Mesh, Mesh> ellipsoid_pair() {
   Mesh T = S;
   T.V = (T.V * Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()).toRotationMatrix().transpose()) * 2.0;
   return {S, T};
+}
+
+// The options of the matcher tests on that pair (one thread, the two best QAP solutions), and
+// the plain pair's result under them, computed once for all the tests that compare with it.
+inline MatchOptions ellipsoid_match_options() {
+  MatchOptions mo;
+  mo.threads = 1;
+  mo.k_best = 2;
+  return mo;
+}
+inline const MatchResult& ellipsoid_plain_match() {
+  static const MatchResult r = [] {
+    const auto [S, T] = ellipsoid_pair();
+    Matcher m(S, T, ellipsoid_match_options());
+    return m.run();
+  }();
+  return r;
 }
 
 }  // namespace meshmatch::test

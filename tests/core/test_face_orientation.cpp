@@ -102,11 +102,8 @@ TEST_CASE("orient_faces: components are oriented separately; a Möbius strip is 
 TEST_CASE("matcher: a source with scrambled windings gives the consistently wound source's map", "[face_orientation][matcher]") {
   const auto [S, T] = test::ellipsoid_pair();
   const Mesh S2 = with_flipped(S, 3);
-  MatchOptions mo;
-  mo.threads = 1;
-  mo.k_best = 2;
-  const MatchResult a = Matcher(S, T, mo).run();
-  const MatchResult b = Matcher(S2, T, mo).run();
+  const MatchResult& a = test::ellipsoid_plain_match();
+  const MatchResult b = Matcher(S2, T, test::ellipsoid_match_options()).run();
   CHECK(a.source_faces_reoriented == 0);
   CHECK(b.source_faces_reoriented == static_cast<int>((S.F.rows() + 2) / 3));
   CHECK(b.target_faces_reoriented == 0);
@@ -132,14 +129,11 @@ TEST_CASE("matcher: coordinates near the ends of the double range are scaled bef
   // The area of a mesh with coordinates ~1e200 overflows (and ~1e-300 underflows), which
   // used to be a "has no area" error.
   const auto [S, T] = test::ellipsoid_pair();
-  MatchOptions mo;
-  mo.threads = 1;
-  mo.k_best = 2;
-  const MatchResult a = Matcher(S, T, mo).run();
+  const MatchResult& a = test::ellipsoid_plain_match();
   for (double scale : {1e200, 1e-300}) {
     Mesh S2 = S;
     S2.V *= scale;
-    const MatchResult b = Matcher(S2, T, mo).run();
+    const MatchResult b = Matcher(S2, T, test::ellipsoid_match_options()).run();
     CHECK(b.chosen == a.chosen);
     std::size_t same = 0;
     for (std::size_t i = 0; i < a.source_to_target.size(); ++i) same += a.source_to_target[i] == b.source_to_target[i];

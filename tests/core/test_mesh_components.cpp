@@ -125,9 +125,7 @@ TEST_CASE("matcher: meshes of several components give the main components' map, 
   const Mesh S2 = test::disjoint_union(bead, S, Eigen::RowVector3d(0, 0, 0));
   const Mesh T2 = test::disjoint_union(T, bead, Eigen::RowVector3d(0, 0, 1.5));
   const int off = static_cast<int>(bead.V.rows()), ns = static_cast<int>(S.V.rows()), nt = static_cast<int>(T.V.rows());
-  MatchOptions mo;
-  mo.threads = 1;
-  mo.k_best = 2;
+  const MatchOptions mo = test::ellipsoid_match_options();
   Matcher plain(S, T, mo), parts(S2, T2, mo);
   const MatchResult a = plain.run();
   const MatchResult b = parts.run();
@@ -195,10 +193,8 @@ TEST_CASE("matcher: a triangle soup (every face its own vertices) is welded and 
       orig[static_cast<std::size_t>(k)] = S.F(f, c);
       if (first[static_cast<std::size_t>(S.F(f, c))] < 0) first[static_cast<std::size_t>(S.F(f, c))] = k;
     }
-  MatchOptions mo;
-  mo.threads = 1;
-  mo.k_best = 2;
-  const MatchResult a = Matcher(S, T, mo).run();
+  const MatchOptions mo = test::ellipsoid_match_options();
+  const MatchResult& a = test::ellipsoid_plain_match();
   const MatchResult b = Matcher(soup, T, mo).run();
   CHECK(a.source_vertices_welded == 0);
   CHECK(b.source_vertices_welded == static_cast<int>(soup.V.rows() - S.V.rows()));
