@@ -16,7 +16,7 @@ namespace meshmatch::cli {
 
 int cmd_match(int argc, char** argv) {
   const Args a = parse(argc, argv, {"--out", "--report", "--k-best", "--constraints", "--points", "--solution",
-                                    "--time-limit", "--out-reverse", "--weld", "--finalists", "--max-vertices"},
+                                    "--time-limit", "--out-reverse", "--weld", "--finalists", "--finalist-score", "--max-vertices"},
                           {"--no-trilaterate", "--whole"});
   if (a.positional.size() != 2) throw Error(ErrorKind::Usage, "match needs SRC and TGT meshes");
   if (!a.options.count("--out")) throw Error(ErrorKind::Usage, "--out MAP is required");
@@ -27,6 +27,13 @@ int cmd_match(int argc, char** argv) {
   if (a.options.count("--no-trilaterate")) o.trilaterate = false;
   if (a.options.count("--whole")) o.largest_component = false;  // several components: an error
   if (a.options.count("--finalists")) o.finalists = static_cast<int>(parse_int(a.options.at("--finalists"), "--finalists", 1, 100));
+  if (a.options.count("--finalist-score")) {
+    const std::string& f = a.options.at("--finalist-score");
+    if (f == "cycle") o.finalist_score = MatchOptions::FinalistScore::Cycle;
+    else if (f == "curvature") o.finalist_score = MatchOptions::FinalistScore::Curvature;
+    else if (f == "guarded") o.finalist_score = MatchOptions::FinalistScore::GuardedCurvature;
+    else throw Error(ErrorKind::Usage, "--finalist-score must be guarded, cycle or curvature, not '" + f + "'");
+  }
   if (a.options.count("--max-vertices")) o.max_vertices = static_cast<int>(parse_int(a.options.at("--max-vertices"), "--max-vertices", 0, 100'000'000));
   if (o.max_vertices > 0 && o.max_vertices < 100) throw Error(ErrorKind::Usage, "--max-vertices must be 0 (never simplify) or at least 100");
   int solution = 0;
@@ -54,6 +61,7 @@ int cmd_match(int argc, char** argv) {
                   {"certified_optimal", r.qap_certified}, {"solutions", sols}, {"chosen", r.chosen},
                   {"distortion", r.distortion}, {"orientation", r.orientation}, {"curvature", r.curvature},
                   {"final_distortion", r.final_distortion}, {"final_curvature", r.final_curvature},
+                  {"final_distortion_back", r.final_distortion_back}, {"final_curvature_back", r.final_curvature_back},
                   {"final_cycle", r.final_cycle}, {"final_orientation", r.final_orientation},
                   {"early_cycle", r.early_cycle}, {"early_orientation", r.early_orientation},
                   {"finalist_fields", r.finalist_fields}, {"finalist_fields_shared", r.finalist_fields_shared}, {"nodes", r.qap_nodes}}},

@@ -52,6 +52,7 @@ const char* kUsage =
     "  meshmatch qap FILE.dat [--relaxation glb|lin|sdp-r3|fastbqp|tight] [--exact] [--k-best K] [--time-limit S] [--seed S]\n"
     "  meshmatch match SRC TGT --out MAP [--report REPORT.json] [--k-best K] [--constraints PAIRS] [--no-trilaterate]\n"
     "                  [--points N] [--solution I] [--time-limit S] [--out-reverse MAP] [--finalists N] [--whole]\n"
+    "                  [--finalist-score guarded|cycle|curvature]\n"
     "                  [--max-vertices N]   (larger meshes are matched as simplified copies; 0: never)\n"
     "  meshmatch convert IN OUT            (format of each from its extension)\n"
     "  meshmatch --version | --help\n"

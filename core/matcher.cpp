@@ -624,6 +624,8 @@ const MatchResult& Matcher::run() {
   }
   result_.final_distortion.clear();
   result_.final_curvature.clear();
+  result_.final_distortion_back.clear();
+  result_.final_curvature_back.clear();
   result_.final_cycle.clear();
   result_.final_orientation.clear();
   result_.early_cycle.clear();
@@ -897,6 +899,7 @@ void Matcher::choose_among_finalists() {
   const std::size_t n = result_.solutions.size();
   const double nan = std::numeric_limits<double>::quiet_NaN();
   std::vector<double> fd(n, nan), fh(n, nan), fc(n, nan), fo(n, nan), ec(n, nan), eo(n, nan);
+  std::vector<double> fdb(n, nan), fhb(n, nan);  // target → source
   std::vector<Final> finals;
   double pmf_s = 0, align_s = 0;
   // Anchor images the finalists share (within the trilateration's reuse_radius) share fields.
@@ -929,6 +932,8 @@ void Matcher::choose_among_finalists() {
     fh[q] = map_correlation(s_->curvature.H, s_->curvature.mass, t_->curvature.H, result_.source_to_target);
     fc[q] = cycle_error(result_.source_to_target, result_.target_to_source);
     fo[q] = orientation_score(result_.source_to_target);
+    fdb[q] = map_distortion(*t_, *s_, result_.target_to_source);
+    fhb[q] = map_correlation(t_->curvature.H, t_->curvature.mass, s_->curvature.H, result_.target_to_source);
     finals.push_back({result_.sparse, result_.dense_constraints, result_.source_to_target, result_.target_to_source,
                       result_.alignment_energy, result_.trilateration_anchors, result_.trilateration_fields, result_.trilateration_moved});
   }
@@ -955,6 +960,19 @@ void Matcher::choose_among_finalists() {
       if (fc[static_cast<std::size_t>(q)] < fc[static_cast<std::size_t>(low)]) low = q;
     // The best-ranked finalist stays unless another is clearly closer to a bijection.
     if (fc[static_cast<std::size_t>(low)] < options_.finalist_cycle_ratio * fc[static_cast<std::size_t>(fin.front())]) win = low;
+    if (options_.finalist_score == MatchOptions::FinalistScore::GuardedCurvature) {
+      // The cycle rule's winner w, then the finalist whose final map agrees best in raw mean
+      // curvature both ways among those not clearly reversing orientation whose two-way
+      // distortion is at most finalist_distortion_ratio × w's (w itself qualifies).
+      auto d2 = [&](std::size_t u) { return fd[u] + fdb[u]; };
+      auto h2 = [&](std::size_t u) { return fh[u] + fhb[u]; };
+      const std::size_t w0 = static_cast<std::size_t>(win);
+      double best = h2(w0);
+      for (int q : done) {
+        const std::size_t u = static_cast<std::size_t>(q);
+        if (fo[u] > -th && d2(u) <= options_.finalist_distortion_ratio * d2(w0) && h2(u) > best) best = h2(u), win = q;
+      }
+    }
   }
   const std::size_t w = static_cast<std::size_t>(std::find(fin.begin(), fin.end(), win) - fin.begin());
   Final& f = finals[w];
@@ -971,6 +989,8 @@ void Matcher::choose_among_finalists() {
   for (const Final& x : finals) result_.finalist_fields += x.fields;
   result_.finalist_fields_shared = cache.hits;
   result_.final_distortion = std::move(fd);
+  result_.final_distortion_back = std::move(fdb);
+  result_.final_curvature_back = std::move(fhb);
   result_.final_curvature = std::move(fh);
   result_.final_cycle = std::move(fc);
   result_.final_orientation = std::move(fo);
@@ -996,15 +1016,17 @@ double Matcher::cycle_error(const std::vector<int>& s2t, const std::vector<int>&
   return cnt ? sum / static_cast<double>(cnt) : 0.0;
 }
 
-double Matcher::map_distortion(const std::vector<int>& map) const {
-  // Mean |d(x, y) − d'(T x, T y)| over pairs of the source samples (landmark bounds d_min).
-  const std::vector<int>& S = s_->samples;
+double Matcher::map_distortion(const std::vector<int>& map) const { return map_distortion(*s_, *t_, map); }
+
+double Matcher::map_distortion(const Shape& from, const Shape& to, const std::vector<int>& map) {
+  // Mean |d(x, y) − d'(T x, T y)| over pairs of `from`'s samples (landmark bounds d_min).
+  const std::vector<int>& S = from.samples;
   const int ns = static_cast<int>(S.size());
   double sum = 0;
   long long cnt = 0;
   for (int a = 0; a < ns; ++a)
     for (int b = a + 1; b < ns; ++b) {
-      sum += std::abs(s_->sample_distances(a, b) - t_->bounds->lower(map[static_cast<std::size_t>(S[static_cast<std::size_t>(a)])], map[static_cast<std::size_t>(S[static_cast<std::size_t>(b)])]));
+      sum += std::abs(from.sample_distances(a, b) - to.bounds->lower(map[static_cast<std::size_t>(S[static_cast<std::size_t>(a)])], map[static_cast<std::size_t>(S[static_cast<std::size_t>(b)])]));
       ++cnt;
     }
   return cnt ? sum / static_cast<double>(cnt) : 0.0;

@@ -223,8 +223,11 @@ struct MatchOptions {
   // the finalists changed 2: TOSCA cat1 → 3 0.86 → 0.90, FAUST 041 → 001 0.46 → 0.20 (a turned
   // twin won, cycle ratio 0.73 against a partly wrong best-ranked map): 0.783 → 0.767 over the
   // 14, 0.801 → 0.818 with the flip allowed.
-  int finalists = 4;
-  double finalist_margin = 0.1;
+  // 17 Dec: 6 finalists within 0.15 deciding by GuardedCurvature (below; figures at
+  // finalist_distortion_ratio). 4 within 0.2 or 8 within 0.2 scored the same on the held-out
+  // pairs in the offline simulation; 6 is the cost compromise (5k WASM 8.7 s single-threaded).
+  int finalists = 6;
+  double finalist_margin = 0.15;
   // Only where both shapes have at most this many vertices (measured on 4k–12.5k-vertex pairs;
   // at 28k each finalist's trilateration costs ~10 s in WASM).
   int finalists_max_vertices = 15000;
@@ -241,9 +244,28 @@ struct MatchOptions {
   // ratios 0.88–0.98 against it on the benchmark pairs, where the verification's curvature
   // agreement had it right), a partly wrong map is not (ratios 0.55–0.81 where the switch
   // helped).
-  enum class FinalistScore { Cycle, Curvature };
-  FinalistScore finalist_score = FinalistScore::Cycle;
+  enum class FinalistScore { Cycle, Curvature, GuardedCurvature };
+  FinalistScore finalist_score = FinalistScore::GuardedCurvature;
   double finalist_cycle_ratio = 0.85;
+  // GuardedCurvature (the default): the Cycle rule's winner w, then among the finalists not
+  // clearly reversing orientation (final_orientation > −orientation_threshold) whose two-way
+  // final distortion (final_distortion + final_distortion_back: source samples under T, target
+  // samples under T⁻¹, landmark bounds) is at most finalist_distortion_ratio × w's, the one whose
+  // final maps agree best in raw mean curvature summed over both directions (final_curvature +
+  // final_curvature_back). Intrinsic scores cannot tell a human's 180°-turned twin (front ↔
+  // back) from the truth, nor the swapped limbs of a shape whose limbs are alike; the curvature
+  // of the final map can, but alone it also takes maps that are intrinsically worse (TOSCA
+  // victoria0 → 2 0.99 → 0.59 under "Curvature"), hence the guard. Designed on 80 pairs with
+  // every finalist's final map scored offline (exact geodesic distortion; then the landmark one
+  // above), then run end to end (17 Dec, exact evaluation, bench/README "17 Dec (night)"),
+  // fraction under 0.25, the old defaults (4 finalists within 0.1, Cycle) → these (6 within
+  // 0.15, GuardedCurvature 1.1): on 24 held-out pairs (12 TOSCA, 12 SHREC'07) 0.811 → 0.890
+  // (SHREC'07 0.749 → 0.910, TOSCA 0.874 → 0.871); on 20 fresh FAUST/SCAPE pairs 0.831 →
+  // 0.960 (the turned twins); on the 60 benchmark pairs, which the old rules were tuned on,
+  // 0.890 → 0.849 (TOSCA victoria1 → 2 0.98 → 0.29, cat2 → 4 0.97 → 0.66, SHREC'07 241 → 242
+  // 0.75 → 0.17, FAUST 001 → 042 0.71 → 0.19). A finalist at the guard's edge can go either way
+  // (SHREC'07 241 → 248: 1.0 or 0.17 depending on 2 % of distortion).
+  double finalist_distortion_ratio = 1.1;
   // A challenger (a finalist other than the best-ranked, which runs first) stops after its
   // alignment and refinement, before the trilateration and re-alignment (about 2/3 of its
   // cost), where its map there clearly cannot win: a cycle error above finalist_prune_ratio ×
@@ -304,6 +326,8 @@ struct MatchResult {
   // Per solution, of its final map when it was a finalist (MatchOptions::finalists), else NaN;
   // empty when there were no finalists.
   std::vector<double> final_distortion, final_curvature, final_cycle, final_orientation;
+  // The same distortion and curvature agreement of its target → source map.
+  std::vector<double> final_distortion_back, final_curvature_back;
   // Per solution, a finalist's cycle error and orientation score after its alignment, before
   // the trilateration (MatchOptions::finalist_prune_ratio), else NaN; empty without finalists.
   // A finalist stopped there has NaN final scores. NaN for all where the trilateration does not
@@ -360,6 +384,8 @@ class Matcher {
   const MatchResult& result() const { return partial_ ? published_ : result_; }
 
  private:
+  struct Shape;
+  static double map_distortion(const Shape& from, const Shape& to, const std::vector<int>& map);
   void stage_prepare();
   void stage_features();
   void stage_qap();
@@ -392,7 +418,6 @@ class Matcher {
   std::vector<std::pair<int, double>> rank_candidates() const;
   void choose_among_finalists();
 
-  struct Shape;
   const Mesh& source_;
   const Mesh& target_;
   MatchOptions options_;

@@ -839,6 +839,8 @@ val match_val(int id, const MatchEntry& m) {
   o.set("curvature", typed_copy("Float64Array", r.curvature.data(), r.curvature.size()));
   o.set("finalDistortion", typed_copy("Float64Array", r.final_distortion.data(), r.final_distortion.size()));
   o.set("finalCurvature", typed_copy("Float64Array", r.final_curvature.data(), r.final_curvature.size()));
+  o.set("finalDistortionBack", typed_copy("Float64Array", r.final_distortion_back.data(), r.final_distortion_back.size()));
+  o.set("finalCurvatureBack", typed_copy("Float64Array", r.final_curvature_back.data(), r.final_curvature_back.size()));
   o.set("finalCycle", typed_copy("Float64Array", r.final_cycle.data(), r.final_cycle.size()));
   o.set("finalOrientation", typed_copy("Float64Array", r.final_orientation.data(), r.final_orientation.size()));
   o.set("earlyCycle", typed_copy("Float64Array", r.early_cycle.data(), r.early_cycle.size()));
@@ -908,7 +910,7 @@ struct MatchProgressScope {
 };
 
 // engine.match. o: { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways,
-// selectByCurvature, verifyAll, trilaterate, largestComponent, finalists, orientationWeight, pmfSamples, eigenpairs, iterations,
+// selectByCurvature, verifyAll, trilaterate, largestComponent, finalists, finalistScore, orientationWeight, pmfSamples, eigenpairs, iterations,
 // qapTimeLimit }, each a value (meshmatch.mjs validated it) or undefined / null: then the
 // default of core/matcher.h's MatchOptions holds. progress: (stage, fraction) => any.
 bool given(const val& v) { return !v.isUndefined() && !v.isNull(); }
@@ -928,6 +930,13 @@ val match(int source_id, int target_id, val o, val progress) {
     int_in("featurePoints", 3, 30, mo.feature_points);
     int_in("kBest", 1, 100, mo.k_best);
     int_in("finalists", 1, 100, mo.finalists);
+    if (given(o["finalistScore"])) {
+      const std::string f = o["finalistScore"].as<std::string>();
+      if (f == "guarded") mo.finalist_score = meshmatch::MatchOptions::FinalistScore::GuardedCurvature;
+      else if (f == "cycle") mo.finalist_score = meshmatch::MatchOptions::FinalistScore::Cycle;
+      else if (f == "curvature") mo.finalist_score = meshmatch::MatchOptions::FinalistScore::Curvature;
+      else throw Error(ErrorKind::Usage, "finalistScore must be 'guarded', 'cycle' or 'curvature'");
+    }
     int_in("landmarks", 1, 10000, mo.landmarks);
     if (given(o["pmf"])) mo.pmf = o["pmf"].as<bool>();
     if (given(o["symmetricFlips"])) mo.symmetric_flips = o["symmetricFlips"].as<bool>();

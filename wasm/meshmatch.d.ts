@@ -330,16 +330,25 @@ export interface MatchOptions {
   /** Also verify hypotheses whose QAP cost is above twice the cheapest (default false: they are never chosen, and their scores are NaN). */
   verifyAll?: boolean;
   /**
-   * Finalists (default 4; 1: off; only where both meshes have at most 15 000 vertices): the
+   * Finalists (default 6; 1: off; only where both meshes have at most 15 000 vertices): the
    * best this many competing hypotheses by the selection score of their rough verification maps
-   * (those within 0.1 of the best) each get the whole final stage; the best-ranked one stays
-   * unless another orientation-preserving final map has a cycle error below 0.85× its own
-   * (`finalCycle`, `finalOrientation`). Each finalist costs one more align stage, less where it
-   * stops after the alignment, before the trilateration, because its map there clearly cannot
-   * win: a cycle error above 1.5× the best-ranked's there, or a clearly reversed orientation
-   * (`earlyCycle`, `earlyOrientation`).
+   * (those within 0.15 of the best) each get the whole final stage, and their final maps decide
+   * (`finalistScore`). Each finalist costs one more align stage, less where it stops after the
+   * alignment, before the trilateration, because its map there clearly cannot win: a cycle error
+   * above 1.5× the best-ranked's there, or a clearly reversed orientation (`earlyCycle`,
+   * `earlyOrientation`).
    */
   finalists?: number;
+  /**
+   * What decides among the finalists (default 'guarded'). 'cycle': the best-ranked stays unless
+   * another orientation-preserving final map has a cycle error below 0.85× its own (`finalCycle`,
+   * `finalOrientation`). 'guarded': that winner, then among the finalists not clearly reversing
+   * orientation whose two-way distortion (`finalDistortion` + `finalDistortionBack`) is at most
+   * 1.1× its own, the one whose final maps agree best in mean curvature both ways
+   * (`finalCurvature` + `finalCurvatureBack`): tells a human's 180°-turned twin from the truth.
+   * 'curvature': the selection score on the final maps.
+   */
+  finalistScore?: 'guarded' | 'cycle' | 'curvature';
   /**
    * Refine the final map by geodesic trilateration (default true): each point goes where its
    * geodesic distances to the consistent landmark images match its distances to the source's
@@ -419,10 +428,13 @@ export interface Match {
    * Per solution, of its final map when it was a finalist (options.finalists), else NaN; empty
    * when there were none: distortion (lower is better), curvature agreement (higher is better),
    * cycle error (mean geodesic distance of a sample to its image's image, √area units; lower is
-   * better: what decides) and orientation score (−1 mirror … +1; clear mirrors do not win).
+   * better) and orientation score (−1 mirror … +1; clear mirrors do not win).
    */
   finalDistortion: Float64Array;
   finalCurvature: Float64Array;
+  /** The same distortion and curvature agreement of a finalist's target → source map. */
+  finalDistortionBack: Float64Array;
+  finalCurvatureBack: Float64Array;
   finalCycle: Float64Array;
   finalOrientation: Float64Array;
   /**

@@ -133,7 +133,7 @@ const qapBuffers = (r) => [
 const matchBuffers = (r) => [
   r.sourceToTarget.buffer, r.targetToSource.buffer, r.sourceFeatures.buffer, r.targetFeatures.buffer,
   r.sparse.buffer, r.dense.buffer, ...r.solutions.map((s) => s.permutation.buffer),
-  r.distortion.buffer, r.orientation.buffer, r.curvature.buffer, r.finalDistortion.buffer, r.finalCurvature.buffer, r.finalCycle.buffer,
+  r.distortion.buffer, r.orientation.buffer, r.curvature.buffer, r.finalDistortion.buffer, r.finalCurvature.buffer, r.finalDistortionBack.buffer, r.finalCurvatureBack.buffer, r.finalCycle.buffer,
   r.finalOrientation.buffer, r.earlyCycle.buffer, r.earlyOrientation.buffer,
   ...Object.values(r.qap.history).map((a) => a.buffer),
 ];

@@ -743,7 +743,7 @@ export function createMatchUi(ctx) {
       return {
         index: i, cost: s.cost, differs, flip: i > 0 && isPairSwap(s.permutation, best), permutation: Array.from(s.permutation),
         flippedFrom: s.flippedFrom ?? -1, orientation: score(r.orientation, i), distortion: score(r.distortion, i), curvature: score(r.curvature, i),
-        finalDistortion: score(r.finalDistortion, i), finalCurvature: score(r.finalCurvature, i),
+        finalDistortion: score(r.finalDistortion, i), finalCurvature: score(r.finalCurvature, i), finalCurvatureBack: score(r.finalCurvatureBack, i),
         finalCycle: score(r.finalCycle, i), finalOrientation: score(r.finalOrientation, i),
         earlyCycle: score(r.earlyCycle, i), earlyOrientation: score(r.earlyOrientation, i),
       };
@@ -836,7 +836,7 @@ export function createMatchUi(ctx) {
       b.disabled = busy();
       const scores = [s.distortion !== null ? `distortion ${fmt(s.distortion)}` : '', s.curvature !== null ? `curvature agreement ${fmt(s.curvature)}` : '',
         s.orientation !== null ? `orientation ${fmt(s.orientation)}` : '',
-        s.finalCycle !== null ? `finalist: final map cycle error ${fmt(s.finalCycle)}, orientation ${fmt(s.finalOrientation)}, distortion ${fmt(s.finalDistortion)}`
+        s.finalCycle !== null ? `finalist: final map cycle error ${fmt(s.finalCycle)}, orientation ${fmt(s.finalOrientation)}, distortion ${fmt(s.finalDistortion)}, curvature agreement ${fmt(s.finalCurvature)} / ${fmt(s.finalCurvatureBack)} (both ways)`
           : s.earlyCycle !== null ? `finalist stopped after its alignment (could not win): cycle error ${fmt(s.earlyCycle)}, orientation ${fmt(s.earlyOrientation)}` : ''].filter(Boolean).join(', ') ||
         (r.distortion?.length ? 'not verified: QAP cost more than twice the cheapest' : '');
       b.title = (s.index === r.chosen ? 'the map shown uses this solution' : 'use this solution (re-runs PMF and the alignment)') + (scores ? ` — ${scores}` : '');
@@ -897,7 +897,7 @@ export function createMatchUi(ctx) {
         solutions: r.solutions.map((s, i) => ({
           cost: s.cost, permutation: Array.from(s.permutation), flippedFrom: s.flippedFrom ?? -1,
           distortion: score(r.distortion, i), orientation: score(r.orientation, i), curvature: score(r.curvature, i),
-          finalDistortion: score(r.finalDistortion, i), finalCurvature: score(r.finalCurvature, i),
+          finalDistortion: score(r.finalDistortion, i), finalCurvature: score(r.finalCurvature, i), finalCurvatureBack: score(r.finalCurvatureBack, i),
           finalCycle: score(r.finalCycle, i), finalOrientation: score(r.finalOrientation, i),
           earlyCycle: score(r.earlyCycle, i), earlyOrientation: score(r.earlyOrientation, i),
         })),

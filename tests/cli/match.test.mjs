@@ -79,8 +79,18 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
     assert.equal(q4.early_cycle.length, q4.solutions.length);  // after the alignment, before the trilateration
     assert.ok(q4.early_cycle[q4.chosen] > 0);
     q4.final_cycle.forEach((c, q) => { if (c !== null) assert.notEqual(q4.early_cycle[q], null); });
+    // The target → source map's scores (the guarded curvature rule reads both directions).
+    assert.equal(q4.final_distortion_back.length, q4.solutions.length);
+    assert.equal(q4.final_curvature_back.length, q4.solutions.length);
+    q4.final_cycle.forEach((c, q) => {
+      assert.equal(c === null, q4.final_distortion_back[q] === null, `finalist ${q}: back distortion`);
+      if (c !== null) assert.ok(q4.final_distortion_back[q] > 0 && Math.abs(q4.final_curvature_back[q]) <= 1);
+    });
     const r5 = run('match', a, b, '--out', join(tmp, 'm5.txt'), '--finalists', '0');
     assert.equal(r5.status, 2);
+    const r6 = run('match', a, b, '--out', join(tmp, 'm6.txt'), '--finalist-score', 'best');
+    assert.equal(r6.status, 2);
+    assert.match(r6.stderr, /--finalist-score must be guarded, cycle or curvature/);
   } finally {
     rmSync(tmp, { recursive: true, force: true });
   }

@@ -447,6 +447,8 @@ TEST_CASE("matcher: finalists decide on their final maps (TOSCA cat0 → 4)", "[
   CHECK(a.finalist_fields == 0);
   MatchOptions mo;
   mo.finalists = 3;
+  mo.finalist_margin = 0.1;
+  mo.finalist_score = MatchOptions::FinalistScore::Cycle;  // the guarded rule: its own test below
   std::vector<std::pair<int, double>> events;
   mo.progress = [&](MatchStage st, double f) {
     events.emplace_back(static_cast<int>(st), f);
@@ -514,8 +516,8 @@ TEST_CASE("matcher: finalists decide on their final maps (TOSCA cat0 → 4)", "[
   }
   // With a prune ratio of 0 every challenger stops after its alignment, and the result is the
   // plain run's: the best-ranked finalist's final stage is the one that ran without finalists.
-  MatchOptions stop;
-  stop.finalists = 3;
+  MatchOptions stop = mo;
+  stop.progress = nullptr;
   stop.finalist_prune_ratio = 0;
   Matcher pruned(S, T, stop);
   const MatchResult& c = pruned.run();
@@ -528,4 +530,57 @@ TEST_CASE("matcher: finalists decide on their final maps (TOSCA cat0 → 4)", "[
   CHECK(c.source_to_target == a.source_to_target);
   CHECK(c.target_to_source == a.target_to_source);
   CHECK(c.finalist_fields == a.trilateration_fields);
+}
+
+TEST_CASE("matcher: the guarded curvature rule among the finalists (TOSCA cat3 → 2)", "[matcher][shared]") {
+  // The cycle rule keeps a map with the cat's parts swapped (0.10 under 0.25, 17 Dec); another
+  // finalist, nearly as low in distortion, agrees far better in mean curvature and is right.
+  const std::string dir = std::string(MESHMATCH_SHARED_DATA) + "/tosca_5k_bcicp/";
+  if (!have(dir + "cat3.off")) {
+    WARN("../shared/data not present: skipped");
+    return;
+  }
+  const Mesh S = read_mesh_file(dir + "cat3.off"), T = read_mesh_file(dir + "cat2.off");
+  MatchOptions cy;
+  cy.finalist_score = MatchOptions::FinalistScore::Cycle;
+  Matcher mc(S, T, cy);
+  const MatchResult& c = mc.run();
+  Matcher mg(S, T);  // the defaults: GuardedCurvature, finalist_distortion_ratio 1.1
+  const MatchResult& g = mg.run();
+  // The same finalists with the same final maps' scores; only the decision differs.
+  REQUIRE(g.final_distortion.size() == g.solutions.size());
+  REQUIRE(g.final_distortion_back.size() == g.solutions.size());
+  REQUIRE(g.final_curvature_back.size() == g.solutions.size());
+  REQUIRE(c.final_cycle.size() == g.final_cycle.size());
+  const auto same = [](double x, double y) { return (std::isnan(x) && std::isnan(y)) || x == y; };
+  int finals = 0;
+  for (std::size_t q = 0; q < g.solutions.size(); ++q) {
+    CHECK(same(c.final_cycle[q], g.final_cycle[q]));
+    CHECK(same(c.final_curvature[q], g.final_curvature[q]));
+    CHECK(same(c.final_distortion_back[q], g.final_distortion_back[q]));
+    CHECK(std::isfinite(g.final_cycle[q]) == std::isfinite(g.final_curvature_back[q]));
+    if (std::isfinite(g.final_cycle[q])) {
+      ++finals;
+      CHECK(g.final_distortion_back[q] > 0);
+      CHECK(std::abs(g.final_curvature_back[q]) <= 1);
+    }
+  }
+  CHECK(finals >= 2);
+  CHECK(finals <= 6);
+  // The winner passes the guard against the cycle rule's choice and has the highest two-way
+  // curvature among those that pass.
+  const std::size_t w = static_cast<std::size_t>(c.chosen), x = static_cast<std::size_t>(g.chosen);
+  REQUIRE(std::isfinite(g.final_cycle[w]));
+  REQUIRE(std::isfinite(g.final_cycle[x]));
+  const auto d2 = [&](std::size_t q) { return g.final_distortion[q] + g.final_distortion_back[q]; };
+  const auto h2 = [&](std::size_t q) { return g.final_curvature[q] + g.final_curvature_back[q]; };
+  CHECK(d2(x) <= 1.1 * d2(w));
+  CHECK(g.final_orientation[x] > -0.5);
+  for (std::size_t q = 0; q < g.solutions.size(); ++q)
+    if (std::isfinite(g.final_cycle[q]) && g.final_orientation[q] > -0.5 && d2(q) <= 1.1 * d2(w)) CHECK(h2(q) <= h2(x));
+  CHECK(g.chosen != c.chosen);
+  const double fc = kim_fraction(S, T, c, dir, "cat3", "cat2", false), fg = kim_fraction(S, T, g, dir, "cat3", "cat2", false);
+  INFO("cycle " << fc << " (solution " << c.chosen << "), guarded " << fg << " (solution " << g.chosen << ")");
+  CHECK(fc < 0.3);
+  CHECK(fg >= 0.85);
 }

@@ -370,7 +370,7 @@ for (const build of BUILDS) {
       assert.ok(m.solutions.every((s) => s.flippedFrom === -1));
       assert.ok([...m.distortion, ...m.orientation, ...m.curvature].every(Number.isFinite), 'verifyAll verifies every solution');
       const m1 = await engine.match(a.id, b.id, { pmf: false, iterations: 5, kBest: 2, finalists: 1 });
-      for (const key of ['finalDistortion', 'finalCurvature', 'finalCycle', 'finalOrientation', 'earlyCycle', 'earlyOrientation'])
+      for (const key of ['finalDistortion', 'finalCurvature', 'finalDistortionBack', 'finalCurvatureBack', 'finalCycle', 'finalOrientation', 'earlyCycle', 'earlyOrientation'])
         assert.ok(m1[key] instanceof Float64Array && m1[key].length === 0, `finalists: 1 turns them off (${key})`);
       await engine.freeMatch(m1.id);
       const mf = await engine.match(a.id, b.id, { pmf: false, iterations: 5, kBest: 3, finalists: 3 });
@@ -387,10 +387,16 @@ for (const build of BUILDS) {
         assert.equal(mf.earlyCycle.length, mf.solutions.length);
         assert.ok(Number.isFinite(mf.earlyCycle[mf.chosen]) && Math.abs(mf.earlyOrientation[mf.chosen]) <= 1);
         for (let q = 0; q < mf.solutions.length; q++) if (Number.isFinite(mf.finalCycle[q])) assert.ok(Number.isFinite(mf.earlyCycle[q]), `early score of ${q}`);
+        // Both directions' scores of each finalist (finalistScore 'guarded' reads them).
+        assert.ok(mf.finalDistortionBack instanceof Float64Array && mf.finalCurvatureBack instanceof Float64Array);
+        assert.equal(mf.finalDistortionBack.length, mf.solutions.length);
+        for (let q = 0; q < mf.solutions.length; q++)
+          assert.equal(Number.isFinite(mf.finalCycle[q]), Number.isFinite(mf.finalDistortionBack[q]) && Number.isFinite(mf.finalCurvatureBack[q]), `back scores of ${q}`);
       }
       await engine.freeMatch(mf.id);
       await assert.rejects(engine.match(a.id, b.id, { finalists: 0 }), isKind('usage'));
       await assert.rejects(engine.match(a.id, b.id, { finalists: 1.5 }), isKind('usage'));
+      await assert.rejects(engine.match(a.id, b.id, { finalistScore: 'best' }), isKind('usage'));
       await assert.rejects(engine.match(a.id, b.id, { symmetricFlips: 1 }), isKind('usage'));
       await assert.rejects(engine.match(a.id, b.id, { verifyAll: 'yes' }), isKind('usage'));
       await assert.rejects(engine.match(a.id, b.id, { trilaterate: 1 }), isKind('usage'));
