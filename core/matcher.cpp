@@ -962,15 +962,19 @@ void Matcher::choose_among_finalists() {
     if (fc[static_cast<std::size_t>(low)] < options_.finalist_cycle_ratio * fc[static_cast<std::size_t>(fin.front())]) win = low;
     if (options_.finalist_score == MatchOptions::FinalistScore::GuardedCurvature) {
       // The cycle rule's winner w, then the finalist whose final map agrees best in raw mean
-      // curvature both ways among those not clearly reversing orientation whose two-way
-      // distortion is at most finalist_distortion_ratio × w's (w itself qualifies).
+      // curvature both ways among those not clearly reversing orientation, with an orientation
+      // score at most finalist_orientation_drop below w's (curvature cannot see a mirror image;
+      // the Jacobian signs can), whose two-way distortion is at most finalist_distortion_ratio ×
+      // w's (w itself qualifies).
       auto d2 = [&](std::size_t u) { return fd[u] + fdb[u]; };
       auto h2 = [&](std::size_t u) { return fh[u] + fhb[u]; };
       const std::size_t w0 = static_cast<std::size_t>(win);
       double best = h2(w0);
       for (int q : done) {
         const std::size_t u = static_cast<std::size_t>(q);
-        if (fo[u] > -th && d2(u) <= options_.finalist_distortion_ratio * d2(w0) && h2(u) > best) best = h2(u), win = q;
+        if (fo[u] > -th && fo[u] >= fo[w0] - options_.finalist_orientation_drop &&
+            d2(u) <= options_.finalist_distortion_ratio * d2(w0) && h2(u) > best)
+          best = h2(u), win = q;
       }
     }
   }

@@ -53,9 +53,18 @@ struct MatchOptions {
   // `feature_points` on the source, `target_candidates` on the target; the partial QAM
   // (isometry_qam, Eq. 6.21 with the kernel of Eq. 6.24) matches the `qam_pairs` most
   // consistent of them exactly.
+  // 17 Dec: target_candidates 14 → 18 and qam_pairs 8 → 10 (every source feature matched).
+  // With 8 of 10 the QAM's cheapest matchings were often near-copies of one wrong matching, so
+  // that fewer than k_best distinct hypotheses came out and none was right (TOSCA cat3 → 4:
+  // two, 0.10 under 0.25 at best; with 10 of 18: eight, and the chosen one 0.90). Run end to
+  // end on 152 pairs (60 benchmark pairs, 92 untouched ones; bench/README "17 Dec (morning)"):
+  // 0.901 → 0.935 under 0.25 (TOSCA 0.923 → 0.933, FAUST 0.907 → 0.949, SCAPE 0.952 → 0.942,
+  // SHREC'07 0.832 → 0.919); 25 pairs gain, 13 lose (TOSCA michael1 → 3 1.00 → 0.18, SCAPE
+  // 002 → 003 1.00 → 0.71); on the 68 pairs drawn last −0.02. The price is a larger QAM search
+  // (SHREC'07 241 → 245: 0.29M → 28M nodes, 5.5 s native; its budget is 50M).
   int feature_points = 10;
-  int target_candidates = 14;
-  int qam_pairs = 8;
+  int target_candidates = 18;
+  int qam_pairs = 10;
   int k_best = 8;            // distinct QAM hypotheses offered (symmetric flips are usually among them;
                              // TOSCA cat0→3: only the 7th is right, at 1.75× the cheapest cost)
   FeaturePointOptions features;  // count is overridden by the numbers above
@@ -266,6 +275,17 @@ struct MatchOptions {
   // 0.75 → 0.17, FAUST 001 → 042 0.71 → 0.19). A finalist at the guard's edge can go either way
   // (SHREC'07 241 → 248: 1.0 or 0.17 depending on 2 % of distortion).
   double finalist_distortion_ratio = 1.1;
+  // GuardedCurvature also keeps out a challenger whose final orientation score is more than
+  // this below w's: mean curvature is the same on a mirror image (the left/right-swapped map of
+  // a human or a cat), the orientation votes are not (TOSCA victoria1 → 2: the swapped map
+  // 0.77 against the cycle winner's 0.96, with 5 % higher curvature agreement). Replayed
+  // offline on the finalists' final maps (8 within 0.2 per pair, each scored on 300 exact
+  // ground-truth points; 17 Dec, bench/README "17 Dec (morning)"): on 92 pairs no rule was
+  // tuned on (the 24 held-out, the 20 fresh FAUST/SCAPE and 48 new ones) nothing changes
+  // (0.926 under 0.25 with or without); on the 60 benchmark pairs 0.843 → 0.854 (victoria1
+  // → 2 0.35 → 0.98, cat2 → 3 0.76 → 0.94; SHREC'07 243 → 245 0.42 → 0.25, 242 → 246 0.17
+  // → 0.08). Any value in 0.05–0.15 gives the same; 2 turns the check off.
+  double finalist_orientation_drop = 0.1;
   // A challenger (a finalist other than the best-ranked, which runs first) stops after its
   // alignment and refinement, before the trilateration and re-alignment (about 2/3 of its
   // cost), where its map there clearly cannot win: a cycle error above finalist_prune_ratio ×

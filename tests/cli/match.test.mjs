@@ -64,9 +64,9 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
     assert.equal(r3.status, 0, r3.stderr);
     assert.deepEqual(JSON.parse(r3.stdout).trilateration, { anchors: 0, moved: 0, fields: 0 });
     assert.deepEqual(JSON.parse(r3.stdout).qap.final_distortion, []);  // --finalists 1: off
-    // --finalists 3 on cat0 → cat4 (three hypotheses within the margin): the finalists'
-    // final-map scores (null for the others), the winner among them.
-    const r4 = run('match', resolve(c5k, '..', 'cat0.off'), resolve(c5k, '..', 'cat4.off'), '--out', join(tmp, 'm4.txt'), '--finalists', '3');
+    // --finalists 3 on cat4 → cat0 (several hypotheses within the margin, 17 Dec): the
+    // finalists' final-map scores (null for the others), the winner among them.
+    const r4 = run('match', resolve(c5k, '..', 'cat4.off'), resolve(c5k, '..', 'cat0.off'), '--out', join(tmp, 'm4.txt'), '--finalists', '3');
     assert.equal(r4.status, 0, r4.stderr);
     const q4 = JSON.parse(r4.stdout).qap;
     assert.equal(q4.final_distortion.length, q4.solutions.length);

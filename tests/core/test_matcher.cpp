@@ -43,6 +43,18 @@ double kim_fraction(const Mesh& S, const Mesh& T, const MatchResult& r, const st
   for (const MapEvaluation& e : evaluate_maps(T, maps, gts, eo)) best = std::max(best, e.fraction_below_025);
   return best;
 }
+
+// The feature QAM of 8 of 14 points, the default until 17 Dec. The mechanism tests below (a
+// mirror image composed with the symmetry, a turned twin told apart by curvature, a partly
+// mirrored or misplaced map repaired, the finalist rules) were written against the hypotheses it
+// offers on their pairs; the default QAM now (10 of 18) gets most of those pairs right before
+// the mechanism is needed (measured 17 Dec: TOSCA cat3 → 2 0.94 under the cycle rule, victoria1
+// → 2 0.98 without the orientation check, centaur0 → 2 1.00 without trilateration).
+MatchOptions qam_8_of_14(MatchOptions o = {}) {
+  o.qam_pairs = 8;
+  o.target_candidates = 14;
+  return o;
+}
 // Runs the matcher, expecting a meshmatch::Error: its kind and message (Usage, "" if none came).
 std::pair<ErrorKind, std::string> run_error(Matcher& m) {
   try {
@@ -180,7 +192,7 @@ TEST_CASE("matcher: a mirror-image pick is composed with the source's symmetry",
     return;
   }
   const Mesh S = read_mesh_file(dir + "centaur0.off"), T = read_mesh_file(dir + "centaur1.off");
-  MatchOptions mo;
+  MatchOptions mo = qam_8_of_14();
   mo.orientation_weight = 0;
   mo.select_by_curvature = false;
   mo.symmetric_flips_always = false;
@@ -213,7 +225,7 @@ TEST_CASE("matcher: curvature tells a human's map from its 180-degree-turned twi
     return;
   }
   const Mesh S = read_mesh_file(dir + "michael0.off"), T = read_mesh_file(dir + "michael1.off");
-  Matcher m(S, T);
+  Matcher m(S, T, qam_8_of_14());
   const MatchResult& r = m.run();
   REQUIRE(r.curvature.size() == r.solutions.size());
   const double f = kim_fraction(S, T, r, dir, "michael0", "michael1", false);
@@ -239,11 +251,11 @@ TEST_CASE("matcher: orientation constraints straighten a partly mirrored human m
     return;
   }
   const Mesh S = read_mesh_file(dir + "michael0.off"), T = read_mesh_file(dir + "michael3.off");
-  Matcher m(S, T);
+  Matcher m(S, T, qam_8_of_14());
   m.run();
   const MatchResult r = m.rerun(1, {});
   const double with = map_orientation(S, T, r.source_to_target).score;
-  MatchOptions no;
+  MatchOptions no = qam_8_of_14();
   no.orientation_weight = 0;
   Matcher plain(S, T, no);
   plain.run();
@@ -407,7 +419,7 @@ TEST_CASE("matcher: trilateration repairs a partly misplaced map and keeps user 
     return;
   }
   const Mesh S = read_mesh_file(dir + "centaur0.off"), T = read_mesh_file(dir + "centaur2.off");
-  MatchOptions off, on;
+  MatchOptions off = qam_8_of_14(), on = qam_8_of_14();
   off.trilaterate = false;
   off.finalists = on.finalists = 1;  // the same hypothesis either way (finalists compare final maps)
   Matcher plain(S, T, off), tri(S, T, on);
@@ -439,13 +451,13 @@ TEST_CASE("matcher: finalists decide on their final maps (TOSCA cat0 → 4)", "[
     return;
   }
   const Mesh S = read_mesh_file(dir + "cat0.off"), T = read_mesh_file(dir + "cat4.off");
-  MatchOptions off;
+  MatchOptions off = qam_8_of_14();
   off.finalists = 1;
   Matcher plain(S, T, off);
   const MatchResult& a = plain.run();
   CHECK(a.final_distortion.empty());
   CHECK(a.finalist_fields == 0);
-  MatchOptions mo;
+  MatchOptions mo = qam_8_of_14();
   mo.finalists = 3;
   mo.finalist_margin = 0.1;
   mo.finalist_score = MatchOptions::FinalistScore::Cycle;  // the guarded rule: its own test below
@@ -541,11 +553,11 @@ TEST_CASE("matcher: the guarded curvature rule among the finalists (TOSCA cat3 �
     return;
   }
   const Mesh S = read_mesh_file(dir + "cat3.off"), T = read_mesh_file(dir + "cat2.off");
-  MatchOptions cy;
+  MatchOptions cy = qam_8_of_14();
   cy.finalist_score = MatchOptions::FinalistScore::Cycle;
   Matcher mc(S, T, cy);
   const MatchResult& c = mc.run();
-  Matcher mg(S, T);  // the defaults: GuardedCurvature, finalist_distortion_ratio 1.1
+  Matcher mg(S, T, qam_8_of_14());  // GuardedCurvature, finalist_distortion_ratio 1.1
   const MatchResult& g = mg.run();
   // The same finalists with the same final maps' scores; only the decision differs.
   REQUIRE(g.final_distortion.size() == g.solutions.size());
@@ -574,13 +586,56 @@ TEST_CASE("matcher: the guarded curvature rule among the finalists (TOSCA cat3 �
   REQUIRE(std::isfinite(g.final_cycle[x]));
   const auto d2 = [&](std::size_t q) { return g.final_distortion[q] + g.final_distortion_back[q]; };
   const auto h2 = [&](std::size_t q) { return g.final_curvature[q] + g.final_curvature_back[q]; };
-  CHECK(d2(x) <= 1.1 * d2(w));
-  CHECK(g.final_orientation[x] > -0.5);
+  const auto passes = [&](std::size_t q) {
+    return std::isfinite(g.final_cycle[q]) && g.final_orientation[q] > -0.5 &&
+           g.final_orientation[q] >= g.final_orientation[w] - 0.1 && d2(q) <= 1.1 * d2(w);
+  };
+  CHECK(passes(x));
   for (std::size_t q = 0; q < g.solutions.size(); ++q)
-    if (std::isfinite(g.final_cycle[q]) && g.final_orientation[q] > -0.5 && d2(q) <= 1.1 * d2(w)) CHECK(h2(q) <= h2(x));
+    if (passes(q)) CHECK(h2(q) <= h2(x));
   CHECK(g.chosen != c.chosen);
   const double fc = kim_fraction(S, T, c, dir, "cat3", "cat2", false), fg = kim_fraction(S, T, g, dir, "cat3", "cat2", false);
   INFO("cycle " << fc << " (solution " << c.chosen << "), guarded " << fg << " (solution " << g.chosen << ")");
   CHECK(fc < 0.3);
   CHECK(fg >= 0.85);
+}
+
+TEST_CASE("matcher: the guarded curvature rule keeps out a mirror image (TOSCA victoria1 → 2)", "[matcher][shared]") {
+  // Without the orientation check the left/right-swapped map wins: its mean curvature agrees
+  // better and its distortion is within the guard (0.35 under 0.25, 17 Dec), but its
+  // orientation votes are clearly fewer than the cycle rule's choice (0.77 against 0.96).
+  const std::string dir = std::string(MESHMATCH_SHARED_DATA) + "/tosca_5k_bcicp/";
+  if (!have(dir + "victoria1.off")) {
+    WARN("../shared/data not present: skipped");
+    return;
+  }
+  const Mesh S = read_mesh_file(dir + "victoria1.off"), T = read_mesh_file(dir + "victoria2.off");
+  MatchOptions off = qam_8_of_14();
+  off.finalist_orientation_drop = 2;  // the check off
+  Matcher mo(S, T, off);
+  const MatchResult& o = mo.run();
+  Matcher mg(S, T, qam_8_of_14());  // finalist_orientation_drop 0.1
+  const MatchResult& g = mg.run();
+  MatchOptions cy = qam_8_of_14();
+  cy.finalist_score = MatchOptions::FinalistScore::Cycle;
+  Matcher mc(S, T, cy);
+  const std::size_t w = static_cast<std::size_t>(mc.run().chosen), x = static_cast<std::size_t>(g.chosen),
+                    y = static_cast<std::size_t>(o.chosen);
+  REQUIRE(std::isfinite(g.final_cycle[w]));
+  REQUIRE(std::isfinite(g.final_cycle[x]));
+  REQUIRE(std::isfinite(o.final_cycle[y]));
+  CHECK(g.chosen != o.chosen);
+  // The one chosen without the check is the mirror image: clearly fewer orientation votes than
+  // the cycle rule's choice, though not reversing outright (so the threshold alone lets it in).
+  CHECK(o.final_orientation[y] < g.final_orientation[w] - 0.1);
+  CHECK(o.final_orientation[y] > -0.5);
+  CHECK(g.final_orientation[x] >= g.final_orientation[w] - 0.1);
+  const double fo = kim_fraction(S, T, o, dir, "victoria1", "victoria2", false),
+               fg = kim_fraction(S, T, g, dir, "victoria1", "victoria2", false),
+               fof = kim_fraction(S, T, o, dir, "victoria1", "victoria2", true);
+  INFO("without the check " << fo << " (" << fof << " with the flip; solution " << o.chosen << "), with " << fg
+                            << " (solution " << g.chosen << ")");
+  CHECK(fo < 0.5);
+  CHECK(fof >= 0.85);  // right up to the symmetric flip: a mirror image
+  CHECK(fg >= 0.9);
 }
