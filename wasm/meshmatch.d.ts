@@ -306,7 +306,7 @@ export interface MatchProgressEvent {
 
 /** Options left out take the engine's defaults (core/matcher.h MatchOptions; values below as of this build). */
 export interface MatchOptions {
-  /** Source feature points (default 10; the target gets 14 candidates and the exact partial QAM matches the 8 most consistent pairs). */
+  /** Source feature points (default 10; the target gets max(18, this) candidates and the exact partial QAM matches min(10, this) pairs: every source feature by default). */
   featurePoints?: number;
   /** Distinct QAM hypotheses offered, at most (default 8); each is verified by the distortion of its dense map. */
   kBest?: number;
