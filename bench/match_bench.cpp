@@ -4,8 +4,9 @@
 //
 // Pairs in five groups (summaries per group): tuned on, held out, fresh, fresh 2, fresh 3 (see Pair::group);
 // --group runs one of them. --finalists N, --prune-ratio R, --cost-ratio R: MatchOptions::
-// finalists, finalist_prune_ratio and verify_cost_ratio (defaults 4, 1.5 and 2; finalists 1 and
-// prune ratio inf turn those off).
+// finalists, finalist_prune_ratio and verify_cost_ratio (defaults 6, 1.5 and 2; finalists 1 and
+// prune ratio inf turn those off); the symmetric flips' finalist_flip_prune_ratio is the larger
+// of R and its default 2.
 //
 // Every pair runs `Matcher` with default options (no user input) and is evaluated in the
 // protocol of Kim, Lipman & Funkhouser 2011: geodesic distance on the target between the
@@ -165,6 +166,7 @@ int main(int argc, char** argv) {
     MatchOptions mo;
     mo.finalists = finalists;
     mo.finalist_prune_ratio = prune;
+    mo.finalist_flip_prune_ratio = std::max(prune, MatchOptions{}.finalist_flip_prune_ratio);
     mo.verify_cost_ratio = cost_ratio;
     Matcher m(points >= 0 ? cloud : S, T, mo);
     const MatchResult& r = m.run();

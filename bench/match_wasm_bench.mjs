@@ -2,7 +2,7 @@
 // meshmatch — end-to-end matcher benchmark (thesis ch. 7.1): native CLI vs WebAssembly (Node,
 // st and mt builds), per stage, and the peak WebAssembly heap.
 //
-//   node bench/match_wasm_bench.mjs [--pairs 5k,12k,28k,50k,200k] [--builds st,mt] [--repeats 1]
+//   node bench/match_wasm_bench.mjs [--pairs 5k,12k,28k,50k,200k,qam] [--builds st,mt] [--repeats 1]
 //        [--data DIR] [--out bench/out] [--quick] [--no-native] [--no-eval] [--finalists N]
 //
 // Pairs (DIR = ../shared/data):
@@ -18,6 +18,10 @@
 //        MatchOptions::max_vertices, so both are matched as simplified copies of 50 000 vertices;
 //        evaluated with heat-method geodesics (exact ones on 210k vertices take too long).
 //        Not in the default list: --pairs 200k.
+//   qam  shrec07_watertight 241 → 245 (birds, 3 478 → 6 475 vertices): the largest feature-QAP
+//        search seen over 152 pairs (28M branch-and-bound nodes native, budget
+//        ShapeQapOptions::max_nodes 50M), so the worst known case of the qap stage on a small
+//        pair. Not in the default list: --pairs qam.
 // Native: `build/native/meshmatch match SRC TGT --out MAP --report R.json`; the per-stage
 // seconds come from the report's "seconds" (timed in C++), the wall time includes reading the
 // meshes and process start; the peak resident set from /usr/bin/time -v where available.
@@ -170,6 +174,14 @@ const PAIRS = {
     return { label: `TOSCA michael0 → reordered copy, jitter σ = 0.05 × mean edge`, src, tgt, S, T: j.mesh, gt: ['--gt', gtMap],
       flipGt: landmarkGt('michael', j.perm) };
   },
+  qam: () => {
+    const dir = path.join(data, 'shrec07_watertight');
+    const src = path.join(dir, '241.off'), tgt = path.join(dir, '245.off');
+    const S = readOff(src), T = readOff(tgt);
+    const c = (f) => path.join(dir, 'corres', f);
+    return { label: "SHREC'07 241 → 245 (largest QAP search seen)", src, tgt, S, T,
+      gt: ['--gt-src', c('241.vts'), '--gt-tgt', c('245.vts'), '--gt-base', 'auto'] };
+  },
   '200k': () => {
     // Beyond MatchOptions::max_vertices (50 000): the target is michael0 subdivided once (every
     // triangle into four at its edge midpoints: 210 160 vertices, the first 52 565 the original
@@ -274,7 +286,7 @@ console.log(`node ${process.version}, ${os.cpus()[0]?.model ?? 'cpu'} x${os.cpus
 const rows = [];
 try {
   for (const name of pairNames) {
-    if (!PAIRS[name]) throw new Error(`unknown pair ${name} (5k, 12k, 28k, 50k)`);
+    if (!PAIRS[name]) throw new Error(`unknown pair ${name} (5k, 12k, 28k, 50k, 200k, qam)`);
     const p = PAIRS[name]();
     console.log(`${name}: ${p.label} (${p.S.nv} → ${p.T.nv} vertices)`);
     const runs = { native: [], ...Object.fromEntries(builds.map((b) => [b, []])) };

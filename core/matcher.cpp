@@ -916,11 +916,13 @@ void Matcher::choose_among_finalists() {
     const std::size_t q = static_cast<std::size_t>(fin[k]);
     stage_pmf();
     // The checkpoint after the alignment (MatchOptions::finalist_prune_ratio): the best-ranked
-    // (k = 0) always goes on; a challenger stops there if its map clearly cannot win.
+    // (k = 0) always goes on; a challenger stops there if its map clearly cannot win (a
+    // symmetric flip only by the wider finalist_flip_prune_ratio).
     const bool full = stage_align([&](const std::vector<int>& s2t, const std::vector<int>& t2s) {
       ec[q] = cycle_error(s2t, t2s);
       eo[q] = orientation_score(s2t);
-      return k == 0 || !(ec[q] > options_.finalist_prune_ratio * ec[static_cast<std::size_t>(fin.front())] || eo[q] <= -options_.orientation_threshold);
+      const double ratio = result_.solutions[q].flipped_from >= 0 ? options_.finalist_flip_prune_ratio : options_.finalist_prune_ratio;
+      return k == 0 || !(ec[q] > ratio * ec[static_cast<std::size_t>(fin.front())] || eo[q] <= -options_.orientation_threshold);
     });
     pmf_s += result_.seconds[3];
     align_s += result_.seconds[4];

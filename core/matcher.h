@@ -284,8 +284,11 @@ struct MatchOptions {
   // tuned on (the 24 held-out, the 20 fresh FAUST/SCAPE and 48 new ones) nothing changes
   // (0.926 under 0.25 with or without); on the 60 benchmark pairs 0.843 → 0.854 (victoria1
   // → 2 0.35 → 0.98, cat2 → 3 0.76 → 0.94; SHREC'07 243 → 245 0.42 → 0.25, 242 → 246 0.17
-  // → 0.08). Any value in 0.05–0.15 gives the same; 2 turns the check off.
-  double finalist_orientation_drop = 0.1;
+  // → 0.08). Any value in 0.05–0.15 gave the same there; 2 turns the check off. 0.15 since the
+  // 10-of-18 QAM (replayed as below, on all 152 pairs with the flips' prune ratio 2): TOSCA
+  // michael3 → 1, where the truth (0.86) is 0.12 below the turned twin (0.98), 0.20 → 1.00;
+  // nothing else changes (0.2 would also take SCAPE 003 → 004 the wrong way: 0.71 → 0.27).
+  double finalist_orientation_drop = 0.15;
   // A challenger (a finalist other than the best-ranked, which runs first) stops after its
   // alignment and refinement, before the trilateration and re-alignment (about 2/3 of its
   // cost), where its map there clearly cannot win: a cycle error above finalist_prune_ratio ×
@@ -296,6 +299,21 @@ struct MatchOptions {
   // (SHREC'07 381 → 382: 1.43 → 0.61); 1.5 stops 22 of them, both on the 5k cat0 → 1 pair of
   // the WASM benchmark. ∞ turns it off.
   double finalist_prune_ratio = 1.5;
+  // A challenger that is a symmetric flip (MatchSolution::flipped_from ≥ 0) stops only above
+  // finalist_flip_prune_ratio × the best-ranked's cycle error: its alignment starts from a
+  // feature matching composed with a self-map of the source, rougher than a QAM solution, and
+  // the trilateration is what catches it up. TOSCA michael1 → 3 (17 Dec, 10 of 18 QAM): the
+  // best-ranked finalist is the 180°-turned twin (cycle error 0.023 after the alignment), its
+  // flip the truth (0.042, ratio 1.85: stopped at 1.5); run to the end the flip has the lower
+  // final distortion and cycle error and wins (0.18 → 1.00 under 0.25). Likewise SCAPE 002 →
+  // 003 and 002 → 006 (flips of the hypothesis ranked second, ratios 1.60 and 1.54: 0.71 /
+  // 0.69 → 1.00). Replayed offline on 152 pairs (the 60 benchmark pairs and the 92 untouched
+  // ones; every finalist of 8 within 0.2 run to the end, its final map scored on 300 exact
+  // ground-truth points; 17 Dec, bench/README "17 Dec (late morning)"): 0.939 → 0.948 under
+  // 0.25, those three up, SHREC'07 386 → 382 0.91 → 0.76 (a flip that now runs wins by
+  // curvature); 13 % more challengers run to the end (456 against 405 final stages). 1.75 loses
+  // michael1 → 3 again, 2.5 changes nothing more; ∞ (no flip stopped) neither.
+  double finalist_flip_prune_ratio = 2.0;
   bool select_by_pmf = false;  // (with pmf) choose by the PMF energy instead: measured worse
   // Trilateration of the final map (core/geodesic_trilateration.h): anchors are the source's
   // landmarks (their fields are the prepare stage's), the target fields come from the anchors'

@@ -517,20 +517,23 @@ TEST_CASE("matcher: finalists decide on their final maps (TOSCA cat0 → 4)", "[
   CHECK(fa < 0.75);
   CHECK(fb >= 0.9);
   // Every finalist's map after the alignment was scored; one stopped there (no final scores)
-  // clearly could not win (MatchOptions::finalist_prune_ratio 1.5, orientation_threshold 0.5).
+  // clearly could not win (MatchOptions::finalist_prune_ratio 1.5, finalist_flip_prune_ratio 2
+  // for the symmetric flips, orientation_threshold 0.5).
   REQUIRE(b.early_cycle.size() == b.solutions.size());
   REQUIRE(b.early_orientation.size() == b.solutions.size());
   const double e0 = b.early_cycle[static_cast<std::size_t>(a.chosen)];
   REQUIRE(std::isfinite(e0));
   for (std::size_t q = 0; q < b.solutions.size(); ++q) {
     if (std::isfinite(b.final_cycle[q])) CHECK(std::isfinite(b.early_cycle[q]));
-    if (std::isfinite(b.early_cycle[q]) && !std::isfinite(b.final_cycle[q])) CHECK((b.early_cycle[q] > 1.5 * e0 || b.early_orientation[q] <= -0.5));
+    if (std::isfinite(b.early_cycle[q]) && !std::isfinite(b.final_cycle[q]))  // a symmetric flip: ratio 2
+      CHECK((b.early_cycle[q] > (b.solutions[q].flipped_from >= 0 ? 2.0 : 1.5) * e0 || b.early_orientation[q] <= -0.5));
   }
   // With a prune ratio of 0 every challenger stops after its alignment, and the result is the
   // plain run's: the best-ranked finalist's final stage is the one that ran without finalists.
   MatchOptions stop = mo;
   stop.progress = nullptr;
   stop.finalist_prune_ratio = 0;
+  stop.finalist_flip_prune_ratio = 0;  // the symmetric flips too
   Matcher pruned(S, T, stop);
   const MatchResult& c = pruned.run();
   CHECK(c.chosen == a.chosen);
@@ -588,7 +591,7 @@ TEST_CASE("matcher: the guarded curvature rule among the finalists (TOSCA cat3 �
   const auto h2 = [&](std::size_t q) { return g.final_curvature[q] + g.final_curvature_back[q]; };
   const auto passes = [&](std::size_t q) {
     return std::isfinite(g.final_cycle[q]) && g.final_orientation[q] > -0.5 &&
-           g.final_orientation[q] >= g.final_orientation[w] - 0.1 && d2(q) <= 1.1 * d2(w);
+           g.final_orientation[q] >= g.final_orientation[w] - MatchOptions{}.finalist_orientation_drop && d2(q) <= 1.1 * d2(w);
   };
   CHECK(passes(x));
   for (std::size_t q = 0; q < g.solutions.size(); ++q)
@@ -614,7 +617,7 @@ TEST_CASE("matcher: the guarded curvature rule keeps out a mirror image (TOSCA v
   off.finalist_orientation_drop = 2;  // the check off
   Matcher mo(S, T, off);
   const MatchResult& o = mo.run();
-  Matcher mg(S, T, qam_8_of_14());  // finalist_orientation_drop 0.1
+  Matcher mg(S, T, qam_8_of_14());  // finalist_orientation_drop 0.15
   const MatchResult& g = mg.run();
   MatchOptions cy = qam_8_of_14();
   cy.finalist_score = MatchOptions::FinalistScore::Cycle;
@@ -627,9 +630,10 @@ TEST_CASE("matcher: the guarded curvature rule keeps out a mirror image (TOSCA v
   CHECK(g.chosen != o.chosen);
   // The one chosen without the check is the mirror image: clearly fewer orientation votes than
   // the cycle rule's choice, though not reversing outright (so the threshold alone lets it in).
-  CHECK(o.final_orientation[y] < g.final_orientation[w] - 0.1);
+  const double drop = MatchOptions{}.finalist_orientation_drop;
+  CHECK(o.final_orientation[y] < g.final_orientation[w] - drop);
   CHECK(o.final_orientation[y] > -0.5);
-  CHECK(g.final_orientation[x] >= g.final_orientation[w] - 0.1);
+  CHECK(g.final_orientation[x] >= g.final_orientation[w] - drop);
   const double fo = kim_fraction(S, T, o, dir, "victoria1", "victoria2", false),
                fg = kim_fraction(S, T, g, dir, "victoria1", "victoria2", false),
                fof = kim_fraction(S, T, o, dir, "victoria1", "victoria2", true);
@@ -638,4 +642,51 @@ TEST_CASE("matcher: the guarded curvature rule keeps out a mirror image (TOSCA v
   CHECK(fo < 0.5);
   CHECK(fof >= 0.85);  // right up to the symmetric flip: a mirror image
   CHECK(fg >= 0.9);
+}
+
+TEST_CASE("matcher: a symmetric flip among the finalists is stopped only by a wider ratio (TOSCA michael1 → 3)", "[matcher][shared]") {
+  // The best-ranked finalist is the 180°-turned twin (0.18 under 0.25, right up to the flip);
+  // its flip is the truth, but after the alignment its cycle error is 1.85× the twin's (it
+  // starts from a composed feature matching), so the prune ratio 1.5 stopped it there (17 Dec);
+  // MatchOptions::finalist_flip_prune_ratio 2 lets it run to the end.
+  // Run to the end it has the lower two-way distortion and the higher curvature agreement.
+  const std::string dir = std::string(MESHMATCH_SHARED_DATA) + "/tosca_5k_bcicp/";
+  if (!have(dir + "michael1.off")) {
+    WARN("../shared/data not present: skipped");
+    return;
+  }
+  const Mesh S = read_mesh_file(dir + "michael1.off"), T = read_mesh_file(dir + "michael3.off");
+  MatchOptions pr;
+  pr.finalist_flip_prune_ratio = pr.finalist_prune_ratio;  // as before: one ratio for all
+  Matcher mp(S, T, pr);
+  const MatchResult& p = mp.run();
+  Matcher md(S, T, MatchOptions{});
+  const MatchResult& d = md.run();
+  MatchOptions one;
+  one.finalists = 1;
+  Matcher m1(S, T, one);
+  const std::size_t b = static_cast<std::size_t>(m1.run().chosen), x = static_cast<std::size_t>(d.chosen);
+  REQUIRE(x < d.solutions.size());
+  CHECK(p.chosen == static_cast<int>(b));
+  CHECK(d.chosen != p.chosen);
+  // The winner is the best-ranked's flip; after the alignment it looked clearly worse (stopped
+  // at 1.5, not at 2), at the end it is within the guard and agrees better in curvature.
+  CHECK((d.solutions[x].flipped_from == static_cast<int>(b) || d.solutions[b].flipped_from == static_cast<int>(x)));
+  REQUIRE(std::isfinite(d.early_cycle[x]));
+  REQUIRE(std::isfinite(d.final_cycle[x]));
+  REQUIRE(std::isfinite(d.final_cycle[b]));
+  CHECK(d.early_cycle[x] > 1.5 * d.early_cycle[b]);
+  CHECK(d.early_cycle[x] <= 2.0 * d.early_cycle[b]);
+  CHECK(std::isfinite(p.early_cycle[x]));
+  CHECK(!std::isfinite(p.final_cycle[x]));
+  CHECK(d.final_distortion[x] + d.final_distortion_back[x] <= 1.1 * (d.final_distortion[b] + d.final_distortion_back[b]));
+  CHECK(d.final_curvature[x] + d.final_curvature_back[x] > d.final_curvature[b] + d.final_curvature_back[b]);
+  const double fp = kim_fraction(S, T, p, dir, "michael1", "michael3", false),
+               fpf = kim_fraction(S, T, p, dir, "michael1", "michael3", true),
+               fd = kim_fraction(S, T, d, dir, "michael1", "michael3", false);
+  INFO("flip stopped " << fp << " (" << fpf << " with the flip; solution " << p.chosen << "), run to the end " << fd
+                       << " (solution " << d.chosen << ")");
+  CHECK(fp < 0.5);
+  CHECK(fpf >= 0.85);
+  CHECK(fd >= 0.95);
 }
