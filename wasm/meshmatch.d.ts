@@ -335,16 +335,17 @@ export interface MatchOptions {
    * (those within 0.15 of the best) each get the whole final stage, and their final maps decide
    * (`finalistScore`). Each finalist costs one more align stage, less where it stops after the
    * alignment, before the trilateration, because its map there clearly cannot win: a cycle error
-   * above 1.5× the best-ranked's there, or a clearly reversed orientation (`earlyCycle`,
-   * `earlyOrientation`).
+   * above 1.5× the best-ranked's there (2× for a symmetric flip, `flippedFrom` ≥ 0, which starts
+   * rougher), or a clearly reversed orientation (`earlyCycle`, `earlyOrientation`).
    */
   finalists?: number;
   /**
    * What decides among the finalists (default 'guarded'). 'cycle': the best-ranked stays unless
    * another orientation-preserving final map has a cycle error below 0.85× its own (`finalCycle`,
    * `finalOrientation`). 'guarded': that winner, then among the finalists not clearly reversing
-   * orientation whose two-way distortion (`finalDistortion` + `finalDistortionBack`) is at most
-   * 1.1× its own, the one whose final maps agree best in mean curvature both ways
+   * orientation, with an orientation score at most 0.15 below its own, whose two-way distortion
+   * (`finalDistortion` + `finalDistortionBack`) is at most 1.1× its own, the one whose final maps
+   * agree best in mean curvature both ways
    * (`finalCurvature` + `finalCurvatureBack`): tells a human's 180°-turned twin from the truth.
    * 'curvature': the selection score on the final maps.
    */
@@ -440,8 +441,8 @@ export interface Match {
   /**
    * Per solution, a finalist's cycle error and orientation score after its alignment, before
    * the trilateration, else NaN; empty when there were none. A finalist with these but NaN final
-   * scores stopped there: it could not win (cycle error above 1.5× the best-ranked's there, or
-   * orientation ≤ −0.5). All NaN where the trilateration does not run (`trilaterate: false`, or
+   * scores stopped there: it could not win (cycle error above 1.5× the best-ranked's there, 2×
+   * for a symmetric flip, or orientation ≤ −0.5). All NaN where the trilateration does not run (`trilaterate: false`, or
    * shapes without exact landmark fields).
    */
   earlyCycle: Float64Array;
