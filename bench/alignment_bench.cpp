@@ -264,5 +264,39 @@ int main(int argc, char** argv) {
   double best = 1e9;
   for (int rep = 0; rep < 3; ++rep) best = std::min(best, align_green(S0, S1, C6, {}).seconds);
   std::printf("spectra (k=20, both) %.2f s; alignment best of 3: %.3f s\n", t_spec, best);
+  // The matcher aligns one pair many times (a verification per hypothesis, a few solves per
+  // finalist). Baseline: align_green per solve (embeddings, samples and target tree each
+  // time, both dense maps). Against it: one GreenAligner, then solves with both maps, with
+  // the forward map only (a verification) and with none (a solve followed by a refinement).
+  const int solves = 6;
+  auto time_it = [&](auto&& f) {
+    double b = 1e9;
+    for (int rep = 0; rep < 2; ++rep) {
+      const auto t1 = clk::now();
+      f();
+      b = std::min(b, std::chrono::duration<double>(clk::now() - t1).count());
+    }
+    return b;
+  };
+  AlignmentOptions ob;
+  const double t_free = time_it([&] {
+    for (int i = 0; i < solves; ++i) align_green(S0, S1, C6, {}, ob);
+  });
+  const auto tp = clk::now();
+  const GreenAligner aligner(S0, S1, ob);
+  const double t_prep = std::chrono::duration<double>(clk::now() - tp).count();
+  double t_maps[3];
+  const AlignmentOptions::Maps kinds[3] = {AlignmentOptions::Maps::Both, AlignmentOptions::Maps::SourceToTarget, AlignmentOptions::Maps::None};
+  for (int m = 0; m < 3; ++m) {
+    AlignmentOptions o = ob;
+    o.maps = kinds[m];
+    t_maps[m] = time_it([&] {
+      for (int i = 0; i < solves; ++i) aligner.solve(C6, {}, o);
+    });
+  }
+  std::printf("%d alignments: align_green each %.2f s; GreenAligner prepared once %.2f s + solves with both maps %.2f s "
+              "(ratio %.2f), forward map only %.2f s (%.2f), no dense map %.2f s (%.2f)\n",
+              solves, t_free, t_prep, t_maps[0], (t_prep + t_maps[0]) / t_free, t_maps[1], (t_prep + t_maps[1]) / t_free, t_maps[2],
+              (t_prep + t_maps[2]) / t_free);
   return 0;
 }

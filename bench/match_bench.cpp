@@ -1,7 +1,11 @@
 // The automatic matcher benchmark (thesis ch. 7.1; issue "automatic matcher" item 6), native.
 //
-//   meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--out DIR] [--data DIR]
+//   meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--qam-compare] [--out DIR] [--data DIR]
 //
+// --qam-compare: each pair's feature QAM (the matcher's inputs, MatchResult::qam_*) is solved
+// again with and without the look-ahead cut (IsometryQamOptions::look_ahead; the baseline is
+// the plain search, in the same run): nodes, seconds, their ratio, and whether the k best
+// matchings are the same; a sum over the pairs at the end (stdout only).
 // Pairs in five groups (summaries per group): tuned on, held out, fresh, fresh 2, fresh 3 (see Pair::group);
 // --group runs one of them. --finalists N, --prune-ratio R, --cost-ratio R: MatchOptions::
 // finalists, finalist_prune_ratio and verify_cost_ratio (defaults 6, 1.5 and 2; finalists 1 and
@@ -43,6 +47,7 @@
 #include "map_evaluation.h"
 #include "matcher.h"
 #include "mesh_io.h"
+#include "shape_qap.h"
 #include "surface_sampling.h"
 
 using namespace meshmatch;
@@ -69,6 +74,7 @@ int main(int argc, char** argv) {
   int only_group = -1;
   int points = -1;  // ≥ 0: point-cloud sources (see --points)
   bool normals = false;
+  bool qam_compare = false;  // --qam-compare: each pair's feature QAM with and without the look-ahead cut
   int finalists = MatchOptions{}.finalists;  // --finalists N (1: off)
   double prune = MatchOptions{}.finalist_prune_ratio;  // --prune-ratio R (inf: off)
   double cost_ratio = MatchOptions{}.verify_cost_ratio;  // --cost-ratio R
@@ -77,13 +83,14 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--group") && i + 1 < argc) only_group = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--points") && i + 1 < argc) points = std::max(0, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--normals")) normals = true;
+    else if (!std::strcmp(argv[i], "--qam-compare")) qam_compare = true;
     else if (!std::strcmp(argv[i], "--finalists") && i + 1 < argc) finalists = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--prune-ratio") && i + 1 < argc) prune = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--cost-ratio") && i + 1 < argc) cost_ratio = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
     else {
-      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--out DIR] [--data DIR]\n");
+      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--qam-compare] [--out DIR] [--data DIR]\n");
       return 2;
     }
   }
@@ -142,6 +149,8 @@ int main(int argc, char** argv) {
   md << "| dataset | pair | vertices | <0.25 | <0.25 flip allowed | mean error | QAM certified | chosen / solutions | prepare | features | qap | pmf | align | total s |\n"
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   std::map<std::string, std::vector<double>> plain, flip;
+  double qam_sec[2] = {0, 0}, qam_nodes[2] = {0, 0};
+  int qam_same = 0, qam_budget = 0, qam_budget_cut = 0;
   std::printf("%s", md.str().c_str());
   for (const Pair& p : pairs) {
     const std::string dir = data + "/" + p.dir + "/";
@@ -220,8 +229,38 @@ int main(int argc, char** argv) {
           std::printf(" %zu stopped aligned: cycle %.4f orient %+.2f;", q, r.early_cycle[q], r.early_orientation[q]);
       std::printf(" fields %d (shared %d)\n", r.finalist_fields, r.finalist_fields_shared);
     }
+    if (qam_compare) {
+      // The pair's feature QAM solved again with and without the look-ahead cut
+      // (IsometryQamOptions::look_ahead): nodes, seconds, and whether the k best agree.
+      IsometryQamOptions qo;
+      qo.pairs = r.qam_pairs;
+      qo.k_best = r.qam_k_best;
+      qo.sigma = r.qam_sigma;
+      IsometryQamResult res[2];
+      double sec[2];
+      for (int plain_search = 0; plain_search < 2; ++plain_search) {
+        qo.look_ahead = plain_search == 0;
+        const auto tq = clk::now();
+        res[plain_search] = isometry_qam(r.qam_source_distances, r.qam_target_distances, qo);
+        sec[plain_search] = std::chrono::duration<double>(clk::now() - tq).count();
+      }
+      bool same = res[0].best.size() == res[1].best.size() && res[0].complete == res[1].complete;
+      for (std::size_t i = 0; same && i < res[0].best.size(); ++i) same = res[0].best[i].pairs == res[1].best[i].pairs && res[0].best[i].cost == res[1].best[i].cost;
+      std::printf("    qam %d of %d → %d: look-ahead %lld nodes %.3f s%s; plain %lld nodes %.3f s%s; time ratio %.3f; same k best: %s\n", qo.pairs,
+                  static_cast<int>(r.qam_source_distances.rows()), static_cast<int>(r.qam_target_distances.rows()), res[0].nodes, sec[0],
+                  res[0].complete ? "" : " (budget hit)", res[1].nodes, sec[1], res[1].complete ? "" : " (budget hit)", sec[0] / sec[1],
+                  res[0].complete && res[1].complete ? (same ? "yes" : "NO") : "n/a (a budget was hit)");
+      qam_sec[0] += sec[0], qam_sec[1] += sec[1];
+      qam_nodes[0] += static_cast<double>(res[0].nodes), qam_nodes[1] += static_cast<double>(res[1].nodes);
+      qam_same += same, qam_budget += !res[1].complete, qam_budget_cut += !res[0].complete;
+    }
     std::fflush(stdout);
   }
+  if (qam_compare)
+    std::printf("\nfeature QAM over %zu pairs: look-ahead %.2f s, %.3g nodes; plain %.2f s, %.3g nodes; time ratio %.3f, node ratio %.4f; "
+                "same k best on %d; plain search over budget on %d, look-ahead on %d\n",
+                pairs.size(), qam_sec[0], qam_nodes[0], qam_sec[1], qam_nodes[1], qam_sec[0] / qam_sec[1], qam_nodes[0] / qam_nodes[1], qam_same,
+                qam_budget, qam_budget_cut);
   md << "\n| dataset | pairs | mean <0.25 | mean <0.25 flip allowed | target |\n|---|---|---|---|---|\n";
   const std::map<std::string, std::string> target = {{"TOSCA", "0.99"}, {"SCAPE", "0.93"}, {"SHREC'07", "0.81"}, {"FAUST", "–"}};
   for (const auto& [d, v] : plain) {

@@ -9,6 +9,7 @@
 #include <random>
 
 #include "error.h"
+#include "parallel.h"
 
 namespace meshmatch {
 
@@ -129,7 +130,7 @@ void add_functional(Normal& N, const std::vector<std::pair<Eigen::VectorXd, Eige
   }
 }
 
-Eigen::VectorXd solve(const Normal& N, const std::vector<char>& active) {
+Eigen::VectorXd solve_normal(const Normal& N, const std::vector<char>& active) {
   std::vector<int> map;
   for (int i = 0; i < static_cast<int>(active.size()); ++i)
     if (active[static_cast<std::size_t>(i)]) map.push_back(i);
@@ -208,17 +209,86 @@ Eigen::MatrixXd functional_map_from_points(const SpectralShape& M, const Spectra
   return M.phi.transpose() * M.mass.asDiagonal() * pulled;
 }
 
-AlignmentResult align_green(const SpectralShape& M, const SpectralShape& N, const std::vector<std::pair<int, int>>& C0,
-                            const std::vector<FunctionalConstraint>& D0, const AlignmentOptions& opt) {
-  const auto t0 = std::chrono::steady_clock::now();
+struct GreenAligner::Impl {
+  const SpectralShape& M;
+  const SpectralShape& N;
+  AlignmentOptions prepared;  // embedding, samples, seed, match_to_all
+  int d = 0;
+  Eigen::MatrixXd Gs, Gt;     // point embeddings (options.embedding), #V × (k − 1)
+  RowMat target;              // Gt, row-major: the k-d tree's points
+  std::unique_ptr<KDTree> target_tree;
+  std::vector<int> samples_source, samples_target;
+  RowMat St;                  // Gt at samples_target
+  Impl(const SpectralShape& M_, const SpectralShape& N_, const AlignmentOptions& opt) : M(M_), N(N_), prepared(opt) {}
+};
+
+GreenAligner::GreenAligner(const SpectralShape& M, const SpectralShape& N, const AlignmentOptions& opt)
+    : impl_(std::make_unique<Impl>(M, N, opt)) {
   if (M.k() != N.k()) throw Error(ErrorKind::Usage, "both shapes need the same number of eigenpairs");
+  Impl& m = *impl_;
+  m.d = M.k() - 1;
+  m.Gs = point_embedding(M, opt.embedding);
+  m.Gt = point_embedding(N, opt.embedding);
+  m.target = m.Gt;
+  m.target_tree = std::make_unique<KDTree>(static_cast<std::size_t>(m.d), std::cref(m.target), 10);
+  // Samples by farthest points in the biharmonic metric (Algorithm 1, line 2).
+  m.samples_source = farthest_point_samples(point_embedding(M, EmbeddingKind::Green), opt.samples, opt.seed);
+  m.samples_target = farthest_point_samples(point_embedding(N, EmbeddingKind::Green), opt.samples, opt.seed + 1);
+  m.St.resize(static_cast<Eigen::Index>(m.samples_target.size()), m.d);
+  for (std::size_t i = 0; i < m.samples_target.size(); ++i) m.St.row(static_cast<Eigen::Index>(i)) = m.Gt.row(m.samples_target[i]);
+}
+
+GreenAligner::~GreenAligner() = default;
+GreenAligner::GreenAligner(GreenAligner&&) noexcept = default;
+GreenAligner& GreenAligner::operator=(GreenAligner&&) noexcept = default;
+
+namespace {
+// nearest() over the rows of `queries`, on `threads` threads (parallel_for; same results).
+std::vector<int> nearest_parallel(const KDTree& tree, const RowMat& queries, int threads) {
+  if (threads == 1) return nearest(tree, queries);
+  std::vector<int> out(static_cast<std::size_t>(queries.rows()));
+  const int chunk = 512, chunks = static_cast<int>((queries.rows() + chunk - 1) / chunk);
+  parallel_for(chunks, threads, [&](int c) {
+    const Eigen::Index end = std::min<Eigen::Index>(queries.rows(), static_cast<Eigen::Index>(c + 1) * chunk);
+    for (Eigen::Index i = static_cast<Eigen::Index>(c) * chunk; i < end; ++i) {
+      Eigen::Index idx = 0;
+      double dist = 0;
+      tree.query(queries.row(i).data(), 1, &idx, &dist);
+      out[static_cast<std::size_t>(i)] = static_cast<int>(idx);
+    }
+  });
+  return out;
+}
+}  // namespace
+
+std::vector<int> GreenAligner::images(const AlignmentResult& r, const std::vector<int>& source_vertices) const {
+  const Impl& m = *impl_;
+  RowMat q(static_cast<Eigen::Index>(source_vertices.size()), m.d);
+  for (std::size_t i = 0; i < source_vertices.size(); ++i) {
+    const int v = source_vertices[i];
+    if (v < 0 || v >= m.M.num_vertices()) throw Error(ErrorKind::Usage, "vertex " + std::to_string(v) + " is out of range");
+    q.row(static_cast<Eigen::Index>(i)) = (r.B * m.Gs.row(v).transpose() + r.t).transpose();
+  }
+  return nearest(*m.target_tree, q);
+}
+
+AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, const std::vector<FunctionalConstraint>& D0,
+                                    const AlignmentOptions& opt) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Impl& m = *impl_;
+  const SpectralShape& M = m.M;
+  const SpectralShape& N = m.N;
+  if (opt.embedding != m.prepared.embedding || opt.samples != m.prepared.samples || opt.seed != m.prepared.seed ||
+      opt.match_to_all != m.prepared.match_to_all)
+    throw Error(ErrorKind::Usage, "the alignment's embedding, samples, seed and match_to_all must be those the aligner was prepared with");
   if (C0.empty() && D0.empty()) throw Error(ErrorKind::Usage, "at least one point or functional constraint is needed");
   if (opt.alpha < 0 || opt.alpha > 1) throw Error(ErrorKind::Usage, "alpha must lie in [0, 1]");
   for (const auto& [p, q] : C0)
     if (p < 0 || p >= M.num_vertices() || q < 0 || q >= N.num_vertices())
       throw Error(ErrorKind::Usage, "constraint (" + std::to_string(p) + ", " + std::to_string(q) + ") is out of range");
-  const int d = M.k() - 1;
-  const Eigen::MatrixXd Gs = point_embedding(M, opt.embedding), Gt = point_embedding(N, opt.embedding);
+  const int d = m.d;
+  const Eigen::MatrixXd& Gs = m.Gs;
+  const Eigen::MatrixXd& Gt = m.Gt;
   // With the delta embedding the "eigenvalue" scaling of Eq. 5.11 does not apply: F and B are
   // then the same map (δ coefficients), so λ ≡ 1 there.
   const bool green = opt.embedding == EmbeddingKind::Green;
@@ -242,20 +312,15 @@ AlignmentResult align_green(const SpectralShape& M, const SpectralShape& N, cons
     for (int i = 0; i < d * d; ++i) Ne.H(i, i) += opt.epsilon;
     std::vector<char> active(static_cast<std::size_t>(U), 0);
     for (int i = 0; i < d * d; ++i) active[static_cast<std::size_t>(i)] = 1;
-    const Eigen::VectorXd x = solve(Ne, active);
+    const Eigen::VectorXd x = solve_normal(Ne, active);
     unpack(x);
     res.energy.push_back(Ne.energy(x));
     if (opt.progress && !opt.progress(0, res.energy.back())) throw Error(ErrorKind::Cancelled, "alignment cancelled");
   }
-  // Samples by farthest points in the biharmonic metric (Algorithm 1, line 2).
-  const Eigen::MatrixXd Bs = point_embedding(M, EmbeddingKind::Green), Bt = point_embedding(N, EmbeddingKind::Green);
-  res.samples_source = farthest_point_samples(Bs, opt.samples, opt.seed);
-  res.samples_target = farthest_point_samples(Bt, opt.samples, opt.seed + 1);
-  RowMat St(static_cast<Eigen::Index>(res.samples_target.size()), d), Ss(static_cast<Eigen::Index>(res.samples_source.size()), d);
-  for (std::size_t i = 0; i < res.samples_target.size(); ++i) St.row(static_cast<Eigen::Index>(i)) = Gt.row(res.samples_target[i]);
-  const RowMat target_all = Gt;
-  std::unique_ptr<KDTree> target_tree;
-  if (opt.match_to_all) target_tree = std::make_unique<KDTree>(static_cast<std::size_t>(d), std::cref(target_all), 10);
+  res.samples_source = m.samples_source;
+  res.samples_target = m.samples_target;
+  const RowMat& St = m.St;
+  RowMat Ss(static_cast<Eigen::Index>(res.samples_source.size()), d);
   std::vector<char> all(static_cast<std::size_t>(U), 1);
   if (opt.alpha <= 0)
     for (int i = 0; i < d; ++i) all[static_cast<std::size_t>(d * d + d + i)] = 0;
@@ -266,7 +331,7 @@ AlignmentResult align_green(const SpectralShape& M, const SpectralShape& N, cons
     std::vector<std::pair<int, int>> C1;
     if (opt.match_to_all) {
       const RowMat moved_all = (Gs * res.B.transpose()).rowwise() + res.t.transpose();
-      const std::vector<int> fwd = nearest(*target_tree, Ss);
+      const std::vector<int> fwd = nearest(*m.target_tree, Ss);
       const std::vector<int> bwd = nearest(moved_all, St);
       for (std::size_t i = 0; i < fwd.size(); ++i) C1.emplace_back(res.samples_source[i], fwd[i]);
       for (std::size_t j = 0; j < bwd.size(); ++j) C1.emplace_back(bwd[j], res.samples_target[j]);
@@ -280,19 +345,34 @@ AlignmentResult align_green(const SpectralShape& M, const SpectralShape& N, cons
     add_points(Ne, Gs, Gt, C0, lam_s, lam_t, opt.alpha, true);
     add_functional(Ne, fh, lam_s, lam_t, opt.alpha, true);
     add_points(Ne, Gs, Gt, C1, lam_s, lam_t, opt.alpha, true);
-    const Eigen::VectorXd x = solve(Ne, all);
+    const Eigen::VectorXd x = solve_normal(Ne, all);
     unpack(x);
     res.energy.push_back(Ne.energy(x));
     if (opt.progress && !opt.progress(it, res.energy.back())) throw Error(ErrorKind::Cancelled, "alignment cancelled");
   }
   // Dense maps (Algorithm 1, line 7).
-  const RowMat target = Gt;
-  RowMat moved = ((Gs * res.B.transpose()).rowwise() + res.t.transpose());
-  res.source_to_target = nearest(target, moved);
-  res.target_to_source = nearest(moved, target);
+  if (opt.maps != AlignmentOptions::Maps::None) {
+    const RowMat moved = ((Gs * res.B.transpose()).rowwise() + res.t.transpose());
+    res.source_to_target = nearest_parallel(*m.target_tree, moved, opt.threads);
+    if (opt.maps == AlignmentOptions::Maps::Both) {
+      const KDTree moved_tree(static_cast<std::size_t>(d), std::cref(moved), 10);
+      res.target_to_source = nearest_parallel(moved_tree, m.target, opt.threads);
+    }
+  }
   res.F = green ? functional_map_from_alignment(M, N, res.B, res.t) : Eigen::MatrixXd();
   res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
+}
+
+AlignmentResult align_green(const SpectralShape& M, const SpectralShape& N, const std::vector<std::pair<int, int>>& C0,
+                            const std::vector<FunctionalConstraint>& D0, const AlignmentOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (M.k() != N.k()) throw Error(ErrorKind::Usage, "both shapes need the same number of eigenpairs");
+  if (C0.empty() && D0.empty()) throw Error(ErrorKind::Usage, "at least one point or functional constraint is needed");
+  if (opt.alpha < 0 || opt.alpha > 1) throw Error(ErrorKind::Usage, "alpha must lie in [0, 1]");
+  AlignmentResult r = GreenAligner(M, N, opt).solve(C0, D0, opt);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
 }
 
 }  // namespace meshmatch

@@ -14,6 +14,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <utility>
 #include <vector>
 
@@ -41,6 +42,15 @@ struct AlignmentOptions {
   // Matching to all points removes the error floor of two unrelated sample sets (half the
   // sample spacing) at the cost of two k-d tree queries per sample.
   bool match_to_all = true;
+  // Which dense maps the result carries (Algorithm 1, line 7): both (default), only
+  // source_to_target, or none (B, t and the energies only; GreenAligner::images maps chosen
+  // vertices). Each is one nearest-neighbour query per vertex of one shape.
+  enum class Maps { Both, SourceToTarget, None };
+  Maps maps = Maps::Both;
+  // Threads for the dense maps' queries (0 = default_threads()). 1 by default: callers that
+  // run several alignments in parallel must not nest thread pools (the WASM build's pool is
+  // fixed).
+  int threads = 1;
   // Called after each iteration (0 = initial solve) with the energy; return false to cancel.
   std::function<bool(int, double)> progress;
 };
@@ -56,8 +66,32 @@ struct AlignmentResult {
   double seconds = 0;
 };
 
+// Algorithm 1 for one pair of shapes, prepared once: both embeddings, the farthest-point
+// samples (line 2) and the k-d tree over the target's points. solve() is const and may run
+// from several threads at once; its results equal align_green's with the same options.
+// The shapes must outlive the aligner.
+class GreenAligner {
+ public:
+  // Uses options.embedding, samples, seed and match_to_all; solve() requires the same ones.
+  GreenAligner(const SpectralShape& M, const SpectralShape& N, const AlignmentOptions& options = {});
+  ~GreenAligner();
+  GreenAligner(GreenAligner&&) noexcept;
+  GreenAligner& operator=(GreenAligner&&) noexcept;
+  // point_constraints: (source vertex, target vertex) pairs. Needs at least one constraint of
+  // either kind. Throws Usage if options differ from the constructor's in the fields above.
+  AlignmentResult solve(const std::vector<std::pair<int, int>>& point_constraints,
+                        const std::vector<FunctionalConstraint>& functional_constraints, const AlignmentOptions& options) const;
+  // T(p) for the given source vertices under an alignment r from solve() (its B and t):
+  // the nearest target point, as in r.source_to_target.
+  std::vector<int> images(const AlignmentResult& r, const std::vector<int>& source_vertices) const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
 // point_constraints: (source vertex, target vertex) pairs. Needs at least one constraint of
-// either kind; k = M.k() = N.k().
+// either kind; k = M.k() = N.k(). A GreenAligner used once.
 AlignmentResult align_green(const SpectralShape& M, const SpectralShape& N,
                             const std::vector<std::pair<int, int>>& point_constraints,
                             const std::vector<FunctionalConstraint>& functional_constraints,

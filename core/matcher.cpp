@@ -277,6 +277,9 @@ void Matcher::stage_prepare() {
   result_.source_faces_reoriented = static_cast<int>(s_->faces_reoriented);
   result_.target_faces_reoriented = static_cast<int>(t_->faces_reoriented);
   partial_ = !s_->part.whole || !t_->part.whole;
+  // Every alignment of this pair (verifications, finalists, re-runs) shares the embeddings,
+  // samples and target k-d tree.
+  aligner_ = std::make_unique<GreenAligner>(s_->spectrum, t_->spectrum, options_.alignment);
   result_.seconds[0] = since(t0);
 }
 
@@ -363,7 +366,15 @@ void Matcher::stage_qap() {
     result_.qap_history.push_back(ev);
     return report(MatchStage::Qap, 0.1);
   };
+  qo.look_ahead = options_.qam_look_ahead;
+  result_.qam_source_distances = Ds;
+  result_.qam_target_distances = Dt;
+  result_.qam_sigma = qo.sigma;
+  result_.qam_pairs = qo.pairs;
+  result_.qam_k_best = qo.k_best;
+  const auto ts = std::chrono::steady_clock::now();
   const IsometryQamResult r = isometry_qam(Ds, Dt, qo);
+  result_.qap_search_seconds = since(ts);
   result_.solutions.clear();
   std::vector<std::vector<int>> kept;
   for (const IsometryQamMatching& mt : r.best) {
@@ -458,14 +469,20 @@ void Matcher::stage_pmf() {
 }
 
 AlignmentResult Matcher::align(const std::vector<std::pair<int, int>>& sparse, const std::vector<std::pair<int, int>>& dense,
-                               int iterations, int rounds, const std::function<bool(double)>& progress) const {
+                               int iterations, int rounds, const std::function<bool(double)>& progress, bool final_map) const {
   AlignmentOptions ao = options_.alignment;
   ao.iterations = iterations;
   const int its = std::max(1, iterations);
   int round = 0;  // the progress runs once over all solves (the first and `rounds` refinements)
   ao.progress = [&](int it, double) { return progress((round + static_cast<double>(it) / its) / (rounds + 1)); };
+  // The final map needs both directions (the finalists' cycle error), on all threads; a
+  // verification (run in parallel with others) only the forward one; a solve followed by a
+  // refinement round only the samples' images.
+  const AlignmentOptions::Maps maps = final_map ? AlignmentOptions::Maps::Both : AlignmentOptions::Maps::SourceToTarget;
+  ao.threads = final_map ? options_.threads : 1;
+  ao.maps = rounds > 0 ? AlignmentOptions::Maps::None : maps;
   const std::vector<FunctionalConstraint> oriented = orientation_constraints(sparse);
-  AlignmentResult r = align_green(s_->spectrum, t_->spectrum, dense, oriented, ao);
+  AlignmentResult r = aligner_->solve(dense, oriented, ao);
   // Refinement: the samples whose image under the current map is geodesically consistent with
   // the other samples' images (per-sample distortion below the median) become constraints
   // too, and the alignment is solved again — a few correct-but-imprecise sparse pairs otherwise
@@ -473,13 +490,13 @@ AlignmentResult Matcher::align(const std::vector<std::pair<int, int>>& sparse, c
   for (; round < rounds;) {
     ++round;
     const std::vector<int>& S = s_->samples;
+    const std::vector<int> img = aligner_->images(r, S);  // T(S[b])
     const int ns = std::min(static_cast<int>(S.size()), std::max(2, options_.refine_samples));
     std::vector<double> dist(static_cast<std::size_t>(ns), 0.0);
     for (int a = 0; a < ns; ++a) {
-      const int ta = r.source_to_target[static_cast<std::size_t>(S[static_cast<std::size_t>(a)])];
+      const int ta = img[static_cast<std::size_t>(a)];
       double sum = 0;
-      for (int b = 0; b < static_cast<int>(S.size()); ++b)
-        sum += std::abs(s_->sample_distances(a, b) - t_->bounds->lower(ta, r.source_to_target[static_cast<std::size_t>(S[static_cast<std::size_t>(b)])]));
+      for (int b = 0; b < static_cast<int>(S.size()); ++b) sum += std::abs(s_->sample_distances(a, b) - t_->bounds->lower(ta, img[static_cast<std::size_t>(b)]));
       dist[static_cast<std::size_t>(a)] = sum / static_cast<double>(S.size());
     }
     std::vector<double> sorted = dist;
@@ -487,9 +504,9 @@ AlignmentResult Matcher::align(const std::vector<std::pair<int, int>>& sparse, c
     const double median = sorted[static_cast<std::size_t>(ns / 2)];
     std::vector<std::pair<int, int>> constraints = dense;
     for (int a = 0; a < ns; ++a)
-      if (dist[static_cast<std::size_t>(a)] <= median)
-        constraints.emplace_back(S[static_cast<std::size_t>(a)], r.source_to_target[static_cast<std::size_t>(S[static_cast<std::size_t>(a)])]);
-    r = align_green(s_->spectrum, t_->spectrum, constraints, oriented, ao);
+      if (dist[static_cast<std::size_t>(a)] <= median) constraints.emplace_back(S[static_cast<std::size_t>(a)], img[static_cast<std::size_t>(a)]);
+    ao.maps = round < rounds ? AlignmentOptions::Maps::None : maps;
+    r = aligner_->solve(constraints, oriented, ao);
   }
   return r;
 }
@@ -503,7 +520,7 @@ bool Matcher::stage_align(const std::function<bool(const std::vector<int>&, cons
   // re-alignment — each part reports and may cancel (the fields are most of the time at 28k).
   const double a_end = trilaterate ? 0.3 : 1.0, t_end = 0.9;
   const AlignmentResult r = align(result_.sparse, result_.dense_constraints, options_.alignment.iterations, options_.refine_rounds,
-                                  [&](double f) { return report(MatchStage::Align, a_end * f); });
+                                  [&](double f) { return report(MatchStage::Align, a_end * f); }, true);
   result_.source_to_target = r.source_to_target;
   result_.target_to_source = r.target_to_source;
   result_.alignment_energy = r.energy;
@@ -537,7 +554,8 @@ bool Matcher::stage_align(const std::function<bool(const std::vector<int>&, cons
       AlignmentOptions ao = options_.alignment;
       const int its = std::max(1, ao.iterations);
       ao.progress = [&](int it, double) { return report(MatchStage::Align, t_end + (1 - t_end) * static_cast<double>(it) / its); };
-      const AlignmentResult r2 = align_green(s_->spectrum, t_->spectrum, constraints, orientation_constraints(result_.sparse), ao);
+      ao.threads = options_.threads;
+      const AlignmentResult r2 = aligner_->solve(constraints, orientation_constraints(result_.sparse), ao);
       result_.source_to_target = r2.source_to_target;
       result_.target_to_source = r2.target_to_source;
     } else {
@@ -614,7 +632,7 @@ const MatchResult& Matcher::run() {
         pmf_for(q, sp, de);
         const AlignmentResult r = align(sp, de, options_.alignment.iterations, 0, [&](double f) {
           return report(MatchStage::Qap, 0.95 + 0.05 * (static_cast<double>(k) + f) / static_cast<double>(ties.size()));
-        });
+        }, false);
         const double dq = map_distortion(r.source_to_target);
         if (dq < best) best = dq, pick = q;
       }
@@ -671,7 +689,7 @@ void Matcher::publish() {
 Matcher::Verification Matcher::verify(int q, const std::function<bool(double)>& progress) const {
   std::vector<std::pair<int, int>> sparse, dense;
   pmf_for(q, sparse, dense);
-  const AlignmentResult r = align(sparse, dense, std::min(options_.alignment.iterations, options_.verify_iterations), 0, progress);
+  const AlignmentResult r = align(sparse, dense, std::min(options_.alignment.iterations, options_.verify_iterations), 0, progress, false);
   Verification v{map_distortion(r.source_to_target), orientation_score(r.source_to_target),
                  map_correlation(s_->curvature.H, s_->curvature.mass, t_->curvature.H, r.source_to_target), {}};
   if (options_.keep_verification_maps) v.map = r.source_to_target;
@@ -746,6 +764,7 @@ void Matcher::add_flipped_hypotheses() {
   qo.pairs = std::min(qam_pairs_, m);
   qo.k_best = std::max(options_.k_best * 60, 200);
   qo.sigma = qam_sigma_;
+  qo.look_ahead = options_.qam_look_ahead;
   qo.on_improve = [&](long long, double) { return report(MatchStage::Qap, 0.5); };
   const IsometryQamResult self = isometry_qam(Ds, Ds, qo);
   std::vector<std::vector<int>> symmetries;

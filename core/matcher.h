@@ -26,6 +26,7 @@
 // stage that depends on them only (Matcher::run_from).
 #pragma once
 
+#include <Eigen/Core>
 #include <functional>
 #include <memory>
 #include <string>
@@ -70,6 +71,9 @@ struct MatchOptions {
   FeaturePointOptions features;  // count is overridden by the numbers above
   double qap_sigma_scale = 1;    // σ of Eq. 6.24 = this × the mean nearest-feature distance
   double qap_time_limit = 20;    // (kept for the API; the QAM search is bounded by nodes)
+  // The QAM search's look-ahead cut (IsometryQamOptions::look_ahead; the same hypotheses).
+  // false: the plain search, kept as the benchmark's baseline.
+  bool qam_look_ahead = true;
   // Landmark fields per shape for the bounds (feature detection, distortion check): exact
   // geodesics on meshes up to exact_landmarks_max_vertices vertices, the heat method above
   // (measured: heat-method AGD extrema move by up to 0.2·√area on TOSCA 5k remeshes, which
@@ -372,6 +376,12 @@ struct MatchResult {
   // run (then there is nothing to stop before).
   std::vector<double> early_cycle, early_orientation;
   long long qap_nodes = 0;                            // branch-and-bound nodes of the QAM search
+  double qap_search_seconds = 0;                      // the QAM search alone (part of seconds[2])
+  // The feature QAM as solved (isometry_qam): geodesic distances between the source features
+  // and between the target candidates (unit-area shapes), its σ, pair count and k_best.
+  Eigen::MatrixXd qam_source_distances, qam_target_distances;
+  double qam_sigma = 0;
+  int qam_pairs = 0, qam_k_best = 0;
   int chosen = 0;                                     // index into solutions
   double qap_lower_bound = 0, qap_upper_bound = 0, qap_gap = 0;
   bool qap_certified = false;
@@ -445,8 +455,10 @@ class Matcher {
   void verify_batch(const std::vector<int>& qs, double from, double to);
   // Green's alignment from these pairs with the orientation constraints, then `rounds`
   // refinement rounds; progress(fraction) may cancel.
+  // final_map: both dense maps, on options.threads (else the forward map only, serially: the
+  // verifications run in parallel).
   AlignmentResult align(const std::vector<std::pair<int, int>>& sparse, const std::vector<std::pair<int, int>>& dense,
-                        int iterations, int rounds, const std::function<bool(double)>& progress) const;
+                        int iterations, int rounds, const std::function<bool(double)>& progress, bool final_map) const;
   bool competes(std::size_t q) const;
   double pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, std::vector<std::pair<int, int>>& dense) const;
   // `checkpoint`, if given, sees the map after the alignment, before the trilateration (only
@@ -460,6 +472,7 @@ class Matcher {
   const Mesh& target_;
   MatchOptions options_;
   std::unique_ptr<Shape> s_, t_;
+  std::unique_ptr<GreenAligner> aligner_;  // made with the shapes (stage_prepare)
   std::vector<std::pair<int, int>> added_;
   std::vector<int> removed_;
   bool user_choice_ = false;

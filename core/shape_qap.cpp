@@ -185,11 +185,37 @@ IsometryQamResult isometry_qam(const Eigen::MatrixXd& Ds, const Eigen::MatrixXd&
   std::vector<char> used(static_cast<std::size_t>(m), 0);
   bool aborted = false;
   double pruned_min = std::numeric_limits<double>::infinity();  // smallest bound of a subtree cut by the budget
+  // Look-ahead bound: every pair still to come, (j, q') with j ≥ i, adds at least its terms
+  // with the pairs chosen so far, A_{j q'} = Σ_{(r,s) ∈ cur} term(j, q', r, s) (the terms among
+  // the pairs to come are ≥ 0 and left out). So a node's leaves cost at least its cost plus
+  // the sum of the (k − |cur|) smallest min_{q' free} A_{j q'} over j ≥ i; the node is cut
+  // when that exceeds the k-th best cost found. A per depth: acc[|cur|], n × m, row j.
+  // The cut only removes subtrees without a leaf among the k_best, so the matchings found are
+  // those of the search without it (their costs are summed as before); far fewer nodes are
+  // visited (SHREC'07 241 → 245: see bench/README.md).
+  std::vector<std::vector<double>> acc(static_cast<std::size_t>(k) + 1, std::vector<double>(static_cast<std::size_t>(n) * m, 0.0));
+  std::vector<double> h(static_cast<std::size_t>(n));
   // Depth-first: source point i is matched to a free target or skipped.
   std::function<void(int, double)> dfs = [&](int i, double cost) {
     if (aborted) { pruned_min = std::min(pruned_min, cost); return; }
     if (++res.nodes > o.max_nodes) { aborted = true; pruned_min = std::min(pruned_min, cost); return; }
     const int have = static_cast<int>(cur.size());
+    if (o.look_ahead && have > 0 && have < k && static_cast<int>(best.size()) >= o.k_best) {
+      const std::vector<double>& A = acc[static_cast<std::size_t>(have)];
+      const int rows = n - i, need = k - have;
+      for (int j = i; j < n; ++j) {
+        double lo = std::numeric_limits<double>::infinity();
+        const double* a = A.data() + static_cast<std::size_t>(j) * m;
+        for (int q = 0; q < m; ++q)
+          if (!used[static_cast<std::size_t>(q)] && a[q] < lo) lo = a[q];
+        h[static_cast<std::size_t>(j - i)] = lo;
+      }
+      if (need < rows) std::nth_element(h.begin(), h.begin() + need, h.begin() + rows);
+      double bound = cost;
+      for (int u = 0; u < std::min(need, rows); ++u) bound += h[static_cast<std::size_t>(u)];
+      // (a relative margin: the bound sums the terms in another order than a leaf's cost)
+      if (bound > worst() * (1 + 1e-12) + 1e-300) return;
+    }
     if (have == k) {
       const bool improves = best.empty() || cost < best.front().cost;
       IsometryQamMatching mt{cur, cost};
@@ -213,6 +239,15 @@ IsometryQamResult isometry_qam(const Eigen::MatrixXd& Ds, const Eigen::MatrixXd&
       if (!(c < worst())) break;
       used[static_cast<std::size_t>(q)] = 1;
       cur.emplace_back(i, q);
+      if (o.look_ahead && have + 1 < k) {  // A of the child: add the terms with (i, q) for the rows j > i
+        const std::vector<double>& A = acc[static_cast<std::size_t>(have)];
+        std::vector<double>& A1 = acc[static_cast<std::size_t>(have) + 1];
+        for (int j = i + 1; j < n; ++j)
+          for (int q2 = 0; q2 < m; ++q2) {
+            const std::size_t at = static_cast<std::size_t>(j) * m + q2;
+            A1[at] = A[at] + term[((static_cast<std::size_t>(j) * m + q2) * n + i) * m + q];
+          }
+      }
       dfs(i + 1, c);
       cur.pop_back();
       used[static_cast<std::size_t>(q)] = 0;

@@ -853,6 +853,8 @@ val match_val(int id, const MatchEntry& m) {
   q.set("upperBound", r.qap_upper_bound);
   q.set("gap", r.qap_gap);
   q.set("certified", r.qap_certified);
+  q.set("nodes", static_cast<double>(r.qap_nodes));
+  q.set("searchSeconds", r.qap_search_seconds);
   q.set("history", history_val(r.qap_history));
   o.set("qap", q);
   val tri = val::object();

@@ -463,7 +463,11 @@ export interface Match {
   sparse: Int32Array;
   /** s0, t0, …: the PMF matches given to the alignment. */
   dense: Int32Array;
-  qap: { lowerBound: number; upperBound: number; gap: number; certified: boolean; history: QapHistory };
+  /**
+   * The feature QAM: bounds, gap, certificate (the search finished within its node budget), branch-and-bound
+   * nodes visited, seconds of the search alone (part of `seconds.qap`, which includes the hypotheses' verification).
+   */
+  qap: { lowerBound: number; upperBound: number; gap: number; certified: boolean; nodes: number; searchSeconds: number; history: QapHistory };
   /** Per stage (of the latest run of each), and their sum. */
   seconds: { prepare: number; features: number; qap: number; pmf: number; align: number; total: number };
 }

@@ -768,7 +768,7 @@ export function createMatchUi(ctx) {
       sourceFeatures: Array.from(r.sourceFeatures), targetFeatures: Array.from(r.targetFeatures),
       seconds: { ...r.seconds }, wallSeconds: st.wall,
       qap: { lowerBound: r.qap.lowerBound, upperBound: r.qap.upperBound, gap: r.qap.gap, certified: r.qap.certified,
-        historyLength: r.qap.history?.lower?.length ?? 0 },
+        nodes: r.qap.nodes, searchSeconds: r.qap.searchSeconds, historyLength: r.qap.history?.lower?.length ?? 0 },
       vertices: { source: r.sourceToTarget.length, target: r.targetToSource.length },
       trilateration: r.trilateration ? { ...r.trilateration } : null,
       components: r.components ? { source: { ...r.components.source }, target: { ...r.components.target } } : null,
@@ -785,7 +785,8 @@ export function createMatchUi(ctx) {
     const n = r.sourceFeatures.length;
     line(['solution ', false], [`#${r.chosen + 1}`, true], [` of ${r.solutions.length} · ${n} feature points`, false]);
     line(['QAP lower ', false], [fmt(r.qap.lowerBound), true], [' · upper ', false], [fmt(r.qap.upperBound), true],
-      [' · gap ', false], [pct(r.qap.gap), true], [r.qap.certified ? ' · certified optimal' : ' · not certified', !r.qap.certified]);
+      [' · gap ', false], [pct(r.qap.gap), true], [r.qap.certified ? ' · certified optimal' : ' · not certified', !r.qap.certified],
+      [` · ${fmt(r.qap.nodes)} search nodes in ${r.qap.searchSeconds.toFixed(2)} s`, false]);
     line([`${r.sparse.length / 2} sparse → ${r.dense.length / 2} PMF matches → dense map (${fmt(r.sourceToTarget.length)} + ${fmt(r.targetToSource.length)} vertices)`, false]);
     for (const [side, c, total] of [['source', r.components?.source, r.sourceToTarget.length], ['target', r.components?.target, r.targetToSource.length]]) {
       const piece = c?.simplifiedFrom > 0 ? c.simplifiedFrom : c?.verticesMatched;
@@ -894,6 +895,7 @@ export function createMatchUi(ctx) {
       qap: {
         featurePoints: r.sourceFeatures.length,
         lowerBound: r.qap.lowerBound, upperBound: r.qap.upperBound, gap: r.qap.gap, certified: r.qap.certified,
+        nodes: r.qap.nodes, searchSeconds: r.qap.searchSeconds,
         solutions: r.solutions.map((s, i) => ({
           cost: s.cost, permutation: Array.from(s.permutation), flippedFrom: s.flippedFrom ?? -1,
           distortion: score(r.distortion, i), orientation: score(r.orientation, i), curvature: score(r.curvature, i),

@@ -65,6 +65,46 @@ TEST_CASE("a rigidly moved, shuffled copy is recovered from 3 point constraints"
   CHECK((F_points.transpose() * F_points - Eigen::MatrixXd::Identity(20, 20)).norm() < 1e-6);
 }
 
+TEST_CASE("a prepared GreenAligner gives align_green's maps, only the ones asked for, and checks its options", "[green]") {
+  // Two different blobs (an inexact problem: the nearest neighbours are not trivially unique).
+  const Mesh a = blob(3);
+  Mesh b = blob(3);
+  for (Eigen::Index i = 0; i < b.V.rows(); ++i) b.V(i, 2) *= 1.0 + 0.1 * b.V(i, 0);
+  const SpectralShape M = spectral_shape(a, 20), N = spectral_shape(b, 20);
+  const std::vector<std::pair<int, int>> C = {{0, 0}, {100, 100}, {400, 400}, {600, 600}};
+  AlignmentOptions o;
+  o.iterations = 10;
+  const AlignmentResult ref = align_green(M, N, C, {}, o);
+  const GreenAligner aligner(M, N, o);
+  for (int threads : {1, 3}) {
+    AlignmentOptions ot = o;
+    ot.threads = threads;
+    const AlignmentResult r = aligner.solve(C, {}, ot);
+    CHECK(r.source_to_target == ref.source_to_target);
+    CHECK(r.target_to_source == ref.target_to_source);
+    CHECK((r.B - ref.B).norm() == 0.0);
+    // The same aligner again (its state is not changed by a solve).
+    CHECK(aligner.solve(C, {}, ot).source_to_target == ref.source_to_target);
+  }
+  AlignmentOptions fwd = o, none = o;
+  fwd.maps = AlignmentOptions::Maps::SourceToTarget;
+  none.maps = AlignmentOptions::Maps::None;
+  const AlignmentResult rf = aligner.solve(C, {}, fwd), rn = aligner.solve(C, {}, none);
+  CHECK(rf.source_to_target == ref.source_to_target);
+  CHECK(rf.target_to_source.empty());
+  CHECK(rn.source_to_target.empty());
+  CHECK(rn.target_to_source.empty());
+  // images(): the dense map at chosen vertices, from B and t alone.
+  const std::vector<int> vs = {5, 77, 300, static_cast<int>(a.V.rows()) - 1};
+  const std::vector<int> im = aligner.images(rn, vs);
+  for (std::size_t i = 0; i < vs.size(); ++i) CHECK(im[i] == ref.source_to_target[static_cast<std::size_t>(vs[i])]);
+  CHECK_THROWS_AS(aligner.images(rn, {-1}), Error);
+  AlignmentOptions other = o;
+  other.samples = 150;
+  CHECK_THROWS_AS(aligner.solve(C, {}, other), Error);
+  CHECK_THROWS_AS(aligner.solve({}, {}, o), Error);
+}
+
 TEST_CASE("biharmonic distances converge as k grows, projected delta distances do not", "[green]") {
   const Mesh m = blob(4);
   const SpectralShape s = spectral_shape(m, 160);

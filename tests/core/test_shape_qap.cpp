@@ -111,6 +111,51 @@ TEST_CASE("feature points are extremal and spread; PMF grows seeds into the true
   CHECK(again.match == r.match);
 }
 
+TEST_CASE("partial isometry QAM: the look-ahead cut keeps the plain search's k best, with fewer nodes", "[shapeqap]") {
+  // 3D points: the target holds a noisy, permuted copy of 8 of the 9 source points plus 4
+  // unrelated ones (the matcher's shape: a few source features, more target candidates).
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> U(0, 1);
+  std::normal_distribution<double> N(0, 0.02);
+  const int n = 9, m = 12;
+  std::vector<Eigen::Vector3d> ps(n), pt(m);
+  for (auto& p : ps) p = {U(rng), U(rng), U(rng)};
+  std::vector<int> slots(m);
+  std::iota(slots.begin(), slots.end(), 0);
+  std::shuffle(slots.begin(), slots.end(), rng);
+  for (int i = 0; i < 8; ++i) pt[static_cast<std::size_t>(slots[static_cast<std::size_t>(i)])] = ps[static_cast<std::size_t>(i)] + Eigen::Vector3d(N(rng), N(rng), N(rng));
+  for (int i = 8; i < m; ++i) pt[static_cast<std::size_t>(slots[static_cast<std::size_t>(i)])] = {U(rng), U(rng), U(rng)};
+  Eigen::MatrixXd Ds(n, n), Dt(m, m);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) Ds(i, j) = (ps[i] - ps[j]).norm();
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < m; ++j) Dt(i, j) = (pt[i] - pt[j]).norm();
+  for (int pairs : {6, 9}) {  // with skipped source points, and every source point matched
+    IsometryQamOptions cut, plain;
+    cut.pairs = plain.pairs = pairs;
+    cut.k_best = plain.k_best = 60;
+    plain.look_ahead = false;
+    const IsometryQamResult a = isometry_qam(Ds, Dt, cut), b = isometry_qam(Ds, Dt, plain);
+    INFO("pairs " << pairs << ": nodes " << a.nodes << " with the cut, " << b.nodes << " without");
+    REQUIRE(a.complete);
+    REQUIRE(b.complete);
+    REQUIRE(a.best.size() == b.best.size());
+    for (std::size_t i = 0; i < a.best.size(); ++i) {
+      CHECK(a.best[i].cost == b.best[i].cost);  // summed the same way: bit-identical
+      CHECK(a.best[i].pairs == b.best[i].pairs);
+    }
+    CHECK(a.lower_bound == b.lower_bound);
+    CHECK(a.nodes * 3 < b.nodes);
+    // With 6 pairs the optimum is 6 of the 8 planted pairs (with 9 the source outlier, which
+    // has to be matched, pulls a true pair away).
+    if (pairs == 6)
+      for (const auto& [p, q] : a.best[0].pairs) {
+        CHECK(p < 8);
+        CHECK(q == slots[static_cast<std::size_t>(p)]);
+      }
+  }
+}
+
 TEST_CASE("partial isometry QAM: exact k best against brute force over all partial matchings", "[shapeqap]") {
   // Random planar point sets: the target holds a noisy, permuted copy of 5 of the 6 source
   // points plus 2 unrelated ones, so the best 4-pair matching must avoid the outliers.
