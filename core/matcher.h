@@ -62,7 +62,8 @@ struct MatchOptions {
   // 0.901 → 0.935 under 0.25 (TOSCA 0.923 → 0.933, FAUST 0.907 → 0.949, SCAPE 0.952 → 0.942,
   // SHREC'07 0.832 → 0.919); 25 pairs gain, 13 lose (TOSCA michael1 → 3 1.00 → 0.18, SCAPE
   // 002 → 003 1.00 → 0.71); on the 68 pairs drawn last −0.02. The price is a larger QAM search
-  // (SHREC'07 241 → 245: 0.29M → 28M nodes, 5.5 s native; its budget is 50M).
+  // (SHREC'07 241 → 245: 0.29M → 28M nodes, 5.5 s native; its budget is 50M). Since the
+  // QAM's look-ahead cut (qam_look_ahead), the same search visits 0.45M nodes.
   int feature_points = 10;
   int target_candidates = 18;
   int qam_pairs = 10;
