@@ -31,6 +31,8 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
     for (let i = 0; i < j.qap.solutions.length; i++) assert.equal(j.qap.solutions[i].flipped_from < 0, i < qam.length);
     assert.ok(j.qap.lower_bound <= j.qap.upper_bound + 1e-9);
     assert.equal(typeof j.qap.certified_optimal, 'boolean');
+    assert.ok(Number.isInteger(j.qap.nodes) && j.qap.nodes > 0);
+    assert.ok(j.qap.search_seconds >= 0 && j.qap.search_seconds <= j.seconds.qap);
     // Per solution: distortion, orientation and curvature agreement of its verification map.
     for (const key of ['distortion', 'orientation', 'curvature']) assert.equal(j.qap[key].length, j.qap.solutions.length, key);
     // (null: not verified, its QAP cost is above twice the cheapest)

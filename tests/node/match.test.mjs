@@ -123,6 +123,8 @@ for (const build of BUILDS) {
       // The matcher may pick another of the k best than the cheapest (core/matcher.h).
       assert.ok(Number.isInteger(m.chosen) && m.chosen >= 0 && m.chosen < m.solutions.length);
       assert.equal(m.qap.certified, true);
+      assert.ok(Number.isInteger(m.qap.nodes) && m.qap.nodes > 0, `nodes ${m.qap.nodes}`);
+      assert.ok(m.qap.searchSeconds >= 0 && m.qap.searchSeconds <= m.seconds.qap, `search ${m.qap.searchSeconds} s of ${m.seconds.qap} s`);
       assert.ok(m.qap.lowerBound <= m.qap.upperBound + 1e-9);
       assert.equal(m.qap.upperBound, m.solutions[0].cost);
       assert.ok(m.qap.history.lower instanceof Float64Array);
