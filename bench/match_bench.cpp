@@ -1,11 +1,17 @@
 // The automatic matcher benchmark (thesis ch. 7.1; issue "automatic matcher" item 6), native.
 //
-//   meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--qam-compare] [--out DIR] [--data DIR]
+//   meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--qam-compare] [--swap-compare] [--dataset NAME] [--out DIR] [--data DIR]
 //
 // --qam-compare: each pair's feature QAM (the matcher's inputs, MatchResult::qam_*) is solved
 // again with and without the look-ahead cut (IsometryQamOptions::look_ahead; the baseline is
 // the plain search, in the same run): nodes, seconds, their ratio, and whether the k best
 // matchings are the same; a sum over the pairs at the end (stdout only).
+// --swap-compare: each pair is also matched with the roles swapped (the target as the source;
+// the matcher is not symmetric: 10 source features against 18 target candidates), and that
+// run's target → source map is evaluated as a source → target map. Printed (stdout only): both
+// fractions, both maps' exact two-way isometric distortion (40 random vertices per side), and
+// per dataset the forward, swapped, "lower two-way distortion", "lower forward distortion" and
+// better-of-the-two means. --dataset NAME: only that dataset's pairs (TOSCA, FAUST, SCAPE, SHREC'07).
 // Pairs in five groups (summaries per group): tuned on, held out, fresh, fresh 2, fresh 3 (see Pair::group);
 // --group runs one of them. --finalists N, --prune-ratio R, --cost-ratio R: MatchOptions::
 // finalists, finalist_prune_ratio and verify_cost_ratio (defaults 6, 1.5 and 2; finalists 1 and
@@ -39,13 +45,16 @@
 #include <cstring>
 #include <fstream>
 #include <map>
+#include <random>
 #include <sstream>
 #include <string>
 #include <sys/stat.h>
 #include <vector>
 
+#include "exact_geodesic.h"
 #include "map_evaluation.h"
 #include "matcher.h"
+#include "mesh_report.h"
 #include "mesh_io.h"
 #include "shape_qap.h"
 #include "surface_sampling.h"
@@ -66,6 +75,44 @@ struct Pair {
   int group = 0;
 };
 bool exists(const std::string& p) { return std::ifstream(p).good(); }
+
+// --swap-compare: exact isometric distortion of a pair of maps (f: S → T, g: T → S), mean
+// |d_S(x, y)/√A_S − d_T(f x, f y)/√A_T| over 40 random source vertices (seed 7), and the same
+// for g over 40 random target vertices; both returned (forward, backward).
+struct ExactDistortion {
+  const Mesh& S;
+  const Mesh& T;
+  ExactGeodesicSolver es, et;
+  std::vector<int> xs, ys;
+  std::vector<Eigen::VectorXd> ds, dt;
+  double as, at;
+  ExactDistortion(const Mesh& s, const Mesh& t) : S(s), T(t), es(s), et(t) {
+    std::mt19937 rng(7);
+    for (int i = 0; i < 40; ++i) {
+      xs.push_back(static_cast<int>(rng() % S.V.rows()));
+      ys.push_back(static_cast<int>(rng() % T.V.rows()));
+    }
+    for (int x : xs) ds.push_back(es.distances({x}));
+    for (int y : ys) dt.push_back(et.distances({y}));
+    as = std::sqrt(mesh_report(S).area);
+    at = std::sqrt(mesh_report(T).area);
+  }
+  std::pair<double, double> operator()(const std::vector<int>& f, const std::vector<int>& g) {
+    double fw = 0, bw = 0;
+    const std::size_t n = xs.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::VectorXd q = et.distances({f[static_cast<std::size_t>(xs[i])]});
+      for (std::size_t j = 0; j < n; ++j)
+        if (j != i) fw += std::abs(ds[i](xs[j]) / as - q(f[static_cast<std::size_t>(xs[j])]) / at);
+    }
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::VectorXd q = es.distances({g[static_cast<std::size_t>(ys[i])]});
+      for (std::size_t j = 0; j < n; ++j)
+        if (j != i) bw += std::abs(dt[i](ys[j]) / at - q(g[static_cast<std::size_t>(ys[j])]) / as);
+    }
+    return {fw / static_cast<double>(n * (n - 1)), bw / static_cast<double>(n * (n - 1))};
+  }
+};
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -75,6 +122,8 @@ int main(int argc, char** argv) {
   int points = -1;  // ≥ 0: point-cloud sources (see --points)
   bool normals = false;
   bool qam_compare = false;  // --qam-compare: each pair's feature QAM with and without the look-ahead cut
+  bool swap_compare = false;  // --swap-compare: the matcher with source and target swapped, too
+  std::string only_dataset;   // --dataset NAME: only that dataset's pairs
   int finalists = MatchOptions{}.finalists;  // --finalists N (1: off)
   double prune = MatchOptions{}.finalist_prune_ratio;  // --prune-ratio R (inf: off)
   double cost_ratio = MatchOptions{}.verify_cost_ratio;  // --cost-ratio R
@@ -84,13 +133,15 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--points") && i + 1 < argc) points = std::max(0, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--normals")) normals = true;
     else if (!std::strcmp(argv[i], "--qam-compare")) qam_compare = true;
+    else if (!std::strcmp(argv[i], "--swap-compare")) swap_compare = true;
+    else if (!std::strcmp(argv[i], "--dataset") && i + 1 < argc) only_dataset = argv[++i];
     else if (!std::strcmp(argv[i], "--finalists") && i + 1 < argc) finalists = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--prune-ratio") && i + 1 < argc) prune = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--cost-ratio") && i + 1 < argc) cost_ratio = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
     else {
-      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--qam-compare] [--out DIR] [--data DIR]\n");
+      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--qam-compare] [--swap-compare] [--dataset NAME] [--out DIR] [--data DIR]\n");
       return 2;
     }
   }
@@ -137,6 +188,7 @@ int main(int argc, char** argv) {
       {"SHREC'07", "shrec07_watertight", "242", "246", false, 4}, {"SHREC'07", "shrec07_watertight", "241", "248", false, 4},
   };
   if (quick) pairs = {pairs[2], pairs[7], pairs[9], pairs[12]};
+  if (!only_dataset.empty()) pairs.erase(std::remove_if(pairs.begin(), pairs.end(), [&](const Pair& p) { return p.dataset != only_dataset; }), pairs.end());
   if (only_group >= 0) pairs.erase(std::remove_if(pairs.begin(), pairs.end(), [&](const Pair& p) { return p.group != only_group; }), pairs.end());
   if (!exists(data + "/tosca_5k_bcicp/cat0.off")) {
     std::fprintf(stderr, "meshmatch_bench_match: %s has no shared data\n", data.c_str());
@@ -150,6 +202,10 @@ int main(int argc, char** argv) {
         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   std::map<std::string, std::vector<double>> plain, flip;
   double qam_sec[2] = {0, 0}, qam_nodes[2] = {0, 0};
+  // --swap-compare, per dataset: forward, swapped, the lower two-way distortion, the lower
+  // forward distortion, the better of the two (oracle); fractions under 0.25.
+  std::map<std::string, std::vector<std::vector<double>>> swap_stats;
+  double swap_seconds[2] = {0, 0};
   int qam_same = 0, qam_budget = 0, qam_budget_cut = 0;
   std::printf("%s", md.str().c_str());
   for (const Pair& p : pairs) {
@@ -254,7 +310,35 @@ int main(int argc, char** argv) {
       qam_nodes[0] += static_cast<double>(res[0].nodes), qam_nodes[1] += static_cast<double>(res[1].nodes);
       qam_same += same, qam_budget += !res[1].complete, qam_budget_cut += !res[0].complete;
     }
+    if (swap_compare && points < 0) {
+      // The same pair with the roles swapped (T as the source): its target → source map is a
+      // map S → T, evaluated like the forward one; both maps' exact two-way distortion.
+      const auto ts = clk::now();
+      Matcher back(T, S, mo);
+      const MatchResult& rb = back.run();
+      const double tb = std::chrono::duration<double>(clk::now() - ts).count();
+      const double fb = evaluate_maps(T, {rb.target_to_source}, {gts[0]}, eo)[0].fraction_below_025;
+      ExactDistortion dist(S, T);
+      const auto d1 = dist(r.source_to_target, r.target_to_source);
+      const auto d2 = dist(rb.target_to_source, rb.source_to_target);
+      const double two_way = d2.first + d2.second < d1.first + d1.second ? fb : f;
+      const double fwd_only = d2.first < d1.first ? fb : f;
+      std::printf("    swapped roles: %.3f under 0.25 (forward %.3f) in %.1f s (forward %.1f s); exact distortion forward %.4f + %.4f, swapped %.4f + %.4f\n",
+                  fb, f, tb, total, d1.first, d1.second, d2.first, d2.second);
+      swap_stats[p.dataset].push_back({f, fb, two_way, fwd_only, std::max(f, fb)});
+      swap_seconds[0] += total, swap_seconds[1] += tb;
+    }
     std::fflush(stdout);
+  }
+  if (swap_compare) {
+    std::printf("\nswapped roles (mean fraction under 0.25): dataset | pairs | forward | swapped | lower two-way distortion | lower forward distortion | better of the two\n");
+    for (const auto& [d, v] : swap_stats) {
+      double m[5] = {0, 0, 0, 0, 0};
+      for (const auto& x : v)
+        for (int k = 0; k < 5; ++k) m[k] += x[static_cast<std::size_t>(k)] / static_cast<double>(v.size());
+      std::printf("%s | %zu | %.3f | %.3f | %.3f | %.3f | %.3f\n", d.c_str(), v.size(), m[0], m[1], m[2], m[3], m[4]);
+    }
+    std::printf("match seconds summed: forward %.1f, swapped %.1f\n", swap_seconds[0], swap_seconds[1]);
   }
   if (qam_compare)
     std::printf("\nfeature QAM over %zu pairs: look-ahead %.2f s, %.3g nodes; plain %.2f s, %.3g nodes; time ratio %.3f, node ratio %.4f; "

@@ -215,6 +215,7 @@ export function createMatchUi(ctx) {
         const o = document.createElement('option');
         o.value = e.key;
         o.textContent = e.label;
+        o.title = e.label;
         return o;
       }));
       if (keep) sel.value = keep;
@@ -1100,6 +1101,8 @@ export function createMatchUi(ctx) {
     ui.run.textContent = r ? 'Match again' : 'Match';
     ui.cancel.disabled = !busy();
     ui.selS.disabled = ui.selT.disabled = !eng || ctx.entries().length === 0;
+    // the sidebar cuts long names short: the full label on hover
+    for (const sel of [ui.selS, ui.selT]) sel.title = sel.selectedOptions[0]?.textContent ?? '';
     ui.rerun.disabled = !r || busy();
     ui.resetEdits.disabled = busy() || (st.added.size === 0 && st.removed.size === 0 && st.pending == null);
     ui.busy.hidden = !busy();
