@@ -523,9 +523,9 @@ export interface Alignment {
 export interface EngineOptions {
   /**
    * 'auto' (default): the threaded build iff globalThis.crossOriginIsolated === true in a
-   * browser (falling back to the single-threaded one if it cannot start); single-threaded in
-   * Node. true / false force a build (true in a browser that is not cross-origin isolated
-   * rejects with kind 'unsupported').
+   * browser, or in Node on two or more cores (falling back to the single-threaded one if it
+   * cannot start). true / false force a build (true in a browser that is not cross-origin
+   * isolated rejects with kind 'unsupported').
    */
   threads?: 'auto' | boolean;
   /**

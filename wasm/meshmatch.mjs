@@ -685,7 +685,11 @@ export async function createEngine(opts = {}) {
   const baseUrl = opts.baseUrl === undefined ? new URL('.', import.meta.url) : new URL(String(opts.baseUrl), base);
   if (!baseUrl.href.endsWith('/')) baseUrl.href += '/';
   let threaded;
-  if (threads === 'auto') threaded = !isNode && globalThis.crossOriginIsolated === true;
+  // 'auto': in a browser the threaded build needs a cross-origin isolated page; in Node
+  // (SharedArrayBuffer and worker threads always there) it is taken on two or more cores:
+  // 5k pair 6.3 s against 8.5 s single-threaded (bench/match_wasm_bench.mjs, 2 cores).
+  if (threads === 'auto') threaded = isNode ? await nodeCores() >= 2 && typeof SharedArrayBuffer === 'function'
+                                            : globalThis.crossOriginIsolated === true;
   else threaded = threads;
   if (threaded && !isNode && globalThis.crossOriginIsolated !== true)
     throw new MeshmatchError('unsupported',
@@ -701,6 +705,11 @@ export async function createEngine(opts = {}) {
     if (threads === 'auto' && threaded) return startEngine(baseUrl, false, shared);
     throw e;
   }
+}
+
+async function nodeCores() {
+  const os = await import('node:os');
+  return typeof os.availableParallelism === 'function' ? os.availableParallelism() : os.cpus().length;
 }
 
 /** The name the npm README uses: the same function as createEngine. */

@@ -1,6 +1,7 @@
 // WASM engine vs native CLI: spectrum, report, geometry, eigenvector sanity — both builds.
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
+import os from 'node:os';
 import path from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
@@ -26,8 +27,8 @@ test('formatFromName', () => {
 
 test('createEngine validates its options', async () => {
   await assert.rejects(createEngine({ threads: 'yes' }), (e) => e instanceof MeshmatchError && e.kind === 'usage');
-  const e = await createEngine();  // Node: 'auto' = single-threaded
-  assert.equal(e.threaded, false);
+  const e = await createEngine();  // Node: 'auto' = threaded on two or more cores
+  assert.equal(e.threaded, os.availableParallelism() >= 2);
   e.terminate();
 });
 
