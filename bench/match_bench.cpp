@@ -1,6 +1,6 @@
 // The automatic matcher benchmark (thesis ch. 7.1; issue "automatic matcher" item 6), native.
 //
-//   meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--qam-compare] [--swap-compare] [--dataset NAME] [--out DIR] [--data DIR]
+//   meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--oriented-ratio R] [--qam-compare] [--swap-compare] [--truth-distortion] [--finalist-maps] [--dataset NAME] [--out DIR] [--data DIR]
 //
 // --qam-compare: each pair's feature QAM (the matcher's inputs, MatchResult::qam_*) is solved
 // again with and without the look-ahead cut (IsometryQamOptions::look_ahead; the baseline is
@@ -12,6 +12,18 @@
 // fractions, both maps' exact two-way isometric distortion (40 random vertices per side), and
 // per dataset the forward, swapped, "lower two-way distortion", "lower forward distortion" and
 // better-of-the-two means. --dataset NAME: only that dataset's pairs (TOSCA, FAUST, SCAPE, SHREC'07).
+// --finalist-maps: every finalist's final map (MatchOptions::keep_finalist_maps) is evaluated
+// like the chosen one; printed per finalist: its rank, the final scores the rules see (two-way
+// distortion, two-way curvature agreement, cycle error, orientation) and its fraction under
+// 0.25; per dataset the chosen maps' mean against the best finalist's (oracle) (stdout only).
+// --oriented-ratio R: MatchOptions::finalist_oriented_distortion_ratio (default 1.5; 1.1, the
+// plain guard's ratio, turns the wider guard off: the rule before 18 Dec).
+// --truth-distortion: the exact isometric distortion of the ground-truth map and of the
+// matcher's map on the same 60 evenly spaced ground-truth source vertices (mean
+// |d_S(x, y)/√A_S − d_T(f x, f y)/√A_T|), over all their pairs and over the near ones only
+// (d_S < 0.15·√A_S); per dataset the means and on how many pairs the matcher's map is the more
+// isometric one (stdout only). Where a map that is partly wrong is more isometric than the
+// truth, no intrinsic selection or refinement can prefer the truth.
 // Pairs in five groups (summaries per group): tuned on, held out, fresh, fresh 2, fresh 3 (see Pair::group);
 // --group runs one of them. --finalists N, --prune-ratio R, --cost-ratio R: MatchOptions::
 // finalists, finalist_prune_ratio and verify_cost_ratio (defaults 6, 1.5 and 2; finalists 1 and
@@ -113,6 +125,38 @@ struct ExactDistortion {
     return {fw / static_cast<double>(n * (n - 1)), bw / static_cast<double>(n * (n - 1))};
   }
 };
+// --truth-distortion: the ground truth's and a map's distortion on the same source vertices.
+struct TruthDistortion {
+  double truth_all = 0, map_all = 0, truth_near = 0, map_near = 0;
+};
+TruthDistortion truth_distortion(const Mesh& S, const Mesh& T, const Correspondences& gt, const std::vector<int>& f) {
+  const ExactGeodesicSolver es(S), et(T);
+  const double as = std::sqrt(mesh_report(S).area), at = std::sqrt(mesh_report(T).area);
+  const std::size_t n = std::min<std::size_t>(60, gt.size());
+  std::vector<int> xs, ys, fs;
+  for (std::size_t i = 0; i < n; ++i) {
+    const auto& c = gt[i * gt.size() / n];
+    xs.push_back(c.first), ys.push_back(c.second), fs.push_back(f[static_cast<std::size_t>(c.first)]);
+  }
+  std::vector<Eigen::VectorXd> ds, dy, df;
+  for (std::size_t i = 0; i < n; ++i) {
+    ds.push_back(es.distances({xs[i]}) / as);
+    dy.push_back(et.distances({ys[i]}) / at);
+    df.push_back(et.distances({fs[i]}) / at);
+  }
+  TruthDistortion r;
+  int all = 0, near = 0;
+  for (std::size_t i = 0; i < n; ++i)
+    for (std::size_t j = 0; j < n; ++j) {
+      if (i == j) continue;
+      const double d = ds[i](xs[j]), et_ = std::abs(d - dy[i](ys[j])), em = std::abs(d - df[i](fs[j]));
+      r.truth_all += et_, r.map_all += em, ++all;
+      if (d < 0.15) r.truth_near += et_, r.map_near += em, ++near;
+    }
+  r.truth_all /= std::max(all, 1), r.map_all /= std::max(all, 1);
+  r.truth_near /= std::max(near, 1), r.map_near /= std::max(near, 1);
+  return r;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -123,6 +167,9 @@ int main(int argc, char** argv) {
   bool normals = false;
   bool qam_compare = false;  // --qam-compare: each pair's feature QAM with and without the look-ahead cut
   bool swap_compare = false;  // --swap-compare: the matcher with source and target swapped, too
+  bool truth_dist = false;    // --truth-distortion: the ground truth's distortion beside the map's
+  bool finalist_maps = false; // --finalist-maps: every finalist's final map evaluated
+  double oriented_ratio = MatchOptions{}.finalist_oriented_distortion_ratio;  // --oriented-ratio R
   std::string only_dataset;   // --dataset NAME: only that dataset's pairs
   int finalists = MatchOptions{}.finalists;  // --finalists N (1: off)
   double prune = MatchOptions{}.finalist_prune_ratio;  // --prune-ratio R (inf: off)
@@ -134,6 +181,9 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--normals")) normals = true;
     else if (!std::strcmp(argv[i], "--qam-compare")) qam_compare = true;
     else if (!std::strcmp(argv[i], "--swap-compare")) swap_compare = true;
+    else if (!std::strcmp(argv[i], "--truth-distortion")) truth_dist = true;
+    else if (!std::strcmp(argv[i], "--finalist-maps")) finalist_maps = true;
+    else if (!std::strcmp(argv[i], "--oriented-ratio") && i + 1 < argc) oriented_ratio = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--dataset") && i + 1 < argc) only_dataset = argv[++i];
     else if (!std::strcmp(argv[i], "--finalists") && i + 1 < argc) finalists = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--prune-ratio") && i + 1 < argc) prune = std::atof(argv[++i]);
@@ -141,7 +191,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
     else {
-      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--qam-compare] [--swap-compare] [--dataset NAME] [--out DIR] [--data DIR]\n");
+      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--oriented-ratio R] [--qam-compare] [--swap-compare] [--truth-distortion] [--finalist-maps] [--dataset NAME] [--out DIR] [--data DIR]\n");
       return 2;
     }
   }
@@ -206,6 +256,10 @@ int main(int argc, char** argv) {
   // forward distortion, the better of the two (oracle); fractions under 0.25.
   std::map<std::string, std::vector<std::vector<double>>> swap_stats;
   double swap_seconds[2] = {0, 0};
+  // --finalist-maps, per dataset: per pair {chosen, best finalist} fractions under 0.25.
+  std::map<std::string, std::vector<std::pair<double, double>>> finalist_stats;
+  // --truth-distortion, per dataset: per pair {truth all, map all, truth near, map near, fraction}.
+  std::map<std::string, std::vector<std::vector<double>>> truth_stats;
   int qam_same = 0, qam_budget = 0, qam_budget_cut = 0;
   std::printf("%s", md.str().c_str());
   for (const Pair& p : pairs) {
@@ -233,6 +287,8 @@ int main(int argc, char** argv) {
     mo.finalist_prune_ratio = prune;
     mo.finalist_flip_prune_ratio = std::max(prune, MatchOptions{}.finalist_flip_prune_ratio);
     mo.verify_cost_ratio = cost_ratio;
+    mo.finalist_oriented_distortion_ratio = oriented_ratio;
+    mo.keep_finalist_maps = finalist_maps;
     Matcher m(points >= 0 ? cloud : S, T, mo);
     const MatchResult& r = m.run();
     const double total = std::chrono::duration<double>(clk::now() - t0).count();
@@ -328,7 +384,58 @@ int main(int argc, char** argv) {
       swap_stats[p.dataset].push_back({f, fb, two_way, fwd_only, std::max(f, fb)});
       swap_seconds[0] += total, swap_seconds[1] += tb;
     }
+    if (finalist_maps && !r.finalists.empty()) {
+      std::vector<int> ran;
+      std::vector<std::vector<int>> fmaps;
+      for (int q : r.finalists)
+        if (!r.finalist_source_to_target[static_cast<std::size_t>(q)].empty()) {
+          ran.push_back(q);
+          fmaps.push_back(r.finalist_source_to_target[static_cast<std::size_t>(q)]);
+        }
+      const std::vector<MapEvaluation> fe = evaluate_maps(T, fmaps, std::vector<Correspondences>(fmaps.size(), gts[0]), eo);
+      double best = f;
+      for (std::size_t k = 0; k < ran.size(); ++k) {
+        const std::size_t q = static_cast<std::size_t>(ran[k]);
+        const auto rank = std::find(r.finalists.begin(), r.finalists.end(), ran[k]) - r.finalists.begin();
+        std::printf("    finalist %zu%s (rank %ld%s): distortion %.4f curvature %.3f cycle %.4f orientation %+.2f: %.3f under 0.25\n", q,
+                    static_cast<int>(q) == r.chosen ? "*" : "", static_cast<long>(rank), r.solutions[q].flipped_from >= 0 ? ", flip" : "",
+                    r.final_distortion[q] + r.final_distortion_back[q], r.final_curvature[q] + r.final_curvature_back[q], r.final_cycle[q],
+                    r.final_orientation[q], fe[k].fraction_below_025);
+        best = std::max(best, fe[k].fraction_below_025);
+      }
+      finalist_stats[p.dataset].push_back({f, best});
+    } else if (finalist_maps) {
+      finalist_stats[p.dataset].push_back({f, f});
+    }
+    if (truth_dist && points < 0) {
+      const TruthDistortion td = truth_distortion(S, T, gts[0], r.source_to_target);
+      std::printf("    exact distortion on 60 ground-truth points: all pairs truth %.4f, map %.4f; near pairs (< 0.15) truth %.4f, map %.4f\n", td.truth_all,
+                  td.map_all, td.truth_near, td.map_near);
+      truth_stats[p.dataset].push_back({td.truth_all, td.map_all, td.truth_near, td.map_near, f});
+    }
     std::fflush(stdout);
+  }
+  if (finalist_maps) {
+    std::printf("\nfinalists (mean fraction under 0.25): dataset | pairs | chosen | best finalist (oracle)\n");
+    for (const auto& [d, v] : finalist_stats) {
+      double a = 0, b = 0;
+      for (const auto& x : v) a += x.first / static_cast<double>(v.size()), b += x.second / static_cast<double>(v.size());
+      std::printf("%s | %zu | %.3f | %.3f\n", d.c_str(), v.size(), a, b);
+    }
+  }
+  if (truth_dist) {
+    std::printf("\nexact distortion, ground truth against the matcher's map: dataset | pairs | all pairs: truth, map, map lower on | near pairs: truth, map, map lower on"
+                " | pairs under 0.99 with the map lower (all pairs)\n");
+    for (const auto& [d, v] : truth_stats) {
+      double m[4] = {0, 0, 0, 0};
+      int lower_all = 0, lower_near = 0, wrong_lower = 0, wrong = 0;
+      for (const auto& x : v) {
+        for (int k = 0; k < 4; ++k) m[k] += x[static_cast<std::size_t>(k)] / static_cast<double>(v.size());
+        lower_all += x[1] < x[0], lower_near += x[3] < x[2];
+        if (x[4] < 0.99) ++wrong, wrong_lower += x[1] < x[0];
+      }
+      std::printf("%s | %zu | %.4f, %.4f, %d | %.4f, %.4f, %d | %d of %d\n", d.c_str(), v.size(), m[0], m[1], lower_all, m[2], m[3], lower_near, wrong_lower, wrong);
+    }
   }
   if (swap_compare) {
     std::printf("\nswapped roles (mean fraction under 0.25): dataset | pairs | forward | swapped | lower two-way distortion | lower forward distortion | better of the two\n");

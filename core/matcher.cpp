@@ -654,6 +654,9 @@ const MatchResult& Matcher::run() {
   result_.final_orientation.clear();
   result_.early_cycle.clear();
   result_.early_orientation.clear();
+  result_.finalist_source_to_target.clear();
+  result_.finalist_target_to_source.clear();
+  result_.finalists.clear();
   result_.finalist_fields = result_.finalist_fields_shared = 0;
   if (options_.finalists > 1 && s_->unit.V.rows() <= options_.finalists_max_vertices && t_->unit.V.rows() <= options_.finalists_max_vertices &&
       options_.select_by_distortion && options_.select_by_curvature && result_.curvature.size() == result_.solutions.size() &&
@@ -1040,20 +1043,32 @@ void Matcher::choose_among_finalists() {
       // curvature both ways among those not clearly reversing orientation, with an orientation
       // score at most finalist_orientation_drop below w's (curvature cannot see a mirror image;
       // the Jacobian signs can), whose two-way distortion is at most finalist_distortion_ratio ×
-      // w's (w itself qualifies).
+      // w's (w itself qualifies), or finalist_oriented_distortion_ratio × w's if its orientation
+      // score is finalist_oriented_margin above w's.
       auto d2 = [&](std::size_t u) { return fd[u] + fdb[u]; };
       auto h2 = [&](std::size_t u) { return fh[u] + fhb[u]; };
       const std::size_t w0 = static_cast<std::size_t>(win);
       double best = h2(w0);
       for (int q : done) {
         const std::size_t u = static_cast<std::size_t>(q);
-        if (fo[u] > -th && fo[u] >= fo[w0] - options_.finalist_orientation_drop &&
-            d2(u) <= options_.finalist_distortion_ratio * d2(w0) && h2(u) > best)
+        const bool guard = d2(u) <= options_.finalist_distortion_ratio * d2(w0) ||
+                           (fo[u] >= fo[w0] + options_.finalist_oriented_margin &&
+                            d2(u) <= options_.finalist_oriented_distortion_ratio * d2(w0));
+        if (fo[u] > -th && fo[u] >= fo[w0] - options_.finalist_orientation_drop && guard && h2(u) > best)
           best = h2(u), win = q;
       }
     }
   }
   const std::size_t w = static_cast<std::size_t>(std::find(fin.begin(), fin.end(), win) - fin.begin());
+  result_.finalists = fin;
+  if (options_.keep_finalist_maps) {
+    result_.finalist_source_to_target.assign(n, {});
+    result_.finalist_target_to_source.assign(n, {});
+    for (std::size_t k = 0; k < fin.size(); ++k) {
+      result_.finalist_source_to_target[static_cast<std::size_t>(fin[k])] = finals[k].s2t;
+      result_.finalist_target_to_source[static_cast<std::size_t>(fin[k])] = finals[k].t2s;
+    }
+  }
   Final& f = finals[w];
   result_.chosen = win;
   result_.sparse = std::move(f.sparse);

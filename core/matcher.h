@@ -149,6 +149,9 @@ struct MatchOptions {
   // Keep each verified hypothesis's dense verification map (MatchResult::verification_maps):
   // #solutions × #source vertices ints, for previews of the k best solutions and diagnostics.
   bool keep_verification_maps = false;
+  // Keep each finalist's final maps (MatchResult::finalist_source_to_target / _target_to_source;
+  // MatchOptions::finalists), for offline replays of the finalist rules and diagnostics.
+  bool keep_finalist_maps = false;
   double verify_tie = 0.05;
   // Mirror images have (nearly) the same distortion as the true map: intrinsic measures cannot
   // tell them apart. The orientation score (map_orientation: the sign of the map's Jacobian on
@@ -288,6 +291,23 @@ struct MatchOptions {
   // 0.75 → 0.17, FAUST 001 → 042 0.71 → 0.19). A finalist at the guard's edge can go either way
   // (SHREC'07 241 → 248: 1.0 or 0.17 depending on 2 % of distortion).
   double finalist_distortion_ratio = 1.1;
+  // A challenger whose final orientation score is at least w's (+ finalist_oriented_margin)
+  // passes the guard up to finalist_oriented_distortion_ratio × w's distortion instead. Then
+  // both extrinsic cues, the mean curvature and the Jacobian signs, prefer it, and between a
+  // human's turned twin and the truth the distortion is no evidence: the twin's was 0.70–0.73×
+  // the truth's on the two benchmark pairs it won (SCAPE 003 → 005: two-way 0.054 against
+  // 0.073, orientation 0.905 against 1.000, curvature 1.197 against 1.270; FAUST 001 → 042:
+  // 0.050 against 0.071, 0.81 against 1.00), with the GuardedCurvature rule's guard at 1.1.
+  // Replayed offline on every finalist's final map (17 Dec, bench/README "17 Dec (late night)"):
+  // on the 62 benchmark pairs SCAPE 0.929 → 1.000 and FAUST 0.926 → 1.000 under 0.25, nothing
+  // else changes (any ratio in 1.45–2 and margin in 0–0.05 the same; margin 0.1 loses SCAPE
+  // 003 → 005); on 80 untouched pairs (31 SCAPE, 25 FAUST, 9 TOSCA michael/victoria, 15
+  // SHREC'07) 0.927 → 0.938: SHREC'07 243 → 247 0.17 → 1.00 (orientation 1.000 against 0.989,
+  // curvature 1.308 against 1.042, distortion 1.20×), nothing else; with margin 0.05, as first
+  // designed on the 62, nothing changed there. finalist_oriented_distortion_ratio ≤
+  // finalist_distortion_ratio turns it off.
+  double finalist_oriented_distortion_ratio = 1.5;
+  double finalist_oriented_margin = 0;
   // GuardedCurvature also keeps out a challenger whose final orientation score is more than
   // this below w's: mean curvature is the same on a mirror image (the left/right-swapped map of
   // a human or a cat), the orientation votes are not (TOSCA victoria1 → 2: the swapped map
@@ -379,6 +399,10 @@ struct MatchResult {
   std::vector<double> final_distortion, final_curvature, final_cycle, final_orientation;
   // The same distortion and curvature agreement of its target → source map.
   std::vector<double> final_distortion_back, final_curvature_back;
+  // (keep_finalist_maps) Per solution, its final maps when it was a finalist run to the end,
+  // else empty; on the matched shapes (the largest component, the simplified copy).
+  std::vector<std::vector<int>> finalist_source_to_target, finalist_target_to_source;
+  std::vector<int> finalists;  // the finalists' solution indices, best-ranked first (empty: none)
   // Per solution, a finalist's cycle error and orientation score after its alignment, before
   // the trilateration (MatchOptions::finalist_prune_ratio), else NaN; empty without finalists.
   // A finalist stopped there has NaN final scores. NaN for all where the trilateration does not

@@ -461,6 +461,7 @@ TEST_CASE("matcher: finalists decide on their final maps (TOSCA cat0 → 4)", "[
   mo.finalists = 3;
   mo.finalist_margin = 0.1;
   mo.finalist_score = MatchOptions::FinalistScore::Cycle;  // the guarded rule: its own test below
+  mo.keep_finalist_maps = true;
   std::vector<std::pair<int, double>> events;
   mo.progress = [&](MatchStage st, double f) {
     events.emplace_back(static_cast<int>(st), f);
@@ -506,6 +507,20 @@ TEST_CASE("matcher: finalists decide on their final maps (TOSCA cat0 → 4)", "[
   }
   CHECK(b.finalist_fields > b.trilateration_fields);
   CHECK(b.finalist_fields_shared >= 0);
+  // keep_finalist_maps: the finalists best-ranked first (the plain choice), each one run to the
+  // end with its final maps (the winner's are the result's), the ones stopped early without.
+  REQUIRE(b.finalists.size() >= fs.size());
+  CHECK(b.finalists.front() == a.chosen);
+  REQUIRE(b.finalist_source_to_target.size() == b.solutions.size());
+  REQUIRE(b.finalist_target_to_source.size() == b.solutions.size());
+  for (std::size_t q = 0; q < b.solutions.size(); ++q) {
+    const bool ran = std::isfinite(b.final_cycle[q]);
+    CHECK(b.finalist_source_to_target[q].size() == (ran ? S.V.rows() : 0));
+    CHECK(b.finalist_target_to_source[q].size() == (ran ? T.V.rows() : 0));
+  }
+  CHECK(b.finalist_source_to_target[win] == b.source_to_target);
+  CHECK(b.finalist_target_to_source[win] == b.target_to_source);
+  CHECK(b.finalist_source_to_target[static_cast<std::size_t>(a.chosen)] != b.source_to_target);
   // The align stage's progress runs once over all finalists.
   const int align = static_cast<int>(MatchStage::Align);
   for (std::size_t i = 1; i < events.size(); ++i)
@@ -589,9 +604,12 @@ TEST_CASE("matcher: the guarded curvature rule among the finalists (TOSCA cat3 �
   REQUIRE(std::isfinite(g.final_cycle[x]));
   const auto d2 = [&](std::size_t q) { return g.final_distortion[q] + g.final_distortion_back[q]; };
   const auto h2 = [&](std::size_t q) { return g.final_curvature[q] + g.final_curvature_back[q]; };
+  const MatchOptions dflt;
   const auto passes = [&](std::size_t q) {
+    const bool guard = d2(q) <= 1.1 * d2(w) ||
+                       (g.final_orientation[q] >= g.final_orientation[w] + dflt.finalist_oriented_margin && d2(q) <= dflt.finalist_oriented_distortion_ratio * d2(w));
     return std::isfinite(g.final_cycle[q]) && g.final_orientation[q] > -0.5 &&
-           g.final_orientation[q] >= g.final_orientation[w] - MatchOptions{}.finalist_orientation_drop && d2(q) <= 1.1 * d2(w);
+           g.final_orientation[q] >= g.final_orientation[w] - dflt.finalist_orientation_drop && guard;
   };
   CHECK(passes(x));
   for (std::size_t q = 0; q < g.solutions.size(); ++q)
@@ -601,6 +619,49 @@ TEST_CASE("matcher: the guarded curvature rule among the finalists (TOSCA cat3 �
   INFO("cycle " << fc << " (solution " << c.chosen << "), guarded " << fg << " (solution " << g.chosen << ")");
   CHECK(fc < 0.3);
   CHECK(fg >= 0.85);
+}
+
+TEST_CASE("matcher: a more orientation-consistent challenger passes a wider distortion guard (FAUST 001 → 042)", "[matcher][shared]") {
+  // The cycle rule's choice is the 180°-turned twin (front ↔ back; 0.19 under 0.25, right up to
+  // the symmetric flip), whose two-way distortion is 0.70× the truth's (0.050 against 0.071,
+  // 18 Dec): the guard of 1.1 keeps the truth out, although its mean curvature agrees better and
+  // its orientation score is higher (1.00 against 0.81). MatchOptions::
+  // finalist_oriented_distortion_ratio (1.5, for a challenger at least as high in orientation)
+  // lets it in, and it wins.
+  const std::string dir = std::string(MESHMATCH_SHARED_DATA) + "/faust_5k_bcicp/";
+  if (!have(dir + "tr_reg_001.off")) {
+    WARN("../shared/data not present: skipped");
+    return;
+  }
+  const Mesh S = read_mesh_file(dir + "tr_reg_001.off"), T = read_mesh_file(dir + "tr_reg_042.off");
+  MatchOptions narrow;
+  narrow.finalist_oriented_distortion_ratio = narrow.finalist_distortion_ratio;  // off: the rule before
+  Matcher mn(S, T, narrow);
+  const MatchResult& n = mn.run();
+  Matcher md(S, T, MatchOptions{});
+  const MatchResult& d = md.run();
+  // The same finalists and scores; only the decision differs.
+  REQUIRE(n.final_cycle.size() == d.final_cycle.size());
+  for (std::size_t q = 0; q < d.final_cycle.size(); ++q)
+    CHECK(((std::isnan(n.final_cycle[q]) && std::isnan(d.final_cycle[q])) || n.final_cycle[q] == d.final_cycle[q]));
+  REQUIRE(n.chosen != d.chosen);
+  const std::size_t w = static_cast<std::size_t>(n.chosen), x = static_cast<std::size_t>(d.chosen);
+  REQUIRE(std::isfinite(d.final_cycle[w]));
+  REQUIRE(std::isfinite(d.final_cycle[x]));
+  const auto d2 = [&](std::size_t q) { return d.final_distortion[q] + d.final_distortion_back[q]; };
+  const auto h2 = [&](std::size_t q) { return d.final_curvature[q] + d.final_curvature_back[q]; };
+  const MatchOptions dflt;
+  CHECK(d2(x) > dflt.finalist_distortion_ratio * d2(w));  // out under the plain guard
+  CHECK(d2(x) <= dflt.finalist_oriented_distortion_ratio * d2(w));
+  CHECK(d.final_orientation[x] >= d.final_orientation[w] + dflt.finalist_oriented_margin);
+  CHECK(h2(x) > h2(w));
+  const double fn = kim_fraction(S, T, n, dir, "tr_reg_001", "tr_reg_042", false),
+               fnf = kim_fraction(S, T, n, dir, "tr_reg_001", "tr_reg_042", true),
+               fd = kim_fraction(S, T, d, dir, "tr_reg_001", "tr_reg_042", false);
+  INFO("narrow guard " << fn << " (" << fnf << " with the flip; solution " << n.chosen << "), default " << fd << " (solution " << d.chosen << ")");
+  CHECK(fn < 0.4);
+  CHECK(fnf >= 0.8);  // the turned twin: right up to the left/right flip on the limbs
+  CHECK(fd >= 0.95);
 }
 
 TEST_CASE("matcher: the guarded curvature rule keeps out a mirror image (TOSCA victoria1 → 2)", "[matcher][shared]") {
