@@ -687,7 +687,7 @@ export async function createEngine(opts = {}) {
   let threaded;
   // 'auto': in a browser the threaded build needs a cross-origin isolated page; in Node
   // (SharedArrayBuffer and worker threads always there) it is taken on two or more cores:
-  // 5k pair 6.3 s against 8.5 s single-threaded (bench/match_wasm_bench.mjs, 2 cores).
+  // 5k pair 7.4 s against 10.4–11.2 s single-threaded (bench/match_wasm_bench.mjs --quick, 2 cores, 17 Dec 21:45).
   if (threads === 'auto') threaded = isNode ? await nodeCores() >= 2 && typeof SharedArrayBuffer === 'function'
                                             : globalThis.crossOriginIsolated === true;
   else threaded = threads;
