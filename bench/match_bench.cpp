@@ -388,7 +388,8 @@ int main(int argc, char** argv) {
       std::vector<int> ran;
       std::vector<std::vector<int>> fmaps;
       for (int q : r.finalists)
-        if (!r.finalist_source_to_target[static_cast<std::size_t>(q)].empty()) {
+        // (maps of a matched component or simplified copy index other vertices: left out)
+        if (r.finalist_source_to_target[static_cast<std::size_t>(q)].size() == r.source_to_target.size()) {
           ran.push_back(q);
           fmaps.push_back(r.finalist_source_to_target[static_cast<std::size_t>(q)]);
         }

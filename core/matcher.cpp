@@ -1044,7 +1044,7 @@ void Matcher::choose_among_finalists() {
       // score at most finalist_orientation_drop below w's (curvature cannot see a mirror image;
       // the Jacobian signs can), whose two-way distortion is at most finalist_distortion_ratio ×
       // w's (w itself qualifies), or finalist_oriented_distortion_ratio × w's if its orientation
-      // score is finalist_oriented_margin above w's.
+      // score is at least w's + finalist_oriented_margin.
       auto d2 = [&](std::size_t u) { return fd[u] + fdb[u]; };
       auto h2 = [&](std::size_t u) { return fh[u] + fhb[u]; };
       const std::size_t w0 = static_cast<std::size_t>(win);
