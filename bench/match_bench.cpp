@@ -1,6 +1,6 @@
 // The automatic matcher benchmark (thesis ch. 7.1; issue "automatic matcher" item 6), native.
 //
-//   meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--oriented-ratio R] [--qam-compare] [--swap-compare] [--truth-distortion] [--finalist-maps] [--dataset NAME] [--out DIR] [--data DIR]
+//   meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--oriented-ratio R] [--one-feature-set] [--qam-compare] [--swap-compare] [--truth-distortion] [--finalist-maps] [--dataset NAME] [--out DIR] [--data DIR]
 //
 // --qam-compare: each pair's feature QAM (the matcher's inputs, MatchResult::qam_*) is solved
 // again with and without the look-ahead cut (IsometryQamOptions::look_ahead; the baseline is
@@ -18,6 +18,9 @@
 // 0.25; per dataset the chosen maps' mean against the best finalist's (oracle) (stdout only).
 // --oriented-ratio R: MatchOptions::finalist_oriented_distortion_ratio (default 1.5; 1.1, the
 // plain guard's ratio, turns the wider guard off: the rule before 18 Dec).
+// --one-feature-set: MatchOptions::second_neighbourhood = 0 (one run, the matcher before 18 Dec).
+// With two runs each pair prints the runs' scores and which one was kept (stdout), and the
+// summary counts the pairs whose second (denser) feature set was kept.
 // --truth-distortion: the exact isometric distortion of the ground-truth map and of the
 // matcher's map on the same 60 evenly spaced ground-truth source vertices (mean
 // |d_S(x, y)/√A_S − d_T(f x, f y)/√A_T|), over all their pairs and over the near ones only
@@ -170,6 +173,8 @@ int main(int argc, char** argv) {
   bool truth_dist = false;    // --truth-distortion: the ground truth's distortion beside the map's
   bool finalist_maps = false; // --finalist-maps: every finalist's final map evaluated
   double oriented_ratio = MatchOptions{}.finalist_oriented_distortion_ratio;  // --oriented-ratio R
+  bool one_feature_set = false;  // --one-feature-set: no second run
+  int second_kept = 0, second_ran = 0;
   std::string only_dataset;   // --dataset NAME: only that dataset's pairs
   int finalists = MatchOptions{}.finalists;  // --finalists N (1: off)
   double prune = MatchOptions{}.finalist_prune_ratio;  // --prune-ratio R (inf: off)
@@ -184,6 +189,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--truth-distortion")) truth_dist = true;
     else if (!std::strcmp(argv[i], "--finalist-maps")) finalist_maps = true;
     else if (!std::strcmp(argv[i], "--oriented-ratio") && i + 1 < argc) oriented_ratio = std::atof(argv[++i]);
+    else if (!std::strcmp(argv[i], "--one-feature-set")) one_feature_set = true;
     else if (!std::strcmp(argv[i], "--dataset") && i + 1 < argc) only_dataset = argv[++i];
     else if (!std::strcmp(argv[i], "--finalists") && i + 1 < argc) finalists = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--prune-ratio") && i + 1 < argc) prune = std::atof(argv[++i]);
@@ -191,7 +197,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
     else {
-      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--oriented-ratio R] [--qam-compare] [--swap-compare] [--truth-distortion] [--finalist-maps] [--dataset NAME] [--out DIR] [--data DIR]\n");
+      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--oriented-ratio R] [--one-feature-set] [--qam-compare] [--swap-compare] [--truth-distortion] [--finalist-maps] [--dataset NAME] [--out DIR] [--data DIR]\n");
       return 2;
     }
   }
@@ -289,6 +295,7 @@ int main(int argc, char** argv) {
     mo.verify_cost_ratio = cost_ratio;
     mo.finalist_oriented_distortion_ratio = oriented_ratio;
     mo.keep_finalist_maps = finalist_maps;
+    if (one_feature_set) mo.second_neighbourhood = 0;
     Matcher m(points >= 0 ? cloud : S, T, mo);
     const MatchResult& r = m.run();
     const double total = std::chrono::duration<double>(clk::now() - t0).count();
@@ -331,6 +338,17 @@ int main(int argc, char** argv) {
                   flipped ? "f" : "", r.solutions.size(), r.seconds[0], r.seconds[1], r.seconds[2], r.seconds[3], r.seconds[4], total);
     md << line;
     std::printf("%s", line);
+    if (r.feature_sets.size() == 2) {  // (stdout only) the two runs (MatchOptions::second_neighbourhood)
+      ++second_ran;
+      second_kept += r.feature_set == 1;
+      std::printf("    feature sets:");
+      for (std::size_t k = 0; k < 2; ++k) {
+        const FeatureSetRun& f = r.feature_sets[k];
+        std::printf(" %s%.2f: solution %d distortion %.4f curvature %.3f orientation %+.2f %.1f s;", static_cast<int>(k) == r.feature_set ? "*" : "",
+                    f.neighbourhood, f.chosen, f.distortion, f.curvature, f.orientation, f.seconds);
+      }
+      std::printf("\n");
+    }
     if (!r.final_cycle.empty()) {  // (stdout only) the finalists: solution, cycle error, curvature agreement
       std::printf("    finalists:");
       for (std::size_t q = 0; q < r.final_cycle.size(); ++q)
@@ -464,6 +482,7 @@ int main(int argc, char** argv) {
     md << line;
   }
   std::printf("%s", md.str().substr(md.str().find("\n| dataset | pairs")).c_str());
+  if (second_ran) std::printf("second feature set kept on %d of %d pairs that ran it\n", second_kept, second_ran);
   mkdir(out.c_str(), 0755);
   std::ofstream(out + (points < 0 ? "/match_accuracy.md" : normals ? "/match_accuracy_points_normals.md" : "/match_accuracy_points.md")) << md.str();
   return 0;

@@ -3,7 +3,7 @@
 // st and mt builds), per stage, and the peak WebAssembly heap.
 //
 //   node bench/match_wasm_bench.mjs [--pairs 5k,12k,28k,50k,200k,qam] [--builds st,mt] [--repeats 1]
-//        [--data DIR] [--out bench/out] [--quick] [--no-native] [--no-eval] [--finalists N]
+//        [--data DIR] [--out bench/out] [--quick] [--no-native] [--no-eval] [--finalists N] [--one-feature-set]
 //
 // Pairs (DIR = ../shared/data):
 //   5k   tosca_5k_bcicp cat0 → cat1 (independently remeshed, ~5 000 vertices each)
@@ -51,6 +51,7 @@ const builds = opt('--builds', 'st,mt').split(',').filter(Boolean);
 const repeats = Number(opt('--repeats', '1'));
 const native = !flag('--no-native');
 const noEval = flag('--no-eval');
+const oneFeatureSet = flag('--one-feature-set');  // MatchOptions::second_neighbourhood = 0 on both sides (one run)
 const finalists = opt('--finalists', '');  // MatchOptions::finalists on both sides ('': the default)  // timings and heap only (evaluating the 50k maps takes minutes)
 const data = path.resolve(opt('--data', path.join(root, '..', 'shared', 'data')));
 const outDir = path.resolve(opt('--out', path.join(root, 'bench', 'out')));
@@ -251,7 +252,7 @@ function evaluate(p, map) {
 const hasTime = fs.existsSync('/usr/bin/time');
 function runNative(p) {
   const map = path.join(tmp, 'map.txt'), rep = path.join(tmp, 'report.json');
-  const argv = ['match', p.src, p.tgt, '--out', map, '--report', rep, ...(finalists ? ['--finalists', finalists] : [])];
+  const argv = ['match', p.src, p.tgt, '--out', map, '--report', rep, ...(finalists ? ['--finalists', finalists] : []), ...(oneFeatureSet ? ['--one-feature-set'] : [])];
   const t0 = performance.now();
   const r = hasTime ? spawnSync('/usr/bin/time', ['-v', cli, ...argv], { encoding: 'utf8', maxBuffer: 1 << 26 })
     : spawnSync(cli, argv, { encoding: 'utf8', maxBuffer: 1 << 26 });
@@ -270,7 +271,7 @@ async function runWasm(p, build) {
     const a = await engine.loadMesh(fs.readFileSync(p.src), 'off');
     const b = await engine.loadMesh(fs.readFileSync(p.tgt), 'off');
     const t0 = performance.now();
-    const m = await engine.match(a.id, b.id, finalists ? { finalists: Number(finalists) } : {});
+    const m = await engine.match(a.id, b.id, { ...(finalists ? { finalists: Number(finalists) } : {}), ...(oneFeatureSet ? { secondFeatureSet: false } : {}) });
     const wall = (performance.now() - t0) / 1000;
     const mem = await engine.memoryStats();
     const stages = Object.fromEntries(STAGES.map((s) => [s, m.seconds[s]]));
@@ -311,7 +312,7 @@ try {
 
 const bestRun = (rs) => rs.reduce((a, b) => (b.total < a.total ? b : a));
 let md = `# End-to-end matching: WebAssembly vs native CLI\n\n` +
-  `Default options on both sides (MatchOptions of core/matcher.h). Seconds per stage ` +
+  `${oneFeatureSet ? 'One feature set (--one-feature-set / secondFeatureSet: false), otherwise default' : 'Default'} options on both sides (MatchOptions of core/matcher.h). Seconds per stage ` +
   `timed in C++ (native: the \`--report\` JSON's "seconds"; WASM: \`match.seconds\`); total = sum of the stages; wall = ` +
   `process (native, incl. reading the meshes) or the \`match()\` call (WASM, incl. the worker round trip and the transfer ` +
   `of the maps); best of ${repeats} by total. Native geodesic batches use all cores (${os.cpus().length}); the WASM st build ` +

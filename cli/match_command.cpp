@@ -17,7 +17,7 @@ namespace meshmatch::cli {
 int cmd_match(int argc, char** argv) {
   const Args a = parse(argc, argv, {"--out", "--report", "--k-best", "--constraints", "--points", "--solution",
                                     "--time-limit", "--out-reverse", "--weld", "--finalists", "--finalist-score", "--max-vertices"},
-                          {"--no-trilaterate", "--whole", "--no-upsample"});
+                          {"--no-trilaterate", "--whole", "--no-upsample", "--one-feature-set"});
   if (a.positional.size() != 2) throw Error(ErrorKind::Usage, "match needs SRC and TGT meshes");
   if (!a.options.count("--out")) throw Error(ErrorKind::Usage, "--out MAP is required");
   MatchOptions o;
@@ -26,6 +26,7 @@ int cmd_match(int argc, char** argv) {
   if (a.options.count("--time-limit")) o.qap_time_limit = static_cast<double>(parse_int(a.options.at("--time-limit"), "--time-limit", 1, 3600));
   if (a.options.count("--no-trilaterate")) o.trilaterate = false;
   if (a.options.count("--no-upsample")) o.upsample_maps = false;
+  if (a.options.count("--one-feature-set")) o.second_neighbourhood = 0;  // no second run (MatchOptions::second_neighbourhood)
   if (a.options.count("--whole")) o.largest_component = false;  // several components: an error
   if (a.options.count("--finalists")) o.finalists = static_cast<int>(parse_int(a.options.at("--finalists"), "--finalists", 1, 100));
   if (a.options.count("--finalist-score")) {
@@ -52,6 +53,10 @@ int cmd_match(int argc, char** argv) {
   if (a.options.count("--out-reverse")) write_map(a.options.at("--out-reverse"), r.target_to_source);
   json sols = json::array();
   for (const MatchSolution& s : r.solutions) sols.push_back({{"permutation", s.permutation}, {"cost", s.cost}, {"flipped_from", s.flipped_from}});
+  json sets = json::array();
+  for (const FeatureSetRun& f : r.feature_sets)
+    sets.push_back({{"neighbourhood", f.neighbourhood}, {"chosen", f.chosen}, {"distortion", f.distortion}, {"curvature", f.curvature},
+                    {"orientation", f.orientation}, {"seconds", f.seconds}});
   json stages = json::object();
   for (int s = 0; s < 5; ++s) stages[match_stage_name(static_cast<MatchStage>(s))] = r.seconds[s];
   json j{{"source_vertices", src.V.rows()},
@@ -67,6 +72,8 @@ int cmd_match(int argc, char** argv) {
                   {"early_cycle", r.early_cycle}, {"early_orientation", r.early_orientation},
                   {"finalist_fields", r.finalist_fields}, {"finalist_fields_shared", r.finalist_fields_shared}, {"nodes", r.qap_nodes},
                   {"search_seconds", r.qap_search_seconds}}},
+         {"feature_sets", sets},
+         {"feature_set", r.feature_set},
          {"sparse", r.sparse},
          {"dense_constraints", r.dense_constraints.size()},
          {"alignment_energy", r.alignment_energy},

@@ -55,6 +55,7 @@ const char* kUsage =
     "                  [--finalist-score guarded|cycle|curvature]\n"
     "                  [--max-vertices N]   (larger meshes are matched as simplified copies; 0: never)\n"
     "                  [--no-upsample]      (a simplified copy's removed vertices take their kept vertex's image)\n"
+    "                  [--one-feature-set]  (no second run with the denser feature set on meshes <= 15k vertices)\n"
     "  meshmatch convert IN OUT            (format of each from its extension)\n"
     "  meshmatch --version | --help\n"
     "MESH: .off .ply .obj .gltf .glb. Output: JSON on stdout.\n"

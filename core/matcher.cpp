@@ -69,6 +69,7 @@ Matcher::~Matcher() = default;
 
 bool Matcher::report(MatchStage s, double f) const {
   if (s == MatchStage::Align) f = align_from_ + (align_to_ - align_from_) * f;
+  if (run_of_two_ > 0 && s != MatchStage::Prepare) f = 0.5 * (static_cast<double>(run_of_two_ - 1) + f);
   if (options_.progress && !options_.progress(s, f)) throw Error(ErrorKind::Cancelled, std::string("matching cancelled during ") + match_stage_name(s));
   return true;
 }
@@ -296,6 +297,7 @@ void Matcher::stage_features() {
   // extrema); target: `target_candidates` of them, so that every repeatable source extremum
   // finds its partner even when the extrema's order differs between the shapes.
   FeaturePointOptions fo = options_.features;
+  if (neighbourhood_ >= 0) fo.neighbourhood = neighbourhood_;  // (the second run, second_neighbourhood)
   fo.count = std::min(options_.feature_points, static_cast<int>(s_->unit.V.rows()));
   result_.source_features = shape_feature_points(*s_->bounds, fo);
   fo.count = std::min(std::max(options_.target_candidates, options_.feature_points), static_cast<int>(t_->unit.V.rows()));
@@ -606,8 +608,81 @@ std::vector<FunctionalConstraint> Matcher::orientation_constraints(const std::ve
   return out;
 }
 
+bool Matcher::second_run_applies() const {
+  const double a = options_.features.neighbourhood, b = options_.second_neighbourhood;
+  return b > 0 && b != a && options_.select_by_distortion && s_->unit.V.rows() <= options_.finalists_max_vertices &&
+         t_->unit.V.rows() <= options_.finalists_max_vertices;
+}
+
+FeatureSetRun Matcher::score_run(const std::vector<int>& ss, const Eigen::MatrixXd& sd, const std::vector<int>& ts,
+                                 const Eigen::MatrixXd& td) const {
+  // The scores of the final maps that decide between the runs, on fixed sample sets so that
+  // both runs are measured alike: the same two-way distortion and curvature agreement as the
+  // finalists' (choose_among_finalists) and the orientation score.
+  FeatureSetRun r;
+  r.neighbourhood = neighbourhood_ >= 0 ? neighbourhood_ : options_.features.neighbourhood;
+  r.chosen = result_.chosen;
+  r.distortion = map_distortion(ss, sd, *t_, result_.source_to_target) + map_distortion(ts, td, *s_, result_.target_to_source);
+  r.curvature = map_correlation(s_->curvature.H, s_->curvature.mass, t_->curvature.H, result_.source_to_target) +
+                map_correlation(t_->curvature.H, t_->curvature.mass, s_->curvature.H, result_.target_to_source);
+  r.orientation = orientation_score(result_.source_to_target);
+  for (int k = 1; k < 5; ++k) r.seconds += result_.seconds[k];
+  return r;
+}
+
 const MatchResult& Matcher::run() {
   stage_prepare();
+  result_.feature_sets.clear();
+  result_.feature_set = 0;
+  neighbourhood_ = -1;
+  if (!second_run_applies()) {
+    run_of_two_ = 0;
+    match_from_features();
+  } else {
+    // MatchOptions::second_neighbourhood: the run from the features on at the default
+    // neighbourhood (A), then again at the smaller one (B); B's map is kept only if it
+    // dominates A's (higher curvature agreement, no higher distortion, orientation at most
+    // finalist_orientation_drop lower), else A's state is restored.
+    struct Reset {
+      Matcher* m;
+      ~Reset() { m->run_of_two_ = 0, m->neighbourhood_ = -1; }
+    } reset{this};
+    run_of_two_ = 1;
+    match_from_features();
+    const std::vector<int> ssA = s_->samples, tsA = t_->samples;
+    const Eigen::MatrixXd sdA = s_->sample_distances, tdA = t_->sample_distances;
+    const FeatureSetRun a = score_run(ssA, sdA, tsA, tdA);
+    MatchResult first = result_;
+    Eigen::MatrixXd sff = s_->feature_fields, tff = t_->feature_fields, sfd = s_->feature_distances, tfd = t_->feature_distances;
+    const double sigma = qam_sigma_;
+    const int pairs = qam_pairs_;
+    run_of_two_ = 2;
+    neighbourhood_ = options_.second_neighbourhood;
+    match_from_features();
+    const FeatureSetRun b = score_run(ssA, sdA, tsA, tdA);
+    const bool take_b = b.curvature > a.curvature && b.distortion <= a.distortion &&
+                        b.orientation >= a.orientation - options_.finalist_orientation_drop &&
+                        b.orientation > -options_.orientation_threshold;
+    double seconds[5];
+    for (int k = 0; k < 5; ++k) seconds[k] = result_.seconds[k] + (k > 0 ? first.seconds[k] : 0.0);
+    if (!take_b) {
+      result_ = std::move(first);
+      s_->samples = ssA, t_->samples = tsA;
+      s_->sample_distances = sdA, t_->sample_distances = tdA;
+      s_->feature_fields = std::move(sff), t_->feature_fields = std::move(tff);
+      s_->feature_distances = std::move(sfd), t_->feature_distances = std::move(tfd);
+      qam_sigma_ = sigma, qam_pairs_ = pairs;
+    }
+    for (int k = 0; k < 5; ++k) result_.seconds[k] = seconds[k];
+    result_.feature_sets = {a, b};
+    result_.feature_set = take_b ? 1 : 0;
+  }
+  publish();
+  report(MatchStage::Align, 1.0);
+  return result();
+}
+
+void Matcher::match_from_features() {
   stage_features();
   stage_qap();
   if (options_.select_by_distortion && result_.solutions.size() > 1) {
@@ -666,9 +741,6 @@ const MatchResult& Matcher::run() {
     stage_pmf();
     stage_align();
   }
-  publish();
-  report(MatchStage::Align, 1.0);
-  return result();
 }
 
 void Matcher::publish() {
@@ -1113,14 +1185,19 @@ double Matcher::cycle_error(const std::vector<int>& s2t, const std::vector<int>&
 double Matcher::map_distortion(const std::vector<int>& map) const { return map_distortion(*s_, *t_, map); }
 
 double Matcher::map_distortion(const Shape& from, const Shape& to, const std::vector<int>& map) {
-  // Mean |d(x, y) − d'(T x, T y)| over pairs of `from`'s samples (landmark bounds d_min).
-  const std::vector<int>& S = from.samples;
+  return map_distortion(from.samples, from.sample_distances, to, map);
+}
+
+double Matcher::map_distortion(const std::vector<int>& S, const Eigen::MatrixXd& sample_distances, const Shape& to,
+                               const std::vector<int>& map) {
+  // Mean |d(x, y) − d'(T x, T y)| over pairs of the samples S of the map's domain (landmark
+  // bounds d_min; sample_distances: d_min between them on that shape).
   const int ns = static_cast<int>(S.size());
   double sum = 0;
   long long cnt = 0;
   for (int a = 0; a < ns; ++a)
     for (int b = a + 1; b < ns; ++b) {
-      sum += std::abs(from.sample_distances(a, b) - to.bounds->lower(map[static_cast<std::size_t>(S[static_cast<std::size_t>(a)])], map[static_cast<std::size_t>(S[static_cast<std::size_t>(b)])]));
+      sum += std::abs(sample_distances(a, b) - to.bounds->lower(map[static_cast<std::size_t>(S[static_cast<std::size_t>(a)])], map[static_cast<std::size_t>(S[static_cast<std::size_t>(b)])]));
       ++cnt;
     }
   return cnt ? sum / static_cast<double>(cnt) : 0.0;

@@ -256,6 +256,22 @@ struct MatchOptions {
   // Only where both shapes have at most this many vertices (measured on 4k–12.5k-vertex pairs;
   // at 28k each finalist's trilateration costs ~10 s in WASM).
   int finalists_max_vertices = 15000;
+  // A second feature set (thesis §6.4.2 extrema, here at a smaller neighbourhood). The features
+  // are greedy non-maximum suppression of the AGD at features.neighbourhood × the diameter; past
+  // the true extrema (paws, tail, head: ~5–6 on TOSCA) the picks lie where earlier picks' disks
+  // happen to end, and at 0.2 they are often not repeatable (ground-truth image 0.08–0.17·√area
+  // from every target candidate: 1.4 of 10 per TOSCA pair, 1.8 SCAPE, 3.1 SHREC'07); at 0.1
+  // they crowd the extremities and repeat (0.3, 0.0, 1.0). Neither set is better alone: 0.1
+  // fixes the TOSCA cats' hind paw (cat2 → 3 0.875 → 1.000) but its hypotheses mislead the
+  // selection on humans (michael1 → 2 picks the turned twin) and SHREC'07 (0.899 → 0.654).
+  // So when both shapes have at most finalists_max_vertices vertices, the pipeline from the
+  // features on runs a second time with features.neighbourhood = second_neighbourhood, and its
+  // map replaces the first one only if it dominates it: two-way mean-curvature agreement higher,
+  // two-way isometric distortion (on the first run's samples) no higher, orientation score at
+  // most finalist_orientation_drop lower. MatchResult::feature_sets has both runs' scores.
+  // ≤ 0 (or equal to features.neighbourhood): one run. Costs the features, qap and align
+  // stages twice (bench/README "18 Dec").
+  double second_neighbourhood = 0.1;
   // What decides among the finalists: Cycle, the lowest cycle error of the final maps
   // (MatchResult::final_cycle: the mean geodesic distance from each sample of either shape to
   // its image's image, d(x, T⁻¹(T(x))), landmark lower bounds of Eq. 3.3, in √area units: a
@@ -384,6 +400,17 @@ struct MatchSolution {
                                  // source symmetry (MatchOptions::symmetric_flips)
 };
 
+// One run of the pipeline from the features on (MatchOptions::second_neighbourhood): its
+// feature neighbourhood, the solution it chose and the scores of its final maps that decide.
+struct FeatureSetRun {
+  double neighbourhood = 0;
+  int chosen = 0;              // its solution (index into that run's solutions)
+  double distortion = 0;       // two-way isometric distortion (first run's samples)
+  double curvature = 0;        // two-way mean-curvature agreement (map_correlation summed)
+  double orientation = 0;      // orientation score of its source → target map
+  double seconds = 0;          // features + qap + pmf + align of this run
+};
+
 struct MatchResult {
   std::vector<int> source_features, target_features;  // vertex ids
   std::vector<MatchSolution> solutions;               // the k best QAM solutions, ascending cost, then any flipped ones
@@ -416,6 +443,10 @@ struct MatchResult {
   double qam_sigma = 0;
   int qam_pairs = 0, qam_k_best = 0;
   int chosen = 0;                                     // index into solutions
+  // MatchOptions::second_neighbourhood: both runs, and which one the result is (the solutions,
+  // features and maps above are that run's). Empty / 0 when only one ran.
+  std::vector<FeatureSetRun> feature_sets;
+  int feature_set = 0;
   double qap_lower_bound = 0, qap_upper_bound = 0, qap_gap = 0;
   bool qap_certified = false;
   std::vector<QapProgress> qap_history;               // the QAP solve's bound curve (root relaxation, then search)
@@ -470,8 +501,15 @@ class Matcher {
  private:
   struct Shape;
   static double map_distortion(const Shape& from, const Shape& to, const std::vector<int>& map);
+  static double map_distortion(const std::vector<int>& samples, const Eigen::MatrixXd& sample_distances, const Shape& to,
+                               const std::vector<int>& map);
   void stage_prepare();
   void stage_features();
+  // Features → qap → hypothesis selection → (finalists) align: run() after stage_prepare.
+  void match_from_features();
+  bool second_run_applies() const;
+  FeatureSetRun score_run(const std::vector<int>& source_samples, const Eigen::MatrixXd& source_sample_distances,
+                          const std::vector<int>& target_samples, const Eigen::MatrixXd& target_sample_distances) const;
   void stage_qap();
   void stage_pmf();
   double map_distortion(const std::vector<int>& source_to_target) const;
@@ -516,6 +554,10 @@ class Matcher {
   int qam_pairs_ = 0;
   // The part of the Align stage's progress that stage_align() reports into (finalists).
   double align_from_ = 0, align_to_ = 1;
+  // Progress of the stages after prepare when two runs are made (second_neighbourhood): run 1
+  // reports into [0, 0.5], run 2 into [0.5, 1]; 0: one run.
+  int run_of_two_ = 0;
+  double neighbourhood_ = -1;  // the current run's feature neighbourhood (< 0: options_.features')
   TrilaterationFieldCache* field_cache_ = nullptr;  // target fields shared by the finalists' trilaterations
   MatchResult result_;  // in the matched components' vertex indices
   // MatchOptions::largest_component: where a shape is not matched whole, result_ with every

@@ -846,6 +846,19 @@ val match_val(int id, const MatchEntry& m) {
   o.set("earlyCycle", typed_copy("Float64Array", r.early_cycle.data(), r.early_cycle.size()));
   o.set("earlyOrientation", typed_copy("Float64Array", r.early_orientation.data(), r.early_orientation.size()));
   o.set("chosen", r.chosen);
+  val sets = val::array();
+  for (const meshmatch::FeatureSetRun& f : r.feature_sets) {
+    val x = val::object();
+    x.set("neighbourhood", f.neighbourhood);
+    x.set("chosen", f.chosen);
+    x.set("distortion", f.distortion);
+    x.set("curvature", f.curvature);
+    x.set("orientation", f.orientation);
+    x.set("seconds", f.seconds);
+    sets.call<void>("push", x);
+  }
+  o.set("featureSets", sets);
+  o.set("featureSet", r.feature_set);
   o.set("sparse", pairs_val(r.sparse));
   o.set("dense", pairs_val(r.dense_constraints));
   val q = val::object();
@@ -913,7 +926,7 @@ struct MatchProgressScope {
 };
 
 // engine.match. o: { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways,
-// selectByCurvature, verifyAll, trilaterate, largestComponent, maxVertices, upsampleMaps, finalists, finalistScore, orientationWeight, pmfSamples, eigenpairs, iterations,
+// selectByCurvature, verifyAll, trilaterate, largestComponent, maxVertices, upsampleMaps, secondFeatureSet, finalists, finalistScore, orientationWeight, pmfSamples, eigenpairs, iterations,
 // qapTimeLimit }, each a value (meshmatch.mjs validated it) or undefined / null: then the
 // default of core/matcher.h's MatchOptions holds. progress: (stage, fraction) => any.
 bool given(const val& v) { return !v.isUndefined() && !v.isNull(); }
@@ -948,6 +961,7 @@ val match(int source_id, int target_id, val o, val progress) {
     if (given(o["verifyAll"])) mo.verify_all = o["verifyAll"].as<bool>();
     if (given(o["trilaterate"])) mo.trilaterate = o["trilaterate"].as<bool>();
     if (given(o["upsampleMaps"])) mo.upsample_maps = o["upsampleMaps"].as<bool>();
+    if (given(o["secondFeatureSet"]) && !o["secondFeatureSet"].as<bool>()) mo.second_neighbourhood = 0;
     if (given(o["largestComponent"])) mo.largest_component = o["largestComponent"].as<bool>();
     if (given(o["orientationWeight"])) {
       mo.orientation_weight = o["orientationWeight"].as<double>();

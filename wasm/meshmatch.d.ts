@@ -381,6 +381,14 @@ export interface MatchOptions {
    */
   upsampleMaps?: boolean;
   /**
+   * A second run with a denser feature set (default true): on meshes of at most 15 000 vertices
+   * the pipeline from the feature points on runs twice, with the points spaced at 0.2 and at 0.1
+   * of the geodesic diameter, and the second run's map is kept only if it agrees better in mean
+   * curvature both ways, is no more distorted and keeps the orientation (`Match.featureSets`).
+   * false: the first run only (the features, qap and align stages once: faster).
+   */
+  secondFeatureSet?: boolean;
+  /**
    * Weight of the orientation constraints (signed-area functions of the matched features'
    * distance fields, which fix front/back mirror ambiguities) in every alignment (default 0.01; 0: off).
    */
@@ -406,6 +414,15 @@ export interface RematchOptions {
   removed?: Int32Array | ArrayLike<number>;
   onProgress?: (p: MatchProgressEvent) => void;
   signal?: AbortSignal;
+}
+
+export interface FeatureSetRun {
+  neighbourhood: number;
+  chosen: number;
+  distortion: number;
+  curvature: number;
+  orientation: number;
+  seconds: number;
 }
 
 export interface Match {
@@ -467,6 +484,15 @@ export interface Match {
   components: { source: MatchedPart; target: MatchedPart };
   /** Which solution the dense map uses. */
   chosen: number;
+  /**
+   * Both runs when the matcher ran twice (option secondFeatureSet): each run's feature spacing
+   * (fraction of the diameter), the solution it chose, and its final maps' two-way distortion
+   * (lower is better), two-way mean-curvature agreement (higher is better), orientation score
+   * and seconds. Empty when it ran once.
+   */
+  featureSets: FeatureSetRun[];
+  /** Which of featureSets the result is (its features, solutions and maps); 0 when it ran once. */
+  featureSet: number;
   /** s0, t0, s1, t1, …: the chosen solution's vertex pairs plus user edits. */
   sparse: Int32Array;
   /** s0, t0, …: the PMF matches given to the alignment. */

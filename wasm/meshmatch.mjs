@@ -562,7 +562,7 @@ class Engine {
    */
   // Options left undefined take the engine's defaults (core/matcher.h MatchOptions).
   match(sourceId, targetId, { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll,
-    trilaterate, largestComponent, maxVertices, upsampleMaps, finalists, finalistScore, orientationWeight, pmfSamples, eigenpairs, iterations, qapTimeLimit, onProgress = undefined, signal = undefined } = {}) {
+    trilaterate, largestComponent, maxVertices, upsampleMaps, secondFeatureSet, finalists, finalistScore, orientationWeight, pmfSamples, eigenpairs, iterations, qapTimeLimit, onProgress = undefined, signal = undefined } = {}) {
     let options;
     const opt = (v, check) => { if (v !== undefined && v !== null) check(v); };
     try {
@@ -574,7 +574,7 @@ class Engine {
       opt(finalistScore, (v) => { if (!['guarded', 'cycle', 'curvature'].includes(v)) throw usage("finalistScore must be 'guarded', 'cycle' or 'curvature'"); });
       opt(landmarks, (v) => checkInt(v, 'landmarks', 1, 10000));
       opt(pmf, (v) => { if (typeof v !== 'boolean') throw usage('pmf must be a boolean'); });
-      for (const [name, v] of Object.entries({ symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll, trilaterate, largestComponent, upsampleMaps }))
+      for (const [name, v] of Object.entries({ symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll, trilaterate, largestComponent, upsampleMaps, secondFeatureSet }))
         opt(v, (x) => { if (typeof x !== 'boolean') throw usage(`${name} must be a boolean`); });
       opt(maxVertices, (v) => {
         checkInt(v, 'maxVertices', 0, 100000000);
@@ -587,7 +587,7 @@ class Engine {
       opt(qapTimeLimit, (v) => checkNumber(v, 'qapTimeLimit', Number.MIN_VALUE, 86400));
       checkProgress(onProgress);
       checkSignal(signal);
-      options = { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll, trilaterate, largestComponent, maxVertices, upsampleMaps, finalists, finalistScore, orientationWeight,
+      options = { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll, trilaterate, largestComponent, maxVertices, upsampleMaps, secondFeatureSet, finalists, finalistScore, orientationWeight,
         pmfSamples, eigenpairs, iterations, qapTimeLimit };
     } catch (e) {
       return Promise.reject(e);

@@ -788,6 +788,12 @@ export function createMatchUi(ctx) {
     line(['QAP lower ', false], [fmt(r.qap.lowerBound), true], [' · upper ', false], [fmt(r.qap.upperBound), true],
       [' · gap ', false], [pct(r.qap.gap), true], [r.qap.certified ? ' · certified optimal' : ' · not certified', !r.qap.certified],
       [` · ${fmt(r.qap.nodes)} search nodes in ${r.qap.searchSeconds.toFixed(2)} s`, false]);
+    if (r.featureSets?.length === 2) {
+      const [f0, f1] = r.featureSets;
+      line(['feature points spaced at ', false], [`${f0.neighbourhood} and ${f1.neighbourhood}`, false], [' of the diameter: kept ', false],
+        [r.featureSet === 1 ? 'the denser set' : 'the first set', true],
+        [` (curvature agreement ${fmt(f0.curvature)} / ${fmt(f1.curvature)}, distortion ${fmt(f0.distortion)} / ${fmt(f1.distortion)}; the denser set is kept only if better in both)`, false]);
+    }
     line([`${r.sparse.length / 2} sparse → ${r.dense.length / 2} PMF matches → dense map (${fmt(r.sourceToTarget.length)} + ${fmt(r.targetToSource.length)} vertices)`, false]);
     for (const [side, c, total] of [['source', r.components?.source, r.sourceToTarget.length], ['target', r.components?.target, r.targetToSource.length]]) {
       const piece = c?.simplifiedFrom > 0 ? c.simplifiedFrom : c?.verticesMatched;
@@ -908,6 +914,8 @@ export function createMatchUi(ctx) {
           upper: Array.from(r.qap.history.upper ?? []) } : null,
       },
       chosenSolution: r.chosen,
+      featureSets: (r.featureSets ?? []).map((f) => ({ ...f })),
+      featureSet: r.featureSet ?? 0,
       features: { source: Array.from(r.sourceFeatures), target: Array.from(r.targetFeatures) },
       edits: { added: [...st.added].map(([s, t]) => [s, t]), removed: [...st.removed] },
       sparseMatches: r.sparse.length / 2,

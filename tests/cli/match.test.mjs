@@ -41,6 +41,18 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
     // The final map was trilaterated (core/geodesic_trilateration.h).
     assert.ok(j.trilateration.anchors >= 3 && j.trilateration.moved >= 0 && j.trilateration.moved <= 1 && j.trilateration.fields >= 48, JSON.stringify(j.trilateration));
     const report = JSON.parse(readFileSync(rep, 'utf8'));
+    // Two runs on meshes ≤ 15k vertices (feature points spaced at 0.2, then 0.1 of the diameter);
+    // the result is the kept one's.
+    assert.equal(j.feature_sets.length, 2);
+    assert.deepEqual(j.feature_sets.map((f) => f.neighbourhood), [0.2, 0.1]);
+    assert.ok(j.feature_set === 0 || j.feature_set === 1);
+    assert.equal(j.qap.chosen, j.feature_sets[j.feature_set].chosen);
+    for (const f of j.feature_sets) assert.ok(f.distortion > 0 && Math.abs(f.curvature) <= 2 && Math.abs(f.orientation) <= 1 && f.seconds > 0, JSON.stringify(f));
+    if (j.feature_set === 1) {  // kept only where it dominates
+      const [f0, f1] = j.feature_sets;
+      assert.ok(f1.curvature > f0.curvature && f1.distortion <= f0.distortion, JSON.stringify(j.feature_sets));
+    }
+    assert.deepEqual(report.feature_sets, j.feature_sets);
     // The partial QAM matches a subset of the source features (−1 = not matched).
     const perm = j.qap.solutions[j.qap.chosen].permutation;
     assert.equal(perm.length, j.source_features.length);
@@ -62,8 +74,10 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
     assert.equal(r2.status, 0, r2.stderr);
     assert.equal(JSON.parse(r2.stdout).qap.chosen, 1);
     // --no-trilaterate: the Green's alignment's map as it is.
-    const r3 = run('match', a, b, '--out', join(tmp, 'm3.txt'), '--k-best', '3', '--no-trilaterate', '--finalists', '1');
+    const r3 = run('match', a, b, '--out', join(tmp, 'm3.txt'), '--k-best', '3', '--no-trilaterate', '--finalists', '1', '--one-feature-set');
     assert.equal(r3.status, 0, r3.stderr);
+    assert.deepEqual(JSON.parse(r3.stdout).feature_sets, []);  // --one-feature-set: one run
+    assert.equal(JSON.parse(r3.stdout).feature_set, 0);
     assert.deepEqual(JSON.parse(r3.stdout).trilateration, { anchors: 0, moved: 0, fields: 0 });
     assert.deepEqual(JSON.parse(r3.stdout).qap.final_distortion, []);  // --finalists 1: off
     // --finalists 3 on cat4 → cat0 (several hypotheses within the margin, 17 Dec): the

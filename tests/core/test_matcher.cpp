@@ -53,6 +53,7 @@ double kim_fraction(const Mesh& S, const Mesh& T, const MatchResult& r, const st
 MatchOptions qam_8_of_14(MatchOptions o = {}) {
   o.qam_pairs = 8;
   o.target_candidates = 14;
+  o.second_neighbourhood = 0;  // one run: the mechanisms act within it
   return o;
 }
 // Runs the matcher, expecting a meshmatch::Error: its kind and message (Usage, "" if none came).
@@ -277,6 +278,7 @@ TEST_CASE("matcher: progress is monotone, cancelling during prepare or trilatera
     mo.threads = threads;
     mo.k_best = 2;
     mo.finalists = 1;  // one align stage: its parts' progress is counted below (finalists: their own test)
+    mo.second_neighbourhood = 0;  // one run (two runs: checked after this)
     std::vector<std::pair<int, double>> events;
     mo.progress = [&](MatchStage st, double f) {
       events.emplace_back(static_cast<int>(st), f);
@@ -305,6 +307,38 @@ TEST_CASE("matcher: progress is monotone, cancelling during prepare or trilatera
     // One per batch of 8 fields (the last batch may report the end of the part, 0.9).
     CHECK(r.trilateration_fields >= 48);
     CHECK(trilateration_events >= (r.trilateration_fields - 1) / 8);
+    // Two runs (MatchOptions::second_neighbourhood): prepare, then features … align twice; the
+    // first run reports into [0, 0.5] of each stage, the second into [0.5, 1]; prepare's and
+    // align's fractions never decrease.
+    {
+      MatchOptions m2 = mo;
+      m2.second_neighbourhood = MatchOptions{}.second_neighbourhood;
+      std::vector<std::pair<int, double>> ev;
+      m2.progress = [&](MatchStage st, double f) {
+        ev.emplace_back(static_cast<int>(st), f);
+        return true;
+      };
+      Matcher m2m(S, T, m2);
+      const MatchResult& r2 = m2m.run();
+      REQUIRE(r2.feature_sets.size() == 2);
+      REQUIRE(!ev.empty());
+      CHECK(ev.back() == std::make_pair(align, 1.0));
+      int run = 1, back = 0;
+      std::vector<double> last(5, 0.0);
+      for (std::size_t i = 0; i < ev.size(); ++i) {
+        const auto [st, f] = ev[i];
+        if (i > 0 && st < ev[i - 1].first) {
+          ++back, ++run;
+          CHECK(ev[i - 1].first == align);
+          CHECK(st == static_cast<int>(MatchStage::Features));
+        }
+        if (st > 0 && run == 1) CHECK(f <= 0.5 + 1e-12);
+        if (st > 0 && run == 2) CHECK(f >= 0.5 - 1e-12);
+        if (st == 0 || st == align) CHECK(f >= last[static_cast<std::size_t>(st)] - 1e-12);  // (as above: the qap stage's parts overlap)
+        last[static_cast<std::size_t>(st)] = f;
+      }
+      CHECK(back == 1);
+    }
     // Cancelling during the trilateration (its fields): Cancelled.
     MatchOptions ma = mo;
     bool asked_align = false;
@@ -634,11 +668,13 @@ TEST_CASE("matcher: a more orientation-consistent challenger passes a wider dist
     return;
   }
   const Mesh S = read_mesh_file(dir + "tr_reg_001.off"), T = read_mesh_file(dir + "tr_reg_042.off");
-  MatchOptions narrow;
+  MatchOptions base;
+  base.second_neighbourhood = 0;  // one run: the rule acts within it
+  MatchOptions narrow = base;
   narrow.finalist_oriented_distortion_ratio = narrow.finalist_distortion_ratio;  // off: the rule before
   Matcher mn(S, T, narrow);
   const MatchResult& n = mn.run();
-  Matcher md(S, T, MatchOptions{});
+  Matcher md(S, T, base);
   const MatchResult& d = md.run();
   // The same finalists and scores; only the decision differs.
   REQUIRE(n.final_cycle.size() == d.final_cycle.size());
@@ -662,6 +698,77 @@ TEST_CASE("matcher: a more orientation-consistent challenger passes a wider dist
   CHECK(fn < 0.4);
   CHECK(fnf >= 0.8);  // the turned twin: right up to the left/right flip on the limbs
   CHECK(fd >= 0.95);
+}
+
+TEST_CASE("matcher: a second, denser feature set replaces the first run's map only where it dominates (TOSCA cat2 → 3, michael0 → 1)", "[matcher][shared]") {
+  // MatchOptions::second_neighbourhood. On cat2 → 3 four of the first run's ten source features
+  // (spaced at 0.2 of the diameter) have no target candidate within 0.09–0.17 of their true
+  // image, and its best map has a hind paw on the wrong paw (0.875 under 0.25, 18 Dec); the
+  // features at 0.1 repeat, and that run's map agrees better in curvature and is less distorted
+  // (1.00). On michael0 → 1 the second run's map is not better in both ways: the first run's
+  // result must stand exactly as a single run gives it, rerun() included.
+  const std::string dir = std::string(MESHMATCH_SHARED_DATA) + "/tosca_5k_bcicp/";
+  if (!have(dir + "cat2.off")) {
+    WARN("../shared/data not present: skipped");
+    return;
+  }
+  MatchOptions one;
+  one.second_neighbourhood = 0;
+  {
+    const Mesh S = read_mesh_file(dir + "cat2.off"), T = read_mesh_file(dir + "cat3.off");
+    Matcher m1(S, T, one);
+    const MatchResult& a = m1.run();
+    CHECK(a.feature_sets.empty());
+    CHECK(a.feature_set == 0);
+    Matcher m2(S, T);
+    const MatchResult& b = m2.run();
+    REQUIRE(b.feature_sets.size() == 2);
+    CHECK(b.feature_set == 1);
+    const FeatureSetRun &r0 = b.feature_sets[0], &r1 = b.feature_sets[1];
+    CHECK(r0.neighbourhood == Approx(0.2));
+    CHECK(r1.neighbourhood == Approx(0.1));
+    // The first run is the single run: same choice, and its two-way distortion is the
+    // finalists' figure of that map.
+    CHECK(r0.chosen == a.chosen);
+    const std::size_t c = static_cast<std::size_t>(a.chosen);
+    REQUIRE(a.final_distortion.size() > c);
+    CHECK(r0.distortion == Approx(a.final_distortion[c] + a.final_distortion_back[c]).epsilon(1e-9));
+    CHECK(r0.curvature == Approx(a.final_curvature[c] + a.final_curvature_back[c]).epsilon(1e-9));
+    // Dominance, and the result is the second run's.
+    CHECK(r1.curvature > r0.curvature);
+    CHECK(r1.distortion <= r0.distortion);
+    CHECK(r1.orientation >= r0.orientation - MatchOptions{}.finalist_orientation_drop);
+    CHECK(b.chosen == r1.chosen);
+    CHECK(b.source_features != a.source_features);
+    // Both runs' stage seconds are counted.
+    CHECK(b.seconds[2] > 0);
+    CHECK(r0.seconds + r1.seconds == Approx(b.seconds[1] + b.seconds[2] + b.seconds[3] + b.seconds[4]).epsilon(1e-6));
+    const double fa = kim_fraction(S, T, a, dir, "cat2", "cat3", false), fb = kim_fraction(S, T, b, dir, "cat2", "cat3", false);
+    INFO("one run " << fa << ", two runs " << fb);
+    CHECK(fa < 0.92);
+    CHECK(fb >= 0.97);
+  }
+  {
+    const Mesh S = read_mesh_file(dir + "michael0.off"), T = read_mesh_file(dir + "michael1.off");
+    Matcher m1(S, T, one);
+    const MatchResult a = m1.run();
+    Matcher m2(S, T);
+    const MatchResult b = m2.run();
+    REQUIRE(b.feature_sets.size() == 2);
+    REQUIRE(b.feature_set == 0);
+    CHECK_FALSE((b.feature_sets[1].curvature > b.feature_sets[0].curvature && b.feature_sets[1].distortion <= b.feature_sets[0].distortion));
+    CHECK(b.source_features == a.source_features);
+    CHECK(b.target_features == a.target_features);
+    CHECK(b.chosen == a.chosen);
+    CHECK(b.solutions.size() == a.solutions.size());
+    CHECK(b.source_to_target == a.source_to_target);
+    CHECK(b.target_to_source == a.target_to_source);
+    CHECK(kim_fraction(S, T, b, dir, "michael0", "michael1", false) >= 0.97);
+    // The restored state re-runs like the single run's.
+    REQUIRE(a.solutions.size() >= 2);
+    const std::vector<int> ra = m1.rerun(1, {}).source_to_target, rb = m2.rerun(1, {}).source_to_target;
+    CHECK(ra == rb);
+  }
 }
 
 TEST_CASE("matcher: the guarded curvature rule keeps out a mirror image (TOSCA victoria1 → 2)", "[matcher][shared]") {
@@ -717,13 +824,15 @@ TEST_CASE("matcher: a symmetric flip among the finalists is stopped only by a wi
     return;
   }
   const Mesh S = read_mesh_file(dir + "michael1.off"), T = read_mesh_file(dir + "michael3.off");
-  MatchOptions pr;
+  MatchOptions base;
+  base.second_neighbourhood = 0;  // one run: the rule acts within it
+  MatchOptions pr = base;
   pr.finalist_flip_prune_ratio = pr.finalist_prune_ratio;  // as before: one ratio for all
   Matcher mp(S, T, pr);
   const MatchResult& p = mp.run();
-  Matcher md(S, T, MatchOptions{});
+  Matcher md(S, T, base);
   const MatchResult& d = md.run();
-  MatchOptions one;
+  MatchOptions one = base;
   one.finalists = 1;
   Matcher m1(S, T, one);
   const std::size_t b = static_cast<std::size_t>(m1.run().chosen), x = static_cast<std::size_t>(d.chosen);

@@ -77,8 +77,17 @@ for (const build of BUILDS) {
       });
       assert.equal(stages[0], 'prepare');
       assert.equal(stages.at(-1), 'align');
+      // In pipeline order, also with two runs (the second feature set): the bindings forward a
+      // stage's events only until a later stage has reported.
       for (let i = 1; i < stages.length; ++i)
         assert.ok(STAGES.indexOf(stages[i]) > STAGES.indexOf(stages[i - 1]), `stages in order: ${stages}`);
+      // Two runs on this small pair (MatchOptions::second_neighbourhood): feature points at 0.2
+      // and at 0.1 of the diameter; the result is the kept run's.
+      assert.equal(m.featureSets.length, 2);
+      assert.deepEqual(m.featureSets.map((f) => f.neighbourhood), [0.2, 0.1]);
+      assert.ok(m.featureSet === 0 || m.featureSet === 1);
+      assert.equal(m.chosen, m.featureSets[m.featureSet].chosen);
+      for (const f of m.featureSets) assert.ok(f.distortion > 0 && f.seconds > 0 && Math.abs(f.orientation) <= 1, JSON.stringify(f));
       for (const st of ['prepare', 'features', 'qap', 'align']) assert.ok(stages.includes(st), `${st} reported: ${stages}`);
       assert.equal(lastFraction.align, 1);
       const n = A.length / 3;
