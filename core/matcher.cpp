@@ -658,13 +658,21 @@ const MatchResult& Matcher::run() {
     const int pairs = qam_pairs_;
     run_of_two_ = 2;
     neighbourhood_ = options_.second_neighbourhood;
-    match_from_features();
-    const FeatureSetRun b = score_run(ssA, sdA, tsA, tdA);
-    const bool take_b = b.curvature > a.curvature && b.distortion <= a.distortion &&
+    // A failure of the second run (other than a cancellation) leaves the first run's result.
+    bool failed = false;
+    FeatureSetRun b;
+    try {
+      match_from_features();
+      b = score_run(ssA, sdA, tsA, tdA);
+    } catch (const Error& e) {
+      if (e.kind() == ErrorKind::Cancelled) throw;
+      failed = true;
+    }
+    const bool take_b = !failed && b.curvature > a.curvature && b.distortion <= a.distortion &&
                         b.orientation >= a.orientation - options_.finalist_orientation_drop &&
                         b.orientation > -options_.orientation_threshold;
     double seconds[5];
-    for (int k = 0; k < 5; ++k) seconds[k] = result_.seconds[k] + (k > 0 ? first.seconds[k] : 0.0);
+    for (int k = 0; k < 5; ++k) seconds[k] = (failed ? 0.0 : result_.seconds[k]) + (k > 0 || failed ? first.seconds[k] : 0.0);
     if (!take_b) {
       result_ = std::move(first);
       s_->samples = ssA, t_->samples = tsA;
@@ -674,7 +682,8 @@ const MatchResult& Matcher::run() {
       qam_sigma_ = sigma, qam_pairs_ = pairs;
     }
     for (int k = 0; k < 5; ++k) result_.seconds[k] = seconds[k];
-    result_.feature_sets = {a, b};
+    result_.feature_sets = {a};
+    if (!failed) result_.feature_sets.push_back(b);
     result_.feature_set = take_b ? 1 : 0;
   }
   publish();

@@ -269,8 +269,10 @@ struct MatchOptions {
   // map replaces the first one only if it dominates it: two-way mean-curvature agreement higher,
   // two-way isometric distortion (on the first run's samples) no higher, orientation score at
   // most finalist_orientation_drop lower. MatchResult::feature_sets has both runs' scores.
-  // ≤ 0 (or equal to features.neighbourhood): one run. Costs the features, qap and align
-  // stages twice (bench/README "18 Dec").
+  // Replayed from both runs' scored finalists: 0.972 → 0.979 under 0.25 on the 62 benchmark pairs
+  // it was designed on, 0.938 → 0.963 on 80 untouched ones (no pair lost on either). ≤ 0 (or
+  // equal to features.neighbourhood): one run. Costs the features, qap and align stages twice:
+  // 5k pair 6.0 → 9.7 s native, 12.4 → 17.0 s WASM single-threaded (bench/README "18 Dec (night)").
   double second_neighbourhood = 0.1;
   // What decides among the finalists: Cycle, the lowest cycle error of the final maps
   // (MatchResult::final_cycle: the mean geodesic distance from each sample of either shape to
@@ -444,7 +446,8 @@ struct MatchResult {
   int qam_pairs = 0, qam_k_best = 0;
   int chosen = 0;                                     // index into solutions
   // MatchOptions::second_neighbourhood: both runs, and which one the result is (the solutions,
-  // features and maps above are that run's). Empty / 0 when only one ran.
+  // features and maps above are that run's). Empty / 0 when only one ran; only the first when
+  // the second failed (its error is dropped: the first run's result stands).
   std::vector<FeatureSetRun> feature_sets;
   int feature_set = 0;
   double qap_lower_bound = 0, qap_upper_bound = 0, qap_gap = 0;

@@ -488,7 +488,8 @@ export interface Match {
    * Both runs when the matcher ran twice (option secondFeatureSet): each run's feature spacing
    * (fraction of the diameter), the solution it chose, and its final maps' two-way distortion
    * (lower is better), two-way mean-curvature agreement (higher is better), orientation score
-   * and seconds. Empty when it ran once.
+   * and seconds. Empty when it ran once; only the first when the second run failed (the first
+   * run's result then stands).
    */
   featureSets: FeatureSetRun[];
   /** Which of featureSets the result is (its features, solutions and maps); 0 when it ran once. */
