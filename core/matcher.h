@@ -124,7 +124,9 @@ struct MatchOptions {
   FieldMethod feature_geodesics = FieldMethod::Exact;
   // Grow the matches with the Product Manifold Filter (Eq. 6.25–6.27) before the alignment.
   // Off by default: measured on TOSCA/FAUST pairs, the alignment from the sparse pairs alone
-  // is more accurate (the PMF's kernel mixes up symmetric parts; see the issue note).
+  // is more accurate (the PMF's kernel mixes up symmetric parts). Again on 18 Dec with the
+  // current pipeline (bench --pmf, 8 TOSCA/FAUST pairs): the same fraction under 0.25, mean
+  // error 0.034 → 0.037, 8.6× the time (bench/README.md "18 Dec (day)").
   bool pmf = false;
   int pmf_samples = 200;
   int eigenpairs = 20;       // k of the Green's embedding
