@@ -274,7 +274,9 @@ struct MatchOptions {
   // Replayed from both runs' scored finalists: 0.972 → 0.979 under 0.25 on the 62 benchmark pairs
   // it was designed on, 0.938 → 0.963 on 80 untouched ones (no pair lost on either). ≤ 0 (or
   // equal to features.neighbourhood): one run. Costs the features, qap and align stages twice:
-  // 5k pair 6.0 → 9.7 s native, 12.4 → 17.0 s WASM single-threaded (bench/README "18 Dec (night)").
+  // on the idle machine the 5k TOSCA pair takes 2.3 → 4.7 s native and 9.2 s WASM
+  // single-threaded with both runs, the 12.5k SCAPE pair 12.1 → 22.3 s native (bench/README
+  // "18 Dec (day)"; the night's 12.4 → 17.0 s WASM were measured beside a CI run).
   double second_neighbourhood = 0.1;
   // What decides among the finalists: Cycle, the lowest cycle error of the final maps
   // (MatchResult::final_cycle: the mean geodesic distance from each sample of either shape to

@@ -794,7 +794,9 @@ export function createMatchUi(ctx) {
         [r.featureSet === 1 ? 'the denser set' : 'the first set', true],
         [` (curvature agreement ${fmt(f0.curvature)} / ${fmt(f1.curvature)}, distortion ${fmt(f0.distortion)} / ${fmt(f1.distortion)}; the denser set is kept only if better in both)`, false]);
     }
-    line([`${r.sparse.length / 2} sparse → ${r.dense.length / 2} PMF matches → dense map (${fmt(r.sourceToTarget.length)} + ${fmt(r.targetToSource.length)} vertices)`, false]);
+    // The PMF (match option pmf, off by default) grows the sparse matches before the alignment.
+    const grown = r.dense.length > r.sparse.length ? ` → ${r.dense.length / 2} PMF matches` : ' matches';
+    line([`${r.sparse.length / 2} sparse${grown} → dense map (${fmt(r.sourceToTarget.length)} + ${fmt(r.targetToSource.length)} vertices)`, false]);
     for (const [side, c, total] of [['source', r.components?.source, r.sourceToTarget.length], ['target', r.components?.target, r.targetToSource.length]]) {
       const piece = c?.simplifiedFrom > 0 ? c.simplifiedFrom : c?.verticesMatched;
       if (c && (c.count > 1 || piece + (c.verticesWelded ?? 0) < total))
