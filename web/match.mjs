@@ -792,7 +792,7 @@ export function createMatchUi(ctx) {
       const [f0, f1] = r.featureSets;
       line(['feature points spaced at ', false], [`${f0.neighbourhood} and ${f1.neighbourhood}`, false], [' of the diameter: kept ', false],
         [r.featureSet === 1 ? 'the denser set' : 'the first set', true],
-        [` (curvature agreement ${fmt(f0.curvature)} / ${fmt(f1.curvature)}, distortion ${fmt(f0.distortion)} / ${fmt(f1.distortion)}; the denser set is kept only if better in both)`, false]);
+        [` (curvature agreement ${fmt(f0.curvature)} / ${fmt(f1.curvature)}, distortion ${fmt(f0.distortion)} / ${fmt(f1.distortion)}; the denser set is kept only if better in both and keeps the orientation)`, false]);
     }
     // The PMF (match option pmf, off by default) grows the sparse matches before the alignment.
     const grown = r.dense.length > r.sparse.length ? ` → ${r.dense.length / 2} PMF matches` : ' matches';
