@@ -32,7 +32,7 @@ endforeach()
 
 add_library(meshmatch_core STATIC
   core/mesh_io.cpp core/off_io.cpp core/ply_io.cpp core/obj_io.cpp core/gltf_io.cpp
-  core/weld.cpp core/mesh_report.cpp core/mesh_components.cpp core/face_orientation.cpp core/mesh_simplify.cpp core/laplacian.cpp core/spectrum.cpp
+  core/weld.cpp core/mesh_report.cpp core/mesh_components.cpp core/face_orientation.cpp core/mesh_simplify.cpp core/laplacian.cpp core/intrinsic_triangulation.cpp core/spectrum.cpp
   core/mesh_topology.cpp core/exact_geodesic.cpp core/heat_geodesic.cpp
   core/geodesic_distance.cpp core/geodesic_bounds.cpp
   core/spectral_shape.cpp core/green_embedding.cpp core/green_alignment.cpp

@@ -38,6 +38,8 @@ class GeodesicFieldSolver {
   Eigen::MatrixXd fields(const std::vector<int>& sources) const;
   const GeodesicFieldOptions& options() const { return options_; }
   int num_vertices() const;
+  // The heat solver (its operator: heat()->laplacian()), or nullptr for exact fields.
+  const HeatGeodesicSolver* heat() const { return heat_.get(); }
 
  private:
   const Mesh& mesh_;

@@ -1,10 +1,14 @@
 #include "heat_geodesic.h"
 
 #include <algorithm>
+#include <array>
+#include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <limits>
 
 #include "error.h"
+#include "intrinsic_triangulation.h"
 #include "mesh_topology.h"
 
 namespace meshmatch {
@@ -21,70 +25,156 @@ struct HeatGeodesicSolver::Impl {
   std::vector<int> reduced_of;    // mesh vertex → reduced index or -1 (pinned)
   std::vector<int> component;     // per vertex
   int components = 0;
-  // Per face: gradient operator rows g_c = (N × e_c)/(2A) for the edge opposite corner c,
-  // and the cotangents at the corners for the divergence.
+  // The faces the operator lives on: the mesh's, or the intrinsic Delaunay triangulation's
+  // (then each laid out in its own plane, z = 0). Per face: its vertices, corner positions,
+  // gradient operator rows g_c = (N × e_c)/(2A) for the edge opposite corner c, and the
+  // cotangents at the corners for the divergence.
+  int num_faces = 0;
+  std::vector<int> vertex;            // 3 per face
+  std::vector<Eigen::Vector3d> pos;   // 3 per face
   std::vector<Eigen::Vector3d> grad;  // 3 per face
   std::vector<double> cot;            // 3 per face
+  std::vector<double> area;           // per face, times its weight (0.5 on a tufted cover)
+  double face_weight = 1.0;
   std::vector<char> face_ok;
 };
 
 HeatGeodesicSolver::HeatGeodesicSolver(const Mesh& mesh, HeatGeodesicOptions options)
-    : mesh_(mesh), boundary_average_(options.boundary_average) {
-  const MeshTopology topo = mesh_topology(mesh);
-  double h90 = topo.mean_edge_length;
-  if (!topo.length.empty()) {
-    std::vector<double> L = topo.length;
-    std::nth_element(L.begin(), L.begin() + static_cast<std::ptrdiff_t>(L.size() * 9 / 10), L.end());
-    h90 = L[L.size() * 9 / 10];
-  }
-  const double hm = topo.mean_edge_length;
+    : mesh_(mesh), boundary_average_(options.boundary_average), laplacian_options_(options.laplacian) {
+  laplacian_options_.full_mass = false;
   spacing_ = options.spacing == HeatSpacing::Percentile90Edge ? HeatSpacing::Percentile90Edge : HeatSpacing::MeanEdge;
-  build(options.time_scale * (spacing_ == HeatSpacing::MeanEdge ? hm * hm : h90 * h90));
+  build(options.time_scale, spacing_);
   if (options.spacing == HeatSpacing::Auto && mesh.V.rows() > 0 && eikonal_residual(distances({0})) > 0.15) {
     spacing_ = HeatSpacing::Percentile90Edge;
-    build(options.time_scale * h90 * h90);
+    build(options.time_scale, spacing_);
   }
 }
 
 double HeatGeodesicSolver::eikonal_residual(const Eigen::VectorXd& phi) const {
   const Impl& m = *impl_;
   double s = 0, area = 0;
-  for (Eigen::Index f = 0; f < mesh_.F.rows(); ++f) {
+  for (int f = 0; f < m.num_faces; ++f) {
     if (!m.face_ok[static_cast<std::size_t>(f)]) continue;
-    const int i0 = mesh_.F(f, 0), i1 = mesh_.F(f, 1), i2 = mesh_.F(f, 2);
+    const int i0 = m.vertex[static_cast<std::size_t>(3 * f)], i1 = m.vertex[static_cast<std::size_t>(3 * f + 1)],
+              i2 = m.vertex[static_cast<std::size_t>(3 * f + 2)];
     if (!std::isfinite(phi[i0]) || !std::isfinite(phi[i1]) || !std::isfinite(phi[i2])) continue;
     const Eigen::Vector3d g = phi[i0] * m.grad[static_cast<std::size_t>(3 * f)] + phi[i1] * m.grad[static_cast<std::size_t>(3 * f + 1)] +
                               phi[i2] * m.grad[static_cast<std::size_t>(3 * f + 2)];
-    const double a = 0.5 * (mesh_.V.row(i1) - mesh_.V.row(i0)).cross(mesh_.V.row(i2) - mesh_.V.row(i0)).norm();
+    const double a = m.area[static_cast<std::size_t>(f)];
     s += a * std::abs(g.norm() - 1.0);
     area += a;
   }
   return area > 0 ? s / area : 0.0;
 }
 
-void HeatGeodesicSolver::build(double t) {
+void HeatGeodesicSolver::build(double time_scale, HeatSpacing spacing) {
   const Mesh& mesh = mesh_;
   impl_ = std::make_unique<Impl>();
   has_boundary_ = false;
-  const int n = static_cast<int>(mesh.V.rows()), nf = static_cast<int>(mesh.F.rows());
-  const Laplacian L = cotan_laplacian(mesh);
+  const int n = static_cast<int>(mesh.V.rows());
+  Impl& m = *impl_;
+  Laplacian L;
+  // On a mesh that is already intrinsically Delaunay (no flip, no cover, no mollification)
+  // the intrinsic operator is the cotan one: the mesh's own faces are used, bit for bit.
+  bool mesh_faces = laplacian_options_.kind == LaplacianKind::Cotan;
+  IntrinsicTriangulation T;
+  if (!mesh_faces) {
+    IntrinsicTriangulationOptions io;
+    io.mollify = laplacian_options_.mollify;
+    T = intrinsic_delaunay_triangulation(mesh, io);
+    mesh_faces = T.flips == 0 && !T.tufted && T.mollified_by == 0;
+  }
+  if (!mesh_faces) {
+    L = intrinsic_laplacian(T);
+    m.num_faces = T.num_faces();
+    m.face_weight = T.face_weight;
+    m.vertex.resize(static_cast<std::size_t>(3 * m.num_faces));
+    m.pos.resize(static_cast<std::size_t>(3 * m.num_faces));
+    for (int f = 0; f < m.num_faces; ++f) {
+      const std::array<Eigen::Vector2d, 3> p = T.layout(f);
+      for (int c = 0; c < 3; ++c) {
+        m.vertex[static_cast<std::size_t>(3 * f + c)] = T.faces[static_cast<std::size_t>(f)][static_cast<std::size_t>(c)];
+        m.pos[static_cast<std::size_t>(3 * f + c)] = Eigen::Vector3d(p[static_cast<std::size_t>(c)].x(), p[static_cast<std::size_t>(c)].y(), 0.0);
+      }
+    }
+  } else {
+    const auto tl = std::chrono::steady_clock::now();
+    L = cotan_laplacian(mesh);
+    L.info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tl).count();
+    if (laplacian_options_.kind == LaplacianKind::Intrinsic) {
+      L.info.kind = LaplacianKind::Intrinsic;
+      L.info.seconds += T.seconds;
+    }
+    m.num_faces = static_cast<int>(mesh.F.rows());
+    m.vertex.resize(static_cast<std::size_t>(3 * m.num_faces));
+    m.pos.resize(static_cast<std::size_t>(3 * m.num_faces));
+    for (int f = 0; f < m.num_faces; ++f)
+      for (int c = 0; c < 3; ++c) {
+        m.vertex[static_cast<std::size_t>(3 * f + c)] = mesh.F(f, c);
+        m.pos[static_cast<std::size_t>(3 * f + c)] = mesh.V.row(mesh.F(f, c)).transpose();
+      }
+  }
+  const int nf = m.num_faces;
+  // The spacing h of t = time_scale · h²: an edge-length statistic of the triangulation the
+  // operator lives on (the intrinsic one's edges are the flipped, geodesic ones, as in CGAL).
+  std::vector<double> lengths;
+  if (!mesh_faces) {
+    lengths.reserve(static_cast<std::size_t>(3 * nf));
+    for (int f = 0; f < nf; ++f)
+      for (int c = 0; c < 3; ++c)
+        lengths.push_back((m.pos[static_cast<std::size_t>(3 * f + (c + 1) % 3)] - m.pos[static_cast<std::size_t>(3 * f + c)]).norm());
+  }
   for (int i = 0; i < n; ++i)
     if (!(L.W[i] > 0))
       throw Error(ErrorKind::InvalidMesh, "vertex " + std::to_string(i) + " has zero area (unreferenced or only in degenerate triangles)");
+  for (int i = 0; i < n; ++i)
+    if (!std::isfinite(L.W[i])) throw Error(ErrorKind::InvalidMesh, "vertex " + std::to_string(i) + " has a non-finite area");
   const MeshTopology topo = mesh_topology(mesh);
-  t_ = t;
-  Impl& m = *impl_;
+  if (lengths.empty()) lengths = topo.length;
+  double h = 0;
+  if (!lengths.empty()) {
+    if (spacing == HeatSpacing::Percentile90Edge) {
+      std::nth_element(lengths.begin(), lengths.begin() + static_cast<std::ptrdiff_t>(lengths.size() * 9 / 10), lengths.end());
+      h = lengths[lengths.size() * 9 / 10];
+    } else {
+      double sum = 0;
+      for (double l : lengths) sum += l;
+      h = !mesh_faces ? sum / static_cast<double>(lengths.size()) : topo.mean_edge_length;
+    }
+  }
+  t_ = time_scale * h * h;
+  laplacian_info_ = L.info;
 
   SpMat A = L.C * t_;
   for (int i = 0; i < n; ++i) A.coeffRef(i, i) += L.W[i];
   m.heat_neumann.compute(A);
   if (m.heat_neumann.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "heat method: factorization of W + tC failed");
 
-  for (char b : topo.boundary) has_boundary_ |= b != 0;
+  // Boundary vertices: on the intrinsic operator only those of edges with one face (a
+  // non-manifold edge is no boundary for the tufted cover); on the cotan one mesh_topology's.
+  std::vector<char> boundary = topo.boundary;
+  if (L.info.kind == LaplacianKind::Intrinsic && L.info.tufted) {
+    std::fill(boundary.begin(), boundary.end(), 0);
+    std::vector<std::pair<std::uint64_t, int>> e;
+    e.reserve(static_cast<std::size_t>(3 * mesh.F.rows()));
+    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
+      for (int c = 0; c < 3; ++c) {
+        const std::uint32_t a = static_cast<std::uint32_t>(mesh.F(f, c)), b = static_cast<std::uint32_t>(mesh.F(f, (c + 1) % 3));
+        e.push_back({(static_cast<std::uint64_t>(std::min(a, b)) << 32) | std::max(a, b), 0});
+      }
+    std::sort(e.begin(), e.end());
+    for (std::size_t i = 0; i < e.size();) {
+      std::size_t j = i;
+      while (j < e.size() && e[j].first == e[i].first) ++j;
+      if (j - i == 1) boundary[static_cast<std::size_t>(e[i].first >> 32)] = boundary[static_cast<std::size_t>(e[i].first & 0xffffffffu)] = 1;
+      i = j;
+    }
+  }
+  for (char b : boundary) has_boundary_ |= b != 0;
   if (has_boundary_ && boundary_average_) {
     m.interior_of.assign(static_cast<std::size_t>(n), -1);
     for (int i = 0; i < n; ++i)
-      if (!topo.boundary[static_cast<std::size_t>(i)]) {
+      if (!boundary[static_cast<std::size_t>(i)]) {
         m.interior_of[static_cast<std::size_t>(i)] = static_cast<int>(m.interior.size());
         m.interior.push_back(i);
       }
@@ -146,12 +236,14 @@ void HeatGeodesicSolver::build(double t) {
 
   m.grad.resize(static_cast<std::size_t>(3 * nf));
   m.cot.resize(static_cast<std::size_t>(3 * nf));
+  m.area.resize(static_cast<std::size_t>(nf));
   m.face_ok.resize(static_cast<std::size_t>(nf));
   for (int f = 0; f < nf; ++f) {
-    const Eigen::Vector3d p[3] = {mesh.V.row(mesh.F(f, 0)).transpose(), mesh.V.row(mesh.F(f, 1)).transpose(),
-                                  mesh.V.row(mesh.F(f, 2)).transpose()};
+    const Eigen::Vector3d p[3] = {m.pos[static_cast<std::size_t>(3 * f)], m.pos[static_cast<std::size_t>(3 * f + 1)],
+                                  m.pos[static_cast<std::size_t>(3 * f + 2)]};
     const Eigen::Vector3d N2 = (p[1] - p[0]).cross(p[2] - p[0]);  // 2A · normal
     const double a2 = N2.norm();
+    m.area[static_cast<std::size_t>(f)] = 0.5 * a2 * m.face_weight;
     m.face_ok[static_cast<std::size_t>(f)] = a2 > 0 && std::isfinite(a2);
     if (!m.face_ok[static_cast<std::size_t>(f)]) continue;
     const Eigen::Vector3d Nn = N2 / a2;
@@ -168,7 +260,7 @@ HeatGeodesicSolver::~HeatGeodesicSolver() = default;
 
 Eigen::VectorXd HeatGeodesicSolver::distances(const std::vector<int>& sources) const {
   const Impl& m = *impl_;
-  const int n = static_cast<int>(mesh_.V.rows()), nf = static_cast<int>(mesh_.F.rows());
+  const int n = static_cast<int>(mesh_.V.rows()), nf = m.num_faces;
   if (sources.empty()) throw Error(ErrorKind::Usage, "no source vertex given");
   Eigen::VectorXd delta = Eigen::VectorXd::Zero(n);
   std::vector<char> has_source(static_cast<std::size_t>(m.components), 0);
@@ -193,7 +285,8 @@ Eigen::VectorXd HeatGeodesicSolver::distances(const std::vector<int>& sources) c
   Eigen::VectorXd div = Eigen::VectorXd::Zero(n);
   for (int f = 0; f < nf; ++f) {
     if (!m.face_ok[static_cast<std::size_t>(f)]) continue;
-    const int i0 = mesh_.F(f, 0), i1 = mesh_.F(f, 1), i2 = mesh_.F(f, 2);
+    const int i0 = m.vertex[static_cast<std::size_t>(3 * f)], i1 = m.vertex[static_cast<std::size_t>(3 * f + 1)],
+              i2 = m.vertex[static_cast<std::size_t>(3 * f + 2)];
     Eigen::Vector3d g = u[i0] * m.grad[static_cast<std::size_t>(3 * f)] + u[i1] * m.grad[static_cast<std::size_t>(3 * f + 1)] +
                         u[i2] * m.grad[static_cast<std::size_t>(3 * f + 2)];
     const double gn = g.norm();
@@ -203,10 +296,11 @@ Eigen::VectorXd HeatGeodesicSolver::distances(const std::vector<int>& sources) c
     for (int c = 0; c < 3; ++c) {
       // ∇·X at vertex i: ½ Σ cot θ₁ (e₁·X) + cot θ₂ (e₂·X), e₁, e₂ the edges leaving i,
       // θ₁, θ₂ the angles opposite them.
-      const int i = idx[c], j = idx[(c + 1) % 3], k = idx[(c + 2) % 3];
-      const Eigen::Vector3d e1 = mesh_.V.row(j).transpose() - mesh_.V.row(i).transpose();
-      const Eigen::Vector3d e2 = mesh_.V.row(k).transpose() - mesh_.V.row(i).transpose();
-      div[i] += 0.5 * (m.cot[static_cast<std::size_t>(3 * f + (c + 2) % 3)] * e1.dot(X) +
+      const int i = idx[c];
+      const Eigen::Vector3d& pi = m.pos[static_cast<std::size_t>(3 * f + c)];
+      const Eigen::Vector3d e1 = m.pos[static_cast<std::size_t>(3 * f + (c + 1) % 3)] - pi;
+      const Eigen::Vector3d e2 = m.pos[static_cast<std::size_t>(3 * f + (c + 2) % 3)] - pi;
+      div[i] += 0.5 * m.face_weight * (m.cot[static_cast<std::size_t>(3 * f + (c + 2) % 3)] * e1.dot(X) +
                        m.cot[static_cast<std::size_t>(3 * f + (c + 1) % 3)] * e2.dot(X));
     }
   }

@@ -3,7 +3,10 @@
 //   1. heat step     (W + tC) u = δ_sources,  t = time_scale · h²  (h: an edge-length statistic)
 //   2. unit field    X = −∇u / |∇u|  per face
 //   3. Poisson       C φ = −∇·X,  φ shifted so that its minimum on each component is 0
-// with C, W the cotan stiffness and lumped mass of Eq. 2.18/2.19. On meshes with boundary the
+// with C, W the cotan stiffness and lumped mass of Eq. 2.18/2.19 — by default on the intrinsic
+// Delaunay triangulation (intrinsic_triangulation.h), where gradient and divergence are taken
+// per intrinsic triangle laid out in the plane, as in CGAL's Heat_method_3 and
+// geometry-central; with LaplacianKind::Cotan on the mesh's own triangles. On meshes with boundary the
 // heat step is the average of the Neumann and the Dirichlet (u = 0 on the boundary)
 // solutions, as the paper recommends. All factorizations are computed once, in the
 // constructor; distances() is const and safe to call from several threads.
@@ -20,7 +23,7 @@
 namespace meshmatch {
 
 enum class HeatSpacing {
-  MeanEdge,          // h = mean edge length (Crane et al.'s rule)
+  MeanEdge,          // h = mean edge length (Crane et al.'s rule; of the intrinsic edges on that operator)
   Percentile90Edge,  // h = the 90th percentile of the edge lengths
   // Default: the mean edge length, unless a probe field from vertex 0 violates the eikonal
   // equation (area-weighted mean of | |∇φ| − 1 | above 0.15), then the 90th percentile.
@@ -35,6 +38,8 @@ struct HeatGeodesicOptions {
   double time_scale = 1.0;       // t = time_scale · h²
   HeatSpacing spacing = HeatSpacing::Auto;
   bool boundary_average = true;  // average Neumann and Dirichlet heat solutions
+  // The operator (kind, mollification); the default is the intrinsic Delaunay Laplacian.
+  LaplacianOptions laplacian;
 };
 
 class HeatGeodesicSolver {
@@ -49,15 +54,19 @@ class HeatGeodesicSolver {
   // Area-weighted mean of | |∇φ| − 1 | over the faces: 0 for an exact distance function.
   double eikonal_residual(const Eigen::VectorXd& phi) const;
   bool has_boundary() const { return has_boundary_; }
+  // How the operator the solver was built on came about (kind, flips, tufted, seconds).
+  const LaplacianInfo& laplacian() const { return laplacian_info_; }
 
  private:
   struct Impl;
   const Mesh& mesh_;
-  void build(double t);
+  void build(double time_scale, HeatSpacing spacing);
   double t_ = 0;
   HeatSpacing spacing_ = HeatSpacing::MeanEdge;
   bool has_boundary_ = false;
   bool boundary_average_ = true;
+  LaplacianOptions laplacian_options_;
+  LaplacianInfo laplacian_info_;
   std::unique_ptr<Impl> impl_;
 };
 

@@ -1,10 +1,45 @@
 #include "laplacian.h"
 
 #include <Eigen/Geometry>
+#include <chrono>
 #include <cmath>
 #include <vector>
 
+#include "error.h"
+#include "intrinsic_triangulation.h"
+
 namespace meshmatch {
+
+LaplacianKind laplacian_kind_from_name(const std::string& name) {
+  if (name == "cotan") return LaplacianKind::Cotan;
+  if (name == "intrinsic") return LaplacianKind::Intrinsic;
+  throw Error(ErrorKind::Usage, "laplacian must be cotan or intrinsic, got '" + name + "'");
+}
+
+const char* laplacian_kind_name(LaplacianKind kind) { return kind == LaplacianKind::Cotan ? "cotan" : "intrinsic"; }
+
+Laplacian build_laplacian(const Mesh& mesh, const LaplacianOptions& options) {
+  if (options.kind == LaplacianKind::Cotan) {
+    const auto t0 = std::chrono::steady_clock::now();
+    Laplacian L = cotan_laplacian(mesh, options);
+    L.info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return L;
+  }
+  if (options.full_mass) throw Error(ErrorKind::Usage, "the intrinsic Laplacian has a lumped mass only");
+  IntrinsicTriangulationOptions io;
+  io.mollify = options.mollify;
+  const IntrinsicTriangulation T = intrinsic_delaunay_triangulation(mesh, io);
+  if (T.flips == 0 && !T.tufted && T.mollified_by == 0) {
+    // Already intrinsically Delaunay: the same operator as cotan_laplacian, whose extrinsic
+    // formula is used so that the two agree bit for bit.
+    const auto t0 = std::chrono::steady_clock::now();
+    Laplacian L = cotan_laplacian(mesh, options);
+    L.info.kind = LaplacianKind::Intrinsic;
+    L.info.seconds = T.seconds + std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return L;
+  }
+  return intrinsic_laplacian(T);
+}
 
 Laplacian cotan_laplacian(const Mesh& mesh, const LaplacianOptions& options) {
   const Eigen::Index n = mesh.V.rows();

@@ -24,17 +24,18 @@ SpectralShape from_laplacian(const Laplacian& L, int k, const SpectrumOptions& o
   s.phi = std::move(r.eigenvectors);
   s.mass = L.W;
   s.area = area;
+  s.laplacian = L.info;
   return s;
 }
 }  // namespace
 
-SpectralShape spectral_shape(const Mesh& mesh, int k, const SpectrumOptions& options) {
+SpectralShape spectral_shape(const Mesh& mesh, int k, const SpectrumOptions& options, const LaplacianOptions& laplacian) {
   if (k < 2) throw Error(ErrorKind::Usage, "at least 2 eigenpairs are needed");
   const double area = mesh_report(mesh).area;
   if (!(area > 0) || !std::isfinite(area)) throw Error(ErrorKind::InvalidMesh, "the mesh has no area");
   Mesh unit = mesh;
   unit.V /= std::sqrt(area);
-  return from_laplacian(cotan_laplacian(unit), k, options, area, "shape");
+  return from_laplacian(build_laplacian(unit, laplacian), k, options, area, "shape");
 }
 
 SpectralShape spectral_shape_points(const Vertices& points, int k, const SpectrumOptions& options) {

@@ -17,13 +17,15 @@ struct SpectralShape {
   Eigen::MatrixXd phi;     // #V × k, φᵀ W φ = I (unit area)
   Eigen::VectorXd mass;    // lumped vertex areas, Σ = 1
   double area = 1;         // the original surface area
+  LaplacianInfo laplacian; // the operator's kind, flips, build seconds
   int num_vertices() const { return static_cast<int>(phi.rows()); }
   int k() const { return static_cast<int>(lambda.size()); }
 };
 
-// Computes k eigenpairs of the unit-area copy of the mesh. Throws InvalidMesh if the shape
-// has more than one connected component (Green's functions need λ₂ > 0).
-SpectralShape spectral_shape(const Mesh& mesh, int k, const SpectrumOptions& options = {});
+// Computes k eigenpairs of the unit-area copy of the mesh, on the operator `laplacian` asks
+// for (default: the intrinsic Delaunay Laplacian). Throws InvalidMesh if the shape has more
+// than one connected component (Green's functions need λ₂ > 0).
+SpectralShape spectral_shape(const Mesh& mesh, int k, const SpectrumOptions& options = {}, const LaplacianOptions& laplacian = {});
 
 // The same for a point cloud (no faces): Belkin–Liu Laplacian of §5.6 (point_cloud_laplacian.h),
 // area = Σ of the estimated point areas.

@@ -105,6 +105,7 @@ SpectrumResult laplacian_spectrum(const Laplacian& L, const SpectrumOptions& opt
   double area = L.W.sum();
 
   SpectrumResult res;
+  res.laplacian = L.info;
   const auto comps = components_of(L.C);
   res.components = static_cast<int>(comps.size());
   std::vector<Partial> parts(comps.size());
@@ -204,8 +205,8 @@ SpectrumResult laplacian_spectrum(const Laplacian& L, const SpectrumOptions& opt
   return res;
 }
 
-SpectrumResult mesh_spectrum(const Mesh& mesh, const SpectrumOptions& options) {
-  return laplacian_spectrum(cotan_laplacian(mesh), options);
+SpectrumResult mesh_spectrum(const Mesh& mesh, const SpectrumOptions& options, const LaplacianOptions& laplacian) {
+  return laplacian_spectrum(build_laplacian(mesh, laplacian), options);
 }
 
 }  // namespace meshmatch

@@ -41,10 +41,11 @@ struct SpectrumResult {
   long long operations = 0;      // linear solves (sparse path)
   int restarts = 0;
   double seconds = 0;
+  LaplacianInfo laplacian;       // the operator's kind, flips, build seconds (L.info)
 };
 
 SpectrumResult laplacian_spectrum(const Laplacian& L, const SpectrumOptions& options = {});
-// Convenience: cotan_laplacian + laplacian_spectrum.
-SpectrumResult mesh_spectrum(const Mesh& mesh, const SpectrumOptions& options = {});
+// Convenience: build_laplacian (default: the intrinsic Delaunay operator) + laplacian_spectrum.
+SpectrumResult mesh_spectrum(const Mesh& mesh, const SpectrumOptions& options = {}, const LaplacianOptions& laplacian = {});
 
 }  // namespace meshmatch

@@ -94,6 +94,78 @@ inline Mesh torus(double R, double r, int n, int m) {
   return from_lists(v, f);
 }
 
+// The unit square [0,1]² (z = 0) as rows of vertices d = 1/nx apart, every other row shifted
+// by d/2, the rows h = d/ratio apart, zipped into triangles: with ratio > 2 every interior
+// triangle is a cap with an obtuse angle (2·atan(ratio/2): 152° at ratio 8), the cotan weights
+// of the row edges are negative, and the mesh is far from Delaunay. Exact geodesics are the
+// Euclidean distances (the square is convex).
+inline Mesh sliver_square(int nx, double ratio) {
+  const double d = 1.0 / nx, h = d / ratio;
+  const int ny = static_cast<int>(std::lround(1.0 / h));
+  std::vector<Eigen::RowVector3d> v;
+  std::vector<Eigen::RowVector3i> f;
+  std::vector<std::vector<int>> rows(static_cast<std::size_t>(ny) + 1);
+  for (int j = 0; j <= ny; ++j) {
+    const double y = static_cast<double>(j) / ny;
+    auto& row = rows[static_cast<std::size_t>(j)];
+    if (j % 2) {
+      row.push_back(static_cast<int>(v.size()));
+      v.push_back({0.0, y, 0.0});
+      for (int i = 0; i < nx; ++i) row.push_back(static_cast<int>(v.size())), v.push_back({(i + 0.5) * d, y, 0.0});
+      row.push_back(static_cast<int>(v.size()));
+      v.push_back({1.0, y, 0.0});
+    } else {
+      for (int i = 0; i <= nx; ++i) row.push_back(static_cast<int>(v.size())), v.push_back({i * d, y, 0.0});
+    }
+  }
+  for (int j = 0; j < ny; ++j) {
+    const auto &a = rows[static_cast<std::size_t>(j)], &b = rows[static_cast<std::size_t>(j) + 1];
+    std::size_t i = 0, k = 0;
+    while (i + 1 < a.size() || k + 1 < b.size()) {
+      if (k + 1 == b.size() || (i + 1 < a.size() && v[static_cast<std::size_t>(a[i + 1])].x() <= v[static_cast<std::size_t>(b[k + 1])].x())) {
+        f.push_back({a[i], a[i + 1], b[k]});
+        ++i;
+      } else {
+        f.push_back({a[i], b[k + 1], b[k]});
+        ++k;
+      }
+    }
+  }
+  return from_lists(v, f);
+}
+
+// A non-manifold "book": `pages` copies of sliver_square(nx, ratio), page p turned by
+// 2πp/pages about the y axis, all sharing the edge x = 0 (the spine: an edge path whose edges
+// have `pages` faces each). The Laplacian with Kirchhoff conditions at the spine (the limit of
+// the FEM on it) has λ₁ = (π/2)², of multiplicity pages − 1, for pages ≥ 2.
+inline Mesh book(int pages, int nx, double ratio) {
+  const Mesh page = sliver_square(nx, ratio);
+  std::vector<Eigen::RowVector3d> v;
+  std::vector<Eigen::RowVector3i> f;
+  std::map<long long, int> spine;  // y (rounded) → shared vertex
+  for (int p = 0; p < pages; ++p) {
+    const double a = 2 * M_PI * p / pages;
+    std::vector<int> id(static_cast<std::size_t>(page.V.rows()));
+    for (Eigen::Index i = 0; i < page.V.rows(); ++i) {
+      const double x = page.V(i, 0), y = page.V(i, 1);
+      if (x == 0.0) {
+        const long long key = std::llround(y * 1e9);
+        auto it = spine.find(key);
+        if (it != spine.end()) {
+          id[static_cast<std::size_t>(i)] = it->second;
+          continue;
+        }
+        spine[key] = static_cast<int>(v.size());
+      }
+      id[static_cast<std::size_t>(i)] = static_cast<int>(v.size());
+      v.push_back({x * std::cos(a), y, x * std::sin(a)});
+    }
+    for (Eigen::Index t = 0; t < page.F.rows(); ++t)
+      f.push_back({id[static_cast<std::size_t>(page.F(t, 0))], id[static_cast<std::size_t>(page.F(t, 1))], id[static_cast<std::size_t>(page.F(t, 2))]});
+  }
+  return from_lists(v, f);
+}
+
 // Two meshes as one (disjoint vertex sets), the second translated.
 inline Mesh disjoint_union(const Mesh& a, const Mesh& b, const Eigen::RowVector3d& shift) {
   Mesh m;

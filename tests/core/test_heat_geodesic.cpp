@@ -79,15 +79,16 @@ TEST_CASE("heat method on real meshes is within a stated error of exact", "[geod
     INFO(name << ": worst mean relative error over 3 sources " << worst);
     CHECK(worst < 0.04);
   }
-  // Adaptive remeshes (TOSCA 5k, LRVD): t = (mean edge)² is too short for the coarse regions.
-  // The Auto spacing notices it (eikonal residual of a probe field) and uses the 90th
-  // percentile edge instead.
+  // Adaptive remeshes (TOSCA 5k, LRVD), on the mesh's own cotan operator: t = (mean edge)² is
+  // too short for the coarse regions. The Auto spacing notices it (eikonal residual of a probe
+  // field) and uses the 90th percentile edge instead.
   const Mesh cat = read_mesh_file(dir + "/tosca_5k_bcicp/cat0.off");
   ExactGeodesicSolver exact(cat);
   const Eigen::VectorXd e = exact.distances({0});
-  HeatGeodesicOptions mean_rule;
+  HeatGeodesicOptions mean_rule, auto_rule;
   mean_rule.spacing = HeatSpacing::MeanEdge;
-  const HeatGeodesicSolver bad(cat, mean_rule), good(cat);
+  mean_rule.laplacian.kind = auto_rule.laplacian.kind = LaplacianKind::Cotan;
+  const HeatGeodesicSolver bad(cat, mean_rule), good(cat, auto_rule);
   const Eigen::VectorXd hb = bad.distances({0}), hg = good.distances({0});
   const double err_mean = mean_relative_error(hb, e), err_auto = mean_relative_error(hg, e);
   INFO("TOSCA 5k cat: mean-edge rule " << err_mean << " (residual " << bad.eikonal_residual(hb) << "), auto " << err_auto
@@ -96,4 +97,13 @@ TEST_CASE("heat method on real meshes is within a stated error of exact", "[geod
   CHECK(err_mean > 0.15);
   CHECK(err_auto < 0.05);
   CHECK(good.eikonal_residual(hg) < bad.eikonal_residual(hb));
+  // The default, intrinsic Delaunay operator needs no such rule: Crane et al.'s t = h² (h: the
+  // mean intrinsic edge) is within 2 % (measured 1.6 %), better than the cotan Auto rule.
+  const HeatGeodesicSolver intrinsic(cat);
+  const double err_intrinsic = mean_relative_error(intrinsic.distances({0}), e);
+  INFO("intrinsic " << err_intrinsic);
+  CHECK(intrinsic.spacing() == HeatSpacing::MeanEdge);
+  CHECK(intrinsic.laplacian().flips > 1000);
+  CHECK(err_intrinsic < 0.02);
+  CHECK(err_intrinsic < err_auto);
 }
