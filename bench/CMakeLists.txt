@@ -11,3 +11,14 @@ add_executable(meshmatch_bench_match match_bench.cpp)
 target_link_libraries(meshmatch_bench_match PRIVATE meshmatch_core)
 add_executable(meshmatch_bench_upsampling map_upsampling_bench.cpp)
 target_link_libraries(meshmatch_bench_upsampling PRIVATE meshmatch_core)
+# Heat geodesics on both operators vs exact distances; with CGAL's Heat_method_3 (iDT) side by
+# side when Debian's libcgal-dev is installed (an outside reference: the core never uses CGAL).
+add_executable(meshmatch_bench_heat_operator heat_operator_bench.cpp)
+target_link_libraries(meshmatch_bench_heat_operator PRIVATE meshmatch_core)
+if(EXISTS /usr/include/CGAL/Heat_method_3/Surface_mesh_geodesic_distances_3.h AND EXISTS /usr/include/boost/graph/graph_traits.hpp)
+  target_compile_definitions(meshmatch_bench_heat_operator PRIVATE MESHMATCH_BENCH_CGAL CGAL_EIGEN3_ENABLED)
+  message(STATUS "meshmatch_bench_heat_operator: with CGAL's heat method")
+endif()
+# Eigenvalue convergence under refinement (sphere, torus; well shaped and slivers), both operators.
+add_executable(meshmatch_bench_spectrum_operator spectrum_operator_bench.cpp)
+target_link_libraries(meshmatch_bench_spectrum_operator PRIVATE meshmatch_core)
