@@ -22,3 +22,4 @@ endif()
 # Eigenvalue convergence under refinement (sphere, torus; well shaped and slivers), both operators.
 add_executable(meshmatch_bench_spectrum_operator spectrum_operator_bench.cpp)
 target_link_libraries(meshmatch_bench_spectrum_operator PRIVATE meshmatch_core)
+target_include_directories(meshmatch_bench_spectrum_operator PRIVATE ${PROJECT_SOURCE_DIR}/tests/core)

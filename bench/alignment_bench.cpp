@@ -1,6 +1,9 @@
 // Green's-alignment benchmark (thesis ch. 5, Fig. 5.8 and Fig. 5.12), native.
 //
-//   meshmatch_bench_alignment [--quick] [--timing-only] [--heat] [--out DIR] [--data DIR]
+//   meshmatch_bench_alignment [--quick] [--timing-only] [--heat] [--laplacian intrinsic|cotan] [--out DIR] [--data DIR]
+//
+// --laplacian: the operator of the spectra (default intrinsic, as `meshmatch align`; cotan: the
+// figures before 23 Dec).
 //
 // --timing-only runs only the last part, the ~28k-vertex timing (for
 // bench/alignment_wasm_bench.mjs, which compares it with the WebAssembly engine).
@@ -33,6 +36,8 @@ using namespace meshmatch;
 using clk = std::chrono::steady_clock;
 
 namespace {
+
+LaplacianOptions lap;  // --laplacian
 
 struct Pair {
   std::string dataset, a, b;
@@ -68,6 +73,7 @@ int main(int argc, char** argv) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
     else if (!std::strcmp(argv[i], "--timing-only")) timing_only = true;
     else if (!std::strcmp(argv[i], "--heat")) heat = true;
+    else if (!std::strcmp(argv[i], "--laplacian") && i + 1 < argc) lap.kind = laplacian_kind_from_name(argv[++i]);
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
   }
@@ -107,7 +113,7 @@ int main(int argc, char** argv) {
       if (it != cache.end()) return it->second;
       Loaded l;
       l.mesh = read_mesh_file(data + rel);
-      l.spec = spectral_shape(l.mesh, 40);
+      l.spec = spectral_shape(l.mesh, 40, {}, lap);
       return cache.emplace(rel, std::move(l)).first->second;
     };
     std::deque<Cell> cells;  // (a deque: references stay valid as cells are added)
@@ -257,7 +263,7 @@ int main(int argc, char** argv) {
   std::printf("\n== Timing (TOSCA cat0 → cat1, 27894 vertices each, k = 20, 20 iterations, 200 samples)\n");
   const Mesh c0 = read_mesh_file(data + "/tosca_hires/cat0.off"), c1 = read_mesh_file(data + "/tosca_hires/cat1.off");
   auto t0 = clk::now();
-  const SpectralShape S0 = spectral_shape(c0, 20), S1 = spectral_shape(c1, 20);
+  const SpectralShape S0 = spectral_shape(c0, 20, {}, lap), S1 = spectral_shape(c1, 20, {}, lap);
   const double t_spec = std::chrono::duration<double>(clk::now() - t0).count();
   std::vector<std::pair<int, int>> C6;
   for (int v : {0, 5000, 10000, 15000, 20000, 25000}) C6.emplace_back(v, v);

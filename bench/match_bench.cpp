@@ -1,6 +1,6 @@
 // The automatic matcher benchmark (thesis ch. 7.1; issue "automatic matcher" item 6), native.
 //
-//   meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--oriented-ratio R] [--one-feature-set] [--pmf] [--qam-compare] [--swap-compare] [--truth-distortion] [--finalist-maps] [--dataset NAME] [--out DIR] [--data DIR]
+//   meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--oriented-ratio R] [--one-feature-set] [--pmf] [--laplacian cotan|intrinsic] [--qam-compare] [--swap-compare] [--truth-distortion] [--finalist-maps] [--dataset NAME] [--out DIR] [--data DIR]
 //
 // --qam-compare: each pair's feature QAM (the matcher's inputs, MatchResult::qam_*) is solved
 // again with and without the look-ahead cut (IsometryQamOptions::look_ahead; the baseline is
@@ -19,6 +19,8 @@
 // --oriented-ratio R: MatchOptions::finalist_oriented_distortion_ratio (default 1.5; 1.1, the
 // plain guard's ratio, turns the wider guard off: the rule before 18 Dec).
 // --one-feature-set: MatchOptions::second_neighbourhood = 0 (one run, the matcher before 18 Dec).
+// --laplacian cotan|intrinsic: MatchOptions::laplacian (default cotan, the measured choice; intrinsic: the
+// intrinsic Delaunay operator for the spectra and heat fields, bench/README "Robust operators").
 // --pmf: MatchOptions::pmf = true (the Product Manifold Filter grows each chosen hypothesis to
 // pmf_samples matches before the alignment; off by default).
 // With two runs each pair prints the runs' scores and which one was kept (stdout), and the
@@ -177,6 +179,7 @@ int main(int argc, char** argv) {
   double oriented_ratio = MatchOptions{}.finalist_oriented_distortion_ratio;  // --oriented-ratio R
   bool one_feature_set = false;  // --one-feature-set: no second run
   bool pmf = false;              // --pmf: MatchOptions::pmf on
+  LaplacianKind laplacian = MatchOptions{}.laplacian;  // --laplacian cotan|intrinsic
   int second_kept = 0, second_ran = 0;
   std::string only_dataset;   // --dataset NAME: only that dataset's pairs
   int finalists = MatchOptions{}.finalists;  // --finalists N (1: off)
@@ -194,6 +197,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--oriented-ratio") && i + 1 < argc) oriented_ratio = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--one-feature-set")) one_feature_set = true;
     else if (!std::strcmp(argv[i], "--pmf")) pmf = true;
+    else if (!std::strcmp(argv[i], "--laplacian") && i + 1 < argc) laplacian = laplacian_kind_from_name(argv[++i]);
     else if (!std::strcmp(argv[i], "--dataset") && i + 1 < argc) only_dataset = argv[++i];
     else if (!std::strcmp(argv[i], "--finalists") && i + 1 < argc) finalists = std::max(1, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--prune-ratio") && i + 1 < argc) prune = std::atof(argv[++i]);
@@ -201,7 +205,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
     else {
-      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--oriented-ratio R] [--one-feature-set] [--pmf] [--qam-compare] [--swap-compare] [--truth-distortion] [--finalist-maps] [--dataset NAME] [--out DIR] [--data DIR]\n");
+      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--oriented-ratio R] [--one-feature-set] [--pmf] [--laplacian cotan|intrinsic] [--qam-compare] [--swap-compare] [--truth-distortion] [--finalist-maps] [--dataset NAME] [--out DIR] [--data DIR]\n");
       return 2;
     }
   }
@@ -302,6 +306,7 @@ int main(int argc, char** argv) {
     mo.keep_finalist_maps = finalist_maps;
     if (one_feature_set) mo.second_neighbourhood = 0;
     if (pmf) mo.pmf = true;
+    mo.laplacian = laplacian;
     Matcher m(points >= 0 ? cloud : S, T, mo);
     const MatchResult& r = m.run();
     const double total = std::chrono::duration<double>(clk::now() - t0).count();

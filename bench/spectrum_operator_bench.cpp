@@ -18,6 +18,7 @@
 #include <string>
 #include <vector>
 
+#include "shapes.h"  // tests/core: the icosphere of the unit tests
 #include "spectrum.h"
 
 using namespace meshmatch;
@@ -72,36 +73,6 @@ Mesh sliver_sphere(int n, int ny) {
   for (int j = 1; j + 1 < ny; ++j) zip(ring[static_cast<std::size_t>(j)], ang[static_cast<std::size_t>(j)], ring[static_cast<std::size_t>(j) + 1], ang[static_cast<std::size_t>(j) + 1], f);
   const auto& last = ring[static_cast<std::size_t>(ny) - 1];
   for (int i = 0; i < n; ++i) f.push_back({south, last[static_cast<std::size_t>((i + 1) % n)], last[static_cast<std::size_t>(i)]});
-  return from(v, f);
-}
-
-Mesh icosphere(int levels) {
-  const double t = (1 + std::sqrt(5.0)) / 2;
-  std::vector<Eigen::Vector3d> v = {{-1, t, 0}, {1, t, 0}, {-1, -t, 0}, {1, -t, 0}, {0, -1, t}, {0, 1, t},
-                                    {0, -1, -t}, {0, 1, -t}, {t, 0, -1}, {t, 0, 1}, {-t, 0, -1}, {-t, 0, 1}};
-  std::vector<Eigen::Vector3i> f = {{0, 11, 5}, {0, 5, 1}, {0, 1, 7}, {0, 7, 10}, {0, 10, 11}, {1, 5, 9}, {5, 11, 4},
-                                    {11, 10, 2}, {10, 7, 6}, {7, 1, 8}, {3, 9, 4}, {3, 4, 2}, {3, 2, 6}, {3, 6, 8},
-                                    {3, 8, 9}, {4, 9, 5}, {2, 4, 11}, {6, 2, 10}, {8, 6, 7}, {9, 8, 1}};
-  for (auto& p : v) p.normalize();
-  for (int l = 0; l < levels; ++l) {
-    std::map<std::pair<int, int>, int> mid;
-    auto m = [&](int a, int b) {
-      const auto key = std::minmax(a, b);
-      auto it = mid.find(key);
-      if (it != mid.end()) return it->second;
-      v.push_back((v[static_cast<std::size_t>(a)] + v[static_cast<std::size_t>(b)]).normalized());
-      return mid[key] = static_cast<int>(v.size()) - 1;
-    };
-    std::vector<Eigen::Vector3i> g;
-    for (const auto& t3 : f) {
-      const int a = m(t3[0], t3[1]), b = m(t3[1], t3[2]), c = m(t3[2], t3[0]);
-      g.push_back({t3[0], a, c});
-      g.push_back({t3[1], b, a});
-      g.push_back({t3[2], c, b});
-      g.push_back({a, b, c});
-    }
-    f = g;
-  }
   return from(v, f);
 }
 
@@ -169,7 +140,7 @@ int main(int argc, char** argv) {
   std::printf("## sphere (λ₁…λ₁₅ against l(l+1)), mean relative error\n\n");
   std::printf("| mesh | #V | cotan | intrinsic | flips |\n|---|---:|---:|---:|---:|\n");
   for (int l = 1; l <= levels; ++l) {
-    const Mesh m = icosphere(l + 1);
+    const Mesh m = test::icosphere(l + 1);
     long long flips = 0;
     const double ec = mean_rel(eigen(m, LaplacianKind::Cotan, 16, nullptr), sphere);
     const double ei = mean_rel(eigen(m, LaplacianKind::Intrinsic, 16, &flips), sphere);

@@ -51,7 +51,7 @@ int cmd_align(int argc, char** argv) {
   std::vector<char*> av = take_flags(argc, argv, {"--hks"}, flags);
   const Args a = parse(static_cast<int>(av.size()), av.data(),
                        {"--constraints", "--labels-src", "--labels-tgt", "--k", "--iterations", "--samples", "--alpha",
-                        "--embedding", "--out", "--seed", "--out-reverse", "--weld"});
+                        "--embedding", "--out", "--seed", "--out-reverse", "--weld", "--laplacian"});
   if (a.positional.size() != 2) throw Error(ErrorKind::Usage, "align needs SRC and TGT meshes");
   if (!a.options.count("--out")) throw Error(ErrorKind::Usage, "--out MAP is required");
   const bool hks = !flags.empty();
@@ -76,7 +76,8 @@ int cmd_align(int argc, char** argv) {
   if (a.options.count("--constraints"))
     C0 = read_vertex_pairs(a.options.at("--constraints"), src.V.rows(), tgt.V.rows());
   const auto t0 = std::chrono::steady_clock::now();
-  auto shape = [k](const Mesh& m) { return m.F.rows() ? spectral_shape(m, k) : spectral_shape_points(m.V, k); };
+  const LaplacianOptions lo = laplacian_options(a);
+  auto shape = [k, &lo](const Mesh& m) { return m.F.rows() ? spectral_shape(m, k, {}, lo) : spectral_shape_points(m.V, k); };
   const SpectralShape M = shape(src), N = shape(tgt);
   const double t_spectra = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::vector<FunctionalConstraint> D0;
@@ -103,6 +104,7 @@ int cmd_align(int argc, char** argv) {
          {"constraints", C0.size()},
          {"functional_constraints", D0.size()},
          {"energy", r.energy},
+         {"laplacian", laplacian_json(M.laplacian, N.laplacian)},  // (a point cloud's: the Belkin–Liu graph, kind cotan, 0 flips)
          {"seconds", {{"spectra", t_spectra}, {"alignment", r.seconds}}},
          {"out", a.options.at("--out")}};
   std::cout << j.dump(-1, ' ', false, json::error_handler_t::replace) << "\n";

@@ -9,7 +9,10 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "error.h"
+#include "laplacian.h"
 
 namespace meshmatch::cli {
 
@@ -54,6 +57,23 @@ inline Args parse(int argc, char** argv, const std::vector<std::string>& known,
     }
   }
   return a;
+}
+
+// --laplacian cotan|intrinsic (default: LaplacianOptions{}.kind, the intrinsic operator).
+inline LaplacianOptions laplacian_options(const Args& a) {
+  LaplacianOptions o;
+  if (a.options.count("--laplacian")) o.kind = laplacian_kind_from_name(a.options.at("--laplacian"));
+  return o;
+}
+
+// The CLI's "laplacian" report: {kind, flips, tufted, seconds}.
+inline nlohmann::json laplacian_json(const LaplacianInfo& l) {
+  return {{"kind", laplacian_kind_name(l.kind)}, {"flips", l.flips}, {"tufted", l.tufted}, {"seconds", l.seconds}};
+}
+// Two shapes: the kind, the sums of flips and seconds, and each shape's own report.
+inline nlohmann::json laplacian_json(const LaplacianInfo& s, const LaplacianInfo& t) {
+  return {{"kind", laplacian_kind_name(s.kind)}, {"flips", s.flips + t.flips}, {"seconds", s.seconds + t.seconds},
+          {"source", laplacian_json(s)}, {"target", laplacian_json(t)}};
 }
 
 inline long long parse_int(const std::string& s, const char* what, long long lo, long long hi) {

@@ -16,7 +16,7 @@ namespace meshmatch::cli {
 
 int cmd_match(int argc, char** argv) {
   const Args a = parse(argc, argv, {"--out", "--report", "--k-best", "--constraints", "--points", "--solution",
-                                    "--time-limit", "--out-reverse", "--weld", "--finalists", "--finalist-score", "--max-vertices"},
+                                    "--time-limit", "--out-reverse", "--weld", "--finalists", "--finalist-score", "--max-vertices", "--laplacian"},
                           {"--no-trilaterate", "--whole", "--no-upsample", "--one-feature-set"});
   if (a.positional.size() != 2) throw Error(ErrorKind::Usage, "match needs SRC and TGT meshes");
   if (!a.options.count("--out")) throw Error(ErrorKind::Usage, "--out MAP is required");
@@ -26,6 +26,7 @@ int cmd_match(int argc, char** argv) {
   if (a.options.count("--time-limit")) o.qap_time_limit = static_cast<double>(parse_int(a.options.at("--time-limit"), "--time-limit", 1, 3600));
   if (a.options.count("--no-trilaterate")) o.trilaterate = false;
   if (a.options.count("--no-upsample")) o.upsample_maps = false;
+  if (a.options.count("--laplacian")) o.laplacian = laplacian_kind_from_name(a.options.at("--laplacian"));
   if (a.options.count("--one-feature-set")) o.second_neighbourhood = 0;  // no second run (MatchOptions::second_neighbourhood)
   if (a.options.count("--whole")) o.largest_component = false;  // several components: an error
   if (a.options.count("--finalists")) o.finalists = static_cast<int>(parse_int(a.options.at("--finalists"), "--finalists", 1, 100));
@@ -79,6 +80,7 @@ int cmd_match(int argc, char** argv) {
          {"alignment_energy", r.alignment_energy},
          {"trilateration", {{"anchors", r.trilateration_anchors}, {"moved", r.trilateration_moved}, {"fields", r.trilateration_fields}}},
          {"seconds", stages},
+         {"laplacian", laplacian_json(r.source_laplacian, r.target_laplacian)},
          {"source_point_cloud_faces", r.source_point_cloud_faces},
          {"target_point_cloud_faces", r.target_point_cloud_faces},
          {"components", {{"source", {{"count", r.source_components}, {"vertices_matched", r.source_vertices_matched}, {"area_matched", r.source_area_matched}, {"faces_reoriented", r.source_faces_reoriented}, {"vertices_welded", r.source_vertices_welded}, {"simplified_from", r.source_simplified_from}, {"upsampled", r.source_upsampled}}},

@@ -41,12 +41,13 @@ namespace {
 const char* kUsage =
     "usage:\n"
     "  meshmatch info MESH [--weld auto|always|never]   (a point cloud: the mesh built over it)\n"
-    "  meshmatch spectrum MESH [--k K] [--vectors FILE] [--weld auto|always|never]\n"
-    "  meshmatch distance MESH --source V [--field heat|exact] [--time-scale T]\n"
+    "  meshmatch spectrum MESH [--k K] [--vectors FILE] [--weld auto|always|never] [--laplacian intrinsic|cotan]\n"
+    "  meshmatch distance MESH --source V [--field heat|exact] [--time-scale T] [--laplacian intrinsic|cotan]\n"
     "  meshmatch geodesic MESH --landmarks N --pairs PAIRS [--field heat|exact] [--seed S]\n"
-    "                     [--time-scale T] [--threads T]   (PAIRS: lines 'i j', 0-based)\n"
+    "                     [--time-scale T] [--threads T] [--laplacian intrinsic|cotan]   (PAIRS: lines 'i j', 0-based)\n"
     "  meshmatch align SRC TGT --out MAP [--constraints PAIRS] [--labels-src F --labels-tgt F] [--hks]\n"
     "                  [--k 20] [--iterations 20] [--samples 200] [--alpha 0] [--embedding green|delta]\n"
+    "                  [--laplacian intrinsic|cotan]\n"
     "  meshmatch evaluate SRC TGT MAP (--gt identity|MAP | --gt-src A.vts --gt-tgt B.vts [--gt-sym-tgt S.vts])\n"
     "                  [--gt-base auto|0|1] [--field exact|heat] [--max-pairs N]\n"
     "  meshmatch qap FILE.dat [--relaxation glb|lin|sdp-r3|fastbqp|tight] [--exact] [--k-best K] [--time-limit S] [--seed S]\n"
@@ -56,9 +57,13 @@ const char* kUsage =
     "                  [--max-vertices N]   (larger meshes are matched as simplified copies; 0: never)\n"
     "                  [--no-upsample]      (a simplified copy's removed vertices take their kept vertex's image)\n"
     "                  [--one-feature-set]  (no second run with the denser feature set on meshes <= 15k vertices)\n"
+    "                  [--laplacian intrinsic|cotan]\n"
     "  meshmatch convert IN OUT            (format of each from its extension)\n"
     "  meshmatch --version | --help\n"
     "MESH: .off .ply .obj .gltf .glb. Output: JSON on stdout.\n"
+    "--laplacian: intrinsic = the cotan operator on the intrinsic Delaunay triangulation (edge flips,\n"
+    "  all weights >= 0; robust on badly shaped triangles; the default of spectrum, distance, geodesic,\n"
+    "  align); cotan = on the mesh's own triangles (the default of match: measured, bench/README).\n"
     "Exit: 0 ok, 2 bad usage, 3 unreadable or invalid input; errors end stderr with\n"
     "{\"error\":\"...\",\"kind\":\"...\"}.\n";
 
@@ -116,7 +121,7 @@ int cmd_info(int argc, char** argv) {
 }
 
 int cmd_spectrum(int argc, char** argv) {
-  const Args a = parse(argc, argv, {"--k", "--vectors", "--weld"});
+  const Args a = parse(argc, argv, {"--k", "--vectors", "--weld", "--laplacian"});
   const std::string& path = one_mesh(a);
   meshmatch::SpectrumOptions so;
   if (a.options.count("--k")) so.k = static_cast<int>(parse_int(a.options.at("--k"), "--k", 1, 100000));
@@ -124,7 +129,7 @@ int cmd_spectrum(int argc, char** argv) {
   so.compute_vectors = want_vectors;
   const meshmatch::Mesh m = meshmatch::read_mesh_file(path, read_options(a));
   const auto t0 = std::chrono::steady_clock::now();
-  const meshmatch::SpectrumResult r = meshmatch::mesh_spectrum(m, so);
+  const meshmatch::SpectrumResult r = meshmatch::mesh_spectrum(m, so, laplacian_options(a));
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   if (want_vectors) {
     const std::string& out = a.options.at("--vectors");
@@ -138,7 +143,8 @@ int cmd_spectrum(int argc, char** argv) {
   json j{{"eigenvalues", std::vector<double>(r.eigenvalues.data(), r.eigenvalues.data() + r.eigenvalues.size())},
          {"seconds", seconds},
          {"vertices", m.num_vertices()},
-         {"components", r.components}};
+         {"components", r.components},
+         {"laplacian", laplacian_json(r.laplacian)}};
   std::cout << j.dump() << "\n";
   return 0;
 }
@@ -165,6 +171,7 @@ meshmatch::GeodesicFieldOptions field_options(const Args& a) {
     o.heat.time_scale = v;
   }
   if (a.options.count("--threads")) o.threads = static_cast<int>(parse_int(a.options.at("--threads"), "--threads", 0, 256));
+  o.heat.laplacian = laplacian_options(a);
   return o;
 }
 
@@ -176,7 +183,7 @@ std::string format_distance(double d) {
 }
 
 int cmd_distance(int argc, char** argv) {
-  const Args a = parse(argc, argv, {"--source", "--field", "--time-scale", "--weld"});
+  const Args a = parse(argc, argv, {"--source", "--field", "--time-scale", "--weld", "--laplacian"});
   const std::string& path = one_mesh(a);
   if (!a.options.count("--source")) throw Error(ErrorKind::Usage, "--source V is required");
   const long long src = parse_int(a.options.at("--source"), "--source", 0, 2'000'000'000);
@@ -198,7 +205,7 @@ int cmd_distance(int argc, char** argv) {
 }
 
 int cmd_geodesic(int argc, char** argv) {
-  const Args a = parse(argc, argv, {"--landmarks", "--field", "--seed", "--pairs", "--time-scale", "--threads", "--weld"});
+  const Args a = parse(argc, argv, {"--landmarks", "--field", "--seed", "--pairs", "--time-scale", "--threads", "--weld", "--laplacian"});
   const std::string& path = one_mesh(a);
   if (!a.options.count("--landmarks")) throw Error(ErrorKind::Usage, "--landmarks N is required");
   if (!a.options.count("--pairs")) throw Error(ErrorKind::Usage, "--pairs FILE is required");
@@ -223,6 +230,7 @@ int cmd_geodesic(int argc, char** argv) {
                   {"upper_landmark", r.bounds.landmarks()[static_cast<std::size_t>(b[i].upper_landmark)]}});
   json j{{"landmarks", r.bounds.landmarks()},
          {"field", fo.method == meshmatch::FieldMethod::Heat ? "heat" : "exact"},
+         {"laplacian", solver.heat() ? laplacian_json(solver.heat()->laplacian()) : json(nullptr)},  // heat fields only
          {"pairs", jp},
          {"seconds", {{"fields", std::chrono::duration<double>(t1 - t0).count()},
                       {"queries", std::chrono::duration<double>(t2 - t1).count()}}}};

@@ -202,6 +202,7 @@ void Matcher::stage_prepare() {
     s->curvature = mean_curvature(s->unit);
     GeodesicFieldOptions go;
     go.threads = options_.threads;  // (the landmark fields come one at a time: no threads)
+    go.heat.laplacian.kind = options_.laplacian;
     // (Point clouds' meshes too: window propagation treats their few non-manifold edges as
     // boundary, see mesh_topology.h.)
     go.method = s->unit.V.rows() <= options_.exact_landmarks_max_vertices ? FieldMethod::Exact : FieldMethod::Heat;
@@ -218,7 +219,9 @@ void Matcher::stage_prepare() {
     };
     s->bounds = std::make_unique<GeodesicBounds>(landmark_bounds(*s->geodesics, lo).bounds);
     try {
-      s->spectrum = spectral_shape(s->unit, options_.eigenpairs);
+      LaplacianOptions lo_spectrum;
+      lo_spectrum.kind = options_.laplacian;
+      s->spectrum = spectral_shape(s->unit, options_.eigenpairs, {}, lo_spectrum);
     } catch (const Error& e) {
       if (e.kind() != ErrorKind::InvalidMesh) throw;
       throw Error(e.kind(), std::string("the ") + name + ": " + e.what());
@@ -278,6 +281,8 @@ void Matcher::stage_prepare() {
   result_.source_area_matched = s_->part.area_fraction;
   result_.target_area_matched = t_->part.area_fraction;
   result_.source_simplified_from = s_->simplified_from;
+  result_.source_laplacian = s_->spectrum.laplacian;
+  result_.target_laplacian = t_->spectrum.laplacian;
   result_.target_simplified_from = t_->simplified_from;
   result_.source_vertices_welded = static_cast<int>(s_->welded);
   result_.target_vertices_welded = static_cast<int>(t_->welded);
@@ -339,6 +344,7 @@ void Matcher::stage_qap() {
       GeodesicFieldOptions go;
       go.method = options_.feature_geodesics;
       go.threads = options_.threads;
+      go.heat.laplacian.kind = options_.laplacian;
       sh.feature_fields = GeodesicFieldSolver(sh.unit, go).fields(pts);
     }
     const Eigen::Index m = static_cast<Eigen::Index>(pts.size());

@@ -67,6 +67,20 @@ struct MatchOptions {
   // QAM's look-ahead cut (qam_look_ahead), the same search visits 0.45M nodes.
   int feature_points = 10;
   int target_candidates = 18;
+  // The Laplace–Beltrami operator of every stage that uses one: the spectrum of the Green's
+  // embeddings (ch. 5) and the heat-method fields (landmarks above
+  // exact_landmarks_max_vertices, feature_geodesics = Heat). The mean curvature keeps the
+  // extrinsic cotan operator either way (Δx = 2Hn is exact for it: it is the area gradient;
+  // an intrinsic triangle's coordinates are not linear).
+  // 23 Dec, measured on the 62 benchmark pairs (bench/README "Robust operators"): Cotan 0.979
+  // under 0.25, mean error 0.0553; Intrinsic 0.965, 0.0575 — it loses FAUST 001 → 042 (1.00 →
+  // 0.19, the turned twin), TOSCA cat2 → 3 (1.00 → 0.93) and centaur0 → 1 (1.00 → 0.97) and
+  // gains none; on the 49 pairs both get right the mean error is the same (0.0410 / 0.0413).
+  // The spectra differ little (TOSCA 5k victoria0: λ₁ ·10⁴ 2.2466 cotan, 2.2453 intrinsic);
+  // the selection rules, set on cotan maps, tip the other way on those pairs. So the matcher
+  // keeps Cotan ("switch only where it does not lose accuracy"); everything else (spectrum,
+  // distance, geodesic, align) defaults to Intrinsic.
+  LaplacianKind laplacian = LaplacianKind::Cotan;
   int qam_pairs = 10;
   int k_best = 8;            // distinct QAM hypotheses offered (symmetric flips are usually among them;
                              // TOSCA cat0→3: only the 7th is right, at 1.75× the cheapest cost)
@@ -490,6 +504,9 @@ struct MatchResult {
   // Vertices of each shape's matched component whose final image was blended over the
   // simplified copy (MatchOptions::upsample_maps); 0 where no shape was simplified.
   int source_upsampled = 0, target_upsampled = 0;
+  // The operator each shape's spectrum was computed on (MatchOptions::laplacian): kind,
+  // intrinsic edge flips, tufted cover, seconds.
+  LaplacianInfo source_laplacian, target_laplacian;
 };
 
 class Matcher {

@@ -71,14 +71,15 @@ struct Entry {
   struct Solver {
     meshmatch::FieldMethod method;
     double time_scale;  // 0 for exact
+    meshmatch::LaplacianKind laplacian;  // heat only (Intrinsic for exact)
     std::unique_ptr<meshmatch::GeodesicFieldSolver> solver;
   };
   std::vector<Solver> solvers;
   // Landmark bounds of the last successful landmarks() call.
   std::unique_ptr<meshmatch::GeodesicBounds> bounds;
   std::string bounds_method;
-  // Unit-area spectra for the alignment, keyed by k.
-  std::map<int, std::unique_ptr<meshmatch::SpectralShape>> spectra;
+  // Unit-area spectra for the alignment, keyed by (k, operator).
+  std::map<std::pair<int, int>, std::unique_ptr<meshmatch::SpectralShape>> spectra;
   // shapeQap: the unit-area copy, its heat solver and 64 landmark bounds (as the matcher's
   // prepare stage); `unit` is declared first so that the solver referring to it dies first.
   struct UnitGeodesics {
@@ -246,11 +247,33 @@ val geometry(int id) {
   });
 }
 
+// The JS form of an operator's report: { kind, flips, tufted, seconds }.
+val laplacian_val(const meshmatch::LaplacianInfo& l) {
+  val o = val::object();
+  o.set("kind", std::string(meshmatch::laplacian_kind_name(l.kind)));
+  o.set("flips", static_cast<double>(l.flips));
+  o.set("tufted", l.tufted);
+  o.set("seconds", l.seconds);
+  return o;
+}
+// Two shapes: the kind, summed flips and seconds, and each shape's report.
+val laplacian_val(const meshmatch::LaplacianInfo& s, const meshmatch::LaplacianInfo& t) {
+  val o = val::object();
+  o.set("kind", std::string(meshmatch::laplacian_kind_name(s.kind)));
+  o.set("flips", static_cast<double>(s.flips + t.flips));
+  o.set("seconds", s.seconds + t.seconds);
+  o.set("source", laplacian_val(s));
+  o.set("target", laplacian_val(t));
+  return o;
+}
+
 // progress: a JS function (fraction) => boolean|undefined, or undefined/null. Returning
 // exactly false cancels (kind "cancelled").
-val spectrum(int id, int k, bool vectors, val progress) {
+val spectrum(int id, int k, bool vectors, std::string laplacian, val progress) {
   return guarded([&]() -> val {
     const meshmatch::Mesh& m = entry(id).mesh;
+    meshmatch::LaplacianOptions lo;
+    lo.kind = meshmatch::laplacian_kind_from_name(laplacian);
     meshmatch::SpectrumOptions so;
     so.k = k;
     so.compute_vectors = vectors;
@@ -262,7 +285,7 @@ val spectrum(int id, int k, bool vectors, val progress) {
     }
     // Timed like `meshmatch spectrum` (Laplacian assembly + eigensolver).
     const auto t0 = std::chrono::steady_clock::now();
-    const meshmatch::SpectrumResult r = meshmatch::mesh_spectrum(m, so);
+    const meshmatch::SpectrumResult r = meshmatch::mesh_spectrum(m, so, lo);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const std::size_t n = static_cast<std::size_t>(m.num_vertices());
     const std::size_t kk = static_cast<std::size_t>(r.eigenvalues.size());
@@ -280,6 +303,7 @@ val spectrum(int id, int k, bool vectors, val progress) {
     o.set("k", static_cast<double>(kk));
     o.set("components", r.components);
     o.set("seconds", seconds);
+    o.set("laplacian", laplacian_val(r.laplacian));
     return o;
   });
 }
@@ -303,15 +327,17 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 meshmatch::FieldMethod method_of(const std::string& name) { return meshmatch::field_method_from_name(name); }
 
+
+
 // The cached solver of an entry for (method, time scale); builds it (timed into *setup) if new.
 const meshmatch::GeodesicFieldSolver& field_solver(Entry& e, meshmatch::FieldMethod method, double time_scale,
-                                                   double* setup) {
+                                                   meshmatch::LaplacianKind laplacian, double* setup) {
   if (!(time_scale > 0) || !std::isfinite(time_scale))
     throw Error(ErrorKind::Usage, "timeScale must be a positive number");
-  if (method == meshmatch::FieldMethod::Exact) time_scale = 0;
+  if (method == meshmatch::FieldMethod::Exact) time_scale = 0, laplacian = meshmatch::LaplacianKind::Intrinsic;
   *setup = 0;
   for (std::size_t i = 0; i < e.solvers.size(); ++i) {
-    if (e.solvers[i].method == method && e.solvers[i].time_scale == time_scale) {
+    if (e.solvers[i].method == method && e.solvers[i].time_scale == time_scale && e.solvers[i].laplacian == laplacian) {
       // Most recently used goes last.
       std::rotate(e.solvers.begin() + static_cast<std::ptrdiff_t>(i), e.solvers.begin() + static_cast<std::ptrdiff_t>(i) + 1,
                   e.solvers.end());
@@ -321,12 +347,13 @@ const meshmatch::GeodesicFieldSolver& field_solver(Entry& e, meshmatch::FieldMet
   meshmatch::GeodesicFieldOptions o;
   o.method = method;
   if (method == meshmatch::FieldMethod::Heat) o.heat.time_scale = time_scale;
+  o.heat.laplacian.kind = laplacian;
   o.threads = 0;  // default_threads(): capped by set_max_threads
   const auto t0 = std::chrono::steady_clock::now();
   auto solver = std::make_unique<meshmatch::GeodesicFieldSolver>(e.mesh, o);
   *setup = seconds_since(t0);
   if (e.solvers.size() >= kMaxSolvers) e.solvers.erase(e.solvers.begin());
-  e.solvers.push_back({method, time_scale, std::move(solver)});
+  e.solvers.push_back({method, time_scale, laplacian, std::move(solver)});
   return *e.solvers.back().solver;
 }
 
@@ -345,13 +372,14 @@ void check_vertex(int v, int n, const char* what) {
 }
 
 // Distances from one source vertex to every vertex (+inf on other components).
-val distance(int id, int source, std::string method, double time_scale) {
+val distance(int id, int source, std::string method, double time_scale, std::string laplacian) {
   return guarded([&]() -> val {
     Entry& e = entry(id);
     const int n = e.mesh.num_vertices();
     check_vertex(source, n, "source vertex");
     double setup = 0;
-    const meshmatch::GeodesicFieldSolver& solver = field_solver(e, method_of(method), time_scale, &setup);
+    const meshmatch::GeodesicFieldSolver& solver =
+        field_solver(e, method_of(method), time_scale, meshmatch::laplacian_kind_from_name(laplacian), &setup);
     const auto t0 = std::chrono::steady_clock::now();
     const Eigen::VectorXd d = solver.field({source});
     const double seconds = seconds_since(t0);
@@ -360,6 +388,7 @@ val distance(int id, int source, std::string method, double time_scale) {
     o.set("distances", typed_copy("Float64Array", d.data(), static_cast<std::size_t>(d.size())));
     o.set("seconds", seconds);
     o.set("setupSeconds", setup);
+    o.set("laplacian", solver.heat() ? laplacian_val(solver.heat()->laplacian()) : val::null());
     return o;
   });
 }
@@ -373,7 +402,7 @@ val distance(int id, int source, std::string method, double time_scale) {
 // thread — the shared landing-pad context (end of this file) makes two pthreads unwinding at
 // the same instant the remaining, unlikely, risk.
 val landmarks(int id, int count, std::string method, double seed, val given, double time_scale, int threads,
-              val progress) {
+              std::string laplacian, val progress) {
   return guarded([&]() -> val {
     Entry& e = entry(id);
     const int n = e.mesh.num_vertices();
@@ -400,7 +429,7 @@ val landmarks(int id, int count, std::string method, double seed, val given, dou
     }
     const meshmatch::FieldMethod fm = method_of(method);
     double setup = 0;
-    const meshmatch::GeodesicFieldSolver& solver = field_solver(e, fm, time_scale, &setup);
+    const meshmatch::GeodesicFieldSolver& solver = field_solver(e, fm, time_scale, meshmatch::laplacian_kind_from_name(laplacian), &setup);
     ThreadCap cap(threads);
     const auto t0 = std::chrono::steady_clock::now();
     meshmatch::LandmarkBoundsResult r = meshmatch::landmark_bounds(solver, lo);
@@ -414,6 +443,7 @@ val landmarks(int id, int count, std::string method, double seed, val given, dou
     o.set("method", e.bounds_method);
     o.set("seconds", seconds);
     o.set("setupSeconds", setup);
+    o.set("laplacian", solver.heat() ? laplacian_val(solver.heat()->laplacian()) : val::null());
     return o;
   });
 }
@@ -482,16 +512,19 @@ val bound_pairs(int id, val pairs) {
 }
 
 // The unit-area spectrum of an entry for k (cached; timed into *seconds when computed).
-const meshmatch::SpectralShape& spectral(Entry& e, int k, double* seconds) {
-  auto it = e.spectra.find(k);
+const meshmatch::SpectralShape& spectral(Entry& e, int k, meshmatch::LaplacianKind kind, double* seconds) {
+  const std::pair<int, int> key{k, static_cast<int>(kind)};
+  auto it = e.spectra.find(key);
   if (it != e.spectra.end()) return *it->second;
   if (k > e.mesh.num_vertices())
     throw Error(ErrorKind::Usage, "k = " + std::to_string(k) + " exceeds the vertex count " + std::to_string(e.mesh.num_vertices()));
   const auto t0 = std::chrono::steady_clock::now();
-  auto s = std::make_unique<meshmatch::SpectralShape>(meshmatch::spectral_shape(e.mesh, k));
+  meshmatch::LaplacianOptions lo;
+  lo.kind = kind;
+  auto s = std::make_unique<meshmatch::SpectralShape>(meshmatch::spectral_shape(e.mesh, k, {}, lo));
   *seconds += seconds_since(t0);
   if (e.spectra.size() >= kMaxSpectra) e.spectra.erase(e.spectra.begin());
-  return *e.spectra.emplace(k, std::move(s)).first->second;
+  return *e.spectra.emplace(key, std::move(s)).first->second;
 }
 
 // Green's-function alignment (Algorithm 1). o: { constraints: Int32Array (src, tgt pairs),
@@ -542,8 +575,9 @@ val align(int source_id, int target_id, val o, val progress) {
     if (C.empty() && !has_ls && !hks)
       throw Error(ErrorKind::Usage, "give constraints, labelsSource/labelsTarget or hks");
     double spectra_seconds = 0;
-    const meshmatch::SpectralShape& M = spectral(src, k, &spectra_seconds);
-    const meshmatch::SpectralShape& N = spectral(tgt, k, &spectra_seconds);
+    const meshmatch::LaplacianKind lk = meshmatch::laplacian_kind_from_name(o["laplacian"].as<std::string>());
+    const meshmatch::SpectralShape& M = spectral(src, k, lk, &spectra_seconds);
+    const meshmatch::SpectralShape& N = spectral(tgt, k, lk, &spectra_seconds);
     std::vector<meshmatch::FunctionalConstraint> D;
     if (has_ls) {  // as `meshmatch align --labels-src/--labels-tgt`: the labels both shapes have
       std::vector<int> common;
@@ -578,6 +612,7 @@ val align(int source_id, int target_id, val o, val progress) {
     out.set("functionalConstraints", static_cast<double>(D.size()));
     out.set("seconds", r.seconds);
     out.set("spectraSeconds", spectra_seconds);
+    out.set("laplacian", laplacian_val(M.laplacian, N.laplacian));
     return out;
   });
 }
@@ -890,6 +925,7 @@ val match_val(int id, const MatchEntry& m) {
   comps.set("source", part(r.source_components, r.source_vertices_matched, r.source_area_matched, r.source_faces_reoriented, r.source_vertices_welded, r.source_simplified_from, r.source_upsampled));
   comps.set("target", part(r.target_components, r.target_vertices_matched, r.target_area_matched, r.target_faces_reoriented, r.target_vertices_welded, r.target_simplified_from, r.target_upsampled));
   o.set("components", comps);
+  o.set("laplacian", laplacian_val(r.source_laplacian, r.target_laplacian));
   val sec = val::object();
   const char* names[5] = {"prepare", "features", "qap", "pmf", "align"};
   double total = 0;
@@ -926,7 +962,7 @@ struct MatchProgressScope {
 };
 
 // engine.match. o: { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways,
-// selectByCurvature, verifyAll, trilaterate, largestComponent, maxVertices, upsampleMaps, secondFeatureSet, finalists, finalistScore, orientationWeight, pmfSamples, eigenpairs, iterations,
+// selectByCurvature, verifyAll, trilaterate, largestComponent, maxVertices, upsampleMaps, secondFeatureSet, laplacian, finalists, finalistScore, orientationWeight, pmfSamples, eigenpairs, iterations,
 // qapTimeLimit }, each a value (meshmatch.mjs validated it) or undefined / null: then the
 // default of core/matcher.h's MatchOptions holds. progress: (stage, fraction) => any.
 bool given(const val& v) { return !v.isUndefined() && !v.isNull(); }
@@ -961,6 +997,7 @@ val match(int source_id, int target_id, val o, val progress) {
     if (given(o["verifyAll"])) mo.verify_all = o["verifyAll"].as<bool>();
     if (given(o["trilaterate"])) mo.trilaterate = o["trilaterate"].as<bool>();
     if (given(o["upsampleMaps"])) mo.upsample_maps = o["upsampleMaps"].as<bool>();
+    if (given(o["laplacian"])) mo.laplacian = meshmatch::laplacian_kind_from_name(o["laplacian"].as<std::string>());
     if (given(o["secondFeatureSet"]) && !o["secondFeatureSet"].as<bool>()) mo.second_neighbourhood = 0;
     if (given(o["largestComponent"])) mo.largest_component = o["largestComponent"].as<bool>();
     if (given(o["orientationWeight"])) {

@@ -77,9 +77,44 @@ export interface Geometry {
   indices: Uint32Array;
 }
 
+/**
+ * The Laplace–Beltrami operator (core/laplacian.h). 'intrinsic' (the default of spectrum,
+ * distance, landmarks and align): the
+ * cotan formula on the intrinsic Delaunay triangulation of the same surface and vertices (edge
+ * flips on intrinsic lengths until every edge is locally Delaunay, mollified; non-manifold
+ * meshes through their tufted cover): every edge weight ≥ 0, robust on badly shaped triangles,
+ * and identical to 'cotan' on a mesh that is already Delaunay. 'cotan': the mesh's own
+ * triangles (negative weights at obtuse angles; heat geodesics 1.5–15× less accurate on
+ * adaptive remeshes, bench/README "Robust operators").
+ */
+export type LaplacianKind = 'intrinsic' | 'cotan';
+// (The matcher's default is 'cotan': MatchOptions.laplacian.)
+
+/** How an operator was built. */
+export interface LaplacianReport {
+  kind: LaplacianKind;
+  /** Edge flips to reach the intrinsic Delaunay triangulation (0 for 'cotan'). */
+  flips: number;
+  /** Built on the tufted cover (a mesh with boundary or non-manifold edges: every weight ≥ 0 there too). */
+  tufted: boolean;
+  /** Triangulation and assembly time, seconds. */
+  seconds: number;
+}
+
+/** Two shapes' operators: the kind, summed flips and seconds, and each shape's report. */
+export interface LaplacianPairReport {
+  kind: LaplacianKind;
+  flips: number;
+  seconds: number;
+  source: LaplacianReport;
+  target: LaplacianReport;
+}
+
 export interface SpectrumOptions {
   /** Eigenpairs wanted, 1 ≤ k ≤ vertices (default 100). */
   k?: number;
+  /** The operator (default 'intrinsic'). */
+  laplacian?: LaplacianKind;
   /** Also return the eigenvectors (default true). */
   vectors?: boolean;
   /** Called now and then with the fraction done, in [0, 1]; 1 when finished. */
@@ -100,6 +135,8 @@ export interface Spectrum {
   components: number;
   /** Compute time inside the engine (Laplacian + eigensolver), seconds. */
   seconds: number;
+  /** The operator the spectrum is of. */
+  laplacian: LaplacianReport;
 }
 
 /** 'heat': the heat method (fast, ~1–2 % mean error); 'exact': exact polyhedral geodesics. */
@@ -110,8 +147,10 @@ export interface DistanceOptions {
   source: number;
   /** Default 'heat'. */
   method?: FieldMethod;
-  /** Heat method: t = timeScale · h² (h: mean edge length); default 1. Ignored for 'exact'. */
+  /** Heat method: t = timeScale · h² (h: mean edge length of the operator's triangulation); default 1. Ignored for 'exact'. */
   timeScale?: number;
+  /** Heat method: the operator (default 'intrinsic'). Ignored for 'exact'. */
+  laplacian?: LaplacianKind;
   /** Aborting rejects the call with kind 'cancelled' (see Engine). */
   signal?: AbortSignal;
 }
@@ -123,9 +162,11 @@ export interface DistanceField {
   seconds: number;
   /**
    * Time spent building the solver in this call (heat: the sparse factorizations; exact: the
-   * adjacency), seconds; 0 when a cached solver of this mesh, method and time scale was reused.
+   * adjacency), seconds; 0 when a cached solver of this mesh, method, time scale and operator was reused.
    */
   setupSeconds: number;
+  /** Heat method: the operator it ran on; null for 'exact'. */
+  laplacian: LaplacianReport | null;
 }
 
 export interface LandmarkOptions {
@@ -139,6 +180,8 @@ export interface LandmarkOptions {
   landmarks?: Int32Array | ArrayLike<number>;
   /** Heat method time scale (default 1). */
   timeScale?: number;
+  /** Heat method: the operator (default 'intrinsic'). */
+  laplacian?: LaplacianKind;
   /**
    * Threads for the fields of given `landmarks` (threaded build; 0 = all of the pthread pool,
    * the default). Farthest-point sampling is sequential.
@@ -158,6 +201,8 @@ export interface Landmarks {
   seconds: number;
   /** As DistanceField.setupSeconds. */
   setupSeconds: number;
+  /** As DistanceField.laplacian. */
+  laplacian: LaplacianReport | null;
 }
 
 export interface Bounds {
@@ -198,6 +243,8 @@ export interface AlignOptions {
   labelsTarget?: Int32Array | ArrayLike<number>;
   /** First farthest-point sample (default 0). */
   seed?: number;
+  /** The operator of both spectra (default 'intrinsic'; spectra are cached per mesh, k and operator). */
+  laplacian?: LaplacianKind;
   /** Called after the initial solve (iteration 0) and after each iteration. */
   onProgress?: (progress: { iteration: number; energy: number }) => void;
   /** Aborting rejects the call with kind 'cancelled' (see Engine). */
@@ -389,6 +436,13 @@ export interface MatchOptions {
    */
   secondFeatureSet?: boolean;
   /**
+   * The operator of the spectra (Green's embeddings) and of heat-method fields. Default
+   * 'cotan', by measurement on the 62 benchmark pairs (0.979 under 0.25 against 0.965 with
+   * 'intrinsic', the same mean error on the pairs both get right; bench/README "Robust
+   * operators"). The mean curvature always uses the mesh's own cotan operator.
+   */
+  laplacian?: LaplacianKind;
+  /**
    * Weight of the orientation constraints (signed-area functions of the matched features'
    * distance fields, which fix front/back mirror ambiguities) in every alignment (default 0.01; 0: off).
    */
@@ -505,6 +559,8 @@ export interface Match {
   qap: { lowerBound: number; upperBound: number; gap: number; certified: boolean; nodes: number; searchSeconds: number; history: QapHistory };
   /** Per stage (of the latest run of each), and their sum. */
   seconds: { prepare: number; features: number; qap: number; pmf: number; align: number; total: number };
+  /** The operators the two shapes' spectra were computed on (option laplacian). */
+  laplacian: LaplacianPairReport;
 }
 
 export interface MatchedPart {
@@ -545,6 +601,8 @@ export interface Alignment {
   seconds: number;
   /** Time spent on spectra in this call, seconds (0 when both were cached). */
   spectraSeconds: number;
+  /** The operators of the two spectra. */
+  laplacian: LaplacianPairReport;
 }
 
 export interface EngineOptions {

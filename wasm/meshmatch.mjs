@@ -85,6 +85,11 @@ function toBytes(bytes) {
 const usage = (message) => new MeshmatchError('usage', message);
 const METHODS = ['heat', 'exact'];
 const EMBEDDINGS = ['green', 'delta'];
+// The Laplace–Beltrami operator (core/laplacian.h): 'intrinsic' (default of spectrum, distance,
+// landmarks, align) = the cotan formula on the intrinsic Delaunay triangulation (edge flips,
+// every weight ≥ 0; robust on badly shaped triangles), 'cotan' = on the mesh's own triangles
+// (match's default, by measurement: core/matcher.h MatchOptions::laplacian).
+const LAPLACIANS = ['intrinsic', 'cotan'];
 
 function checkId(id, what = 'mesh id') {
   if (!Number.isInteger(id)) throw usage(`${what} must be an integer, got ${id}`);
@@ -97,6 +102,9 @@ function checkNumber(v, name, lo, hi) {
 }
 function checkMethod(method) {
   if (!METHODS.includes(method)) throw usage(`method must be 'heat' or 'exact', got '${method}'`);
+}
+function checkLaplacian(laplacian) {
+  if (!LAPLACIANS.includes(laplacian)) throw usage(`laplacian must be 'intrinsic' or 'cotan', got '${laplacian}'`);
 }
 function checkProgress(onProgress) {
   if (onProgress !== undefined && typeof onProgress !== 'function') throw usage('onProgress must be a function');
@@ -367,36 +375,38 @@ class Engine {
   }
 
   /**
-   * The k smallest Laplace–Beltrami eigenpairs (C φ = λ W φ, φᵀWφ = I).
-   * @returns {Promise<{eigenvalues: Float64Array, eigenvectors: Float64Array|null, n: number, k: number, components: number, seconds: number}>}
+   * The k smallest Laplace–Beltrami eigenpairs (C φ = λ W φ, φᵀWφ = I), on the operator
+   * `laplacian` names ('intrinsic' by default, or 'cotan').
+   * @returns {Promise<{eigenvalues: Float64Array, eigenvectors: Float64Array|null, n: number, k: number, components: number, seconds: number, laplacian: LaplacianReport}>}
    */
-  spectrum(id, { k = 100, vectors = true, onProgress = undefined, signal = undefined } = {}) {
+  spectrum(id, { k = 100, vectors = true, laplacian = 'intrinsic', onProgress = undefined, signal = undefined } = {}) {
     if (!Number.isInteger(id)) return Promise.reject(new MeshmatchError('usage', `mesh id must be an integer, got ${id}`));
     if (!Number.isInteger(k) || k < 1 || k > 100000)
       return Promise.reject(new MeshmatchError('usage', `k must be an integer in [1, 100000], got ${k}`));
     if (onProgress !== undefined && typeof onProgress !== 'function')
       return Promise.reject(new MeshmatchError('usage', 'onProgress must be a function'));
-    try { checkSignal(signal); } catch (e) { return Promise.reject(e); }
-    return this.#call('spectrum', { id, k, vectors: !!vectors }, [], { onProgress, signal });
+    try { checkLaplacian(laplacian); checkSignal(signal); } catch (e) { return Promise.reject(e); }
+    return this.#call('spectrum', { id, k, vectors: !!vectors, laplacian }, [], { onProgress, signal });
   }
 
   /**
    * Geodesic distances from one vertex to every vertex (thesis ch. 3): the heat method or
    * exact polyhedral geodesics. The solver (heat: its factorizations) is cached per mesh,
-   * method and time scale.
-   * @returns {Promise<{distances: Float64Array, seconds: number, setupSeconds: number}>}
+   * method, time scale and operator (laplacian: 'intrinsic' by default, or 'cotan'; heat only).
+   * @returns {Promise<{distances: Float64Array, seconds: number, setupSeconds: number, laplacian: LaplacianReport|null}>}
    */
-  distance(id, { source, method = 'heat', timeScale = 1, signal = undefined } = {}) {
+  distance(id, { source, method = 'heat', timeScale = 1, laplacian = 'intrinsic', signal = undefined } = {}) {
     try {
       checkId(id);
       checkInt(source, 'source', 0, 2147483647);
       checkMethod(method);
       checkNumber(timeScale, 'timeScale', Number.MIN_VALUE, Number.MAX_VALUE);
+      checkLaplacian(laplacian);
       checkSignal(signal);
     } catch (e) {
       return Promise.reject(e);
     }
-    return this.#call('distance', { id, source, method, timeScale }, [], { signal });
+    return this.#call('distance', { id, source, method, timeScale, laplacian }, [], { signal });
   }
 
   /**
@@ -405,11 +415,12 @@ class Engine {
    * @returns {Promise<{landmarks: Int32Array, method: string, seconds: number, setupSeconds: number}>}
    */
   landmarks(id, { count = 64, method = 'heat', seed = 0, landmarks = undefined, timeScale = 1, threads = 0,
-    onProgress = undefined, signal = undefined } = {}) {
+    laplacian = 'intrinsic', onProgress = undefined, signal = undefined } = {}) {
     let given = null;
     try {
       checkId(id);
       checkMethod(method);
+      checkLaplacian(laplacian);
       checkInt(seed, 'seed', 0, Number.MAX_SAFE_INTEGER);
       checkNumber(timeScale, 'timeScale', Number.MIN_VALUE, Number.MAX_VALUE);
       checkInt(threads, 'threads', 0, 256);
@@ -424,7 +435,7 @@ class Engine {
     } catch (e) {
       return Promise.reject(e);
     }
-    const args = { id, count: given ? given.length : count, method, seed, landmarks: given, timeScale, threads };
+    const args = { id, count: given ? given.length : count, method, seed, landmarks: given, timeScale, threads, laplacian };
     return this.#call('landmarks', args, given ? [given.buffer] : [], { onProgress, signal });
   }
 
@@ -465,7 +476,7 @@ class Engine {
    *   seconds: number, spectraSeconds: number}>}
    */
   align(sourceId, targetId, { constraints = undefined, k = 20, iterations = 20, samples = 200, alpha = 0,
-    embedding = 'green', hks = false, labelsSource = undefined, labelsTarget = undefined, seed = 0,
+    embedding = 'green', hks = false, labelsSource = undefined, labelsTarget = undefined, seed = 0, laplacian = 'intrinsic',
     onProgress = undefined, signal = undefined } = {}) {
     let options;
     const transfer = [];
@@ -479,6 +490,7 @@ class Engine {
       checkInt(seed, 'seed', 0, Number.MAX_SAFE_INTEGER);
       if (!EMBEDDINGS.includes(embedding)) throw usage(`embedding must be 'green' or 'delta', got '${embedding}'`);
       if (typeof hks !== 'boolean') throw usage('hks must be a boolean');
+      checkLaplacian(laplacian);
       checkProgress(onProgress);
       checkSignal(signal);
       const c = constraints === undefined || constraints === null ? new Int32Array(0) : int32Copy(constraints, 'constraints');
@@ -488,7 +500,7 @@ class Engine {
       const ls = none(labelsSource) ? null : int32Copy(labelsSource, 'labelsSource');
       const lt = none(labelsTarget) ? null : int32Copy(labelsTarget, 'labelsTarget');
       if (c.length === 0 && !ls && !hks) throw usage('give constraints, labelsSource/labelsTarget or hks');
-      options = { constraints: c, k, iterations, samples, alpha, embedding, hks, seed, labelsSource: ls, labelsTarget: lt };
+      options = { constraints: c, k, iterations, samples, alpha, embedding, hks, seed, labelsSource: ls, labelsTarget: lt, laplacian };
       transfer.push(c.buffer);
       if (ls) transfer.push(ls.buffer, lt.buffer);
     } catch (e) {
@@ -562,7 +574,7 @@ class Engine {
    */
   // Options left undefined take the engine's defaults (core/matcher.h MatchOptions).
   match(sourceId, targetId, { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll,
-    trilaterate, largestComponent, maxVertices, upsampleMaps, secondFeatureSet, finalists, finalistScore, orientationWeight, pmfSamples, eigenpairs, iterations, qapTimeLimit, onProgress = undefined, signal = undefined } = {}) {
+    trilaterate, largestComponent, maxVertices, upsampleMaps, secondFeatureSet, finalists, finalistScore, orientationWeight, pmfSamples, eigenpairs, iterations, qapTimeLimit, laplacian, onProgress = undefined, signal = undefined } = {}) {
     let options;
     const opt = (v, check) => { if (v !== undefined && v !== null) check(v); };
     try {
@@ -573,6 +585,7 @@ class Engine {
       opt(finalists, (v) => checkInt(v, 'finalists', 1, 100));
       opt(finalistScore, (v) => { if (!['guarded', 'cycle', 'curvature'].includes(v)) throw usage("finalistScore must be 'guarded', 'cycle' or 'curvature'"); });
       opt(landmarks, (v) => checkInt(v, 'landmarks', 1, 10000));
+      opt(laplacian, checkLaplacian);
       opt(pmf, (v) => { if (typeof v !== 'boolean') throw usage('pmf must be a boolean'); });
       for (const [name, v] of Object.entries({ symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll, trilaterate, largestComponent, upsampleMaps, secondFeatureSet }))
         opt(v, (x) => { if (typeof x !== 'boolean') throw usage(`${name} must be a boolean`); });
@@ -588,7 +601,7 @@ class Engine {
       checkProgress(onProgress);
       checkSignal(signal);
       options = { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll, trilaterate, largestComponent, maxVertices, upsampleMaps, secondFeatureSet, finalists, finalistScore, orientationWeight,
-        pmfSamples, eigenpairs, iterations, qapTimeLimit };
+        pmfSamples, eigenpairs, iterations, qapTimeLimit, laplacian };
     } catch (e) {
       return Promise.reject(e);
     }

@@ -156,20 +156,20 @@ function run(op, args, id) {
     }
     case 'spectrum': {
       const progress = fractionProgress(id, args);
-      const r = unwrap(engine.spectrum(args.id, args.k, args.vectors, progress));
+      const r = unwrap(engine.spectrum(args.id, args.k, args.vectors, args.laplacian ?? 'intrinsic', progress));
       if (args.progress) post({ id, type: 'progress', value: 1 });
       const transfer = [r.eigenvalues.buffer];
       if (r.eigenvectors) transfer.push(r.eigenvectors.buffer);
       return { result: r, transfer };
     }
     case 'distance': {
-      const r = unwrap(engine.distance(args.id, args.source, args.method, args.timeScale));
+      const r = unwrap(engine.distance(args.id, args.source, args.method, args.timeScale, args.laplacian ?? 'intrinsic'));
       return { result: r, transfer: [r.distances.buffer] };
     }
     case 'landmarks': {
       const progress = fractionProgress(id, args);
       const r = unwrap(engine.landmarks(args.id, args.count, args.method, args.seed, args.landmarks ?? null,
-        args.timeScale, args.threads, progress));
+        args.timeScale, args.threads, args.laplacian ?? 'intrinsic', progress));
       return { result: r, transfer: [r.landmarks.buffer] };
     }
     case 'bounds': {

@@ -32,7 +32,7 @@ const ui = {
   status: $('status'), build: $('build'), timing: $('timing'),
   errorBox: $('error-box'), errorKind: $('error-kind'), errorMessage: $('error-message'), errorClose: $('error-close'),
   shape: $('shape-select'), file: $('file-input'),
-  k: $('k-input'), compute: $('compute'),
+  k: $('k-input'), compute: $('compute'), laplacian: $('laplacian'),
   progress: $('progress'), progressBar: $('progress-bar'), progressLabel: $('progress-label'),
   slider: $('eigen-slider'), eigenIndex: $('eigen-index'), eigenLabel: $('eigen-label'),
   legendBar: $('legend-bar'), legendMin: $('legend-min'), legendMax: $('legend-max'),
@@ -62,6 +62,7 @@ const hook = {
   meshName: null,         // file name of the mesh shown
   report: null,           // its mesh report
   k: K_DEFAULT,
+  laplacian: 'intrinsic', // the operator of the spectrum, heat geodesics and alignment (select #laplacian)
   eigenIndex: 1,          // eigenfunction used for coloring
   seconds: null,          // engine time of the spectrum shown
   renders: 0,             // frames drawn so far
@@ -362,7 +363,9 @@ function renderTiming() {
   if (shown) {
     const comp = shown.components > 1 ? `, ${shown.components} components` : '';
     const limited = shown.k < hook.k ? ' (k limited by the vertex count)' : '';
-    parts.push(`spectrum k=${shown.k}, n=${fmtNum(shown.n)}: ${shown.seconds.toFixed(2)} s${comp}${limited}`);
+    const lap = shown.laplacian;
+    const op = lap ? ` · ${lap.kind === 'intrinsic' ? `intrinsic Delaunay, ${fmtNum(lap.flips)} flips${lap.tufted ? ', tufted cover' : ''}` : 'cotan'}` : '';
+    parts.push(`spectrum k=${shown.k}, n=${fmtNum(shown.n)}: ${shown.seconds.toFixed(2)} s${comp}${limited}${op}`);
   }
   ui.timing.textContent = parts.join(' · ');
 }
@@ -402,20 +405,22 @@ async function computeSpectrum() {
   const entry = current;
   if (!entry || !engine) return;
   const kWanted = hook.k;
+  const laplacian = hook.laplacian;
   // At most n eigenpairs for tiny meshes.
   const k = Math.max(1, Math.min(kWanted, entry.report.vertices));
-  let p = entry.spectra.get(k);
-  const isCurrent = () => current === entry && hook.k === kWanted;
+  const key = `${k}:${laplacian}`;
+  let p = entry.spectra.get(key);
+  const isCurrent = () => current === entry && hook.k === kWanted && hook.laplacian === laplacian;
   spectrumPending = true; // (a cached promise settles at once)
   updateState();
   if (!p) {
     setProgress(0, `computing k=${k}… 0%`);
     p = engine.spectrum(entry.id, {
-      k, vectors: true,
+      k, vectors: true, laplacian,
       onProgress: (f) => { if (isCurrent()) setProgress(f, `computing k=${k}… ${Math.round(f * 100)}%`); },
     });
-    entry.spectra.set(k, p);
-    p.catch(() => entry.spectra.delete(k));
+    entry.spectra.set(key, p);
+    p.catch(() => entry.spectra.delete(key));
   }
   try {
     const res = await p;
@@ -764,7 +769,7 @@ async function computeLandmarks() {
   setBar(ui.geoProgress, ui.geoProgressBar, ui.geoProgressLabel, 0, `${method} landmark fields 0/${count}`);
   try {
     const r = await engine.landmarks(entry.id, {
-      count, method,
+      count, method, laplacian: hook.laplacian,
       onProgress: (f) => {
         hook.geodesic.progress.push(f);
         setBar(ui.geoProgress, ui.geoProgressBar, ui.geoProgressLabel, f,
@@ -801,7 +806,7 @@ async function selectSource(entry, v) {
   hook.geodesic.state = 'computing';
   updateState();
   try {
-    const d = await engine.distance(entry.id, { source: v, method });
+    const d = await engine.distance(entry.id, { source: v, method, laplacian: hook.laplacian });
     const b = g.landmarks ? await engine.bounds(entry.id, { from: v }) : null;
     if (token !== g.token) return;
     g.source = v;
@@ -1093,7 +1098,7 @@ async function runAlign() {
   const t0 = performance.now();
   try {
     const r = await engine.align(src.id, tgt.id, {
-      constraints: Int32Array.from(pair.constraints.flat()), k, iterations, embedding,
+      constraints: Int32Array.from(pair.constraints.flat()), k, iterations, embedding, laplacian: hook.laplacian,
       onProgress: ({ iteration, energy }) => {
         hook.align.progress.push({ iteration, energy });
         setBar(ui.alignProgress, ui.alignProgressBar, ui.alignProgressLabel, iterations ? iteration / iterations : 1,
@@ -1220,6 +1225,12 @@ function wireUi() {
   });
   const recompute = () => { readK(); if (current) { clearError(); computeSpectrum(); } };
   ui.k.addEventListener('change', recompute);
+  ui.laplacian.addEventListener('change', () => {
+    hook.laplacian = ui.laplacian.value === 'cotan' ? 'cotan' : 'intrinsic';
+    recompute();
+    // The current heat field follows the operator too.
+    if (current?.geo.field && current.geo.method === 'heat' && hook.colorMode === 'geodesic') selectSource(current, current.geo.source);
+  });
   ui.compute.addEventListener('click', recompute);
   ui.slider.addEventListener('input', () => {
     showEigenColors();

@@ -247,6 +247,24 @@ describe('web page in Chromium', { timeout: 10 * 60_000 }, () => {
       null, { timeout: WAIT });
   });
 
+  test('the operator selector recomputes the spectrum on the cotan operator and back', async () => {
+    const timing = () => page.locator('[data-testid=timing]').innerText();
+    assert.match(await timing(), /intrinsic Delaunay, [\d,]+ flips/);  // the default operator
+    const intrinsic = (await hook()).eigenvalues;
+    await page.locator('[data-testid=laplacian]').selectOption('cotan');
+    await page.waitForFunction(() => window.__meshmatch.state === 'ready' && window.__meshmatch.laplacian === 'cotan' &&
+      document.querySelector('[data-testid=timing]').textContent.includes('· cotan'), null, { timeout: WAIT });
+    const cotan = (await hook()).eigenvalues;
+    assert.equal(cotan.length, intrinsic.length);
+    // The same surface: the two operators' low eigenvalues agree closely on the default mesh.
+    for (let i = 1; i < 10; i++) assert.ok(Math.abs(cotan[i] - intrinsic[i]) <= 0.05 * intrinsic[i], `lambda${i}`);
+    await page.locator('[data-testid=laplacian]').selectOption('intrinsic');
+    await page.waitForFunction(() => window.__meshmatch.state === 'ready' && window.__meshmatch.laplacian === 'intrinsic' &&
+      document.querySelector('[data-testid=timing]').textContent.includes('intrinsic Delaunay'), null, { timeout: WAIT });
+    const back = (await hook()).eigenvalues;
+    for (let i = 1; i < 10; i++) assert.equal(back[i], intrinsic[i], `cached intrinsic lambda${i}`);
+  });
+
   test('shape selector switches to B, a near-isometric pose of A', async () => {
     const a = (await hook()).eigenvalues;
     await page.locator('[data-testid=shape-select]').selectOption('B');

@@ -23,6 +23,13 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
     assert.equal(r.status, 0, r.stderr);
     const j = JSON.parse(r.stdout);
     for (const s of ['prepare', 'features', 'qap', 'pmf', 'align']) assert.ok(j.seconds[s] >= 0, s);
+    // The operator of the spectra: the matcher's default is the mesh's own cotan operator (measured).
+    assert.equal(j.laplacian.kind, 'cotan');
+    for (const side of ['source', 'target']) {
+      assert.equal(j.laplacian[side].kind, 'cotan');
+      assert.equal(j.laplacian[side].flips, 0);
+      assert.ok(j.laplacian[side].seconds > 0, JSON.stringify(j.laplacian));
+    }
     // k best distinct hypotheses (fewer when the QAM has fewer distinct ones)
     // (then any symmetric flips of them: flipped_from ≥ 0)
     const qam = j.qap.solutions.filter((s) => s.flipped_from < 0);

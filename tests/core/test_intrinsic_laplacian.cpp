@@ -217,3 +217,24 @@ TEST_CASE("intrinsic Laplacian: bad input is an invalid_mesh error, never NaN", 
   CHECK(laplacian_kind_from_name("cotan") == LaplacianKind::Cotan);
   CHECK(std::string(laplacian_kind_name(LaplacianKind::Intrinsic)) == "intrinsic");
 }
+
+TEST_CASE("matcher: MatchOptions::laplacian picks the spectra's operator and the result says which", "[matcher][intrinsic]") {
+  const auto [S, T] = test::ellipsoid_pair();
+  const MatchResult& plain = test::ellipsoid_plain_match();
+  CHECK(MatchOptions{}.laplacian == LaplacianKind::Cotan);  // the measured default (bench/README)
+  CHECK(plain.source_laplacian.kind == LaplacianKind::Cotan);
+  CHECK(plain.source_laplacian.flips == 0);
+  MatchOptions o = test::ellipsoid_match_options();
+  o.laplacian = LaplacianKind::Intrinsic;
+  const MatchResult r = Matcher(S, T, o).run();
+  CHECK(r.source_laplacian.kind == LaplacianKind::Intrinsic);
+  CHECK(r.target_laplacian.kind == LaplacianKind::Intrinsic);
+  CHECK(r.source_laplacian.seconds > 0);
+  // The pair is vertex for vertex the same shape (rotated, scaled): both maps find it.
+  int same = 0;
+  for (std::size_t i = 0; i < r.source_to_target.size(); ++i) same += r.source_to_target[i] == static_cast<int>(i);
+  int same_plain = 0;
+  for (std::size_t i = 0; i < plain.source_to_target.size(); ++i) same_plain += plain.source_to_target[i] == static_cast<int>(i);
+  INFO("identity hits: intrinsic " << same << ", cotan " << same_plain);
+  CHECK(same > 0.9 * static_cast<double>(r.source_to_target.size()));
+}

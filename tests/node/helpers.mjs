@@ -101,3 +101,4 @@ export function lumpedMass(positions, indices) {
 }
 
 export { execFileSync };
+export { planarError, sliverSquare } from '../lib/sliver_square.mjs';

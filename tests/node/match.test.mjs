@@ -77,6 +77,9 @@ for (const build of BUILDS) {
       });
       assert.equal(stages[0], 'prepare');
       assert.equal(stages.at(-1), 'align');
+      // The matcher's default operator is the mesh's own cotan one (measured; core/matcher.h).
+      assert.equal(m.laplacian.kind, 'cotan');
+      for (const side of ['source', 'target']) assert.ok(m.laplacian[side].kind === 'cotan' && m.laplacian[side].flips === 0);
       // In pipeline order, also with two runs (the second feature set): the bindings forward a
       // stage's events only until a later stage has reported.
       for (let i = 1; i < stages.length; ++i)
@@ -358,6 +361,18 @@ for (const build of BUILDS) {
       const plain = await engine.match(a.id, b.id, { maxVertices: 0 });
       assert.equal(plain.components.source.simplifiedFrom, 0);
       await engine.freeMatch(plain.id);
+    });
+
+    test('laplacian: \'intrinsic\' runs the matcher on intrinsic Delaunay spectra and says so', async () => {
+      const m = await engine.match(a.id, b.id, { laplacian: 'intrinsic', secondFeatureSet: false });
+      assert.equal(m.laplacian.kind, 'intrinsic');
+      for (const side of ['source', 'target']) {
+        assert.equal(m.laplacian[side].kind, 'intrinsic');
+        assert.ok(Number.isInteger(m.laplacian[side].flips) && m.laplacian[side].flips >= 0);
+      }
+      assert.equal(m.laplacian.flips, m.laplacian.source.flips + m.laplacian.target.flips);
+      assert.equal(m.sourceToTarget.length, A.length / 3);
+      await engine.freeMatch(m.id);
     });
 
     test('abort → cancelled, the engine still matches afterwards; bad options → usage', async () => {
