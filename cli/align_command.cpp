@@ -76,7 +76,11 @@ int cmd_align(int argc, char** argv) {
   if (a.options.count("--constraints"))
     C0 = read_vertex_pairs(a.options.at("--constraints"), src.V.rows(), tgt.V.rows());
   const auto t0 = std::chrono::steady_clock::now();
-  const LaplacianOptions lo = laplacian_options(a);
+  // The alignment's default operator is the mesh's own cotan one, as the matcher's: measured on
+  // Fig. 5.8/5.12 (bench/README "Robust operators": equal with point constraints, worse with
+  // HKS + Green's embedding on 3 of 3 TOSCA pairs); --laplacian intrinsic asks for the other.
+  LaplacianOptions lo;
+  lo.kind = a.options.count("--laplacian") ? laplacian_kind_from_name(a.options.at("--laplacian")) : LaplacianKind::Cotan;
   auto shape = [k, &lo](const Mesh& m) { return m.F.rows() ? spectral_shape(m, k, {}, lo) : spectral_shape_points(m.V, k); };
   const SpectralShape M = shape(src), N = shape(tgt);
   const double t_spectra = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -62,8 +62,8 @@ const char* kUsage =
     "  meshmatch --version | --help\n"
     "MESH: .off .ply .obj .gltf .glb. Output: JSON on stdout.\n"
     "--laplacian: intrinsic = the cotan operator on the intrinsic Delaunay triangulation (edge flips,\n"
-    "  all weights >= 0; robust on badly shaped triangles; the default of spectrum, distance, geodesic,\n"
-    "  align); cotan = on the mesh's own triangles (the default of match: measured, bench/README).\n"
+    "  all weights >= 0; robust on badly shaped triangles; the default of spectrum, distance, geodesic);\n"
+    "  cotan = on the mesh's own triangles (the default of align and match: measured, bench/README).\n"
     "Exit: 0 ok, 2 bad usage, 3 unreadable or invalid input; errors end stderr with\n"
     "{\"error\":\"...\",\"kind\":\"...\"}.\n";
 

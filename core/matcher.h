@@ -78,8 +78,8 @@ struct MatchOptions {
   // gains none; on the 49 pairs both get right the mean error is the same (0.0410 / 0.0413).
   // The spectra differ little (TOSCA 5k victoria0: λ₁ ·10⁴ 2.2466 cotan, 2.2453 intrinsic);
   // the selection rules, set on cotan maps, tip the other way on those pairs. So the matcher
-  // keeps Cotan ("switch only where it does not lose accuracy"); everything else (spectrum,
-  // distance, geodesic, align) defaults to Intrinsic.
+  // keeps Cotan ("switch only where it does not lose accuracy"), as does `meshmatch align`;
+  // spectrum, distance and geodesic default to Intrinsic.
   LaplacianKind laplacian = LaplacianKind::Cotan;
   int qam_pairs = 10;
   int k_best = 8;            // distinct QAM hypotheses offered (symmetric flips are usually among them;

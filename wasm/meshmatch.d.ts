@@ -79,7 +79,7 @@ export interface Geometry {
 
 /**
  * The Laplace–Beltrami operator (core/laplacian.h). 'intrinsic' (the default of spectrum,
- * distance, landmarks and align): the
+ * distance and landmarks): the
  * cotan formula on the intrinsic Delaunay triangulation of the same surface and vertices (edge
  * flips on intrinsic lengths until every edge is locally Delaunay, mollified; non-manifold
  * meshes through their tufted cover): every edge weight ≥ 0, robust on badly shaped triangles,
@@ -88,7 +88,7 @@ export interface Geometry {
  * adaptive remeshes, bench/README "Robust operators").
  */
 export type LaplacianKind = 'intrinsic' | 'cotan';
-// (The matcher's default is 'cotan': MatchOptions.laplacian.)
+// (align's and match's default is 'cotan': AlignOptions.laplacian, MatchOptions.laplacian.)
 
 /** How an operator was built. */
 export interface LaplacianReport {
@@ -243,7 +243,11 @@ export interface AlignOptions {
   labelsTarget?: Int32Array | ArrayLike<number>;
   /** First farthest-point sample (default 0). */
   seed?: number;
-  /** The operator of both spectra (default 'intrinsic'; spectra are cached per mesh, k and operator). */
+  /**
+   * The operator of both spectra (spectra are cached per mesh, k and operator). Default 'cotan',
+   * by measurement (bench/README "Robust operators": the same errors with point constraints,
+   * worse with hks and the Green's embedding on 3 of 3 TOSCA pairs).
+   */
   laplacian?: LaplacianKind;
   /** Called after the initial solve (iteration 0) and after each iteration. */
   onProgress?: (progress: { iteration: number; energy: number }) => void;

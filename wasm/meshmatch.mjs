@@ -86,9 +86,9 @@ const usage = (message) => new MeshmatchError('usage', message);
 const METHODS = ['heat', 'exact'];
 const EMBEDDINGS = ['green', 'delta'];
 // The Laplace–Beltrami operator (core/laplacian.h): 'intrinsic' (default of spectrum, distance,
-// landmarks, align) = the cotan formula on the intrinsic Delaunay triangulation (edge flips,
-// every weight ≥ 0; robust on badly shaped triangles), 'cotan' = on the mesh's own triangles
-// (match's default, by measurement: core/matcher.h MatchOptions::laplacian).
+// landmarks) = the cotan formula on the intrinsic Delaunay triangulation (edge flips, every
+// weight ≥ 0; robust on badly shaped triangles), 'cotan' = on the mesh's own triangles (the
+// default of align and match, by measurement: bench/README "Robust operators").
 const LAPLACIANS = ['intrinsic', 'cotan'];
 
 function checkId(id, what = 'mesh id') {
@@ -476,7 +476,7 @@ class Engine {
    *   seconds: number, spectraSeconds: number}>}
    */
   align(sourceId, targetId, { constraints = undefined, k = 20, iterations = 20, samples = 200, alpha = 0,
-    embedding = 'green', hks = false, labelsSource = undefined, labelsTarget = undefined, seed = 0, laplacian = 'intrinsic',
+    embedding = 'green', hks = false, labelsSource = undefined, labelsTarget = undefined, seed = 0, laplacian = 'cotan',
     onProgress = undefined, signal = undefined } = {}) {
     let options;
     const transfer = [];

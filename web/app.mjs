@@ -62,7 +62,7 @@ const hook = {
   meshName: null,         // file name of the mesh shown
   report: null,           // its mesh report
   k: K_DEFAULT,
-  laplacian: 'intrinsic', // the operator of the spectrum, heat geodesics and alignment (select #laplacian)
+  laplacian: 'intrinsic', // the operator of the spectrum and the heat geodesics (select #laplacian)
   eigenIndex: 1,          // eigenfunction used for coloring
   seconds: null,          // engine time of the spectrum shown
   renders: 0,             // frames drawn so far
@@ -1098,7 +1098,7 @@ async function runAlign() {
   const t0 = performance.now();
   try {
     const r = await engine.align(src.id, tgt.id, {
-      constraints: Int32Array.from(pair.constraints.flat()), k, iterations, embedding, laplacian: hook.laplacian,
+      constraints: Int32Array.from(pair.constraints.flat()), k, iterations, embedding,  // (align's own operator default: cotan)
       onProgress: ({ iteration, energy }) => {
         hook.align.progress.push({ iteration, energy });
         setBar(ui.alignProgress, ui.alignProgressBar, ui.alignProgressLabel, iterations ? iteration / iterations : 1,

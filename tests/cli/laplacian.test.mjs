@@ -82,13 +82,17 @@ test('spectrum, geodesic and align report the operator: laplacian {kind, flips, 
     assert.equal(ge.laplacian, null);  // exact fields use no operator
     const cons = join(tmp, 'c.txt');
     writeFileSync(cons, `0 0\n${center} ${center}\n5 5\n`);
-    const a = run('align', f, f, '--out', join(tmp, 'map.txt'), '--constraints', cons, '--k', '6', '--iterations', '1');
-    assert.equal(a.status, 0, a.stderr);
-    const aj = JSON.parse(a.stdout);
-    assert.equal(aj.laplacian.kind, 'intrinsic');
-    report(aj.laplacian.source, 'intrinsic');
-    report(aj.laplacian.target, 'intrinsic');
-    assert.equal(aj.laplacian.flips, aj.laplacian.source.flips + aj.laplacian.target.flips);
+    // align: cotan by default (measured), intrinsic on request.
+    for (const [extra, kind] of [[[], 'cotan'], [['--laplacian', 'intrinsic'], 'intrinsic']]) {
+      const a = run('align', f, f, '--out', join(tmp, 'map.txt'), '--constraints', cons, '--k', '6', '--iterations', '1', ...extra);
+      assert.equal(a.status, 0, a.stderr);
+      const aj = JSON.parse(a.stdout);
+      assert.equal(aj.laplacian.kind, kind);
+      report(aj.laplacian.source, kind);
+      report(aj.laplacian.target, kind);
+      assert.equal(aj.laplacian.flips, aj.laplacian.source.flips + aj.laplacian.target.flips);
+      if (kind === 'intrinsic') assert.ok(aj.laplacian.flips > 0);
+    }
     const bad = run('match', f, f, '--out', join(tmp, 'm.txt'), '--laplacian', 'x');
     assert.equal(bad.status, 2);
     assert.equal(lastError(bad).kind, 'usage');

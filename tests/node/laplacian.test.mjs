@@ -91,8 +91,10 @@ for (const build of BUILDS) {
       await engine.freeMesh(id);
     });
 
-    test('align reports both shapes\' operators', async () => {
+    test('align reports both shapes\' operators; cotan is its default', async () => {
       const { id } = await engine.loadMesh(fs.readFileSync(file), 'off');
+      const def = await engine.align(id, id, { constraints: Int32Array.of(0, 0, center, center, 5, 5), k: 6, iterations: 1 });
+      assert.equal(def.laplacian.kind, 'cotan');
       for (const laplacian of ['intrinsic', 'cotan']) {
         const r = await engine.align(id, id, { constraints: Int32Array.of(0, 0, center, center, 5, 5), k: 6, iterations: 1, laplacian });
         assert.equal(r.laplacian.kind, laplacian);
