@@ -2,8 +2,8 @@
 //
 //   meshmatch_bench_alignment [--quick] [--timing-only] [--heat] [--laplacian intrinsic|cotan] [--out DIR] [--data DIR]
 //
-// --laplacian: the operator of the spectra (default intrinsic, as `meshmatch align`; cotan: the
-// figures before 23 Dec).
+// --laplacian: the operator of the spectra (default cotan, as `meshmatch align`; bench/README
+// "Robust operators" compares the two).
 //
 // --timing-only runs only the last part, the ~28k-vertex timing (for
 // bench/alignment_wasm_bench.mjs, which compares it with the WebAssembly engine).
@@ -37,7 +37,11 @@ using clk = std::chrono::steady_clock;
 
 namespace {
 
-LaplacianOptions lap;  // --laplacian
+LaplacianOptions lap = [] {  // --laplacian (default: cotan, the alignment's default)
+  LaplacianOptions o;
+  o.kind = LaplacianKind::Cotan;
+  return o;
+}();
 
 struct Pair {
   std::string dataset, a, b;

@@ -88,6 +88,17 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
   }
   const shot = async (side) => decodePng(await page.locator(`[data-testid=canvas-${side}]`).screenshot());
+  // The smallest difference to `ref` of the view, retaken for up to 3 s: on a loaded machine a
+  // screenshot may catch a frame before the last render settles (seen once in a full run).
+  async function settledDiff(ref, side) {
+    let best = Infinity;
+    for (const t0 = Date.now(); Date.now() - t0 < 3000;) {
+      best = Math.min(best, diffFraction(ref, await shot(side)));
+      if (best < 0.003) break;
+      await page.waitForTimeout(100);
+    }
+    return best;
+  }
   async function visibleVertex(side, candidates) {
     for (const v of candidates) {
       const p = await page.evaluate(([s, w]) => {
@@ -240,8 +251,8 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     r = (await match()).renders;
     await page.keyboard.press('R');
     await waitFrame(r);
-    assert.ok(diffFraction(homeS, await shot('source')) < 0.003, 'R reset the source view');
-    assert.ok(diffFraction(homeT, await shot('target')) < 0.003, 'R reset the target view');
+    assert.ok(await settledDiff(homeS, 'source') < 0.003, 'R reset the source view');
+    assert.ok(await settledDiff(homeT, 'target') < 0.003, 'R reset the target view');
     // unlinked
     await page.locator('[data-testid=match-link]').uncheck();
     assert.equal((await match()).linked, false);
