@@ -4,7 +4,6 @@
 #include <array>
 #include <chrono>
 #include <cmath>
-#include <cstdint>
 #include <limits>
 
 #include "error.h"
@@ -17,31 +16,38 @@ using SpMat = Eigen::SparseMatrix<double>;
 using LDLT = Eigen::SimplicialLDLT<SpMat, Eigen::Lower, Eigen::AMDOrdering<int>>;
 
 struct HeatGeodesicSolver::Impl {
-  LDLT heat_neumann;
-  LDLT heat_dirichlet;            // on interior vertices only
-  std::vector<int> interior;      // interior vertex → mesh vertex
-  std::vector<int> interior_of;   // mesh vertex → interior index or -1
-  LDLT poisson;                   // C with one pinned vertex per component removed
-  std::vector<int> reduced_of;    // mesh vertex → reduced index or -1 (pinned)
-  std::vector<int> component;     // per vertex
-  int components = 0;
-  // The faces the operator lives on: the mesh's, or the intrinsic Delaunay triangulation's
-  // (then each laid out in its own plane, z = 0). Per face: its vertices, corner positions,
-  // gradient operator rows g_c = (N × e_c)/(2A) for the edge opposite corner c, and the
-  // cotangents at the corners for the divergence.
+  // Built once per solver (prepare): the operator and the faces it lives on.
+  Laplacian L;
+  // The faces: the mesh's, or the intrinsic Delaunay triangulation's (then each laid out in its
+  // own plane, z = 0). Per face: its vertices, corner positions, gradient operator rows
+  // g_c = (N × e_c)/(2A) for the edge opposite corner c, the cotangents at the corners for the
+  // divergence, and its area times its weight (0.5 on a tufted cover).
   int num_faces = 0;
   std::vector<int> vertex;            // 3 per face
   std::vector<Eigen::Vector3d> pos;   // 3 per face
   std::vector<Eigen::Vector3d> grad;  // 3 per face
   std::vector<double> cot;            // 3 per face
-  std::vector<double> area;           // per face, times its weight (0.5 on a tufted cover)
+  std::vector<double> area;           // per face
   double face_weight = 1.0;
   std::vector<char> face_ok;
+  std::vector<double> lengths;        // per halfedge of those faces: the spacing statistics
+  double mean_length = 0;
+  std::vector<char> boundary;         // per vertex: Dirichlet condition of the boundary average
+  std::vector<int> component;         // per vertex (connected components of C)
+  int components = 0;
+  // Rebuilt for each time step (build).
+  LDLT heat_neumann;
+  LDLT heat_dirichlet;            // on interior vertices only
+  std::vector<int> interior;      // interior vertex → mesh vertex
+  std::vector<int> interior_of;   // mesh vertex → interior index or -1
+  LDLT poisson;                   // C with one pinned vertex per component removed (t-independent)
+  std::vector<int> reduced_of;    // mesh vertex → reduced index or -1 (pinned)
 };
 
 HeatGeodesicSolver::HeatGeodesicSolver(const Mesh& mesh, HeatGeodesicOptions options)
     : mesh_(mesh), boundary_average_(options.boundary_average), laplacian_options_(options.laplacian) {
   laplacian_options_.full_mass = false;
+  prepare();
   spacing_ = options.spacing == HeatSpacing::Percentile90Edge ? HeatSpacing::Percentile90Edge : HeatSpacing::MeanEdge;
   build(options.time_scale, spacing_);
   if (options.spacing == HeatSpacing::Auto && mesh.V.rows() > 0 && eikonal_residual(distances({0})) > 0.15) {
@@ -67,25 +73,42 @@ double HeatGeodesicSolver::eikonal_residual(const Eigen::VectorXd& phi) const {
   return area > 0 ? s / area : 0.0;
 }
 
-void HeatGeodesicSolver::build(double time_scale, HeatSpacing spacing) {
+void HeatGeodesicSolver::prepare() {
   const Mesh& mesh = mesh_;
   impl_ = std::make_unique<Impl>();
-  has_boundary_ = false;
-  const int n = static_cast<int>(mesh.V.rows());
   Impl& m = *impl_;
-  Laplacian L;
-  // On a mesh that is already intrinsically Delaunay (no flip, no cover, no mollification)
-  // the intrinsic operator is the cotan one: the mesh's own faces are used, bit for bit.
-  bool mesh_faces = laplacian_options_.kind == LaplacianKind::Cotan;
+  const int n = static_cast<int>(mesh.V.rows());
+  const MeshTopology topo = mesh_topology(mesh);
+  // The intrinsic triangulation, unless the cotan operator was asked for; a mesh it leaves
+  // unchanged keeps its own faces (the same operator, bit for bit: IntrinsicTriangulation::unchanged).
   IntrinsicTriangulation T;
+  bool mesh_faces = laplacian_options_.kind == LaplacianKind::Cotan;
   if (!mesh_faces) {
     IntrinsicTriangulationOptions io;
     io.mollify = laplacian_options_.mollify;
     T = intrinsic_delaunay_triangulation(mesh, io);
-    mesh_faces = T.flips == 0 && !T.tufted && T.mollified_by == 0;
+    mesh_faces = T.unchanged();
   }
-  if (!mesh_faces) {
-    L = intrinsic_laplacian(T);
+  if (mesh_faces) {
+    const auto tl = std::chrono::steady_clock::now();
+    m.L = cotan_laplacian(mesh);
+    m.L.info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tl).count();
+    if (laplacian_options_.kind == LaplacianKind::Intrinsic) {
+      m.L.info.kind = LaplacianKind::Intrinsic;
+      m.L.info.seconds += T.seconds;
+    }
+    m.num_faces = static_cast<int>(mesh.F.rows());
+    m.vertex.resize(static_cast<std::size_t>(3 * m.num_faces));
+    m.pos.resize(static_cast<std::size_t>(3 * m.num_faces));
+    for (int f = 0; f < m.num_faces; ++f)
+      for (int c = 0; c < 3; ++c) {
+        m.vertex[static_cast<std::size_t>(3 * f + c)] = mesh.F(f, c);
+        m.pos[static_cast<std::size_t>(3 * f + c)] = mesh.V.row(mesh.F(f, c)).transpose();
+      }
+    m.lengths = topo.length;
+    m.mean_length = topo.mean_edge_length;
+  } else {
+    m.L = intrinsic_laplacian(T);
     m.num_faces = T.num_faces();
     m.face_weight = T.face_weight;
     m.vertex.resize(static_cast<std::size_t>(3 * m.num_faces));
@@ -97,102 +120,25 @@ void HeatGeodesicSolver::build(double time_scale, HeatSpacing spacing) {
         m.pos[static_cast<std::size_t>(3 * f + c)] = Eigen::Vector3d(p[static_cast<std::size_t>(c)].x(), p[static_cast<std::size_t>(c)].y(), 0.0);
       }
     }
-  } else {
-    const auto tl = std::chrono::steady_clock::now();
-    L = cotan_laplacian(mesh);
-    L.info.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - tl).count();
-    if (laplacian_options_.kind == LaplacianKind::Intrinsic) {
-      L.info.kind = LaplacianKind::Intrinsic;
-      L.info.seconds += T.seconds;
-    }
-    m.num_faces = static_cast<int>(mesh.F.rows());
-    m.vertex.resize(static_cast<std::size_t>(3 * m.num_faces));
-    m.pos.resize(static_cast<std::size_t>(3 * m.num_faces));
-    for (int f = 0; f < m.num_faces; ++f)
-      for (int c = 0; c < 3; ++c) {
-        m.vertex[static_cast<std::size_t>(3 * f + c)] = mesh.F(f, c);
-        m.pos[static_cast<std::size_t>(3 * f + c)] = mesh.V.row(mesh.F(f, c)).transpose();
-      }
+    // The spacing of t = time_scale · h² comes from the flipped (geodesic) edges, as in CGAL.
+    m.lengths = T.length;
+    double sum = 0;
+    for (double l : m.lengths) sum += l;
+    m.mean_length = m.lengths.empty() ? 0.0 : sum / static_cast<double>(m.lengths.size());
   }
-  const int nf = m.num_faces;
-  // The spacing h of t = time_scale · h²: an edge-length statistic of the triangulation the
-  // operator lives on (the intrinsic one's edges are the flipped, geodesic ones, as in CGAL).
-  std::vector<double> lengths;
-  if (!mesh_faces) {
-    lengths.reserve(static_cast<std::size_t>(3 * nf));
-    for (int f = 0; f < nf; ++f)
-      for (int c = 0; c < 3; ++c)
-        lengths.push_back((m.pos[static_cast<std::size_t>(3 * f + (c + 1) % 3)] - m.pos[static_cast<std::size_t>(3 * f + c)]).norm());
-  }
+  const Laplacian& L = m.L;
   for (int i = 0; i < n; ++i)
-    if (!(L.W[i] > 0))
+    if (!(L.W[i] > 0) || !std::isfinite(L.W[i]))
       throw Error(ErrorKind::InvalidMesh, "vertex " + std::to_string(i) + " has zero area (unreferenced or only in degenerate triangles)");
-  for (int i = 0; i < n; ++i)
-    if (!std::isfinite(L.W[i])) throw Error(ErrorKind::InvalidMesh, "vertex " + std::to_string(i) + " has a non-finite area");
-  const MeshTopology topo = mesh_topology(mesh);
-  if (lengths.empty()) lengths = topo.length;
-  double h = 0;
-  if (!lengths.empty()) {
-    if (spacing == HeatSpacing::Percentile90Edge) {
-      std::nth_element(lengths.begin(), lengths.begin() + static_cast<std::ptrdiff_t>(lengths.size() * 9 / 10), lengths.end());
-      h = lengths[lengths.size() * 9 / 10];
-    } else {
-      double sum = 0;
-      for (double l : lengths) sum += l;
-      h = !mesh_faces ? sum / static_cast<double>(lengths.size()) : topo.mean_edge_length;
-    }
-  }
-  t_ = time_scale * h * h;
   laplacian_info_ = L.info;
+  // Boundary vertices: on the intrinsic operator those of edges with one face (a non-manifold
+  // edge is no boundary for the tufted cover); on the cotan one mesh_topology's.
+  m.boundary = laplacian_options_.kind == LaplacianKind::Intrinsic ? T.boundary_vertex : topo.boundary;
+  has_boundary_ = false;
+  for (char b : m.boundary) has_boundary_ |= b != 0;
 
-  SpMat A = L.C * t_;
-  for (int i = 0; i < n; ++i) A.coeffRef(i, i) += L.W[i];
-  m.heat_neumann.compute(A);
-  if (m.heat_neumann.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "heat method: factorization of W + tC failed");
-
-  // Boundary vertices: on the intrinsic operator only those of edges with one face (a
-  // non-manifold edge is no boundary for the tufted cover); on the cotan one mesh_topology's.
-  std::vector<char> boundary = topo.boundary;
-  if (L.info.kind == LaplacianKind::Intrinsic && L.info.tufted) {
-    std::fill(boundary.begin(), boundary.end(), 0);
-    std::vector<std::pair<std::uint64_t, int>> e;
-    e.reserve(static_cast<std::size_t>(3 * mesh.F.rows()));
-    for (Eigen::Index f = 0; f < mesh.F.rows(); ++f)
-      for (int c = 0; c < 3; ++c) {
-        const std::uint32_t a = static_cast<std::uint32_t>(mesh.F(f, c)), b = static_cast<std::uint32_t>(mesh.F(f, (c + 1) % 3));
-        e.push_back({(static_cast<std::uint64_t>(std::min(a, b)) << 32) | std::max(a, b), 0});
-      }
-    std::sort(e.begin(), e.end());
-    for (std::size_t i = 0; i < e.size();) {
-      std::size_t j = i;
-      while (j < e.size() && e[j].first == e[i].first) ++j;
-      if (j - i == 1) boundary[static_cast<std::size_t>(e[i].first >> 32)] = boundary[static_cast<std::size_t>(e[i].first & 0xffffffffu)] = 1;
-      i = j;
-    }
-  }
-  for (char b : boundary) has_boundary_ |= b != 0;
-  if (has_boundary_ && boundary_average_) {
-    m.interior_of.assign(static_cast<std::size_t>(n), -1);
-    for (int i = 0; i < n; ++i)
-      if (!boundary[static_cast<std::size_t>(i)]) {
-        m.interior_of[static_cast<std::size_t>(i)] = static_cast<int>(m.interior.size());
-        m.interior.push_back(i);
-      }
-    std::vector<Eigen::Triplet<double>> tr;
-    for (int k = 0; k < A.outerSize(); ++k)
-      for (SpMat::InnerIterator it(A, k); it; ++it) {
-        const int r = m.interior_of[static_cast<std::size_t>(it.row())], c = m.interior_of[static_cast<std::size_t>(it.col())];
-        if (r >= 0 && c >= 0) tr.emplace_back(r, c, it.value());
-      }
-    SpMat D(static_cast<Eigen::Index>(m.interior.size()), static_cast<Eigen::Index>(m.interior.size()));
-    D.setFromTriplets(tr.begin(), tr.end());
-    if (!m.interior.empty()) {
-      m.heat_dirichlet.compute(D);
-      if (m.heat_dirichlet.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "heat method: Dirichlet factorization failed");
-    }
-  }
-
-  // Components of the stiffness graph; pin the first vertex of each for the Poisson solve.
+  // Components of the stiffness graph; pin the first vertex of each for the Poisson solve,
+  // whose matrix does not depend on t.
   m.component.assign(static_cast<std::size_t>(n), -1);
   std::vector<int> stack;
   for (int s = 0; s < n; ++s) {
@@ -234,6 +180,7 @@ void HeatGeodesicSolver::build(double time_scale, HeatSpacing spacing) {
     if (m.poisson.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "heat method: Poisson factorization failed");
   }
 
+  const int nf = m.num_faces;
   m.grad.resize(static_cast<std::size_t>(3 * nf));
   m.cot.resize(static_cast<std::size_t>(3 * nf));
   m.area.resize(static_cast<std::size_t>(nf));
@@ -252,6 +199,46 @@ void HeatGeodesicSolver::build(double time_scale, HeatSpacing spacing) {
       m.grad[static_cast<std::size_t>(3 * f + c)] = Nn.cross(e) / a2;  // ∇b_c = N × e / (2A)
       const Eigen::Vector3d u = p[(c + 1) % 3] - p[c], v = p[(c + 2) % 3] - p[c];
       m.cot[static_cast<std::size_t>(3 * f + c)] = u.dot(v) / std::max(u.cross(v).norm(), 1e-300);
+    }
+  }
+}
+
+void HeatGeodesicSolver::build(double time_scale, HeatSpacing spacing) {
+  Impl& m = *impl_;
+  const int n = static_cast<int>(mesh_.V.rows());
+  double h = m.mean_length;
+  if (spacing == HeatSpacing::Percentile90Edge && !m.lengths.empty()) {
+    std::vector<double> l = m.lengths;
+    std::nth_element(l.begin(), l.begin() + static_cast<std::ptrdiff_t>(l.size() * 9 / 10), l.end());
+    h = l[l.size() * 9 / 10];
+  }
+  t_ = time_scale * h * h;
+
+  SpMat A = m.L.C * t_;
+  for (int i = 0; i < n; ++i) A.coeffRef(i, i) += m.L.W[i];
+  m.heat_neumann.compute(A);
+  if (m.heat_neumann.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "heat method: factorization of W + tC failed");
+
+  m.interior.clear();
+  m.interior_of.clear();
+  if (has_boundary_ && boundary_average_) {
+    m.interior_of.assign(static_cast<std::size_t>(n), -1);
+    for (int i = 0; i < n; ++i)
+      if (!m.boundary[static_cast<std::size_t>(i)]) {
+        m.interior_of[static_cast<std::size_t>(i)] = static_cast<int>(m.interior.size());
+        m.interior.push_back(i);
+      }
+    std::vector<Eigen::Triplet<double>> tr;
+    for (int k = 0; k < A.outerSize(); ++k)
+      for (SpMat::InnerIterator it(A, k); it; ++it) {
+        const int r = m.interior_of[static_cast<std::size_t>(it.row())], c = m.interior_of[static_cast<std::size_t>(it.col())];
+        if (r >= 0 && c >= 0) tr.emplace_back(r, c, it.value());
+      }
+    SpMat D(static_cast<Eigen::Index>(m.interior.size()), static_cast<Eigen::Index>(m.interior.size()));
+    D.setFromTriplets(tr.begin(), tr.end());
+    if (!m.interior.empty()) {
+      m.heat_dirichlet.compute(D);
+      if (m.heat_dirichlet.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "heat method: Dirichlet factorization failed");
     }
   }
 }

@@ -60,7 +60,8 @@ class HeatGeodesicSolver {
  private:
   struct Impl;
   const Mesh& mesh_;
-  void build(double time_scale, HeatSpacing spacing);
+  void prepare();                                     // operator, faces, Poisson factorization: once
+  void build(double time_scale, HeatSpacing spacing);  // t and the heat factorizations
   double t_ = 0;
   HeatSpacing spacing_ = HeatSpacing::MeanEdge;
   bool has_boundary_ = false;

@@ -100,6 +100,14 @@ IntrinsicTriangulation intrinsic_delaunay_triangulation(const Mesh& mesh, const 
 
   IntrinsicTriangulation T;
   T.num_vertices = nv;
+  T.boundary_vertex.assign(static_cast<std::size_t>(nv), 0);
+  for (std::size_t i = 0; i < keys.size();) {
+    std::size_t j = i;
+    while (j < keys.size() && keys[j].key == keys[i].key) ++j;
+    if (j - i == 1)
+      T.boundary_vertex[static_cast<std::size_t>(keys[i].key >> 32)] = T.boundary_vertex[static_cast<std::size_t>(keys[i].key & 0xffffffffu)] = 1;
+    i = j;
+  }
   T.tufted = need_cover;
   const int nt = need_cover ? 2 * nf : nf;
   T.face_weight = need_cover ? 0.5 : 1.0;

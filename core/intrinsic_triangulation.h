@@ -66,6 +66,13 @@ struct IntrinsicTriangulation {
   long long non_delaunay = 0;   // edges left with cot α + cot β < 0 (0 unless the guard hit)
   double mollified_by = 0;      // ε added to every edge length
   double seconds = 0;
+  // Per input vertex: on an edge of exactly one face (the mesh's boundary; a non-manifold
+  // edge is none). The heat method's Dirichlet condition uses it.
+  std::vector<char> boundary_vertex;
+
+  // The mesh's own triangulation, untouched (no flip, no cover, no mollification): then the
+  // intrinsic operator is the cotan one, and callers use the extrinsic formula bit for bit.
+  bool unchanged() const { return flips == 0 && !tufted && mollified_by == 0; }
 
   int num_faces() const { return static_cast<int>(faces.size()); }
   // Area of face f (Heron, in the numerically stable form).

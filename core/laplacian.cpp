@@ -29,7 +29,7 @@ Laplacian build_laplacian(const Mesh& mesh, const LaplacianOptions& options) {
   IntrinsicTriangulationOptions io;
   io.mollify = options.mollify;
   const IntrinsicTriangulation T = intrinsic_delaunay_triangulation(mesh, io);
-  if (T.flips == 0 && !T.tufted && T.mollified_by == 0) {
+  if (T.unchanged()) {
     // Already intrinsically Delaunay: the same operator as cotan_laplacian, whose extrinsic
     // formula is used so that the two agree bit for bit.
     const auto t0 = std::chrono::steady_clock::now();
