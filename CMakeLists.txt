@@ -36,7 +36,7 @@ add_library(meshmatch_core STATIC
   core/mesh_topology.cpp core/exact_geodesic.cpp core/heat_geodesic.cpp
   core/geodesic_distance.cpp core/geodesic_bounds.cpp
   core/spectral_shape.cpp core/green_embedding.cpp core/green_alignment.cpp
-  core/map_evaluation.cpp core/shape_descriptors.cpp core/point_cloud_laplacian.cpp core/point_cloud_mesh.cpp core/surface_sampling.cpp
+  core/map_evaluation.cpp core/map_refinement.cpp core/shape_descriptors.cpp core/point_cloud_laplacian.cpp core/point_cloud_mesh.cpp core/surface_sampling.cpp
   core/qaplib_io.cpp core/lap.cpp core/qap_problem.cpp core/qap_relaxation.cpp core/qap_rounding.cpp core/qap_search.cpp
   core/shape_qap.cpp core/matcher.cpp core/map_orientation.cpp core/map_upsampling.cpp
   core/orientation_functions.cpp core/mean_curvature.cpp core/geodesic_trilateration.cpp)

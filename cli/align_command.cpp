@@ -123,7 +123,26 @@ int cmd_evaluate(int argc, char** argv) {
   if (a.options.count("--field")) (void)field_method_from_name(a.options.at("--field"));
   const Mesh src = read_mesh_file(a.positional[0]), tgt = read_mesh_file(a.positional[1]);
   const int ns = static_cast<int>(src.V.rows()), nt = static_cast<int>(tgt.V.rows());
-  const std::vector<int> map = read_map(a.positional[2], ns, nt);
+  // A vertex-to-point map ("face b0 b1 b2" per line, match --out-points) or a vertex map.
+  bool point_map = false;
+  {
+    std::ifstream in(a.positional[2]);
+    if (!in) throw Error(ErrorKind::Io, "cannot read '" + a.positional[2] + "'");
+    std::string line;
+    while (std::getline(in, line)) {
+      std::istringstream ls(line.substr(0, line.find('#')));
+      std::string tok;
+      int n = 0;
+      while (ls >> tok) ++n;
+      if (n == 0) continue;
+      point_map = n == 4;
+      break;
+    }
+  }
+  std::vector<SurfacePoint> points;
+  std::vector<int> map;
+  if (point_map) points = read_point_map(a.positional[2], ns, tgt);
+  else map = read_map(a.positional[2], ns, nt);
   int base = -1;
   if (a.options.count("--gt-base")) {
     const std::string& b = a.options.at("--gt-base");
@@ -152,8 +171,13 @@ int cmd_evaluate(int argc, char** argv) {
   if (a.options.count("--field")) eo.method = field_method_from_name(a.options.at("--field"));
   if (a.options.count("--max-pairs")) eo.max_pairs = static_cast<int>(parse_int(a.options.at("--max-pairs"), "--max-pairs", 0, 1 << 30));
   const auto t0 = std::chrono::steady_clock::now();
-  const std::vector<std::vector<int>> maps(gts.size(), map);
-  const std::vector<MapEvaluation> ev = evaluate_maps(tgt, maps, gts, eo);
+  std::vector<MapEvaluation> ev;
+  if (point_map) {
+    for (const Correspondences& gt : gts) ev.push_back(evaluate_point_map(tgt, points, gt, eo));
+  } else {
+    const std::vector<std::vector<int>> maps(gts.size(), map);
+    ev = evaluate_maps(tgt, maps, gts, eo);
+  }
   auto to_json = [](const MapEvaluation& e) {
     return json{{"pairs", e.pairs}, {"mean_error", e.mean}, {"median_error", e.median}, {"max_error", e.max},
                 {"fraction_under_0.25", e.fraction_below_025},
@@ -175,6 +199,7 @@ int cmd_evaluate(int argc, char** argv) {
                           {"fraction_under_0.25", static_cast<double>(under) / std::max<std::size_t>(1, best.errors.size())}};
   }
   j["field"] = eo.method == FieldMethod::Exact ? "exact" : "heat";
+  j["map"] = point_map ? "points" : "vertices";
   j["seconds"] = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   std::cout << j.dump() << "\n";
   return 0;

@@ -16,8 +16,9 @@ namespace meshmatch::cli {
 
 int cmd_match(int argc, char** argv) {
   const Args a = parse(argc, argv, {"--out", "--report", "--k-best", "--constraints", "--points", "--solution",
-                                    "--time-limit", "--out-reverse", "--weld", "--finalists", "--finalist-score", "--max-vertices", "--laplacian"},
-                          {"--no-trilaterate", "--whole", "--no-upsample", "--one-feature-set"});
+                                    "--time-limit", "--out-reverse", "--weld", "--finalists", "--finalist-score", "--max-vertices", "--laplacian",
+                                    "--out-points", "--out-points-reverse"},
+                          {"--no-trilaterate", "--whole", "--no-upsample", "--one-feature-set", "--no-refine"});
   if (a.positional.size() != 2) throw Error(ErrorKind::Usage, "match needs SRC and TGT meshes");
   if (!a.options.count("--out")) throw Error(ErrorKind::Usage, "--out MAP is required");
   MatchOptions o;
@@ -26,6 +27,7 @@ int cmd_match(int argc, char** argv) {
   if (a.options.count("--time-limit")) o.qap_time_limit = static_cast<double>(parse_int(a.options.at("--time-limit"), "--time-limit", 1, 3600));
   if (a.options.count("--no-trilaterate")) o.trilaterate = false;
   if (a.options.count("--no-upsample")) o.upsample_maps = false;
+  if (a.options.count("--no-refine")) o.refine = false;  // MatchOptions::refine: the maps of the align stage
   if (a.options.count("--laplacian")) o.laplacian = laplacian_kind_from_name(a.options.at("--laplacian"));
   if (a.options.count("--one-feature-set")) o.second_neighbourhood = 0;  // no second run (MatchOptions::second_neighbourhood)
   if (a.options.count("--whole")) o.largest_component = false;  // several components: an error
@@ -44,6 +46,11 @@ int cmd_match(int argc, char** argv) {
   MeshReadOptions ro;
   ro.allow_points = true;  // point clouds (PLY without faces, .xyz) are meshed over their points
   const Mesh src = read_mesh_file(a.positional[0], ro), tgt = read_mesh_file(a.positional[1], ro);
+  // Vertex-to-point maps need faces on the side they point into.
+  if (a.options.count("--out-points") && tgt.F.rows() == 0)
+    throw Error(ErrorKind::Usage, "--out-points needs a target with faces (the target is a point cloud)");
+  if (a.options.count("--out-points-reverse") && src.F.rows() == 0)
+    throw Error(ErrorKind::Usage, "--out-points-reverse needs a source with faces (the source is a point cloud)");
   std::vector<std::pair<int, int>> added;
   if (a.options.count("--constraints")) added = read_vertex_pairs(a.options.at("--constraints"), src.V.rows(), tgt.V.rows());
   Matcher m(src, tgt, o);
@@ -52,6 +59,8 @@ int cmd_match(int argc, char** argv) {
   const MatchResult& r = m.result();
   write_map(a.options.at("--out"), r.source_to_target);
   if (a.options.count("--out-reverse")) write_map(a.options.at("--out-reverse"), r.target_to_source);
+  if (a.options.count("--out-points")) write_point_map(a.options.at("--out-points"), r.source_to_target_points);
+  if (a.options.count("--out-points-reverse")) write_point_map(a.options.at("--out-points-reverse"), r.target_to_source_points);
   json sols = json::array();
   for (const MatchSolution& s : r.solutions) sols.push_back({{"permutation", s.permutation}, {"cost", s.cost}, {"flipped_from", s.flipped_from}});
   json sets = json::array();
@@ -59,7 +68,7 @@ int cmd_match(int argc, char** argv) {
     sets.push_back({{"neighbourhood", f.neighbourhood}, {"chosen", f.chosen}, {"distortion", f.distortion}, {"curvature", f.curvature},
                     {"orientation", f.orientation}, {"seconds", f.seconds}});
   json stages = json::object();
-  for (int s = 0; s < 5; ++s) stages[match_stage_name(static_cast<MatchStage>(s))] = r.seconds[s];
+  for (int s = 0; s < kMatchStages; ++s) stages[match_stage_name(static_cast<MatchStage>(s))] = r.seconds[s];
   json j{{"source_vertices", src.V.rows()},
          {"target_vertices", tgt.V.rows()},
          {"source_features", r.source_features},
@@ -80,6 +89,10 @@ int cmd_match(int argc, char** argv) {
          {"alignment_energy", r.alignment_energy},
          {"trilateration", {{"anchors", r.trilateration_anchors}, {"moved", r.trilateration_moved}, {"fields", r.trilateration_fields}}},
          {"seconds", stages},
+         {"refinement", {{"method", r.refinement.method}, {"seconds", r.refinement.seconds}, {"iterations", r.refinement.iterations},
+                         {"k", r.refinement.k}, {"moved", r.refinement.moved},
+                         {"error_proxy", "bijectivity: mean d(x, g(f(x))) over samples of both shapes, landmark lower bounds, sqrt(area) units"},
+                         {"error_proxy_before", r.refinement.error_proxy_before}, {"error_proxy_after", r.refinement.error_proxy_after}}},
          {"laplacian", laplacian_json(r.source_laplacian, r.target_laplacian)},
          {"source_point_cloud_faces", r.source_point_cloud_faces},
          {"target_point_cloud_faces", r.target_point_cloud_faces},

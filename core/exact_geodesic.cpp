@@ -196,6 +196,35 @@ ExactGeodesicSolver::ExactGeodesicSolver(const Mesh& mesh, ExactGeodesicOptions 
 }
 
 Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, ExactGeodesicStats* stats) const {
+  return run(sources, nullptr, std::numeric_limits<double>::infinity(), stats);
+}
+
+Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, double max_distance, ExactGeodesicStats* stats) const {
+  return run(sources, nullptr, max_distance, stats);
+}
+
+Eigen::VectorXd ExactGeodesicSolver::distances_from_point(const SurfacePoint& point, double max_distance, ExactGeodesicStats* stats) const {
+  if (point.face < 0 || point.face >= mesh_.F.rows()) throw Error(ErrorKind::Usage, "source face " + std::to_string(point.face) + " is out of range");
+  double b[3], sum = 0;
+  for (int k = 0; k < 3; ++k) {
+    if (!std::isfinite(point.b[k])) throw Error(ErrorKind::Usage, "source point: barycentric coordinates must be finite");
+    b[k] = std::max(0.0, point.b[k]);
+    sum += b[k];
+  }
+  if (!(sum > 0)) throw Error(ErrorKind::Usage, "source point: barycentric coordinates must not all be zero");
+  for (double& x : b) x /= sum;
+  for (int k = 0; k < 3; ++k)
+    if (b[k] > 1.0 - 1e-12) return run({mesh_.F(point.face, k)}, nullptr, max_distance, stats);
+  // Off the edge lines: b ← (b + ε)/(1 + 3ε).
+  const double eps = 1e-9;
+  SurfacePoint p;
+  p.face = point.face;
+  for (int k = 0; k < 3; ++k) p.b[k] = (b[k] + eps) / (1.0 + 3.0 * eps);
+  return run({}, &p, max_distance, stats);
+}
+
+Eigen::VectorXd ExactGeodesicSolver::run(const std::vector<int>& sources, const SurfacePoint* point, double max_distance,
+                                         ExactGeodesicStats* stats) const {
   const int nv = static_cast<int>(mesh_.V.rows());
   const double inf = std::numeric_limits<double>::infinity();
   Eigen::VectorXd dist = Eigen::VectorXd::Constant(nv, inf);
@@ -260,8 +289,28 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
     }
   }
 
+  if (point) {
+    // A point source inside face f: per half-edge 3f + k (corner k → k+1, the face at y > 0 in
+    // its frame) the point in that frame, emitted across the edge with σ = 0; the corners get
+    // their straight distances (no arrival direction: a corner that is a pseudo-source emits
+    // everywhere).
+    const int f = point->face;
+    for (int k = 0; k < 3; ++k) {
+      const int h = 3 * f + k;
+      const double L = len[static_cast<std::size_t>(h)];
+      const double lnext = len[static_cast<std::size_t>(3 * f + (k + 1) % 3)], lprev = len[static_cast<std::size_t>(3 * f + (k + 2) % 3)];
+      const double cx = (L * L + lprev * lprev - lnext * lnext) / (2.0 * L), cy = std::sqrt(std::max(0.0, lprev * lprev - cx * cx));
+      const double bn = point->b[(k + 1) % 3], bp = point->b[(k + 2) % 3];
+      const double px = bn * L + bp * cx, py = bp * cy;
+      // k's corner at (0, 0), k+1's at (L, 0), k+2's at (cx, cy).
+      update_vertex(F(f, k), std::sqrt(px * px + py * py), std::numeric_limits<double>::quiet_NaN());
+      emit(h, 0.0, L, px, py, 0.0);
+    }
+  }
+
   while (!queue.empty()) {
     const Event ev = queue.take();
+    if (ev.key > max_distance) continue;  // beyond the radius asked for (see distances(…, max_distance))
     if (ev.id < 0) {
       const int v = -ev.id - 1;
       if (ev.key > dist[v] + tol) continue;  // stale
@@ -387,7 +436,7 @@ Eigen::VectorXd ExactGeodesicSolver::distances(const std::vector<int>& sources, 
   // Vertices no window reached although an edge path leads there: Dijkstra along the edges
   // from every reached vertex (their exact distances stay as they are).
   bool missed = false;
-  for (int v = 0; v < nv && !missed; ++v) missed = !std::isfinite(dist[v]);
+  for (int v = 0; v < nv && !missed && std::isinf(max_distance); ++v) missed = !std::isfinite(dist[v]);
   if (missed) {
     std::vector<std::vector<std::pair<int, double>>> adj(static_cast<std::size_t>(nv));
     for (Eigen::Index f = 0; f < F.rows(); ++f)

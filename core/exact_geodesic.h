@@ -19,6 +19,7 @@
 #include <Eigen/Core>
 #include <atomic>
 #include <cstddef>
+#include <limits>
 #include <vector>
 
 #include "mesh.h"
@@ -55,9 +56,22 @@ class ExactGeodesicSolver {
  public:
   explicit ExactGeodesicSolver(const Mesh& mesh, ExactGeodesicOptions options = {});
   Eigen::VectorXd distances(const std::vector<int>& sources, ExactGeodesicStats* stats = nullptr) const;
+  // Only the distances up to max_distance: windows and vertex events farther than it are not
+  // propagated, so the work is that of the geodesic disk of this radius. Every vertex whose
+  // distance is ≤ max_distance gets it exactly (a window's key is the least distance over its
+  // interval, and a child window is never nearer than its parent); the others get +inf or an
+  // upper bound > max_distance. (No edge-path fill.)
+  Eigen::VectorXd distances(const std::vector<int>& sources, double max_distance, ExactGeodesicStats* stats = nullptr) const;
+  // The same from a point inside a face (SurfacePoint: face + barycentric coordinates), the
+  // Chen–Han source in general position: its three edges seen from the point are the first
+  // windows. Points within 1e-9 of an edge are moved that far inside (a source on an edge line
+  // would give degenerate windows); a point at a corner is that vertex.
+  Eigen::VectorXd distances_from_point(const SurfacePoint& point, double max_distance = std::numeric_limits<double>::infinity(),
+                                       ExactGeodesicStats* stats = nullptr) const;
   const MeshTopology& topology() const { return topo_; }
 
  private:
+  Eigen::VectorXd run(const std::vector<int>& sources, const SurfacePoint* point, double max_distance, ExactGeodesicStats* stats) const;
   const Mesh& mesh_;
   MeshTopology topo_;
   ExactGeodesicOptions options_;

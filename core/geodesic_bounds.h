@@ -27,12 +27,6 @@ struct LandmarkOptions {
   std::function<bool(double)> progress;
 };
 
-// A point on the surface: a face and barycentric coordinates (b0 + b1 + b2 = 1).
-struct SurfacePoint {
-  int face = 0;
-  double b[3] = {1, 0, 0};
-};
-
 struct GeodesicBound {
   float lower = 0, upper = 0;
   int lower_landmark = -1, upper_landmark = -1;  // index into landmarks() of the inducing landmark

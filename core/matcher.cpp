@@ -1,6 +1,9 @@
 #include "matcher.h"
+#include "map_evaluation.h"
 
 #include <algorithm>
+#include <array>
+#include <map>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -32,6 +35,7 @@ const char* match_stage_name(MatchStage s) {
     case MatchStage::Qap: return "qap";
     case MatchStage::Pmf: return "pmf";
     case MatchStage::Align: return "align";
+    case MatchStage::Refine: return "refine";
   }
   return "?";
 }
@@ -692,9 +696,56 @@ const MatchResult& Matcher::run() {
     if (!failed) result_.feature_sets.push_back(b);
     result_.feature_set = take_b ? 1 : 0;
   }
-  publish();
   report(MatchStage::Align, 1.0);
+  stage_refine();
+  publish();
+  report(MatchStage::Refine, 1.0);
   return result();
+}
+
+void Matcher::stage_refine() {
+  const auto t0 = std::chrono::steady_clock::now();
+  result_.refinement = MatchRefinement{};
+  unit_points_[0].clear();
+  unit_points_[1].clear();
+  result_.seconds[static_cast<int>(MatchStage::Refine)] = 0;
+  std::vector<int>& f = result_.source_to_target;
+  std::vector<int>& g = result_.target_to_source;
+  if (!options_.refine || f.empty() || g.empty()) return;
+  report(MatchStage::Refine, 0);
+  MatchRefinement& rep = result_.refinement;
+  rep.error_proxy_before = cycle_error(f, g);
+  // The spectra of the unit-area shapes (k_end eigenpairs): 0 … 0.4 of the stage.
+  const int k_end = options_.refinement.k_end;
+  LaplacianOptions lo;
+  lo.kind = options_.laplacian;
+  auto spectrum_of = [&](const Shape& sh, double from, double to) {
+    SpectrumOptions so;
+    so.progress = [&, from, to](double x) { return report(MatchStage::Refine, from + (to - from) * x); };
+    const int k = std::max(1, std::min(k_end, static_cast<int>(sh.unit.V.rows()) / 3));
+    return spectral_shape(sh.unit, k, so, lo);
+  };
+  const SpectralShape ss = spectrum_of(*s_, 0.0, 0.2), ts = spectrum_of(*t_, 0.2, 0.4);
+  MapRefinementOptions ro = options_.refinement;
+  ro.threads = options_.threads;
+  ro.progress = [&](double x) { return report(MatchStage::Refine, 0.4 + 0.6 * x); };
+  MapRefinementResult rr = refine_maps(s_->unit, ss, t_->unit, ts, f, g, ro);
+  // User-added pairs are kept as given (the constraints the user set win over the refinement).
+  for (const auto& [a, b] : added_) {
+    rr.source_to_target[static_cast<std::size_t>(a)] = b;
+    if (!rr.source_to_target_points.empty()) rr.source_to_target_points[static_cast<std::size_t>(a)] = vertex_points(t_->unit, {b}).front();
+  }
+  f = std::move(rr.source_to_target);
+  g = std::move(rr.target_to_source);
+  unit_points_[0] = std::move(rr.source_to_target_points);
+  unit_points_[1] = std::move(rr.target_to_source_points);
+  rep.method = "spectral-upsampling";
+  rep.iterations = rr.levels;
+  rep.k = rr.k_final;
+  rep.moved = rr.moved;
+  rep.error_proxy_after = cycle_error(f, g);
+  rep.seconds = since(t0);
+  result_.seconds[static_cast<int>(MatchStage::Refine)] = rep.seconds;
 }
 
 void Matcher::match_from_features() {
@@ -762,7 +813,11 @@ void Matcher::publish() {
   // MatchOptions::largest_component: the matcher ran on the shapes' largest components; every
   // vertex index of the result goes back to the inputs'. The maps extend to the other vertices
   // through their nearest component vertices (extend_map).
-  if (!partial_) return;
+  if (!partial_) {
+    result_.source_to_target_points = published_points(unit_points_[0], *s_, *t_, target_, result_.source_to_target);
+    result_.target_to_source_points = published_points(unit_points_[1], *t_, *s_, source_, result_.target_to_source);
+    return;
+  }
   const LargestComponentResult &S = s_->part, &T = t_->part;
   published_ = result_;
   MatchResult& p = published_;
@@ -788,6 +843,57 @@ void Matcher::publish() {
   if (upsample) p.seconds[4] += since(t0);  // (the align stage's seconds include the upsampling)
   for (std::vector<int>& m : p.verification_maps)
     if (!m.empty()) m = extend_map(m, S, T);
+  p.source_to_target_points = published_points(unit_points_[0], *s_, *t_, target_, p.source_to_target);
+  p.target_to_source_points = published_points(unit_points_[1], *t_, *s_, source_, p.target_to_source);
+}
+
+std::vector<SurfacePoint> Matcher::published_points(const std::vector<SurfacePoint>& unit_points, const Shape& from, const Shape& to,
+                                                    const Mesh& to_input, const std::vector<int>& published_map) const {
+  // A point cloud target has no faces to put points on.
+  if (to_input.F.rows() == 0 || published_map.empty()) return {};
+  // The refined points sit on the matched copy's faces; where that copy's faces are the
+  // input's (the same vertex triple, maybe wound otherwise), they are moved onto those faces.
+  // A simplified shape (its triangles are not the input's), and the maps without the refine
+  // stage, give each vertex image as a point.
+  const bool exact = !unit_points.empty() && from.simplified_from == 0 && to.simplified_from == 0;
+  if (exact) {
+    std::map<std::array<int, 3>, int> face_of;
+    for (Eigen::Index f = 0; f < to_input.F.rows(); ++f) {
+      std::array<int, 3> key = {to_input.F(f, 0), to_input.F(f, 1), to_input.F(f, 2)};
+      std::sort(key.begin(), key.end());
+      face_of.emplace(key, static_cast<int>(f));
+    }
+    std::vector<SurfacePoint> conv(unit_points.size());
+    bool ok = true;
+    for (std::size_t i = 0; i < unit_points.size() && ok; ++i) {
+      const SurfacePoint& u = unit_points[i];
+      int v[3];
+      for (int k = 0; k < 3; ++k) v[k] = to.part.to_input[static_cast<std::size_t>(to.unit.F(u.face, k))];
+      std::array<int, 3> key = {v[0], v[1], v[2]};
+      std::sort(key.begin(), key.end());
+      const auto it = face_of.find(key);
+      if (it == face_of.end()) {
+        ok = false;
+        break;
+      }
+      SurfacePoint q;
+      q.face = it->second;
+      for (int c = 0; c < 3; ++c) {
+        q.b[c] = 0;
+        for (int k = 0; k < 3; ++k)
+          if (to_input.F(q.face, c) == v[k]) q.b[c] = u.b[k];
+      }
+      conv[i] = q;
+    }
+    if (ok) {
+      if (!partial_) return conv;
+      std::vector<SurfacePoint> out(from.part.from_input.size());
+      for (std::size_t x = 0; x < out.size(); ++x) out[x] = conv[static_cast<std::size_t>(from.part.from_input[x])];
+      // (A user-added pair on an input vertex off the component keeps its vertex image.)
+      return out;
+    }
+  }
+  return vertex_points(to_input, published_map);
 }
 
 std::vector<int> Matcher::upsampled_map(const std::vector<int>& map, const Shape& from, const Shape& to, const Mesh& from_input,
@@ -1240,8 +1346,10 @@ const MatchResult& Matcher::rerun(int chosen, const std::vector<std::pair<int, i
     if (v >= 0 && v < source_.V.rows()) removed_.push_back(s_->part.from_input[static_cast<std::size_t>(v)]);
   stage_pmf();
   stage_align();
-  publish();
   report(MatchStage::Align, 1.0);
+  stage_refine();
+  publish();
+  report(MatchStage::Refine, 1.0);
   return result();
 }
 

@@ -10,6 +10,8 @@
 //             orientation constraints (Eq. 5.26) from the matched features' distance fields;
 //             then geodesic trilateration from the consistent landmark images
 //             (geodesic_trilateration.h) and a last alignment from its samples
+//   refine    the chosen maps made precise both ways, bijective spectral upsampling with a
+//             local search (core/map_refinement.h), and vertex-to-point maps
 //
 // A point cloud (no triangles) is first meshed over its points (point_cloud_mesh.h), so every
 // stage applies to it unchanged; its maps are per point.
@@ -28,6 +30,7 @@
 
 #include <Eigen/Core>
 #include <functional>
+#include <limits>
 #include <memory>
 #include <string>
 #include <utility>
@@ -37,6 +40,7 @@
 #include "geodesic_trilateration.h"
 #include "green_alignment.h"
 #include "map_orientation.h"
+#include "map_refinement.h"
 #include "map_upsampling.h"
 #include "mesh.h"
 #include "mesh_simplify.h"
@@ -47,8 +51,9 @@
 
 namespace meshmatch {
 
-enum class MatchStage { Prepare = 0, Features = 1, Qap = 2, Pmf = 3, Align = 4 };
-const char* match_stage_name(MatchStage s);  // "prepare", "features", "qap", "pmf", "align"
+enum class MatchStage { Prepare = 0, Features = 1, Qap = 2, Pmf = 3, Align = 4, Refine = 5 };
+constexpr int kMatchStages = 6;
+const char* match_stage_name(MatchStage s);  // "prepare", "features", "qap", "pmf", "align", "refine"
 
 struct MatchOptions {
   // Feature points (§6.4.2: extrema of the average geodesic distance, then farthest points):
@@ -408,6 +413,16 @@ struct MatchOptions {
   // 5 0.038 → 0.030, centaur0 → 1 0.032 → 0.029; without trilateration 0.024 and 0.025).
   bool trilateration_realign = true;
   AlignmentOptions alignment;
+  // The final stage (core/map_refinement.h): the chosen maps both ways are refined by
+  // bijective spectral upsampling (ZoomOut levels k_start … k_end of one orthogonal functional
+  // map shared by both directions), each vertex's image found by a local descent from its
+  // current one, so the refinement polishes the chosen hypothesis and never replaces it; then
+  // vertex-to-point maps (MatchResult::source_to_target_points). The spectra (k_end
+  // eigenpairs) are on the `laplacian` operator. User-added pairs are kept as given. false:
+  // the maps of the align stage, the points their vertices (the matcher before 23 Dec).
+  // Measured: bench/README "Precise maps".
+  bool refine = true;
+  MapRefinementOptions refinement;
   int threads = 0;
   // Called with the stage and a fraction of it; return false to cancel (Error Cancelled).
   std::function<bool(MatchStage, double)> progress;
@@ -429,6 +444,20 @@ struct FeatureSetRun {
   double curvature = 0;        // two-way mean-curvature agreement (map_correlation summed)
   double orientation = 0;      // orientation score of its source → target map
   double seconds = 0;          // features + qap + pmf + align of this run
+};
+
+// The refine stage's report (MatchOptions::refine).
+struct MatchRefinement {
+  std::string method = "none";  // "spectral-upsampling" (bijective, local) or "none" (off)
+  double seconds = 0;           // the whole stage: spectra + levels + points
+  int iterations = 0;           // spectral levels run
+  int k = 0;                    // eigenpairs at the last level
+  double moved = 0;             // fraction of vertices (both shapes) whose image changed
+  // The error proxy, needing no ground truth: the two-way bijectivity error, mean
+  // d(x, g(f(x))) over the samples of both shapes (landmark lower bounds, Eq. 3.3; √area units),
+  // of the maps before and after the stage (NaN when it did not run).
+  double error_proxy_before = std::numeric_limits<double>::quiet_NaN();
+  double error_proxy_after = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct MatchResult {
@@ -474,6 +503,11 @@ struct MatchResult {
   std::vector<std::pair<int, int>> sparse;            // vertex pairs of the chosen solution (+ user edits)
   std::vector<std::pair<int, int>> dense_constraints; // what the alignment used (PMF output or sparse)
   std::vector<int> source_to_target, target_to_source;
+  // Vertex-to-point maps: per source (target) vertex a point on the other shape, a face of the
+  // input mesh and barycentric coordinates (MatchOptions::refine; without it, or where a shape
+  // was simplified, each vertex image as a point).
+  std::vector<SurfacePoint> source_to_target_points, target_to_source_points;
+  MatchRefinement refinement;
   std::vector<double> alignment_energy;
   // Trilateration of the final map (MatchOptions::trilaterate): anchors it used (0: not run) and
   // the fraction of source vertices whose image it changed.
@@ -482,7 +516,7 @@ struct MatchResult {
   int trilateration_fields = 0;  // target distance fields it computed
   // With finalists: target fields computed for all of them, and taken from another's instead.
   int finalist_fields = 0, finalist_fields_shared = 0;
-  double seconds[5] = {0, 0, 0, 0, 0};                // per MatchStage (align: with upsample_maps' interpolation)
+  double seconds[kMatchStages] = {0, 0, 0, 0, 0, 0};  // per MatchStage (align: with upsample_maps' interpolation)
   // > 0: that shape was a point cloud, meshed into this many triangles (MatchOptions::point_cloud)
   int source_point_cloud_faces = 0, target_point_cloud_faces = 0;
   // Each input's connected components (MatchOptions::largest_component), the vertices of the
@@ -561,6 +595,8 @@ class Matcher {
   double pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, std::vector<std::pair<int, int>>& dense) const;
   // `checkpoint`, if given, sees the map after the alignment, before the trilateration (only
   // when that runs); false stops the stage there (the map stays the aligned one): returns false.
+  // MatchOptions::refine: the final maps made precise (core/map_refinement.h).
+  void stage_refine();
   bool stage_align(const std::function<bool(const std::vector<int>& s2t, const std::vector<int>& t2s)>& checkpoint = {});
   bool report(MatchStage s, double f) const;
   std::vector<std::pair<int, double>> rank_candidates() const;
@@ -588,7 +624,12 @@ class Matcher {
   // vertex index taken back to the inputs' (publish()).
   bool partial_ = false;
   MatchResult published_;
+  // The refine stage's vertex-to-point maps on the matched copies (unit faces): [0] S → T, [1] T → S.
+  std::vector<SurfacePoint> unit_points_[2];
   void publish();
+  // Those points on the input's faces, one per input vertex of `from` (see publish()).
+  std::vector<SurfacePoint> published_points(const std::vector<SurfacePoint>& unit_points, const Shape& from, const Shape& to,
+                                             const Mesh& to_input, const std::vector<int>& published_map) const;
   // A final map in the matched components' indices (`from` → `to`) as a map between the inputs,
   // interpolated over a simplified copy (MatchOptions::upsample_maps); *upsampled counts the
   // component vertices whose image was blended.

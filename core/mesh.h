@@ -22,6 +22,13 @@ struct Mesh {
   Eigen::Index num_faces() const { return F.rows(); }
 };
 
+// A point on the surface: a face and barycentric coordinates (b0 + b1 + b2 = 1) of its
+// corners F(face, 0..2). A vertex-to-point map holds one per source vertex.
+struct SurfacePoint {
+  int face = 0;
+  double b[3] = {1, 0, 0};
+};
+
 // Run by every reader after parsing: throws Error(InvalidMesh) when the mesh has no
 // triangles, fewer than 3 vertices, non-finite coordinates or an index out of range.
 void validate_mesh(const Mesh& mesh, bool allow_points = false);
