@@ -4,6 +4,11 @@
 //
 //   node bench/match_wasm_bench.mjs [--pairs 5k,12k,28k,50k,200k,qam] [--builds st,mt] [--repeats 1]
 //        [--data DIR] [--out bench/out] [--quick] [--no-native] [--no-eval] [--finalists N] [--one-feature-set]
+//        [--refine-compare]
+//
+// --refine-compare: every run also with the refine stage off (CLI --no-refine, refine: false),
+// right after it on the same machine; the table gains those rows and the notes the ratios of
+// the whole match's total and of the peak memory (issue "precise dense maps": ≤ 1.3× and ≤ 1.2×).
 //
 // Pairs (DIR = ../shared/data):
 //   5k   tosca_5k_bcicp cat0 → cat1 (independently remeshed, ~5 000 vertices each)
@@ -51,7 +56,8 @@ const builds = opt('--builds', 'st,mt').split(',').filter(Boolean);
 const repeats = Number(opt('--repeats', '1'));
 const native = !flag('--no-native');
 const noEval = flag('--no-eval');
-const oneFeatureSet = flag('--one-feature-set');  // MatchOptions::second_neighbourhood = 0 on both sides (one run)
+const oneFeatureSet = flag('--one-feature-set');
+const refineCompare = flag('--refine-compare');  // MatchOptions::second_neighbourhood = 0 on both sides (one run)
 const finalists = opt('--finalists', '');  // MatchOptions::finalists on both sides ('': the default)  // timings and heap only (evaluating the 50k maps takes minutes)
 const data = path.resolve(opt('--data', path.join(root, '..', 'shared', 'data')));
 const outDir = path.resolve(opt('--out', path.join(root, 'bench', 'out')));
@@ -64,7 +70,7 @@ for (const [what, p] of [['native CLI', cli], ['dist/meshmatch', dist]]) {
   }
 }
 const { createEngine } = await import(dist);
-const STAGES = ['prepare', 'features', 'qap', 'pmf', 'align'];
+const STAGES = ['prepare', 'features', 'qap', 'pmf', 'align', 'refine'];
 
 // --- OFF I/O (the research files are plain "OFF / nv nf ne / x y z … / 3 a b c …")
 function readOff(file) {
@@ -250,9 +256,10 @@ function evaluate(p, map) {
 }
 
 const hasTime = fs.existsSync('/usr/bin/time');
-function runNative(p) {
+function runNative(p, refine = true) {
   const map = path.join(tmp, 'map.txt'), rep = path.join(tmp, 'report.json');
-  const argv = ['match', p.src, p.tgt, '--out', map, '--report', rep, ...(finalists ? ['--finalists', finalists] : []), ...(oneFeatureSet ? ['--one-feature-set'] : [])];
+  const argv = ['match', p.src, p.tgt, '--out', map, '--report', rep, ...(finalists ? ['--finalists', finalists] : []), ...(oneFeatureSet ? ['--one-feature-set'] : []),
+    ...(refine ? [] : ['--no-refine'])];
   const t0 = performance.now();
   const r = hasTime ? spawnSync('/usr/bin/time', ['-v', cli, ...argv], { encoding: 'utf8', maxBuffer: 1 << 26 })
     : spawnSync(cli, argv, { encoding: 'utf8', maxBuffer: 1 << 26 });
@@ -260,21 +267,21 @@ function runNative(p) {
   if (r.status !== 0) throw new Error(`native match failed (${r.status}): ${r.stdout}\n${r.stderr}`);
   const j = JSON.parse(fs.readFileSync(rep, 'utf8'));
   const rss = hasTime ? Number((/Maximum resident set size \(kbytes\): (\d+)/.exec(r.stderr) ?? [])[1]) * 1024 : NaN;
-  const stages = Object.fromEntries(STAGES.map((s) => [s, j.seconds[s]]));
+  const stages = Object.fromEntries(STAGES.map((s) => [s, j.seconds[s] ?? 0]));
   const total = STAGES.reduce((a, s) => a + stages[s], 0);
   return { stages, total, wall, rss, gap: j.qap.gap, certified: j.qap.certified_optimal, acc: evaluate(p, map) };
 }
 
-async function runWasm(p, build) {
+async function runWasm(p, build, refine = true) {
   const engine = await createEngine({ threads: build === 'mt' });
   try {
     const a = await engine.loadMesh(fs.readFileSync(p.src), 'off');
     const b = await engine.loadMesh(fs.readFileSync(p.tgt), 'off');
     const t0 = performance.now();
-    const m = await engine.match(a.id, b.id, { ...(finalists ? { finalists: Number(finalists) } : {}), ...(oneFeatureSet ? { secondFeatureSet: false } : {}) });
+    const m = await engine.match(a.id, b.id, { ...(finalists ? { finalists: Number(finalists) } : {}), ...(oneFeatureSet ? { secondFeatureSet: false } : {}), ...(refine ? {} : { refine: false }) });
     const wall = (performance.now() - t0) / 1000;
     const mem = await engine.memoryStats();
-    const stages = Object.fromEntries(STAGES.map((s) => [s, m.seconds[s]]));
+    const stages = Object.fromEntries(STAGES.map((s) => [s, m.seconds[s] ?? 0]));
     return { stages, total: m.seconds.total, wall, heap: mem.wasmHeapBytes, gap: m.qap.gap, certified: m.qap.certified,
       acc: evaluate(p, m.sourceToTarget) };
   } finally {
@@ -291,17 +298,28 @@ try {
     const p = PAIRS[name]();
     console.log(`${name}: ${p.label} (${p.S.nv} → ${p.T.nv} vertices)`);
     const runs = { native: [], ...Object.fromEntries(builds.map((b) => [b, []])) };
+    if (refineCompare) for (const b of ['native', ...builds]) runs[`${b} no-refine`] = [];
     for (let rep = 0; rep < repeats; ++rep) {
       if (native) {
         const r = runNative(p);
         runs.native.push(r);
         console.log(`  native: total ${r.total.toFixed(2)} s (wall ${r.wall.toFixed(2)} s) ` + STAGES.map((s) => `${s} ${r.stages[s].toFixed(2)}`).join(', '));
+        if (refineCompare) {
+          const r0 = runNative(p, false);
+          runs['native no-refine'].push(r0);
+          console.log(`  native no-refine: total ${r0.total.toFixed(2)} s`);
+        }
       }
       for (const b of builds) {
         const r = await runWasm(p, b);
         runs[b].push(r);
         console.log(`  wasm ${b}: total ${r.total.toFixed(2)} s (wall ${r.wall.toFixed(2)} s) ` + STAGES.map((s) => `${s} ${r.stages[s].toFixed(2)}`).join(', ') +
           `, heap ${(r.heap / 2 ** 20).toFixed(0)} MiB`);
+        if (refineCompare) {
+          const r0 = await runWasm(p, b, false);
+          runs[`${b} no-refine`].push(r0);
+          console.log(`  wasm ${b} no-refine: total ${r0.total.toFixed(2)} s, heap ${(r0.heap / 2 ** 20).toFixed(0)} MiB`);
+        }
       }
     }
     rows.push({ name, p, runs });
@@ -327,17 +345,26 @@ md += `|---|---:|---|${STAGES.map(() => '---:|').join('')}---:|---:|---:|---:|--
 const notes = [];
 for (const { name, p, runs } of rows) {
   const nat = runs.native.length ? bestRun(runs.native) : null;
-  for (const run of ['native', ...builds]) {
+  for (const run of Object.keys(runs)) {
     if (!runs[run].length) continue;
     const r = bestRun(runs[run]);
-    const mem = run === 'native' ? (Number.isFinite(r.rss) ? `${(r.rss / 2 ** 20).toFixed(0)} MiB RSS` : '–') : `${(r.heap / 2 ** 20).toFixed(0)} MiB heap`;
-    md += `| ${name}: ${p.label} | ${p.S.nv} → ${p.T.nv} | ${run === 'native' ? 'native CLI' : `wasm ${run}`} | ` +
+    const mem = run.startsWith('native') ? (Number.isFinite(r.rss) ? `${(r.rss / 2 ** 20).toFixed(0)} MiB RSS` : '–') : `${(r.heap / 2 ** 20).toFixed(0)} MiB heap`;
+    md += `| ${name}: ${p.label} | ${p.S.nv} → ${p.T.nv} | ${run.startsWith('native') ? run.replace('native', 'native CLI') : `wasm ${run}`} | ` +
       STAGES.map((s) => r.stages[s].toFixed(2)).join(' | ') +
       ` | ${r.total.toFixed(2)} | ${r.wall.toFixed(2)} | ${nat && run !== 'native' ? (r.total / nat.total).toFixed(2) : ''} | ` +
       `${r.gap === 0 ? '0' : r.gap.toExponential(1)} | ${r.certified ? 'yes' : 'no'} | ${mem} | ` +
       `${r.acc.mean.toFixed(3)}${r.acc.meanSym !== undefined ? ` (${r.acc.meanSym.toFixed(3)})` : ''} | ` +
       `${(100 * r.acc.under).toFixed(1)} %${r.acc.underSym !== undefined ? ` (${(100 * r.acc.underSym).toFixed(1)} %)` : ''} | ${r.acc.flip ?? '–'} |\n`;
   }
+  if (refineCompare)
+    for (const b of ['native', ...builds]) {
+      if (!runs[b].length || !runs[`${b} no-refine`].length) continue;
+      const on = bestRun(runs[b]), off = bestRun(runs[`${b} no-refine`]);
+      const mem = (r) => (b === 'native' ? r.rss : r.heap);
+      const acc = Number.isFinite(on.acc.mean) ? `; mean error ${off.acc.mean.toFixed(4)} → ${on.acc.mean.toFixed(4)}` : '';
+      notes.push(`- ${name} ${b}: refine on / off total ${on.total.toFixed(2)} / ${off.total.toFixed(2)} s = **${(on.total / off.total).toFixed(2)}×** ` +
+        `(target ≤ 1.3×), peak ${b === 'native' ? 'RSS' : 'heap'} ${(mem(on) / 2 ** 20).toFixed(0)} / ${(mem(off) / 2 ** 20).toFixed(0)} MiB = **${(mem(on) / mem(off)).toFixed(2)}×** (target ≤ 1.2×)${acc}.`);
+    }
   if (name === '5k')
     for (const b of builds)
       if (runs[b].length) notes.push(`- 5k pair in ≤ 10 s in WASM (${b}): ${bestRun(runs[b]).wall.toFixed(2)} s call wall — ${bestRun(runs[b]).wall <= 10 ? '**met**' : '**MISSED**'}.`);

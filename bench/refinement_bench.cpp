@@ -3,7 +3,7 @@
 //
 //   meshmatch_bench_refinement [--pairs FILE] [--maps DIR] [--split tune|report|all] [--dataset NAME]
 //       [--k-start K] [--k-end K] [--k-step S] [--final N] [--mu M] [--no-orthogonal] [--no-bijective] [--no-ring-seeds]
-//       [--laplacian cotan|intrinsic] [--max-pairs N] [--out DIR] [--data DIR]
+//       [--laplacian cotan|intrinsic] [--tolerance T] [--max-pairs N] [--out DIR] [--data DIR]
 //
 // Protocol (FAUST_r / SCAPE_r papers: Cao et al. 3DV 2024, Bastian et al. CVPR 2024): per pair
 // the mean geodesic error over *all* ground-truth points (exact polyhedral geodesics,
@@ -118,6 +118,7 @@ int main(int argc, char** argv) {
   ro = MatchOptions{}.refinement;
   LaplacianKind laplacian = MatchOptions{}.laplacian;
   int max_pairs = 0;
+  double tolerance = MatchOptions{}.refine_spectrum_tolerance;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     auto next = [&]() -> std::string {
@@ -140,6 +141,7 @@ int main(int argc, char** argv) {
     else if (a == "--no-bijective") ro.bijective = false;
     else if (a == "--no-ring-seeds") ro.ring_seeds = false;
     else if (a == "--laplacian") laplacian = laplacian_kind_from_name(next());
+    else if (a == "--tolerance") tolerance = std::atof(next().c_str());
     else if (a == "--max-pairs") max_pairs = std::atoi(next().c_str());
     else if (a == "--out") out = next();
     else if (a == "--data") data = next();
@@ -210,7 +212,10 @@ int main(int argc, char** argv) {
     const Mesh US = unit_copy(S), UT = unit_copy(T);
     LaplacianOptions lo;
     lo.kind = laplacian;
-    const SpectralShape ss = spectral_shape(US, ro.k_end, {}, lo), st = spectral_shape(UT, ro.k_end, {}, lo);
+    SpectrumOptions so;
+    so.tolerance = tolerance;
+    const SpectralShape ss = spectral_shape(US, ro.k_end, so, lo), st = spectral_shape(UT, ro.k_end, so, lo);
+    const double spectra_seconds = std::chrono::duration<double>(clk::now() - t1).count();
     const MapRefinementResult rr = refine_maps(US, ss, UT, st, f, g, ro);
     const double refine_seconds = std::chrono::duration<double>(clk::now() - t1).count();
     Correspondences gt;
@@ -223,9 +228,9 @@ int main(int argc, char** argv) {
     const MapEvaluation eb = evaluate_map(T, f, gt, eo), ea = evaluate_map(T, rr.source_to_target, gt, eo);
     const MapEvaluation ep = evaluate_point_map(T, rr.source_to_target_points, gt, eo);
     thresholds = ep.thresholds;
-    std::printf("%s | %s %s→%s | %s | %.2f | %.2f | %.2f | %.3f | %.3f | %.2f | %.1f\n", p.dataset.c_str(), p.dir.c_str(), p.a.c_str(), p.b.c_str(),
+    std::printf("%s | %s %s→%s | %s | %.2f | %.2f | %.2f | %.3f | %.3f | %.2f (spectra %.2f) | %.1f\n", p.dataset.c_str(), p.dir.c_str(), p.a.c_str(), p.b.c_str(),
                 tune ? "tune" : "report", 100 * eb.mean, 100 * ea.mean, 100 * ep.mean, eb.fraction_below_025, ep.fraction_below_025, refine_seconds,
-                match_seconds);
+                spectra_seconds, match_seconds);
     std::fflush(stdout);
     for (const std::string& k : {p.dataset + " (" + (tune ? "tune" : "report") + ")", p.dataset + " (all)"}) {
       Stats& s = stats[k];

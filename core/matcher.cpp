@@ -715,17 +715,69 @@ void Matcher::stage_refine() {
   report(MatchStage::Refine, 0);
   MatchRefinement& rep = result_.refinement;
   rep.error_proxy_before = cycle_error(f, g);
-  // The spectra of the unit-area shapes (k_end eigenpairs): 0 … 0.4 of the stage.
+  // The spectra of the unit-area shapes (k_end eigenpairs): 0 … 0.4 of the stage; the two
+  // concurrently where the prepare stage runs the shapes concurrently (the target's on a second
+  // thread that starts no others; progress and cancellation from this thread only).
   const int k_end = options_.refinement.k_end;
   LaplacianOptions lo;
   lo.kind = options_.laplacian;
-  auto spectrum_of = [&](const Shape& sh, double from, double to) {
+  std::atomic<double> progress[2] = {{0.0}, {0.0}};
+  std::atomic<bool> cancel{false};
+  const std::thread::id caller = std::this_thread::get_id();
+  std::function<void()> report_both;
+  auto spectrum_of = [&](const Shape& sh, int which) {
     SpectrumOptions so;
-    so.progress = [&, from, to](double x) { return report(MatchStage::Refine, from + (to - from) * x); };
+    so.tolerance = options_.refine_spectrum_tolerance;
+    so.progress = [&, which](double x) {
+      progress[which].store(x);
+      if (std::this_thread::get_id() == caller) report_both();  // (may throw Cancelled)
+      return !cancel.load();
+    };
     const int k = std::max(1, std::min(k_end, static_cast<int>(sh.unit.V.rows()) / 3));
     return spectral_shape(sh.unit, k, so, lo);
   };
-  const SpectralShape ss = spectrum_of(*s_, 0.0, 0.2), ts = spectrum_of(*t_, 0.2, 0.4);
+  report_both = [&]() { report(MatchStage::Refine, 0.2 * (progress[0].load() + progress[1].load())); };
+  SpectralShape ss, ts;
+  const int cap = max_threads_cap().load();
+  int threads = options_.threads > 0 ? options_.threads : default_threads();
+  if (cap > 0) threads = std::min(threads, cap);
+  const int limit = options_.parallel_prepare_max_vertices;
+  if (threads >= 2 && s_->unit.V.rows() <= limit && t_->unit.V.rows() <= limit) {
+    std::exception_ptr target_error;
+    std::atomic<bool> done{false};
+    std::thread worker;
+    try {
+      worker = std::thread([&]() {
+        try {
+          ts = spectrum_of(*t_, 1);
+        } catch (...) {
+          target_error = std::current_exception();
+        }
+        done.store(true);
+      });
+    } catch (const std::system_error&) {
+      ts = spectrum_of(*t_, 1);
+      done.store(true);
+    }
+    try {
+      ss = spectrum_of(*s_, 0);
+      while (!done.load()) {
+        report_both();
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+    } catch (...) {
+      cancel.store(true);
+      if (worker.joinable()) worker.join();
+      throw;
+    }
+    if (worker.joinable()) worker.join();
+    if (target_error) std::rethrow_exception(target_error);
+  } else {
+    ss = spectrum_of(*s_, 0);
+    report_both();
+    ts = spectrum_of(*t_, 1);
+  }
+  report_both();
   MapRefinementOptions ro = options_.refinement;
   ro.threads = options_.threads;
   ro.progress = [&](double x) { return report(MatchStage::Refine, 0.4 + 0.6 * x); };
@@ -733,7 +785,9 @@ void Matcher::stage_refine() {
   // User-added pairs are kept as given (the constraints the user set win over the refinement).
   for (const auto& [a, b] : added_) {
     rr.source_to_target[static_cast<std::size_t>(a)] = b;
+    rr.target_to_source[static_cast<std::size_t>(b)] = a;
     if (!rr.source_to_target_points.empty()) rr.source_to_target_points[static_cast<std::size_t>(a)] = vertex_points(t_->unit, {b}).front();
+    if (!rr.target_to_source_points.empty()) rr.target_to_source_points[static_cast<std::size_t>(b)] = vertex_points(s_->unit, {a}).front();
   }
   f = std::move(rr.source_to_target);
   g = std::move(rr.target_to_source);

@@ -423,6 +423,8 @@ struct MatchOptions {
   // Measured: bench/README "Precise maps".
   bool refine = true;
   MapRefinementOptions refinement;
+  // Spectra of the refine stage: Spectra's relative Ritz tolerance (SpectrumOptions::tolerance).
+  double refine_spectrum_tolerance = 1e-10;
   int threads = 0;
   // Called with the stage and a fraction of it; return false to cancel (Error Cancelled).
   std::function<bool(MatchStage, double)> progress;

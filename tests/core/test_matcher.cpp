@@ -289,7 +289,11 @@ TEST_CASE("matcher: progress is monotone, cancelling during prepare or trilatera
     REQUIRE(r.source_to_target.size() == static_cast<std::size_t>(S.V.rows()));
     REQUIRE(!events.empty());
     CHECK(events.front() == std::make_pair(0, 0.0));
-    CHECK(events.back() == std::make_pair(static_cast<int>(MatchStage::Align), 1.0));
+    // The refine stage comes last (core/map_refinement.h), after the align stage completed.
+    const int refine = static_cast<int>(MatchStage::Refine);
+    CHECK(events.back() == std::make_pair(refine, 1.0));
+    CHECK(std::find(events.begin(), events.end(), std::make_pair(static_cast<int>(MatchStage::Align), 1.0)) != events.end());
+    CHECK(r.refinement.method == "spectral-upsampling");
     bool prepare_done = false;
     int trilateration_events = 0;  // the align stage's part between the alignment and the re-alignment
     const int align = static_cast<int>(MatchStage::Align);
@@ -297,7 +301,7 @@ TEST_CASE("matcher: progress is monotone, cancelling during prepare or trilatera
       CHECK(events[i].second >= 0);
       CHECK(events[i].second <= 1);
       if (i > 0) CHECK(events[i].first >= events[i - 1].first);
-      if (i > 0 && (events[i].first == 0 || events[i].first == align) && events[i].first == events[i - 1].first)
+      if (i > 0 && (events[i].first == 0 || events[i].first == align || events[i].first == refine) && events[i].first == events[i - 1].first)
         CHECK(events[i].second >= events[i - 1].second);
       prepare_done = prepare_done || (events[i].first == 0 && events[i].second == 1.0);
       trilateration_events += events[i].first == align && events[i].second > 0.3 && events[i].second < 0.9;
@@ -322,9 +326,9 @@ TEST_CASE("matcher: progress is monotone, cancelling during prepare or trilatera
       const MatchResult& r2 = m2m.run();
       REQUIRE(r2.feature_sets.size() == 2);
       REQUIRE(!ev.empty());
-      CHECK(ev.back() == std::make_pair(align, 1.0));
+      CHECK(ev.back() == std::make_pair(refine, 1.0));
       int run = 1, back = 0;
-      std::vector<double> last(5, 0.0);
+      std::vector<double> last(kMatchStages, 0.0);
       for (std::size_t i = 0; i < ev.size(); ++i) {
         const auto [st, f] = ev[i];
         if (i > 0 && st < ev[i - 1].first) {
@@ -332,9 +336,10 @@ TEST_CASE("matcher: progress is monotone, cancelling during prepare or trilatera
           CHECK(ev[i - 1].first == align);
           CHECK(st == static_cast<int>(MatchStage::Features));
         }
-        if (st > 0 && run == 1) CHECK(f <= 0.5 + 1e-12);
-        if (st > 0 && run == 2) CHECK(f >= 0.5 - 1e-12);
-        if (st == 0 || st == align) CHECK(f >= last[static_cast<std::size_t>(st)] - 1e-12);  // (as above: the qap stage's parts overlap)
+        // (the refine stage runs once, after both runs, over [0, 1])
+        if (st > 0 && st != refine && run == 1) CHECK(f <= 0.5 + 1e-12);
+        if (st > 0 && st != refine && run == 2) CHECK(f >= 0.5 - 1e-12);
+        if (st == 0 || st == align || st == refine) CHECK(f >= last[static_cast<std::size_t>(st)] - 1e-12);  // (as above: the qap stage's parts overlap)
         last[static_cast<std::size_t>(st)] = f;
       }
       CHECK(back == 1);
@@ -349,6 +354,16 @@ TEST_CASE("matcher: progress is monotone, cancelling during prepare or trilatera
     Matcher ml(S, T, ma);
     CHECK(run_error(ml).first == ErrorKind::Cancelled);
     CHECK(asked_align);
+    // Cancelling during the refine stage (its spectra or levels): Cancelled.
+    MatchOptions mf = mo;
+    bool asked_refine = false;
+    mf.progress = [&](MatchStage st, double f) {
+      asked_refine = asked_refine || (st == MatchStage::Refine && f > 0.1);
+      return !asked_refine;
+    };
+    Matcher mr(S, T, mf);
+    CHECK(run_error(mr).first == ErrorKind::Cancelled);
+    CHECK(asked_refine);
     // Cancel once the prepare stage has made some progress: Cancelled, promptly.
     MatchOptions mc = mo;
     std::chrono::steady_clock::time_point asked;
@@ -485,8 +500,11 @@ TEST_CASE("matcher: finalists decide on their final maps (TOSCA cat0 → 4)", "[
     return;
   }
   const Mesh S = read_mesh_file(dir + "cat0.off"), T = read_mesh_file(dir + "cat4.off");
+  // The finalists' maps are the align stage's; the refine stage (on by default) polishes the
+  // winner's afterwards, so it is off here to compare them with the result's.
   MatchOptions off = qam_8_of_14();
   off.finalists = 1;
+  off.refine = false;
   Matcher plain(S, T, off);
   const MatchResult& a = plain.run();
   CHECK(a.final_distortion.empty());
@@ -496,6 +514,7 @@ TEST_CASE("matcher: finalists decide on their final maps (TOSCA cat0 → 4)", "[
   mo.finalist_margin = 0.1;
   mo.finalist_score = MatchOptions::FinalistScore::Cycle;  // the guarded rule: its own test below
   mo.keep_finalist_maps = true;
+  mo.refine = false;
   std::vector<std::pair<int, double>> events;
   mo.progress = [&](MatchStage st, double f) {
     events.emplace_back(static_cast<int>(st), f);
@@ -559,7 +578,11 @@ TEST_CASE("matcher: finalists decide on their final maps (TOSCA cat0 → 4)", "[
   const int align = static_cast<int>(MatchStage::Align);
   for (std::size_t i = 1; i < events.size(); ++i)
     if (events[i].first == align && events[i - 1].first == align) CHECK(events[i].second >= events[i - 1].second - 1e-12);
-  CHECK(events.back() == std::make_pair(align, 1.0));
+  // Align ends at 1, then the refine stage (here off: it completes at once).
+  const auto last_align = std::find_if(events.rbegin(), events.rend(), [&](const auto& e) { return e.first == align; });
+  REQUIRE(last_align != events.rend());
+  CHECK(last_align->second == 1.0);
+  CHECK(events.back() == std::make_pair(static_cast<int>(MatchStage::Refine), 1.0));
   const double fa = kim_fraction(S, T, a, dir, "cat0", "cat4");
   const double fb = kim_fraction(S, T, b, dir, "cat0", "cat4");
   INFO("plain " << fa << " (solution " << a.chosen << "), finalists " << fb << " (solution " << b.chosen << ")");
