@@ -20,9 +20,10 @@
 //
 // Pairs: --pairs FILE (lines "DATASET DIR A B IDENTITY(true|false) GROUP"), default: every
 // same-class pair of TOSCA 5k (26), SCAPE (21), 45 of the 190 FAUST 5k pairs and 22 SHREC'07
-// pairs (fourleg and bird, sparse ground truth), in a fixed order. --split: the pairs whose index is
-// even ("tune": the settings were chosen on these) or odd ("report"); default all, with both
-// halves summarized.
+// pairs (fourleg and bird, sparse ground truth), in a fixed order. --split: "tune" = the 27 5k
+// pairs the refinement's settings were chosen on (kTunedOn: the TOSCA and FAUST 5k pairs of
+// meshmatch_bench_match, 23 Dec), "report" = all others (never looked at while tuning);
+// default all, with both halves summarized.
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -53,6 +54,15 @@ struct Pair {
   int index = 0;
 };
 bool exists(const std::string& p) { return std::ifstream(p).good(); }
+
+// The pairs MapRefinementOptions' schedule was measured on (23 Dec): "dir a b".
+const char* kTunedOn =
+    "tosca_5k_bcicp cat0 cat1;tosca_5k_bcicp cat0 cat3;tosca_5k_bcicp centaur0 centaur1;tosca_5k_bcicp horse0 horse5;tosca_5k_bcicp wolf0 wolf1;tosca_5k_bcicp michael0 michael1;tosca_5k_bcicp victoria0 victoria1;faust_5k_bcicp tr_reg_000 tr_reg_011;faust_5k_bcicp tr_reg_020 tr_reg_032;tosca_5k_bcicp cat0 cat2;tosca_5k_bcicp centaur0 centaur2;tosca_5k_bcicp horse0 horse6;tosca_5k_bcicp michael0 michael2;tosca_5k_bcicp victoria0 victoria2;faust_5k_bcicp tr_reg_000 tr_reg_021;faust_5k_bcicp tr_reg_010 tr_reg_033;tosca_5k_bcicp cat0 cat4;tosca_5k_bcicp michael0 michael3;tosca_5k_bcicp cat1 cat2;tosca_5k_bcicp victoria1 victoria2;tosca_5k_bcicp centaur1 centaur2;faust_5k_bcicp tr_reg_001 tr_reg_042;faust_5k_bcicp tr_reg_003 tr_reg_023;tosca_5k_bcicp michael1 michael2;tosca_5k_bcicp michael2 michael3;tosca_5k_bcicp cat2 cat3;tosca_5k_bcicp horse5 horse6";
+bool tuned_on(const Pair& p) {
+  const std::string key = p.dir + " " + p.a + " " + p.b;
+  const std::string all = std::string(";") + kTunedOn + ";";
+  return all.find(";" + key + ";") != std::string::npos;
+}
 
 std::vector<Pair> default_pairs(const std::string& data) {
   std::vector<Pair> out;
@@ -184,7 +194,7 @@ int main(int argc, char** argv) {
   std::map<std::string, std::vector<std::vector<double>>> curves;  // dataset → per pair the after curve
   std::vector<double> thresholds;
   for (const Pair& p : pairs) {
-    const bool tune = p.index % 2 == 0;
+    const bool tune = tuned_on(p);
     if (split == "tune" && !tune) continue;
     if (split == "report" && tune) continue;
     if (!only_dataset.empty() && p.dataset != only_dataset) continue;
@@ -229,10 +239,10 @@ int main(int argc, char** argv) {
     const MapEvaluation ep = evaluate_point_map(T, rr.source_to_target_points, gt, eo);
     thresholds = ep.thresholds;
     std::printf("%s | %s %s→%s | %s | %.2f | %.2f | %.2f | %.3f | %.3f | %.2f (spectra %.2f) | %.1f\n", p.dataset.c_str(), p.dir.c_str(), p.a.c_str(), p.b.c_str(),
-                tune ? "tune" : "report", 100 * eb.mean, 100 * ea.mean, 100 * ep.mean, eb.fraction_below_025, ep.fraction_below_025, refine_seconds,
+                tune ? "tuned on" : "held out", 100 * eb.mean, 100 * ea.mean, 100 * ep.mean, eb.fraction_below_025, ep.fraction_below_025, refine_seconds,
                 spectra_seconds, match_seconds);
     std::fflush(stdout);
-    for (const std::string& k : {p.dataset + " (" + (tune ? "tune" : "report") + ")", p.dataset + " (all)"}) {
+    for (const std::string& k : {p.dataset + " (" + (tune ? "tuned on" : "held out") + ")", p.dataset + " (all)"}) {
       Stats& s = stats[k];
       s.before.push_back(eb.mean), s.after.push_back(ea.mean), s.points.push_back(ep.mean);
       s.f_before.push_back(eb.fraction_below_025), s.f_after.push_back(ep.fraction_below_025);

@@ -60,6 +60,7 @@ struct Matcher::Shape {
   // Where simplified: the component before it (vertex → input vertex, input vertex → its
   // component vertex, as LargestComponentResult) and each component vertex's simplified vertex.
   std::vector<int> full_to_input, full_from_input, full_to_unit;
+  SpectralShape refine_spectrum;  // the refine stage's (k_end eigenpairs), kept for rerun()
 };
 
 Matcher::Matcher(const Mesh& source, const Mesh& target, MatchOptions options)
@@ -738,11 +739,20 @@ void Matcher::stage_refine() {
   };
   report_both = [&]() { report(MatchStage::Refine, 0.2 * (progress[0].load() + progress[1].load())); };
   SpectralShape ss, ts;
+  // Kept between rerun()s where the shapes are small enough (the spectra are the stage's main
+  // cost; k_end × n doubles per shape).
+  const bool keep = s_->unit.V.rows() <= options_.parallel_prepare_max_vertices && t_->unit.V.rows() <= options_.parallel_prepare_max_vertices;
+  const bool cached = keep && s_->refine_spectrum.phi.size() > 0 && t_->refine_spectrum.phi.size() > 0;
+  if (cached) {
+    ss = s_->refine_spectrum, ts = t_->refine_spectrum;
+  }
   const int cap = max_threads_cap().load();
   int threads = options_.threads > 0 ? options_.threads : default_threads();
   if (cap > 0) threads = std::min(threads, cap);
   const int limit = options_.parallel_prepare_max_vertices;
-  if (threads >= 2 && s_->unit.V.rows() <= limit && t_->unit.V.rows() <= limit) {
+  if (cached) {
+    // (the spectra of the first run)
+  } else if (threads >= 2 && s_->unit.V.rows() <= limit && t_->unit.V.rows() <= limit) {
     std::exception_ptr target_error;
     std::atomic<bool> done{false};
     std::thread worker;
@@ -777,6 +787,8 @@ void Matcher::stage_refine() {
     report_both();
     ts = spectrum_of(*t_, 1);
   }
+  if (keep && !cached) s_->refine_spectrum = ss, t_->refine_spectrum = ts;
+  progress[0].store(1.0), progress[1].store(1.0);
   report_both();
   MapRefinementOptions ro = options_.refinement;
   ro.threads = options_.threads;
