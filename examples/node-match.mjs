@@ -61,6 +61,12 @@ try {
     targetToSource: m.targetToSource.length,
     // the first few entries of the dense map (source vertex → target vertex)
     head: Array.from(m.sourceToTarget.slice(0, 5)),
+    // the refine stage (precise maps) and the first source vertex's point on the target:
+    // a face of the target and barycentric coordinates of its three corners
+    refinement: m.refinement,
+    firstPoint: m.sourceToTargetPoints
+      ? { face: m.sourceToTargetPoints.faces[0], barycentric: Array.from(m.sourceToTargetPoints.barycentric.slice(0, 3)) }
+      : null,
     seconds: m.seconds,
     wasmHeapBytes,
   }, null, 2));

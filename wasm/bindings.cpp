@@ -849,6 +849,22 @@ val pairs_val(const std::vector<std::pair<int, int>>& p) {
   return typed_copy("Int32Array", flat.data(), flat.size());
 }
 
+// Vertex-to-point maps (MatchResult::source_to_target_points …) as
+// { faces: Int32Array(n), barycentric: Float32Array(3n) }: vertex i's point is on face
+// faces[i] of the other mesh, at Σ_c barycentric[3i + c] · V(F(faces[i], c)).
+val surface_points_val(const std::vector<meshmatch::SurfacePoint>& points) {
+  std::vector<int> faces(points.size());
+  std::vector<float> bary(3 * points.size());
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    faces[i] = points[i].face;
+    for (int c = 0; c < 3; ++c) bary[3 * i + static_cast<std::size_t>(c)] = static_cast<float>(points[i].b[c]);
+  }
+  val o = val::object();
+  o.set("faces", typed_copy("Int32Array", faces.data(), faces.size()));
+  o.set("barycentric", typed_copy("Float32Array", bary.data(), bary.size()));
+  return o;
+}
+
 val match_val(int id, const MatchEntry& m) {
   const meshmatch::MatchResult& r = m.matcher->result();
   val o = val::object();
@@ -927,11 +943,24 @@ val match_val(int id, const MatchEntry& m) {
   o.set("components", comps);
   o.set("laplacian", laplacian_val(r.source_laplacian, r.target_laplacian));
   val sec = val::object();
-  const char* names[5] = {"prepare", "features", "qap", "pmf", "align"};
   double total = 0;
-  for (int i = 0; i < 5; ++i) sec.set(names[i], r.seconds[i]), total += r.seconds[i];
+  for (int i = 0; i < meshmatch::kMatchStages; ++i)
+    sec.set(meshmatch::match_stage_name(static_cast<meshmatch::MatchStage>(i)), r.seconds[i]), total += r.seconds[i];
   sec.set("total", total);
   o.set("seconds", sec);
+  // The refine stage (MatchOptions::refine); the proxies are NaN when it did not run (as every
+  // score of this result that was not computed).
+  val ref = val::object();
+  ref.set("method", r.refinement.method);
+  ref.set("seconds", r.refinement.seconds);
+  ref.set("iterations", r.refinement.iterations);
+  ref.set("k", r.refinement.k);
+  ref.set("moved", r.refinement.moved);
+  ref.set("errorProxyBefore", r.refinement.error_proxy_before);
+  ref.set("errorProxyAfter", r.refinement.error_proxy_after);
+  o.set("refinement", ref);
+  o.set("sourceToTargetPoints", surface_points_val(r.source_to_target_points));
+  o.set("targetToSourcePoints", surface_points_val(r.target_to_source_points));
   return o;
 }
 
@@ -940,7 +969,8 @@ val match_val(int id, const MatchEntry& m) {
 // Stages are forwarded in order only (MatchProgressEvent): 'align' events before the call's
 // 'pmf' stage (the matcher's short alignments that verify the QAP hypotheses, inside its qap
 // stage) and events of a stage before the latest one forwarded go to the callback as polls
-// (stage null), so progress bars never go back.
+// (stage null), so progress bars never go back. The last stage, 'refine' (MatchOptions::refine),
+// follows 'align' in match and rematch alike; with refine off it reports only its end (1).
 val* current_match_progress = nullptr;
 int current_match_stage = -1;
 bool forward_match_progress(meshmatch::MatchStage s, double f) {
@@ -962,7 +992,7 @@ struct MatchProgressScope {
 };
 
 // engine.match. o: { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways,
-// selectByCurvature, verifyAll, trilaterate, largestComponent, maxVertices, upsampleMaps, secondFeatureSet, laplacian, finalists, finalistScore, orientationWeight, pmfSamples, eigenpairs, iterations,
+// selectByCurvature, verifyAll, trilaterate, largestComponent, maxVertices, upsampleMaps, secondFeatureSet, refine, laplacian, finalists, finalistScore, orientationWeight, pmfSamples, eigenpairs, iterations,
 // qapTimeLimit }, each a value (meshmatch.mjs validated it) or undefined / null: then the
 // default of core/matcher.h's MatchOptions holds. progress: (stage, fraction) => any.
 bool given(const val& v) { return !v.isUndefined() && !v.isNull(); }
@@ -990,16 +1020,27 @@ val match(int source_id, int target_id, val o, val progress) {
       else throw Error(ErrorKind::Usage, "finalistScore must be 'guarded', 'cycle' or 'curvature'");
     }
     int_in("landmarks", 1, 10000, mo.landmarks);
-    if (given(o["pmf"])) mo.pmf = o["pmf"].as<bool>();
-    if (given(o["symmetricFlips"])) mo.symmetric_flips = o["symmetricFlips"].as<bool>();
-    if (given(o["symmetricFlipsAlways"])) mo.symmetric_flips_always = o["symmetricFlipsAlways"].as<bool>();
-    if (given(o["selectByCurvature"])) mo.select_by_curvature = o["selectByCurvature"].as<bool>();
-    if (given(o["verifyAll"])) mo.verify_all = o["verifyAll"].as<bool>();
-    if (given(o["trilaterate"])) mo.trilaterate = o["trilaterate"].as<bool>();
-    if (given(o["upsampleMaps"])) mo.upsample_maps = o["upsampleMaps"].as<bool>();
+    // Booleans must be booleans (meshmatch.mjs checks them too; this guards direct callers).
+    auto bool_in = [&](const char* key, bool& out) {
+      const val v = o[key];
+      if (!given(v)) return;
+      if (v.typeOf().as<std::string>() != "boolean") throw Error(ErrorKind::Usage, std::string(key) + " must be a boolean");
+      out = v.as<bool>();
+    };
+    bool_in("pmf", mo.pmf);
+    bool_in("symmetricFlips", mo.symmetric_flips);
+    bool_in("symmetricFlipsAlways", mo.symmetric_flips_always);
+    bool_in("selectByCurvature", mo.select_by_curvature);
+    bool_in("verifyAll", mo.verify_all);
+    bool_in("trilaterate", mo.trilaterate);
+    bool_in("upsampleMaps", mo.upsample_maps);
+    // The refine stage (core/map_refinement.h); its sub-options keep core's defaults.
+    bool_in("refine", mo.refine);
     if (given(o["laplacian"])) mo.laplacian = meshmatch::laplacian_kind_from_name(o["laplacian"].as<std::string>());
-    if (given(o["secondFeatureSet"]) && !o["secondFeatureSet"].as<bool>()) mo.second_neighbourhood = 0;
-    if (given(o["largestComponent"])) mo.largest_component = o["largestComponent"].as<bool>();
+    bool second_feature_set = true;
+    bool_in("secondFeatureSet", second_feature_set);
+    if (!second_feature_set) mo.second_neighbourhood = 0;
+    bool_in("largestComponent", mo.largest_component);
     if (given(o["orientationWeight"])) {
       mo.orientation_weight = o["orientationWeight"].as<double>();
       if (!(mo.orientation_weight >= 0) || mo.orientation_weight > 100) throw Error(ErrorKind::Usage, "orientationWeight must be in [0, 100]");

@@ -346,9 +346,13 @@ export interface ShapeQapOptions extends QapOptions {
 
 // ------------------------------------------------------------ matcher (thesis ch. 7.1)
 
-export type MatchStage = 'prepare' | 'features' | 'qap' | 'pmf' | 'align';
+export type MatchStage = 'prepare' | 'features' | 'qap' | 'pmf' | 'align' | 'refine';
 
-/** Stages arrive in order (a stage the matcher re-enters later is not reported again). */
+/**
+ * Stages arrive in order (a stage the matcher re-enters later is not reported again); rematch
+ * reports 'pmf', 'align' and 'refine'. With `refine: false` the 'refine' stage reports only its
+ * end (fraction 1).
+ */
 export interface MatchProgressEvent {
   stage: MatchStage;
   /** 0..1 within the stage. */
@@ -459,6 +463,20 @@ export interface MatchOptions {
   iterations?: number;
   /** Seconds for the QAP (default 20; the feature QAM search is bounded by nodes instead). */
   qapTimeLimit?: number;
+  /**
+   * The final stage, 'refine' (default true): the chosen maps both ways are made precise by
+   * bijective spectral upsampling (ZoomOut levels of one orthogonal functional map shared by
+   * both directions, k = 10 … 150 eigenpairs) with a local search: each vertex's image moves
+   * from its current one by a descent over the other mesh, so the refinement polishes the
+   * chosen hypothesis and never replaces it (`chosen` and `solutions` are the same either way).
+   * Then vertex-to-point maps: each vertex's image is a point on a triangle of the other mesh
+   * (`sourceToTargetPoints`, `targetToSourcePoints`), so a coarse mesh is not sampled only at
+   * its vertices. User-added pairs (rematch `added`) are kept as given. Costs about 1.6 s on
+   * the 3 394-vertex default pair in WebAssembly (`seconds.refine`, `refinement`). false: the
+   * align stage's maps, and each vertex image as a point (barycentric 1 at that vertex);
+   * `refinement.method` is 'none'. Also applies to rematch().
+   */
+  refine?: boolean;
   onProgress?: (p: MatchProgressEvent) => void;
   signal?: AbortSignal;
 }
@@ -483,14 +501,60 @@ export interface FeatureSetRun {
   seconds: number;
 }
 
+/**
+ * A vertex-to-point map: for every vertex i of one mesh a point on the other, on its face
+ * `faces[i]` (index into that mesh's triangles, `Geometry.indices` / 3) at the barycentric
+ * coordinates `barycentric[3i .. 3i+2]` of the face's corners `indices[3·faces[i] + c]`
+ * (c = 0, 1, 2; each ≥ 0, summing to 1):
+ *   p_i = Σ_c barycentric[3i + c] · position(indices[3·faces[i] + c]).
+ * Interpolate any per-vertex quantity of the other mesh (colours, texture coordinates) the same
+ * way. Empty (length 0) only if the other mesh had no triangles.
+ */
+export interface SurfacePoints {
+  faces: Int32Array;
+  barycentric: Float32Array;
+}
+
+/** The refine stage's report (MatchOptions.refine). */
+export interface MatchRefinement {
+  /** 'spectral-upsampling' (bijective, local), or 'none' when it did not run (`refine: false`). */
+  method: 'spectral-upsampling' | 'none';
+  /** The whole stage (spectra of 150 eigenpairs, the levels, the points), seconds; 0 when off. */
+  seconds: number;
+  /** Spectral levels run (0 when off). */
+  iterations: number;
+  /** Eigenpairs at the last level (0 when off). */
+  k: number;
+  /** Fraction of the vertices (both meshes) whose vertex image the stage changed. */
+  moved: number;
+  /**
+   * The error proxy, needing no ground truth: the two-way bijectivity error, the mean geodesic
+   * distance from a sample of either mesh to its image's image, d(x, g(f(x))) (landmark lower
+   * bounds; √area units), of the maps before and after the stage; lower is better. NaN when
+   * the stage did not run.
+   */
+  errorProxyBefore: number;
+  errorProxyAfter: number;
+}
+
 export interface Match {
   /** Matcher handle in the worker (for rematch / freeMatch). */
   id: number;
   sourceId: number;
   targetId: number;
-  /** Dense maps (vertex ids). */
+  /** Dense maps (vertex ids; refined by the refine stage unless `refine: false`). */
   sourceToTarget: Int32Array;
   targetToSource: Int32Array;
+  /**
+   * Vertex-to-point maps (one point per source vertex on the target mesh, and per target vertex
+   * on the source mesh; see SurfacePoints). From the refine stage; without it, or where a mesh
+   * was matched as a simplified copy (option maxVertices), each vertex image as a point
+   * (barycentric 1 at the corner `sourceToTarget[i]`).
+   */
+  sourceToTargetPoints: SurfacePoints;
+  targetToSourcePoints: SurfacePoints;
+  /** The refine stage (option refine): method, seconds, levels, final k, moved fraction, error proxy before → after. */
+  refinement: MatchRefinement;
   /** Feature-point vertex ids. */
   sourceFeatures: Int32Array;
   targetFeatures: Int32Array;
@@ -561,8 +625,8 @@ export interface Match {
    * nodes visited, seconds of the search alone (part of `seconds.qap`, which includes the hypotheses' verification).
    */
   qap: { lowerBound: number; upperBound: number; gap: number; certified: boolean; nodes: number; searchSeconds: number; history: QapHistory };
-  /** Per stage (of the latest run of each), and their sum. */
-  seconds: { prepare: number; features: number; qap: number; pmf: number; align: number; total: number };
+  /** Per stage (of the latest run of each), and their sum (refine: 0 when off). */
+  seconds: { prepare: number; features: number; qap: number; pmf: number; align: number; refine: number; total: number };
   /** The operators the two shapes' spectra were computed on (option laplacian). */
   laplacian: LaplacianPairReport;
 }
@@ -661,7 +725,7 @@ export interface Engine {
   shapeQap(sourceId: number, targetId: number, options?: ShapeQapOptions): Promise<QapResult>;
   /** The automatic matcher; the result stays in the worker for rematch(). */
   match(sourceId: number, targetId: number, options?: MatchOptions): Promise<Match>;
-  /** Re-runs PMF + alignment only; kind 'usage' for a freed or lost match. */
+  /** Re-runs PMF + alignment + refine only (the match's own options, refine included); kind 'usage' for a freed or lost match. */
   rematch(matchId: number, options: RematchOptions): Promise<Match>;
   freeMatch(matchId: number): Promise<void>;
   /** Current WebAssembly memory size in bytes (memory only grows: the peak so far of this worker's engine). */

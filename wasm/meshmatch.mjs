@@ -569,12 +569,14 @@ class Engine {
   /**
    * The automatic matcher (thesis ch. 7.1): prepare (unit-area geodesics, landmark bounds,
    * spectra) → feature points → certified QAP with the k best solutions → PMF → Green's
-   * alignment. The matcher stays in the worker for rematch() until freeMatch() / freeMesh().
+   * alignment → refine (bijective spectral upsampling of the chosen maps, vertex-to-point maps;
+   * option refine: false skips it). The matcher stays in the worker for rematch() until
+   * freeMatch() / freeMesh().
    * @returns {Promise<Match>}
    */
   // Options left undefined take the engine's defaults (core/matcher.h MatchOptions).
   match(sourceId, targetId, { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll,
-    trilaterate, largestComponent, maxVertices, upsampleMaps, secondFeatureSet, finalists, finalistScore, orientationWeight, pmfSamples, eigenpairs, iterations, qapTimeLimit, laplacian, onProgress = undefined, signal = undefined } = {}) {
+    trilaterate, largestComponent, maxVertices, upsampleMaps, secondFeatureSet, refine, finalists, finalistScore, orientationWeight, pmfSamples, eigenpairs, iterations, qapTimeLimit, laplacian, onProgress = undefined, signal = undefined } = {}) {
     let options;
     const opt = (v, check) => { if (v !== undefined && v !== null) check(v); };
     try {
@@ -587,7 +589,7 @@ class Engine {
       opt(landmarks, (v) => checkInt(v, 'landmarks', 1, 10000));
       opt(laplacian, checkLaplacian);
       opt(pmf, (v) => { if (typeof v !== 'boolean') throw usage('pmf must be a boolean'); });
-      for (const [name, v] of Object.entries({ symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll, trilaterate, largestComponent, upsampleMaps, secondFeatureSet }))
+      for (const [name, v] of Object.entries({ symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll, trilaterate, largestComponent, upsampleMaps, secondFeatureSet, refine }))
         opt(v, (x) => { if (typeof x !== 'boolean') throw usage(`${name} must be a boolean`); });
       opt(maxVertices, (v) => {
         checkInt(v, 'maxVertices', 0, 100000000);
@@ -600,7 +602,7 @@ class Engine {
       opt(qapTimeLimit, (v) => checkNumber(v, 'qapTimeLimit', Number.MIN_VALUE, 86400));
       checkProgress(onProgress);
       checkSignal(signal);
-      options = { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll, trilaterate, largestComponent, maxVertices, upsampleMaps, secondFeatureSet, finalists, finalistScore, orientationWeight,
+      options = { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll, trilaterate, largestComponent, maxVertices, upsampleMaps, secondFeatureSet, refine, finalists, finalistScore, orientationWeight,
         pmfSamples, eigenpairs, iterations, qapTimeLimit, laplacian };
     } catch (e) {
       return Promise.reject(e);
@@ -615,7 +617,7 @@ class Engine {
   }
 
   /**
-   * Re-runs PMF and the alignment of a match with another QAP solution and/or user edits
+   * Re-runs PMF, the alignment and the refine stage of a match with another QAP solution and/or user edits
    * (`added` and `removed` are the complete set of edits; they replace the previous ones).
    * @returns {Promise<Match>}
    */

@@ -15,7 +15,8 @@
 //        spectrum, landmarks: value = fraction done in [0, 1];
 //        align: value = { iteration, energy } after each iteration (0 = initial solve);
 //        qap, shapeQap: value = { phase, iteration, nodes, lowerBound, upperBound, seconds };
-//        match, rematch: value = { stage, fraction }
+//        match, rematch: value = { stage, fraction }, stage in pipeline order: prepare, features,
+//        qap, pmf, align, refine (rematch: pmf, align, refine)
 //   worker -> page  { id, ok: true, result } | { id, ok: false, kind, message }
 // Calls are executed one at a time, in order (meshmatch.mjs also sends them one at a time).
 // Typed arrays in results are transferred. The Embind module and everything it returns stay
@@ -136,6 +137,8 @@ const matchBuffers = (r) => [
   r.distortion.buffer, r.orientation.buffer, r.curvature.buffer, r.finalDistortion.buffer, r.finalCurvature.buffer, r.finalDistortionBack.buffer, r.finalCurvatureBack.buffer, r.finalCycle.buffer,
   r.finalOrientation.buffer, r.earlyCycle.buffer, r.earlyOrientation.buffer,
   ...Object.values(r.qap.history).map((a) => a.buffer),
+  r.sourceToTargetPoints.faces.buffer, r.sourceToTargetPoints.barycentric.buffer,
+  r.targetToSourcePoints.faces.buffer, r.targetToSourcePoints.barycentric.buffer,
 ];
 
 function qapText(args) {

@@ -1,8 +1,9 @@
 // The matcher view of the web page (thesis ch. 7.1): two meshes side by side in two linked
 // views, the automatic match (landmark geodesics → feature points → the isometry QAP with its
 // certificate and k best solutions → PMF → Green's-function alignment) with one progress bar per
-// stage, the correspondence as colour / checkerboard transfer and as numbered sparse matches with
-// lines between the views, the k best QAP solutions to choose from, user-added and removed
+// stage, the correspondence as colour / checkerboard transfer (through the refine stage's
+// vertex-to-point map, or the map before refinement: the "precise map" toggle) and as numbered
+// sparse matches with lines between the views, the k best QAP solutions to choose from, user-added and removed
 // correspondences, exports (CSV, JSON, report), the QAP bound curve, and the QAP solver panel
 // (a QAPLIB .dat or the shape QAP of the two meshes, issue 4 item 7).
 //
@@ -12,8 +13,8 @@ import { Viewer } from './viewer.mjs';
 import { positionColors } from './colormap.mjs';
 import { drawBoundsPlot } from './plot.mjs';
 
-export const STAGES = ['prepare', 'features', 'qap', 'pmf', 'align'];
-const RERUN_STAGES = new Set(['pmf', 'align']);
+export const STAGES = ['prepare', 'features', 'qap', 'pmf', 'align', 'refine'];
+const RERUN_STAGES = new Set(['pmf', 'align', 'refine']);
 // Correspondence colours (sRGB), by feature index: the same feature keeps its colour and number
 // across QAP solutions; user-added pairs continue the sequence.
 const COLORS = [0xff4d4d, 0x4da6ff, 0xffd24d, 0x4dff88, 0xd24dff, 0xff9a4d, 0x4dffee, 0xff4dc4,
@@ -68,6 +69,7 @@ export function createMatchUi(ctx) {
     rerun: $('match-rerun'), resetEdits: $('match-reset-edits'),
     exportCsv: $('export-csv'), exportJson: $('export-json'), exportReport: $('export-report'),
     display: $('match-display'), lines: $('match-lines'), link: $('match-link'), resetView: $('match-reset-view'),
+    refined: $('match-refined'), refinedNote: $('match-refined-note'),
     busy: $('match-busy'), busyLabel: $('match-busy-label'),
     qapCard: $('qap-card'), qapFile: $('qap-file'), qapFileName: $('qap-file-name'), qapRelaxation: $('qap-relaxation'),
     qapExact: $('qap-exact'), qapKBest: $('qap-kbest'), qapTime: $('qap-time'), qapSolve: $('qap-solve'),
@@ -93,6 +95,13 @@ export function createMatchUi(ctx) {
     edits: { added: [], removed: [] },
     exports: null,        // { csv, json, report } blob URLs
     display: 'both', lines: true, linked: true,
+    // The "precise map (refined)" toggle: true shows the result's refined map (its vertex-to-point
+    // map when it has one), false the map before refinement, computed on first use by a second
+    // match with refine: false (then freed). shown: which map coloured the target; transfer:
+    // 'points' (barycentric blend of the source colours at each target vertex's point) or
+    // 'vertices' (the colour of one source vertex); unrefined: the state of that second match.
+    refined: true, shown: null, transfer: null,
+    unrefined: { state: 'idle', seconds: null },
     renders: 0,
     overlay: { lines: 0, markers: 0 },
   };
@@ -108,6 +117,10 @@ export function createMatchUi(ctx) {
   const st = {
     source: null, target: null, selected: 'source',
     result: null, resultFor: null, firstSeconds: null, wall: null,
+    // result bookkeeping for the map before refinement: a serial per result shown, how it came
+    // (match / rematch) and the edits it applied
+    resultSerial: 0, resultKind: null, resultEdits: null,
+    refined: true, unrefined: null,  // { serial, state, abort, targetToSource, targetToSourcePoints, ... }
     running: null, abort: null, token: 0,
     added: new Map(), removed: new Set(), appliedSig: '',
     pending: null, selectedCorr: null, hoverCorr: null,
@@ -169,6 +182,7 @@ export function createMatchUi(ctx) {
       const info = hook.match.stages[s] ?? { fraction: 0, status: 'idle', seconds: null };
       let label = '';
       if (info.status === 'running') label = `${Math.round(info.fraction * 100)} %`;
+      else if (info.status === 'done' && info.off) label = 'off';
       else if (info.status === 'done') label = info.seconds != null ? `${info.seconds.toFixed(2)} s` : 'done';
       else if (info.status === 'kept') label = info.seconds != null ? `kept (${info.seconds.toFixed(2)} s)` : 'kept';
       else if (info.status === 'failed') label = 'stopped';
@@ -260,6 +274,10 @@ export function createMatchUi(ctx) {
     st.result = null;
     st.resultFor = null;
     st.firstSeconds = null;
+    st.resultSerial++;
+    st.resultKind = null;
+    st.resultEdits = null;
+    stopUnrefined();
     hook.match.result = null;
     if (r && engine()) engine().freeMatch?.(r.id).catch(() => {});
     renderResult();
@@ -323,16 +341,42 @@ export function createMatchUi(ctx) {
     if (st.geomT && st.target) {
       const ct = st.geomT.getAttribute('color').array;
       const n = st.target.report.vertices;
-      const T = r?.targetToSource;
+      const shown = shownMap(r);
+      const T = shown?.targetToSource;
+      hook.match.shown = null;
+      hook.match.transfer = null;
       if (r && T && T.length === n && mode !== 'plain') {
-        // Colour transfer: the target pulls the source's colours through targetToSource.
+        // Colour transfer: the target pulls the source's colours through targetToSource, or,
+        // with a vertex-to-point map, blends them at each target vertex's point on a source
+        // triangle (barycentric coordinates of its corners): smooth where the target is coarser.
         const cs = st.geomS.getAttribute('color').array;
-        for (let j = 0; j < n; j++) {
-          const i = T[j];
-          ct[3 * j] = cs[3 * i]; ct[3 * j + 1] = cs[3 * i + 1]; ct[3 * j + 2] = cs[3 * i + 2];
+        const I = st.source.geometry.getIndex()?.array;
+        const P = shown.points;
+        const usePoints = Boolean(P && I && P.faces.length === n && P.barycentric.length === 3 * n);
+        if (usePoints) {
+          const F = P.faces, W = P.barycentric, nf = I.length / 3;
+          for (let j = 0; j < n; j++) {
+            const f = F[j];
+            if (f < 0 || f >= nf) {  // (not expected) the vertex image instead
+              const i = T[j];
+              ct[3 * j] = cs[3 * i]; ct[3 * j + 1] = cs[3 * i + 1]; ct[3 * j + 2] = cs[3 * i + 2];
+              continue;
+            }
+            const a = 3 * I[3 * f], b = 3 * I[3 * f + 1], c = 3 * I[3 * f + 2];
+            const wa = W[3 * j], wb = W[3 * j + 1], wc = W[3 * j + 2];
+            for (let k = 0; k < 3; k++) ct[3 * j + k] = wa * cs[a + k] + wb * cs[b + k] + wc * cs[c + k];
+          }
+        } else {
+          for (let j = 0; j < n; j++) {
+            const i = T[j];
+            ct[3 * j] = cs[3 * i]; ct[3 * j + 1] = cs[3 * i + 1]; ct[3 * j + 2] = cs[3 * i + 2];
+          }
         }
-        Viewer.setCheckerCoords(st.geomT, st.source.geometry.getAttribute('position').array, T);
+        Viewer.setCheckerCoords(st.geomT, st.source.geometry.getAttribute('position').array, T,
+          usePoints ? { faces: P.faces, barycentric: P.barycentric, indices: I } : null);
         viewerT.setSlotMaterial(0, mode === 'both' ? 'checker' : mode === 'checker' ? 'checker-plain' : 'vertex');
+        hook.match.shown = shown.refined ? 'refined' : 'unrefined';
+        hook.match.transfer = usePoints ? 'points' : 'vertices';
       } else {
         ct.set(Viewer.neutralColors(n));
         viewerT.setSlotMaterial(0, 'vertex');
@@ -340,6 +384,92 @@ export function createMatchUi(ctx) {
       st.geomT.getAttribute('color').needsUpdate = true;
       viewerT.colorsChanged(0);
     }
+  }
+
+  // ---------------------------------------------------------------- the map before refinement (the toggle)
+  // The engine keeps no unrefined maps, so "off" runs the match once more with refine: false (and
+  // the same solution and edits, by rematch, where the result shown came from one), keeps its
+  // maps here and frees it in the worker. Lazy (only when the toggle is off), cached per result,
+  // cancelled by any new match / rematch; until it is there the refined map stays on view.
+  /** The map the target is coloured through: { targetToSource, points, refined }, or null. */
+  function shownMap(r) {
+    if (!r) return null;
+    const u = st.unrefined;
+    if (!st.refined && u && u.serial === st.resultSerial && u.state === 'done')
+      return { targetToSource: u.targetToSource, points: null, refined: false };  // (its points are its vertex images)
+    // (a result of a match with refine off is its own "before")
+    return { targetToSource: r.targetToSource, points: r.targetToSourcePoints ?? null, refined: r.refinement?.method !== 'none' };
+  }
+
+  function stopUnrefined() {
+    const u = st.unrefined;
+    if (u?.state === 'running') {
+      // Without SharedArrayBuffer an abort recreates the worker, which loses the result shown
+      // (rematch would fail): let it finish there and drop its answer instead.
+      if (engine()?.sharedCancel !== false) u.abort.abort();
+      u.state = 'dropped';
+    }
+    st.unrefined = null;
+    renderRefinedNote();
+  }
+
+  async function ensureUnrefined() {
+    const r = currentResult();
+    const eng = engine();
+    if (!r || !eng || st.refined || busy() || r.refinement?.method === 'none') { renderRefinedNote(); return; }
+    const have = st.unrefined;
+    if (have && have.serial === st.resultSerial && (have.state === 'running' || have.state === 'done')) return;
+    const serial = st.resultSerial, key = pairKey();
+    const job = { serial, state: 'running', abort: new AbortController(), progress: null };
+    st.unrefined = job;
+    const mine = () => st.unrefined === job;
+    const onProgress = (p) => { if (mine()) { job.progress = p; renderRefinedNote(); } };
+    renderRefinedNote();
+    const t0 = performance.now();
+    let u = null;
+    try {
+      u = await eng.match(st.source.id, st.target.id, { refine: false, onProgress, signal: job.abort.signal });
+      if (!mine()) return;
+      // The same hypothesis and edits as the result shown (the refine stage never changes the
+      // choice, so a plain match normally picks the same one; a rematch's result needs rematch).
+      if (st.resultKind === 'rematch' || u.chosen !== r.chosen) {
+        const e = st.resultEdits ?? { added: new Int32Array(0), removed: new Int32Array(0) };
+        u = await eng.rematch(u.id, { solution: r.chosen, added: e.added, removed: e.removed, onProgress, signal: job.abort.signal });
+        if (!mine()) return;
+      }
+      Object.assign(job, {
+        state: 'done', targetToSource: u.targetToSource, targetToSourcePoints: u.targetToSourcePoints,
+        sourceToTarget: u.sourceToTarget, chosen: u.chosen, seconds: (performance.now() - t0) / 1000,
+      });
+      if (key === pairKey() && serial === st.resultSerial) applyColors();
+    } catch (e) {
+      if (!mine()) return;
+      job.state = e?.kind === 'cancelled' ? 'cancelled' : 'error';
+      if (job.state === 'error') ctx.showError(e, 'the map before refinement (match with refine off)');
+    } finally {
+      if (u) eng.freeMatch?.(u.id).catch(() => {});
+      if (mine()) { renderRefinedNote(); updateUi(); }
+    }
+  }
+
+  function renderRefinedNote() {
+    const r = currentResult();
+    const u = st.unrefined;
+    let text = '';
+    if (r && r.refinement?.method === 'none') text = 'refine stage off: vertex-to-vertex map';
+    else if (r && !st.refined) {
+      if (u?.state === 'running') {
+        const p = u.progress;
+        text = `before refinement: matching again… ${p ? `${p.stage} ${Math.round(p.fraction * 100)} %` : ''}`;
+      } else if (u?.state === 'done') text = 'before refinement: vertex map';
+      else if (u?.state === 'error') text = 'before refinement: failed (see the error box)';
+      else if (u?.state === 'cancelled') text = 'before refinement: cancelled';
+    }
+    ui.refinedNote.textContent = text;
+    ui.refinedNote.title = u?.state === 'done' && !st.refined
+      ? `the align stage's vertex-to-vertex map, from a second match with refine off (${u.seconds.toFixed(1)} s in the engine worker)` : text;
+    hook.match.refined = st.refined;
+    hook.match.unrefined = { state: u ? u.state : 'idle', seconds: u?.seconds ?? null };
   }
 
   function renderCaptions() {
@@ -629,6 +759,9 @@ export function createMatchUi(ctx) {
       if (token !== st.token) { eng.freeMatch?.(r.id).catch(() => {}); return; }
       if (old && old.id !== r.id) eng.freeMatch?.(old.id).catch(() => {});
       st.result = r;
+      st.resultSerial++;
+      st.resultKind = 'match';
+      st.resultEdits = null;
       st.resultFor = `${src.key}>${tgt.key}`;
       st.firstSeconds = { ...r.seconds };
       st.wall = (performance.now() - t0) / 1000;
@@ -651,6 +784,7 @@ export function createMatchUi(ctx) {
   function beginRun(kind, status) {
     const token = ++st.token;
     const abort = new AbortController();
+    stopUnrefined();  // a second match for the toggle would only delay this one
     st.abort = abort;
     st.running = kind;
     hook.match.state = 'running';
@@ -671,11 +805,15 @@ export function createMatchUi(ctx) {
     ui.status.textContent = status;
     renderResult();
     applyColors();
+    // the toggle shows the map before refinement: compute it for this result (after the run's finally)
+    setTimeout(() => { if (!st.refined) ensureUnrefined(); }, 0);
   }
 
   /** Common end of a failed match / rematch; returns true for an error (false: cancelled). */
   function endRunFailed(e, cancelledStatus) {
     failStages();
+    // the result shown stays; the toggle may want its map before refinement again
+    setTimeout(() => { if (!st.refined) ensureUnrefined(); }, 0);
     const cancelled = e?.kind === 'cancelled';
     hook.match.state = cancelled ? 'cancelled' : 'error';
     ui.status.textContent = cancelled ? cancelledStatus : 'failed';
@@ -691,12 +829,16 @@ export function createMatchUi(ctx) {
     const sig = editsSig();
     const t0 = performance.now();
     const key = st.resultFor;
+    const edits = editArgs();
     try {
-      const r = await eng.rematch(r0.id, { solution, ...editArgs(),
+      const r = await eng.rematch(r0.id, { solution, ...edits,
         onProgress: (p) => { if (token === st.token) onStageProgress(p); }, signal: abort.signal });
       if (token !== st.token || key !== pairKey()) return;
       if (r.id !== r0.id) eng.freeMatch?.(r0.id).catch(() => {});
       st.result = r;
+      st.resultSerial++;
+      st.resultKind = 'rematch';
+      st.resultEdits = edits;
       st.wall = (performance.now() - t0) / 1000;
       st.appliedSig = sig;
       st.selectedCorr = null;
@@ -721,6 +863,7 @@ export function createMatchUi(ctx) {
       info.status = ranNow && !keepOnly ? 'done' : 'kept';
       info.fraction = 1;
       info.seconds = ranNow && !keepOnly ? r?.seconds?.[s] ?? null : st.firstSeconds?.[s] ?? null;
+      info.off = s === 'refine' && r?.refinement?.method === 'none';
     }
     renderStages();
   }
@@ -756,6 +899,7 @@ export function createMatchUi(ctx) {
     renderSolutions(r);
     renderExports(r);
     renderPlot(r);
+    renderRefinedNote();
     ui.summary.replaceChildren();
     if (!r) {
       hook.match.result = null;
@@ -773,6 +917,8 @@ export function createMatchUi(ctx) {
       vertices: { source: r.sourceToTarget.length, target: r.targetToSource.length },
       trilateration: r.trilateration ? { ...r.trilateration } : null,
       components: r.components ? { source: { ...r.components.source }, target: { ...r.components.target } } : null,
+      refinement: r.refinement ? { ...r.refinement } : null,
+      points: { source: r.sourceToTargetPoints?.faces.length ?? 0, target: r.targetToSourcePoints?.faces.length ?? 0 },
     };
     const line = (...parts) => {
       const d = document.createElement('div');
@@ -782,6 +928,7 @@ export function createMatchUi(ctx) {
         d.append(s);
       }
       ui.summary.append(d);
+      return d;
     };
     const n = r.sourceFeatures.length;
     line(['solution ', false], [`#${r.chosen + 1}`, true], [` of ${r.solutions.length} · ${n} feature points`, false]);
@@ -812,6 +959,17 @@ export function createMatchUi(ctx) {
     }
     if (r.trilateration?.anchors > 0)
       line(['trilaterated from ', false], [`${r.trilateration.anchors} landmarks`, true], [` · ${pct(r.trilateration.moved)} of the points moved`, false]);
+    const rf = r.refinement;
+    if (rf?.method === 'spectral-upsampling') {
+      // The error proxy: the two-way bijectivity error (mean distance of a point to its image's
+      // image, √area units; lower is better), before and after the stage.
+      line(['refined both ways by ', false], ['spectral upsampling', true],
+        [` (${rf.iterations} levels up to ${rf.k} eigenfunctions) in ${rf.seconds.toFixed(2)} s · bijectivity error `, false],
+        [`${fmt(rf.errorProxyBefore, 2)} → ${fmt(rf.errorProxyAfter, 2)}`, true],
+        [` · ${pct(rf.moved)} of the vertex images moved · every vertex maps to a point on a triangle`, false]).dataset.testid = 'match-refinement';
+    } else if (rf) {
+      line(['not refined', true], [' (refine off): vertex-to-vertex maps', false]).dataset.testid = 'match-refinement';
+    }
     line(['engine ', false], [`${r.seconds.total.toFixed(2)} s`, true], [` · wall ${st.wall.toFixed(2)} s`, false]);
     renderMarkers();
   }
@@ -924,6 +1082,7 @@ export function createMatchUi(ctx) {
       denseMatches: r.dense.length / 2,
       trilateration: r.trilateration ? { ...r.trilateration } : null,
       components: r.components ? { source: { ...r.components.source }, target: { ...r.components.target } } : null,
+      refinement: r.refinement ? { ...r.refinement } : null,
     };
   }
 
@@ -946,7 +1105,10 @@ export function createMatchUi(ctx) {
       parts.push(s);
     }
     const rep = report(r);
+    // (+ the vertex-to-point maps: per vertex a face of the other mesh and 3 barycentric weights)
+    const points = (p) => (p ? { faces: Array.from(p.faces), barycentric: Array.from(p.barycentric) } : null);
     const json = JSON.stringify({ sourceToTarget: Array.from(S), targetToSource: Array.from(r.targetToSource),
+      sourceToTargetPoints: points(r.sourceToTargetPoints), targetToSourcePoints: points(r.targetToSourcePoints),
       sparse: pairsOf(r.sparse), report: rep });
     const name = `${baseName(st.source.name)}_to_${baseName(st.target.name)}`;
     const make = (a, blob, file) => {
@@ -1123,6 +1285,7 @@ export function createMatchUi(ctx) {
     ui.qapShape.disabled = !have || qs.running;
     ui.qapCancel.disabled = !qs.running;
     ui.qapShow.disabled = !(qs.kind === 'shape' && qs.result);
+    ui.refined.disabled = Boolean(r && r.refinement?.method === 'none');
     hook.match.display = st.display;
     hook.match.lines = st.lines;
     hook.match.linked = st.linked;
@@ -1161,6 +1324,13 @@ export function createMatchUi(ctx) {
     updateUi();
   });
   ui.display.addEventListener('change', () => { st.display = ui.display.value; applyColors(); updateUi(); });
+  ui.refined.addEventListener('change', () => {
+    st.refined = ui.refined.checked;
+    applyColors();
+    renderRefinedNote();
+    if (!st.refined) ensureUnrefined();
+    updateUi();
+  });
   ui.lines.addEventListener('change', () => { st.lines = ui.lines.checked; scheduleOverlay(); updateUi(); });
   ui.link.addEventListener('change', () => {
     st.linked = ui.link.checked;
@@ -1248,11 +1418,16 @@ export function createMatchUi(ctx) {
       return {
         sourceToTarget: Array.from(r.sourceToTarget), targetToSource: Array.from(r.targetToSource),
         sparse: Array.from(r.sparse), dense: Array.from(r.dense),
+        targetToSourcePoints: r.targetToSourcePoints
+          ? { faces: Array.from(r.targetToSourcePoints.faces), barycentric: Array.from(r.targetToSourcePoints.barycentric) } : null,
+        sourceIndices: Array.from(st.source.geometry.getIndex()?.array ?? []),
         sourcePositions: Array.from(st.source.geometry.getAttribute('position').array),
         targetPositions: Array.from(st.target.geometry.getAttribute('position').array),
         targetIndices: Array.from(st.target.geometry.getIndex()?.array ?? []),
       };
     },
+    /** The target view's vertex colours (what the transfer wrote), or null. */
+    matchTargetColors: () => (st.geomT ? Array.from(st.geomT.getAttribute('color').array) : null),
   });
 
   return { setSlots, refreshOptions, uses, handleKey, resetView, activate, openFiles, select,

@@ -251,9 +251,12 @@ export class Viewer {
   /**
    * Sets the 'srcpos' attribute of a geometry (checkerboard coordinates): srcpos[j] = normalized
    * position of source vertex map[j] (map: null for the identity), normalized by the source's
-   * bounding box (centre, diagonal).
+   * bounding box (centre, diagonal). With `points` ({ faces, barycentric, indices }: vertex j's
+   * point on source face faces[j] at barycentric[3j..3j+2] of its corners indices[3·faces[j] + c],
+   * engine.match's targetToSourcePoints and the source's triangles) the position of that point
+   * instead, so the checkerboard follows the map between source vertices too.
    */
-  static setCheckerCoords(geometry, sourcePositions, map = null) {
+  static setCheckerCoords(geometry, sourcePositions, map = null, points = null) {
     const n = geometry.getAttribute('position').count;
     let attr = geometry.getAttribute('srcpos');
     if (!attr || attr.count !== n) {
@@ -270,7 +273,19 @@ export class Viewer {
     const diag = Math.hypot(hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]) || 1;
     const mid = [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2];
     const a = attr.array;
+    const P = points && points.faces?.length === n ? points : null;
+    const I = P?.indices, nf = I ? I.length / 3 : 0;
     for (let j = 0; j < n; j++) {
+      const f = P ? P.faces[j] : -1;
+      if (P && f >= 0 && f < nf) {
+        const w = P.barycentric;
+        for (let c = 0; c < 3; c++) {
+          const x = w[3 * j] * sourcePositions[3 * I[3 * f] + c] + w[3 * j + 1] * sourcePositions[3 * I[3 * f + 1] + c] +
+            w[3 * j + 2] * sourcePositions[3 * I[3 * f + 2] + c];
+          a[3 * j + c] = (x - mid[c]) / diag;
+        }
+        continue;
+      }
       const i = map ? map[j] : j;
       for (let c = 0; c < 3; c++) a[3 * j + c] = i >= 0 && i < m ? (sourcePositions[3 * i + c] - mid[c]) / diag : 0;
     }

@@ -156,7 +156,7 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     assert.equal(m.run, 'match');
     assert.equal(await page.evaluate(() => window.__meshmatch.lastError), null);
     // progress: every stage reported, in pipeline order, fractions within [0, 1]
-    const order = ['prepare', 'features', 'qap', 'pmf', 'align'];
+    const order = ['prepare', 'features', 'qap', 'pmf', 'align', 'refine'];
     const seen = [...new Set(m.progress.map((p) => p.stage))];
     assert.deepEqual(seen, order, `stages reported: ${seen}`);
     for (let i = 1; i < m.progress.length; i++) {
@@ -229,6 +229,60 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     assert.ok(pictureStats(shots.plain).saturated < 0.3 * pictureStats(shots.colour).saturated, 'plain is not coloured');
   });
 
+  test('refine: its bar and summary; the precise-map toggle switches the transfer to the map before refinement and back', async () => {
+    const m0 = await match();
+    assert.equal(m0.state, 'done');
+    // the refine stage ran and says what it did
+    assert.equal(m0.stages.refine.status, 'done');
+    assert.equal(await page.locator('[data-testid=stage-refine]').getAttribute('aria-valuenow'), '100');
+    assert.match(await page.locator('[data-testid=stage-refine]').innerText(), /\d\.\d\d s/);
+    const rf = m0.result.refinement;
+    assert.equal(rf.method, 'spectral-upsampling');
+    assert.ok(rf.seconds > 0 && rf.iterations > 0 && rf.errorProxyAfter < rf.errorProxyBefore, JSON.stringify(rf));
+    assert.deepEqual(m0.result.points, { source: N, target: N });
+    assert.match(await page.locator('[data-testid=match-refinement]').innerText(),
+      /refined both ways by spectral upsampling .* in \d+\.\d\d s · bijectivity error [\d.e−-]+ → [\d.e−-]+/);
+    // the target is coloured through the vertex-to-point map: a blend of the source's colours
+    assert.equal(m0.refined, true);
+    assert.equal(m0.shown, 'refined');
+    assert.equal(m0.transfer, 'points');
+    const toggle = page.locator('[data-testid=match-refined]');
+    assert.ok(await toggle.isVisible());
+    assert.ok(await toggle.isChecked());
+    const colours = () => page.evaluate(() => window.__meshmatchTest.matchTargetColors());
+    const changed = (x, y) => x.reduce((k, _, j) => (j % 3 === 0 && Math.max(Math.abs(x[j] - y[j]), Math.abs(x[j + 1] - y[j + 1]), Math.abs(x[j + 2] - y[j + 2])) > 1e-3 ? k + 1 : k), 0);
+    const c0 = await colours();
+    assert.equal(c0.length, 3 * N);
+    // off: the map before refinement, computed once by a second match in the worker (refine off)
+    let r = (await match()).renders;
+    await toggle.uncheck();
+    await page.waitForFunction(() => window.__meshmatch.match.shown === 'unrefined', null, { timeout: WAIT });
+    await waitFrame(r);
+    const m1 = await match();
+    assert.equal(m1.refined, false);
+    assert.equal(m1.unrefined.state, 'done');
+    assert.equal(m1.transfer, 'vertices');
+    assert.equal(m1.runs, m0.runs, 'the second match is no run of its own');
+    assert.equal(m1.result.id, m0.result.id, 'the result stays');
+    assert.match(await page.locator('[data-testid=match-refined-note]').innerText(), /before refinement/);
+    const c1 = await colours();
+    const k = changed(c0, c1);
+    assert.ok(k > 0.2 * N, `the transfer changed on ${k} of ${N} target vertices`);
+    // on again: the refined transfer exactly as before
+    r = (await match()).renders;
+    await toggle.check();
+    await page.waitForFunction(() => window.__meshmatch.match.shown === 'refined', null, { timeout: WAIT });
+    await waitFrame(r);
+    assert.equal(changed(c0, await colours()), 0, 'back to the refined transfer');
+    assert.equal(await page.locator('[data-testid=match-refined-note]').innerText(), '');
+    // off once more: from the cache, at once
+    await toggle.uncheck();
+    assert.equal((await match()).shown, 'unrefined', 'cached');
+    assert.equal(changed(c1, await colours()), 0);
+    await toggle.check();
+    assert.equal((await match()).shown, 'refined');
+  });
+
   test('linked cameras: orbiting the source turns the target; R resets both; unlinked views move alone', async () => {
     // no lines across the views here: they would cross into the target's picture
     await page.locator('[data-testid=match-lines]').uncheck();
@@ -287,8 +341,9 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     assert.equal(await page.locator(`[data-testid=solution-${pick}]`).getAttribute('aria-pressed'), 'true');
     assert.equal(await page.locator(`[data-testid=solution-${before.result.chosen}]`).getAttribute('aria-pressed'), 'false');
     for (const s of ['prepare', 'features', 'qap']) assert.equal(m.stages[s].status, 'kept', s);
-    for (const s of ['pmf', 'align']) assert.equal(m.stages[s].status, 'done', s);
-    assert.ok(m.progress.every((p) => p.stage === 'pmf' || p.stage === 'align'), 'only pmf and align ran');
+    for (const s of ['pmf', 'align', 'refine']) assert.equal(m.stages[s].status, 'done', s);
+    assert.ok(m.progress.every((p) => ['pmf', 'align', 'refine'].includes(p.stage)), 'only pmf, align and refine ran');
+    assert.equal(m.result.refinement.method, 'spectral-upsampling', 'rematch refines too');
     // the shown pairs follow solution #2: feature i ↔ targetFeatures[permutation₂[i]]
     const pairs = m.correspondences.map((c) => [c.source, c.target]);
     assert.deepEqual(pairs, m.result.sparse);
@@ -411,8 +466,15 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     assert.deepEqual(json.targetToSource, d.targetToSource);
     assert.deepEqual(json.sparse, m.result.sparse);
     assert.equal(json.report.chosenSolution, m.result.chosen);
+    // the vertex-to-point maps: a face of the source and three weights per target vertex
+    assert.equal(json.targetToSourcePoints.faces.length, N);
+    assert.equal(json.targetToSourcePoints.barycentric.length, 3 * N);
+    assert.deepEqual(json.targetToSourcePoints.faces, d.targetToSourcePoints.faces);
+    assert.equal(json.sourceToTargetPoints.faces.length, N);
+    assert.equal(json.report.refinement.method, 'spectral-upsampling');
     const rep = JSON.parse((await download('export-report')).text);
-    for (const s of ['prepare', 'features', 'qap', 'pmf', 'align']) assert.ok(rep.stages[s] >= 0, s);
+    for (const s of ['prepare', 'features', 'qap', 'pmf', 'align', 'refine']) assert.ok(rep.stages[s] >= 0, s);
+    assert.ok(rep.stages.refine > 0, 'the refine stage ran');
     assert.ok(rep.stages.total > 0);
     assert.equal(rep.qap.lowerBound, m.result.qap.lowerBound);
     assert.equal(rep.qap.upperBound, m.result.qap.upperBound);

@@ -13,7 +13,7 @@ import { vertexNormals, xyzText } from '../lib/point_cloud.mjs';
 const { createEngine, MeshmatchError } = api;
 const DEFAULT_A = path.join(root, 'web', 'assets', 'default_a.glb');
 const DEFAULT_B = path.join(root, 'web', 'assets', 'default_b.glb');
-const STAGES = ['prepare', 'features', 'qap', 'pmf', 'align'];
+const STAGES = ['prepare', 'features', 'qap', 'pmf', 'align', 'refine'];
 
 const isKind = (kind) => (e) => {
   assert.ok(e instanceof MeshmatchError, `expected a MeshmatchError, got ${e}`);
@@ -76,7 +76,7 @@ for (const build of BUILDS) {
         },
       });
       assert.equal(stages[0], 'prepare');
-      assert.equal(stages.at(-1), 'align');
+      assert.equal(stages.at(-1), 'refine');  // (the refine stage: tests/node/refine.test.mjs)
       // The matcher's default operator is the mesh's own cotan one (measured; core/matcher.h).
       assert.equal(m.laplacian.kind, 'cotan');
       for (const side of ['source', 'target']) assert.ok(m.laplacian[side].kind === 'cotan' && m.laplacian[side].flips === 0);
@@ -91,8 +91,9 @@ for (const build of BUILDS) {
       assert.ok(m.featureSet === 0 || m.featureSet === 1);
       assert.equal(m.chosen, m.featureSets[m.featureSet].chosen);
       for (const f of m.featureSets) assert.ok(f.distortion > 0 && f.seconds > 0 && Math.abs(f.orientation) <= 1, JSON.stringify(f));
-      for (const st of ['prepare', 'features', 'qap', 'align']) assert.ok(stages.includes(st), `${st} reported: ${stages}`);
+      for (const st of ['prepare', 'features', 'qap', 'align', 'refine']) assert.ok(stages.includes(st), `${st} reported: ${stages}`);
       assert.equal(lastFraction.align, 1);
+      assert.equal(lastFraction.refine, 1);
       const n = A.length / 3;
       assert.equal(m.sourceId, a.id);
       assert.equal(m.targetId, b.id);
@@ -181,7 +182,7 @@ for (const build of BUILDS) {
         solution: other, added: [v, v],
         onProgress: (p) => { if (stages2.at(-1) !== p.stage) stages2.push(p.stage); },
       });
-      assert.deepEqual(stages2, ['pmf', 'align'], 'rematch re-runs pmf + align only');
+      assert.deepEqual(stages2, ['pmf', 'align', 'refine'], 'rematch re-runs pmf + align + refine only');
       assert.equal(r2.sparse.length, r1.sparse.length + 2);
       assert.deepEqual(pairsOf(r2.sparse).at(-1), [v, v]);
       // Removing a feature correspondence drops it.

@@ -13,7 +13,7 @@ import { fileURLToPath } from 'node:url';
 const root = path.resolve(path.dirname(fileURLToPath(import.meta.url)), '..', '..');
 const DEFAULT_A = path.join(root, 'web', 'assets', 'default_a.glb');
 const DEFAULT_B = path.join(root, 'web', 'assets', 'default_b.glb');
-const STAGES = ['prepare', 'features', 'qap', 'pmf', 'align'];
+const STAGES = ['prepare', 'features', 'qap', 'pmf', 'align', 'refine'];
 
 function run(cmd, args, cwd, timeout = 120000) {
   const r = spawnSync(cmd, args, { cwd, encoding: 'utf8', timeout, maxBuffer: 1 << 26, env: { ...process.env, npm_config_update_notifier: 'false' } });
@@ -83,6 +83,11 @@ test('installs offline with zero dependencies; the example matches the default p
     assert.equal(s.sourceToTarget, 3394);
     assert.equal(s.targetToSource, 3394);
     assert.ok(s.head.every((v) => Number.isInteger(v) && v >= 0 && v < 3394));
+    // The refine stage ran; the first vertex's point is on a target face, weights summing to 1.
+    assert.equal(s.refinement.method, 'spectral-upsampling');
+    assert.ok(s.refinement.errorProxyAfter < s.refinement.errorProxyBefore, JSON.stringify(s.refinement));
+    assert.ok(Number.isInteger(s.firstPoint.face) && s.firstPoint.face >= 0);
+    assert.ok(Math.abs(s.firstPoint.barycentric.reduce((a, b) => a + b, 0) - 1) < 1e-4 && s.firstPoint.barycentric.every((w) => w >= 0));
     assert.ok(s.seconds.total > 0 && s.wasmHeapBytes >= 64 << 20);
   }
   // Missing file → the documented {"error","kind"} line and exit status 1.
