@@ -168,20 +168,24 @@ std::vector<SurfacePoint> nearest_points(const RowMatrixXf& Q, const RowMatrixXf
   return out;
 }
 
-// Σ_x m_x a(x)ᵀ b(map(x)) over the first k columns (k × k).
+// Σ_x m_x a(x)ᵀ b(map(x)) over the first k columns (k × k), in blocks of rows (no n × k copies).
 Eigen::MatrixXd pullback(const RowMatrixXf& A, const Eigen::VectorXd& mass, const RowMatrixXf& B, const std::vector<int>& map, int k) {
-  const Eigen::Index n = A.rows();
-  Eigen::MatrixXf G(n, k), H(n, k);
-  for (Eigen::Index x = 0; x < n; ++x) {
-    G.row(x) = A.row(x).head(k) * static_cast<float>(mass[x]);
-    H.row(x) = B.row(map[static_cast<std::size_t>(x)]).head(k);
+  const Eigen::Index n = A.rows(), block = 512;
+  Eigen::MatrixXf G(block, k), H(block, k), C = Eigen::MatrixXf::Zero(k, k);
+  for (Eigen::Index x0 = 0; x0 < n; x0 += block) {
+    const Eigen::Index m = std::min(block, n - x0);
+    for (Eigen::Index i = 0; i < m; ++i) {
+      G.row(i) = A.row(x0 + i).head(k) * static_cast<float>(mass[x0 + i]);
+      H.row(i) = B.row(map[static_cast<std::size_t>(x0 + i)]).head(k);
+    }
+    C.noalias() += G.topRows(m).transpose() * H.topRows(m);
   }
-  return (G.transpose() * H).cast<double>();
+  return C.cast<double>();
 }
 
 }  // namespace
 
-MapRefinementResult refine_maps(const Mesh& S, const SpectralShape& s, const Mesh& T, const SpectralShape& t, const std::vector<int>& f0,
+MapRefinementResult refine_maps(const Mesh& S, SpectralShape s, const Mesh& T, SpectralShape t, const std::vector<int>& f0,
                                 const std::vector<int>& g0, const MapRefinementOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   const Eigen::Index ns = S.V.rows(), nt = T.V.rows();
@@ -200,6 +204,7 @@ MapRefinementResult refine_maps(const Mesh& S, const SpectralShape& s, const Mes
   r.source_to_target = f0, r.target_to_source = g0;
   if (k_end < 1) return r;
   const RowMatrixXf PS = s.phi.leftCols(k_end).cast<float>(), PT = t.phi.leftCols(k_end).cast<float>();
+  s.phi = Eigen::MatrixXd(), t.phi = Eigen::MatrixXd();  // (single precision from here on)
   const Rings rs(S), rt(T);
   std::vector<int>& f = r.source_to_target;
   std::vector<int>& g = r.target_to_source;

@@ -74,7 +74,9 @@ struct MapRefinementResult {
 // S, T: the two meshes (the vertex graph and triangles are used); s, t: their spectra (at least
 // k_end eigenpairs for the whole schedule; fewer clamp it), mass-orthonormal; f: S → T and
 // g: T → S vertex maps. Throws Usage for sizes that do not match.
-MapRefinementResult refine_maps(const Mesh& S, const SpectralShape& s, const Mesh& T, const SpectralShape& t,
+// The spectra are taken by value: pass them with std::move where they are not needed after, and
+// their eigenvectors are freed once copied to single precision (memory: the matcher's peak).
+MapRefinementResult refine_maps(const Mesh& S, SpectralShape s, const Mesh& T, SpectralShape t,
                                 const std::vector<int>& f, const std::vector<int>& g,
                                 const MapRefinementOptions& options = {});
 

@@ -60,7 +60,6 @@ struct Matcher::Shape {
   // Where simplified: the component before it (vertex → input vertex, input vertex → its
   // component vertex, as LargestComponentResult) and each component vertex's simplified vertex.
   std::vector<int> full_to_input, full_from_input, full_to_unit;
-  SpectralShape refine_spectrum;  // the refine stage's (k_end eigenpairs), kept for rerun()
 };
 
 Matcher::Matcher(const Mesh& source, const Mesh& target, MatchOptions options)
@@ -729,6 +728,7 @@ void Matcher::stage_refine() {
   auto spectrum_of = [&](const Shape& sh, int which) {
     SpectrumOptions so;
     so.tolerance = options_.refine_spectrum_tolerance;
+    so.basis_factor = options_.refine_basis_factor;
     so.progress = [&, which](double x) {
       progress[which].store(x);
       if (std::this_thread::get_id() == caller) report_both();  // (may throw Cancelled)
@@ -739,13 +739,9 @@ void Matcher::stage_refine() {
   };
   report_both = [&]() { report(MatchStage::Refine, 0.2 * (progress[0].load() + progress[1].load())); };
   SpectralShape ss, ts;
-  // Kept between rerun()s where the shapes are small enough (the spectra are the stage's main
-  // cost; k_end × n doubles per shape).
-  const bool keep = s_->unit.V.rows() <= options_.parallel_prepare_max_vertices && t_->unit.V.rows() <= options_.parallel_prepare_max_vertices;
-  const bool cached = keep && s_->refine_spectrum.phi.size() > 0 && t_->refine_spectrum.phi.size() > 0;
-  if (cached) {
-    ss = s_->refine_spectrum, ts = t_->refine_spectrum;
-  }
+  // (Not kept between rerun()s: k_end × n doubles per shape would raise the peak memory; a
+  // rerun computes them again.)
+  const bool cached = false;
   const int cap = max_threads_cap().load();
   int threads = options_.threads > 0 ? options_.threads : default_threads();
   if (cap > 0) threads = std::min(threads, cap);
@@ -787,13 +783,12 @@ void Matcher::stage_refine() {
     report_both();
     ts = spectrum_of(*t_, 1);
   }
-  if (keep && !cached) s_->refine_spectrum = ss, t_->refine_spectrum = ts;
   progress[0].store(1.0), progress[1].store(1.0);
   report_both();
   MapRefinementOptions ro = options_.refinement;
   ro.threads = options_.threads;
   ro.progress = [&](double x) { return report(MatchStage::Refine, 0.4 + 0.6 * x); };
-  MapRefinementResult rr = refine_maps(s_->unit, ss, t_->unit, ts, f, g, ro);
+  MapRefinementResult rr = refine_maps(s_->unit, std::move(ss), t_->unit, std::move(ts), f, g, ro);
   // User-added pairs are kept as given (the constraints the user set win over the refinement).
   for (const auto& [a, b] : added_) {
     rr.source_to_target[static_cast<std::size_t>(a)] = b;

@@ -425,6 +425,9 @@ struct MatchOptions {
   MapRefinementOptions refinement;
   // Spectra of the refine stage: Spectra's relative Ritz tolerance (SpectrumOptions::tolerance).
   double refine_spectrum_tolerance = 1e-10;
+  // Their Lanczos basis (SpectrumOptions::basis_factor): 1.3k + 1 vectors (measured, SCAPE 12.5k
+  // pair natively: 2 → 1.3 the same 2.6 s for the stage, peak RSS 217 → 182 MB; 1.15: 182 MB).
+  double refine_basis_factor = 1.3;
   int threads = 0;
   // Called with the stage and a fraction of it; return false to cancel (Error Cancelled).
   std::function<bool(MatchStage, double)> progress;

@@ -139,7 +139,7 @@ SpectrumResult laplacian_spectrum(const Laplacian& L, const SpectrumOptions& opt
                                              std::to_string(nc) + " of a component: at most " +
                                              std::to_string(static_cast<int>(opt.max_sparse_fraction * nc)) +
                                              " eigenpairs can be computed for it");
-      const int ncv = std::min(nc, std::max(2 * kc + 1, kc + 20));
+      const int ncv = std::min(nc, std::max(static_cast<int>(opt.basis_factor * kc) + 1, kc + 20));
       if (static_cast<double>(ncv) * nc * 8.0 > opt.max_basis_bytes)
         throw Error(ErrorKind::TooLarge, "k = " + std::to_string(opt.k) + " on " + std::to_string(nc) +
                                              " vertices needs a Lanczos basis of " +
@@ -182,6 +182,32 @@ SpectrumResult laplacian_spectrum(const Laplacian& L, const SpectrumOptions& opt
   std::stable_sort(items.begin(), items.end(), [](const Item& a, const Item& b) { return a.value < b.value; });
   items.resize(static_cast<std::size_t>(opt.k));
   res.eigenvalues.resize(opt.k);
+  // One component holding every vertex in order, its pairs already ascending: its vectors
+  // become the result in place (no second n × k matrix at the peak).
+  bool in_place = opt.compute_vectors && parts.size() == 1 && static_cast<int>(comps[0].size()) == n &&
+                  parts[0].vectors.cols() == opt.k;
+  for (int i = 0; in_place && i < n; ++i) in_place = comps[0][static_cast<std::size_t>(i)] == i;
+  for (int c = 0; in_place && c < opt.k; ++c) in_place = items[static_cast<std::size_t>(c)].j == c;
+  if (in_place) {
+    res.eigenvectors = std::move(parts[0].vectors);
+    for (int c = 0; c < opt.k; ++c) {
+      res.eigenvalues[c] = items[static_cast<std::size_t>(c)].value;
+      auto col = res.eigenvectors.col(c);
+      Eigen::Index arg = 0;
+      double best = -1;
+      for (int i = 0; i < n; ++i) {
+        const double v = col[i] * d[i];  // φ = W^{-1/2} ψ
+        col[i] = v;
+        if (std::abs(v) > best + 1e-12 * std::abs(v)) {
+          best = std::abs(v);
+          arg = i;
+        }
+      }
+      if (col[arg] < 0) col *= -1.0;
+    }
+    res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return res;
+  }
   if (opt.compute_vectors) res.eigenvectors = Eigen::MatrixXd::Zero(n, opt.k);
   for (int c = 0; c < opt.k; ++c) {
     const Item& it = items[static_cast<std::size_t>(c)];

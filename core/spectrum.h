@@ -27,6 +27,10 @@ struct SpectrumOptions {
   // Larger components need k ≤ this fraction of their vertex count (Lanczos needs a
   // subspace of ~2k vectors); denser requests are refused with TooLarge.
   double max_sparse_fraction = 0.5;
+  // Lanczos basis size (Spectra's ncv) for k wanted eigenpairs: max(k + 20, basis_factor·k + 1),
+  // at most the component's size. 2 (the default): fewest restarts; smaller: less memory
+  // (n × ncv doubles), more restarts.
+  double basis_factor = 2.0;
   // Memory the Lanczos basis may take (bytes); beyond it TooLarge.
   double max_basis_bytes = 2.0e9;
   bool compute_vectors = true;
