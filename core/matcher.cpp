@@ -82,6 +82,45 @@ namespace {
 double since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }
+
+// The two shapes' independent work: `target` on a second thread (which starts no further
+// threads: the WASM build's pthreads come from a fixed pool) and `source` on this one, then
+// `poll` every 20 ms from this thread until the target is done (progress and cancellation are
+// reported from the calling thread only: the WASM progress callback is JavaScript). An error on
+// this thread sets `cancel` and waits for the target; the target's error is rethrown here. No
+// thread to be had: one after the other.
+template <class Source, class Target, class Poll>
+void run_both_shapes(Source&& source, Target&& target, Poll&& poll, std::atomic<bool>& cancel) {
+  std::exception_ptr target_error;
+  std::atomic<bool> done{false};
+  std::thread worker;
+  try {
+    worker = std::thread([&]() {
+      try {
+        target();
+      } catch (...) {
+        target_error = std::current_exception();
+      }
+      done.store(true);
+    });
+  } catch (const std::system_error&) {
+    target();
+    done.store(true);
+  }
+  try {
+    source();
+    while (!done.load()) {
+      poll();
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  } catch (...) {
+    cancel.store(true);
+    if (worker.joinable()) worker.join();
+    throw;
+  }
+  if (worker.joinable()) worker.join();
+  if (target_error) std::rethrow_exception(target_error);
+}
 }  // namespace
 
 void Matcher::stage_prepare() {
@@ -239,37 +278,7 @@ void Matcher::stage_prepare() {
   const int limit = options_.parallel_prepare_max_vertices;
   if (threads >= 2 && source_.V.rows() <= limit && target_.V.rows() <= limit) {
     std::unique_ptr<Shape> target;
-    std::exception_ptr target_error;
-    std::atomic<bool> done{false};
-    // The target's shape on a second thread (which starts no further threads: the WASM build's
-    // pthreads come from a fixed pool), the source on this one.
-    std::thread worker;
-    try {
-      worker = std::thread([&]() {
-        try {
-          target = make(target_, 1);
-        } catch (...) {
-          target_error = std::current_exception();
-        }
-        done.store(true);
-      });
-    } catch (const std::system_error&) {  // no thread to be had: one after the other
-      target = make(target_, 1);
-      done.store(true);
-    }
-    try {
-      s_ = make(source_, 0);
-      while (!done.load()) {
-        report_both();
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      }
-    } catch (...) {
-      cancel.store(true);
-      if (worker.joinable()) worker.join();
-      throw;
-    }
-    if (worker.joinable()) worker.join();
-    if (target_error) std::rethrow_exception(target_error);
+    run_both_shapes([&]() { s_ = make(source_, 0); }, [&]() { target = make(target_, 1); }, report_both, cancel);
     t_ = std::move(target);
   } else {
     s_ = make(source_, 0);
@@ -741,43 +750,12 @@ void Matcher::stage_refine() {
   SpectralShape ss, ts;
   // (Not kept between rerun()s: k_end × n doubles per shape would raise the peak memory; a
   // rerun computes them again.)
-  const bool cached = false;
   const int cap = max_threads_cap().load();
   int threads = options_.threads > 0 ? options_.threads : default_threads();
   if (cap > 0) threads = std::min(threads, cap);
   const int limit = options_.parallel_prepare_max_vertices;
-  if (cached) {
-    // (the spectra of the first run)
-  } else if (threads >= 2 && s_->unit.V.rows() <= limit && t_->unit.V.rows() <= limit) {
-    std::exception_ptr target_error;
-    std::atomic<bool> done{false};
-    std::thread worker;
-    try {
-      worker = std::thread([&]() {
-        try {
-          ts = spectrum_of(*t_, 1);
-        } catch (...) {
-          target_error = std::current_exception();
-        }
-        done.store(true);
-      });
-    } catch (const std::system_error&) {
-      ts = spectrum_of(*t_, 1);
-      done.store(true);
-    }
-    try {
-      ss = spectrum_of(*s_, 0);
-      while (!done.load()) {
-        report_both();
-        std::this_thread::sleep_for(std::chrono::milliseconds(20));
-      }
-    } catch (...) {
-      cancel.store(true);
-      if (worker.joinable()) worker.join();
-      throw;
-    }
-    if (worker.joinable()) worker.join();
-    if (target_error) std::rethrow_exception(target_error);
+  if (threads >= 2 && s_->unit.V.rows() <= limit && t_->unit.V.rows() <= limit) {
+    run_both_shapes([&]() { ss = spectrum_of(*s_, 0); }, [&]() { ts = spectrum_of(*t_, 1); }, report_both, cancel);
   } else {
     ss = spectrum_of(*s_, 0);
     report_both();
