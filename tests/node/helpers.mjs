@@ -102,3 +102,21 @@ export function lumpedMass(positions, indices) {
 
 export { execFileSync };
 export { planarError, sliverSquare } from '../lib/sliver_square.mjs';
+
+/**
+ * The left–right mirror of every vertex (flat positions P, 3n): the index of the vertex nearest
+ * to (x, y, −z). The default pair's creature is symmetric about z = 0, so a symmetric flip is a
+ * valid match there and tests accept either.
+ */
+export function mirrorAboutZ(P) {
+  const n = P.length / 3;
+  const mirror = new Int32Array(n);
+  for (let i = 0; i < n; ++i) {
+    let best = Infinity;
+    for (let j = 0; j < n; ++j) {
+      const d = (P[3 * j] - P[3 * i]) ** 2 + (P[3 * j + 1] - P[3 * i + 1]) ** 2 + (P[3 * j + 2] + P[3 * i + 2]) ** 2;
+      if (d < best) best = d, mirror[i] = j;
+    }
+  }
+  return mirror;
+}

@@ -7,7 +7,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
-import { api, BUILDS, root } from './helpers.mjs';
+import { api, BUILDS, mirrorAboutZ, root } from './helpers.mjs';
 import { vertexNormals, xyzText } from '../lib/point_cloud.mjs';
 
 const { createEngine, MeshmatchError } = api;
@@ -31,16 +31,7 @@ for (const build of BUILDS) {
       A = (await engine.geometry(a.id)).positions;
       B = (await engine.geometry(b.id)).positions;
       diag = b.report.bbox_diagonal;
-      // Left–right mirror of every vertex of A (the creature is symmetric about z = 0).
-      const n = A.length / 3;
-      mirror = new Int32Array(n);
-      for (let i = 0; i < n; ++i) {
-        let best = Infinity;
-        for (let j = 0; j < n; ++j) {
-          const d = (A[3 * j] - A[3 * i]) ** 2 + (A[3 * j + 1] - A[3 * i + 1]) ** 2 + (A[3 * j + 2] + A[3 * i + 2]) ** 2;
-          if (d < best) best = d, mirror[i] = j;
-        }
-      }
+      mirror = mirrorAboutZ(A);  // a symmetric flip is as good a match here
     });
     after(() => engine?.terminate());
 

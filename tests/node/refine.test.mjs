@@ -13,7 +13,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
-import { api, BUILDS, root } from './helpers.mjs';
+import { api, BUILDS, mirrorAboutZ, root } from './helpers.mjs';
 
 const { createEngine, MeshmatchError } = api;
 const DEFAULT_A = path.join(root, 'web', 'assets', 'default_a.glb');
@@ -74,17 +74,7 @@ for (const build of BUILDS) {
       ({ positions: A, indices: IA } = await engine.geometry(a.id));
       ({ positions: B, indices: IB } = await engine.geometry(b.id));
       diag = b.report.bbox_diagonal;
-      // Left–right mirror of every vertex of A (the creature is symmetric about z = 0): a
-      // symmetric flip is as good a match here.
-      const n = A.length / 3;
-      mirror = new Int32Array(n);
-      for (let i = 0; i < n; ++i) {
-        let best = Infinity;
-        for (let j = 0; j < n; ++j) {
-          const d = (A[3 * j] - A[3 * i]) ** 2 + (A[3 * j + 1] - A[3 * i + 1]) ** 2 + (A[3 * j + 2] + A[3 * i + 2]) ** 2;
-          if (d < best) best = d, mirror[i] = j;
-        }
-      }
+      mirror = mirrorAboutZ(A);  // a symmetric flip is as good a match here
     });
     after(() => engine?.terminate());
 
