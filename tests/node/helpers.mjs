@@ -120,3 +120,15 @@ export function mirrorAboutZ(P) {
   }
   return mirror;
 }
+
+/** The page's default pair (generated, ours to redistribute) and the matcher's stages in order. */
+export const DEFAULT_A = path.join(root, 'web', 'assets', 'default_a.glb');
+export const DEFAULT_B = path.join(root, 'web', 'assets', 'default_b.glb');
+export const MATCH_STAGES = ['prepare', 'features', 'qap', 'pmf', 'align', 'refine'];
+
+/** An assert.rejects / assert.throws predicate: a MeshmatchError of this kind. */
+export const isKind = (kind) => (e) => {
+  if (!(e instanceof api.MeshmatchError)) throw new Error(`expected a MeshmatchError, got ${e}`);
+  if (e.kind !== kind) throw new Error(`expected kind ${kind}, got ${e.kind} (message: ${e.message})`);
+  return true;
+};

@@ -7,19 +7,10 @@ import fs from 'node:fs';
 import path from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
-import { api, BUILDS, mirrorAboutZ, root } from './helpers.mjs';
+import { api, BUILDS, DEFAULT_A, DEFAULT_B, isKind, mirrorAboutZ, MATCH_STAGES as STAGES, root } from './helpers.mjs';
 import { vertexNormals, xyzText } from '../lib/point_cloud.mjs';
 
 const { createEngine, MeshmatchError } = api;
-const DEFAULT_A = path.join(root, 'web', 'assets', 'default_a.glb');
-const DEFAULT_B = path.join(root, 'web', 'assets', 'default_b.glb');
-const STAGES = ['prepare', 'features', 'qap', 'pmf', 'align', 'refine'];
-
-const isKind = (kind) => (e) => {
-  assert.ok(e instanceof MeshmatchError, `expected a MeshmatchError, got ${e}`);
-  assert.equal(e.kind, kind, `kind (message: ${e.message})`);
-  return true;
-};
 
 for (const build of BUILDS) {
   describe(`${build.name} build: match`, () => {
