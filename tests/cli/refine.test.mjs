@@ -15,10 +15,13 @@ const tosca = resolve(root, '..', 'shared', 'data', 'tosca_hires');
 const have = existsSync(join(tosca, 'wolf0.off'));
 const run = (...args) => spawnSync(bin, args, { encoding: 'utf8', timeout: 300_000, maxBuffer: 16 << 20 });
 const last = (r) => JSON.parse(r.stderr.trim().split('\n').pop());
-const faces = (off) => {
+// The faces of an OFF file (triangles: [a, b, c] per face).
+const offFaces = (off) => {
   const lines = readFileSync(off, 'utf8').trim().split('\n').filter((l) => !l.startsWith('#'));
-  return Number(lines[1].trim().split(/\s+/)[1]);
+  const [nv, nf] = lines[1].trim().split(/\s+/).map(Number);
+  return lines.slice(2 + nv, 2 + nv + nf).map((l) => l.trim().split(/\s+/).slice(1, 4).map(Number));
 };
+const faces = (off) => offFaces(off).length;
 
 test('match refines by default: report, point maps both ways, evaluate reads them; --no-refine keeps the aligned maps', { skip: !have && 'no ../shared/data' }, () => {
   const tmp = mkdtempSync(join(tmpdir(), 'meshmatch-refine-'));
@@ -71,7 +74,7 @@ test('match refines by default: report, point maps both ways, evaluate reads the
     // --no-refine's points are its vertex images.
     const v0 = readFileSync(out('map0'), 'utf8').trim().split('\n').map(Number);
     const p0 = readFileSync(out('pts0'), 'utf8').trim().split('\n').map((l) => l.split(' ').map(Number));
-    const F = readFileSync(b, 'utf8').trim().split('\n').filter((l) => !l.startsWith('#')).slice(2 + Number(readFileSync(b, 'utf8').trim().split('\n').filter((l) => !l.startsWith('#'))[1].split(/\s+/)[0])).map((l) => l.trim().split(/\s+/).slice(1, 4).map(Number));
+    const F = offFaces(b);
     for (let i = 0; i < p0.length; i += 97) {
       const [face, ...w] = p0[i];
       const c = w.indexOf(1);
