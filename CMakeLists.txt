@@ -10,6 +10,7 @@ endif()
 
 option(MESHMATCH_WASM_THREADS "Emscripten: build with pthreads (needs cross-origin isolation)" OFF)
 option(MESHMATCH_BUILD_TESTS "Native: build the Catch2 tests" ON)
+option(MESHMATCH_BUILD_BENCHMARKS "Native: build the benchmarks in bench/ (bench/README.md)" OFF)
 
 # Header-only dependencies, all from Debian packages. emcc must never see -I/usr/include
 # (it would pick up glibc headers), so for Emscripten we build a folder of symlinks to
@@ -30,19 +31,15 @@ foreach(h ${MESHMATCH_DEP_HEADERS})
   endif()
 endforeach()
 
-add_library(meshmatch_core STATIC
-  core/mesh_io.cpp core/off_io.cpp core/ply_io.cpp core/obj_io.cpp core/gltf_io.cpp
-  core/weld.cpp core/mesh_report.cpp core/mesh_components.cpp core/face_orientation.cpp core/mesh_simplify.cpp core/laplacian.cpp core/intrinsic_triangulation.cpp core/spectrum.cpp
-  core/mesh_topology.cpp core/exact_geodesic.cpp core/heat_geodesic.cpp
-  core/geodesic_distance.cpp core/geodesic_bounds.cpp
-  core/spectral_shape.cpp core/green_embedding.cpp core/green_alignment.cpp
-  core/map_evaluation.cpp core/map_refinement.cpp core/shape_descriptors.cpp core/point_cloud_laplacian.cpp core/point_cloud_mesh.cpp core/surface_sampling.cpp
-  core/qaplib_io.cpp core/lap.cpp core/qap_problem.cpp core/qap_relaxation.cpp core/qap_rounding.cpp core/qap_search.cpp
-  core/shape_qap.cpp core/matcher.cpp core/map_orientation.cpp core/map_upsampling.cpp
-  core/orientation_functions.cpp core/mean_curvature.cpp core/geodesic_trilateration.cpp)
-target_include_directories(meshmatch_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/core)
-target_include_directories(meshmatch_core SYSTEM PUBLIC ${MESHMATCH_DEP_DIR})
-target_compile_definitions(meshmatch_core PUBLIC EIGEN_MPL2_ONLY)
+# Warnings on every target of the project (the dependencies' headers are SYSTEM: silent).
+if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
+  add_compile_options(-Wall -Wextra)
+endif()
+
+# The library: core/include/meshmatch/<area>/ (public headers, consumers include
+# <meshmatch/<area>/x.h>) and core/src/<area>/ (sources, mirroring them). core/CMakeLists.txt
+# also installs and exports it: find_package(meshmatch) gives the target meshmatch::core.
+add_subdirectory(core)
 
 if(EMSCRIPTEN)
   # -msse2 breaks Eigen under emcc; exceptions are native wasm exceptions (Chromium, Node 20).
@@ -54,14 +51,12 @@ if(EMSCRIPTEN)
   target_link_options(meshmatch_core PUBLIC ${MESHMATCH_WASM_FLAGS})
   add_subdirectory(wasm)
 else()
-  find_package(Threads REQUIRED)
-  target_link_libraries(meshmatch_core PUBLIC Threads::Threads)
-  if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
-    target_compile_options(meshmatch_core PRIVATE -Wall -Wextra)
-  endif()
   add_executable(meshmatch cli/meshmatch.cpp cli/align_command.cpp cli/qap_command.cpp cli/match_command.cpp)
-  add_subdirectory(bench)
+  if(MESHMATCH_BUILD_BENCHMARKS)
+    add_subdirectory(bench)
+  endif()
   target_link_libraries(meshmatch PRIVATE meshmatch_core)
+  install(TARGETS meshmatch RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
   if(MESHMATCH_BUILD_TESTS)
     enable_testing()
     add_subdirectory(tests)

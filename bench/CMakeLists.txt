@@ -24,6 +24,6 @@ add_executable(meshmatch_bench_spectrum_operator spectrum_operator_bench.cpp)
 target_link_libraries(meshmatch_bench_spectrum_operator PRIVATE meshmatch_core)
 target_include_directories(meshmatch_bench_spectrum_operator PRIVATE ${PROJECT_SOURCE_DIR}/tests/core)
 # Precise maps: the papers' protocol (all ground-truth points, exact geodesics) before and after
-# the refine stage (core/map_refinement.h), on every same-class pair of the shared data.
+# the refine stage (core/include/meshmatch/maps/map_refinement.h), on every same-class pair of the shared data.
 add_executable(meshmatch_bench_refinement refinement_bench.cpp)
 target_link_libraries(meshmatch_bench_refinement PRIVATE meshmatch_core)

@@ -27,10 +27,10 @@
 #include <sys/stat.h>
 #include <vector>
 
-#include "green_alignment.h"
-#include "map_evaluation.h"
-#include "mesh_io.h"
-#include "shape_descriptors.h"
+#include <meshmatch/spectral/green_alignment.h>
+#include <meshmatch/maps/map_evaluation.h>
+#include <meshmatch/io/mesh_io.h>
+#include <meshmatch/spectral/shape_descriptors.h>
 
 using namespace meshmatch;
 using clk = std::chrono::steady_clock;

@@ -25,10 +25,10 @@
 #include <sys/stat.h>
 #include <vector>
 
-#include "geodesic_bounds.h"
-#include "exact_geodesic.h"
-#include "geodesic_distance.h"
-#include "mesh_io.h"
+#include <meshmatch/geodesic/geodesic_bounds.h>
+#include <meshmatch/geodesic/exact_geodesic.h>
+#include <meshmatch/geodesic/geodesic_distance.h>
+#include <meshmatch/io/mesh_io.h>
 
 using namespace meshmatch;
 using clk = std::chrono::steady_clock;

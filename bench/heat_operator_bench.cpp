@@ -1,4 +1,4 @@
-// Heat geodesics on the two operators (core/laplacian.h: cotan, intrinsic), against exact
+// Heat geodesics on the two operators (core/include/meshmatch/operators/laplacian.h: cotan, intrinsic), against exact
 // polyhedral distances, side by side with CGAL's Heat_method_3 on its intrinsic Delaunay
 // triangulation when the bench is built with CGAL (Debian libcgal-dev; the core never uses it).
 //
@@ -18,10 +18,10 @@
 #include <string>
 #include <vector>
 
-#include "exact_geodesic.h"
-#include "heat_geodesic.h"
-#include "intrinsic_triangulation.h"
-#include "mesh_io.h"
+#include <meshmatch/geodesic/exact_geodesic.h>
+#include <meshmatch/geodesic/heat_geodesic.h>
+#include <meshmatch/operators/intrinsic_triangulation.h>
+#include <meshmatch/io/mesh_io.h>
 
 #ifdef MESHMATCH_BENCH_CGAL
 #include <CGAL/Heat_method_3/Surface_mesh_geodesic_distances_3.h>

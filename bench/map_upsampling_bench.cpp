@@ -1,4 +1,4 @@
-// Maps between simplified copies carried to the full meshes (core/map_upsampling.h), native:
+// Maps between simplified copies carried to the full meshes (core/include/meshmatch/maps/map_upsampling.h), native:
 // the matcher's final maps with MatchOptions::upsample_maps on and off (the baseline: each
 // removed vertex takes its kept vertex's image), in the same run.
 //
@@ -25,11 +25,11 @@
 #include <utility>
 #include <vector>
 
-#include "map_upsampling.h"
-#include "matcher.h"
-#include "mesh_io.h"
-#include "mesh_report.h"
-#include "mesh_simplify.h"
+#include <meshmatch/maps/map_upsampling.h>
+#include <meshmatch/matcher/matcher.h>
+#include <meshmatch/io/mesh_io.h>
+#include <meshmatch/mesh/mesh_report.h>
+#include <meshmatch/mesh/mesh_simplify.h>
 
 using namespace meshmatch;
 using clk = std::chrono::steady_clock;

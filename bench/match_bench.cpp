@@ -70,13 +70,13 @@
 #include <sys/stat.h>
 #include <vector>
 
-#include "exact_geodesic.h"
-#include "map_evaluation.h"
-#include "matcher.h"
-#include "mesh_report.h"
-#include "mesh_io.h"
-#include "shape_qap.h"
-#include "surface_sampling.h"
+#include <meshmatch/geodesic/exact_geodesic.h>
+#include <meshmatch/maps/map_evaluation.h>
+#include <meshmatch/matcher/matcher.h>
+#include <meshmatch/mesh/mesh_report.h>
+#include <meshmatch/io/mesh_io.h>
+#include <meshmatch/matcher/shape_qap.h>
+#include <meshmatch/mesh/surface_sampling.h>
 
 using namespace meshmatch;
 using clk = std::chrono::steady_clock;

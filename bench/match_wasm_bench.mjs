@@ -31,7 +31,7 @@
 // seconds come from the report's "seconds" (timed in C++), the wall time includes reading the
 // meshes and process start; the peak resident set from /usr/bin/time -v where available.
 // WASM: a fresh engine per pair and build (createEngine({ threads })), loadMesh of both files'
-// bytes, then engine.match(a, b) with the default options (MatchOptions of core/matcher.h on both
+// bytes, then engine.match(a, b) with the default options (MatchOptions of core/include/meshmatch/matcher/matcher.h on both
 // sides: neither the CLI nor the bindings override them); per-stage
 // seconds from match.seconds, the call wall time around match(), and engine.memoryStats()
 // after the run (WebAssembly memory only grows, so that is the peak of the engine).
@@ -193,7 +193,7 @@ const PAIRS = {
     // Beyond MatchOptions::max_vertices (50 000): the target is michael0 subdivided once (every
     // triangle into four at its edge midpoints: 210 160 vertices, the first 52 565 the original
     // ones), the source the 50k pair's reordered, jittered copy. Both are matched as simplified
-    // copies (core/mesh_simplify.h). Ground truth: copy vertex perm[i] ↔ original vertex i.
+    // copies (core/include/meshmatch/mesh/mesh_simplify.h). Ground truth: copy vertex perm[i] ↔ original vertex i.
     const S0 = readOff(path.join(data, 'tosca_hires', 'michael0.off'));
     const j = jitteredCopy(S0, 7);
     const src = path.join(tmp, 'michael0_jittered_reordered.off');
@@ -330,7 +330,7 @@ try {
 
 const bestRun = (rs) => rs.reduce((a, b) => (b.total < a.total ? b : a));
 let md = `# End-to-end matching: WebAssembly vs native CLI\n\n` +
-  `${oneFeatureSet ? 'One feature set (--one-feature-set / secondFeatureSet: false), otherwise default' : 'Default'} options on both sides (MatchOptions of core/matcher.h). Seconds per stage ` +
+  `${oneFeatureSet ? 'One feature set (--one-feature-set / secondFeatureSet: false), otherwise default' : 'Default'} options on both sides (MatchOptions of core/include/meshmatch/matcher/matcher.h). Seconds per stage ` +
   `timed in C++ (native: the \`--report\` JSON's "seconds"; WASM: \`match.seconds\`); total = sum of the stages; wall = ` +
   `process (native, incl. reading the meshes) or the \`match()\` call (WASM, incl. the worker round trip and the transfer ` +
   `of the maps); best of ${repeats} by total. Native geodesic batches use all cores (${os.cpus().length}); the WASM st build ` +

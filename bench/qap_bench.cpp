@@ -28,10 +28,10 @@
 #include <sys/stat.h>
 #include <vector>
 
-#include "error.h"
-#include "qap_relaxation.h"
-#include "qap_search.h"
-#include "qaplib_io.h"
+#include <meshmatch/util/error.h>
+#include <meshmatch/qap/qap_relaxation.h>
+#include <meshmatch/qap/qap_search.h>
+#include <meshmatch/io/qaplib_io.h>
 
 using namespace meshmatch;
 

@@ -1,5 +1,5 @@
 // The precise-maps benchmark (issue "precise dense maps"): the papers' protocol on every pair
-// the shared data allow, before and after the refinement stage (core/map_refinement.h).
+// the shared data allow, before and after the refinement stage (core/include/meshmatch/maps/map_refinement.h).
 //
 //   meshmatch_bench_refinement [--pairs FILE] [--maps DIR] [--split tune|report|all] [--dataset NAME]
 //       [--k-start K] [--k-end K] [--k-step S] [--final N] [--mu M] [--no-orthogonal] [--no-bijective] [--no-ring-seeds]
@@ -37,12 +37,12 @@
 #include <sys/stat.h>
 #include <vector>
 
-#include "map_evaluation.h"
-#include "map_refinement.h"
-#include "matcher.h"
-#include "mesh_io.h"
-#include "mesh_report.h"
-#include "spectral_shape.h"
+#include <meshmatch/maps/map_evaluation.h>
+#include <meshmatch/maps/map_refinement.h>
+#include <meshmatch/matcher/matcher.h>
+#include <meshmatch/io/mesh_io.h>
+#include <meshmatch/mesh/mesh_report.h>
+#include <meshmatch/spectral/spectral_shape.h>
 
 using namespace meshmatch;
 using clk = std::chrono::steady_clock;

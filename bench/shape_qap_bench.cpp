@@ -41,15 +41,15 @@
 #include <sys/stat.h>
 #include <vector>
 
-#include "error.h"
-#include "geodesic_bounds.h"
-#include "geodesic_distance.h"
-#include "map_evaluation.h"
-#include "mesh_io.h"
-#include "mesh_report.h"
-#include "qap_relaxation.h"
-#include "qap_search.h"
-#include "shape_qap.h"
+#include <meshmatch/util/error.h>
+#include <meshmatch/geodesic/geodesic_bounds.h>
+#include <meshmatch/geodesic/geodesic_distance.h>
+#include <meshmatch/maps/map_evaluation.h>
+#include <meshmatch/io/mesh_io.h>
+#include <meshmatch/mesh/mesh_report.h>
+#include <meshmatch/qap/qap_relaxation.h>
+#include <meshmatch/qap/qap_search.h>
+#include <meshmatch/matcher/shape_qap.h>
 
 using namespace meshmatch;
 using clk = std::chrono::steady_clock;

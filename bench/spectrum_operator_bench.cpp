@@ -1,5 +1,5 @@
 // Eigenvalue convergence under refinement, cotan against intrinsic Delaunay operator
-// (core/laplacian.h), on a sphere and a torus, each meshed twice: well shaped (icosphere;
+// (core/include/meshmatch/operators/laplacian.h), on a sphere and a torus, each meshed twice: well shaped (icosphere;
 // near-square torus grid) and as rings of slivers (every other ring turned by half a step,
 // rings 8× closer than the points on a ring: 152° caps, the cotan weights negative).
 //
@@ -19,7 +19,7 @@
 #include <vector>
 
 #include "shapes.h"  // tests/core: the icosphere of the unit tests
-#include "spectrum.h"
+#include <meshmatch/spectral/spectrum.h>
 
 using namespace meshmatch;
 

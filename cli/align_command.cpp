@@ -10,10 +10,10 @@
 #include <vector>
 
 #include "cli_common.h"
-#include "green_alignment.h"
-#include "map_evaluation.h"
-#include "mesh_io.h"
-#include "shape_descriptors.h"
+#include <meshmatch/spectral/green_alignment.h>
+#include <meshmatch/maps/map_evaluation.h>
+#include <meshmatch/io/mesh_io.h>
+#include <meshmatch/spectral/shape_descriptors.h>
 
 using nlohmann::json;
 

@@ -11,8 +11,8 @@
 
 #include <nlohmann/json.hpp>
 
-#include "error.h"
-#include "laplacian.h"
+#include <meshmatch/util/error.h>
+#include <meshmatch/operators/laplacian.h>
 
 namespace meshmatch::cli {
 

@@ -6,9 +6,9 @@
 #include <sstream>
 
 #include "cli_common.h"
-#include "map_evaluation.h"
-#include "matcher.h"
-#include "mesh_io.h"
+#include <meshmatch/maps/map_evaluation.h>
+#include <meshmatch/matcher/matcher.h>
+#include <meshmatch/io/mesh_io.h>
 
 using nlohmann::json;
 

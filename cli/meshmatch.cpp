@@ -13,14 +13,14 @@
 #include <string>
 #include <vector>
 
-#include "error.h"
-#include "geodesic_bounds.h"
-#include "geodesic_distance.h"
-#include "laplacian.h"
-#include "mesh_io.h"
-#include "mesh_report.h"
-#include "point_cloud_mesh.h"
-#include "spectrum.h"
+#include <meshmatch/util/error.h>
+#include <meshmatch/geodesic/geodesic_bounds.h>
+#include <meshmatch/geodesic/geodesic_distance.h>
+#include <meshmatch/operators/laplacian.h>
+#include <meshmatch/io/mesh_io.h>
+#include <meshmatch/mesh/mesh_report.h>
+#include <meshmatch/mesh/point_cloud_mesh.h>
+#include <meshmatch/spectral/spectrum.h>
 #include "cli_common.h"
 
 using meshmatch::Error;

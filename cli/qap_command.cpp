@@ -14,10 +14,10 @@
 #include <string>
 
 #include "cli_common.h"
-#include "qap_problem.h"
-#include "qap_relaxation.h"
-#include "qap_search.h"
-#include "qaplib_io.h"
+#include <meshmatch/qap/qap_problem.h>
+#include <meshmatch/qap/qap_relaxation.h>
+#include <meshmatch/qap/qap_search.h>
+#include <meshmatch/io/qaplib_io.h>
 
 namespace meshmatch::cli {
 

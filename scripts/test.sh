@@ -9,6 +9,7 @@ bash scripts/build.sh || exit 1
 
 passed=0
 failed=0
+skipped=0
 status=0
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
@@ -20,8 +21,11 @@ line=$(grep -E "tests passed, [0-9]+ tests failed out of [0-9]+" "$log" | tail -
 if [ -n "$line" ]; then
   total=$(sed -E 's/.* out of ([0-9]+).*/\1/' <<<"$line")
   nfail=$(sed -E 's/.*passed, ([0-9]+) tests failed.*/\1/' <<<"$line")
-  passed=$((passed + total - nfail))
+  # skipped: cases whose data are missing (SKIP_RETURN_CODE 4, tests/core/skip.h)
+  nskip=$(grep -cE "^\s*[0-9]+ - .*\(Skipped\)" "$log" || true)
+  passed=$((passed + total - nfail - nskip))
   failed=$((failed + nfail))
+  skipped=$((skipped + nskip))
 else
   failed=$((failed + 1))
 fi
@@ -33,12 +37,14 @@ for suite in tests/cli tests/node tests/package tests/browser; do
   [ "${PIPESTATUS[0]}" -eq 0 ] || status=1
   p=$(grep -E "^# pass [0-9]+" "$log" | tail -1 | awk '{print $3}')
   f=$(grep -E "^# fail [0-9]+" "$log" | tail -1 | awk '{print $3}')
+  k=$(grep -E "^# skipped [0-9]+" "$log" | tail -1 | awk '{print $3}')
+  skipped=$((skipped + ${k:-0}))
   if [ -z "$p" ]; then failed=$((failed + 1)); status=1; continue; fi
   passed=$((passed + p))
   failed=$((failed + ${f:-0}))
 done
 
 echo
-echo "meshmatch: $passed passed, $failed failed"
+echo "meshmatch: $passed passed, $failed failed, $skipped skipped"
 [ "$failed" -eq 0 ] || status=1
 exit $status

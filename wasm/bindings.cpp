@@ -9,7 +9,7 @@
 // exception are caught here), and no Embind class object is ever handed to JS: meshes live
 // in a C++-side table keyed by an integer id, together with what was computed on them and is
 // worth reusing (geodesic solvers and their factorizations, landmark bounds, unit-area
-// spectra); matchers (core/matcher.h) live in a second table keyed by match id and refer to
+// spectra); matchers (core/include/meshmatch/matcher/matcher.h) live in a second table keyed by match id and refer to
 // the meshes of the first, so freeMesh frees a mesh's matches first. Typed arrays in the results are fresh copies
 // (never views of the wasm heap), so the worker can transfer them to the page.
 //
@@ -32,25 +32,25 @@
 #include <utility>
 #include <vector>
 
-#include "error.h"
-#include "exact_geodesic.h"
-#include "geodesic_bounds.h"
-#include "geodesic_distance.h"
-#include "green_alignment.h"
-#include "matcher.h"
-#include "mesh.h"
-#include "mesh_io.h"
-#include "mesh_report.h"
-#include "parallel.h"
-#include "point_cloud_mesh.h"
-#include "qap_problem.h"
-#include "qap_relaxation.h"
-#include "qap_search.h"
-#include "qaplib_io.h"
-#include "shape_descriptors.h"
-#include "shape_qap.h"
-#include "spectral_shape.h"
-#include "spectrum.h"
+#include <meshmatch/util/error.h>
+#include <meshmatch/geodesic/exact_geodesic.h>
+#include <meshmatch/geodesic/geodesic_bounds.h>
+#include <meshmatch/geodesic/geodesic_distance.h>
+#include <meshmatch/spectral/green_alignment.h>
+#include <meshmatch/matcher/matcher.h>
+#include <meshmatch/mesh/mesh.h>
+#include <meshmatch/io/mesh_io.h>
+#include <meshmatch/mesh/mesh_report.h>
+#include <meshmatch/util/parallel.h>
+#include <meshmatch/mesh/point_cloud_mesh.h>
+#include <meshmatch/qap/qap_problem.h>
+#include <meshmatch/qap/qap_relaxation.h>
+#include <meshmatch/qap/qap_search.h>
+#include <meshmatch/io/qaplib_io.h>
+#include <meshmatch/spectral/shape_descriptors.h>
+#include <meshmatch/matcher/shape_qap.h>
+#include <meshmatch/spectral/spectral_shape.h>
+#include <meshmatch/spectral/spectrum.h>
 
 using emscripten::val;
 using meshmatch::Error;
@@ -994,7 +994,7 @@ struct MatchProgressScope {
 // engine.match. o: { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways,
 // selectByCurvature, verifyAll, trilaterate, largestComponent, maxVertices, upsampleMaps, secondFeatureSet, refine, laplacian, finalists, finalistScore, orientationWeight, pmfSamples, eigenpairs, iterations,
 // qapTimeLimit }, each a value (meshmatch.mjs validated it) or undefined / null: then the
-// default of core/matcher.h's MatchOptions holds. progress: (stage, fraction) => any.
+// default of core/include/meshmatch/matcher/matcher.h's MatchOptions holds. progress: (stage, fraction) => any.
 bool given(const val& v) { return !v.isUndefined() && !v.isNull(); }
 val match(int source_id, int target_id, val o, val progress) {
   return guarded([&]() -> val {
@@ -1034,7 +1034,7 @@ val match(int source_id, int target_id, val o, val progress) {
     bool_in("verifyAll", mo.verify_all);
     bool_in("trilaterate", mo.trilaterate);
     bool_in("upsampleMaps", mo.upsample_maps);
-    // The refine stage (core/map_refinement.h); its sub-options keep core's defaults.
+    // The refine stage (core/include/meshmatch/maps/map_refinement.h); its sub-options keep core's defaults.
     bool_in("refine", mo.refine);
     if (given(o["laplacian"])) mo.laplacian = meshmatch::laplacian_kind_from_name(o["laplacian"].as<std::string>());
     bool second_feature_set = true;

@@ -8,8 +8,8 @@
 #include <utility>
 #include <vector>
 
-#include "matcher.h"
-#include "mesh.h"
+#include <meshmatch/matcher/matcher.h>
+#include <meshmatch/mesh/mesh.h>
 
 namespace meshmatch::test {
 

@@ -1,0 +1,1319 @@
+#include <meshmatch/matcher/matcher.h>
+#include <meshmatch/maps/map_evaluation.h>
+
+#include <algorithm>
+#include <array>
+#include <map>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <exception>
+#include <limits>
+#include <numeric>
+#include <system_error>
+#include <thread>
+
+#include <meshmatch/util/error.h>
+#include <meshmatch/maps/map_orientation.h>
+#include <meshmatch/operators/mean_curvature.h>
+#include <meshmatch/mesh/face_orientation.h>
+#include <meshmatch/mesh/mesh_components.h>
+#include <meshmatch/mesh/mesh_simplify.h>
+#include <meshmatch/mesh/weld.h>
+#include <meshmatch/mesh/mesh_report.h>
+#include <meshmatch/maps/orientation_functions.h>
+#include <meshmatch/util/parallel.h>
+#include <meshmatch/mesh/point_cloud_mesh.h>
+#include <meshmatch/matcher/shape_qap.h>
+
+namespace meshmatch {
+
+const char* match_stage_name(MatchStage s) {
+  switch (s) {
+    case MatchStage::Prepare: return "prepare";
+    case MatchStage::Features: return "features";
+    case MatchStage::Qap: return "qap";
+    case MatchStage::Pmf: return "pmf";
+    case MatchStage::Align: return "align";
+    case MatchStage::Refine: return "refine";
+  }
+  return "?";
+}
+
+struct Matcher::Shape {
+  Mesh unit;  // scaled to unit area, so that geodesic scales agree between the shapes
+  std::unique_ptr<GeodesicFieldSolver> geodesics;
+  std::unique_ptr<GeodesicBounds> bounds;
+  SpectralShape spectrum;
+  std::vector<int> samples;  // PMF samples: the feature points first, then farthest points
+  Eigen::MatrixXd sample_distances;  // d_min between the samples (Eq. 3.3)
+  Eigen::MatrixXd feature_fields;    // #V × #features geodesic distances from the features
+  Eigen::MatrixXd feature_distances;  // #features² (symmetrized), as given to the QAM
+  FieldMethod method = FieldMethod::Heat;  // of `geodesics` (the landmark fields)
+  int winding = 1;                          // mesh_winding(unit)
+  MeanCurvatureResult curvature;            // of unit
+  int point_cloud_faces = 0;                // > 0: the input was a point cloud, meshed into unit
+  LargestComponentResult part;              // unit's component of the input (its mesh moved into unit)
+  std::size_t faces_reoriented = 0;         // of unit, by orient_faces
+  std::size_t welded = 0;                   // input vertices merged into coincident ones (a soup joined)
+  int simplified_from = 0;                  // > 0: unit is a simplified copy of a component this large
+  // Where simplified: the component before it (vertex → input vertex, input vertex → its
+  // component vertex, as LargestComponentResult) and each component vertex's simplified vertex.
+  std::vector<int> full_to_input, full_from_input, full_to_unit;
+};
+
+Matcher::Matcher(const Mesh& source, const Mesh& target, MatchOptions options)
+    : source_(source), target_(target), options_(std::move(options)) {
+  if (options_.feature_points < 3) throw Error(ErrorKind::Usage, "at least 3 feature points are needed");
+  if (options_.max_vertices < 0) throw Error(ErrorKind::Usage, "max_vertices must be 0 (never simplify) or positive");
+  if (options_.k_best < 1) throw Error(ErrorKind::Usage, "k_best must be at least 1");
+}
+
+Matcher::~Matcher() = default;
+
+bool Matcher::report(MatchStage s, double f) const {
+  if (s == MatchStage::Align) f = align_from_ + (align_to_ - align_from_) * f;
+  if (run_of_two_ > 0 && s != MatchStage::Prepare) f = 0.5 * (static_cast<double>(run_of_two_ - 1) + f);
+  if (options_.progress && !options_.progress(s, f)) throw Error(ErrorKind::Cancelled, std::string("matching cancelled during ") + match_stage_name(s));
+  return true;
+}
+
+namespace {
+double since(std::chrono::steady_clock::time_point t) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+}
+
+// The selection rules' inputs (hypothesis_selection.h): the verification scores and the
+// options' constants.
+HypothesisScores hypothesis_scores(const MatchResult& r) {
+  HypothesisScores s;
+  for (const MatchSolution& x : r.solutions) s.cost.push_back(x.cost), s.flipped_from.push_back(x.flipped_from);
+  s.distortion = r.distortion;
+  s.orientation = r.orientation;
+  s.curvature = r.curvature;
+  return s;
+}
+
+SelectionPolicy selection_policy(const MatchOptions& o) {
+  SelectionPolicy p;
+  p.verify_cost_ratio = o.verify_cost_ratio;
+  p.prefer_orientation = o.prefer_orientation;
+  p.orientation_threshold = o.orientation_threshold;
+  p.mirror_distortion_ratio = o.mirror_distortion_ratio;
+  p.verify_tie = o.verify_tie;
+  p.select_by_curvature = o.select_by_curvature;
+  p.curvature_distortion_weight = o.curvature_distortion_weight;
+  p.finalists = o.finalists;
+  p.finalist_margin = o.finalist_margin;
+  return p;
+}
+
+FinalistPolicy finalist_policy(const MatchOptions& o) {
+  FinalistPolicy p;
+  p.rule = o.finalist_score;
+  p.orientation_threshold = o.orientation_threshold;
+  p.curvature_distortion_weight = o.curvature_distortion_weight;
+  p.cycle_ratio = o.finalist_cycle_ratio;
+  p.distortion_ratio = o.finalist_distortion_ratio;
+  p.oriented_distortion_ratio = o.finalist_oriented_distortion_ratio;
+  p.oriented_margin = o.finalist_oriented_margin;
+  p.orientation_drop = o.finalist_orientation_drop;
+  p.prune_ratio = o.finalist_prune_ratio;
+  p.flip_prune_ratio = o.finalist_flip_prune_ratio;
+  return p;
+}
+
+// The two shapes' independent work: `target` on a second thread (which starts no further
+// threads: the WASM build's pthreads come from a fixed pool) and `source` on this one, then
+// `poll` every 20 ms from this thread until the target is done (progress and cancellation are
+// reported from the calling thread only: the WASM progress callback is JavaScript). An error on
+// this thread sets `cancel` and waits for the target; the target's error is rethrown here. No
+// thread to be had: one after the other.
+template <class Source, class Target, class Poll>
+void run_both_shapes(Source&& source, Target&& target, Poll&& poll, std::atomic<bool>& cancel) {
+  std::exception_ptr target_error;
+  std::atomic<bool> done{false};
+  std::thread worker;
+  try {
+    worker = std::thread([&]() {
+      try {
+        target();
+      } catch (...) {
+        target_error = std::current_exception();
+      }
+      done.store(true);
+    });
+  } catch (const std::system_error&) {
+    target();
+    done.store(true);
+  }
+  try {
+    source();
+    while (!done.load()) {
+      poll();
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  } catch (...) {
+    cancel.store(true);
+    if (worker.joinable()) worker.join();
+    throw;
+  }
+  if (worker.joinable()) worker.join();
+  if (target_error) std::rethrow_exception(target_error);
+}
+}  // namespace
+
+void Matcher::stage_prepare() {
+  const auto t0 = std::chrono::steady_clock::now();
+  report(MatchStage::Prepare, 0);
+  // Per shape: its progress in [0, 1] (landmark fields 0 … 0.9, spectrum 0.9 … 1) and a cancel
+  // flag. The two shapes are independent; with two threads allowed (and both meshes at most
+  // parallel_prepare_max_vertices) the target is prepared on a second thread. The landmark
+  // fields are farthest-point samples (each field picks the next landmark), so they cannot be
+  // split within a shape. Only the calling thread calls report() (the WASM build's progress
+  // callback is JavaScript, callable from the worker's own thread only).
+  std::atomic<double> progress[2] = {{0.0}, {0.0}};
+  std::atomic<bool> cancel{false};
+  const std::thread::id caller = std::this_thread::get_id();
+  double reported = 0;
+  auto report_both = [&]() {  // monotone, from the calling thread only
+    reported = std::max(reported, 0.5 * (progress[0].load() + progress[1].load()));
+    report(MatchStage::Prepare, reported);
+  };
+  auto make = [&](const Mesh& m, int which) {
+    auto s = std::make_unique<Shape>();
+    const char* name = which ? "target" : "source";
+    if (m.F.rows() == 0) {  // a point cloud: meshed over its points (same vertices, same order)
+      try {
+        PointCloudMeshResult pm = point_cloud_mesh(m.V, m.N, options_.point_cloud);
+        s->unit = std::move(pm.mesh);
+      } catch (const Error& e) {
+        throw Error(e.kind(), std::string("the ") + name + " point cloud: " + e.what());
+      }
+      s->point_cloud_faces = static_cast<int>(s->unit.F.rows());
+    } else {
+      s->unit = m;
+    }
+    if (options_.largest_component) {
+      s->part = largest_component(s->unit);
+      if (s->part.components > 1) {
+        // Pieces that only touch at coincident vertices (a triangle soup: OFF and PLY files are
+        // read as stored, core/include/meshmatch/io/mesh_io.h) are one surface: weld them (core/include/meshmatch/mesh/weld.h) when that
+        // joins components, and compose input → welded → component vertex ids.
+        WeldResult w = weld_vertices(s->unit);
+        if (w.merged > 0) {
+          LargestComponentResult joined = largest_component(w.mesh);
+          if (joined.components < s->part.components) {
+            std::vector<int> first(static_cast<std::size_t>(w.mesh.V.rows()), -1);  // welded → its first input vertex
+            for (std::size_t i = 0; i < w.old_to_new.size(); ++i)
+              if (first[static_cast<std::size_t>(w.old_to_new[i])] < 0) first[static_cast<std::size_t>(w.old_to_new[i])] = static_cast<int>(i);
+            for (int& k : joined.to_input) k = first[static_cast<std::size_t>(k)];
+            std::vector<int> from(w.old_to_new.size());
+            for (std::size_t i = 0; i < from.size(); ++i) from[i] = joined.from_input[static_cast<std::size_t>(w.old_to_new[i])];
+            joined.from_input = std::move(from);
+            if (joined.whole) joined.mesh = std::move(w.mesh);
+            joined.whole = false;  // vertex ids differ from the input's
+            s->welded = w.merged;
+            s->part = std::move(joined);
+          }
+        }
+      }
+      if (!s->part.whole) s->unit = std::move(s->part.mesh);
+      s->part.mesh = Mesh{};
+    } else {
+      s->part = LargestComponentResult{};
+      s->part.to_input.resize(static_cast<std::size_t>(s->unit.V.rows()));
+      std::iota(s->part.to_input.begin(), s->part.to_input.end(), 0);
+      s->part.from_input = s->part.to_input;
+    }
+    // Normals (mean curvature, the orientation functions and test) need one winding across
+    // the surface: faces wound against their neighbours are turned (core/include/meshmatch/mesh/face_orientation.h).
+    // Not a point cloud's mesh: point_cloud_mesh winds each triangle by the points' normals,
+    // and propagating across its few non-manifold folds would turn whole patches inward.
+    if (s->point_cloud_faces == 0) {
+      FaceOrientationResult fo = orient_faces(s->unit);
+      s->faces_reoriented = fo.flipped;
+      if (fo.flipped > 0) s->unit.F = std::move(fo.faces);
+    }
+    double area = mesh_report(s->unit).area;
+    if (!(area > 0 && std::isfinite(area))) {
+      // Coordinates so large (≳1e150) or small (≲1e-150) that the area over- or underflows:
+      // scale by the largest coordinate first (normal meshes never come here, so their
+      // results stay bit for bit the same).
+      const double m = s->unit.V.cwiseAbs().maxCoeff();
+      if (m > 0 && std::isfinite(m)) {
+        s->unit.V /= m;
+        area = mesh_report(s->unit).area;
+      }
+    }
+    if (!(area > 0)) throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh has no area");
+    if (!std::isfinite(area))
+      throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh's area overflows (coordinates near the double range)");
+    if (options_.max_vertices > 0 && s->unit.V.rows() > options_.max_vertices) {
+      // A large mesh is matched as a simplified copy (core/include/meshmatch/mesh/mesh_simplify.h: its vertices are a
+      // subset of the component's); every other vertex follows its nearest kept vertex.
+      SimplifyOptions so = options_.simplify;
+      so.progress = [&, which](double f) {  // the first 10 % of this shape's preparation
+        progress[which].store(0.1 * std::min(f, 1.0));
+        if (std::this_thread::get_id() == caller) report_both();  // throws Cancelled if asked to
+        return !cancel.load();
+      };
+      SimplifyResult sr = simplify_mesh(s->unit, std::max(options_.max_vertices, 4), so);
+      if (sr.simplified) {
+        s->simplified_from = static_cast<int>(s->unit.V.rows());
+        s->full_to_input = s->part.to_input;
+        s->full_from_input = s->part.from_input;
+        s->full_to_unit = sr.from_input;
+        for (int& k : sr.to_input) k = s->part.to_input[static_cast<std::size_t>(k)];
+        for (int& k : s->part.from_input) {
+          k = sr.from_input[static_cast<std::size_t>(k)];
+          if (k < 0)  // only without largest_component, which drops such vertices
+            throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh has vertices in no face (option largest_component off)");
+        }
+        s->part.to_input = std::move(sr.to_input);
+        s->part.whole = false;
+        s->unit = std::move(sr.mesh);
+        area = mesh_report(s->unit).area;
+      }
+    }
+    if (s->unit.V.rows() < options_.eigenpairs)
+      throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh is too small to match: " + std::to_string(s->unit.V.rows()) +
+                                              (s->part.whole ? " vertices" : " vertices on its largest component") + ", at least " +
+                                              std::to_string(options_.eigenpairs) + " are needed (one per eigenpair)");
+    s->unit.V /= std::sqrt(area);
+    s->winding = mesh_winding(s->unit);
+    s->curvature = mean_curvature(s->unit);
+    GeodesicFieldOptions go;
+    go.threads = options_.threads;  // (the landmark fields come one at a time: no threads)
+    go.heat.laplacian.kind = options_.laplacian;
+    // (Point clouds' meshes too: window propagation treats their few non-manifold edges as
+    // boundary, see mesh_topology.h.)
+    go.method = s->unit.V.rows() <= options_.exact_landmarks_max_vertices ? FieldMethod::Exact : FieldMethod::Heat;
+    s->method = go.method;
+    s->geodesics = std::make_unique<GeodesicFieldSolver>(s->unit, go);
+    LandmarkOptions lo;
+    lo.count = std::min(options_.landmarks, static_cast<int>(s->unit.V.rows()));
+    lo.seed = 1;
+    const double from = s->simplified_from > 0 ? 0.1 : 0.0;  // after a simplification
+    lo.progress = [&, which, from](double f) {
+      progress[which].store(from + (0.9 - from) * f);
+      if (std::this_thread::get_id() == caller) report_both();  // throws Cancelled if asked to
+      return !cancel.load();
+    };
+    s->bounds = std::make_unique<GeodesicBounds>(landmark_bounds(*s->geodesics, lo).bounds);
+    try {
+      LaplacianOptions lo_spectrum;
+      lo_spectrum.kind = options_.laplacian;
+      s->spectrum = spectral_shape(s->unit, options_.eigenpairs, {}, lo_spectrum);
+    } catch (const Error& e) {
+      if (e.kind() != ErrorKind::InvalidMesh) throw;
+      throw Error(e.kind(), std::string("the ") + name + ": " + e.what());
+    }
+    progress[which].store(1.0);
+    return s;
+  };
+  const int cap = max_threads_cap().load();
+  int threads = options_.threads > 0 ? options_.threads : default_threads();
+  if (cap > 0) threads = std::min(threads, cap);
+  const int limit = options_.parallel_prepare_max_vertices;
+  if (threads >= 2 && source_.V.rows() <= limit && target_.V.rows() <= limit) {
+    std::unique_ptr<Shape> target;
+    run_both_shapes([&]() { s_ = make(source_, 0); }, [&]() { target = make(target_, 1); }, report_both, cancel);
+    t_ = std::move(target);
+  } else {
+    s_ = make(source_, 0);
+    t_ = make(target_, 1);
+  }
+  report_both();
+  result_.source_point_cloud_faces = s_->point_cloud_faces;
+  result_.target_point_cloud_faces = t_->point_cloud_faces;
+  result_.source_components = s_->part.components;
+  result_.target_components = t_->part.components;
+  result_.source_vertices_matched = static_cast<int>(s_->unit.V.rows());
+  result_.target_vertices_matched = static_cast<int>(t_->unit.V.rows());
+  result_.source_area_matched = s_->part.area_fraction;
+  result_.target_area_matched = t_->part.area_fraction;
+  result_.source_simplified_from = s_->simplified_from;
+  result_.source_laplacian = s_->spectrum.laplacian;
+  result_.target_laplacian = t_->spectrum.laplacian;
+  result_.target_simplified_from = t_->simplified_from;
+  result_.source_vertices_welded = static_cast<int>(s_->welded);
+  result_.target_vertices_welded = static_cast<int>(t_->welded);
+  result_.source_faces_reoriented = static_cast<int>(s_->faces_reoriented);
+  result_.target_faces_reoriented = static_cast<int>(t_->faces_reoriented);
+  partial_ = !s_->part.whole || !t_->part.whole;
+  // Every alignment of this pair (verifications, finalists, re-runs) shares the embeddings,
+  // samples and target k-d tree.
+  aligner_ = std::make_unique<GreenAligner>(s_->spectrum, t_->spectrum, options_.alignment);
+  result_.seconds[0] = since(t0);
+}
+
+void Matcher::stage_features() {
+  const auto t0 = std::chrono::steady_clock::now();
+  report(MatchStage::Features, 0);
+  // Source: the `feature_points` most extreme points (farthest points if the shape has fewer
+  // extrema); target: `target_candidates` of them, so that every repeatable source extremum
+  // finds its partner even when the extrema's order differs between the shapes.
+  FeaturePointOptions fo = options_.features;
+  if (neighbourhood_ >= 0) fo.neighbourhood = neighbourhood_;  // (the second run, second_neighbourhood)
+  fo.count = std::min(options_.feature_points, static_cast<int>(s_->unit.V.rows()));
+  result_.source_features = shape_feature_points(*s_->bounds, fo);
+  fo.count = std::min(std::max(options_.target_candidates, options_.feature_points), static_cast<int>(t_->unit.V.rows()));
+  result_.target_features = shape_feature_points(*t_->bounds, fo);
+  if (result_.source_features.size() < 3 || result_.target_features.size() < 3)
+    throw Error(ErrorKind::InvalidMesh, "fewer than 3 feature points found on a shape");
+  // Samples (PMF, distortion): the features, then farthest points by d_min.
+  auto samples = [&](Shape& sh, const std::vector<int>& features) {
+    const GeodesicBounds& B = *sh.bounds;
+    const int n = B.num_vertices();
+    const int want = std::min(std::max(std::max(options_.pmf_samples, options_.verify_samples), static_cast<int>(features.size())), n);
+    std::vector<int> S = features;
+    std::vector<float> nearest(static_cast<std::size_t>(n), std::numeric_limits<float>::infinity());
+    for (int v : S)
+      for (int u = 0; u < n; ++u) nearest[static_cast<std::size_t>(u)] = std::min(nearest[static_cast<std::size_t>(u)], B.lower(v, u));
+    while (static_cast<int>(S.size()) < want) {
+      const int v = static_cast<int>(std::max_element(nearest.begin(), nearest.end()) - nearest.begin());
+      S.push_back(v);
+      for (int u = 0; u < n; ++u) nearest[static_cast<std::size_t>(u)] = std::min(nearest[static_cast<std::size_t>(u)], B.lower(v, u));
+    }
+    sh.samples = S;
+    sh.sample_distances = point_distances(B, S);
+  };
+  samples(*s_, result_.source_features);
+  report(MatchStage::Features, 0.5);
+  samples(*t_, result_.target_features);
+  result_.seconds[1] = since(t0);
+}
+
+void Matcher::stage_qap() {
+  const auto t0 = std::chrono::steady_clock::now();
+  report(MatchStage::Qap, 0);
+  // Distances between the feature points from their fields (both directions averaged, as
+  // point_distances does); the fields are kept for the distortion check below.
+  auto distances = [&](Shape& sh, const std::vector<int>& pts) {
+    if (options_.feature_geodesics == sh.method) {
+      sh.feature_fields = sh.geodesics->fields(pts);
+    } else {
+      GeodesicFieldOptions go;
+      go.method = options_.feature_geodesics;
+      go.threads = options_.threads;
+      go.heat.laplacian.kind = options_.laplacian;
+      sh.feature_fields = GeodesicFieldSolver(sh.unit, go).fields(pts);
+    }
+    const Eigen::Index m = static_cast<Eigen::Index>(pts.size());
+    Eigen::MatrixXd D(m, m);
+    for (Eigen::Index i = 0; i < m; ++i)
+      for (Eigen::Index j = 0; j < m; ++j)
+        D(i, j) = i == j ? 0.0 : 0.5 * (sh.feature_fields(pts[static_cast<std::size_t>(j)], i) + sh.feature_fields(pts[static_cast<std::size_t>(i)], j));
+    return D;
+  };
+  s_->feature_distances = distances(*s_, result_.source_features);
+  t_->feature_distances = distances(*t_, result_.target_features);
+  const Eigen::MatrixXd& Ds = s_->feature_distances;
+  const Eigen::MatrixXd& Dt = t_->feature_distances;
+  const int ns = static_cast<int>(Ds.rows());
+  // The partial isometric QAM (Eq. 6.21 with the kernel of Eq. 6.24): the `qam_pairs` most
+  // consistent feature pairs, solved exactly; many near-identical matchings (one point
+  // swapped for a neighbour) are enumerated, so the k best *distinct* hypotheses are taken:
+  // a matching is dropped if it agrees with a cheaper kept one on more than half its pairs.
+  IsometryQamOptions qo;
+  qo.pairs = std::min({options_.qam_pairs, ns, static_cast<int>(Dt.rows())});
+  qo.k_best = std::max(options_.k_best * 60, 200);
+  qo.sigma = options_.qap_sigma_scale * 0.5 * (nearest_neighbour_scale(Ds) + nearest_neighbour_scale(Dt));
+  qam_sigma_ = qo.sigma;
+  qam_pairs_ = qo.pairs;
+  result_.qap_history.clear();
+  qo.on_improve = [&](long long nodes, double cost) {
+    QapProgress ev;
+    ev.phase = QapProgress::Phase::Search;
+    ev.nodes = nodes;
+    ev.lower_bound = 0;  // every term of the cost is ≥ 0
+    ev.upper_bound = cost;
+    ev.seconds = since(t0);
+    result_.qap_history.push_back(ev);
+    return report(MatchStage::Qap, 0.1);
+  };
+  qo.look_ahead = options_.qam_look_ahead;
+  result_.qam_source_distances = Ds;
+  result_.qam_target_distances = Dt;
+  result_.qam_sigma = qo.sigma;
+  result_.qam_pairs = qo.pairs;
+  result_.qam_k_best = qo.k_best;
+  const auto ts = std::chrono::steady_clock::now();
+  const IsometryQamResult r = isometry_qam(Ds, Dt, qo);
+  result_.qap_search_seconds = since(ts);
+  result_.solutions.clear();
+  std::vector<std::vector<int>> kept;
+  for (const IsometryQamMatching& mt : r.best) {
+    std::vector<int> perm(static_cast<std::size_t>(ns), -1);
+    for (const auto& [p, q] : mt.pairs) perm[static_cast<std::size_t>(p)] = q;
+    bool distinct = true;
+    for (const std::vector<int>& k : kept) {
+      int agree = 0;
+      for (int i = 0; i < ns; ++i) agree += perm[static_cast<std::size_t>(i)] >= 0 && perm[static_cast<std::size_t>(i)] == k[static_cast<std::size_t>(i)];
+      if (2 * agree > qo.pairs) distinct = false;
+    }
+    if (!distinct) continue;
+    kept.push_back(perm);
+    result_.solutions.push_back({perm, mt.cost});
+    if (static_cast<int>(result_.solutions.size()) >= options_.k_best) break;
+  }
+  if (result_.solutions.empty()) throw Error(ErrorKind::Numerical, "the feature QAM found no matching");
+  result_.qap_lower_bound = r.lower_bound;
+  result_.qap_upper_bound = r.best.front().cost;
+  result_.qap_certified = r.complete;
+  result_.qap_gap = r.best.front().cost > 0 ? std::max(0.0, (r.best.front().cost - r.lower_bound) / r.best.front().cost) : 0.0;
+  result_.qap_nodes = r.nodes;
+  QapProgress ev;
+  ev.phase = QapProgress::Phase::Search;
+  ev.nodes = r.nodes;
+  ev.lower_bound = r.lower_bound;
+  ev.upper_bound = r.best.front().cost;
+  ev.seconds = since(t0);
+  result_.qap_history.push_back(ev);
+  result_.chosen = 0;
+  result_.distortion.clear();
+  result_.seconds[2] = since(t0);
+}
+
+double Matcher::pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, std::vector<std::pair<int, int>>& dense) const {
+  const std::vector<int>& perm = result_.solutions[static_cast<std::size_t>(solution)].permutation;
+  sparse.clear();
+  for (std::size_t i = 0; i < perm.size(); ++i)
+    if (perm[i] >= 0) sparse.emplace_back(result_.source_features[i], result_.target_features[static_cast<std::size_t>(perm[i])]);
+  // User edits: drop removed source vertices, add the given pairs.
+  sparse.erase(std::remove_if(sparse.begin(), sparse.end(),
+                              [&](const std::pair<int, int>& c) { return std::find(removed_.begin(), removed_.end(), c.first) != removed_.end(); }),
+               sparse.end());
+  for (const auto& c : added_) {
+    sparse.erase(std::remove_if(sparse.begin(), sparse.end(), [&](const std::pair<int, int>& x) { return x.first == c.first; }), sparse.end());
+    sparse.push_back(c);
+  }
+  dense = sparse;
+  if (!options_.pmf || sparse.empty()) return 0.0;
+  // Seeds are sample indices: the sparse pairs' vertices are put at the front of the sample
+  // lists (features are there already; user-added vertices are prepended).
+  std::vector<int> S = s_->samples, T = t_->samples;
+  for (const auto& [a, b] : sparse) {
+    if (std::find(S.begin(), S.end(), a) == S.end()) S.insert(S.begin(), a);
+    if (std::find(T.begin(), T.end(), b) == T.end()) T.insert(T.begin(), b);
+  }
+  const std::size_t m = std::min(S.size(), T.size());
+  std::vector<std::pair<int, int>> seeds;
+  for (const auto& [a, b] : sparse) {
+    const std::size_t si = static_cast<std::size_t>(std::find(S.begin(), S.end(), a) - S.begin());
+    const std::size_t ti = static_cast<std::size_t>(std::find(T.begin(), T.end(), b) - T.begin());
+    if (si < m && ti < m) seeds.emplace_back(static_cast<int>(si), static_cast<int>(ti));
+  }
+  S.resize(m);
+  T.resize(m);
+  if (seeds.empty()) return 0.0;
+  const PmfResult r = product_manifold_filter(point_distances(*s_->bounds, S), point_distances(*t_->bounds, T), seeds);
+  dense.clear();
+  for (std::size_t i = 0; i < m; ++i) dense.emplace_back(S[i], T[static_cast<std::size_t>(r.match[i])]);
+  return r.energy.empty() ? 0.0 : r.energy.back();
+}
+
+void Matcher::stage_pmf() {
+  const auto t0 = std::chrono::steady_clock::now();
+  report(MatchStage::Pmf, 0);
+  result_.pmf_energy.clear();
+  if (options_.pmf && options_.select_by_pmf && !user_choice_ && result_.solutions.size() > 1) {
+    int best = 0;
+    double best_e = std::numeric_limits<double>::infinity();
+    std::vector<std::pair<int, int>> sp, de;
+    for (int s = 0; s < static_cast<int>(result_.solutions.size()); ++s) {
+      const double e = pmf_for(s, sp, de);
+      result_.pmf_energy.push_back(e);
+      if (e < best_e) best_e = e, best = s, result_.sparse = sp, result_.dense_constraints = de;
+      report(MatchStage::Pmf, static_cast<double>(s + 1) / result_.solutions.size());
+    }
+    result_.chosen = best;
+  } else {
+    pmf_for(result_.chosen, result_.sparse, result_.dense_constraints);
+  }
+  result_.seconds[3] = since(t0);
+}
+
+AlignmentResult Matcher::align(const std::vector<std::pair<int, int>>& sparse, const std::vector<std::pair<int, int>>& dense,
+                               int iterations, int rounds, const std::function<bool(double)>& progress, bool final_map) const {
+  AlignmentOptions ao = options_.alignment;
+  ao.iterations = iterations;
+  const int its = std::max(1, iterations);
+  int round = 0;  // the progress runs once over all solves (the first and `rounds` refinements)
+  ao.progress = [&](int it, double) { return progress((round + static_cast<double>(it) / its) / (rounds + 1)); };
+  // The final map needs both directions (the finalists' cycle error), on all threads; a
+  // verification (run in parallel with others) only the forward one; a solve followed by a
+  // refinement round only the samples' images.
+  const AlignmentOptions::Maps maps = final_map ? AlignmentOptions::Maps::Both : AlignmentOptions::Maps::SourceToTarget;
+  ao.threads = final_map ? options_.threads : 1;
+  ao.maps = rounds > 0 ? AlignmentOptions::Maps::None : maps;
+  const std::vector<FunctionalConstraint> oriented = orientation_constraints(sparse);
+  AlignmentResult r = aligner_->solve(dense, oriented, ao);
+  // Refinement: the samples whose image under the current map is geodesically consistent with
+  // the other samples' images (per-sample distortion below the median) become constraints
+  // too, and the alignment is solved again — a few correct-but-imprecise sparse pairs otherwise
+  // leave parts of the shape (tails, fingers) misaligned.
+  for (; round < rounds;) {
+    ++round;
+    const std::vector<int>& S = s_->samples;
+    const std::vector<int> img = aligner_->images(r, S);  // T(S[b])
+    const int ns = std::min(static_cast<int>(S.size()), std::max(2, options_.refine_samples));
+    std::vector<double> dist(static_cast<std::size_t>(ns), 0.0);
+    for (int a = 0; a < ns; ++a) {
+      const int ta = img[static_cast<std::size_t>(a)];
+      double sum = 0;
+      for (int b = 0; b < static_cast<int>(S.size()); ++b) sum += std::abs(s_->sample_distances(a, b) - t_->bounds->lower(ta, img[static_cast<std::size_t>(b)]));
+      dist[static_cast<std::size_t>(a)] = sum / static_cast<double>(S.size());
+    }
+    std::vector<double> sorted = dist;
+    std::nth_element(sorted.begin(), sorted.begin() + ns / 2, sorted.end());
+    const double median = sorted[static_cast<std::size_t>(ns / 2)];
+    std::vector<std::pair<int, int>> constraints = dense;
+    for (int a = 0; a < ns; ++a)
+      if (dist[static_cast<std::size_t>(a)] <= median) constraints.emplace_back(S[static_cast<std::size_t>(a)], img[static_cast<std::size_t>(a)]);
+    ao.maps = round < rounds ? AlignmentOptions::Maps::None : maps;
+    r = aligner_->solve(constraints, oriented, ao);
+  }
+  return r;
+}
+
+bool Matcher::stage_align(const std::function<bool(const std::vector<int>&, const std::vector<int>&)>& checkpoint) {
+  const auto t0 = std::chrono::steady_clock::now();
+  report(MatchStage::Align, 0.0);
+  const bool trilaterate = options_.trilaterate && s_->method == FieldMethod::Exact && t_->method == FieldMethod::Exact &&
+                           t_->unit.V.rows() <= options_.trilateration_max_vertices;
+  // The stage's progress: the alignment, then (when trilaterating) the target fields and the
+  // re-alignment — each part reports and may cancel (the fields are most of the time at 28k).
+  const double a_end = trilaterate ? 0.3 : 1.0, t_end = 0.9;
+  const AlignmentResult r = align(result_.sparse, result_.dense_constraints, options_.alignment.iterations, options_.refine_rounds,
+                                  [&](double f) { return report(MatchStage::Align, a_end * f); }, true);
+  result_.source_to_target = r.source_to_target;
+  result_.target_to_source = r.target_to_source;
+  result_.alignment_energy = r.energy;
+  result_.trilateration_anchors = 0;
+  result_.trilateration_moved = 0;
+  result_.trilateration_fields = 0;
+  if (trilaterate && checkpoint && !checkpoint(result_.source_to_target, result_.target_to_source)) {
+    result_.seconds[4] = since(t0);
+    return false;
+  }
+  if (trilaterate) {
+    // Source fields of the landmarks (the bounds' rows) → trilaterated maps.
+    const GeodesicBounds& B = *s_->bounds;
+    const int ns = B.num_vertices(), all = B.num_landmarks();
+    const int k = options_.trilateration_anchors > 0 ? std::min(options_.trilateration_anchors, all) : all;
+    // The bounds' float rows as they are (#V × all, vertex-major), no copy; the first k columns.
+    const Eigen::Map<const RowMatrixXf> rows(B.row(0), ns, all);
+    const auto Fs = rows.leftCols(k);
+    const std::vector<int> anchors(B.landmarks().begin(), B.landmarks().begin() + k);
+    TrilaterationOptions to = options_.trilateration;
+    to.progress = [&](double f) { return report(MatchStage::Align, a_end + (t_end - a_end) * f); };
+    to.cache = field_cache_;
+    TrilaterationResult tr = trilaterate_map(Fs, anchors, *t_->geodesics, result_.source_to_target, to, result_.target_to_source);
+    result_.trilateration_anchors = static_cast<int>(tr.anchors_used.size());
+    result_.trilateration_fields = tr.fields_computed;
+    if (options_.trilateration_realign) {
+      std::vector<std::pair<int, int>> constraints = result_.dense_constraints;
+      const std::vector<int>& S = s_->samples;
+      const int m = std::min(static_cast<int>(S.size()), std::max(2, options_.refine_samples));
+      for (int a = 0; a < m; ++a) constraints.emplace_back(S[static_cast<std::size_t>(a)], tr.source_to_target[static_cast<std::size_t>(S[static_cast<std::size_t>(a)])]);
+      AlignmentOptions ao = options_.alignment;
+      const int its = std::max(1, ao.iterations);
+      ao.progress = [&](int it, double) { return report(MatchStage::Align, t_end + (1 - t_end) * static_cast<double>(it) / its); };
+      ao.threads = options_.threads;
+      const AlignmentResult r2 = aligner_->solve(constraints, orientation_constraints(result_.sparse), ao);
+      result_.source_to_target = r2.source_to_target;
+      result_.target_to_source = r2.target_to_source;
+    } else {
+      result_.source_to_target = std::move(tr.source_to_target);
+      result_.target_to_source = std::move(tr.target_to_source);
+    }
+    std::size_t moved = 0;
+    for (std::size_t v = 0; v < r.source_to_target.size(); ++v) moved += r.source_to_target[v] != result_.source_to_target[v];
+    result_.trilateration_moved = r.source_to_target.empty() ? 0.0 : static_cast<double>(moved) / static_cast<double>(r.source_to_target.size());
+    for (const auto& [a, b] : added_) {  // the user's pairs stay as given
+      result_.source_to_target[static_cast<std::size_t>(a)] = b;
+      result_.target_to_source[static_cast<std::size_t>(b)] = a;
+    }
+  }
+  result_.seconds[4] = since(t0);
+  return true;
+}
+
+std::vector<FunctionalConstraint> Matcher::orientation_constraints(const std::vector<std::pair<int, int>>& sparse) const {
+  // The matched feature pairs of `sparse` (user-added pairs that are not feature points
+  // have no distance fields here and are left out), then every pair (a, b) of them gives the
+  // signed area functions ⟨n, ∇d_a × ∇d_b⟩ on both shapes (core/include/meshmatch/maps/orientation_functions.h).
+  std::vector<FunctionalConstraint> out;
+  if (!(options_.orientation_weight > 0) || s_->feature_fields.cols() == 0 || t_->feature_fields.cols() == 0) return out;
+  std::vector<int> fs, ft;
+  for (const auto& [a, b] : sparse) {
+    const auto i = std::find(result_.source_features.begin(), result_.source_features.end(), a);
+    const auto j = std::find(result_.target_features.begin(), result_.target_features.end(), b);
+    if (i == result_.source_features.end() || j == result_.target_features.end()) continue;
+    fs.push_back(static_cast<int>(i - result_.source_features.begin()));
+    ft.push_back(static_cast<int>(j - result_.target_features.begin()));
+  }
+  std::vector<std::pair<int, int>> ps, pt;
+  for (std::size_t a = 0; a < fs.size(); ++a)
+    for (std::size_t b = a + 1; b < fs.size(); ++b) ps.emplace_back(fs[a], fs[b]), pt.emplace_back(ft[a], ft[b]);
+  if (ps.empty()) return out;
+  const Eigen::MatrixXd Ws = orientation_functions(s_->unit, s_->feature_fields, ps, s_->winding);
+  const Eigen::MatrixXd Wt = orientation_functions(t_->unit, t_->feature_fields, pt, t_->winding);
+  const double scale = std::sqrt(options_.orientation_weight);
+  for (std::size_t p = 0; p < ps.size(); ++p)
+    out.push_back({scale * Ws.col(static_cast<Eigen::Index>(p)), scale * Wt.col(static_cast<Eigen::Index>(p))});
+  return out;
+}
+
+bool Matcher::second_run_applies() const {
+  const double a = options_.features.neighbourhood, b = options_.second_neighbourhood;
+  return b > 0 && b != a && options_.select_by_distortion && s_->unit.V.rows() <= options_.finalists_max_vertices &&
+         t_->unit.V.rows() <= options_.finalists_max_vertices;
+}
+
+FeatureSetRun Matcher::score_run(const std::vector<int>& ss, const Eigen::MatrixXd& sd, const std::vector<int>& ts,
+                                 const Eigen::MatrixXd& td) const {
+  // The scores of the final maps that decide between the runs, on fixed sample sets so that
+  // both runs are measured alike: the same two-way distortion and curvature agreement as the
+  // finalists' (choose_among_finalists) and the orientation score.
+  FeatureSetRun r;
+  r.neighbourhood = neighbourhood_ >= 0 ? neighbourhood_ : options_.features.neighbourhood;
+  r.chosen = result_.chosen;
+  r.distortion = map_distortion(ss, sd, *t_, result_.source_to_target) + map_distortion(ts, td, *s_, result_.target_to_source);
+  r.curvature = map_correlation(s_->curvature.H, s_->curvature.mass, t_->curvature.H, result_.source_to_target) +
+                map_correlation(t_->curvature.H, t_->curvature.mass, s_->curvature.H, result_.target_to_source);
+  r.orientation = orientation_score(result_.source_to_target);
+  for (int k = 1; k < 5; ++k) r.seconds += result_.seconds[k];
+  return r;
+}
+
+const MatchResult& Matcher::run() {
+  stage_prepare();
+  result_.feature_sets.clear();
+  result_.feature_set = 0;
+  neighbourhood_ = -1;
+  if (!second_run_applies()) {
+    run_of_two_ = 0;
+    match_from_features();
+  } else {
+    // MatchOptions::second_neighbourhood: the run from the features on at the default
+    // neighbourhood (A), then again at the smaller one (B); B's map is kept only if it
+    // dominates A's (higher curvature agreement, no higher distortion, orientation at most
+    // finalist_orientation_drop lower), else A's state is restored.
+    struct Reset {
+      Matcher* m;
+      ~Reset() { m->run_of_two_ = 0, m->neighbourhood_ = -1; }
+    } reset{this};
+    run_of_two_ = 1;
+    match_from_features();
+    const std::vector<int> ssA = s_->samples, tsA = t_->samples;
+    const Eigen::MatrixXd sdA = s_->sample_distances, tdA = t_->sample_distances;
+    const FeatureSetRun a = score_run(ssA, sdA, tsA, tdA);
+    MatchResult first = result_;
+    Eigen::MatrixXd sff = s_->feature_fields, tff = t_->feature_fields, sfd = s_->feature_distances, tfd = t_->feature_distances;
+    const double sigma = qam_sigma_;
+    const int pairs = qam_pairs_;
+    run_of_two_ = 2;
+    neighbourhood_ = options_.second_neighbourhood;
+    // A failure of the second run (other than a cancellation) leaves the first run's result.
+    bool failed = false;
+    FeatureSetRun b;
+    try {
+      match_from_features();
+      b = score_run(ssA, sdA, tsA, tdA);
+    } catch (const Error& e) {
+      if (e.kind() == ErrorKind::Cancelled) throw;
+      failed = true;
+    }
+    const bool take_b = !failed && second_run_wins(a, b, finalist_policy(options_));
+    double seconds[5];
+    for (int k = 0; k < 5; ++k) seconds[k] = (failed ? 0.0 : result_.seconds[k]) + (k > 0 || failed ? first.seconds[k] : 0.0);
+    if (!take_b) {
+      result_ = std::move(first);
+      s_->samples = ssA, t_->samples = tsA;
+      s_->sample_distances = sdA, t_->sample_distances = tdA;
+      s_->feature_fields = std::move(sff), t_->feature_fields = std::move(tff);
+      s_->feature_distances = std::move(sfd), t_->feature_distances = std::move(tfd);
+      qam_sigma_ = sigma, qam_pairs_ = pairs;
+    }
+    for (int k = 0; k < 5; ++k) result_.seconds[k] = seconds[k];
+    result_.feature_sets = {a};
+    if (!failed) result_.feature_sets.push_back(b);
+    result_.feature_set = take_b ? 1 : 0;
+  }
+  report(MatchStage::Align, 1.0);
+  stage_refine();
+  publish();
+  report(MatchStage::Refine, 1.0);
+  return result();
+}
+
+void Matcher::stage_refine() {
+  const auto t0 = std::chrono::steady_clock::now();
+  result_.refinement = MatchRefinement{};
+  unit_points_[0].clear();
+  unit_points_[1].clear();
+  result_.seconds[static_cast<int>(MatchStage::Refine)] = 0;
+  std::vector<int>& f = result_.source_to_target;
+  std::vector<int>& g = result_.target_to_source;
+  if (!options_.refine || f.empty() || g.empty()) return;
+  report(MatchStage::Refine, 0);
+  MatchRefinement& rep = result_.refinement;
+  rep.error_proxy_before = cycle_error(f, g);
+  // The spectra of the unit-area shapes (k_end eigenpairs): 0 … 0.4 of the stage; the two
+  // concurrently where the prepare stage runs the shapes concurrently (the target's on a second
+  // thread that starts no others; progress and cancellation from this thread only).
+  const int k_end = options_.refinement.k_end;
+  LaplacianOptions lo;
+  lo.kind = options_.laplacian;
+  std::atomic<double> progress[2] = {{0.0}, {0.0}};
+  std::atomic<bool> cancel{false};
+  const std::thread::id caller = std::this_thread::get_id();
+  std::function<void()> report_both;
+  auto spectrum_of = [&](const Shape& sh, int which) {
+    SpectrumOptions so;
+    so.tolerance = options_.refine_spectrum_tolerance;
+    so.basis_factor = options_.refine_basis_factor;
+    so.progress = [&, which](double x) {
+      progress[which].store(x);
+      if (std::this_thread::get_id() == caller) report_both();  // (may throw Cancelled)
+      return !cancel.load();
+    };
+    const int k = std::max(1, std::min(k_end, static_cast<int>(sh.unit.V.rows()) / 3));
+    return spectral_shape(sh.unit, k, so, lo);
+  };
+  report_both = [&]() { report(MatchStage::Refine, 0.2 * (progress[0].load() + progress[1].load())); };
+  SpectralShape ss, ts;
+  // (Not kept between rerun()s: k_end × n doubles per shape would raise the peak memory; a
+  // rerun computes them again.)
+  const int cap = max_threads_cap().load();
+  int threads = options_.threads > 0 ? options_.threads : default_threads();
+  if (cap > 0) threads = std::min(threads, cap);
+  const int limit = options_.parallel_prepare_max_vertices;
+  if (threads >= 2 && s_->unit.V.rows() <= limit && t_->unit.V.rows() <= limit) {
+    run_both_shapes([&]() { ss = spectrum_of(*s_, 0); }, [&]() { ts = spectrum_of(*t_, 1); }, report_both, cancel);
+  } else {
+    ss = spectrum_of(*s_, 0);
+    report_both();
+    ts = spectrum_of(*t_, 1);
+  }
+  progress[0].store(1.0), progress[1].store(1.0);
+  report_both();
+  MapRefinementOptions ro = options_.refinement;
+  ro.threads = options_.threads;
+  ro.progress = [&](double x) { return report(MatchStage::Refine, 0.4 + 0.6 * x); };
+  MapRefinementResult rr = refine_maps(s_->unit, std::move(ss), t_->unit, std::move(ts), f, g, ro);
+  // User-added pairs are kept as given (the constraints the user set win over the refinement).
+  for (const auto& [a, b] : added_) {
+    rr.source_to_target[static_cast<std::size_t>(a)] = b;
+    rr.target_to_source[static_cast<std::size_t>(b)] = a;
+    if (!rr.source_to_target_points.empty()) rr.source_to_target_points[static_cast<std::size_t>(a)] = vertex_points(t_->unit, {b}).front();
+    if (!rr.target_to_source_points.empty()) rr.target_to_source_points[static_cast<std::size_t>(b)] = vertex_points(s_->unit, {a}).front();
+  }
+  f = std::move(rr.source_to_target);
+  g = std::move(rr.target_to_source);
+  unit_points_[0] = std::move(rr.source_to_target_points);
+  unit_points_[1] = std::move(rr.target_to_source_points);
+  rep.method = "spectral-upsampling";
+  rep.iterations = rr.levels;
+  rep.k = rr.k_final;
+  rep.moved = rr.moved;
+  rep.error_proxy_after = cycle_error(f, g);
+  rep.seconds = since(t0);
+  result_.seconds[static_cast<int>(MatchStage::Refine)] = rep.seconds;
+}
+
+void Matcher::match_from_features() {
+  stage_features();
+  stage_qap();
+  if (options_.select_by_distortion && result_.solutions.size() > 1) {
+    // Each hypothesis is aligned with few iterations and scored by the isometric distortion
+    // of its dense map; the best one is then aligned in full.
+    const auto tv = std::chrono::steady_clock::now();
+    result_.distortion.clear();
+    result_.orientation.clear();
+    result_.curvature.clear();
+    result_.verification_maps.clear();
+    // Only the competing hypotheses (QAM cost ≤ verify_cost_ratio × the cheapest) can be
+    // chosen, so the others are not verified (NaN scores) unless verify_all.
+    std::vector<int> qs;
+    for (int q = 0; q < static_cast<int>(result_.solutions.size()); ++q)
+      if (options_.verify_all || competes(static_cast<std::size_t>(q))) qs.push_back(q);
+    verify_batch(qs, 0.5, 0.85);
+    if (options_.prefer_orientation && options_.symmetric_flips) add_flipped_hypotheses();
+    std::vector<std::size_t> ties;
+    result_.chosen = select_hypothesis(&ties);
+    if (options_.resolve_ties && !options_.select_by_curvature && ties.size() > 1) {
+      // A closer look at hypotheses whose verification distortions tie: each aligned in full
+      // (all iterations), the lowest distortion wins.
+      double best = std::numeric_limits<double>::infinity();
+      int pick = result_.chosen;
+      for (std::size_t k = 0; k < ties.size(); ++k) {
+        const int q = static_cast<int>(ties[k]);
+        std::vector<std::pair<int, int>> sp, de;
+        pmf_for(q, sp, de);
+        const AlignmentResult r = align(sp, de, options_.alignment.iterations, 0, [&](double f) {
+          return report(MatchStage::Qap, 0.95 + 0.05 * (static_cast<double>(k) + f) / static_cast<double>(ties.size()));
+        }, false);
+        const double dq = map_distortion(r.source_to_target);
+        if (dq < best) best = dq, pick = q;
+      }
+      result_.chosen = pick;
+    }
+    result_.seconds[2] += since(tv);
+  }
+  result_.final_distortion.clear();
+  result_.final_curvature.clear();
+  result_.final_distortion_back.clear();
+  result_.final_curvature_back.clear();
+  result_.final_cycle.clear();
+  result_.final_orientation.clear();
+  result_.early_cycle.clear();
+  result_.early_orientation.clear();
+  result_.finalist_source_to_target.clear();
+  result_.finalist_target_to_source.clear();
+  result_.finalists.clear();
+  result_.finalist_fields = result_.finalist_fields_shared = 0;
+  if (options_.finalists > 1 && s_->unit.V.rows() <= options_.finalists_max_vertices && t_->unit.V.rows() <= options_.finalists_max_vertices &&
+      options_.select_by_distortion && options_.select_by_curvature && result_.curvature.size() == result_.solutions.size() &&
+      result_.solutions.size() > 1) {
+    choose_among_finalists();
+  } else {
+    stage_pmf();
+    stage_align();
+  }
+}
+
+void Matcher::publish() {
+  // MatchOptions::largest_component: the matcher ran on the shapes' largest components; every
+  // vertex index of the result goes back to the inputs'. The maps extend to the other vertices
+  // through their nearest component vertices (extend_map).
+  if (!partial_) {
+    result_.source_to_target_points = published_points(unit_points_[0], *s_, *t_, target_, result_.source_to_target);
+    result_.target_to_source_points = published_points(unit_points_[1], *t_, *s_, source_, result_.target_to_source);
+    return;
+  }
+  const LargestComponentResult &S = s_->part, &T = t_->part;
+  published_ = result_;
+  MatchResult& p = published_;
+  auto ids = [](std::vector<int>& v, const LargestComponentResult& c) {
+    for (int& x : v) x = c.to_input[static_cast<std::size_t>(x)];
+  };
+  auto pairs = [&](std::vector<std::pair<int, int>>& v) {
+    for (auto& [a, b] : v) a = S.to_input[static_cast<std::size_t>(a)], b = T.to_input[static_cast<std::size_t>(b)];
+  };
+  ids(p.source_features, S);
+  ids(p.target_features, T);
+  pairs(p.sparse);
+  pairs(p.dense_constraints);
+  const bool upsample = options_.upsample_maps && (s_->simplified_from > 0 || t_->simplified_from > 0);
+  const auto t0 = std::chrono::steady_clock::now();
+  p.source_upsampled = p.target_upsampled = 0;
+  if (!result_.source_to_target.empty())
+    p.source_to_target = upsample ? upsampled_map(result_.source_to_target, *s_, *t_, source_, target_, &p.source_upsampled)
+                                  : extend_map(result_.source_to_target, S, T);
+  if (!result_.target_to_source.empty())
+    p.target_to_source = upsample ? upsampled_map(result_.target_to_source, *t_, *s_, target_, source_, &p.target_upsampled)
+                                  : extend_map(result_.target_to_source, T, S);
+  if (upsample) p.seconds[4] += since(t0);  // (the align stage's seconds include the upsampling)
+  for (std::vector<int>& m : p.verification_maps)
+    if (!m.empty()) m = extend_map(m, S, T);
+  p.source_to_target_points = published_points(unit_points_[0], *s_, *t_, target_, p.source_to_target);
+  p.target_to_source_points = published_points(unit_points_[1], *t_, *s_, source_, p.target_to_source);
+}
+
+std::vector<SurfacePoint> Matcher::published_points(const std::vector<SurfacePoint>& unit_points, const Shape& from, const Shape& to,
+                                                    const Mesh& to_input, const std::vector<int>& published_map) const {
+  // A point cloud target has no faces to put points on.
+  if (to_input.F.rows() == 0 || published_map.empty()) return {};
+  // The refined points sit on the matched copy's faces; where that copy's faces are the
+  // input's (the same vertex triple, maybe wound otherwise), they are moved onto those faces.
+  // A simplified shape (its triangles are not the input's), and the maps without the refine
+  // stage, give each vertex image as a point.
+  const bool exact = !unit_points.empty() && from.simplified_from == 0 && to.simplified_from == 0;
+  if (exact) {
+    std::map<std::array<int, 3>, int> face_of;
+    for (Eigen::Index f = 0; f < to_input.F.rows(); ++f) {
+      std::array<int, 3> key = {to_input.F(f, 0), to_input.F(f, 1), to_input.F(f, 2)};
+      std::sort(key.begin(), key.end());
+      face_of.emplace(key, static_cast<int>(f));
+    }
+    std::vector<SurfacePoint> conv(unit_points.size());
+    bool ok = true;
+    for (std::size_t i = 0; i < unit_points.size() && ok; ++i) {
+      const SurfacePoint& u = unit_points[i];
+      int v[3];
+      for (int k = 0; k < 3; ++k) v[k] = to.part.to_input[static_cast<std::size_t>(to.unit.F(u.face, k))];
+      std::array<int, 3> key = {v[0], v[1], v[2]};
+      std::sort(key.begin(), key.end());
+      const auto it = face_of.find(key);
+      if (it == face_of.end()) {
+        ok = false;
+        break;
+      }
+      SurfacePoint q;
+      q.face = it->second;
+      for (int c = 0; c < 3; ++c) {
+        q.b[c] = 0;
+        for (int k = 0; k < 3; ++k)
+          if (to_input.F(q.face, c) == v[k]) q.b[c] = u.b[k];
+      }
+      conv[i] = q;
+    }
+    if (ok) {
+      if (!partial_) return conv;
+      std::vector<SurfacePoint> out(from.part.from_input.size());
+      for (std::size_t x = 0; x < out.size(); ++x) out[x] = conv[static_cast<std::size_t>(from.part.from_input[x])];
+      // (A user-added pair on an input vertex off the component keeps its vertex image.)
+      return out;
+    }
+  }
+  return vertex_points(to_input, published_map);
+}
+
+std::vector<int> Matcher::upsampled_map(const std::vector<int>& map, const Shape& from, const Shape& to, const Mesh& from_input,
+                                        const Mesh& to_input, int* upsampled) const {
+  // Each shape's full component (its input positions) and its simplified copy in the same frame
+  // (the kept vertices at their input positions); a shape that was not simplified is its own copy.
+  struct Side {
+    Vertices full;
+    Mesh coarse;
+    std::vector<int> cell, full_to_input, full_from_input;
+  };
+  auto side = [](const Shape& s, const Mesh& input) {
+    Side d;
+    const bool simplified = s.simplified_from > 0;
+    d.full_to_input = simplified ? s.full_to_input : s.part.to_input;
+    d.full_from_input = simplified ? s.full_from_input : s.part.from_input;
+    d.full.resize(static_cast<Eigen::Index>(d.full_to_input.size()), 3);
+    for (std::size_t i = 0; i < d.full_to_input.size(); ++i) d.full.row(static_cast<Eigen::Index>(i)) = input.V.row(d.full_to_input[i]);
+    d.coarse.F = s.unit.F;
+    d.coarse.V.resize(s.unit.V.rows(), 3);
+    for (Eigen::Index k = 0; k < s.unit.V.rows(); ++k) d.coarse.V.row(k) = input.V.row(s.part.to_input[static_cast<std::size_t>(k)]);
+    if (simplified) {
+      d.cell = s.full_to_unit;
+    } else {
+      d.cell.resize(d.full_to_input.size());
+      std::iota(d.cell.begin(), d.cell.end(), 0);
+    }
+    return d;
+  };
+  const Side a = side(from, from_input), b = side(to, to_input);
+  MapUpsamplingOptions uo = options_.upsampling;
+  uo.threads = options_.threads;
+  const MapUpsamplingResult r = upsample_map(a.full, a.coarse, a.cell, map, b.full, b.coarse, b.cell, uo);
+  // Component vertices → input vertices; an input vertex off the component takes the image of
+  // the component vertex nearest to it.
+  std::vector<int> out(a.full_from_input.size());
+  for (std::size_t x = 0; x < out.size(); ++x)
+    out[x] = b.full_to_input[static_cast<std::size_t>(r.map[static_cast<std::size_t>(a.full_from_input[x])])];
+  if (upsampled) *upsampled = r.blended;
+  return out;
+}
+
+Matcher::Verification Matcher::verify(int q, const std::function<bool(double)>& progress) const {
+  std::vector<std::pair<int, int>> sparse, dense;
+  pmf_for(q, sparse, dense);
+  const AlignmentResult r = align(sparse, dense, std::min(options_.alignment.iterations, options_.verify_iterations), 0, progress, false);
+  Verification v{map_distortion(r.source_to_target), orientation_score(r.source_to_target),
+                 map_correlation(s_->curvature.H, s_->curvature.mass, t_->curvature.H, r.source_to_target), {}};
+  if (options_.keep_verification_maps) v.map = r.source_to_target;
+  return v;
+}
+
+void Matcher::verify_batch(const std::vector<int>& qs, double from, double to) {
+  // The verifications are independent (const reads of the shapes): parallel_for over them.
+  // Progress goes from `from` to `to` of the qap stage and, as cancellation, is reported from
+  // the calling thread only (the WASM build's callback is JavaScript); the other threads stop
+  // at their next alignment iteration once a verification failed or was cancelled.
+  const std::size_t n = result_.solutions.size();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  result_.distortion.resize(n, nan);
+  result_.orientation.resize(n, nan);
+  result_.curvature.resize(n, nan);
+  if (options_.keep_verification_maps) result_.verification_maps.resize(n);
+  if (qs.empty()) return;
+  std::vector<Verification> out(qs.size());
+  std::atomic<bool> stop{false};
+  std::atomic<int> finished{0};
+  const std::thread::id caller = std::this_thread::get_id();
+  double reported = from;
+  parallel_for(static_cast<int>(qs.size()), options_.threads, [&](int i) {
+    auto progress = [&](double f) {
+      if (std::this_thread::get_id() == caller) {
+        reported = std::max(reported, from + (to - from) * std::min(1.0, (finished.load() + f) / static_cast<double>(qs.size())));
+        report(MatchStage::Qap, reported);
+      }
+      return !stop.load();
+    };
+    try {
+      out[static_cast<std::size_t>(i)] = verify(qs[static_cast<std::size_t>(i)], progress);
+    } catch (...) {
+      stop.store(true);
+      throw;
+    }
+    finished.fetch_add(1);
+  });
+  for (std::size_t i = 0; i < qs.size(); ++i) {
+    const std::size_t q = static_cast<std::size_t>(qs[i]);
+    result_.distortion[q] = out[i].distortion;
+    result_.orientation[q] = out[i].orientation;
+    result_.curvature[q] = out[i].curvature;
+    if (options_.keep_verification_maps) result_.verification_maps[q] = std::move(out[i].map);
+  }
+  report(MatchStage::Qap, to);
+}
+
+bool Matcher::competes(std::size_t q) const {
+  return hypothesis_competes(hypothesis_scores(result_), q, selection_policy(options_));
+}
+
+void Matcher::add_flipped_hypotheses() {
+  const std::size_t n = result_.solutions.size();
+  const std::vector<double>& d = result_.distortion;
+  const std::vector<double>& o = result_.orientation;
+  std::vector<std::size_t> order;
+  for (std::size_t q = 0; q < n; ++q)
+    if (competes(q)) order.push_back(q);
+  std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return d[a] < d[b]; });
+  const bool always = options_.symmetric_flips_always;
+  if (order.empty() || (!always && o[order.front()] > -options_.orientation_threshold)) return;  // no mirror problem
+  // The source's symmetries: cheapest self-matchings of its features that agree with the
+  // identity on at most half of the pairs (every subset of the identity costs 0).
+  const Eigen::MatrixXd& Ds = s_->feature_distances;
+  const int m = static_cast<int>(Ds.rows());
+  IsometryQamOptions qo;
+  qo.pairs = std::min(qam_pairs_, m);
+  qo.k_best = std::max(options_.k_best * 60, 200);
+  qo.sigma = qam_sigma_;
+  qo.look_ahead = options_.qam_look_ahead;
+  qo.on_improve = [&](long long, double) { return report(MatchStage::Qap, 0.5); };
+  const IsometryQamResult self = isometry_qam(Ds, Ds, qo);
+  std::vector<std::vector<int>> symmetries;
+  for (const IsometryQamMatching& mt : self.best) {
+    std::vector<int> sigma(static_cast<std::size_t>(m), -1);
+    int fixed = 0;
+    for (const auto& [p, q] : mt.pairs) sigma[static_cast<std::size_t>(p)] = q, fixed += p == q;
+    if (2 * fixed > qo.pairs) continue;
+    bool distinct = true;
+    for (const std::vector<int>& k : symmetries) {
+      int agree = 0;
+      for (int i = 0; i < m; ++i) agree += sigma[static_cast<std::size_t>(i)] >= 0 && sigma[static_cast<std::size_t>(i)] == k[static_cast<std::size_t>(i)];
+      if (2 * agree > qo.pairs) distinct = false;
+    }
+    if (!distinct) continue;
+    symmetries.push_back(sigma);
+    if (static_cast<int>(symmetries.size()) >= options_.flip_symmetries) break;
+  }
+  const Eigen::MatrixXd& Dt = t_->feature_distances;
+  int made = 0;
+  std::vector<int> added;  // the new solutions, verified together at the end
+  for (std::size_t q : order) {
+    if (made >= options_.flip_hypotheses * static_cast<int>(symmetries.size())) break;
+    if ((!always && o[q] > -options_.orientation_threshold) || result_.solutions[q].flipped_from >= 0) continue;
+    for (const std::vector<int>& sigma : symmetries) {
+      // (π∘σ)(i) = π(σ(i)): source feature i goes where its mirror partner went.
+      const std::vector<int>& pi = result_.solutions[q].permutation;
+      std::vector<int> flipped(pi.size(), -1);
+      std::vector<std::pair<int, int>> pairs;
+      for (std::size_t i = 0; i < pi.size(); ++i) {
+        const int si = sigma[i];
+        if (si >= 0 && pi[static_cast<std::size_t>(si)] >= 0) {
+          flipped[i] = pi[static_cast<std::size_t>(si)];
+          pairs.emplace_back(static_cast<int>(i), flipped[i]);
+        }
+      }
+      ++made;
+      if (pairs.size() < 3) continue;
+      bool known = false;
+      for (const MatchSolution& x : result_.solutions) known = known || x.permutation == flipped;
+      if (known) continue;
+      double cost = 0;  // Eq. 6.24 over the kept pairs (Σ_{t≠u}, as isometry_qam)
+      for (const auto& [a, b] : pairs)
+        for (const auto& [c, e] : pairs)
+          if (a != c) {
+            const double diff = Ds(a, c) - Dt(b, e);
+            cost += 1 - std::exp(-diff * diff / (qam_sigma_ * qam_sigma_));
+          }
+      result_.solutions.push_back({flipped, cost, static_cast<int>(q)});
+      added.push_back(static_cast<int>(result_.solutions.size()) - 1);
+    }
+  }
+  verify_batch(added, 0.85, 0.95);
+}
+
+int Matcher::select_hypothesis(std::vector<std::size_t>* ties) const {
+  return meshmatch::select_hypothesis(hypothesis_scores(result_), selection_policy(options_), ties);
+}
+
+std::vector<std::pair<int, double>> Matcher::rank_candidates() const {
+  return rank_hypotheses(hypothesis_scores(result_), selection_policy(options_));
+}
+
+void Matcher::choose_among_finalists() {
+  // MatchOptions::finalists: the best few competing hypotheses by their verification maps each
+  // get the final stage; their final maps decide (MatchOptions::finalist_score). A challenger
+  // whose map after the alignment clearly cannot win stops there (finalist_prune_ratio). The
+  // final stage's outputs of each are kept until the winner is known, the winner's are restored.
+  const std::vector<int> fin = select_finalists(rank_candidates(), selection_policy(options_));
+  const FinalistPolicy policy = finalist_policy(options_);
+  if (fin.size() < 2) {
+    stage_pmf();
+    stage_align();
+    return;
+  }
+  struct Final {
+    std::vector<std::pair<int, int>> sparse, dense;
+    std::vector<int> s2t, t2s;
+    std::vector<double> energy;
+    int anchors = 0, fields = 0;
+    double moved = 0;
+  };
+  const std::size_t n = result_.solutions.size();
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> fd(n, nan), fh(n, nan), fc(n, nan), fo(n, nan), ec(n, nan), eo(n, nan);
+  std::vector<double> fdb(n, nan), fhb(n, nan);  // target → source
+  std::vector<Final> finals;
+  double pmf_s = 0, align_s = 0;
+  // Anchor images the finalists share (within the trilateration's reuse_radius) share fields.
+  TrilaterationFieldCache cache;
+  field_cache_ = &cache;
+  struct Reset {
+    Matcher* m;
+    ~Reset() { m->field_cache_ = nullptr, m->align_from_ = 0, m->align_to_ = 1; }
+  } reset{this};
+  for (std::size_t k = 0; k < fin.size(); ++k) {
+    align_from_ = static_cast<double>(k) / static_cast<double>(fin.size());
+    align_to_ = static_cast<double>(k + 1) / static_cast<double>(fin.size());
+    result_.chosen = fin[k];
+    const std::size_t q = static_cast<std::size_t>(fin[k]);
+    stage_pmf();
+    // The checkpoint after the alignment (MatchOptions::finalist_prune_ratio): the best-ranked
+    // (k = 0) always goes on; a challenger stops there if its map clearly cannot win (a
+    // symmetric flip only by the wider finalist_flip_prune_ratio).
+    const bool full = stage_align([&](const std::vector<int>& s2t, const std::vector<int>& t2s) {
+      ec[q] = cycle_error(s2t, t2s);
+      eo[q] = orientation_score(s2t);
+      return finalist_continues(static_cast<int>(k), result_.solutions[q].flipped_from >= 0, ec[q], eo[q],
+                                ec[static_cast<std::size_t>(fin.front())], policy);
+    });
+    pmf_s += result_.seconds[3];
+    align_s += result_.seconds[4];
+    if (!full) {
+      finals.emplace_back();
+      continue;
+    }
+    fd[q] = map_distortion(result_.source_to_target);
+    fh[q] = map_correlation(s_->curvature.H, s_->curvature.mass, t_->curvature.H, result_.source_to_target);
+    fc[q] = cycle_error(result_.source_to_target, result_.target_to_source);
+    fo[q] = orientation_score(result_.source_to_target);
+    fdb[q] = map_distortion(*t_, *s_, result_.target_to_source);
+    fhb[q] = map_correlation(t_->curvature.H, t_->curvature.mass, s_->curvature.H, result_.target_to_source);
+    finals.push_back({result_.sparse, result_.dense_constraints, result_.source_to_target, result_.target_to_source,
+                      result_.alignment_energy, result_.trilateration_anchors, result_.trilateration_fields, result_.trilateration_moved});
+  }
+  const int win = choose_finalist(fin, FinalistScores{fc, fo, fd, fdb, fh, fhb}, policy);
+  const std::size_t w = static_cast<std::size_t>(std::find(fin.begin(), fin.end(), win) - fin.begin());
+  result_.finalists = fin;
+  if (options_.keep_finalist_maps) {
+    result_.finalist_source_to_target.assign(n, {});
+    result_.finalist_target_to_source.assign(n, {});
+    for (std::size_t k = 0; k < fin.size(); ++k) {
+      result_.finalist_source_to_target[static_cast<std::size_t>(fin[k])] = finals[k].s2t;
+      result_.finalist_target_to_source[static_cast<std::size_t>(fin[k])] = finals[k].t2s;
+    }
+  }
+  Final& f = finals[w];
+  result_.chosen = win;
+  result_.sparse = std::move(f.sparse);
+  result_.dense_constraints = std::move(f.dense);
+  result_.source_to_target = std::move(f.s2t);
+  result_.target_to_source = std::move(f.t2s);
+  result_.alignment_energy = std::move(f.energy);
+  result_.trilateration_anchors = f.anchors;
+  result_.trilateration_fields = f.fields;
+  result_.trilateration_moved = f.moved;
+  result_.finalist_fields = 0;
+  for (const Final& x : finals) result_.finalist_fields += x.fields;
+  result_.finalist_fields_shared = cache.hits;
+  result_.final_distortion = std::move(fd);
+  result_.final_distortion_back = std::move(fdb);
+  result_.final_curvature_back = std::move(fhb);
+  result_.final_curvature = std::move(fh);
+  result_.final_cycle = std::move(fc);
+  result_.final_orientation = std::move(fo);
+  result_.early_cycle = std::move(ec);
+  result_.early_orientation = std::move(eo);
+  result_.seconds[3] = pmf_s;
+  result_.seconds[4] = align_s;
+}
+
+double Matcher::orientation_score(const std::vector<int>& map) const {
+  // Local Jacobian signs of the dense map on small geodesic disks (core/include/meshmatch/maps/map_orientation.h),
+  // relative to each mesh's winding. Intrinsic measures cannot tell the mirror image of a
+  // bilaterally symmetric shape from the truth; this can.
+  return map_orientation(s_->unit, t_->unit, map, options_.orientation).score;
+}
+
+double Matcher::cycle_error(const std::vector<int>& s2t, const std::vector<int>& t2s) const {
+  // Mean d(x, T⁻¹(T(x))) over the samples of both shapes (landmark lower bounds, Eq. 3.3).
+  double sum = 0;
+  std::size_t cnt = 0;
+  for (int x : s_->samples) sum += s_->bounds->lower(x, t2s[static_cast<std::size_t>(s2t[static_cast<std::size_t>(x)])]), ++cnt;
+  for (int y : t_->samples) sum += t_->bounds->lower(y, s2t[static_cast<std::size_t>(t2s[static_cast<std::size_t>(y)])]), ++cnt;
+  return cnt ? sum / static_cast<double>(cnt) : 0.0;
+}
+
+double Matcher::map_distortion(const std::vector<int>& map) const { return map_distortion(*s_, *t_, map); }
+
+double Matcher::map_distortion(const Shape& from, const Shape& to, const std::vector<int>& map) {
+  return map_distortion(from.samples, from.sample_distances, to, map);
+}
+
+double Matcher::map_distortion(const std::vector<int>& S, const Eigen::MatrixXd& sample_distances, const Shape& to,
+                               const std::vector<int>& map) {
+  // Mean |d(x, y) − d'(T x, T y)| over pairs of the samples S of the map's domain (landmark
+  // bounds d_min; sample_distances: d_min between them on that shape).
+  const int ns = static_cast<int>(S.size());
+  double sum = 0;
+  long long cnt = 0;
+  for (int a = 0; a < ns; ++a)
+    for (int b = a + 1; b < ns; ++b) {
+      sum += std::abs(sample_distances(a, b) - to.bounds->lower(map[static_cast<std::size_t>(S[static_cast<std::size_t>(a)])], map[static_cast<std::size_t>(S[static_cast<std::size_t>(b)])]));
+      ++cnt;
+    }
+  return cnt ? sum / static_cast<double>(cnt) : 0.0;
+}
+
+const MatchResult& Matcher::rerun(int chosen, const std::vector<std::pair<int, int>>& added, const std::vector<int>& removed) {
+  if (!s_) throw Error(ErrorKind::Usage, "run() the matcher before re-running a stage");
+  if (chosen < 0 || chosen >= static_cast<int>(result_.solutions.size()))
+    throw Error(ErrorKind::Usage, "QAP solution " + std::to_string(chosen) + " does not exist (" +
+                                      std::to_string(result_.solutions.size()) + " solutions)");
+  for (const auto& [a, b] : added)
+    if (a < 0 || a >= source_.V.rows() || b < 0 || b >= target_.V.rows())
+      throw Error(ErrorKind::Usage, "correspondence (" + std::to_string(a) + ", " + std::to_string(b) + ") is out of range");
+  result_.chosen = chosen;
+  user_choice_ = true;
+  align_from_ = 0;
+  align_to_ = 1;
+  // (Input vertex indices → the matched components': a vertex off the component acts as its
+  // nearest component vertex, MatchOptions::largest_component.)
+  added_.clear();
+  for (const auto& [a, b] : added)
+    added_.emplace_back(s_->part.from_input[static_cast<std::size_t>(a)], t_->part.from_input[static_cast<std::size_t>(b)]);
+  removed_.clear();
+  for (int v : removed)
+    if (v >= 0 && v < source_.V.rows()) removed_.push_back(s_->part.from_input[static_cast<std::size_t>(v)]);
+  stage_pmf();
+  stage_align();
+  report(MatchStage::Align, 1.0);
+  stage_refine();
+  publish();
+  report(MatchStage::Refine, 1.0);
+  return result();
+}
+
+}  // namespace meshmatch

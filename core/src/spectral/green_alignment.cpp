@@ -1,0 +1,378 @@
+#include <meshmatch/spectral/green_alignment.h>
+
+#include <Eigen/Cholesky>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <memory>
+#include <nanoflann.hpp>
+#include <random>
+
+#include <meshmatch/util/error.h>
+#include <meshmatch/util/parallel.h>
+
+namespace meshmatch {
+
+namespace {
+
+using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// Σ w (aᵀx + c)² accumulated as normal equations over x = [vec_row(B); t; t̃].
+struct Normal {
+  int d;
+  Eigen::MatrixXd H;
+  Eigen::VectorXd g;
+  double c = 0;
+  explicit Normal(int d_) : d(d_), H(Eigen::MatrixXd::Zero(d_ * d_ + 2 * d_, d_ * d_ + 2 * d_)), g(Eigen::VectorXd::Zero(d_ * d_ + 2 * d_)) {}
+  int b(int row, int col) const { return row * d + col; }
+  int t(int j) const { return d * d + j; }
+  int tt(int i) const { return d * d + d + i; }
+  // One residual: Σ coef[k]·x[idx[k]] + constant.
+  void add(const std::vector<int>& idx, const std::vector<double>& coef, double constant, double w) {
+    for (std::size_t a = 0; a < idx.size(); ++a) {
+      g[idx[a]] += w * coef[a] * constant;
+      for (std::size_t b2 = 0; b2 < idx.size(); ++b2) H(idx[a], idx[b2]) += w * coef[a] * coef[b2];
+    }
+    c += w * constant * constant;
+  }
+  double energy(const Eigen::VectorXd& x) const { return x.dot(H * x) + 2 * g.dot(x) + c; }
+};
+
+// Point constraints (Eq. 5.25) as normal-equation blocks: each output row j of [B t] sees the
+// same Gram matrix of [g_p; 1], so they are added blockwise (O(n k²) instead of O(n k⁴)).
+void add_points(Normal& N, const Eigen::MatrixXd& Gs, const Eigen::MatrixXd& Gt, const std::vector<std::pair<int, int>>& pairs,
+                const Eigen::VectorXd& lam_s, const Eigen::VectorXd& lam_t, double alpha, bool with_t) {
+  if (pairs.empty()) return;
+  const int d = N.d;
+  const double w = 1.0 / static_cast<double>(pairs.size());
+  // ‖B g_p + t − g_q‖²
+  Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(d + 1, d + 1);
+  Eigen::MatrixXd cross = Eigen::MatrixXd::Zero(d, d + 1);  // Σ g_q[j] [g_p;1]ᵀ
+  double cc = 0;
+  Eigen::VectorXd a(d + 1);
+  for (const auto& [p, q] : pairs) {
+    a.head(d) = Gs.row(p).transpose();
+    a[d] = 1.0;
+    gram += a * a.transpose();
+    cross += Gt.row(q).transpose() * a.transpose();
+    cc += Gt.row(q).squaredNorm();
+  }
+  const int m = with_t ? d + 1 : d;
+  for (int j = 0; j < d; ++j) {
+    std::vector<int> idx(static_cast<std::size_t>(m));
+    for (int i = 0; i < d; ++i) idx[static_cast<std::size_t>(i)] = N.b(j, i);
+    if (with_t) idx[static_cast<std::size_t>(d)] = N.t(j);
+    for (int u = 0; u < m; ++u) {
+      N.g[idx[static_cast<std::size_t>(u)]] -= w * cross(j, u);
+      for (int v = 0; v < m; ++v) N.H(idx[static_cast<std::size_t>(u)], idx[static_cast<std::size_t>(v)]) += w * gram(u, v);
+    }
+  }
+  N.c += w * cc;
+  if (alpha <= 0) return;
+  // α ‖Π_M F g_q + t̃ − g_p‖²: row i of Π_M F g_q is Σ_j B_ji (λ^N_j / λ^M_i) g_q[j] (Eq. 5.11).
+  Eigen::MatrixXd gram2 = Eigen::MatrixXd::Zero(d + 1, d + 1);
+  Eigen::MatrixXd cross2 = Eigen::MatrixXd::Zero(d, d + 1);  // Σ g_p[i] [λ⊙g_q; 1]ᵀ
+  double cc2 = 0;
+  for (const auto& [p, q] : pairs) {
+    a.head(d) = lam_t.cwiseProduct(Gt.row(q).transpose());
+    a[d] = 1.0;
+    gram2 += a * a.transpose();
+    cross2 += Gs.row(p).transpose() * a.transpose();
+    cc2 += Gs.row(p).squaredNorm();
+  }
+  for (int i = 0; i < d; ++i) {
+    const double s = 1.0 / lam_s[i];
+    std::vector<int> idx(static_cast<std::size_t>(m));
+    std::vector<double> scale(static_cast<std::size_t>(m));
+    for (int j = 0; j < d; ++j) idx[static_cast<std::size_t>(j)] = N.b(j, i), scale[static_cast<std::size_t>(j)] = s;
+    if (with_t) idx[static_cast<std::size_t>(d)] = N.tt(i), scale[static_cast<std::size_t>(d)] = 1.0;
+    for (int u = 0; u < m; ++u) {
+      N.g[idx[static_cast<std::size_t>(u)]] -= alpha * w * scale[static_cast<std::size_t>(u)] * cross2(i, u);
+      for (int v = 0; v < m; ++v)
+        N.H(idx[static_cast<std::size_t>(u)], idx[static_cast<std::size_t>(v)]) +=
+            alpha * w * scale[static_cast<std::size_t>(u)] * scale[static_cast<std::size_t>(v)] * gram2(u, v);
+    }
+  }
+  N.c += alpha * w * cc2;
+}
+
+// Functional constraints (Eq. 5.26) in spectral coefficients f (on M) and h (on N), k each.
+void add_functional(Normal& N, const std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>>& fh, const Eigen::VectorXd& lam_s,
+                    const Eigen::VectorXd& lam_t, double alpha, bool with_t) {
+  if (fh.empty()) return;
+  const int d = N.d;
+  const double w = 1.0 / static_cast<double>(fh.size());
+  std::vector<int> idx;
+  std::vector<double> coef;
+  for (const auto& [f, h] : fh) {
+    // ‖F h − f‖², F from Eq. 5.11 with unit areas:
+    //   (F h)_1   = h_1 + Σ_j t_j λ^N_j h_j
+    //   (F h)_i+1 = Σ_j B_ji (λ^N_j / λ^M_i) h_j+1
+    idx.clear();
+    coef.clear();
+    if (with_t)
+      for (int j = 0; j < d; ++j) idx.push_back(N.t(j)), coef.push_back(lam_t[j] * h[j + 1]);
+    N.add(idx, coef, h[0] - f[0], w);
+    for (int i = 0; i < d; ++i) {
+      idx.clear();
+      coef.clear();
+      for (int j = 0; j < d; ++j) idx.push_back(N.b(j, i)), coef.push_back(lam_t[j] / lam_s[i] * h[j + 1]);
+      N.add(idx, coef, -f[i + 1], w);
+    }
+    if (alpha <= 0) continue;
+    // α ‖Δ_N⁺ Fᵀ Δ_M f − Π_N h‖² = α ‖B f_{2..k} − h_{2..k}‖² (the t terms vanish).
+    for (int j = 0; j < d; ++j) {
+      idx.clear();
+      coef.clear();
+      for (int i = 0; i < d; ++i) idx.push_back(N.b(j, i)), coef.push_back(f[i + 1]);
+      N.add(idx, coef, -h[j + 1], alpha * w);
+    }
+  }
+}
+
+Eigen::VectorXd solve_normal(const Normal& N, const std::vector<char>& active) {
+  std::vector<int> map;
+  for (int i = 0; i < static_cast<int>(active.size()); ++i)
+    if (active[static_cast<std::size_t>(i)]) map.push_back(i);
+  const int m = static_cast<int>(map.size());
+  Eigen::MatrixXd H(m, m);
+  Eigen::VectorXd g(m);
+  for (int a = 0; a < m; ++a) {
+    g[a] = N.g[map[static_cast<std::size_t>(a)]];
+    for (int b = 0; b < m; ++b) H(a, b) = N.H(map[static_cast<std::size_t>(a)], map[static_cast<std::size_t>(b)]);
+  }
+  // A tiny ridge keeps unconstrained directions at 0 rather than undefined.
+  const double ridge = 1e-12 * std::max(1.0, H.diagonal().cwiseAbs().maxCoeff());
+  H.diagonal().array() += ridge;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt(H);
+  if (ldlt.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "Green's alignment: the normal equations are singular");
+  const Eigen::VectorXd y = ldlt.solve(-g);
+  Eigen::VectorXd x = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(active.size()));
+  for (int a = 0; a < m; ++a) x[map[static_cast<std::size_t>(a)]] = y[a];
+  return x;
+}
+
+using KDTree = nanoflann::KDTreeEigenMatrixAdaptor<RowMat, -1, nanoflann::metric_L2, true>;
+
+std::vector<int> nearest(const KDTree& tree, const RowMat& queries) {
+  std::vector<int> out(static_cast<std::size_t>(queries.rows()));
+  for (Eigen::Index i = 0; i < queries.rows(); ++i) {
+    Eigen::Index idx = 0;
+    double dist = 0;
+    tree.query(queries.row(i).data(), 1, &idx, &dist);
+    out[static_cast<std::size_t>(i)] = static_cast<int>(idx);
+  }
+  return out;
+}
+
+std::vector<int> nearest(const RowMat& data, const RowMat& queries) {
+  KDTree tree(static_cast<std::size_t>(data.cols()), std::cref(data), 10);
+  return nearest(tree, queries);
+}
+
+}  // namespace
+
+std::vector<int> farthest_point_samples(const Eigen::MatrixXd& E, int count, std::uint64_t seed) {
+  const int n = static_cast<int>(E.rows());
+  count = std::min(count, n);
+  std::vector<int> S;
+  if (count <= 0) return S;
+  std::mt19937_64 rng(seed);
+  int next = static_cast<int>(rng() % static_cast<std::uint64_t>(n));
+  Eigen::VectorXd dmin = Eigen::VectorXd::Constant(n, std::numeric_limits<double>::infinity());
+  for (int s = 0; s < count; ++s) {
+    S.push_back(next);
+    dmin = dmin.cwiseMin((E.rowwise() - E.row(next)).rowwise().squaredNorm());
+    Eigen::Index arg;
+    dmin.maxCoeff(&arg);
+    next = static_cast<int>(arg);
+  }
+  return S;
+}
+
+Eigen::MatrixXd functional_map_from_alignment(const SpectralShape& M, const SpectralShape& N, const Eigen::MatrixXd& B,
+                                              const Eigen::VectorXd& t) {
+  const int k = M.k(), d = k - 1;
+  Eigen::MatrixXd F = Eigen::MatrixXd::Zero(k, k);
+  // Eq. 5.11 with A_M = A_N = 1: F = Δ_M⁺ Bᵀ Δ_N + φ₁ tᵀ Δ_N + φ₁ φ₁ᵀ.
+  F(0, 0) = 1.0;
+  for (int j = 0; j < d; ++j) F(0, j + 1) = t[j] * N.lambda[j + 1];
+  for (int i = 0; i < d; ++i)
+    for (int j = 0; j < d; ++j) F(i + 1, j + 1) = B(j, i) * N.lambda[j + 1] / M.lambda[i + 1];
+  return F;
+}
+
+Eigen::MatrixXd functional_map_from_points(const SpectralShape& M, const SpectralShape& N, const std::vector<int>& T) {
+  if (static_cast<int>(T.size()) != M.num_vertices()) throw Error(ErrorKind::Usage, "the map needs one target per source vertex");
+  Eigen::MatrixXd pulled(M.num_vertices(), N.k());
+  for (int p = 0; p < M.num_vertices(); ++p) pulled.row(p) = N.phi.row(T[static_cast<std::size_t>(p)]);
+  return M.phi.transpose() * M.mass.asDiagonal() * pulled;
+}
+
+struct GreenAligner::Impl {
+  const SpectralShape& M;
+  const SpectralShape& N;
+  AlignmentOptions prepared;  // embedding, samples, seed, match_to_all
+  int d = 0;
+  Eigen::MatrixXd Gs, Gt;     // point embeddings (options.embedding), #V × (k − 1)
+  RowMat target;              // Gt, row-major: the k-d tree's points
+  std::unique_ptr<KDTree> target_tree;
+  std::vector<int> samples_source, samples_target;
+  RowMat St;                  // Gt at samples_target
+  Impl(const SpectralShape& M_, const SpectralShape& N_, const AlignmentOptions& opt) : M(M_), N(N_), prepared(opt) {}
+};
+
+GreenAligner::GreenAligner(const SpectralShape& M, const SpectralShape& N, const AlignmentOptions& opt)
+    : impl_(std::make_unique<Impl>(M, N, opt)) {
+  if (M.k() != N.k()) throw Error(ErrorKind::Usage, "both shapes need the same number of eigenpairs");
+  Impl& m = *impl_;
+  m.d = M.k() - 1;
+  m.Gs = point_embedding(M, opt.embedding);
+  m.Gt = point_embedding(N, opt.embedding);
+  m.target = m.Gt;
+  m.target_tree = std::make_unique<KDTree>(static_cast<std::size_t>(m.d), std::cref(m.target), 10);
+  // Samples by farthest points in the biharmonic metric (Algorithm 1, line 2).
+  m.samples_source = farthest_point_samples(point_embedding(M, EmbeddingKind::Green), opt.samples, opt.seed);
+  m.samples_target = farthest_point_samples(point_embedding(N, EmbeddingKind::Green), opt.samples, opt.seed + 1);
+  m.St.resize(static_cast<Eigen::Index>(m.samples_target.size()), m.d);
+  for (std::size_t i = 0; i < m.samples_target.size(); ++i) m.St.row(static_cast<Eigen::Index>(i)) = m.Gt.row(m.samples_target[i]);
+}
+
+GreenAligner::~GreenAligner() = default;
+GreenAligner::GreenAligner(GreenAligner&&) noexcept = default;
+GreenAligner& GreenAligner::operator=(GreenAligner&&) noexcept = default;
+
+namespace {
+// nearest() over the rows of `queries`, on `threads` threads (parallel_for; same results).
+std::vector<int> nearest_parallel(const KDTree& tree, const RowMat& queries, int threads) {
+  if (threads == 1) return nearest(tree, queries);
+  std::vector<int> out(static_cast<std::size_t>(queries.rows()));
+  const int chunk = 512, chunks = static_cast<int>((queries.rows() + chunk - 1) / chunk);
+  parallel_for(chunks, threads, [&](int c) {
+    const Eigen::Index end = std::min<Eigen::Index>(queries.rows(), static_cast<Eigen::Index>(c + 1) * chunk);
+    for (Eigen::Index i = static_cast<Eigen::Index>(c) * chunk; i < end; ++i) {
+      Eigen::Index idx = 0;
+      double dist = 0;
+      tree.query(queries.row(i).data(), 1, &idx, &dist);
+      out[static_cast<std::size_t>(i)] = static_cast<int>(idx);
+    }
+  });
+  return out;
+}
+}  // namespace
+
+std::vector<int> GreenAligner::images(const AlignmentResult& r, const std::vector<int>& source_vertices) const {
+  const Impl& m = *impl_;
+  RowMat q(static_cast<Eigen::Index>(source_vertices.size()), m.d);
+  for (std::size_t i = 0; i < source_vertices.size(); ++i) {
+    const int v = source_vertices[i];
+    if (v < 0 || v >= m.M.num_vertices()) throw Error(ErrorKind::Usage, "vertex " + std::to_string(v) + " is out of range");
+    q.row(static_cast<Eigen::Index>(i)) = (r.B * m.Gs.row(v).transpose() + r.t).transpose();
+  }
+  return nearest(*m.target_tree, q);
+}
+
+AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, const std::vector<FunctionalConstraint>& D0,
+                                    const AlignmentOptions& opt) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  const Impl& m = *impl_;
+  const SpectralShape& M = m.M;
+  const SpectralShape& N = m.N;
+  if (opt.embedding != m.prepared.embedding || opt.samples != m.prepared.samples || opt.seed != m.prepared.seed ||
+      opt.match_to_all != m.prepared.match_to_all)
+    throw Error(ErrorKind::Usage, "the alignment's embedding, samples, seed and match_to_all must be those the aligner was prepared with");
+  if (C0.empty() && D0.empty()) throw Error(ErrorKind::Usage, "at least one point or functional constraint is needed");
+  if (opt.alpha < 0 || opt.alpha > 1) throw Error(ErrorKind::Usage, "alpha must lie in [0, 1]");
+  for (const auto& [p, q] : C0)
+    if (p < 0 || p >= M.num_vertices() || q < 0 || q >= N.num_vertices())
+      throw Error(ErrorKind::Usage, "constraint (" + std::to_string(p) + ", " + std::to_string(q) + ") is out of range");
+  const int d = m.d;
+  const Eigen::MatrixXd& Gs = m.Gs;
+  const Eigen::MatrixXd& Gt = m.Gt;
+  // With the delta embedding the "eigenvalue" scaling of Eq. 5.11 does not apply: F and B are
+  // then the same map (δ coefficients), so λ ≡ 1 there.
+  const bool green = opt.embedding == EmbeddingKind::Green;
+  const Eigen::VectorXd lam_s = green ? Eigen::VectorXd(M.lambda.tail(d)) : Eigen::VectorXd::Ones(d);
+  const Eigen::VectorXd lam_t = green ? Eigen::VectorXd(N.lambda.tail(d)) : Eigen::VectorXd::Ones(d);
+  std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>> fh;
+  for (const FunctionalConstraint& c : D0) fh.emplace_back(spectral_coefficients(M, c.source), spectral_coefficients(N, c.target));
+
+  AlignmentResult res;
+  const int U = d * d + 2 * d;
+  auto unpack = [&](const Eigen::VectorXd& x) {
+    res.B = Eigen::Map<const RowMat>(x.data(), d, d);
+    res.t = x.segment(d * d, d);
+    res.t_tilde = x.segment(d * d + d, d);
+  };
+  // Initial solve, Eq. 5.27: t = t̃ = 0, ε‖B‖²_F.
+  {
+    Normal Ne(d);
+    add_points(Ne, Gs, Gt, C0, lam_s, lam_t, opt.alpha, false);
+    add_functional(Ne, fh, lam_s, lam_t, opt.alpha, false);
+    for (int i = 0; i < d * d; ++i) Ne.H(i, i) += opt.epsilon;
+    std::vector<char> active(static_cast<std::size_t>(U), 0);
+    for (int i = 0; i < d * d; ++i) active[static_cast<std::size_t>(i)] = 1;
+    const Eigen::VectorXd x = solve_normal(Ne, active);
+    unpack(x);
+    res.energy.push_back(Ne.energy(x));
+    if (opt.progress && !opt.progress(0, res.energy.back())) throw Error(ErrorKind::Cancelled, "alignment cancelled");
+  }
+  res.samples_source = m.samples_source;
+  res.samples_target = m.samples_target;
+  const RowMat& St = m.St;
+  RowMat Ss(static_cast<Eigen::Index>(res.samples_source.size()), d);
+  std::vector<char> all(static_cast<std::size_t>(U), 1);
+  if (opt.alpha <= 0)
+    for (int i = 0; i < d; ++i) all[static_cast<std::size_t>(d * d + d + i)] = 0;
+  for (int it = 1; it <= opt.iterations; ++it) {
+    // Eq. 5.28 between the sample sets, both directions.
+    for (std::size_t i = 0; i < res.samples_source.size(); ++i)
+      Ss.row(static_cast<Eigen::Index>(i)) = (res.B * Gs.row(res.samples_source[i]).transpose() + res.t).transpose();
+    std::vector<std::pair<int, int>> C1;
+    if (opt.match_to_all) {
+      const RowMat moved_all = (Gs * res.B.transpose()).rowwise() + res.t.transpose();
+      const std::vector<int> fwd = nearest(*m.target_tree, Ss);
+      const std::vector<int> bwd = nearest(moved_all, St);
+      for (std::size_t i = 0; i < fwd.size(); ++i) C1.emplace_back(res.samples_source[i], fwd[i]);
+      for (std::size_t j = 0; j < bwd.size(); ++j) C1.emplace_back(bwd[j], res.samples_target[j]);
+    } else {
+      const std::vector<int> fwd = nearest(St, Ss), bwd = nearest(Ss, St);
+      for (std::size_t i = 0; i < fwd.size(); ++i) C1.emplace_back(res.samples_source[i], res.samples_target[static_cast<std::size_t>(fwd[i])]);
+      for (std::size_t j = 0; j < bwd.size(); ++j) C1.emplace_back(res.samples_source[static_cast<std::size_t>(bwd[j])], res.samples_target[j]);
+    }
+    // Eq. 5.29.
+    Normal Ne(d);
+    add_points(Ne, Gs, Gt, C0, lam_s, lam_t, opt.alpha, true);
+    add_functional(Ne, fh, lam_s, lam_t, opt.alpha, true);
+    add_points(Ne, Gs, Gt, C1, lam_s, lam_t, opt.alpha, true);
+    const Eigen::VectorXd x = solve_normal(Ne, all);
+    unpack(x);
+    res.energy.push_back(Ne.energy(x));
+    if (opt.progress && !opt.progress(it, res.energy.back())) throw Error(ErrorKind::Cancelled, "alignment cancelled");
+  }
+  // Dense maps (Algorithm 1, line 7).
+  if (opt.maps != AlignmentOptions::Maps::None) {
+    const RowMat moved = ((Gs * res.B.transpose()).rowwise() + res.t.transpose());
+    res.source_to_target = nearest_parallel(*m.target_tree, moved, opt.threads);
+    if (opt.maps == AlignmentOptions::Maps::Both) {
+      const KDTree moved_tree(static_cast<std::size_t>(d), std::cref(moved), 10);
+      res.target_to_source = nearest_parallel(moved_tree, m.target, opt.threads);
+    }
+  }
+  res.F = green ? functional_map_from_alignment(M, N, res.B, res.t) : Eigen::MatrixXd();
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+AlignmentResult align_green(const SpectralShape& M, const SpectralShape& N, const std::vector<std::pair<int, int>>& C0,
+                            const std::vector<FunctionalConstraint>& D0, const AlignmentOptions& opt) {
+  const auto t0 = std::chrono::steady_clock::now();
+  if (M.k() != N.k()) throw Error(ErrorKind::Usage, "both shapes need the same number of eigenpairs");
+  if (C0.empty() && D0.empty()) throw Error(ErrorKind::Usage, "at least one point or functional constraint is needed");
+  if (opt.alpha < 0 || opt.alpha > 1) throw Error(ErrorKind::Usage, "alpha must lie in [0, 1]");
+  AlignmentResult r = GreenAligner(M, N, opt).solve(C0, D0, opt);
+  r.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return r;
+}
+
+}  // namespace meshmatch
