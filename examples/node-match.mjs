@@ -8,12 +8,12 @@
 // Prints a JSON summary: vertex counts, the QAP certificate and its k best solutions, the
 // sparse and dense correspondence counts, seconds per stage and the engine's memory.
 //
-// In a project that installed the package: `import { createMatcher } from 'meshmatch'`.
+// In a project that installed the package: `import { createEngine } from 'meshmatch'`.
 import fs from 'node:fs';
 import path from 'node:path';
 import { fileURLToPath } from 'node:url';
 
-import { createMatcher, formatFromName } from 'meshmatch';
+import { createEngine, formatFromName } from 'meshmatch';
 
 const args = process.argv.slice(2);
 const flag = (name) => {
@@ -34,7 +34,7 @@ const here = path.dirname(fileURLToPath(import.meta.url));
 const [source = path.join(here, '..', 'web', 'assets', 'default_a.glb'),
   target = path.join(here, '..', 'web', 'assets', 'default_b.glb')] = args;
 
-const engine = await createMatcher({ threads });
+const engine = await createEngine({ threads });
 try {
   const a = await engine.loadMesh(fs.readFileSync(source), formatFromName(source));
   const b = await engine.loadMesh(fs.readFileSync(target), formatFromName(target));

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Builds the WebAssembly engine twice (single-threaded fallback and pthreads) and assembles
-#   dist/meshmatch/{meshmatch.mjs,worker.mjs,meshmatch.d.ts}
+#   dist/meshmatch/{meshmatch.mjs,worker.mjs,meshmatch.d.mts}
 #   dist/meshmatch/st/{meshmatch_engine.mjs,.wasm,meshmatch_engine_node.cjs,.wasm}
 #   dist/meshmatch/mt/ the same plus the pthread worker scripts (*.worker.js)
 # Idempotent; incremental (cmake) when nothing changed.
@@ -38,7 +38,8 @@ mkdir -p "$out/st" "$out/mt"
 put() { cmp -s "$1" "$2" 2>/dev/null || cp -p "$1" "$2"; }
 put wasm/meshmatch.mjs "$out/meshmatch.mjs"
 put wasm/worker.mjs "$out/worker.mjs"
-put wasm/meshmatch.d.ts "$out/meshmatch.d.ts"
+put wasm/meshmatch.d.mts "$out/meshmatch.d.mts"
+rm -f "$out/meshmatch.d.ts"  # (the name before 23 Dec: TypeScript read it as CommonJS)
 for f in meshmatch_engine.mjs meshmatch_engine.wasm meshmatch_engine_node.cjs meshmatch_engine_node.wasm; do
   put "build/wasm-st/wasm/$f" "$out/st/$f"
   put "build/wasm-mt/wasm/$f" "$out/mt/$f"

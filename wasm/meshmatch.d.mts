@@ -78,7 +78,7 @@ export interface Geometry {
 }
 
 /**
- * The Laplace–Beltrami operator (core/laplacian.h). 'intrinsic' (the default of spectrum,
+ * The Laplace–Beltrami operator (core/include/meshmatch/operators/laplacian.h). 'intrinsic' (the default of spectrum,
  * distance and landmarks): the
  * cotan formula on the intrinsic Delaunay triangulation of the same surface and vertices (edge
  * flips on intrinsic lengths until every edge is locally Delaunay, mollified; non-manifold
@@ -359,7 +359,7 @@ export interface MatchProgressEvent {
   fraction: number;
 }
 
-/** Options left out take the engine's defaults (core/matcher.h MatchOptions; values below as of this build). */
+/** Options left out take the engine's defaults (core/include/meshmatch/matcher/matcher.h MatchOptions; values below as of this build). */
 export interface MatchOptions {
   /** Source feature points (default 10; the target gets max(18, this) candidates and the exact partial QAM matches min(10, this) pairs: every source feature by default). */
   featurePoints?: number;
@@ -408,7 +408,7 @@ export interface MatchOptions {
   /**
    * Refine the final map by geodesic trilateration (default true): each point goes where its
    * geodesic distances to the consistent landmark images match its distances to the source's
-   * landmarks (core/geodesic_trilateration.h). Repairs misplaced parts (tails, legs) of a
+   * landmarks (core/include/meshmatch/geodesic/geodesic_trilateration.h). Repairs misplaced parts (tails, legs) of a
    * correct hypothesis; costs two batches of landmark distance fields on the target.
    */
   trilaterate?: boolean;
@@ -747,5 +747,5 @@ export interface Engine {
  */
 export function createEngine(options?: EngineOptions): Promise<Engine>;
 
-/** The same function as createEngine (the name the npm README uses). */
+/** @deprecated The same function as createEngine, under its old name: use createEngine. */
 export const createMatcher: typeof createEngine;

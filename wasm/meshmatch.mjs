@@ -22,7 +22,7 @@
 // `signal` (AbortSignal) rejects it with kind 'cancelled' at once; see createEngine for how
 // the running engine is stopped.
 //
-// Types: meshmatch.d.ts next to this file.
+// Types: meshmatch.d.mts next to this file.
 
 const KINDS = new Set([
   'usage', 'io', 'parse', 'invalid_mesh', 'unsupported', 'too_large', 'numerical', 'cancelled', 'internal',
@@ -85,7 +85,7 @@ function toBytes(bytes) {
 const usage = (message) => new MeshmatchError('usage', message);
 const METHODS = ['heat', 'exact'];
 const EMBEDDINGS = ['green', 'delta'];
-// The Laplace–Beltrami operator (core/laplacian.h): 'intrinsic' (default of spectrum, distance,
+// The Laplace–Beltrami operator (core/include/meshmatch/operators/laplacian.h): 'intrinsic' (default of spectrum, distance,
 // landmarks) = the cotan formula on the intrinsic Delaunay triangulation (edge flips, every
 // weight ≥ 0; robust on badly shaped triangles), 'cotan' = on the mesh's own triangles (the
 // default of align and match, by measurement: bench/README "Robust operators").
@@ -574,7 +574,7 @@ class Engine {
    * freeMatch() / freeMesh().
    * @returns {Promise<Match>}
    */
-  // Options left undefined take the engine's defaults (core/matcher.h MatchOptions).
+  // Options left undefined take the engine's defaults (core/include/meshmatch/matcher/matcher.h MatchOptions).
   match(sourceId, targetId, { featurePoints, kBest, landmarks, pmf, symmetricFlips, symmetricFlipsAlways, selectByCurvature, verifyAll,
     trilaterate, largestComponent, maxVertices, upsampleMaps, secondFeatureSet, refine, finalists, finalistScore, orientationWeight, pmfSamples, eigenpairs, iterations, qapTimeLimit, laplacian, onProgress = undefined, signal = undefined } = {}) {
     let options;
@@ -727,7 +727,7 @@ async function nodeCores() {
   return typeof os.availableParallelism === 'function' ? os.availableParallelism() : os.cpus().length;
 }
 
-/** The name the npm README uses: the same function as createEngine. */
+/** @deprecated The same function as createEngine, under its old name: use createEngine. */
 export const createMatcher = createEngine;
 
 // SharedArrayBuffer can be posted to a worker in Node and in cross-origin isolated pages.

@@ -45,7 +45,7 @@ test('match wolf0 → wolf1 (same vertex order): map, report, certified QAP, acc
     // (null: not verified, its QAP cost is above twice the cheapest)
     assert.ok(j.qap.curvature.every((h, i) => (h === null) === (j.qap.distortion[i] === null) && (h === null || (h >= -1 && h <= 1))));
     assert.notEqual(j.qap.curvature[j.qap.chosen], null);
-    // The final map was trilaterated (core/geodesic_trilateration.h).
+    // The final map was trilaterated (core/include/meshmatch/geodesic/geodesic_trilateration.h).
     assert.ok(j.trilateration.anchors >= 3 && j.trilateration.moved >= 0 && j.trilateration.moved <= 1 && j.trilateration.fields >= 48, JSON.stringify(j.trilateration));
     const report = JSON.parse(readFileSync(rep, 'utf8'));
     // Two runs on meshes ≤ 15k vertices (feature points spaced at 0.2, then 0.1 of the diameter);

@@ -1,4 +1,4 @@
-// The Laplace–Beltrami operator option (core/laplacian.h) in the WASM engine: 'intrinsic'
+// The Laplace–Beltrami operator option (core/include/meshmatch/operators/laplacian.h) in the WASM engine: 'intrinsic'
 // (default) and 'cotan' for spectrum, distance, landmarks and align, their reports, the same
 // numbers as the native CLI, and usage errors — both builds.
 import assert from 'node:assert/strict';

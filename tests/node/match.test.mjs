@@ -47,7 +47,7 @@ for (const build of BUILDS) {
       const stages = [];
       const lastFraction = {};
       const K = 3;
-      // Engine defaults except kBest (the matcher's defaults are tuned in core/matcher.h).
+      // Engine defaults except kBest (the matcher's defaults are tuned in core/include/meshmatch/matcher/matcher.h).
       const m = await engine.match(a.id, b.id, {
         kBest: K,
         onProgress: (p) => {
@@ -59,7 +59,7 @@ for (const build of BUILDS) {
       });
       assert.equal(stages[0], 'prepare');
       assert.equal(stages.at(-1), 'refine');  // (the refine stage: tests/node/refine.test.mjs)
-      // The matcher's default operator is the mesh's own cotan one (measured; core/matcher.h).
+      // The matcher's default operator is the mesh's own cotan one (measured; core/include/meshmatch/matcher/matcher.h).
       assert.equal(m.laplacian.kind, 'cotan');
       for (const side of ['source', 'target']) assert.ok(m.laplacian[side].kind === 'cotan' && m.laplacian[side].flips === 0);
       // In pipeline order, also with two runs (the second feature set): the bindings forward a
@@ -115,7 +115,7 @@ for (const build of BUILDS) {
         const used = [...s.permutation].filter((p) => p >= 0);
         assert.ok(used.length >= 3 && used.every((p) => p < nt) && new Set(used).size === used.length);
       }
-      // The matcher may pick another of the k best than the cheapest (core/matcher.h).
+      // The matcher may pick another of the k best than the cheapest (core/include/meshmatch/matcher/matcher.h).
       assert.ok(Number.isInteger(m.chosen) && m.chosen >= 0 && m.chosen < m.solutions.length);
       assert.equal(m.qap.certified, true);
       assert.ok(Number.isInteger(m.qap.nodes) && m.qap.nodes > 0, `nodes ${m.qap.nodes}`);

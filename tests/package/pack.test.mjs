@@ -44,7 +44,7 @@ test('npm pack: the engine, its types, README and LICENSE — nothing else', () 
     assert.ok(!p.startsWith('tests/') && !p.includes('shared/') && !p.startsWith('web/'), p);
   }
   for (const want of ['package.json', 'README.md', 'LICENSE', 'dist/meshmatch/meshmatch.mjs', 'dist/meshmatch/worker.mjs',
-    'dist/meshmatch/meshmatch.d.ts']) assert.ok(files.includes(want), `missing ${want}`);
+    'dist/meshmatch/meshmatch.d.mts']) assert.ok(files.includes(want), `missing ${want}`);
   for (const build of ['st', 'mt'])
     for (const f of ['meshmatch_engine.mjs', 'meshmatch_engine.wasm', 'meshmatch_engine_node.cjs', 'meshmatch_engine_node.wasm'])
       assert.ok(files.includes(`dist/meshmatch/${build}/${f}`), `missing ${build}/${f}`);
@@ -94,4 +94,30 @@ test('installs offline with zero dependencies; the example matches the default p
   const r = spawnSync('node', ['node-match.mjs', path.join(app, 'nope.off'), DEFAULT_B], { cwd: app, encoding: 'utf8' });
   assert.equal(r.status, 1);
   assert.equal(JSON.parse(r.stderr.trim().split('\n').pop()).kind, 'io');
+});
+
+// TypeScript (ESM, moduleResolution nodenext) reads the installed package's types as ESM and
+// type-checks examples/typescript/match.mts; a wrongly typed option must fail the same check.
+test('the types: tsc --noEmit accepts the TypeScript example and rejects a wrongly typed option', () => {
+  const app = path.join(tmp, 'ts');
+  fs.mkdirSync(app);
+  fs.writeFileSync(path.join(app, 'package.json'), JSON.stringify({ name: 'meshmatch-ts', version: '1.0.0', private: true, type: 'module' }));
+  run('npm', ['install', '--offline', '--no-audit', '--no-fund', '--ignore-scripts', tarball], app);
+  const pkg = JSON.parse(fs.readFileSync(path.join(app, 'node_modules', 'meshmatch', 'package.json'), 'utf8'));
+  assert.equal(pkg.exports['.'].types, './dist/meshmatch/meshmatch.d.mts');
+  assert.equal(pkg.exports['./worker'], './dist/meshmatch/worker.mjs');
+  fs.copyFileSync(path.join(root, 'examples', 'typescript', 'match.mts'), path.join(app, 'match.mts'));
+  fs.writeFileSync(path.join(app, 'bad.mts'), [
+    "import { createEngine } from 'meshmatch';",
+    'const engine = await createEngine();',
+    "await engine.match(0, 1, { kBest: 'eight' });", ''].join('\n'));
+  const tsc = path.join(root, 'node_modules', 'typescript', 'bin', 'tsc');
+  const check = (file) => spawnSync('node', [tsc, '--noEmit', '--strict', '--target', 'es2022', '--module', 'nodenext',
+    '--moduleResolution', 'nodenext', '--typeRoots', path.join(root, 'node_modules', '@types'), '--types', 'node', file],
+  { cwd: app, encoding: 'utf8', timeout: 120000 });
+  const good = check('match.mts');
+  assert.equal(good.status, 0, `tsc on the example:\n${good.stdout}${good.stderr}`);
+  const bad = check('bad.mts');
+  assert.notEqual(bad.status, 0, 'tsc accepted a string for kBest');
+  assert.match(bad.stdout, /bad\.mts\(3,\d+\): error TS2322/);
 });
