@@ -60,32 +60,15 @@ struct MatchOptions {
   // Feature points (§6.4.2: extrema of the average geodesic distance, then farthest points):
   // `feature_points` on the source, `target_candidates` on the target; the partial QAM
   // (isometry_qam, Eq. 6.21 with the kernel of Eq. 6.24) matches the `qam_pairs` most
-  // consistent of them exactly.
-  // 17 Dec: target_candidates 14 → 18 and qam_pairs 8 → 10 (every source feature matched).
-  // With 8 of 10 the QAM's cheapest matchings were often near-copies of one wrong matching, so
-  // that fewer than k_best distinct hypotheses came out and none was right (TOSCA cat3 → 4:
-  // two, 0.10 under 0.25 at best; with 10 of 18: eight, and the chosen one 0.90). Run end to
-  // end on 152 pairs (60 benchmark pairs, 92 untouched ones; bench/README "17 Dec (morning)"):
-  // 0.901 → 0.935 under 0.25 (TOSCA 0.923 → 0.933, FAUST 0.907 → 0.949, SCAPE 0.952 → 0.942,
-  // SHREC'07 0.832 → 0.919); 25 pairs gain, 13 lose (TOSCA michael1 → 3 1.00 → 0.18, SCAPE
-  // 002 → 003 1.00 → 0.71); on the 68 pairs drawn last −0.02. The price is a larger QAM search
-  // (SHREC'07 241 → 245: 0.29M → 28M nodes, 5.5 s native; its budget is 50M). Since the
-  // QAM's look-ahead cut (qam_look_ahead), the same search visits 0.45M nodes.
+  // consistent of them exactly. 10 of 18: with fewer candidates the QAM's cheapest matchings
+  // were often near-copies of one wrong matching (docs/tuning_log.md "feature_points").
   int feature_points = 10;
   int target_candidates = 18;
   // The Laplace–Beltrami operator of every stage that uses one: the spectrum of the Green's
-  // embeddings (ch. 5) and the heat-method fields (landmarks above
-  // exact_landmarks_max_vertices, feature_geodesics = Heat). The mean curvature keeps the
-  // extrinsic cotan operator either way (Δx = 2Hn is exact for it: it is the area gradient;
-  // an intrinsic triangle's coordinates are not linear).
-  // 23 Dec, measured on the 62 benchmark pairs (bench/README "Robust operators"): Cotan 0.979
-  // under 0.25, mean error 0.0553; Intrinsic 0.965, 0.0575 — it loses FAUST 001 → 042 (1.00 →
-  // 0.19, the turned twin), TOSCA cat2 → 3 (1.00 → 0.93) and centaur0 → 1 (1.00 → 0.97) and
-  // gains none; on the 49 pairs both get right the mean error is the same (0.0410 / 0.0413).
-  // The spectra differ little (TOSCA 5k victoria0: λ₁ ·10⁴ 2.2466 cotan, 2.2453 intrinsic);
-  // the selection rules, set on cotan maps, tip the other way on those pairs. So the matcher
-  // keeps Cotan ("switch only where it does not lose accuracy"), as does `meshmatch align`;
-  // spectrum, distance and geodesic default to Intrinsic.
+  // embeddings (ch. 5) and the heat-method fields. The mean curvature keeps the extrinsic cotan
+  // operator either way (Δx = 2Hn is exact for it). Cotan by measurement: Intrinsic lost three
+  // benchmark pairs and gained none (docs/tuning_log.md "laplacian"; bench/README "Robust
+  // operators"); spectrum, distance and geodesic default to Intrinsic.
   LaplacianKind laplacian = LaplacianKind::Cotan;
   int qam_pairs = 10;
   int k_best = 8;            // distinct QAM hypotheses offered (symmetric flips are usually among them;
@@ -153,13 +136,9 @@ struct MatchOptions {
   // Among the k best QAM hypotheses, take the one whose dense map (Green's alignment with
   // verify_iterations iterations) has the lowest isometric distortion: the mean
   // |d(x, y) − d'(T x, T y)| over pairs of verify_samples farthest-point samples (landmark
-  // bounds d_min, Eq. 3.3). The QAM cost only sees the feature points, which are never
-  // perfectly repeatable; the distortion measures the whole surface. Only hypotheses whose QAM
-  // cost is at most verify_cost_ratio × the cheapest compete: one that is far worse at the
-  // features is wrong there, and a lower dense distortion is then an artefact of the
-  // interpolation (TOSCA victoria: legs swapped, cost 1.01 against 0.23, distortion 0.029
-  // against 0.036). Distortions within a factor (1 + verify_tie) count as equal: those get a
-  // closer look (resolve_ties), or else the cheapest of them is taken.
+  // bounds d_min, Eq. 3.3). Only hypotheses whose QAM cost is at most verify_cost_ratio × the
+  // cheapest compete (hypothesis_competes); distortions within (1 + verify_tie) tie, then the
+  // cheapest is taken (select_hypothesis). (docs/tuning_log.md "select_by_distortion")
   bool select_by_distortion = true;
   int verify_iterations = 5;
   int verify_samples = 300;
@@ -175,16 +154,12 @@ struct MatchOptions {
   // MatchOptions::finalists), for offline replays of the finalist rules and diagnostics.
   bool keep_finalist_maps = false;
   double verify_tie = 0.05;
-  // Mirror images have (nearly) the same distortion as the true map: intrinsic measures cannot
-  // tell them apart. The orientation score (map_orientation: the sign of the map's Jacobian on
-  // small geodesic disks, relative to each mesh's winding) can: +1 preserving, −1 mirror.
-  // Measured on the verification maps of the TOSCA/FAUST/SCAPE benchmark pairs: correct maps
-  // +0.5…+1.0, mirror images −0.5…−1.0, maps wrong elsewhere (legs swapped) ≈ 0; the ground
-  // truth scores +1.000 and its symmetric flip −1.000. With prefer_orientation: if the
-  // lowest-distortion competing hypothesis scores ≤ −orientation_threshold and some competing
-  // one ≥ orientation_threshold with distortion ≤ mirror_distortion_ratio × the lowest, only
-  // those compete; otherwise the ones scoring ≤ −orientation_threshold are dropped. Then the
-  // cost/tie rule above.
+  // Mirror images have (nearly) the same distortion as the true map. The orientation score
+  // (map_orientation: the sign of the map's Jacobian on small geodesic disks, relative to each
+  // mesh's winding; +1 preserving, −1 mirror) can tell them apart. With prefer_orientation the
+  // clear mirror images (score ≤ −orientation_threshold) are dropped, or replaced by a clearly
+  // preserving one within mirror_distortion_ratio of the lowest distortion (select_hypothesis).
+  // (docs/tuning_log.md "prefer_orientation")
   bool prefer_orientation = true;
   double mirror_distortion_ratio = 1.5;
   double orientation_threshold = 0.5;
@@ -198,208 +173,91 @@ struct MatchOptions {
   // appended to the solutions (MatchSolution::flipped_from).
   bool symmetric_flips = true;
   // Also when no hypothesis reverses orientation: the flip_hypotheses lowest-distortion ones are
-  // flipped (with the orientation constraints a left/right-swapped hypothesis no longer comes
-  // out as a mirror image, so the trigger above rarely fires). Measured on the 48 benchmark
-  // pairs (13 Dec, exact evaluation): TOSCA victoria1 → 2 0.73 → 0.99, michael1 → 2 0.62 →
-  // 0.99, horse0 → 6 0.89 → 1.00, FAUST 001 → 042 0.18 → 0.73, SCAPE 000 → 004 0.63 → 1.00,
-  // SHREC'07 381 → 385 0.86 → 0.95, but 381 → 382 0.95 → 0.71; +1.5 summed over the 48. Costs
-  // a self-QAM and up to flip_hypotheses × flip_symmetries more verifications.
+  // flipped (with the orientation constraints a left/right-swapped hypothesis rarely comes out
+  // as a mirror image). Costs a self-QAM and up to flip_hypotheses × flip_symmetries more
+  // verifications. (docs/tuning_log.md "symmetric_flips_always")
   bool symmetric_flips_always = true;
-  // Hypotheses whose verification distortions tie (within verify_tie) are looked at closer:
-  // each is aligned with all alignment.iterations and the lowest distortion then wins, instead
-  // of the cheapest. TOSCA hires cat0 → 1: hypotheses 1 (wrong) and 4 (right) tie at 0.0595
-  // against 0.0591 after verify_iterations; the closer look takes 4 (0.10 → 1.00 under 0.25).
-  // Measured on the 38 benchmark pairs (13 Dec, bench/README.md): also SHREC'07 243 → 245
-  // 0.25 → 0.67 and SCAPE 000 → 003 0.76 → 1.00, but SCAPE 000 → 004 0.77 → 0.66 and 000 → 006
-  // 0.97 → 0.31 (its tied hypotheses are partly wrong in different ways); the others unchanged.
-  // (Only with select_by_curvature off.)
+  // Hypotheses whose verification distortions tie (within verify_tie) are each aligned with all
+  // alignment.iterations and the lowest distortion then wins, instead of the cheapest. Only with
+  // select_by_curvature off (inert under the defaults). (docs/tuning_log.md "resolve_ties")
   bool resolve_ties = true;
   int flip_hypotheses = 2;
   int flip_symmetries = 2;
-  // Refinement rounds of the final alignment: the refine_samples farthest-point samples whose
-  // images are geodesically consistent (below-median distortion) are added as constraints.
-  // One round: TOSCA centaur0→1 0.91 → 1.00 under 0.25 (exact-geodesic evaluation); a second
-  // round changed nothing measurable.
   // Orientation constraints: every pair (a, b) of matched feature points gives the signed area
   // functions ⟨n, ∇d_a × ∇d_b⟩ of their geodesic distance fields on both shapes, odd under
-  // reflections (core/include/meshmatch/maps/orientation_functions.h), added to every alignment (verification and
-  // final) as functional constraints (Eq. 5.26) with this total weight; 0 turns them off.
-  // Without them the alignment of a human from hands, feet and head (near one plane) leaves
-  // the sign of the front/back-odd embedding directions free and often comes out partly
-  // mirrored front to back. Measured (13 Dec, heat-geodesic evaluation, best of the offered
-  // hypotheses per pair): TOSCA michael0→2 0.94 → 0.99, FAUST 010→033 0.90 → 1.00, 000→021
-  // 0.90 → 1.00, 001→042 0.90 → 0.99, SCAPE 000→001 0.95 → 1.00, 000→005 0.95 → 1.00; 0.933 →
-  // 0.941 averaged over the 38 benchmark pairs (SHREC'07 384→387 0.95 → 0.62, a flip that is
-  // no longer offered). The hypotheses then all come out orientation-preserving, so a human's
-  // left/right-swapped hypothesis becomes its 180°-turned twin (front ↔ back), which the
-  // distortion does not see (SCAPE 000→001: twin 0.017, truth 0.031) and the curvature does.
+  // reflections (orientation_functions.h), added to every alignment (verification and final) as
+  // functional constraints (Eq. 5.26) with this total weight; 0 turns them off. Without them a
+  // human aligned from hands, feet and head (near one plane) often comes out partly mirrored
+  // front to back. (docs/tuning_log.md "orientation_weight")
   double orientation_weight = 0.01;
-  // Selection by curvature: after dropping the clear mirror images (orientation score ≤
-  // −orientation_threshold, with prefer_orientation), the competing hypothesis with the highest
-  //   h − curvature_distortion_weight · ln(d / d_lowest),
-  // h its curvature agreement (MatchResult::curvature: the area-weighted correlation of the two
-  // mean curvatures under its verification map, core/include/meshmatch/operators/mean_curvature.h), d its distortion: 10 %
-  // more distortion costs 0.01 of correlation, twice the distortion 0.07. Off: the
-  // distortion/tie rule above. Measured on the 38 benchmark pairs (13 Dec, heat-geodesic
-  // evaluation, the per-hypothesis accuracies of one run, simulated): weights 0.07 to 0.12 all
-  // give 0.859 averaged; 0.03 gives 0.842 (SHREC'07 381 → 382 takes a flat-curvature wrong
-  // one), 0.2 gives 0.842 (SCAPE 000 → 001 takes the turned twin, whose distortion is 0.55×
-  // the truth's); the distortion rule 0.759 with the orientation constraints.
+  // Selection by curvature: after dropping the clear mirror images, the competing hypothesis
+  // with the highest h − curvature_distortion_weight · ln(d / d_lowest), h its curvature
+  // agreement (MatchResult::curvature, mean_curvature.h), d its distortion (rank_hypotheses).
+  // Off: the distortion rule above. (docs/tuning_log.md "select_by_curvature")
+  // refine_rounds / refine_samples: rounds of the final alignment that add the refine_samples
+  // farthest-point samples whose images are geodesically consistent (below-median distortion)
+  // as constraints; a second round changed nothing measurable.
   bool select_by_curvature = true;
   double curvature_distortion_weight = 0.1;
   int refine_rounds = 1;
   int refine_samples = 100;
-  // Finalists. The verification maps (verify_iterations, no refinement, no trilateration) are
-  // rough: on partly matched shapes the selection score above separates their hypotheses by
-  // less than it varies (TOSCA cat1 → 2: its best verification map is 0.79 under 0.25 and ranks
-  // fourth). So the `finalists` best competing hypotheses by that score, those within
-  // finalist_margin of the best, each get the whole final stage (alignment, refinement,
-  // trilateration, re-alignment), and their final maps decide (finalist_score below;
-  // MatchResult::final_cycle, final_orientation, final_distortion, final_curvature). 1 turns
-  // it off; each finalist costs one
-  // align stage (the finalists' trilaterations share target fields whose sources lie within
-  // the reuse_radius: TrilaterationFieldCache). Only with select_by_curvature and for run()
-  // (rerun() takes the solution given). Measured on the 48 benchmark pairs (16 Dec, exact
-  // evaluation, bench/README.md), 4 finalists deciding by the cycle rule below: TOSCA 0.959 →
-  // 0.993 under 0.25 (cat0 → 4 0.59 → 0.96, cat1 → 2 0.61 → 0.96, cat0 → 3 0.965 → 1.00),
-  // SHREC'07 0.767 → 0.771 (381 → 382 0.95 → 1.00, 243 → 245 0.25 → 0.33, 383 → 386 1.00 →
-  // 0.905), FAUST and SCAPE unchanged; all 48 0.915 → 0.931; align-stage seconds 2.1×.
-  // Deciding by the curvature score on the final maps instead (3 finalists) was worse: −0.73
-  // summed over 29 pairs (SHREC'07 241 → 242 0.75 → 0.17, victoria0 → 2 0.99 → 0.59). The
-  // ratio 0.85 was set on these pairs. On 14 fresh pairs added afterwards (benchmark group 4)
-  // the finalists changed 2: TOSCA cat1 → 3 0.86 → 0.90, FAUST 041 → 001 0.46 → 0.20 (a turned
-  // twin won, cycle ratio 0.73 against a partly wrong best-ranked map): 0.783 → 0.767 over the
-  // 14, 0.801 → 0.818 with the flip allowed.
-  // 17 Dec: 6 finalists within 0.15 deciding by GuardedCurvature (below; figures at
-  // finalist_distortion_ratio). 4 within 0.2 or 8 within 0.2 scored the same on the held-out
-  // pairs in the offline simulation; 6 is the cost compromise (5k WASM 8.7 s single-threaded).
+  // Finalists. The verification maps are rough, so the `finalists` best competing hypotheses by
+  // the selection score, those within finalist_margin of the best (select_finalists), each get
+  // the whole final stage (alignment, refinement, trilateration, re-alignment), and their final
+  // maps decide (finalist_score). 1 turns it off; each finalist costs up to one align stage
+  // (trilaterations share target fields: TrilaterationFieldCache). Only with
+  // select_by_curvature, in run(). (docs/tuning_log.md "finalists")
   int finalists = 6;
   double finalist_margin = 0.15;
   // Only where both shapes have at most this many vertices (measured on 4k–12.5k-vertex pairs;
   // at 28k each finalist's trilateration costs ~10 s in WASM).
   int finalists_max_vertices = 15000;
-  // A second feature set (thesis §6.4.2 extrema, here at a smaller neighbourhood). The features
-  // are greedy non-maximum suppression of the AGD at features.neighbourhood × the diameter; past
-  // the true extrema (paws, tail, head: ~5–6 on TOSCA) the picks lie where earlier picks' disks
-  // happen to end, and at 0.2 they are often not repeatable (ground-truth image 0.08–0.17·√area
-  // from every target candidate: 1.4 of 10 per TOSCA pair, 1.8 SCAPE, 3.1 SHREC'07); at 0.1
-  // they crowd the extremities and repeat (0.3, 0.0, 1.0). Neither set is better alone: 0.1
-  // fixes the TOSCA cats' hind paw (cat2 → 3 0.875 → 1.000) but its hypotheses mislead the
-  // selection on humans (michael1 → 2 picks the turned twin) and SHREC'07 (0.899 → 0.654).
-  // So when both shapes have at most finalists_max_vertices vertices, the pipeline from the
-  // features on runs a second time with features.neighbourhood = second_neighbourhood, and its
-  // map replaces the first one only if it dominates it: two-way mean-curvature agreement higher,
-  // two-way isometric distortion (on the first run's samples) no higher, orientation score at
-  // most finalist_orientation_drop lower. MatchResult::feature_sets has both runs' scores.
-  // Replayed from both runs' scored finalists: 0.972 → 0.979 under 0.25 on the 62 benchmark pairs
-  // it was designed on, 0.938 → 0.963 on 80 untouched ones (no pair lost on either). ≤ 0 (or
-  // equal to features.neighbourhood): one run. Costs the features, qap and align stages twice:
-  // on the idle machine the 5k TOSCA pair takes 2.3 → 4.7 s native and 9.2 s WASM
-  // single-threaded with both runs, the 12.5k SCAPE pair 12.1 → 22.3 s native (bench/README
-  // "18 Dec (day)"; the night's 12.4 → 17.0 s WASM were measured beside a CI run).
+  // A second feature set at a smaller neighbourhood (thesis §6.4.2 extrema): when both shapes
+  // have at most finalists_max_vertices vertices, the pipeline from the features on runs again
+  // with features.neighbourhood = second_neighbourhood, and its map replaces the first one only
+  // if it dominates it (second_run_wins: curvature agreement higher, distortion no higher,
+  // orientation at most finalist_orientation_drop lower). MatchResult::feature_sets has both
+  // runs' scores. ≤ 0 (or equal to features.neighbourhood): one run. Costs the features, qap and
+  // align stages twice. (docs/tuning_log.md "second_neighbourhood")
   double second_neighbourhood = 0.1;
-  // What decides among the finalists: Cycle, the lowest cycle error of the final maps
-  // (MatchResult::final_cycle: the mean geodesic distance from each sample of either shape to
-  // its image's image, d(x, T⁻¹(T(x))), landmark lower bounds of Eq. 3.3, in √area units: a
-  // map that is right is close to a bijection, one with parts mixed up is not), among the
-  // finalists whose final map clearly preserves orientation (MatchResult::final_orientation ≥
-  // orientation_threshold; if none, those that do not clearly reverse it; if none, all): the
-  // left/right-swapped map of a human is as bijective as the truth; Curvature, the selection
-  // score above on the final maps.
-  // With Cycle the best-ranked finalist stays unless that lowest cycle error is below
-  // finalist_cycle_ratio × its own: a human's turned twin is as bijective as the truth (cycle
-  // ratios 0.88–0.98 against it on the benchmark pairs, where the verification's curvature
-  // agreement had it right), a partly wrong map is not (ratios 0.55–0.81 where the switch
-  // helped).
+  // What decides among the finalists (choose_finalist): Cycle, the lowest two-way cycle error
+  // d(x, T⁻¹(T(x))) of the final maps among the orientation-preserving ones, if below
+  // finalist_cycle_ratio × the best-ranked's; GuardedCurvature (the default), from that winner
+  // the best two-way mean-curvature agreement within distortion and orientation guards;
+  // Curvature, the selection score on the final maps. (docs/tuning_log.md "finalist_score")
   using FinalistScore = FinalistRule;  // hypothesis_selection.h
   FinalistScore finalist_score = FinalistScore::GuardedCurvature;
   double finalist_cycle_ratio = 0.85;
-  // GuardedCurvature (the default): the Cycle rule's winner w, then among the finalists not
-  // clearly reversing orientation (final_orientation > −orientation_threshold) whose two-way
-  // final distortion (final_distortion + final_distortion_back: source samples under T, target
-  // samples under T⁻¹, landmark bounds) is at most finalist_distortion_ratio × w's, the one whose
-  // final maps agree best in raw mean curvature summed over both directions (final_curvature +
-  // final_curvature_back). Intrinsic scores cannot tell a human's 180°-turned twin (front ↔
-  // back) from the truth, nor the swapped limbs of a shape whose limbs are alike; the curvature
-  // of the final map can, but alone it also takes maps that are intrinsically worse (TOSCA
-  // victoria0 → 2 0.99 → 0.59 under "Curvature"), hence the guard. Designed on 80 pairs with
-  // every finalist's final map scored offline (exact geodesic distortion; then the landmark one
-  // above), then run end to end (17 Dec, exact evaluation, bench/README "17 Dec (night)"),
-  // fraction under 0.25, the old defaults (4 finalists within 0.1, Cycle) → these (6 within
-  // 0.15, GuardedCurvature 1.1): on 24 held-out pairs (12 TOSCA, 12 SHREC'07) 0.811 → 0.890
-  // (SHREC'07 0.749 → 0.910, TOSCA 0.874 → 0.871); on 20 fresh FAUST/SCAPE pairs 0.831 →
-  // 0.960 (the turned twins); on the 60 benchmark pairs, which the old rules were tuned on,
-  // 0.890 → 0.849 (TOSCA victoria1 → 2 0.98 → 0.29, cat2 → 4 0.97 → 0.66, SHREC'07 241 → 242
-  // 0.75 → 0.17, FAUST 001 → 042 0.71 → 0.19). A finalist at the guard's edge can go either way
-  // (SHREC'07 241 → 248: 1.0 or 0.17 depending on 2 % of distortion).
+  // GuardedCurvature's distortion guard: a challenger's two-way final distortion at most this ×
+  // the Cycle winner's. (docs/tuning_log.md "finalist_distortion_ratio")
   double finalist_distortion_ratio = 1.1;
-  // A challenger whose final orientation score is at least w's (+ finalist_oriented_margin)
-  // passes the guard up to finalist_oriented_distortion_ratio × w's distortion instead. Then
-  // both extrinsic cues, the mean curvature and the Jacobian signs, prefer it, and between a
-  // human's turned twin and the truth the distortion is no evidence: the twin's was 0.70–0.73×
-  // the truth's on the two benchmark pairs it won (SCAPE 003 → 005: two-way 0.054 against
-  // 0.073, orientation 0.905 against 1.000, curvature 1.197 against 1.270; FAUST 001 → 042:
-  // 0.050 against 0.071, 0.81 against 1.00), with the GuardedCurvature rule's guard at 1.1.
-  // Replayed offline on every finalist's final map (17 Dec, bench/README "17 Dec (late night)"):
-  // on the 62 benchmark pairs SCAPE 0.929 → 1.000 and FAUST 0.926 → 1.000 under 0.25, nothing
-  // else changes (any ratio in 1.45–2 and margin in 0–0.05 the same; margin 0.1 loses SCAPE
-  // 003 → 005); on 80 untouched pairs (31 SCAPE, 25 FAUST, 9 TOSCA michael/victoria, 15
-  // SHREC'07) 0.927 → 0.938: SHREC'07 243 → 247 0.17 → 1.00 (orientation 1.000 against 0.989,
-  // curvature 1.308 against 1.042, distortion 1.20×), nothing else; with margin 0.05, as first
-  // designed on the 62, nothing changed there. finalist_oriented_distortion_ratio ≤
-  // finalist_distortion_ratio turns it off.
+  // A challenger whose final orientation score is at least the winner's
+  // (+ finalist_oriented_margin) passes up to finalist_oriented_distortion_ratio × its
+  // distortion instead (≤ finalist_distortion_ratio: off). (docs/tuning_log.md
+  // "finalist_oriented_distortion_ratio")
   double finalist_oriented_distortion_ratio = 1.5;
   double finalist_oriented_margin = 0;
-  // GuardedCurvature also keeps out a challenger whose final orientation score is more than
-  // this below w's: mean curvature is the same on a mirror image (the left/right-swapped map of
-  // a human or a cat), the orientation votes are not (TOSCA victoria1 → 2: the swapped map
-  // 0.77 against the cycle winner's 0.96, with 5 % higher curvature agreement). Replayed
-  // offline on the finalists' final maps (8 within 0.2 per pair, each scored on 300 exact
-  // ground-truth points; 17 Dec, bench/README "17 Dec (morning)"): on 92 pairs no rule was
-  // tuned on (the 24 held-out, the 20 fresh FAUST/SCAPE and 48 new ones) nothing changes
-  // (0.926 under 0.25 with or without); on the 60 benchmark pairs 0.843 → 0.854 (victoria1
-  // → 2 0.35 → 0.98, cat2 → 3 0.76 → 0.94; SHREC'07 243 → 245 0.42 → 0.25, 242 → 246 0.17
-  // → 0.08). Any value in 0.05–0.15 gave the same there; 2 turns the check off. 0.15 since the
-  // 10-of-18 QAM (replayed as below, on all 152 pairs with the flips' prune ratio 2): TOSCA
-  // michael3 → 1, where the truth (0.86) is 0.12 below the turned twin (0.98), 0.20 → 1.00;
-  // nothing else changes (0.2 would also take SCAPE 003 → 004 the wrong way: 0.71 → 0.27).
+  // GuardedCurvature keeps out a challenger whose final orientation score is more than this
+  // below the winner's: mean curvature is the same on a mirror image, the orientation votes are
+  // not. 2 turns the check off. (docs/tuning_log.md "finalist_orientation_drop")
   double finalist_orientation_drop = 0.15;
-  // A challenger (a finalist other than the best-ranked, which runs first) stops after its
-  // alignment and refinement, before the trilateration and re-alignment (about 2/3 of its
-  // cost), where its map there clearly cannot win: a cycle error above finalist_prune_ratio ×
-  // the best-ranked's at the same point, or an orientation score ≤ −orientation_threshold
-  // (MatchResult::early_cycle, early_orientation; a stopped one has NaN final scores). Measured
-  // on the 46 benchmark pairs ≤ 15k vertices (16 Dec, 95 challengers): no finalist that won had
-  // a ratio above 1.30 there, although the trilateration lowers a map's ratio by up to 2.4×
-  // (SHREC'07 381 → 382: 1.43 → 0.61); 1.5 stops 22 of them, both on the 5k cat0 → 1 pair of
-  // the WASM benchmark. ∞ turns it off.
+  // A challenger stops after its alignment, before the trilateration and re-alignment (about
+  // 2/3 of its cost), where its map there clearly cannot win: a cycle error above
+  // finalist_prune_ratio × the best-ranked's there, or an orientation score ≤
+  // −orientation_threshold (finalist_continues; MatchResult::early_cycle, early_orientation).
+  // ∞ turns it off. (docs/tuning_log.md "finalist_prune_ratio")
   double finalist_prune_ratio = 1.5;
-  // A challenger that is a symmetric flip (MatchSolution::flipped_from ≥ 0) stops only above
-  // finalist_flip_prune_ratio × the best-ranked's cycle error: its alignment starts from a
-  // feature matching composed with a self-map of the source, rougher than a QAM solution, and
-  // the trilateration is what catches it up. TOSCA michael1 → 3 (17 Dec, 10 of 18 QAM): the
-  // best-ranked finalist is the 180°-turned twin (cycle error 0.023 after the alignment), its
-  // flip the truth (0.042, ratio 1.85: stopped at 1.5); run to the end the flip has the lower
-  // final distortion and cycle error and wins (0.18 → 1.00 under 0.25). Likewise SCAPE 002 →
-  // 003 and 002 → 006 (flips of the hypothesis ranked second, ratios 1.60 and 1.54: 0.71 /
-  // 0.69 → 1.00). Replayed offline on 152 pairs (the 60 benchmark pairs and the 92 untouched
-  // ones; every finalist of 8 within 0.2 run to the end, its final map scored on 300 exact
-  // ground-truth points; 17 Dec, bench/README "17 Dec (late morning)"): 0.939 → 0.948 under
-  // 0.25, those three up, SHREC'07 386 → 382 0.91 → 0.76 (a flip that now runs wins by
-  // curvature); 13 % more challengers run to the end (456 against 405 final stages). 1.75 loses
-  // michael1 → 3 again, 2.5 changes nothing more; ∞ (no flip stopped) neither.
+  // A symmetric flip (MatchSolution::flipped_from ≥ 0) stops only above
+  // finalist_flip_prune_ratio × the best-ranked's cycle error: it starts rougher and the
+  // trilateration is what catches it up. (docs/tuning_log.md "finalist_flip_prune_ratio")
+  // select_by_pmf: (with pmf) choose by the PMF energy instead: measured worse.
   double finalist_flip_prune_ratio = 2.0;
   bool select_by_pmf = false;  // (with pmf) choose by the PMF energy instead: measured worse
-  // Trilateration of the final map (core/include/meshmatch/geodesic/geodesic_trilateration.h): anchors are the source's
-  // landmarks (their fields are the prepare stage's), the target fields come from the anchors'
-  // images (two batches of `landmarks` fields, exact up to exact_landmarks_max_vertices); each
-  // point goes where its distances to the 70 % most consistent anchors' images match its
-  // distances to the anchors, with distances as 0.1·ln(1 + d/0.1) (d in √area units).
-  // Measured (14 Dec, exact evaluation, 150 ground-truth points, on 12 pairs first): TOSCA
-  // centaur0 → 2 0.77 → 1.00, cat0 → 2 0.93 → 1.00, cat0 → 3 0.91 → 0.96, SHREC'07 381 → 382
-  // 0.71 → 0.91; cat1 → 2 0.71 → 0.65. With 1 iteration instead of 2 most of the gain is lost
-  // (centaur0 → 2 0.83); with the distances as they are, good maps lose precision (centaur0 →
-  // 1 1.00 → 0.97). User-added pairs are kept as given.
+  // Trilateration of the final map (geodesic_trilateration.h): anchors are the source's
+  // landmarks, the target fields come from the anchors' images; each point goes where its
+  // distances to the 70 % most consistent anchors' images match its distances to the anchors,
+  // with distances as 0.1·ln(1 + d/0.1) (d in √area units). User-added pairs are kept as given.
+  // (docs/tuning_log.md "trilaterate")
   bool trilaterate = true;
   TrilaterationOptions trilateration = {0.7, 2, 0.1, 0.0, 0.02, {}};
   int trilateration_anchors = 0;  // the first this many landmarks (farthest-point order); 0 = all
