@@ -12,48 +12,17 @@
 import { Viewer } from './viewer.mjs';
 import { positionColors } from './colormap.mjs';
 import { drawBoundsPlot } from './plot.mjs';
+import { fmt } from './match/format.mjs';
+import { renderSummary } from './match/summary.mjs';
+import { createHypotheses } from './match/hypotheses.mjs';
+import { createExports } from './match/exports.mjs';
+import { createQapPanel } from './match/qap_panel.mjs';
+import { createEdits } from './match/edits.mjs';
+import { createOverlay } from './match/overlay.mjs';
 
 export const STAGES = ['prepare', 'features', 'qap', 'pmf', 'align', 'refine'];
 const RERUN_STAGES = new Set(['pmf', 'align', 'refine']);
-// Correspondence colours (sRGB), by feature index: the same feature keeps its colour and number
-// across QAP solutions; user-added pairs continue the sequence.
-const COLORS = [0xff4d4d, 0x4da6ff, 0xffd24d, 0x4dff88, 0xd24dff, 0xff9a4d, 0x4dffee, 0xff4dc4,
-  0xb3ff4d, 0x8c7bff, 0xffb3b3, 0x00c2a8, 0xe6e6e6, 0xc98f3e, 0x7fd1ff, 0xff7aa8, 0x9be37a, 0xffe08a,
-  0xa0a0ff, 0xff6f3c];
-const hex = (c) => `#${c.toString(16).padStart(6, '0')}`;
-const NS = 'http://www.w3.org/2000/svg';
 const MAX_PROGRESS = 5000; // progress events kept in the hook
-
-const fmt = (x, digits = 4) => {
-  if (typeof x !== 'number') return String(x);
-  if (!Number.isFinite(x)) return x > 0 ? '∞' : x < 0 ? '−∞' : '–';
-  if (Number.isInteger(x)) return x.toLocaleString('en-US');
-  const a = Math.abs(x);
-  if (a === 0) return '0';
-  return a < 1e-3 || a >= 1e6 ? x.toExponential(digits - 1) : Number(x.toPrecision(digits)).toString();
-};
-const pct = (x) => `${(100 * x).toFixed(x < 0.001 ? 3 : 2)} %`;
-const baseName = (name) => String(name || 'mesh').replace(/\.[^.]+$/, '').replace(/[^A-Za-z0-9_-]+/g, '_') || 'mesh';
-
-const vertexPosition = (geometry, v) => {
-  const p = geometry.getAttribute('position');
-  return [p.getX(v), p.getY(v), p.getZ(v)];
-};
-
-/** Permutation p composed with q⁻¹ is an involution ≠ id: a swap of pairs (a symmetric flip?). */
-function isPairSwap(p, q) {
-  // p, q: source feature → target feature (−1: not matched). On the features matched by both,
-  // the relabelling of target features σ: q(i) ↦ p(i) must be a product of swaps (σ∘σ = id
-  // where defined) that moves something — the typical left/right flip.
-  const sigma = new Map();
-  for (let i = 0; i < p.length; i++) if (p[i] >= 0 && q[i] >= 0) sigma.set(q[i], p[i]);
-  let moved = 0;
-  for (const [a, b] of sigma) {
-    if (sigma.has(b) && sigma.get(b) !== a) return false;
-    if (a !== b) moved++;
-  }
-  return moved > 0;
-}
 
 export function createMatchUi(ctx) {
   const $ = (id) => document.getElementById(id);
@@ -133,6 +102,27 @@ export function createMatchUi(ctx) {
     running: false, abort: null, token: 0, datText: null, datName: null,
     live: { lower: [], upper: [], iteration: [] }, result: null, kind: null, pointsFor: null,
   };
+
+  // The parts of this tab (hypotheses.mjs, exports.mjs, qap_panel.mjs, edits.mjs, overlay.mjs) reach the shell and each other
+  // through m: getters, so the order of the declarations does not matter.
+  const m = {
+    get ctx() { return ctx; },
+    get busy() { return busy; }, get correspondences() { return correspondences; },
+    get currentResult() { return currentResult; }, get engine() { return engine; }, get hook() { return hook; },
+    get isActive() { return isActive; }, get pairKey() { return pairKey; }, get pairsOf() { return pairsOf; },
+    get qapPoints() { return qapPoints; }, get qs() { return qs; }, get rematch() { return rematch; },
+    get renderMarkers() { return renderMarkers; }, get scheduleOcclusion() { return scheduleOcclusion; },
+    get scheduleOverlay() { return scheduleOverlay; }, get score() { return score; },
+    get select() { return select; }, get selectCorr() { return selectCorr; },
+    get setHover() { return setHover; }, get st() { return st; }, get ui() { return ui; },
+    get updateUi() { return updateUi; }, get viewerOf() { return viewerOf; }, get viewerS() { return viewerS; },
+    get viewerT() { return viewerT; },
+  };
+  const { score, solutionInfo, pairsOf, renderSolutions, renderPlot } = createHypotheses(m);
+  const { report, renderExports } = createExports(m);
+  const { qapPoints, qapOptions, scheduleQapDraw, runQap, renderQapResult, openDat } = createQapPanel(m);
+  const { correspondences, editsSig, editArgs, renderCorrespondences, renderMarkers, selectCorr, setHover, removeCorr, onPick } = createEdits(m);
+  const { scheduleOverlay, scheduleOcclusion, computeOcclusion, drawOverlay } = createOverlay(m);
 
   // ---------------------------------------------------------------- viewers
   let viewerS = null, viewerT = null;
@@ -487,254 +477,7 @@ export function createMatchUi(ctx) {
     cap(ui.captionS, st.source, 'source');
     cap(ui.captionT, st.target, 'target');
   }
-
-  // ---------------------------------------------------------------- correspondences
-  /** The sparse correspondences shown: the chosen solution's pairs, minus removed, plus added. */
-  function correspondences() {
-    const r = currentResult();
-    const out = [];
-    let nFeatures = 0;
-    if (r && r.solutions.length) {
-      const perm = r.solutions[r.chosen]?.permutation ?? r.solutions[0].permutation;
-      nFeatures = perm.length;
-      for (let i = 0; i < perm.length; i++) {
-        if (perm[i] < 0) continue;  // the partial QAM leaves some source features unmatched
-        const s = r.sourceFeatures[i], t = r.targetFeatures[perm[i]];
-        if (st.removed.has(s) || st.added.has(s)) continue;
-        out.push({ number: i + 1, source: s, target: t, origin: 'qap', feature: i });
-      }
-    }
-    let k = nFeatures;
-    for (const [s, t] of st.added) out.push({ number: ++k, source: s, target: t, origin: 'user', feature: null });
-    return out;
-  }
-
-  const editsSig = () => JSON.stringify([[...st.added].sort((a, b) => a[0] - b[0]), [...st.removed].sort((a, b) => a - b)]);
-  const editArgs = () => ({
-    added: Int32Array.from([...st.added].flat()),
-    removed: Int32Array.from(st.removed),
-  });
-
-  function renderCorrespondences() {
-    const list = correspondences();
-    hook.match.correspondences = list.map((c) => ({ ...c }));
-    hook.match.pending = st.pending;
-    hook.match.selectedCorr = st.selectedCorr;
-    hook.match.hoverCorr = st.hoverCorr;
-    hook.match.dirty = Boolean(currentResult()) && editsSig() !== st.appliedSig;
-    hook.match.edits = { added: [...st.added].map(([s, t]) => [s, t]), removed: [...st.removed] };
-    ui.corrCount.textContent = list.length ? `${list.length}` : '';
-    ui.corrList.replaceChildren(...list.map((c) => {
-      const li = document.createElement('li');
-      li.dataset.number = String(c.number);
-      li.dataset.testid = `corr-${c.number}`;
-      li.className = `${c.origin}${c.number === st.selectedCorr ? ' selected' : ''}${c.number === st.hoverCorr ? ' hover' : ''}`;
-      const sw = document.createElement('span');
-      sw.className = 'badge';
-      sw.style.background = hex(COLORS[(c.number - 1) % COLORS.length]);
-      sw.textContent = String(c.number);
-      const txt = document.createElement('span');
-      txt.className = 'pair';
-      txt.textContent = `v${c.source} ↔ v${c.target}`;
-      const origin = document.createElement('span');
-      origin.className = 'origin';
-      origin.textContent = c.origin === 'qap' ? 'QAP' : 'added';
-      const rm = document.createElement('button');
-      rm.type = 'button';
-      rm.className = 'remove';
-      rm.dataset.testid = `corr-remove-${c.number}`;
-      rm.title = 'Remove this correspondence';
-      rm.setAttribute('aria-label', `remove correspondence ${c.number}`);
-      rm.textContent = '×';
-      rm.disabled = busy();
-      rm.addEventListener('click', (ev) => { ev.stopPropagation(); removeCorr(c.number); });
-      li.addEventListener('click', () => selectCorr(c.number === st.selectedCorr ? null : c.number));
-      li.addEventListener('mouseenter', () => setHover(c.number));
-      li.addEventListener('mouseleave', () => setHover(null));
-      li.append(sw, txt, origin, rm);
-      return li;
-    }));
-    if (st.pending != null) {
-      ui.corrPending.textContent = `source v${st.pending}: now click its partner on the target (Esc cancels)`;
-    } else if (hook.match.dirty) {
-      ui.corrPending.textContent = 'edited: Re-run to update the map';
-    } else {
-      ui.corrPending.textContent = '';
-    }
-    ui.rerun.classList.toggle('attention', hook.match.dirty);
-    return list;
-  }
-
-  function renderMarkers() {
-    const list = renderCorrespondences();
-    if (!viewerS || !viewerT) return;
-    const colors = list.map((c) => COLORS[(c.number - 1) % COLORS.length]);
-    if (st.source && st.geomS) {
-      const g = st.source.geometry;
-      viewerS.setMarkers(0, 'corr', list.map((c) => vertexPosition(g, c.source)), colors, 0.017);
-      viewerS.setMarkers(0, 'pending', st.pending != null ? [vertexPosition(g, st.pending)] : null, 0xffffff, 0.026);
-    }
-    if (st.target && st.geomT) {
-      const g = st.target.geometry;
-      viewerT.setMarkers(0, 'corr', list.map((c) => vertexPosition(g, c.target)), colors, 0.017);
-    }
-    const q = qapPoints();
-    if (st.source && st.geomS) viewerS.setMarkers(0, 'qap', q ? q.map(([s]) => vertexPosition(st.source.geometry, s)) : null, 0xffffff, 0.012);
-    if (st.target && st.geomT) viewerT.setMarkers(0, 'qap', q ? q.map(([, t]) => vertexPosition(st.target.geometry, t)) : null, 0xffffff, 0.012);
-    scheduleOcclusion();
-    scheduleOverlay();
-  }
-
-  function selectCorr(number) {
-    st.selectedCorr = number;
-    renderCorrespondences();
-    scheduleOverlay();
-  }
-  function setHover(number) {
-    if (st.hoverCorr === number) return;
-    st.hoverCorr = number;
-    for (const li of ui.corrList.children) li.classList.toggle('hover', Number(li.dataset.number) === number);
-    hook.match.hoverCorr = number;
-    scheduleOverlay();
-  }
-
-  function removeCorr(number) {
-    if (busy()) return;
-    const c = correspondences().find((x) => x.number === number);
-    if (!c) return;
-    if (c.origin === 'user') st.added.delete(c.source);
-    else st.removed.add(c.source);
-    if (st.selectedCorr === number) st.selectedCorr = null;
-    if (st.hoverCorr === number) st.hoverCorr = null;
-    renderMarkers();
-    updateUi();
-  }
-
-  function onPick(side, hit) {
-    select(side);
-    if (!hit || busy() || !st.source || !st.target) return;
-    if (side === 'source') {
-      st.pending = hit.vertex;
-    } else if (st.pending != null) {
-      st.added.set(st.pending, hit.vertex);
-      st.pending = null;
-    } else {
-      ui.corrPending.textContent = 'click the source point first, then its partner here';
-      return;
-    }
-    st.selectedCorr = null;
-    renderMarkers();
-    updateUi();
-  }
-
-  // ---------------------------------------------------------------- overlay: numbered markers and lines
-  function scheduleOverlay() {
-    if (st.overlayPending) return;
-    st.overlayPending = true;
-    requestAnimationFrame(() => { st.overlayPending = false; drawOverlay(); });
-  }
-  // Occlusion tests raycast the meshes: done once the camera rests, not every frame.
-  function scheduleOcclusion() {
-    clearTimeout(st.occlusionTimer);
-    st.occlusionTimer = setTimeout(() => { computeOcclusion(); drawOverlay(); }, 140);
-  }
-  function computeOcclusion() {
-    st.occlusion.clear();
-    if (!viewerS || !viewerT || !isActive()) return;
-    const pts = [];
-    for (const c of correspondences()) pts.push(['source', c.source], ['target', c.target]);
-    for (const [s, t] of qapPoints() ?? []) pts.push(['source', s], ['target', t]);
-    if (st.pending != null) pts.push(['source', st.pending]);
-    for (const [side, v] of pts) {
-      const k = `${side}:${v}`;
-      if (st.occlusion.has(k)) continue;
-      const entry = side === 'source' ? st.source : st.target;
-      if (!entry) continue;
-      st.occlusion.set(k, viewerOf(side).occluded(0, vertexPosition(entry.geometry, v)));
-    }
-  }
   const isActive = () => ctx.isActive();
-
-  function drawOverlay() {
-    const svg = ui.overlay;
-    svg.replaceChildren();
-    hook.match.overlay = { lines: 0, markers: 0 };
-    if (!viewerS || !viewerT || !st.source || !st.target || !isActive()) return;
-    const box = svg.getBoundingClientRect();
-    if (box.width < 2 || box.height < 2) return;
-    svg.setAttribute('viewBox', `0 0 ${box.width} ${box.height}`);
-    const rectS = ui.paneS.getBoundingClientRect(), rectT = ui.paneT.getBoundingClientRect();
-    const local = (side, v) => {
-      const entry = side === 'source' ? st.source : st.target;
-      const p = viewerOf(side).project(0, vertexPosition(entry.geometry, v));
-      if (!p || !p.inFront) return null;
-      const r = side === 'source' ? rectS : rectT;
-      const inside = p.x >= r.left && p.x <= r.right && p.y >= r.top && p.y <= r.bottom;
-      return { x: p.x - box.left, y: p.y - box.top, inside, hidden: st.occlusion.get(`${side}:${v}`) === true };
-    };
-    const el = (name, attrs) => {
-      const e = document.createElementNS(NS, name);
-      for (const [k, v] of Object.entries(attrs)) e.setAttribute(k, String(v));
-      return e;
-    };
-    const gLines = el('g', { class: 'lines' });
-    const gMarks = el('g', { class: 'marks' });
-    svg.append(gLines, gMarks);
-    const badge = (p, number, color, side, cls, label) => {
-      const g = el('g', { class: `mark ${cls}${p.hidden ? ' occluded' : ''}`, transform: `translate(${p.x.toFixed(1)},${p.y.toFixed(1)})` });
-      g.dataset.testid = `marker-${side}-${label}`;
-      g.dataset.number = String(number);
-      g.append(el('circle', { r: 8.5, fill: color }));
-      const t = el('text', { 'text-anchor': 'middle', dy: '0.35em' });
-      t.textContent = label;
-      g.append(t);
-      gMarks.append(g);
-      hook.match.overlay.markers++;
-      return g;
-    };
-    const list = correspondences();
-    for (const c of list) {
-      const color = hex(COLORS[(c.number - 1) % COLORS.length]);
-      const ps = local('source', c.source), pt = local('target', c.target);
-      const hi = c.number === st.hoverCorr || c.number === st.selectedCorr;
-      const cls = `${c.origin}${hi ? ' hi' : ''}${c.number === st.selectedCorr ? ' sel' : ''}`;
-      if (st.lines && ps && pt && ps.inside && pt.inside) {
-        gLines.append(el('line', { x1: ps.x, y1: ps.y, x2: pt.x, y2: pt.y, stroke: color,
-          class: `${cls}${ps.hidden || pt.hidden ? ' occluded' : ''}` }));
-        hook.match.overlay.lines++;
-      }
-      for (const [p, side] of [[ps, 'source'], [pt, 'target']]) {
-        if (!p || !p.inside) continue;
-        const g = badge(p, c.number, color, side, cls, String(c.number));
-        g.addEventListener('mouseenter', () => setHover(c.number));
-        g.addEventListener('mouseleave', () => setHover(null));
-        g.addEventListener('pointerdown', (ev) => ev.stopPropagation());
-        g.addEventListener('click', (ev) => { ev.stopPropagation(); selectCorr(c.number === st.selectedCorr ? null : c.number); });
-      }
-    }
-    // shape-QAP points (QAP panel): diamonds Q1, Q2, … with the partner's number
-    const q = qapPoints();
-    if (q) {
-      q.forEach(([s, t], i) => {
-        const color = hex(COLORS[i % COLORS.length]);
-        for (const [p, side] of [[local('source', s), 'source'], [local('target', t), 'target']]) {
-          if (!p || !p.inside) continue;
-          const g = el('g', { class: `mark qapmark${p.hidden ? ' occluded' : ''}`, transform: `translate(${p.x.toFixed(1)},${p.y.toFixed(1)})` });
-          g.dataset.testid = `qap-marker-${side}-${i + 1}`;
-          g.append(el('rect', { x: -7, y: -7, width: 14, height: 14, fill: color, transform: 'rotate(45)' }));
-          const tx = el('text', { 'text-anchor': 'middle', dy: '0.35em' });
-          tx.textContent = `${i + 1}`;
-          g.append(tx);
-          gMarks.append(g);
-          hook.match.overlay.markers++;
-        }
-      });
-    }
-    if (st.pending != null) {
-      const p = local('source', st.pending);
-      if (p && p.inside) gMarks.append(el('circle', { cx: p.x, cy: p.y, r: 11, class: 'pending-ring' }));
-    }
-  }
 
   // ---------------------------------------------------------------- running the matcher
   function cancelRun() {
@@ -875,31 +618,13 @@ export function createMatchUi(ctx) {
     renderStages();
   }
 
-  // ---------------------------------------------------------------- the result: summary, strip, plot, exports
-  // A hypothesis's verification score, or null (not verified: its QAP cost is too far above the cheapest).
-  const score = (a, i) => (a && Number.isFinite(a[i]) ? a[i] : null);
-
-  function solutionInfo(r) {
-    const best = r.solutions[0]?.permutation;
-    return r.solutions.map((s, i) => {
-      let differs = 0;
-      for (let j = 0; j < s.permutation.length; j++) if (s.permutation[j] !== best[j]) differs++;
-      return {
-        index: i, cost: s.cost, differs, flip: i > 0 && isPairSwap(s.permutation, best), permutation: Array.from(s.permutation),
-        flippedFrom: s.flippedFrom ?? -1, orientation: score(r.orientation, i), distortion: score(r.distortion, i), curvature: score(r.curvature, i),
-        finalDistortion: score(r.finalDistortion, i), finalCurvature: score(r.finalCurvature, i), finalCurvatureBack: score(r.finalCurvatureBack, i),
-        finalCycle: score(r.finalCycle, i), finalOrientation: score(r.finalOrientation, i),
-        earlyCycle: score(r.earlyCycle, i), earlyOrientation: score(r.earlyOrientation, i),
-      };
-    });
-  }
-
   function renderResult() {
     const r = currentResult();
     renderSolutions(r);
     renderExports(r);
     renderPlot(r);
     renderRefinedNote();
+    const wasOpen = ui.summary.querySelector('details')?.open ?? false;
     ui.summary.replaceChildren();
     if (!r) {
       hook.match.result = null;
@@ -920,348 +645,9 @@ export function createMatchUi(ctx) {
       refinement: r.refinement ? { ...r.refinement } : null,
       points: { source: r.sourceToTargetPoints?.faces.length ?? 0, target: r.targetToSourcePoints?.faces.length ?? 0 },
     };
-    const line = (...parts) => {
-      const d = document.createElement('div');
-      for (const [t, strong] of parts) {
-        const s = document.createElement(strong ? 'strong' : 'span');
-        s.textContent = t;
-        d.append(s);
-      }
-      ui.summary.append(d);
-      return d;
-    };
-    const n = r.sourceFeatures.length;
-    line(['solution ', false], [`#${r.chosen + 1}`, true], [` of ${r.solutions.length} · ${n} feature points`, false]);
-    line(['QAP lower ', false], [fmt(r.qap.lowerBound), true], [' · upper ', false], [fmt(r.qap.upperBound), true],
-      [' · gap ', false], [pct(r.qap.gap), true], [r.qap.certified ? ' · certified optimal' : ' · not certified', !r.qap.certified],
-      [` · ${fmt(r.qap.nodes)} search nodes in ${r.qap.searchSeconds.toFixed(2)} s`, false]);
-    if (r.featureSets?.length === 2) {
-      const [f0, f1] = r.featureSets;
-      line(['feature points spaced at ', false], [`${f0.neighbourhood} and ${f1.neighbourhood}`, false], [' of the diameter: kept ', false],
-        [r.featureSet === 1 ? 'the denser set' : 'the first set', true],
-        [` (curvature agreement ${fmt(f0.curvature)} / ${fmt(f1.curvature)}, distortion ${fmt(f0.distortion)} / ${fmt(f1.distortion)}; the denser set is kept only if better in both and keeps the orientation)`, false]);
-    }
-    // The PMF (match option pmf, off by default) grows the sparse matches before the alignment.
-    const grown = r.dense.length > r.sparse.length ? ` → ${r.dense.length / 2} PMF matches` : ' matches';
-    line([`${r.sparse.length / 2} sparse${grown} → dense map (${fmt(r.sourceToTarget.length)} + ${fmt(r.targetToSource.length)} vertices)`, false]);
-    for (const [side, c, total] of [['source', r.components?.source, r.sourceToTarget.length], ['target', r.components?.target, r.targetToSource.length]]) {
-      const piece = c?.simplifiedFrom > 0 ? c.simplifiedFrom : c?.verticesMatched;
-      if (c && (c.count > 1 || piece + (c.verticesWelded ?? 0) < total))
-        line([`${side}: `, false], [c.count > 1 ? `${c.count} components` : 'vertices in no face', true],
-          [` · matched the largest (${pct(c.areaMatched)} of the area, ${fmt(piece)} of ${fmt(total)} vertices); the rest follow their nearest points`, false]);
-      if (c?.simplifiedFrom > 0)
-        line([`${side}: `, false], [`simplified from ${fmt(c.simplifiedFrom)} to ${fmt(c.verticesMatched)} vertices`, true],
-          [c.upsampled > 0 ? ` for matching; the map is interpolated over it on ${fmt(c.upsampled)} of the others` : ' for matching; the others follow their nearest kept vertex', false]);
-      if (c?.verticesWelded > 0)
-        line([`${side}: `, false], [`${fmt(c.verticesWelded)} coincident vertices`, true], [' welded, joining pieces that only touched there', false]);
-      if (c?.facesReoriented > 0)
-        line([`${side}: `, false], [`${fmt(c.facesReoriented)} faces`, true], [' were wound against their neighbours and turned before matching', false]);
-    }
-    if (r.trilateration?.anchors > 0)
-      line(['trilaterated from ', false], [`${r.trilateration.anchors} landmarks`, true], [` · ${pct(r.trilateration.moved)} of the points moved`, false]);
-    const rf = r.refinement;
-    if (rf?.method === 'spectral-upsampling') {
-      // The error proxy: the two-way bijectivity error (mean distance of a point to its image's
-      // image, √area units; lower is better), before and after the stage.
-      line(['refined both ways by ', false], ['spectral upsampling', true],
-        [` (${rf.iterations} levels up to ${rf.k} eigenfunctions) in ${rf.seconds.toFixed(2)} s · bijectivity error `, false],
-        [`${fmt(rf.errorProxyBefore, 2)} → ${fmt(rf.errorProxyAfter, 2)}`, true],
-        [` · ${pct(rf.moved)} of the vertex images moved · every vertex maps to a point on a triangle`, false]).dataset.testid = 'match-refinement';
-    } else if (rf) {
-      line(['not refined', true], [' (refine off): vertex-to-vertex maps', false]).dataset.testid = 'match-refinement';
-    }
-    line(['engine ', false], [`${r.seconds.total.toFixed(2)} s`, true], [` · wall ${st.wall.toFixed(2)} s`, false]);
+    // plain words first, the numbers in a "details" disclosure that stays open once opened
+    renderSummary(ui.summary, r, { names: { source: st.source?.name ?? 'the source', target: st.target?.name ?? 'the target' }, wall: st.wall }).open = wasOpen;
     renderMarkers();
-  }
-
-  function pairsOf(flat) {
-    const out = [];
-    for (let i = 0; i + 1 < flat.length; i += 2) out.push([flat[i], flat[i + 1]]);
-    return out;
-  }
-
-  function renderSolutions(r) {
-    ui.solutions.replaceChildren();
-    if (!r) {
-      const d = document.createElement('div');
-      d.className = 'solutions-empty';
-      d.textContent = st.running ? 'matching… the k best QAP solutions appear here' : 'the k best QAP solutions appear here after a match';
-      ui.solutions.append(d);
-      return;
-    }
-    const head = document.createElement('div');
-    head.className = 'solutions-head';
-    const flips = r.solutions.filter((s) => (s.flippedFrom ?? -1) >= 0).length;
-    head.textContent = `${r.solutions.length - flips} best QAP solutions${flips ? ` + ${flips} symmetric flip${flips === 1 ? '' : 's'}` : ''}`;
-    ui.solutions.append(head);
-    const best = r.solutions[0]?.cost ?? 0;
-    for (const s of solutionInfo(r)) {
-      const b = document.createElement('button');
-      b.type = 'button';
-      b.className = 'solution';
-      b.dataset.testid = `solution-${s.index}`;
-      b.setAttribute('aria-pressed', String(s.index === r.chosen));
-      b.disabled = busy();
-      const scores = [s.distortion !== null ? `distortion ${fmt(s.distortion)}` : '', s.curvature !== null ? `curvature agreement ${fmt(s.curvature)}` : '',
-        s.orientation !== null ? `orientation ${fmt(s.orientation)}` : '',
-        s.finalCycle !== null ? `finalist: final map cycle error ${fmt(s.finalCycle)}, orientation ${fmt(s.finalOrientation)}, distortion ${fmt(s.finalDistortion)}, curvature agreement ${fmt(s.finalCurvature)} / ${fmt(s.finalCurvatureBack)} (both ways)`
-          : s.earlyCycle !== null ? `finalist stopped after its alignment (could not win): cycle error ${fmt(s.earlyCycle)}, orientation ${fmt(s.earlyOrientation)}` : ''].filter(Boolean).join(', ') ||
-        (r.distortion?.length ? 'not verified: QAP cost more than twice the cheapest' : '');
-      b.title = (s.index === r.chosen ? 'the map shown uses this solution' : 'use this solution (re-runs PMF and the alignment)') + (scores ? ` — ${scores}` : '');
-      const top = document.createElement('div');
-      top.className = 'sol-top';
-      const rank = document.createElement('span');
-      rank.className = 'rank';
-      rank.textContent = `#${s.index + 1}`;
-      const cost = document.createElement('span');
-      cost.className = 'cost';
-      cost.textContent = `cost ${fmt(s.cost)}`;
-      top.append(rank, cost);
-      if (s.index === 0 && r.qap.certified) {
-        const badge = document.createElement('span');
-        badge.className = 'certified';
-        badge.dataset.testid = 'certified-badge';
-        badge.textContent = '✓ certified';
-        badge.title = `lower bound ${fmt(r.qap.lowerBound)} = cost: proven optimal`;
-        top.append(badge);
-      }
-      const bottom = document.createElement('div');
-      bottom.className = 'sol-bottom';
-      const mirror = s.orientation !== null && s.orientation <= -0.5 ? ' · mirror image?' : '';
-      bottom.textContent = s.flippedFrom >= 0 ? `#${s.flippedFrom + 1} flipped by the source's symmetry${mirror}`
-        : s.index === 0 ? `best${mirror}`
-          : `+${pct(best ? (s.cost - best) / Math.abs(best) : 0)} · ${s.differs} feature${s.differs === 1 ? '' : 's'} differ${s.differs === 1 ? 's' : ''}${s.flip ? ' · symmetric flip?' : ''}${mirror}`;
-      b.append(top, bottom);
-      b.addEventListener('click', () => { if (s.index !== r.chosen || hook.match.dirty) rematch(s.index); });
-      ui.solutions.append(b);
-    }
-  }
-
-  function renderPlot(r) {
-    const h = r?.qap?.history;
-    if (h && h.lower?.length) {
-      drawBoundsPlot(ui.plot, h, { caption: `${r.sourceFeatures.length} points` });
-    } else if (r) {
-      // no iteration history reported: the final bounds only
-      drawBoundsPlot(ui.plot, { lower: [r.qap.lowerBound], upper: [r.qap.upperBound] }, { caption: 'final bounds' });
-    } else {
-      drawBoundsPlot(ui.plot, null);
-    }
-  }
-
-  function report(r) {
-    const src = st.source, tgt = st.target;
-    return {
-      format: 'meshmatch match report',
-      source: { name: src.name, vertices: src.report.vertices, faces: src.report.faces },
-      target: { name: tgt.name, vertices: tgt.report.vertices, faces: tgt.report.faces },
-      engine: { threaded: Boolean(engine()?.threaded) },
-      stages: { ...r.seconds },
-      firstRunStages: st.firstSeconds ? { ...st.firstSeconds } : null,
-      wallSeconds: st.wall,
-      qap: {
-        featurePoints: r.sourceFeatures.length,
-        lowerBound: r.qap.lowerBound, upperBound: r.qap.upperBound, gap: r.qap.gap, certified: r.qap.certified,
-        nodes: r.qap.nodes, searchSeconds: r.qap.searchSeconds,
-        solutions: r.solutions.map((s, i) => ({
-          cost: s.cost, permutation: Array.from(s.permutation), flippedFrom: s.flippedFrom ?? -1,
-          distortion: score(r.distortion, i), orientation: score(r.orientation, i), curvature: score(r.curvature, i),
-          finalDistortion: score(r.finalDistortion, i), finalCurvature: score(r.finalCurvature, i), finalCurvatureBack: score(r.finalCurvatureBack, i),
-          finalCycle: score(r.finalCycle, i), finalOrientation: score(r.finalOrientation, i),
-          earlyCycle: score(r.earlyCycle, i), earlyOrientation: score(r.earlyOrientation, i),
-        })),
-        history: r.qap.history ? { iteration: Array.from(r.qap.history.iteration ?? []), lower: Array.from(r.qap.history.lower ?? []),
-          upper: Array.from(r.qap.history.upper ?? []) } : null,
-      },
-      chosenSolution: r.chosen,
-      featureSets: (r.featureSets ?? []).map((f) => ({ ...f })),
-      featureSet: r.featureSet ?? 0,
-      features: { source: Array.from(r.sourceFeatures), target: Array.from(r.targetFeatures) },
-      edits: { added: [...st.added].map(([s, t]) => [s, t]), removed: [...st.removed] },
-      sparseMatches: r.sparse.length / 2,
-      denseMatches: r.dense.length / 2,
-      trilateration: r.trilateration ? { ...r.trilateration } : null,
-      components: r.components ? { source: { ...r.components.source }, target: { ...r.components.target } } : null,
-      refinement: r.refinement ? { ...r.refinement } : null,
-    };
-  }
-
-  function renderExports(r) {
-    for (const u of st.exportUrls) URL.revokeObjectURL(u);
-    st.exportUrls = [];
-    const links = [ui.exportCsv, ui.exportJson, ui.exportReport];
-    if (!r || !st.source || !st.target) {
-      for (const a of links) { a.removeAttribute('href'); a.classList.add('disabled'); a.setAttribute('aria-disabled', 'true'); }
-      hook.match.exports = null;
-      return;
-    }
-    const S = r.sourceToTarget;
-    const parts = ['source_vertex,target_vertex\n'];
-    const CH = 8192;
-    for (let i = 0; i < S.length; i += CH) {
-      let s = '';
-      const end = Math.min(S.length, i + CH);
-      for (let j = i; j < end; j++) s += `${j},${S[j]}\n`;
-      parts.push(s);
-    }
-    const rep = report(r);
-    // (+ the vertex-to-point maps: per vertex a face of the other mesh and 3 barycentric weights)
-    const points = (p) => (p ? { faces: Array.from(p.faces), barycentric: Array.from(p.barycentric) } : null);
-    const json = JSON.stringify({ sourceToTarget: Array.from(S), targetToSource: Array.from(r.targetToSource),
-      sourceToTargetPoints: points(r.sourceToTargetPoints), targetToSourcePoints: points(r.targetToSourcePoints),
-      sparse: pairsOf(r.sparse), report: rep });
-    const name = `${baseName(st.source.name)}_to_${baseName(st.target.name)}`;
-    const make = (a, blob, file) => {
-      const u = URL.createObjectURL(blob);
-      st.exportUrls.push(u);
-      a.href = u;
-      a.download = file;
-      a.classList.remove('disabled');
-      a.removeAttribute('aria-disabled');
-      return u;
-    };
-    hook.match.exports = {
-      csv: make(ui.exportCsv, new Blob(parts, { type: 'text/csv' }), `${name}.map.csv`),
-      json: make(ui.exportJson, new Blob([json], { type: 'application/json' }), `${name}.map.json`),
-      report: make(ui.exportReport, new Blob([JSON.stringify(rep, null, 2)], { type: 'application/json' }), `${name}.report.json`),
-    };
-  }
-
-  // ---------------------------------------------------------------- QAP panel (issue 4 item 7)
-  function qapPoints() {
-    if (!ui.qapShow.checked || qs.kind !== 'shape' || !qs.result || qs.pointsFor !== pairKey()) return null;
-    return hook.qap.points;
-  }
-
-  function qapOptions() {
-    const int = (el, lo, hi, d) => {
-      let v = Number.parseInt(el.value, 10);
-      if (!Number.isFinite(v)) v = d;
-      v = Math.max(lo, Math.min(hi, v));
-      el.value = String(v);
-      return v;
-    };
-    const o = {
-      relaxation: ui.qapRelaxation.value,
-      kBest: int(ui.qapKBest, 1, 20, 3),
-      timeLimit: int(ui.qapTime, 1, 600, 30),
-    };
-    if (ui.qapExact.value === 'yes') o.exact = true;
-    else if (ui.qapExact.value === 'no') o.exact = false;
-    return { o, points: int(ui.qapPoints, 3, 20, 10) };
-  }
-
-  let qapDrawPending = false;
-  function scheduleQapDraw() {
-    if (qapDrawPending) return;
-    qapDrawPending = true;
-    requestAnimationFrame(() => {
-      qapDrawPending = false;
-      drawBoundsPlot(ui.qapPlot, qs.live.lower.length ? qs.live : null, { caption: 'live' });
-    });
-  }
-
-  async function runQap(kind) {
-    const eng = engine();
-    if (!eng || qs.running) return;
-    if (typeof eng.qap !== 'function') {
-      ctx.showError({ kind: 'unsupported', message: 'this engine build has no QAP solver (rebuild dist/meshmatch)' }, 'QAP');
-      return;
-    }
-    if (kind === 'dat' && qs.datText == null) return;
-    if (kind === 'shape' && !(st.source && st.target)) return;
-    const { o, points } = qapOptions();
-    const token = ++qs.token;
-    const abort = new AbortController();
-    qs.abort = abort;
-    qs.running = true;
-    qs.live = { lower: [], upper: [], iteration: [] };
-    hook.qap.state = 'running';
-    hook.qap.kind = kind;
-    hook.qap.progress = [];
-    ui.qapLive.textContent = 'starting…';
-    ctx.clearError();
-    updateUi();
-    scheduleQapDraw();
-    const onProgress = (p) => {
-      if (token !== qs.token) return;
-      if (hook.qap.progress.length < 20000) hook.qap.progress.push({ ...p });
-      qs.live.lower.push(p.lowerBound);
-      qs.live.upper.push(p.upperBound);
-      qs.live.iteration.push(p.iteration);
-      ui.qapLive.textContent = `${p.phase} · iteration ${p.iteration}${p.nodes ? ` · ${fmt(p.nodes)} nodes` : ''} · lower ${fmt(p.lowerBound, 6)} · upper ${fmt(p.upperBound, 6)} · ${p.seconds.toFixed(1)} s`;
-      scheduleQapDraw();
-    };
-    const key = pairKey();
-    try {
-      const r = kind === 'dat'
-        ? await eng.qap(qs.datText, { ...o, onProgress, signal: abort.signal })
-        : await eng.shapeQap(st.source.id, st.target.id, { ...o, points, onProgress, signal: abort.signal });
-      if (token !== qs.token) return;
-      qs.result = r;
-      qs.kind = kind;
-      qs.pointsFor = kind === 'shape' ? key : null;
-      hook.qap.state = 'done';
-      hook.qap.result = {
-        n: r.n, lowerBound: r.lowerBound, upperBound: r.upperBound, permutation: Array.from(r.permutation),
-        gap: r.gap, certified: r.certified, seconds: r.seconds, iterations: r.iterations, nodes: r.nodes,
-        kBest: r.kBest.map((s) => ({ cost: s.cost, permutation: Array.from(s.permutation) })),
-        historyLength: r.history?.lower?.length ?? 0,
-      };
-      hook.qap.points = kind === 'shape' && r.sourcePoints
-        ? Array.from(r.sourcePoints, (s, i) => [s, r.targetPoints[r.permutation[i]]]) : null;
-      renderQapResult(r, kind);
-      const h = r.history && r.history.lower?.length ? r.history : qs.live;
-      drawBoundsPlot(ui.qapPlot, h.lower.length ? h : null, { caption: `n = ${r.n}` });
-      ui.qapLive.textContent = `done: ${r.iterations} iterations${r.nodes ? `, ${fmt(r.nodes)} nodes` : ''}, ${r.seconds.toFixed(2)} s`;
-      if (kind === 'shape') renderMarkers();
-    } catch (e) {
-      if (token !== qs.token) return;
-      if (e?.kind === 'cancelled') {
-        hook.qap.state = 'cancelled';
-        ui.qapLive.textContent = 'cancelled';
-      } else {
-        hook.qap.state = 'error';
-        ui.qapLive.textContent = 'failed';
-        ctx.showError(e, kind === 'dat' ? `QAP ${qs.datName}` : 'shape QAP');
-      }
-    } finally {
-      if (token === qs.token) { qs.running = false; qs.abort = null; }
-      updateUi();
-    }
-  }
-
-  function renderQapResult(r, kind) {
-    const el = ui.qapResult;
-    el.replaceChildren();
-    const line = (...parts) => {
-      const d = document.createElement('div');
-      for (const [t, strong] of parts) {
-        const s = document.createElement(strong ? 'strong' : 'span');
-        s.textContent = t;
-        d.append(s);
-      }
-      el.append(d);
-    };
-    line([kind === 'dat' ? `${qs.datName}: ` : 'shape QAP: ', false], ['n = ', false], [String(r.n), true],
-      [r.certified ? ' · certified optimal' : ' · not certified', true]);
-    line(['lower ', false], [fmt(r.lowerBound, 8), true], [' · upper ', false], [fmt(r.upperBound, 8), true], [' · gap ', false], [pct(r.gap), true]);
-    const perm = Array.from(r.permutation);
-    line(['permutation ', false], [`[${perm.slice(0, 40).join(', ')}${perm.length > 40 ? ', …' : ''}]`, true]);
-    if (r.kBest.length > 1) line([`k best: ${r.kBest.map((s) => fmt(s.cost, 6)).join(' · ')}`, false]);
-    if (kind === 'shape') line([`${r.n} points per mesh, shown as numbered diamonds in the match view`, false]);
-  }
-
-  async function openDat(file) {
-    try {
-      qs.datText = await file.text();
-      qs.datName = file.name;
-      hook.qap.file = file.name;
-      ui.qapFileName.textContent = `${file.name} (${fmt(file.size)} bytes)`;
-    } catch (e) {
-      ctx.showError({ kind: 'io', message: `cannot read ${file.name}: ${e?.message ?? e}` }, 'QAP');
-    }
-    updateUi();
   }
 
   // ---------------------------------------------------------------- UI state

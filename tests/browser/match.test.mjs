@@ -185,6 +185,16 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     }
     if (r.qap.certified) assert.ok(await page.locator('[data-testid=certified-badge]').isVisible());
     assert.match(await page.locator('[data-testid=match-summary]').innerText(), new RegExp(`solution #${r.chosen + 1} of \\d`));
+    // the summary leads in plain words (what, how sure, what to do), the numbers behind "details"
+    const verdict = await page.locator('[data-testid=match-verdict]').innerText();
+    assert.match(verdict, /^Matched: every vertex of .+ has a point on .+, and back/);
+    assert.match(verdict, /How sure: (sure|fairly sure|unsure) — .*certified optimal/);
+    assert.match(verdict, /If it looks wrong: .*another solution.*Re-run/);
+    assert.equal(await page.locator('[data-testid=match-confidence]').getAttribute('data-level'), 'sure', verdict);
+    assert.equal(await page.locator('[data-testid=match-details]').evaluate((d) => d.open), false);
+    assert.doesNotMatch(await page.locator('[data-testid=match-summary]').innerText(), /QAP lower/);
+    await page.locator('[data-testid=match-details] > summary').click();
+    assert.match(await page.locator('[data-testid=match-summary]').innerText(), /QAP lower [\d.e−-]+ · upper/);
     // the sparse matches shown are the engine's (chosen solution, no edits yet)
     assert.deepEqual(m.correspondences.map((c) => [c.source, c.target]), r.sparse);
     const chosenPerm = r.solutions[r.chosen].permutation;
@@ -394,7 +404,10 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     let m = await match();
     const [added] = m.edits.added;
     assert.equal(added[0], pendingV);
-    assert.ok(Math.abs(added[1] - tgt.vertex) >= 0, 'a target vertex');
+    // the target vertex picked is the one under the click (or a neighbour a few pixels away)
+    const at = await page.evaluate(([w]) => window.__meshmatchTest.matchScreenOf('target', w), [added[1]]);
+    assert.ok(Number.isInteger(added[1]) && at, `a target vertex (${added[1]})`);
+    assert.ok(Math.hypot(at.x - tgt.x, at.y - tgt.y) < 15, `picked ${added[1]} at ${at.x},${at.y}; clicked ${tgt.x},${tgt.y}`);
     assert.equal(m.pending, null);
     assert.equal(m.dirty, true);
     assert.equal(m.correspondences.length, nBefore + 1);
@@ -483,7 +496,7 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     assert.equal(rep.chosenSolution, m.result.chosen);
     assert.equal(rep.qap.solutions.length, m.result.solutions.length);
     assert.equal(rep.source.vertices, N);
-    // The final map was trilaterated (core/geodesic_trilateration.h); the summary says so.
+    // The final map was trilaterated (core/include/meshmatch/geodesic/geodesic_trilateration.h); the summary says so.
     assert.ok(rep.trilateration.anchors >= 3, JSON.stringify(rep.trilateration));
     assert.deepEqual(rep.trilateration, m.result.trilateration);
     assert.match(await page.locator('[data-testid=match-summary]').textContent(), /trilaterated from \d+ landmarks/);
@@ -675,7 +688,7 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     assert.equal(m.result.vertices.target, n + 4);
     const d = await data();
     assert.equal(d.targetPositions.length, 3 * (n + 4));
-    const summary = await page.locator('[data-testid=match-summary]').innerText();
+    const summary = await page.locator('[data-testid=match-summary]').textContent();
     assert.match(summary, /target: 2 components · matched the largest \([\d.]+ % of the area, [\d,]+ of [\d,]+ vertices\)/);
     assert.equal(m.result.components.target.facesReoriented, Math.ceil(f / 3));
     assert.match(summary, /target: [\d,]+ faces were wound against their neighbours and turned before matching/);
