@@ -27,3 +27,4 @@ target_include_directories(meshmatch_bench_spectrum_operator PRIVATE ${PROJECT_S
 # the refine stage (core/include/meshmatch/maps/map_refinement.h), on every same-class pair of the shared data.
 add_executable(meshmatch_bench_refinement refinement_bench.cpp)
 target_link_libraries(meshmatch_bench_refinement PRIVATE meshmatch_core)
+add_subdirectory(experiments)

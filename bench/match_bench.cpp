@@ -1,6 +1,6 @@
 // The automatic matcher benchmark (thesis ch. 7.1; issue "automatic matcher" item 6), native.
 //
-//   meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--oriented-ratio R] [--one-feature-set] [--pmf] [--laplacian cotan|intrinsic] [--qam-compare] [--swap-compare] [--truth-distortion] [--finalist-maps] [--dataset NAME] [--out DIR] [--data DIR]
+//   meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--oriented-ratio R] [--one-feature-set] [--pmf] [--laplacian cotan|intrinsic] [--qam-compare] [--swap-compare] [--truth-distortion] [--finalist-maps] [--finalist-table FILE] [--dataset NAME] [--out DIR] [--data DIR]
 //
 // --qam-compare: each pair's feature QAM (the matcher's inputs, MatchResult::qam_*) is solved
 // again with and without the look-ahead cut (IsometryQamOptions::look_ahead; the baseline is
@@ -16,6 +16,10 @@
 // like the chosen one; printed per finalist: its rank, the final scores the rules see (two-way
 // distortion, two-way curvature agreement, cycle error, orientation) and its fraction under
 // 0.25; per dataset the chosen maps' mean against the best finalist's (oracle) (stdout only).
+// --finalist-table FILE (implies --finalist-maps): one tab-separated row per finalist of every
+// pair, appended to FILE: the scores the finalist rules see (early and final), its fraction
+// under 0.25 (and with the flip allowed) and whether it was chosen; the input of
+// bench/experiments/finalist_replay (replays choose_finalist under other policies).
 // --oriented-ratio R: MatchOptions::finalist_oriented_distortion_ratio (default 1.5; 1.1, the
 // plain guard's ratio, turns the wider guard off: the rule before 18 Dec).
 // --one-feature-set: MatchOptions::second_neighbourhood = 0 (one run, the matcher before 18 Dec).
@@ -63,6 +67,7 @@
 #include <cstdio>
 #include <cstring>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <random>
 #include <sstream>
@@ -176,6 +181,7 @@ int main(int argc, char** argv) {
   bool swap_compare = false;  // --swap-compare: the matcher with source and target swapped, too
   bool truth_dist = false;    // --truth-distortion: the ground truth's distortion beside the map's
   bool finalist_maps = false; // --finalist-maps: every finalist's final map evaluated
+  std::string finalist_table;  // --finalist-table FILE
   double oriented_ratio = MatchOptions{}.finalist_oriented_distortion_ratio;  // --oriented-ratio R
   bool one_feature_set = false;  // --one-feature-set: no second run
   bool pmf = false;              // --pmf: MatchOptions::pmf on
@@ -194,6 +200,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--swap-compare")) swap_compare = true;
     else if (!std::strcmp(argv[i], "--truth-distortion")) truth_dist = true;
     else if (!std::strcmp(argv[i], "--finalist-maps")) finalist_maps = true;
+    else if (!std::strcmp(argv[i], "--finalist-table") && i + 1 < argc) finalist_table = argv[++i], finalist_maps = true;
     else if (!std::strcmp(argv[i], "--oriented-ratio") && i + 1 < argc) oriented_ratio = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--one-feature-set")) one_feature_set = true;
     else if (!std::strcmp(argv[i], "--pmf")) pmf = true;
@@ -205,7 +212,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
     else {
-      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--oriented-ratio R] [--one-feature-set] [--pmf] [--laplacian cotan|intrinsic] [--qam-compare] [--swap-compare] [--truth-distortion] [--finalist-maps] [--dataset NAME] [--out DIR] [--data DIR]\n");
+      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--oriented-ratio R] [--one-feature-set] [--pmf] [--laplacian cotan|intrinsic] [--qam-compare] [--swap-compare] [--truth-distortion] [--finalist-maps] [--finalist-table FILE] [--dataset NAME] [--out DIR] [--data DIR]\n");
       return 2;
     }
   }
@@ -423,6 +430,25 @@ int main(int argc, char** argv) {
           fmaps.push_back(r.finalist_source_to_target[static_cast<std::size_t>(q)]);
         }
       const std::vector<MapEvaluation> fe = evaluate_maps(T, fmaps, std::vector<Correspondences>(fmaps.size(), gts[0]), eo);
+      std::vector<MapEvaluation> fe_sym;
+      if (gts.size() > 1) fe_sym = evaluate_maps(T, fmaps, std::vector<Correspondences>(fmaps.size(), gts[1]), eo);
+      if (!finalist_table.empty()) {
+        std::ofstream tab(finalist_table, std::ios::app);
+        const auto nan = std::numeric_limits<double>::quiet_NaN();
+        for (std::size_t rank = 0; rank < r.finalists.size(); ++rank) {
+          const std::size_t q = static_cast<std::size_t>(r.finalists[rank]);
+          const auto k = std::find(ran.begin(), ran.end(), r.finalists[rank]) - ran.begin();
+          const bool has = k < static_cast<long>(ran.size()) && std::isfinite(r.final_cycle[q]);
+          const double fr = has ? fe[static_cast<std::size_t>(k)].fraction_below_025 : nan;
+          const double fs = has ? std::max(fr, fe_sym.empty() ? fr : fe_sym[static_cast<std::size_t>(k)].fraction_below_025) : nan;
+          char row[1024];
+          std::snprintf(row, sizeof row, "%s\t%s\t%s\t%d\t%zu\t%zu\t%d\t%.9g\t%.9g\t%.9g\t%.9g\t%.9g\t%.9g\t%.9g\t%.9g\t%.6f\t%.6f\t%d\n",
+                        p.dataset.c_str(), p.a.c_str(), p.b.c_str(), p.group, rank, q, r.solutions[q].flipped_from >= 0 ? 1 : 0,
+                        r.early_cycle[q], r.early_orientation[q], r.final_cycle[q], r.final_orientation[q], r.final_distortion[q],
+                        r.final_distortion_back[q], r.final_curvature[q], r.final_curvature_back[q], fr, fs, static_cast<int>(q) == r.chosen ? 1 : 0);
+          tab << row;
+        }
+      }
       double best = f;
       for (std::size_t k = 0; k < ran.size(); ++k) {
         const std::size_t q = static_cast<std::size_t>(ran[k]);

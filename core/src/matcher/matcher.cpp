@@ -40,6 +40,35 @@ const char* match_stage_name(MatchStage s) {
   return "?";
 }
 
+SelectionPolicy selection_policy(const MatchOptions& o) {
+  SelectionPolicy p;
+  p.verify_cost_ratio = o.verify_cost_ratio;
+  p.prefer_orientation = o.prefer_orientation;
+  p.orientation_threshold = o.orientation_threshold;
+  p.mirror_distortion_ratio = o.mirror_distortion_ratio;
+  p.verify_tie = o.verify_tie;
+  p.select_by_curvature = o.select_by_curvature;
+  p.curvature_distortion_weight = o.curvature_distortion_weight;
+  p.finalists = o.finalists;
+  p.finalist_margin = o.finalist_margin;
+  return p;
+}
+
+FinalistPolicy finalist_policy(const MatchOptions& o) {
+  FinalistPolicy p;
+  p.rule = o.finalist_score;
+  p.orientation_threshold = o.orientation_threshold;
+  p.curvature_distortion_weight = o.curvature_distortion_weight;
+  p.cycle_ratio = o.finalist_cycle_ratio;
+  p.distortion_ratio = o.finalist_distortion_ratio;
+  p.oriented_distortion_ratio = o.finalist_oriented_distortion_ratio;
+  p.oriented_margin = o.finalist_oriented_margin;
+  p.orientation_drop = o.finalist_orientation_drop;
+  p.prune_ratio = o.finalist_prune_ratio;
+  p.flip_prune_ratio = o.finalist_flip_prune_ratio;
+  return p;
+}
+
 struct Matcher::Shape {
   Mesh unit;  // scaled to unit area, so that geodesic scales agree between the shapes
   std::unique_ptr<GeodesicFieldSolver> geodesics;
@@ -94,34 +123,6 @@ HypothesisScores hypothesis_scores(const MatchResult& r) {
   return s;
 }
 
-SelectionPolicy selection_policy(const MatchOptions& o) {
-  SelectionPolicy p;
-  p.verify_cost_ratio = o.verify_cost_ratio;
-  p.prefer_orientation = o.prefer_orientation;
-  p.orientation_threshold = o.orientation_threshold;
-  p.mirror_distortion_ratio = o.mirror_distortion_ratio;
-  p.verify_tie = o.verify_tie;
-  p.select_by_curvature = o.select_by_curvature;
-  p.curvature_distortion_weight = o.curvature_distortion_weight;
-  p.finalists = o.finalists;
-  p.finalist_margin = o.finalist_margin;
-  return p;
-}
-
-FinalistPolicy finalist_policy(const MatchOptions& o) {
-  FinalistPolicy p;
-  p.rule = o.finalist_score;
-  p.orientation_threshold = o.orientation_threshold;
-  p.curvature_distortion_weight = o.curvature_distortion_weight;
-  p.cycle_ratio = o.finalist_cycle_ratio;
-  p.distortion_ratio = o.finalist_distortion_ratio;
-  p.oriented_distortion_ratio = o.finalist_oriented_distortion_ratio;
-  p.oriented_margin = o.finalist_oriented_margin;
-  p.orientation_drop = o.finalist_orientation_drop;
-  p.prune_ratio = o.finalist_prune_ratio;
-  p.flip_prune_ratio = o.finalist_flip_prune_ratio;
-  return p;
-}
 
 // The two shapes' independent work: `target` on a second thread (which starts no further
 // threads: the WASM build's pthreads come from a fixed pool) and `source` on this one, then
@@ -433,7 +434,6 @@ void Matcher::stage_qap() {
     result_.qap_history.push_back(ev);
     return report(MatchStage::Qap, 0.1);
   };
-  qo.look_ahead = options_.qam_look_ahead;
   result_.qam_source_distances = Ds;
   result_.qam_target_distances = Dt;
   result_.qam_sigma = qo.sigma;
@@ -517,21 +517,7 @@ double Matcher::pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, 
 void Matcher::stage_pmf() {
   const auto t0 = std::chrono::steady_clock::now();
   report(MatchStage::Pmf, 0);
-  result_.pmf_energy.clear();
-  if (options_.pmf && options_.select_by_pmf && !user_choice_ && result_.solutions.size() > 1) {
-    int best = 0;
-    double best_e = std::numeric_limits<double>::infinity();
-    std::vector<std::pair<int, int>> sp, de;
-    for (int s = 0; s < static_cast<int>(result_.solutions.size()); ++s) {
-      const double e = pmf_for(s, sp, de);
-      result_.pmf_energy.push_back(e);
-      if (e < best_e) best_e = e, best = s, result_.sparse = sp, result_.dense_constraints = de;
-      report(MatchStage::Pmf, static_cast<double>(s + 1) / result_.solutions.size());
-    }
-    result_.chosen = best;
-  } else {
-    pmf_for(result_.chosen, result_.sparse, result_.dense_constraints);
-  }
+  pmf_for(result_.chosen, result_.sparse, result_.dense_constraints);
   result_.seconds[3] = since(t0);
 }
 
@@ -843,25 +829,7 @@ void Matcher::match_from_features() {
       if (options_.verify_all || competes(static_cast<std::size_t>(q))) qs.push_back(q);
     verify_batch(qs, 0.5, 0.85);
     if (options_.prefer_orientation && options_.symmetric_flips) add_flipped_hypotheses();
-    std::vector<std::size_t> ties;
-    result_.chosen = select_hypothesis(&ties);
-    if (options_.resolve_ties && !options_.select_by_curvature && ties.size() > 1) {
-      // A closer look at hypotheses whose verification distortions tie: each aligned in full
-      // (all iterations), the lowest distortion wins.
-      double best = std::numeric_limits<double>::infinity();
-      int pick = result_.chosen;
-      for (std::size_t k = 0; k < ties.size(); ++k) {
-        const int q = static_cast<int>(ties[k]);
-        std::vector<std::pair<int, int>> sp, de;
-        pmf_for(q, sp, de);
-        const AlignmentResult r = align(sp, de, options_.alignment.iterations, 0, [&](double f) {
-          return report(MatchStage::Qap, 0.95 + 0.05 * (static_cast<double>(k) + f) / static_cast<double>(ties.size()));
-        }, false);
-        const double dq = map_distortion(r.source_to_target);
-        if (dq < best) best = dq, pick = q;
-      }
-      result_.chosen = pick;
-    }
+    result_.chosen = select_hypothesis();
     result_.seconds[2] += since(tv);
   }
   result_.final_distortion.clear();
@@ -1088,7 +1056,6 @@ void Matcher::add_flipped_hypotheses() {
   qo.pairs = std::min(qam_pairs_, m);
   qo.k_best = std::max(options_.k_best * 60, 200);
   qo.sigma = qam_sigma_;
-  qo.look_ahead = options_.qam_look_ahead;
   qo.on_improve = [&](long long, double) { return report(MatchStage::Qap, 0.5); };
   const IsometryQamResult self = isometry_qam(Ds, Ds, qo);
   std::vector<std::vector<int>> symmetries;

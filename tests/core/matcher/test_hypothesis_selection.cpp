@@ -7,6 +7,7 @@
 #include <limits>
 
 #include <meshmatch/matcher/hypothesis_selection.h>
+#include <meshmatch/matcher/matcher.h>
 
 using namespace meshmatch;
 
@@ -191,4 +192,28 @@ TEST_CASE("selection: the second feature set wins only if it dominates the first
   CHECK_FALSE(second_run_wins(a, c, p));
   c = b, a.orientation = -0.4, c.orientation = -0.5;  // within the drop, but a clear mirror image
   CHECK_FALSE(second_run_wins(a, c, p));
+}
+
+TEST_CASE("selection: the policies' defaults are MatchOptions' (no second set of constants)", "[selection]") {
+  const SelectionPolicy a = selection_policy(MatchOptions{}), b;
+  CHECK(a.verify_cost_ratio == b.verify_cost_ratio);
+  CHECK(a.prefer_orientation == b.prefer_orientation);
+  CHECK(a.orientation_threshold == b.orientation_threshold);
+  CHECK(a.mirror_distortion_ratio == b.mirror_distortion_ratio);
+  CHECK(a.verify_tie == b.verify_tie);
+  CHECK(a.select_by_curvature == b.select_by_curvature);
+  CHECK(a.curvature_distortion_weight == b.curvature_distortion_weight);
+  CHECK(a.finalists == b.finalists);
+  CHECK(a.finalist_margin == b.finalist_margin);
+  const FinalistPolicy c = finalist_policy(MatchOptions{}), d;
+  CHECK(c.rule == d.rule);
+  CHECK(c.orientation_threshold == d.orientation_threshold);
+  CHECK(c.curvature_distortion_weight == d.curvature_distortion_weight);
+  CHECK(c.cycle_ratio == d.cycle_ratio);
+  CHECK(c.distortion_ratio == d.distortion_ratio);
+  CHECK(c.oriented_distortion_ratio == d.oriented_distortion_ratio);
+  CHECK(c.oriented_margin == d.oriented_margin);
+  CHECK(c.orientation_drop == d.orientation_drop);
+  CHECK(c.prune_ratio == d.prune_ratio);
+  CHECK(c.flip_prune_ratio == d.flip_prune_ratio);
 }

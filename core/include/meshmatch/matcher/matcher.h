@@ -75,10 +75,7 @@ struct MatchOptions {
                              // TOSCA cat0→3: only the 7th is right, at 1.75× the cheapest cost)
   FeaturePointOptions features;  // count is overridden by the numbers above
   double qap_sigma_scale = 1;    // σ of Eq. 6.24 = this × the mean nearest-feature distance
-  double qap_time_limit = 20;    // (kept for the API; the QAM search is bounded by nodes)
-  // The QAM search's look-ahead cut (IsometryQamOptions::look_ahead; the same hypotheses).
-  // false: the plain search, kept as the benchmark's baseline.
-  bool qam_look_ahead = true;
+  double qap_time_limit = 20;    // deprecated, ignored (CLI --time-limit, JS qapTimeLimit still accepted): the QAM search is bounded by nodes
   // Landmark fields per shape for the bounds (feature detection, distortion check): exact
   // geodesics on meshes up to exact_landmarks_max_vertices vertices, the heat method above
   // (measured: heat-method AGD extrema move by up to 0.2·√area on TOSCA 5k remeshes, which
@@ -177,10 +174,8 @@ struct MatchOptions {
   // as a mirror image). Costs a self-QAM and up to flip_hypotheses × flip_symmetries more
   // verifications. (docs/tuning_log.md "symmetric_flips_always")
   bool symmetric_flips_always = true;
-  // Hypotheses whose verification distortions tie (within verify_tie) are each aligned with all
-  // alignment.iterations and the lowest distortion then wins, instead of the cheapest. Only with
-  // select_by_curvature off (inert under the defaults). (docs/tuning_log.md "resolve_ties")
-  bool resolve_ties = true;
+  // (resolve_ties, a closer look at tied hypotheses under the distortion rule, was retired on
+  // 23 Dec: inert under the defaults, where the curvature rule decides; docs/tuning_log.md.)
   int flip_hypotheses = 2;
   int flip_symmetries = 2;
   // Orientation constraints: every pair (a, b) of matched feature points gives the signed area
@@ -250,9 +245,9 @@ struct MatchOptions {
   // A symmetric flip (MatchSolution::flipped_from ≥ 0) stops only above
   // finalist_flip_prune_ratio × the best-ranked's cycle error: it starts rougher and the
   // trilateration is what catches it up. (docs/tuning_log.md "finalist_flip_prune_ratio")
-  // select_by_pmf: (with pmf) choose by the PMF energy instead: measured worse.
+  // (select_by_pmf, choosing by the PMF energy, and qam_look_ahead = false, the plain QAM search,
+  // were retired on 23 Dec: measured worse / only the old baseline; docs/tuning_log.md.)
   double finalist_flip_prune_ratio = 2.0;
-  bool select_by_pmf = false;  // (with pmf) choose by the PMF energy instead: measured worse
   // Trilateration of the final map (geodesic_trilateration.h): anchors are the source's
   // landmarks, the target fields come from the anchors' images; each point goes where its
   // distances to the 70 % most consistent anchors' images match its distances to the anchors,
@@ -292,6 +287,10 @@ struct MatchOptions {
   std::function<bool(MatchStage, double)> progress;
 };
 
+// The selection rules' constants (hypothesis_selection.h) as these options set them.
+SelectionPolicy selection_policy(const MatchOptions& options);
+FinalistPolicy finalist_policy(const MatchOptions& options);
+
 struct MatchSolution {
   std::vector<int> permutation;  // source feature i ↔ target feature permutation[i] (−1: not matched)
   double cost = 0;               // QAM cost (Eq. 6.24 kernel) of the matched pairs
@@ -319,7 +318,6 @@ struct MatchRefinement {
 struct MatchResult {
   std::vector<int> source_features, target_features;  // vertex ids
   std::vector<MatchSolution> solutions;               // the k best QAM solutions, ascending cost, then any flipped ones
-  std::vector<double> pmf_energy;                     // per solution (when select_by_pmf), else empty
   // Per solution (when select_by_distortion and there are several, else empty); NaN for the
   // ones not verified (not competing, MatchOptions::verify_all):
   std::vector<double> distortion;                     // isometric distortion of its verification map
