@@ -164,6 +164,144 @@ void run_both_shapes(Source&& source, Target&& target, Poll&& poll, std::atomic<
 }
 }  // namespace
 
+namespace {
+// The prepare stage, per shape, in two steps (stage_prepare runs them for both shapes, on two
+// threads where allowed).
+//
+// 1. The surface to match (s.unit, in the input's units) and how it relates to the input: a
+//    point cloud meshed over its points; the largest component (pieces that only touch at
+//    coincident vertices welded first); one winding; coordinates scaled if the area over- or
+//    underflows; a simplified copy above max_vertices (simplify_progress: its progress in
+//    [0, 1], false cancels). Returns the surface's area. name: "source" | "target" (messages).
+double prepare_surface(Matcher::Shape& s, const Mesh& m, const char* name, const MatchOptions& o,
+                       const std::function<bool(double)>& simplify_progress) {
+  if (m.F.rows() == 0) {  // a point cloud: meshed over its points (same vertices, same order)
+    try {
+      PointCloudMeshResult pm = point_cloud_mesh(m.V, m.N, o.point_cloud);
+      s.unit = std::move(pm.mesh);
+    } catch (const Error& e) {
+      throw Error(e.kind(), std::string("the ") + name + " point cloud: " + e.what());
+    }
+    s.point_cloud_faces = static_cast<int>(s.unit.F.rows());
+  } else {
+    s.unit = m;
+  }
+  if (o.largest_component) {
+    s.part = largest_component(s.unit);
+    if (s.part.components > 1) {
+      // Pieces that only touch at coincident vertices (a triangle soup: OFF and PLY files are
+      // read as stored, core/include/meshmatch/io/mesh_io.h) are one surface: weld them (core/include/meshmatch/mesh/weld.h) when that
+      // joins components, and compose input → welded → component vertex ids.
+      WeldResult w = weld_vertices(s.unit);
+      if (w.merged > 0) {
+        LargestComponentResult joined = largest_component(w.mesh);
+        if (joined.components < s.part.components) {
+          std::vector<int> first(static_cast<std::size_t>(w.mesh.V.rows()), -1);  // welded → its first input vertex
+          for (std::size_t i = 0; i < w.old_to_new.size(); ++i)
+            if (first[static_cast<std::size_t>(w.old_to_new[i])] < 0) first[static_cast<std::size_t>(w.old_to_new[i])] = static_cast<int>(i);
+          for (int& k : joined.to_input) k = first[static_cast<std::size_t>(k)];
+          std::vector<int> from(w.old_to_new.size());
+          for (std::size_t i = 0; i < from.size(); ++i) from[i] = joined.from_input[static_cast<std::size_t>(w.old_to_new[i])];
+          joined.from_input = std::move(from);
+          if (joined.whole) joined.mesh = std::move(w.mesh);
+          joined.whole = false;  // vertex ids differ from the input's
+          s.welded = w.merged;
+          s.part = std::move(joined);
+        }
+      }
+    }
+    if (!s.part.whole) s.unit = std::move(s.part.mesh);
+    s.part.mesh = Mesh{};
+  } else {
+    s.part = LargestComponentResult{};
+    s.part.to_input.resize(static_cast<std::size_t>(s.unit.V.rows()));
+    std::iota(s.part.to_input.begin(), s.part.to_input.end(), 0);
+    s.part.from_input = s.part.to_input;
+  }
+  // Normals (mean curvature, the orientation functions and test) need one winding across
+  // the surface: faces wound against their neighbours are turned (core/include/meshmatch/mesh/face_orientation.h).
+  // Not a point cloud's mesh: point_cloud_mesh winds each triangle by the points' normals,
+  // and propagating across its few non-manifold folds would turn whole patches inward.
+  if (s.point_cloud_faces == 0) {
+    FaceOrientationResult fo = orient_faces(s.unit);
+    s.faces_reoriented = fo.flipped;
+    if (fo.flipped > 0) s.unit.F = std::move(fo.faces);
+  }
+  double area = mesh_report(s.unit).area;
+  if (!(area > 0 && std::isfinite(area))) {
+    // Coordinates so large (≳1e150) or small (≲1e-150) that the area over- or underflows:
+    // scale by the largest coordinate first (normal meshes never come here, so their
+    // results stay bit for bit the same).
+    const double m = s.unit.V.cwiseAbs().maxCoeff();
+    if (m > 0 && std::isfinite(m)) {
+      s.unit.V /= m;
+      area = mesh_report(s.unit).area;
+    }
+  }
+  if (!(area > 0)) throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh has no area");
+  if (!std::isfinite(area))
+    throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh's area overflows (coordinates near the double range)");
+  if (o.max_vertices > 0 && s.unit.V.rows() > o.max_vertices) {
+    // A large mesh is matched as a simplified copy (core/include/meshmatch/mesh/mesh_simplify.h: its vertices are a
+    // subset of the component's); every other vertex follows its nearest kept vertex.
+    SimplifyOptions so = o.simplify;
+    so.progress = simplify_progress;
+    SimplifyResult sr = simplify_mesh(s.unit, std::max(o.max_vertices, 4), so);
+    if (sr.simplified) {
+      s.simplified_from = static_cast<int>(s.unit.V.rows());
+      s.full_to_input = s.part.to_input;
+      s.full_from_input = s.part.from_input;
+      s.full_to_unit = sr.from_input;
+      for (int& k : sr.to_input) k = s.part.to_input[static_cast<std::size_t>(k)];
+      for (int& k : s.part.from_input) {
+        k = sr.from_input[static_cast<std::size_t>(k)];
+        if (k < 0)  // only without largest_component, which drops such vertices
+          throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh has vertices in no face (option largest_component off)");
+      }
+      s.part.to_input = std::move(sr.to_input);
+      s.part.whole = false;
+      s.unit = std::move(sr.mesh);
+      area = mesh_report(s.unit).area;
+    }
+  }
+  return area;
+}
+
+// 2. Its intrinsic data at unit area: winding, mean curvature, the landmark fields and bounds
+//    (ch. 3; landmark_progress in [0, 1], false cancels) and the spectrum (Green's embedding).
+void prepare_fields(Matcher::Shape& s, const char* name, double area, const MatchOptions& o,
+                    const std::function<bool(double)>& landmark_progress) {
+  if (s.unit.V.rows() < o.eigenpairs)
+    throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh is too small to match: " + std::to_string(s.unit.V.rows()) +
+                                            (s.part.whole ? " vertices" : " vertices on its largest component") + ", at least " +
+                                            std::to_string(o.eigenpairs) + " are needed (one per eigenpair)");
+  s.unit.V /= std::sqrt(area);
+  s.winding = mesh_winding(s.unit);
+  s.curvature = mean_curvature(s.unit);
+  GeodesicFieldOptions go;
+  go.threads = o.threads;  // (the landmark fields come one at a time: no threads)
+  go.heat.laplacian.kind = o.laplacian;
+  // (Point clouds' meshes too: window propagation treats their few non-manifold edges as
+  // boundary, see mesh_topology.h.)
+  go.method = s.unit.V.rows() <= o.exact_landmarks_max_vertices ? FieldMethod::Exact : FieldMethod::Heat;
+  s.method = go.method;
+  s.geodesics = std::make_unique<GeodesicFieldSolver>(s.unit, go);
+  LandmarkOptions lo;
+  lo.count = std::min(o.landmarks, static_cast<int>(s.unit.V.rows()));
+  lo.seed = 1;
+  lo.progress = landmark_progress;
+  s.bounds = std::make_unique<GeodesicBounds>(landmark_bounds(*s.geodesics, lo).bounds);
+  try {
+    LaplacianOptions lo_spectrum;
+    lo_spectrum.kind = o.laplacian;
+    s.spectrum = spectral_shape(s.unit, o.eigenpairs, {}, lo_spectrum);
+  } catch (const Error& e) {
+    if (e.kind() != ErrorKind::InvalidMesh) throw;
+    throw Error(e.kind(), std::string("the ") + name + ": " + e.what());
+  }
+}
+}  // namespace
+
 void Matcher::stage_prepare() {
   const auto t0 = std::chrono::steady_clock::now();
   report(MatchStage::Prepare, 0);
@@ -184,132 +322,16 @@ void Matcher::stage_prepare() {
   auto make = [&](const Mesh& m, int which) {
     auto s = std::make_unique<Shape>();
     const char* name = which ? "target" : "source";
-    if (m.F.rows() == 0) {  // a point cloud: meshed over its points (same vertices, same order)
-      try {
-        PointCloudMeshResult pm = point_cloud_mesh(m.V, m.N, options_.point_cloud);
-        s->unit = std::move(pm.mesh);
-      } catch (const Error& e) {
-        throw Error(e.kind(), std::string("the ") + name + " point cloud: " + e.what());
-      }
-      s->point_cloud_faces = static_cast<int>(s->unit.F.rows());
-    } else {
-      s->unit = m;
-    }
-    if (options_.largest_component) {
-      s->part = largest_component(s->unit);
-      if (s->part.components > 1) {
-        // Pieces that only touch at coincident vertices (a triangle soup: OFF and PLY files are
-        // read as stored, core/include/meshmatch/io/mesh_io.h) are one surface: weld them (core/include/meshmatch/mesh/weld.h) when that
-        // joins components, and compose input → welded → component vertex ids.
-        WeldResult w = weld_vertices(s->unit);
-        if (w.merged > 0) {
-          LargestComponentResult joined = largest_component(w.mesh);
-          if (joined.components < s->part.components) {
-            std::vector<int> first(static_cast<std::size_t>(w.mesh.V.rows()), -1);  // welded → its first input vertex
-            for (std::size_t i = 0; i < w.old_to_new.size(); ++i)
-              if (first[static_cast<std::size_t>(w.old_to_new[i])] < 0) first[static_cast<std::size_t>(w.old_to_new[i])] = static_cast<int>(i);
-            for (int& k : joined.to_input) k = first[static_cast<std::size_t>(k)];
-            std::vector<int> from(w.old_to_new.size());
-            for (std::size_t i = 0; i < from.size(); ++i) from[i] = joined.from_input[static_cast<std::size_t>(w.old_to_new[i])];
-            joined.from_input = std::move(from);
-            if (joined.whole) joined.mesh = std::move(w.mesh);
-            joined.whole = false;  // vertex ids differ from the input's
-            s->welded = w.merged;
-            s->part = std::move(joined);
-          }
-        }
-      }
-      if (!s->part.whole) s->unit = std::move(s->part.mesh);
-      s->part.mesh = Mesh{};
-    } else {
-      s->part = LargestComponentResult{};
-      s->part.to_input.resize(static_cast<std::size_t>(s->unit.V.rows()));
-      std::iota(s->part.to_input.begin(), s->part.to_input.end(), 0);
-      s->part.from_input = s->part.to_input;
-    }
-    // Normals (mean curvature, the orientation functions and test) need one winding across
-    // the surface: faces wound against their neighbours are turned (core/include/meshmatch/mesh/face_orientation.h).
-    // Not a point cloud's mesh: point_cloud_mesh winds each triangle by the points' normals,
-    // and propagating across its few non-manifold folds would turn whole patches inward.
-    if (s->point_cloud_faces == 0) {
-      FaceOrientationResult fo = orient_faces(s->unit);
-      s->faces_reoriented = fo.flipped;
-      if (fo.flipped > 0) s->unit.F = std::move(fo.faces);
-    }
-    double area = mesh_report(s->unit).area;
-    if (!(area > 0 && std::isfinite(area))) {
-      // Coordinates so large (≳1e150) or small (≲1e-150) that the area over- or underflows:
-      // scale by the largest coordinate first (normal meshes never come here, so their
-      // results stay bit for bit the same).
-      const double m = s->unit.V.cwiseAbs().maxCoeff();
-      if (m > 0 && std::isfinite(m)) {
-        s->unit.V /= m;
-        area = mesh_report(s->unit).area;
-      }
-    }
-    if (!(area > 0)) throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh has no area");
-    if (!std::isfinite(area))
-      throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh's area overflows (coordinates near the double range)");
-    if (options_.max_vertices > 0 && s->unit.V.rows() > options_.max_vertices) {
-      // A large mesh is matched as a simplified copy (core/include/meshmatch/mesh/mesh_simplify.h: its vertices are a
-      // subset of the component's); every other vertex follows its nearest kept vertex.
-      SimplifyOptions so = options_.simplify;
-      so.progress = [&, which](double f) {  // the first 10 % of this shape's preparation
-        progress[which].store(0.1 * std::min(f, 1.0));
+    auto poll = [&, which](double from, double to) {  // this shape's progress in [from, to]
+      return [&, which, from, to](double f) {
+        progress[which].store(from + (to - from) * std::min(f, 1.0));
         if (std::this_thread::get_id() == caller) report_both();  // throws Cancelled if asked to
         return !cancel.load();
       };
-      SimplifyResult sr = simplify_mesh(s->unit, std::max(options_.max_vertices, 4), so);
-      if (sr.simplified) {
-        s->simplified_from = static_cast<int>(s->unit.V.rows());
-        s->full_to_input = s->part.to_input;
-        s->full_from_input = s->part.from_input;
-        s->full_to_unit = sr.from_input;
-        for (int& k : sr.to_input) k = s->part.to_input[static_cast<std::size_t>(k)];
-        for (int& k : s->part.from_input) {
-          k = sr.from_input[static_cast<std::size_t>(k)];
-          if (k < 0)  // only without largest_component, which drops such vertices
-            throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh has vertices in no face (option largest_component off)");
-        }
-        s->part.to_input = std::move(sr.to_input);
-        s->part.whole = false;
-        s->unit = std::move(sr.mesh);
-        area = mesh_report(s->unit).area;
-      }
-    }
-    if (s->unit.V.rows() < options_.eigenpairs)
-      throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh is too small to match: " + std::to_string(s->unit.V.rows()) +
-                                              (s->part.whole ? " vertices" : " vertices on its largest component") + ", at least " +
-                                              std::to_string(options_.eigenpairs) + " are needed (one per eigenpair)");
-    s->unit.V /= std::sqrt(area);
-    s->winding = mesh_winding(s->unit);
-    s->curvature = mean_curvature(s->unit);
-    GeodesicFieldOptions go;
-    go.threads = options_.threads;  // (the landmark fields come one at a time: no threads)
-    go.heat.laplacian.kind = options_.laplacian;
-    // (Point clouds' meshes too: window propagation treats their few non-manifold edges as
-    // boundary, see mesh_topology.h.)
-    go.method = s->unit.V.rows() <= options_.exact_landmarks_max_vertices ? FieldMethod::Exact : FieldMethod::Heat;
-    s->method = go.method;
-    s->geodesics = std::make_unique<GeodesicFieldSolver>(s->unit, go);
-    LandmarkOptions lo;
-    lo.count = std::min(options_.landmarks, static_cast<int>(s->unit.V.rows()));
-    lo.seed = 1;
-    const double from = s->simplified_from > 0 ? 0.1 : 0.0;  // after a simplification
-    lo.progress = [&, which, from](double f) {
-      progress[which].store(from + (0.9 - from) * f);
-      if (std::this_thread::get_id() == caller) report_both();  // throws Cancelled if asked to
-      return !cancel.load();
     };
-    s->bounds = std::make_unique<GeodesicBounds>(landmark_bounds(*s->geodesics, lo).bounds);
-    try {
-      LaplacianOptions lo_spectrum;
-      lo_spectrum.kind = options_.laplacian;
-      s->spectrum = spectral_shape(s->unit, options_.eigenpairs, {}, lo_spectrum);
-    } catch (const Error& e) {
-      if (e.kind() != ErrorKind::InvalidMesh) throw;
-      throw Error(e.kind(), std::string("the ") + name + ": " + e.what());
-    }
+    // the first 10 % for a simplification, then the landmark fields up to 90 %
+    const double area = prepare_surface(*s, m, name, options_, poll(0.0, 0.1));
+    prepare_fields(*s, name, area, options_, poll(s->simplified_from > 0 ? 0.1 : 0.0, 0.9));
     progress[which].store(1.0);
     return s;
   };
@@ -692,15 +714,20 @@ const MatchResult& Matcher::run() {
       Matcher* m;
       ~Reset() { m->run_of_two_ = 0, m->neighbourhood_ = -1; }
     } reset{this};
+    // What a run from the features on leaves besides result_: the shapes' samples and feature
+    // fields, the QAM's kernel width and pair count. The first run's is kept to be restored.
+    struct RunState {
+      MatchResult result;
+      std::vector<int> ss, ts;
+      Eigen::MatrixXd sd, td, sff, tff, sfd, tfd;
+      double sigma;
+      int pairs;
+    };
     run_of_two_ = 1;
     match_from_features();
-    const std::vector<int> ssA = s_->samples, tsA = t_->samples;
-    const Eigen::MatrixXd sdA = s_->sample_distances, tdA = t_->sample_distances;
-    const FeatureSetRun a = score_run(ssA, sdA, tsA, tdA);
-    MatchResult first = result_;
-    Eigen::MatrixXd sff = s_->feature_fields, tff = t_->feature_fields, sfd = s_->feature_distances, tfd = t_->feature_distances;
-    const double sigma = qam_sigma_;
-    const int pairs = qam_pairs_;
+    RunState first{result_, s_->samples, t_->samples, s_->sample_distances, t_->sample_distances, s_->feature_fields,
+                   t_->feature_fields, s_->feature_distances, t_->feature_distances, qam_sigma_, qam_pairs_};
+    const FeatureSetRun a = score_run(first.ss, first.sd, first.ts, first.td);
     run_of_two_ = 2;
     neighbourhood_ = options_.second_neighbourhood;
     // A failure of the second run (other than a cancellation) leaves the first run's result.
@@ -708,21 +735,21 @@ const MatchResult& Matcher::run() {
     FeatureSetRun b;
     try {
       match_from_features();
-      b = score_run(ssA, sdA, tsA, tdA);
+      b = score_run(first.ss, first.sd, first.ts, first.td);
     } catch (const Error& e) {
       if (e.kind() == ErrorKind::Cancelled) throw;
       failed = true;
     }
     const bool take_b = !failed && second_run_wins(a, b, finalist_policy(options_));
     double seconds[5];
-    for (int k = 0; k < 5; ++k) seconds[k] = (failed ? 0.0 : result_.seconds[k]) + (k > 0 || failed ? first.seconds[k] : 0.0);
+    for (int k = 0; k < 5; ++k) seconds[k] = (failed ? 0.0 : result_.seconds[k]) + (k > 0 || failed ? first.result.seconds[k] : 0.0);
     if (!take_b) {
-      result_ = std::move(first);
-      s_->samples = ssA, t_->samples = tsA;
-      s_->sample_distances = sdA, t_->sample_distances = tdA;
-      s_->feature_fields = std::move(sff), t_->feature_fields = std::move(tff);
-      s_->feature_distances = std::move(sfd), t_->feature_distances = std::move(tfd);
-      qam_sigma_ = sigma, qam_pairs_ = pairs;
+      result_ = std::move(first.result);
+      s_->samples = std::move(first.ss), t_->samples = std::move(first.ts);
+      s_->sample_distances = std::move(first.sd), t_->sample_distances = std::move(first.td);
+      s_->feature_fields = std::move(first.sff), t_->feature_fields = std::move(first.tff);
+      s_->feature_distances = std::move(first.sfd), t_->feature_distances = std::move(first.tfd);
+      qam_sigma_ = first.sigma, qam_pairs_ = first.pairs;
     }
     for (int k = 0; k < 5; ++k) result_.seconds[k] = seconds[k];
     result_.feature_sets = {a};

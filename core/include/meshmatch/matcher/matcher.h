@@ -410,8 +410,10 @@ class Matcher {
                            const std::vector<int>& removed = {});
   const MatchResult& result() const { return partial_ ? published_ : result_; }
 
+ public:
+  struct Shape;  // a prepared shape (opaque; matcher.cpp)
+
  private:
-  struct Shape;
   static double map_distortion(const Shape& from, const Shape& to, const std::vector<int>& map);
   static double map_distortion(const std::vector<int>& samples, const Eigen::MatrixXd& sample_distances, const Shape& to,
                                const std::vector<int>& map);
