@@ -38,3 +38,18 @@ export function isPairSwap(p, q) {
   }
   return moved > 0;
 }
+
+/**
+ * Appends a line of text runs to `parent`: parts are [text, strong] pairs (strong: bold);
+ * tag 'div' (a line of a readout) or 'p'. Returns the element.
+ */
+export function appendLine(parent, parts, tag = 'div') {
+  const d = document.createElement(tag);
+  for (const [t, strong] of parts) {
+    const s = document.createElement(strong ? 'strong' : 'span');
+    s.textContent = t;
+    d.append(s);
+  }
+  parent.append(d);
+  return d;
+}

@@ -1,7 +1,7 @@
 // The QAP solver panel: a QAPLIB .dat or the shape QAP of the two meshes, solved with the chosen
 // relaxation, its bounds drawn live, the result and the shape QAP's pairs on the meshes.
 // Part of createMatchUi (web/match.mjs): m is its context.
-import { fmt, pct } from './format.mjs';
+import { appendLine, fmt, pct } from './format.mjs';
 import { drawBoundsPlot } from '../plot.mjs';
 
 export function createQapPanel(m) {
@@ -113,15 +113,7 @@ export function createQapPanel(m) {
   function renderQapResult(r, kind) {
     const el = ui.qapResult;
     el.replaceChildren();
-    const line = (...parts) => {
-      const d = document.createElement('div');
-      for (const [t, strong] of parts) {
-        const s = document.createElement(strong ? 'strong' : 'span');
-        s.textContent = t;
-        d.append(s);
-      }
-      el.append(d);
-    };
+    const line = (...parts) => appendLine(el, parts);
     line([kind === 'dat' ? `${qs.datName}: ` : 'shape QAP: ', false], ['n = ', false], [String(r.n), true],
       [r.certified ? ' · certified optimal' : ' · not certified', true]);
     line(['lower ', false], [fmt(r.lowerBound, 8), true], [' · upper ', false], [fmt(r.upperBound, 8), true], [' · gap ', false], [pct(r.gap), true]);

@@ -2,7 +2,7 @@
 // meshes: what was matched, how sure the engine is (the evidence it has, not a probability),
 // and what to do if the map looks wrong. The numbers behind it (QAP bounds, feature sets,
 // components, trilateration, refinement, timings) sit in a "details" disclosure.
-import { fmt, pct } from './format.mjs';
+import { appendLine, fmt, pct } from './format.mjs';
 
 // A map whose points come back, through the reverse map, within this fraction of the shape's
 // size (√area) on average counts as consistent both ways. Correct maps of the benchmark pairs
@@ -12,14 +12,8 @@ const CONSISTENT = 0.01;
 const CLEAR_ORIENTATION = 0.5;  // MatchOptions::orientation_threshold
 
 function paragraph(parent, parts, testid) {
-  const p = document.createElement('p');
-  for (const [t, strong] of parts) {
-    const s = document.createElement(strong ? 'strong' : 'span');
-    s.textContent = t;
-    p.append(s);
-  }
+  const p = appendLine(parent, parts, 'p');
   if (testid) p.dataset.testid = testid;
-  parent.append(p);
   return p;
 }
 
@@ -83,16 +77,7 @@ export function renderSummary(box, r, { names, wall }) {
   details.append(s);
   box.append(details);
 
-  const line = (...parts) => {
-    const d = document.createElement('div');
-    for (const [t, strong] of parts) {
-      const e = document.createElement(strong ? 'strong' : 'span');
-      e.textContent = t;
-      d.append(e);
-    }
-    details.append(d);
-    return d;
-  };
+  const line = (...parts) => appendLine(details, parts);
   const nf = r.sourceFeatures.length;
   line(['solution ', false], [`#${r.chosen + 1}`, true], [` of ${n} · ${nf} feature points`, false]);
   line(['QAP lower ', false], [fmt(r.qap.lowerBound), true], [' · upper ', false], [fmt(r.qap.upperBound), true],
