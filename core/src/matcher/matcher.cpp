@@ -93,9 +93,31 @@ struct Matcher::Shape {
 
 Matcher::Matcher(const Mesh& source, const Mesh& target, MatchOptions options)
     : source_(source), target_(target), options_(std::move(options)) {
-  if (options_.feature_points < 3) throw Error(ErrorKind::Usage, "at least 3 feature points are needed");
-  if (options_.max_vertices < 0) throw Error(ErrorKind::Usage, "max_vertices must be 0 (never simplify) or positive");
-  if (options_.k_best < 1) throw Error(ErrorKind::Usage, "k_best must be at least 1");
+  validate_match_options(options_);
+}
+
+void validate_match_options(const MatchOptions& o) {
+  // The ranges of docs/match_options.json (the front ends' table), by core field name; the
+  // front ends check their own names first, so these messages reach only C++ callers.
+  auto in = [](const char* name, double v, double lo, double hi) {
+    if (!(v >= lo && v <= hi))
+      throw Error(ErrorKind::Usage, std::string(name) + " must be in [" + std::to_string(lo) + ", " + std::to_string(hi) + "], got " + std::to_string(v));
+  };
+  in("feature_points", o.feature_points, 3, 30);
+  in("k_best", o.k_best, 1, 100);
+  in("landmarks", o.landmarks, 1, 10000);
+  in("finalists", o.finalists, 1, 100);
+  in("max_vertices", o.max_vertices, 0, 100000000);
+  in("orientation_weight", o.orientation_weight, 0, 100);
+  in("pmf_samples", o.pmf_samples, 1, 100000);
+  in("eigenpairs", o.eigenpairs, 3, 500);
+  in("alignment.iterations", o.alignment.iterations, 0, 1000);
+  in("qap_time_limit", o.qap_time_limit, 0, 86400);
+  in("target_candidates", o.target_candidates, 1, 1000);
+  in("qam_pairs", o.qam_pairs, 1, 1000);
+  in("verify_cost_ratio", o.verify_cost_ratio, 0, 1e300);
+  in("orientation_threshold", o.orientation_threshold, 0, 1);
+  in("finalist_margin", o.finalist_margin, 0, 1e300);
 }
 
 Matcher::~Matcher() = default;

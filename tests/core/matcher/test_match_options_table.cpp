@@ -2,6 +2,7 @@
 // must be core's (MatchOptions{}), and every core field it names must exist here.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <fstream>
 #include <functional>
 #include <map>
@@ -9,6 +10,7 @@
 #include <string>
 
 #include <meshmatch/matcher/matcher.h>
+#include <meshmatch/util/error.h>
 
 using namespace meshmatch;
 
@@ -63,4 +65,51 @@ TEST_CASE("match options table: the defaults are MatchOptions{}'s", "[matcher][o
       CHECK(listed);
     }
   }
+}
+
+TEST_CASE("match options table: core refuses every value outside the table's range (validated once)", "[matcher][options]") {
+  std::ifstream in(std::string(MESHMATCH_SOURCE_DIR) + "/docs/match_options.json");
+  REQUIRE(in.good());
+  const nlohmann::json table = nlohmann::json::parse(in);
+  // core field → a setter (the numeric options of the table)
+  const std::map<std::string, std::function<void(MatchOptions&, double)>> set = {
+      {"feature_points", [](MatchOptions& o, double v) { o.feature_points = static_cast<int>(v); }},
+      {"k_best", [](MatchOptions& o, double v) { o.k_best = static_cast<int>(v); }},
+      {"landmarks", [](MatchOptions& o, double v) { o.landmarks = static_cast<int>(v); }},
+      {"finalists", [](MatchOptions& o, double v) { o.finalists = static_cast<int>(v); }},
+      {"max_vertices", [](MatchOptions& o, double v) { o.max_vertices = static_cast<int>(v); }},
+      {"orientation_weight", [](MatchOptions& o, double v) { o.orientation_weight = v; }},
+      {"pmf_samples", [](MatchOptions& o, double v) { o.pmf_samples = static_cast<int>(v); }},
+      {"eigenpairs", [](MatchOptions& o, double v) { o.eigenpairs = static_cast<int>(v); }},
+      {"alignment.iterations", [](MatchOptions& o, double v) { o.alignment.iterations = static_cast<int>(v); }},
+      {"qap_time_limit", [](MatchOptions& o, double v) { o.qap_time_limit = v; }},
+  };
+  const Mesh none;
+  int checked = 0;
+  for (const nlohmann::json& e : table["options"]) {
+    if (e["type"] != "int" && e["type"] != "number") continue;
+    const std::string field = e["core"];
+    INFO(field);
+    REQUIRE(set.count(field) == 1);
+    const double step = e["type"] == "int" ? 1 : 1e-6 * std::max(1.0, e["max"].get<double>());
+    for (double v : {e["min"].get<double>() - step, e["max"].get<double>() + step}) {
+      MatchOptions o;
+      set.at(field)(o, v);
+      try {
+        Matcher m(none, none, o);
+        FAIL_CHECK(field << " = " << v << " accepted");
+      } catch (const meshmatch::Error& err) {
+        CHECK(err.kind() == ErrorKind::Usage);
+        CHECK(std::string(err.what()).find(field) != std::string::npos);
+      }
+    }
+    // the ends of the range themselves are accepted
+    for (double v : {e["min"].get<double>(), e["max"].get<double>()}) {
+      MatchOptions o;
+      set.at(field)(o, v);
+      CHECK_NOTHROW(validate_match_options(o));
+    }
+    ++checked;
+  }
+  CHECK(checked == 10);
 }

@@ -287,6 +287,10 @@ struct MatchOptions {
   std::function<bool(MatchStage, double)> progress;
 };
 
+// Throws Usage when an option is out of its range (those of docs/match_options.json, by core
+// field name); the Matcher's constructor calls it.
+void validate_match_options(const MatchOptions& options);
+
 // The selection rules' constants (hypothesis_selection.h) as these options set them.
 SelectionPolicy selection_policy(const MatchOptions& options);
 FinalistPolicy finalist_policy(const MatchOptions& options);
