@@ -558,11 +558,27 @@ double Matcher::pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, 
   return r.energy.empty() ? 0.0 : r.energy.back();
 }
 
-void Matcher::stage_pmf() {
+Matcher::FinalStage Matcher::final_stage(int solution, const std::function<bool(const std::vector<int>&, const std::vector<int>&)>& checkpoint) const {
+  FinalStage f;
   const auto t0 = std::chrono::steady_clock::now();
   report(MatchStage::Pmf, 0);
-  pmf_for(result_.chosen, result_.sparse, result_.dense_constraints);
-  result_.seconds[3] = since(t0);
+  pmf_for(solution, f.sparse, f.dense);
+  f.pmf_seconds = since(t0);
+  f.complete = align_final(f, checkpoint);
+  return f;
+}
+
+void Matcher::apply(FinalStage&& f) {
+  result_.sparse = std::move(f.sparse);
+  result_.dense_constraints = std::move(f.dense);
+  result_.source_to_target = std::move(f.s2t);
+  result_.target_to_source = std::move(f.t2s);
+  result_.alignment_energy = std::move(f.energy);
+  result_.trilateration_anchors = f.anchors;
+  result_.trilateration_fields = f.fields;
+  result_.trilateration_moved = f.moved;
+  result_.seconds[3] = f.pmf_seconds;
+  result_.seconds[4] = f.align_seconds;
 }
 
 AlignmentResult Matcher::align(const std::vector<std::pair<int, int>>& sparse, const std::vector<std::pair<int, int>>& dense,
@@ -608,7 +624,7 @@ AlignmentResult Matcher::align(const std::vector<std::pair<int, int>>& sparse, c
   return r;
 }
 
-bool Matcher::stage_align(const std::function<bool(const std::vector<int>&, const std::vector<int>&)>& checkpoint) {
+bool Matcher::align_final(FinalStage& f, const std::function<bool(const std::vector<int>&, const std::vector<int>&)>& checkpoint) const {
   const auto t0 = std::chrono::steady_clock::now();
   report(MatchStage::Align, 0.0);
   const bool trilaterate = options_.trilaterate && s_->method == FieldMethod::Exact && t_->method == FieldMethod::Exact &&
@@ -616,16 +632,16 @@ bool Matcher::stage_align(const std::function<bool(const std::vector<int>&, cons
   // The stage's progress: the alignment, then (when trilaterating) the target fields and the
   // re-alignment — each part reports and may cancel (the fields are most of the time at 28k).
   const double a_end = trilaterate ? 0.3 : 1.0, t_end = 0.9;
-  const AlignmentResult r = align(result_.sparse, result_.dense_constraints, options_.alignment.iterations, options_.refine_rounds,
+  const AlignmentResult r = align(f.sparse, f.dense, options_.alignment.iterations, options_.refine_rounds,
                                   [&](double f) { return report(MatchStage::Align, a_end * f); }, true);
-  result_.source_to_target = r.source_to_target;
-  result_.target_to_source = r.target_to_source;
-  result_.alignment_energy = r.energy;
-  result_.trilateration_anchors = 0;
-  result_.trilateration_moved = 0;
-  result_.trilateration_fields = 0;
-  if (trilaterate && checkpoint && !checkpoint(result_.source_to_target, result_.target_to_source)) {
-    result_.seconds[4] = since(t0);
+  f.s2t = r.source_to_target;
+  f.t2s = r.target_to_source;
+  f.energy = r.energy;
+  f.anchors = 0;
+  f.moved = 0;
+  f.fields = 0;
+  if (trilaterate && checkpoint && !checkpoint(f.s2t, f.t2s)) {
+    f.align_seconds = since(t0);
     return false;
   }
   if (trilaterate) {
@@ -640,11 +656,11 @@ bool Matcher::stage_align(const std::function<bool(const std::vector<int>&, cons
     TrilaterationOptions to = options_.trilateration;
     to.progress = [&](double f) { return report(MatchStage::Align, a_end + (t_end - a_end) * f); };
     to.cache = field_cache_;
-    TrilaterationResult tr = trilaterate_map(Fs, anchors, *t_->geodesics, result_.source_to_target, to, result_.target_to_source);
-    result_.trilateration_anchors = static_cast<int>(tr.anchors_used.size());
-    result_.trilateration_fields = tr.fields_computed;
+    TrilaterationResult tr = trilaterate_map(Fs, anchors, *t_->geodesics, f.s2t, to, f.t2s);
+    f.anchors = static_cast<int>(tr.anchors_used.size());
+    f.fields = tr.fields_computed;
     if (options_.trilateration_realign) {
-      std::vector<std::pair<int, int>> constraints = result_.dense_constraints;
+      std::vector<std::pair<int, int>> constraints = f.dense;
       const std::vector<int>& S = s_->samples;
       const int m = std::min(static_cast<int>(S.size()), std::max(2, options_.refine_samples));
       for (int a = 0; a < m; ++a) constraints.emplace_back(S[static_cast<std::size_t>(a)], tr.source_to_target[static_cast<std::size_t>(S[static_cast<std::size_t>(a)])]);
@@ -652,22 +668,22 @@ bool Matcher::stage_align(const std::function<bool(const std::vector<int>&, cons
       const int its = std::max(1, ao.iterations);
       ao.progress = [&](int it, double) { return report(MatchStage::Align, t_end + (1 - t_end) * static_cast<double>(it) / its); };
       ao.threads = options_.threads;
-      const AlignmentResult r2 = aligner_->solve(constraints, orientation_constraints(result_.sparse), ao);
-      result_.source_to_target = r2.source_to_target;
-      result_.target_to_source = r2.target_to_source;
+      const AlignmentResult r2 = aligner_->solve(constraints, orientation_constraints(f.sparse), ao);
+      f.s2t = r2.source_to_target;
+      f.t2s = r2.target_to_source;
     } else {
-      result_.source_to_target = std::move(tr.source_to_target);
-      result_.target_to_source = std::move(tr.target_to_source);
+      f.s2t = std::move(tr.source_to_target);
+      f.t2s = std::move(tr.target_to_source);
     }
     std::size_t moved = 0;
-    for (std::size_t v = 0; v < r.source_to_target.size(); ++v) moved += r.source_to_target[v] != result_.source_to_target[v];
-    result_.trilateration_moved = r.source_to_target.empty() ? 0.0 : static_cast<double>(moved) / static_cast<double>(r.source_to_target.size());
+    for (std::size_t v = 0; v < r.source_to_target.size(); ++v) moved += r.source_to_target[v] != f.s2t[v];
+    f.moved = r.source_to_target.empty() ? 0.0 : static_cast<double>(moved) / static_cast<double>(r.source_to_target.size());
     for (const auto& [a, b] : added_) {  // the user's pairs stay as given
-      result_.source_to_target[static_cast<std::size_t>(a)] = b;
-      result_.target_to_source[static_cast<std::size_t>(b)] = a;
+      f.s2t[static_cast<std::size_t>(a)] = b;
+      f.t2s[static_cast<std::size_t>(b)] = a;
     }
   }
-  result_.seconds[4] = since(t0);
+  f.align_seconds = since(t0);
   return true;
 }
 
@@ -898,8 +914,7 @@ void Matcher::match_from_features() {
       result_.solutions.size() > 1) {
     choose_among_finalists();
   } else {
-    stage_pmf();
-    stage_align();
+    apply(final_stage(result_.chosen));
   }
 }
 
@@ -1176,22 +1191,14 @@ void Matcher::choose_among_finalists() {
   const std::vector<int> fin = select_finalists(rank_candidates(), selection_policy(options_));
   const FinalistPolicy policy = finalist_policy(options_);
   if (fin.size() < 2) {
-    stage_pmf();
-    stage_align();
+    apply(final_stage(result_.chosen));
     return;
   }
-  struct Final {
-    std::vector<std::pair<int, int>> sparse, dense;
-    std::vector<int> s2t, t2s;
-    std::vector<double> energy;
-    int anchors = 0, fields = 0;
-    double moved = 0;
-  };
   const std::size_t n = result_.solutions.size();
   const double nan = std::numeric_limits<double>::quiet_NaN();
   std::vector<double> fd(n, nan), fh(n, nan), fc(n, nan), fo(n, nan), ec(n, nan), eo(n, nan);
   std::vector<double> fdb(n, nan), fhb(n, nan);  // target → source
-  std::vector<Final> finals;
+  std::vector<FinalStage> finals;  // per finalist (a stopped one: empty)
   double pmf_s = 0, align_s = 0;
   // Anchor images the finalists share (within the trilateration's reuse_radius) share fields.
   TrilaterationFieldCache cache;
@@ -1203,32 +1210,29 @@ void Matcher::choose_among_finalists() {
   for (std::size_t k = 0; k < fin.size(); ++k) {
     align_from_ = static_cast<double>(k) / static_cast<double>(fin.size());
     align_to_ = static_cast<double>(k + 1) / static_cast<double>(fin.size());
-    result_.chosen = fin[k];
     const std::size_t q = static_cast<std::size_t>(fin[k]);
-    stage_pmf();
     // The checkpoint after the alignment (MatchOptions::finalist_prune_ratio): the best-ranked
     // (k = 0) always goes on; a challenger stops there if its map clearly cannot win (a
     // symmetric flip only by the wider finalist_flip_prune_ratio).
-    const bool full = stage_align([&](const std::vector<int>& s2t, const std::vector<int>& t2s) {
+    FinalStage f = final_stage(fin[k], [&](const std::vector<int>& s2t, const std::vector<int>& t2s) {
       ec[q] = cycle_error(s2t, t2s);
       eo[q] = orientation_score(s2t);
       return finalist_continues(static_cast<int>(k), result_.solutions[q].flipped_from >= 0, ec[q], eo[q],
                                 ec[static_cast<std::size_t>(fin.front())], policy);
     });
-    pmf_s += result_.seconds[3];
-    align_s += result_.seconds[4];
-    if (!full) {
+    pmf_s += f.pmf_seconds;
+    align_s += f.align_seconds;
+    if (!f.complete) {
       finals.emplace_back();
       continue;
     }
-    fd[q] = map_distortion(result_.source_to_target);
-    fh[q] = map_correlation(s_->curvature.H, s_->curvature.mass, t_->curvature.H, result_.source_to_target);
-    fc[q] = cycle_error(result_.source_to_target, result_.target_to_source);
-    fo[q] = orientation_score(result_.source_to_target);
-    fdb[q] = map_distortion(*t_, *s_, result_.target_to_source);
-    fhb[q] = map_correlation(t_->curvature.H, t_->curvature.mass, s_->curvature.H, result_.target_to_source);
-    finals.push_back({result_.sparse, result_.dense_constraints, result_.source_to_target, result_.target_to_source,
-                      result_.alignment_energy, result_.trilateration_anchors, result_.trilateration_fields, result_.trilateration_moved});
+    fd[q] = map_distortion(f.s2t);
+    fh[q] = map_correlation(s_->curvature.H, s_->curvature.mass, t_->curvature.H, f.s2t);
+    fc[q] = cycle_error(f.s2t, f.t2s);
+    fo[q] = orientation_score(f.s2t);
+    fdb[q] = map_distortion(*t_, *s_, f.t2s);
+    fhb[q] = map_correlation(t_->curvature.H, t_->curvature.mass, s_->curvature.H, f.t2s);
+    finals.push_back(std::move(f));
   }
   const int win = choose_finalist(fin, FinalistScores{fc, fo, fd, fdb, fh, fhb}, policy);
   const std::size_t w = static_cast<std::size_t>(std::find(fin.begin(), fin.end(), win) - fin.begin());
@@ -1241,18 +1245,10 @@ void Matcher::choose_among_finalists() {
       result_.finalist_target_to_source[static_cast<std::size_t>(fin[k])] = finals[k].t2s;
     }
   }
-  Final& f = finals[w];
   result_.chosen = win;
-  result_.sparse = std::move(f.sparse);
-  result_.dense_constraints = std::move(f.dense);
-  result_.source_to_target = std::move(f.s2t);
-  result_.target_to_source = std::move(f.t2s);
-  result_.alignment_energy = std::move(f.energy);
-  result_.trilateration_anchors = f.anchors;
-  result_.trilateration_fields = f.fields;
-  result_.trilateration_moved = f.moved;
+  apply(std::move(finals[w]));  // the winner's final stage; the seconds are all finalists' (below)
   result_.finalist_fields = 0;
-  for (const Final& x : finals) result_.finalist_fields += x.fields;
+  for (const FinalStage& x : finals) result_.finalist_fields += x.fields;
   result_.finalist_fields_shared = cache.hits;
   result_.final_distortion = std::move(fd);
   result_.final_distortion_back = std::move(fdb);
@@ -1323,8 +1319,7 @@ const MatchResult& Matcher::rerun(int chosen, const std::vector<std::pair<int, i
   removed_.clear();
   for (int v : removed)
     if (v >= 0 && v < source_.V.rows()) removed_.push_back(s_->part.from_input[static_cast<std::size_t>(v)]);
-  stage_pmf();
-  stage_align();
+  apply(final_stage(result_.chosen));
   report(MatchStage::Align, 1.0);
   stage_refine();
   publish();

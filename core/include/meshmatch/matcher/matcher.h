@@ -429,7 +429,20 @@ class Matcher {
   FeatureSetRun score_run(const std::vector<int>& source_samples, const Eigen::MatrixXd& source_sample_distances,
                           const std::vector<int>& target_samples, const Eigen::MatrixXd& target_sample_distances) const;
   void stage_qap();
-  void stage_pmf();
+  // The final stage of one hypothesis — PMF (or the sparse pairs), Green's alignment, then
+  // trilateration and re-alignment — computed without touching result_ (the finalists each run
+  // it; apply() makes one the result). checkpoint: see align_final.
+  struct FinalStage {
+    std::vector<std::pair<int, int>> sparse, dense;
+    std::vector<int> s2t, t2s;
+    std::vector<double> energy;
+    int anchors = 0, fields = 0;  // trilateration anchors used, target fields computed
+    double moved = 0;             // fraction of the source vertices the trilateration moved
+    double pmf_seconds = 0, align_seconds = 0;
+    bool complete = true;         // false: stopped at the checkpoint, after the alignment
+  };
+  FinalStage final_stage(int solution, const std::function<bool(const std::vector<int>& s2t, const std::vector<int>& t2s)>& checkpoint = {}) const;
+  void apply(FinalStage&& f);
   double map_distortion(const std::vector<int>& source_to_target) const;
   double cycle_error(const std::vector<int>& source_to_target, const std::vector<int>& target_to_source) const;
   std::vector<FunctionalConstraint> orientation_constraints(const std::vector<std::pair<int, int>>& sparse) const;
@@ -457,7 +470,7 @@ class Matcher {
   // when that runs); false stops the stage there (the map stays the aligned one): returns false.
   // MatchOptions::refine: the final maps made precise (core/include/meshmatch/maps/map_refinement.h).
   void stage_refine();
-  bool stage_align(const std::function<bool(const std::vector<int>& s2t, const std::vector<int>& t2s)>& checkpoint = {});
+  bool align_final(FinalStage& f, const std::function<bool(const std::vector<int>& s2t, const std::vector<int>& t2s)>& checkpoint) const;
   bool report(MatchStage s, double f) const;
   std::vector<std::pair<int, double>> rank_candidates() const;
   void choose_among_finalists();
@@ -472,7 +485,7 @@ class Matcher {
   bool user_choice_ = false;
   double qam_sigma_ = 0;  // the QAM's kernel width and pair count (for the flipped hypotheses)
   int qam_pairs_ = 0;
-  // The part of the Align stage's progress that stage_align() reports into (finalists).
+  // The part of the Align stage's progress that final_stage() reports into (finalists).
   double align_from_ = 0, align_to_ = 1;
   // Progress of the stages after prepare when two runs are made (second_neighbourhood): run 1
   // reports into [0, 0.5], run 2 into [0.5, 1]; 0: one run.
