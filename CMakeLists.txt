@@ -36,6 +36,22 @@ if(CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")
   add_compile_options(-Wall -Wextra)
 endif()
 
+# Sanitizers (native): -DMESHMATCH_SANITIZE=ON builds everything with ASan + UBSan (scripts/
+# sanitize.sh runs a fast subset of the Catch2 suite that way); -DMESHMATCH_FUZZ=ON (clang) also
+# builds the libFuzzer harnesses of tests/fuzz (scripts/fuzz.sh).
+option(MESHMATCH_SANITIZE "Native: build with AddressSanitizer + UndefinedBehaviorSanitizer" OFF)
+option(MESHMATCH_FUZZ "Native, clang: the libFuzzer harnesses in tests/fuzz (with the sanitizers)" OFF)
+if(NOT EMSCRIPTEN AND (MESHMATCH_SANITIZE OR MESHMATCH_FUZZ))
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+if(MESHMATCH_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "MESHMATCH_FUZZ needs clang (libFuzzer): configure with -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 # The library: core/include/meshmatch/<area>/ (public headers, consumers include
 # <meshmatch/<area>/x.h>) and core/src/<area>/ (sources, mirroring them). core/CMakeLists.txt
 # also installs and exports it: find_package(meshmatch) gives the target meshmatch::core.
@@ -60,5 +76,8 @@ else()
   if(MESHMATCH_BUILD_TESTS)
     enable_testing()
     add_subdirectory(tests)
+  endif()
+  if(MESHMATCH_FUZZ)
+    add_subdirectory(tests/fuzz)
   endif()
 endif()

@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
-# Runs every test: installs what is missing, builds, then the native Catch2 tests (ctest),
-# the CLI contract tests, the WASM/JS API tests in Node and the browser tests in Chromium.
+# Runs every test: installs what is missing, builds, then the native Catch2 tests (ctest), a
+# fast subset of them built with ASan + UBSan (scripts/sanitize.sh), the CLI contract tests,
+# the WASM/JS API tests in Node and the browser tests in Chromium.
 # All suites run even if one fails; the exit status is non-zero if any failed.
 set -uo pipefail
 cd "$(dirname "$0")/.."
@@ -26,6 +27,20 @@ if [ -n "$line" ]; then
   passed=$((passed + total - nfail - nskip))
   failed=$((failed + nfail))
   skipped=$((skipped + nskip))
+else
+  failed=$((failed + 1))
+fi
+
+# The same Catch2 suite built with ASan + UBSan: its fast subset (scripts/sanitize.sh).
+echo "== native sanitized (ASan + UBSan, fast subset)"
+bash scripts/sanitize.sh 2>&1 | tee "$log"
+[ "${PIPESTATUS[0]}" -eq 0 ] || status=1
+line=$(grep -E "tests passed, [0-9]+ tests failed out of [0-9]+" "$log" | tail -1)
+if [ -n "$line" ]; then
+  total=$(sed -E 's/.* out of ([0-9]+).*/\1/' <<<"$line")
+  nfail=$(sed -E 's/.*passed, ([0-9]+) tests failed.*/\1/' <<<"$line")
+  passed=$((passed + total - nfail))
+  failed=$((failed + nfail))
 else
   failed=$((failed + 1))
 fi

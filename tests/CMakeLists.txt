@@ -10,9 +10,10 @@ target_compile_definitions(meshmatch_tests PRIVATE
   MESHMATCH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
   MESHMATCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Cases tagged [shared] need ../shared/data (tests/core/skip.h): without it they exit with 4
-# under ctest and are reported as skipped. ctest -L shared / -LE shared selects them.
+# under ctest and are reported as skipped. ctest -L shared / -LE shared selects them (label
+# shared; the others: core. One label each: catch_discover_tests flattens a list.)
 catch_discover_tests(meshmatch_tests TEST_SPEC "[shared]"
-  PROPERTIES SKIP_RETURN_CODE 4 ENVIRONMENT MESHMATCH_CTEST=1 LABELS "core;shared")
+  PROPERTIES SKIP_RETURN_CODE 4 ENVIRONMENT MESHMATCH_CTEST=1 LABELS shared)
 catch_discover_tests(meshmatch_tests TEST_SPEC "~[shared]"
   PROPERTIES SKIP_RETURN_CODE 4 ENVIRONMENT MESHMATCH_CTEST=1 LABELS core)
 # The installed tree: cmake --install into a temporary prefix, then find_package(meshmatch)

@@ -3,6 +3,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <sstream>
@@ -56,7 +57,11 @@ int header_n(const std::vector<double>& v, const std::string& what) {
   if (v.empty()) throw Error(ErrorKind::Parse, what + ": empty file");
   const double n = v[0];
   if (n != std::floor(n) || n < 1) throw Error(ErrorKind::Parse, what + ": the size n must be a positive integer");
-  if (n > 46340) throw Error(ErrorKind::Parse, what + ": n = " + std::to_string(static_cast<long long>(n)) + " is implausibly large");
+  if (n > 46340) {  // (the message prints n as a double: a huge n does not fit an integer, found by fuzzing)
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.6g", n);
+    throw Error(ErrorKind::Parse, what + ": n = " + buf + " is implausibly large");
+  }
   return static_cast<int>(n);
 }
 

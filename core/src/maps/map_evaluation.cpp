@@ -37,6 +37,8 @@ std::vector<int> read_vertex_ids(const std::string& path, int n, int base) {
       continue;
     }
     if (v != std::floor(v)) throw Error(ErrorKind::Parse, path + ":" + std::to_string(lineno) + ": vertex id is not an integer");
+    // (a huge or infinite id would not fit the integer it is converted to: found by fuzzing)
+    if (!(std::abs(v) <= 1e15)) throw Error(ErrorKind::Parse, path + ":" + std::to_string(lineno) + ": vertex id out of range");
     double extra;
     if (ls >> extra) columns = true;
     raw.push_back(static_cast<long long>(v));

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <limits>
 
 #include <meshmatch/util/error.h>
 
@@ -36,7 +37,11 @@ std::vector<int> read_labels(const std::string& path, int n) {
   if (!in) throw Error(ErrorKind::Io, "cannot open '" + path + "'");
   std::vector<int> out;
   long long v;
-  while (in >> v) out.push_back(static_cast<int>(v));
+  while (in >> v) {
+    if (v < std::numeric_limits<int>::min() || v > std::numeric_limits<int>::max())
+      throw Error(ErrorKind::Parse, path + ": label " + std::to_string(v) + " does not fit an int");
+    out.push_back(static_cast<int>(v));
+  }
   if (!in.eof()) throw Error(ErrorKind::Parse, path + ": labels must be integers, one per vertex");
   if (static_cast<int>(out.size()) != n)
     throw Error(ErrorKind::Parse, path + ": " + std::to_string(out.size()) + " labels for " + std::to_string(n) + " vertices");
