@@ -103,6 +103,8 @@ put("claims_more_than_file.ply", (ply_head % ("binary_little_endian", 5000000, 4
 put("missing_xyz.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nend_header\n0 0\n1 0\n0 1\n",
     "parse", "vertex element has no z")
 put("nan.ply", (ply_head % ("ascii", 3, 1)) + "0 0 0\n1 nan 0\n0 1 0\n3 0 1 2\n", "invalid_mesh", "NaN in ASCII PLY")
+put("nan_face_index.ply", (ply_head % ("ascii", 3, 1)) + "0 0 0\n1 0 0\n0 1 0\n3 0 nan 2\n", "parse",
+    "a face index written as nan (the UB the issue reported: a NaN cast to an integer)")
 put("bad_format.ply", "ply\nformat binary_middle_endian 1.0\nend_header\n", "parse", "unknown PLY format")
 put("no_end_header.ply", "ply\nformat ascii 1.0\nelement vertex 3\n", "parse", "header never ends")
 put("point_cloud.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\nend_header\n0 0 0\n1 0 0\n0 1 0\n",

@@ -2,6 +2,7 @@
 // x/y/z (and, for point clouds, nx/ny/nz) properties of "vertex" and the vertex_indices (or
 // vertex_index) list of "face";
 // every other element and property is skipped. Polygons are fan-triangulated.
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <sstream>
@@ -56,6 +57,13 @@ struct Element {
 enum class Encoding { Ascii, LE, BE };
 
 [[noreturn]] void fail(const std::string& m) { throw Error(ErrorKind::Parse, "PLY: " + m); }
+
+// A face list's vertex index, read as a number: it must be an integer that fits (a NaN, an
+// infinity or 1e300 cast to an integer is undefined behaviour; the range check comes later).
+long long index_of(double v) {
+  if (!(v == std::floor(v) && std::abs(v) <= 9.0e15)) fail("a face's vertex index is not an integer");
+  return static_cast<long long>(v);
+}
 
 class BinaryReader {
  public:
@@ -246,7 +254,7 @@ Mesh read_ply(const std::uint8_t* data, std::size_t size, const ReadLimits& limi
             if (is_f && static_cast<int>(pi) == fidx) poly.clear();
             for (long long j = 0; j < k; ++j) {
               const double v = s.read_double("list item");
-              if (is_f && static_cast<int>(pi) == fidx) poly.push_back(static_cast<long long>(v));
+              if (is_f && static_cast<int>(pi) == fidx) poly.push_back(index_of(v));
             }
             if (is_f && static_cast<int>(pi) == fidx) emit_face(r);
           } else {
@@ -265,7 +273,7 @@ Mesh read_ply(const std::uint8_t* data, std::size_t size, const ReadLimits& limi
           const Property& p = e.props[pi];
           if (p.is_list) {
             const double kd = br.read(p.count_type);
-            if (kd < 0) fail("negative list length");
+            if (!(kd >= 0 && kd <= 4294967295.0 && kd == std::floor(kd))) fail("bad list length");
             const unsigned long long k = static_cast<unsigned long long>(kd);
             if (k * static_cast<unsigned long long>(type_size(p.type)) > br.remaining())
               fail("file ends inside a list (truncated?)");
@@ -273,7 +281,7 @@ Mesh read_ply(const std::uint8_t* data, std::size_t size, const ReadLimits& limi
             if (keep) poly.clear();
             for (unsigned long long j = 0; j < k; ++j) {
               const double v = br.read(p.type);
-              if (keep) poly.push_back(static_cast<long long>(v));
+              if (keep) poly.push_back(index_of(v));
             }
             if (keep) emit_face(r);
           } else {
