@@ -23,8 +23,8 @@ if ! command -v npm >/dev/null; then
   exit 1
 fi
 # npm packages: three (page), playwright-core (browser tests; it drives /usr/bin/chromium,
-# it never downloads a browser).
-if [ ! -d node_modules/three ] || [ ! -d node_modules/playwright-core ] || [ package-lock.json -nt node_modules/.package-lock.json ]; then
+# it never downloads a browser), typescript + @types/node (the type check of the npm package).
+if [ ! -d node_modules/three ] || [ ! -d node_modules/playwright-core ] || [ ! -d node_modules/typescript ] || [ package-lock.json -nt node_modules/.package-lock.json ]; then
   echo "setup: npm ci"
   npm ci --no-audit --no-fund --loglevel=error
 fi
