@@ -26,6 +26,8 @@ add_library(meshmatch_core STATIC
   # matcher
   src/matcher/hypothesis_selection.cpp
   src/matcher/matcher.cpp
+  src/matcher/matcher_prepare.cpp
+  src/matcher/matcher_publish.cpp
   src/matcher/shape_qap.cpp
   # mesh
   src/mesh/face_orientation.cpp

@@ -1,6 +1,8 @@
 #include <meshmatch/matcher/matcher.h>
 #include <meshmatch/maps/map_evaluation.h>
 
+#include "matcher_internal.h"
+
 #include <algorithm>
 #include <array>
 #include <map>
@@ -27,6 +29,9 @@
 #include <meshmatch/matcher/shape_qap.h>
 
 namespace meshmatch {
+
+using detail::run_both_shapes;
+using detail::since;
 
 const char* match_stage_name(MatchStage s) {
   switch (s) {
@@ -69,28 +74,6 @@ FinalistPolicy finalist_policy(const MatchOptions& o) {
   return p;
 }
 
-struct Matcher::Shape {
-  Mesh unit;  // scaled to unit area, so that geodesic scales agree between the shapes
-  std::unique_ptr<GeodesicFieldSolver> geodesics;
-  std::unique_ptr<GeodesicBounds> bounds;
-  SpectralShape spectrum;
-  std::vector<int> samples;  // PMF samples: the feature points first, then farthest points
-  Eigen::MatrixXd sample_distances;  // d_min between the samples (Eq. 3.3)
-  Eigen::MatrixXd feature_fields;    // #V × #features geodesic distances from the features
-  Eigen::MatrixXd feature_distances;  // #features² (symmetrized), as given to the QAM
-  FieldMethod method = FieldMethod::Heat;  // of `geodesics` (the landmark fields)
-  int winding = 1;                          // mesh_winding(unit)
-  MeanCurvatureResult curvature;            // of unit
-  int point_cloud_faces = 0;                // > 0: the input was a point cloud, meshed into unit
-  LargestComponentResult part;              // unit's component of the input (its mesh moved into unit)
-  std::size_t faces_reoriented = 0;         // of unit, by orient_faces
-  std::size_t welded = 0;                   // input vertices merged into coincident ones (a soup joined)
-  int simplified_from = 0;                  // > 0: unit is a simplified copy of a component this large
-  // Where simplified: the component before it (vertex → input vertex, input vertex → its
-  // component vertex, as LargestComponentResult) and each component vertex's simplified vertex.
-  std::vector<int> full_to_input, full_from_input, full_to_unit;
-};
-
 Matcher::Matcher(const Mesh& source, const Mesh& target, MatchOptions options)
     : source_(source), target_(target), options_(std::move(options)) {
   validate_match_options(options_);
@@ -130,9 +113,6 @@ bool Matcher::report(MatchStage s, double f) const {
 }
 
 namespace {
-double since(std::chrono::steady_clock::time_point t) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
-}
 
 // The selection rules' inputs (hypothesis_selection.h): the verification scores and the
 // options' constants.
@@ -145,253 +125,7 @@ HypothesisScores hypothesis_scores(const MatchResult& r) {
   return s;
 }
 
-
-// The two shapes' independent work: `target` on a second thread (which starts no further
-// threads: the WASM build's pthreads come from a fixed pool) and `source` on this one, then
-// `poll` every 20 ms from this thread until the target is done (progress and cancellation are
-// reported from the calling thread only: the WASM progress callback is JavaScript). An error on
-// this thread sets `cancel` and waits for the target; the target's error is rethrown here. No
-// thread to be had: one after the other.
-template <class Source, class Target, class Poll>
-void run_both_shapes(Source&& source, Target&& target, Poll&& poll, std::atomic<bool>& cancel) {
-  std::exception_ptr target_error;
-  std::atomic<bool> done{false};
-  std::thread worker;
-  try {
-    worker = std::thread([&]() {
-      try {
-        target();
-      } catch (...) {
-        target_error = std::current_exception();
-      }
-      done.store(true);
-    });
-  } catch (const std::system_error&) {
-    target();
-    done.store(true);
-  }
-  try {
-    source();
-    while (!done.load()) {
-      poll();
-      std::this_thread::sleep_for(std::chrono::milliseconds(20));
-    }
-  } catch (...) {
-    cancel.store(true);
-    if (worker.joinable()) worker.join();
-    throw;
-  }
-  if (worker.joinable()) worker.join();
-  if (target_error) std::rethrow_exception(target_error);
-}
 }  // namespace
-
-namespace {
-// The prepare stage, per shape, in two steps (stage_prepare runs them for both shapes, on two
-// threads where allowed).
-//
-// 1. The surface to match (s.unit, in the input's units) and how it relates to the input: a
-//    point cloud meshed over its points; the largest component (pieces that only touch at
-//    coincident vertices welded first); one winding; coordinates scaled if the area over- or
-//    underflows; a simplified copy above max_vertices (simplify_progress: its progress in
-//    [0, 1], false cancels). Returns the surface's area. name: "source" | "target" (messages).
-double prepare_surface(Matcher::Shape& s, const Mesh& m, const char* name, const MatchOptions& o,
-                       const std::function<bool(double)>& simplify_progress) {
-  if (m.F.rows() == 0) {  // a point cloud: meshed over its points (same vertices, same order)
-    try {
-      PointCloudMeshResult pm = point_cloud_mesh(m.V, m.N, o.point_cloud);
-      s.unit = std::move(pm.mesh);
-    } catch (const Error& e) {
-      throw Error(e.kind(), std::string("the ") + name + " point cloud: " + e.what());
-    }
-    s.point_cloud_faces = static_cast<int>(s.unit.F.rows());
-  } else {
-    s.unit = m;
-  }
-  if (o.largest_component) {
-    s.part = largest_component(s.unit);
-    if (s.part.components > 1) {
-      // Pieces that only touch at coincident vertices (a triangle soup: OFF and PLY files are
-      // read as stored, core/include/meshmatch/io/mesh_io.h) are one surface: weld them (core/include/meshmatch/mesh/weld.h) when that
-      // joins components, and compose input → welded → component vertex ids.
-      WeldResult w = weld_vertices(s.unit);
-      if (w.merged > 0) {
-        LargestComponentResult joined = largest_component(w.mesh);
-        if (joined.components < s.part.components) {
-          std::vector<int> first(static_cast<std::size_t>(w.mesh.V.rows()), -1);  // welded → its first input vertex
-          for (std::size_t i = 0; i < w.old_to_new.size(); ++i)
-            if (first[static_cast<std::size_t>(w.old_to_new[i])] < 0) first[static_cast<std::size_t>(w.old_to_new[i])] = static_cast<int>(i);
-          for (int& k : joined.to_input) k = first[static_cast<std::size_t>(k)];
-          std::vector<int> from(w.old_to_new.size());
-          for (std::size_t i = 0; i < from.size(); ++i) from[i] = joined.from_input[static_cast<std::size_t>(w.old_to_new[i])];
-          joined.from_input = std::move(from);
-          if (joined.whole) joined.mesh = std::move(w.mesh);
-          joined.whole = false;  // vertex ids differ from the input's
-          s.welded = w.merged;
-          s.part = std::move(joined);
-        }
-      }
-    }
-    if (!s.part.whole) s.unit = std::move(s.part.mesh);
-    s.part.mesh = Mesh{};
-  } else {
-    s.part = LargestComponentResult{};
-    s.part.to_input.resize(static_cast<std::size_t>(s.unit.V.rows()));
-    std::iota(s.part.to_input.begin(), s.part.to_input.end(), 0);
-    s.part.from_input = s.part.to_input;
-  }
-  // Normals (mean curvature, the orientation functions and test) need one winding across
-  // the surface: faces wound against their neighbours are turned (core/include/meshmatch/mesh/face_orientation.h).
-  // Not a point cloud's mesh: point_cloud_mesh winds each triangle by the points' normals,
-  // and propagating across its few non-manifold folds would turn whole patches inward.
-  if (s.point_cloud_faces == 0) {
-    FaceOrientationResult fo = orient_faces(s.unit);
-    s.faces_reoriented = fo.flipped;
-    if (fo.flipped > 0) s.unit.F = std::move(fo.faces);
-  }
-  double area = mesh_report(s.unit).area;
-  if (!(area > 0 && std::isfinite(area))) {
-    // Coordinates so large (≳1e150) or small (≲1e-150) that the area over- or underflows:
-    // scale by the largest coordinate first (normal meshes never come here, so their
-    // results stay bit for bit the same).
-    const double m = s.unit.V.cwiseAbs().maxCoeff();
-    if (m > 0 && std::isfinite(m)) {
-      s.unit.V /= m;
-      area = mesh_report(s.unit).area;
-    }
-  }
-  if (!(area > 0)) throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh has no area");
-  if (!std::isfinite(area))
-    throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh's area overflows (coordinates near the double range)");
-  if (o.max_vertices > 0 && s.unit.V.rows() > o.max_vertices) {
-    // A large mesh is matched as a simplified copy (core/include/meshmatch/mesh/mesh_simplify.h: its vertices are a
-    // subset of the component's); every other vertex follows its nearest kept vertex.
-    SimplifyOptions so = o.simplify;
-    so.progress = simplify_progress;
-    SimplifyResult sr = simplify_mesh(s.unit, std::max(o.max_vertices, 4), so);
-    if (sr.simplified) {
-      s.simplified_from = static_cast<int>(s.unit.V.rows());
-      s.full_to_input = s.part.to_input;
-      s.full_from_input = s.part.from_input;
-      s.full_to_unit = sr.from_input;
-      for (int& k : sr.to_input) k = s.part.to_input[static_cast<std::size_t>(k)];
-      for (int& k : s.part.from_input) {
-        k = sr.from_input[static_cast<std::size_t>(k)];
-        if (k < 0)  // only without largest_component, which drops such vertices
-          throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh has vertices in no face (option largest_component off)");
-      }
-      s.part.to_input = std::move(sr.to_input);
-      s.part.whole = false;
-      s.unit = std::move(sr.mesh);
-      area = mesh_report(s.unit).area;
-    }
-  }
-  return area;
-}
-
-// 2. Its intrinsic data at unit area: winding, mean curvature, the landmark fields and bounds
-//    (ch. 3; landmark_progress in [0, 1], false cancels) and the spectrum (Green's embedding).
-void prepare_fields(Matcher::Shape& s, const char* name, double area, const MatchOptions& o,
-                    const std::function<bool(double)>& landmark_progress) {
-  if (s.unit.V.rows() < o.eigenpairs)
-    throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh is too small to match: " + std::to_string(s.unit.V.rows()) +
-                                            (s.part.whole ? " vertices" : " vertices on its largest component") + ", at least " +
-                                            std::to_string(o.eigenpairs) + " are needed (one per eigenpair)");
-  s.unit.V /= std::sqrt(area);
-  s.winding = mesh_winding(s.unit);
-  s.curvature = mean_curvature(s.unit);
-  GeodesicFieldOptions go;
-  go.threads = o.threads;  // (the landmark fields come one at a time: no threads)
-  go.heat.laplacian.kind = o.laplacian;
-  // (Point clouds' meshes too: window propagation treats their few non-manifold edges as
-  // boundary, see mesh_topology.h.)
-  go.method = s.unit.V.rows() <= o.exact_landmarks_max_vertices ? FieldMethod::Exact : FieldMethod::Heat;
-  s.method = go.method;
-  s.geodesics = std::make_unique<GeodesicFieldSolver>(s.unit, go);
-  LandmarkOptions lo;
-  lo.count = std::min(o.landmarks, static_cast<int>(s.unit.V.rows()));
-  lo.seed = 1;
-  lo.progress = landmark_progress;
-  s.bounds = std::make_unique<GeodesicBounds>(landmark_bounds(*s.geodesics, lo).bounds);
-  try {
-    LaplacianOptions lo_spectrum;
-    lo_spectrum.kind = o.laplacian;
-    s.spectrum = spectral_shape(s.unit, o.eigenpairs, {}, lo_spectrum);
-  } catch (const Error& e) {
-    if (e.kind() != ErrorKind::InvalidMesh) throw;
-    throw Error(e.kind(), std::string("the ") + name + ": " + e.what());
-  }
-}
-}  // namespace
-
-void Matcher::stage_prepare() {
-  const auto t0 = std::chrono::steady_clock::now();
-  report(MatchStage::Prepare, 0);
-  // Per shape: its progress in [0, 1] (landmark fields 0 … 0.9, spectrum 0.9 … 1) and a cancel
-  // flag. The two shapes are independent; with two threads allowed (and both meshes at most
-  // parallel_prepare_max_vertices) the target is prepared on a second thread. The landmark
-  // fields are farthest-point samples (each field picks the next landmark), so they cannot be
-  // split within a shape. Only the calling thread calls report() (the WASM build's progress
-  // callback is JavaScript, callable from the worker's own thread only).
-  std::atomic<double> progress[2] = {{0.0}, {0.0}};
-  std::atomic<bool> cancel{false};
-  const std::thread::id caller = std::this_thread::get_id();
-  double reported = 0;
-  auto report_both = [&]() {  // monotone, from the calling thread only
-    reported = std::max(reported, 0.5 * (progress[0].load() + progress[1].load()));
-    report(MatchStage::Prepare, reported);
-  };
-  auto make = [&](const Mesh& m, int which) {
-    auto s = std::make_unique<Shape>();
-    const char* name = which ? "target" : "source";
-    auto poll = [&, which](double from, double to) {  // this shape's progress in [from, to]
-      return [&, which, from, to](double f) {
-        progress[which].store(from + (to - from) * std::min(f, 1.0));
-        if (std::this_thread::get_id() == caller) report_both();  // throws Cancelled if asked to
-        return !cancel.load();
-      };
-    };
-    // the first 10 % for a simplification, then the landmark fields up to 90 %
-    const double area = prepare_surface(*s, m, name, options_, poll(0.0, 0.1));
-    prepare_fields(*s, name, area, options_, poll(s->simplified_from > 0 ? 0.1 : 0.0, 0.9));
-    progress[which].store(1.0);
-    return s;
-  };
-  const int cap = max_threads_cap().load();
-  int threads = options_.threads > 0 ? options_.threads : default_threads();
-  if (cap > 0) threads = std::min(threads, cap);
-  const int limit = options_.parallel_prepare_max_vertices;
-  if (threads >= 2 && source_.V.rows() <= limit && target_.V.rows() <= limit) {
-    std::unique_ptr<Shape> target;
-    run_both_shapes([&]() { s_ = make(source_, 0); }, [&]() { target = make(target_, 1); }, report_both, cancel);
-    t_ = std::move(target);
-  } else {
-    s_ = make(source_, 0);
-    t_ = make(target_, 1);
-  }
-  report_both();
-  result_.source_point_cloud_faces = s_->point_cloud_faces;
-  result_.target_point_cloud_faces = t_->point_cloud_faces;
-  result_.source_components = s_->part.components;
-  result_.target_components = t_->part.components;
-  result_.source_vertices_matched = static_cast<int>(s_->unit.V.rows());
-  result_.target_vertices_matched = static_cast<int>(t_->unit.V.rows());
-  result_.source_area_matched = s_->part.area_fraction;
-  result_.target_area_matched = t_->part.area_fraction;
-  result_.source_simplified_from = s_->simplified_from;
-  result_.source_laplacian = s_->spectrum.laplacian;
-  result_.target_laplacian = t_->spectrum.laplacian;
-  result_.target_simplified_from = t_->simplified_from;
-  result_.source_vertices_welded = static_cast<int>(s_->welded);
-  result_.target_vertices_welded = static_cast<int>(t_->welded);
-  result_.source_faces_reoriented = static_cast<int>(s_->faces_reoriented);
-  result_.target_faces_reoriented = static_cast<int>(t_->faces_reoriented);
-  partial_ = !s_->part.whole || !t_->part.whole;
-  // Every alignment of this pair (verifications, finalists, re-runs) shares the embeddings,
-  // samples and target k-d tree.
-  aligner_ = std::make_unique<GreenAligner>(s_->spectrum, t_->spectrum, options_.alignment);
-  result_.seconds[0] = since(t0);
-}
 
 void Matcher::stage_features() {
   const auto t0 = std::chrono::steady_clock::now();
@@ -916,133 +650,6 @@ void Matcher::match_from_features() {
   } else {
     apply(final_stage(result_.chosen));
   }
-}
-
-void Matcher::publish() {
-  // MatchOptions::largest_component: the matcher ran on the shapes' largest components; every
-  // vertex index of the result goes back to the inputs'. The maps extend to the other vertices
-  // through their nearest component vertices (extend_map).
-  if (!partial_) {
-    result_.source_to_target_points = published_points(unit_points_[0], *s_, *t_, target_, result_.source_to_target);
-    result_.target_to_source_points = published_points(unit_points_[1], *t_, *s_, source_, result_.target_to_source);
-    return;
-  }
-  const LargestComponentResult &S = s_->part, &T = t_->part;
-  published_ = result_;
-  MatchResult& p = published_;
-  auto ids = [](std::vector<int>& v, const LargestComponentResult& c) {
-    for (int& x : v) x = c.to_input[static_cast<std::size_t>(x)];
-  };
-  auto pairs = [&](std::vector<std::pair<int, int>>& v) {
-    for (auto& [a, b] : v) a = S.to_input[static_cast<std::size_t>(a)], b = T.to_input[static_cast<std::size_t>(b)];
-  };
-  ids(p.source_features, S);
-  ids(p.target_features, T);
-  pairs(p.sparse);
-  pairs(p.dense_constraints);
-  const bool upsample = options_.upsample_maps && (s_->simplified_from > 0 || t_->simplified_from > 0);
-  const auto t0 = std::chrono::steady_clock::now();
-  p.source_upsampled = p.target_upsampled = 0;
-  if (!result_.source_to_target.empty())
-    p.source_to_target = upsample ? upsampled_map(result_.source_to_target, *s_, *t_, source_, target_, &p.source_upsampled)
-                                  : extend_map(result_.source_to_target, S, T);
-  if (!result_.target_to_source.empty())
-    p.target_to_source = upsample ? upsampled_map(result_.target_to_source, *t_, *s_, target_, source_, &p.target_upsampled)
-                                  : extend_map(result_.target_to_source, T, S);
-  if (upsample) p.seconds[4] += since(t0);  // (the align stage's seconds include the upsampling)
-  for (std::vector<int>& m : p.verification_maps)
-    if (!m.empty()) m = extend_map(m, S, T);
-  p.source_to_target_points = published_points(unit_points_[0], *s_, *t_, target_, p.source_to_target);
-  p.target_to_source_points = published_points(unit_points_[1], *t_, *s_, source_, p.target_to_source);
-}
-
-std::vector<SurfacePoint> Matcher::published_points(const std::vector<SurfacePoint>& unit_points, const Shape& from, const Shape& to,
-                                                    const Mesh& to_input, const std::vector<int>& published_map) const {
-  // A point cloud target has no faces to put points on.
-  if (to_input.F.rows() == 0 || published_map.empty()) return {};
-  // The refined points sit on the matched copy's faces; where that copy's faces are the
-  // input's (the same vertex triple, maybe wound otherwise), they are moved onto those faces.
-  // A simplified shape (its triangles are not the input's), and the maps without the refine
-  // stage, give each vertex image as a point.
-  const bool exact = !unit_points.empty() && from.simplified_from == 0 && to.simplified_from == 0;
-  if (exact) {
-    std::map<std::array<int, 3>, int> face_of;
-    for (Eigen::Index f = 0; f < to_input.F.rows(); ++f) {
-      std::array<int, 3> key = {to_input.F(f, 0), to_input.F(f, 1), to_input.F(f, 2)};
-      std::sort(key.begin(), key.end());
-      face_of.emplace(key, static_cast<int>(f));
-    }
-    std::vector<SurfacePoint> conv(unit_points.size());
-    bool ok = true;
-    for (std::size_t i = 0; i < unit_points.size() && ok; ++i) {
-      const SurfacePoint& u = unit_points[i];
-      int v[3];
-      for (int k = 0; k < 3; ++k) v[k] = to.part.to_input[static_cast<std::size_t>(to.unit.F(u.face, k))];
-      std::array<int, 3> key = {v[0], v[1], v[2]};
-      std::sort(key.begin(), key.end());
-      const auto it = face_of.find(key);
-      if (it == face_of.end()) {
-        ok = false;
-        break;
-      }
-      SurfacePoint q;
-      q.face = it->second;
-      for (int c = 0; c < 3; ++c) {
-        q.b[c] = 0;
-        for (int k = 0; k < 3; ++k)
-          if (to_input.F(q.face, c) == v[k]) q.b[c] = u.b[k];
-      }
-      conv[i] = q;
-    }
-    if (ok) {
-      if (!partial_) return conv;
-      std::vector<SurfacePoint> out(from.part.from_input.size());
-      for (std::size_t x = 0; x < out.size(); ++x) out[x] = conv[static_cast<std::size_t>(from.part.from_input[x])];
-      // (A user-added pair on an input vertex off the component keeps its vertex image.)
-      return out;
-    }
-  }
-  return vertex_points(to_input, published_map);
-}
-
-std::vector<int> Matcher::upsampled_map(const std::vector<int>& map, const Shape& from, const Shape& to, const Mesh& from_input,
-                                        const Mesh& to_input, int* upsampled) const {
-  // Each shape's full component (its input positions) and its simplified copy in the same frame
-  // (the kept vertices at their input positions); a shape that was not simplified is its own copy.
-  struct Side {
-    Vertices full;
-    Mesh coarse;
-    std::vector<int> cell, full_to_input, full_from_input;
-  };
-  auto side = [](const Shape& s, const Mesh& input) {
-    Side d;
-    const bool simplified = s.simplified_from > 0;
-    d.full_to_input = simplified ? s.full_to_input : s.part.to_input;
-    d.full_from_input = simplified ? s.full_from_input : s.part.from_input;
-    d.full.resize(static_cast<Eigen::Index>(d.full_to_input.size()), 3);
-    for (std::size_t i = 0; i < d.full_to_input.size(); ++i) d.full.row(static_cast<Eigen::Index>(i)) = input.V.row(d.full_to_input[i]);
-    d.coarse.F = s.unit.F;
-    d.coarse.V.resize(s.unit.V.rows(), 3);
-    for (Eigen::Index k = 0; k < s.unit.V.rows(); ++k) d.coarse.V.row(k) = input.V.row(s.part.to_input[static_cast<std::size_t>(k)]);
-    if (simplified) {
-      d.cell = s.full_to_unit;
-    } else {
-      d.cell.resize(d.full_to_input.size());
-      std::iota(d.cell.begin(), d.cell.end(), 0);
-    }
-    return d;
-  };
-  const Side a = side(from, from_input), b = side(to, to_input);
-  MapUpsamplingOptions uo = options_.upsampling;
-  uo.threads = options_.threads;
-  const MapUpsamplingResult r = upsample_map(a.full, a.coarse, a.cell, map, b.full, b.coarse, b.cell, uo);
-  // Component vertices → input vertices; an input vertex off the component takes the image of
-  // the component vertex nearest to it.
-  std::vector<int> out(a.full_from_input.size());
-  for (std::size_t x = 0; x < out.size(); ++x)
-    out[x] = b.full_to_input[static_cast<std::size_t>(r.map[static_cast<std::size_t>(a.full_from_input[x])])];
-  if (upsampled) *upsampled = r.blended;
-  return out;
 }
 
 Matcher::Verification Matcher::verify(int q, const std::function<bool(double)>& progress) const {
