@@ -15,35 +15,30 @@ status=0
 log=$(mktemp)
 trap 'rm -f "$log"' EXIT
 
-echo "== native (ctest)"
-ctest --test-dir build/native --output-on-failure -j"$(nproc)" 2>&1 | tee "$log"
-[ "${PIPESTATUS[0]}" -eq 0 ] || status=1
-line=$(grep -E "tests passed, [0-9]+ tests failed out of [0-9]+" "$log" | tail -1)
-if [ -n "$line" ]; then
+# Adds a ctest log's counts to the totals (skipped: cases whose data are missing, exit code 4,
+# tests/core/skip.h); no summary line counts as a failure.
+count_ctest() {
+  local line total nfail nskip
+  line=$(grep -E "tests passed, [0-9]+ tests failed out of [0-9]+" "$1" | tail -1)
+  if [ -z "$line" ]; then failed=$((failed + 1)); return; fi
   total=$(sed -E 's/.* out of ([0-9]+).*/\1/' <<<"$line")
   nfail=$(sed -E 's/.*passed, ([0-9]+) tests failed.*/\1/' <<<"$line")
-  # skipped: cases whose data are missing (SKIP_RETURN_CODE 4, tests/core/skip.h)
-  nskip=$(grep -cE "^\s*[0-9]+ - .*\(Skipped\)" "$log" || true)
+  nskip=$(grep -cE "^\s*[0-9]+ - .*\(Skipped\)" "$1" || true)
   passed=$((passed + total - nfail - nskip))
   failed=$((failed + nfail))
   skipped=$((skipped + nskip))
-else
-  failed=$((failed + 1))
-fi
+}
+
+echo "== native (ctest)"
+ctest --test-dir build/native --output-on-failure -j"$(nproc)" 2>&1 | tee "$log"
+[ "${PIPESTATUS[0]}" -eq 0 ] || status=1
+count_ctest "$log"
 
 # The same Catch2 suite built with ASan + UBSan: its fast subset (scripts/sanitize.sh).
 echo "== native sanitized (ASan + UBSan, fast subset)"
 bash scripts/sanitize.sh 2>&1 | tee "$log"
 [ "${PIPESTATUS[0]}" -eq 0 ] || status=1
-line=$(grep -E "tests passed, [0-9]+ tests failed out of [0-9]+" "$log" | tail -1)
-if [ -n "$line" ]; then
-  total=$(sed -E 's/.* out of ([0-9]+).*/\1/' <<<"$line")
-  nfail=$(sed -E 's/.*passed, ([0-9]+) tests failed.*/\1/' <<<"$line")
-  passed=$((passed + total - nfail))
-  failed=$((failed + nfail))
-else
-  failed=$((failed + 1))
-fi
+count_ctest "$log"
 
 for suite in tests/cli tests/node tests/package tests/browser; do
   [ -d "$suite" ] || continue
