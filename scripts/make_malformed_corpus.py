@@ -39,7 +39,7 @@ def gltf(accessors=None, buffer=pos + idx, mode=4, extra=None, nodes=None, buffe
     return g
 
 def glb(g, bin_chunk=None):
-    js = json.dumps(g).encode()
+    js = g if isinstance(g, bytes) else json.dumps(g).encode()
     js += b" " * (-len(js) % 4)
     body = struct.pack("<II", len(js), 0x4E4F534A) + js
     if bin_chunk is not None:
@@ -78,6 +78,35 @@ ext = gltf()
 ext["buffers"][0]["uri"] = "does_not_exist.bin"
 put("external_buffer_missing.gltf", json.dumps(ext), "parse", "external buffer file that is not there")
 
+# hostile claims (issue 34): counts, buffers and nesting far beyond the file; each is refused
+# in well under a second without allocating what it claims (tests/cli run them under a 1 GiB
+# address-space limit)
+put("huge_buffer.gltf", json.dumps(gltf(buffer_len=2 ** 31)), "parse",
+    "buffer claims 2 GiB, its data URI holds 96 bytes")
+huge_glb_json = gltf()
+del huge_glb_json["buffers"][0]["uri"]
+huge_glb_json["buffers"][0]["byteLength"] = 2 ** 31
+put("huge_buffer.glb", glb(huge_glb_json, pos + idx), "parse", "buffer claims 2 GiB, the BIN chunk holds 96 bytes")
+put("billion_faces.gltf", json.dumps(gltf(accessors=[
+    {"bufferView": 0, "componentType": 5126, "count": 4, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 1]},
+    {"bufferView": 1, "componentType": 5125, "count": 3 * 10 ** 9, "type": "SCALAR"}])), "parse",
+    "indices accessor claims 1e9 triangles in a 48-byte view")
+put("count_beyond_64bit.gltf", json.dumps(gltf(accessors=[
+    {"bufferView": 0, "componentType": 5126, "count": 1e30, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 1]},
+    {"bufferView": 1, "componentType": 5125, "count": 12, "type": "SCALAR"}])), "parse",
+    "POSITION accessor count 1e30 (beyond any integer type)")
+put("huge_stride.gltf", json.dumps(dict(gltf(), bufferViews=[
+    {"buffer": 0, "byteOffset": 0, "byteLength": len(pos), "byteStride": 252},
+    {"buffer": 0, "byteOffset": len(pos), "byteLength": len(idx)}])), "parse",
+    "POSITION view stride 252 for 4 elements in 48 bytes")
+deep = "[" * 100000 + "]" * 100000
+put("deep_nesting.gltf", json.dumps(gltf()).replace('"scene": 0}', '"scene": 0, "extras": ' + deep + '}'), "parse",
+    "extras nested 100000 levels deep")
+put("deep_nesting.glb", glb(json.dumps(good_glb_json).replace('"scene": 0}', '"scene": 0, "extras": ' + deep + '}').encode(), pos + idx),
+    "parse", "extras nested 100000 levels deep")
+put("deep_nodes.gltf", json.dumps(gltf(nodes=[{"mesh": 0, "children": [1]}] + [{"children": [i + 2]} for i in range(1, 1000)] + [{}])),
+    "parse", "a node chain 1000 deep")
+
 # --- OFF ---
 put("empty.off", b"", "parse", "zero bytes")
 put("empty_mesh.off", "OFF\n0 0 0\n", "invalid_mesh", "no vertices, no faces")
@@ -85,6 +114,7 @@ put("bad_header.off", "OFX\n4 4 0\n", "parse", "not an OFF header")
 put("index_out_of_range.off", "OFF\n3 1 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 7\n", "invalid_mesh", "face refers to vertex 7 of 3")
 put("nan.off", "OFF\n3 1 0\n0 0 0\nnan 0 0\n0 1 0\n3 0 1 2\n", "invalid_mesh", "NaN coordinate")
 put("billions.off", "OFF\n3000000000 1 0\n0 0 0\n", "too_large", "header claims 3e9 vertices")
+put("billion_faces.off", "OFF\n3 1000000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", "too_large", "header claims 1e9 faces")
 put("claims_more_than_file.off", "OFF\n1000000 2000000 0\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n", "parse",
     "header claims 1e6 vertices in a 50-byte file")
 put("truncated.off", "OFF\n4 4 0\n0 0 0\n1 0 0\n0 1 0\n0 0 1\n3 0 2 1\n3 0 1", "parse", "ends inside the faces")
@@ -98,6 +128,8 @@ good_ply = (ply_head % ("binary_little_endian", 4, 4)).encode() + body
 put("truncated_binary.ply", good_ply[:-7], "parse", "binary body cut short")
 put("billions.ply", (ply_head % ("binary_little_endian", 4000000000, 1)).encode() + body, "too_large",
     "claims 4e9 vertices")
+put("billion_faces.ply", (ply_head % ("binary_little_endian", 4, 1000000000)).encode() + body, "too_large",
+    "claims 1e9 faces")
 put("claims_more_than_file.ply", (ply_head % ("binary_little_endian", 5000000, 4)).encode() + body, "parse",
     "claims 5e6 vertices in a few bytes")
 put("missing_xyz.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nend_header\n0 0\n1 0\n0 1\n",

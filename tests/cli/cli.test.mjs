@@ -43,6 +43,21 @@ test('every malformed file: exit 3 and the expected kind as the last stderr line
   }
 });
 
+// Hostile claims (10^9 faces, a 2 GiB buffer, 10^5-deep JSON) must be refused without
+// allocating what they claim: each file is read again with the address space limited to
+// 1 GiB, where allocating the claim would fail as out_of_memory or crash.
+test('every malformed file, read with 1 GiB of address space: the same kind', () => {
+  const rows = readFileSync(join(malformed, 'expected.tsv'), 'utf8').trim().split('\n').slice(1);
+  for (const row of rows) {
+    const [file, kind] = row.split('\t');
+    const r = spawnSync('bash', ['-c', 'ulimit -v 1048576 && exec "$0" info "$1"', bin, join(malformed, file)],
+      { encoding: 'utf8', timeout: 60_000 });
+    assert.equal(r.signal, null, `${file}: died from signal ${r.signal}`);
+    assert.equal(r.status, 3, `${file}: exit ${r.status} ${r.stderr}`);
+    assert.equal(lastErrorLine(r).kind, kind, `${file}: ${r.stderr}`);
+  }
+});
+
 test('bad usage exits 2 with kind usage', () => {
   const mesh = join(malformed, 'nan.off');
   for (const args of [[], ['frobnicate'], ['info'], ['info', mesh, mesh], ['info', mesh, '--bogus', '1'],

@@ -58,6 +58,30 @@ void check_glb_container(const std::uint8_t* d, std::size_t n) {
   }
 }
 
+// glTF JSON nests a handful of levels (a node's extensions' objects); "extras" may hold any
+// JSON. tinygltf converts extras and extensions recursively, so JSON nested 10^5 levels deep
+// overflows the stack (tests/data/malformed/deep_nesting.gltf). Refused before parsing.
+constexpr int kMaxJsonDepth = 128;
+
+void check_json_depth(const std::uint8_t* d, std::size_t n) {
+  int depth = 0;
+  bool in_string = false;
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::uint8_t c = d[i];
+    if (in_string) {
+      if (c == '\\') ++i;
+      else if (c == '"') in_string = false;
+    } else if (c == '"') {
+      in_string = true;
+    } else if (c == '[' || c == '{') {
+      if (++depth > kMaxJsonDepth)
+        fail("the JSON is nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+}
+
 Eigen::Matrix4d local_transform(const tinygltf::Node& node) {
   Eigen::Matrix4d M = Eigen::Matrix4d::Identity();
   if (node.matrix.size() == 16) {
@@ -219,7 +243,14 @@ struct Collector {
 Mesh read_gltf(const std::uint8_t* data, std::size_t size, bool binary, const std::string& base_dir,
                const ReadLimits& limits, MeshReadStats* stats) {
   if (size >= 0xFFFFFFFFull) throw Error(ErrorKind::TooLarge, "glTF: files of 4 GiB or more are not supported");
-  if (binary) check_glb_container(data, size);
+  if (binary) {
+    check_glb_container(data, size);
+    std::uint32_t json_len;
+    std::memcpy(&json_len, data + 12, 4);
+    check_json_depth(data + 20, json_len);
+  } else {
+    check_json_depth(data, size);
+  }
   tinygltf::TinyGLTF loader;
   loader.SetImageLoader(ignore_image, nullptr);
   if (base_dir.empty()) {
