@@ -6,7 +6,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 
 PACKAGES=(cmake make g++ nodejs emscripten libeigen3-dev libspectra-dev liblbfgspp-dev libnanoflann-dev
-  libtinygltf-dev nlohmann-json3-dev libtinyobjloader-dev catch2 chromium)
+  libtinygltf-dev nlohmann-json3-dev libtinyobjloader-dev catch2 chromium parallel)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
