@@ -28,3 +28,7 @@ target_include_directories(meshmatch_bench_spectrum_operator PRIVATE ${PROJECT_S
 add_executable(meshmatch_bench_refinement refinement_bench.cpp)
 target_link_libraries(meshmatch_bench_refinement PRIVATE meshmatch_core)
 add_subdirectory(experiments)
+# Soak: 200 mixed jobs in one process, heap and RSS growth (issue 34); WASM: soak_wasm_bench.mjs.
+add_executable(meshmatch_bench_soak soak_bench.cpp)
+target_link_libraries(meshmatch_bench_soak PRIVATE meshmatch_core)
+target_compile_definitions(meshmatch_bench_soak PRIVATE MESHMATCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -130,6 +130,9 @@ put("billions.ply", (ply_head % ("binary_little_endian", 4000000000, 1)).encode(
     "claims 4e9 vertices")
 put("billion_faces.ply", (ply_head % ("binary_little_endian", 4, 1000000000)).encode() + body, "too_large",
     "claims 1e9 faces")
+put("count_beyond_64bit.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+    "element face 36666666666666666666666666\nproperty list uchar int vertex_indices\nend_header\n0 0 0\n1 0 0\n0 1 0\n3 0 1 2\n",
+    "parse", "a face count beyond 2^64 (strtoull saturated it; found by scripts/fuzz.sh as a 10 s timeout)")
 put("claims_more_than_file.ply", (ply_head % ("binary_little_endian", 5000000, 4)).encode() + body, "parse",
     "claims 5e6 vertices in a few bytes")
 put("missing_xyz.ply", "ply\nformat ascii 1.0\nelement vertex 3\nproperty float x\nproperty float y\nend_header\n0 0\n1 0\n0 1\n",

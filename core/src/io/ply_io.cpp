@@ -138,8 +138,10 @@ Mesh read_ply(const std::uint8_t* data, std::size_t size, const ReadLimits& limi
       std::string count;
       ls >> e.name >> count;
       char* endp = nullptr;
+      errno = 0;
       e.count = std::strtoull(count.c_str(), &endp, 10);
       if (count.empty() || *endp || count[0] == '-') fail("bad element count '" + count + "' for '" + e.name + "'");
+      if (errno == ERANGE) fail("element count '" + count.substr(0, 30) + "' for '" + e.name + "' is beyond 2^64");
       elements.push_back(e);
     } else if (kw == "property") {
       if (elements.empty()) fail("property before any element");
@@ -244,6 +246,7 @@ Mesh read_ply(const std::uint8_t* data, std::size_t size, const ReadLimits& limi
     detail::TextScanner s(text + header_end, text + size, "PLY");
     s.set_comments(false);
     for (const Element& e : elements) {
+      if (e.props.empty()) continue;  // no data, whatever its count (a loop over 2^64 empty rows hangs)
       const bool is_v = &e == vert, is_f = &e == face;
       for (unsigned long long r = 0; r < e.count; ++r) {
         for (std::size_t pi = 0; pi < e.props.size(); ++pi) {
@@ -267,6 +270,7 @@ Mesh read_ply(const std::uint8_t* data, std::size_t size, const ReadLimits& limi
   } else {
     BinaryReader br(data + header_end, data + size, enc == Encoding::BE);
     for (const Element& e : elements) {
+      if (e.props.empty()) continue;  // no data, whatever its count (a loop over 2^64 empty rows hangs)
       const bool is_v = &e == vert, is_f = &e == face;
       for (unsigned long long r = 0; r < e.count; ++r) {
         for (std::size_t pi = 0; pi < e.props.size(); ++pi) {

@@ -116,6 +116,29 @@ TEST_CASE("PLY with extra properties and elements is read", "[io]") {
   CHECK(mesh_report(m).area == Approx(2.0));
 }
 
+// An element without properties holds no data, whatever its count: skipped at once. Reading
+// it row by row (2^64 - 1 empty rows) was the 10 s timeout scripts/fuzz.sh found (issue 34).
+TEST_CASE("PLY: an element without properties and a count of 2^64 - 1 is skipped", "[io][malformed]") {
+  for (const char* format : {"ascii", "binary_little_endian"}) {
+    const std::string head = std::string("ply\nformat ") + format +
+                             " 1.0\nelement vertex 3\nproperty float x\nproperty float y\nproperty float z\n"
+                             "element nothing 18446744073709551615\nelement face 1\nproperty list uchar int vertex_indices\nend_header\n";
+    std::string body;
+    if (std::string(format) == "ascii") {
+      body = "0 0 0\n2 0 0\n0 2 0\n3 0 1 2\n";
+    } else {
+      const float v[9] = {0, 0, 0, 2, 0, 0, 0, 2, 0};
+      body.append(reinterpret_cast<const char*>(v), sizeof v);
+      const std::int32_t f[3] = {0, 1, 2};
+      body.push_back(3);
+      body.append(reinterpret_cast<const char*>(f), sizeof f);
+    }
+    const Mesh m = parse(head + body, MeshFormat::Ply);
+    CHECK(m.F.rows() == 1);
+    CHECK(mesh_report(m).area == Approx(2.0));
+  }
+}
+
 TEST_CASE("glTF node transforms are applied to every primitive", "[io]") {
   // Two nodes instancing one triangle mesh: one translated, one scaled by 2 and mirrored.
   const Mesh tri = test::from_lists({{0, 0, 0}, {1, 0, 0}, {0, 1, 0}}, {{0, 1, 2}});
