@@ -54,7 +54,9 @@ add_library(meshmatch_core STATIC
   src/spectral/green_embedding.cpp
   src/spectral/shape_descriptors.cpp
   src/spectral/spectral_shape.cpp
-  src/spectral/spectrum.cpp)
+  src/spectral/spectrum.cpp
+  # util
+  src/util/memory_estimate.cpp)
 add_library(meshmatch::core ALIAS meshmatch_core)
 set_target_properties(meshmatch_core PROPERTIES EXPORT_NAME core)
 target_include_directories(meshmatch_core PUBLIC

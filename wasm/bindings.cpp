@@ -16,6 +16,7 @@
 // This file is the only place that includes Emscripten headers; core/ knows nothing of them.
 #include <emscripten/bind.h>
 #include <emscripten/heap.h>
+#include <malloc.h>
 #include <emscripten/val.h>
 
 #include <algorithm>
@@ -40,6 +41,7 @@
 #include <meshmatch/matcher/matcher.h>
 #include <meshmatch/mesh/mesh.h>
 #include <meshmatch/io/mesh_io.h>
+#include <meshmatch/util/memory_estimate.h>
 #include <meshmatch/mesh/mesh_report.h>
 #include <meshmatch/util/parallel.h>
 #include <meshmatch/mesh/point_cloud_mesh.h>
@@ -155,6 +157,32 @@ val guarded(F&& f) {
   }
 }
 
+// The heap ceiling (issue 34): work whose estimated peak (core/include/meshmatch/util/
+// memory_estimate.h) does not fit in what the heap may still grow to is refused with
+// "too_large" before it allocates anything. 0: the build's maximum (-sMAXIMUM_MEMORY, 4 GB);
+// createEngine({ heapLimit }) lowers it.
+std::size_t heap_limit = 0;
+
+std::size_t heap_ceiling() {
+  const std::size_t max = emscripten_get_heap_max();
+  return heap_limit > 0 && heap_limit < max ? heap_limit : max;
+}
+std::size_t heap_in_use() { return static_cast<std::size_t>(static_cast<unsigned>(mallinfo().uordblks)); }
+
+void check_heap(std::size_t need, const std::string& what) {
+  const std::size_t used = heap_in_use(), ceiling = heap_ceiling();
+  if (need <= ceiling && used <= ceiling - need) return;
+  auto mb = [](std::size_t b) { return std::to_string((b + (1u << 20) - 1) >> 20); };
+  throw Error(ErrorKind::TooLarge, what + " needs about " + mb(need) + " MB of WebAssembly memory; " + mb(used) +
+                                       " MB are in use and the heap is limited to " + mb(ceiling) +
+                                       " MB (free meshes and matches, or use smaller meshes: maxVertices for match)");
+}
+
+void set_heap_limit(double bytes) {
+  if (!(bytes >= 0) || bytes != std::floor(bytes)) throw Error(ErrorKind::Usage, "heapLimit must be a non-negative integer");
+  heap_limit = bytes >= static_cast<double>(emscripten_get_heap_max()) ? 0 : static_cast<std::size_t>(bytes);
+}
+
 // A fresh JS typed array (own ArrayBuffer, not shared with the heap) holding a copy.
 template <class T>
 val typed_copy(const char* ctor, const T* data, std::size_t n) {
@@ -203,6 +231,7 @@ val load_mesh(val bytes, std::string format, std::string weld, int forced_id) {
     meshmatch::MeshReadOptions options;
     options.weld = weld_mode(weld);
     const std::size_t size = bytes["length"].as<std::size_t>();
+    check_heap(size + meshmatch::estimate_load_bytes(size), "loading a " + std::to_string(size >> 20) + " MB mesh file");
     std::vector<std::uint8_t> data(size);
     if (size > 0) val(emscripten::typed_memory_view(size, data.data())).call<void>("set", bytes);
     auto e = std::make_unique<Entry>();
@@ -272,6 +301,8 @@ val laplacian_val(const meshmatch::LaplacianInfo& s, const meshmatch::LaplacianI
 val spectrum(int id, int k, bool vectors, std::string laplacian, val progress) {
   return guarded([&]() -> val {
     const meshmatch::Mesh& m = entry(id).mesh;
+    check_heap(meshmatch::estimate_spectrum_bytes(m.num_vertices(), k),
+               std::to_string(k) + " eigenpairs of a mesh of " + std::to_string(m.num_vertices()) + " vertices");
     meshmatch::LaplacianOptions lo;
     lo.kind = meshmatch::laplacian_kind_from_name(laplacian);
     meshmatch::SpectrumOptions so;
@@ -428,6 +459,8 @@ val landmarks(int id, int count, std::string method, double seed, val given, dou
       };
     }
     const meshmatch::FieldMethod fm = method_of(method);
+    check_heap(meshmatch::estimate_fields_bytes(n, lo.landmarks.empty() ? lo.count : static_cast<int>(lo.landmarks.size())),
+               "landmark fields on a mesh of " + std::to_string(n) + " vertices");
     double setup = 0;
     const meshmatch::GeodesicFieldSolver& solver = field_solver(e, fm, time_scale, meshmatch::laplacian_kind_from_name(laplacian), &setup);
     ThreadCap cap(threads);
@@ -1062,6 +1095,9 @@ val match(int source_id, int target_id, val o, val progress) {
     mo.threads = 0;
     mo.progress = forward_match_progress;
     MatchProgressScope scope(progress);
+    check_heap(meshmatch::estimate_match_bytes(src.mesh.num_vertices(), tgt.mesh.num_vertices(), mo.max_vertices),
+               "matching meshes of " + std::to_string(src.mesh.num_vertices()) + " and " +
+                   std::to_string(tgt.mesh.num_vertices()) + " vertices");
     MatchEntry m;
     m.source_id = source_id;
     m.target_id = target_id;
@@ -1104,6 +1140,23 @@ val free_match(int match_id) {
 
 // Current size of the WebAssembly memory (it only grows: the peak so far).
 val heap_bytes() { return val(static_cast<double>(emscripten_get_heap_size())); }
+// { size: the heap now (it only grows), inUse: bytes allocated (dlmalloc's mallinfo), limit: the
+// ceiling work is checked against }
+val heap_stats() {
+  val o = val::object();
+  o.set("size", static_cast<double>(emscripten_get_heap_size()));
+  o.set("inUse", static_cast<double>(heap_in_use()));
+  o.set("limit", static_cast<double>(heap_ceiling()));
+  return o;
+}
+val set_heap_limit_val(double bytes) {
+  return guarded([&]() -> val {
+    set_heap_limit(bytes);
+    val o = val::object();
+    o.set("ok", true);
+    return o;
+  });
+}
 
 // After the JS side recreated the worker: ids handed out before must not be reused.
 val reserve_ids(int mesh, int match) {
@@ -1152,6 +1205,8 @@ EMSCRIPTEN_BINDINGS(meshmatch) {
   emscripten::function("rematch", &rematch);
   emscripten::function("freeMatch", &free_match);
   emscripten::function("heapBytes", &heap_bytes);
+  emscripten::function("heapStats", &heap_stats);
+  emscripten::function("setHeapLimit", &set_heap_limit_val);
   emscripten::function("reserveIds", &reserve_ids);
   emscripten::function("setMaxThreads", &set_max_threads);
 }

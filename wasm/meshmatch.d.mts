@@ -692,6 +692,13 @@ export interface EngineOptions {
    * recreates the worker (as pages without cross-origin isolation do; mainly for tests).
    */
   cancellation?: 'auto' | 'terminate';
+  /**
+   * The WebAssembly heap ceiling in bytes (default: the build's maximum, 4 GB). Loading,
+   * spectrum(), landmarks() and match() estimate their peak memory first and reject with kind
+   * 'too_large' before allocating when it does not fit under this ceiling with what is in use
+   * (core/include/meshmatch/util/memory_estimate.h). A positive integer; above 4 GB it is 4 GB.
+   */
+  heapLimit?: number;
 }
 
 export interface Engine {
@@ -728,8 +735,12 @@ export interface Engine {
   /** Re-runs PMF + alignment + refine only (the match's own options, refine included); kind 'usage' for a freed or lost match. */
   rematch(matchId: number, options: RematchOptions): Promise<Match>;
   freeMatch(matchId: number): Promise<void>;
-  /** Current WebAssembly memory size in bytes (memory only grows: the peak so far of this worker's engine). */
-  memoryStats(): Promise<{ wasmHeapBytes: number }>;
+  /**
+   * wasmHeapBytes: the WebAssembly memory size (it only grows: the peak so far of this worker's
+   * engine); wasmHeapInUseBytes: bytes allocated now (malloc's count); wasmHeapLimitBytes: the
+   * ceiling work is checked against (EngineOptions.heapLimit).
+   */
+  memoryStats(): Promise<{ wasmHeapBytes: number; wasmHeapInUseBytes: number; wasmHeapLimitBytes: number }>;
   /** Ends the worker at once; pending and later calls reject with kind 'cancelled'. */
   terminate(): void;
 }

@@ -147,8 +147,10 @@ class Engine {
   #meshes = new Map();  // mesh id -> { bytes, format, weld }: to reload them into a new worker
   #maxMatchId = 0;
   #restarts = 0;
+  #heapLimit = 0;   // EngineOptions.heapLimit (0: the build's maximum), also for a recreated worker
 
-  constructor(worker, node, threaded, baseUrl, flag) {
+  constructor(worker, node, threaded, baseUrl, flag, heapLimit) {
+    this.#heapLimit = heapLimit;
     this.#worker = worker;
     this.#node = node;
     this.#baseUrl = baseUrl;
@@ -288,7 +290,7 @@ class Engine {
     } catch { /* already gone */ }
     let worker;
     try {
-      worker = await startWorker(this.#baseUrl, this.threaded, this.#flag);
+      worker = await startWorker(this.#baseUrl, this.threaded, this.#flag, this.#heapLimit);
       if (this.#dead) {
         worker.terminate();
         return;
@@ -647,7 +649,7 @@ class Engine {
     return this.#call('freeMatch', { matchId }).then(() => undefined);
   }
 
-  /** The WebAssembly memory size of the engine (it only grows: the peak so far). */
+  /** The WebAssembly memory of the engine: its size (it only grows), the bytes in use, the ceiling. */
   memoryStats() {
     return this.#call('memoryStats', {});
   }
@@ -686,11 +688,13 @@ function qapOptions(options) {
 
 /**
  * Starts an engine worker.
- * @param {{threads?: 'auto'|boolean, baseUrl?: string|URL, cancellation?: 'auto'|'terminate'}} [opts]
+ * @param {{threads?: 'auto'|boolean, baseUrl?: string|URL, cancellation?: 'auto'|'terminate', heapLimit?: number}} [opts]
  * @returns {Promise<Engine>}
  */
 export async function createEngine(opts = {}) {
-  const { threads = 'auto', cancellation = 'auto' } = opts;
+  const { threads = 'auto', cancellation = 'auto', heapLimit = 0 } = opts;
+  if (!(Number.isSafeInteger(heapLimit) && heapLimit >= 0))
+    throw new MeshmatchError('usage', `heapLimit must be a non-negative integer (bytes), got ${String(heapLimit)}`);
   if (threads !== 'auto' && threads !== true && threads !== false)
     throw new MeshmatchError('usage', `threads must be 'auto', true or false, got ${String(threads)}`);
   if (cancellation !== 'auto' && cancellation !== 'terminate')
@@ -714,10 +718,10 @@ export async function createEngine(opts = {}) {
 
   const shared = cancellation === 'auto';
   try {
-    return await startEngine(baseUrl, threaded, shared);
+    return await startEngine(baseUrl, threaded, shared, heapLimit);
   } catch (e) {
     // 'auto' picked the threaded build: if it cannot start here, use the fallback.
-    if (threads === 'auto' && threaded) return startEngine(baseUrl, false, shared);
+    if (threads === 'auto' && threaded) return startEngine(baseUrl, false, shared, heapLimit);
     throw e;
   }
 }
@@ -741,13 +745,13 @@ function sharedFlag() {
   }
 }
 
-async function startEngine(baseUrl, threaded, shared) {
+async function startEngine(baseUrl, threaded, shared, heapLimit) {
   const flag = shared ? sharedFlag() : null;
-  const worker = await startWorker(baseUrl, threaded, flag);
-  return new Engine(worker, isNode, threaded, baseUrl, flag);
+  const worker = await startWorker(baseUrl, threaded, flag, heapLimit);
+  return new Engine(worker, isNode, threaded, baseUrl, flag, heapLimit);
 }
 
-async function startWorker(baseUrl, threaded, flag) {
+async function startWorker(baseUrl, threaded, flag, heapLimit = 0) {
   const workerUrl = new URL('worker.mjs', baseUrl);
   let worker;
   try {
@@ -793,7 +797,7 @@ async function startWorker(baseUrl, threaded, flag) {
       worker.onmessage = (e) => onMsg(e.data);
       worker.onerror = (e) => { e.preventDefault?.(); onErr(e); };
     }
-    worker.postMessage({ type: 'init', threaded, baseUrl: baseUrl.href, cancelFlag: flag ? flag.buffer : null });
+    worker.postMessage({ type: 'init', threaded, baseUrl: baseUrl.href, cancelFlag: flag ? flag.buffer : null, heapLimit });
   });
   return worker;
 }

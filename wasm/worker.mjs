@@ -222,7 +222,10 @@ function run(op, args, id) {
       unwrap(engine.freeMatch(args.matchId));
       return { result: undefined, transfer: [] };
     case 'memoryStats':
-      return { result: { wasmHeapBytes: engine.heapBytes() }, transfer: [] };
+    {
+      const h = engine.heapStats();
+      return { result: { wasmHeapBytes: h.size, wasmHeapInUseBytes: h.inUse, wasmHeapLimitBytes: h.limit }, transfer: [] };
+    }
     case 'reserveIds':
       unwrap(engine.reserveIds(args.mesh, args.match));
       return { result: undefined, transfer: [] };
@@ -237,6 +240,7 @@ function handle(msg) {
       try {
         cancelFlag = msg.cancelFlag ? new Int32Array(msg.cancelFlag) : null;
         engine = await loadEngine(msg.threaded, msg.baseUrl);
+        if (msg.heapLimit) unwrap(engine.setHeapLimit(msg.heapLimit));
         post({ type: 'ready' });
       } catch (e) {
         post({ type: 'init-error', ...errorFields(e) });

@@ -151,3 +151,46 @@ for (const build of BUILDS) {
     });
   });
 }
+
+// The heap ceiling (issue 34): work whose estimated peak does not fit under the ceiling is
+// refused with too_large before it allocates (the heap does not grow), and the engine goes on.
+for (const build of BUILDS) {
+  describe(`${build.name} build: heap ceiling`, () => {
+    const limit = 48 << 20;
+    let engine;
+    before(async () => { engine = await createEngine({ threads: build.threads, heapLimit: limit }); });
+    after(() => engine?.terminate());
+
+    test('a match over the ceiling is refused before it allocates; smaller work still runs', async () => {
+      const s0 = await engine.memoryStats();
+      assert.equal(s0.wasmHeapLimitBytes, limit);
+      assert.ok(s0.wasmHeapInUseBytes > 0 && s0.wasmHeapInUseBytes < s0.wasmHeapBytes);
+      const a = await engine.loadMesh(fs.readFileSync(path.join(root, 'web', 'assets', 'default_a.glb')), 'glb');
+      const b = await engine.loadMesh(fs.readFileSync(path.join(root, 'web', 'assets', 'default_b.glb')), 'glb');
+      const before = await engine.memoryStats();
+      await assert.rejects(engine.match(a.id, b.id), (e) => {
+        isKind('too_large')(e);
+        assert.match(e.message, /needs about \d+ MB of WebAssembly memory; \d+ MB are in use and the heap is limited to 48 MB/);
+        return true;
+      });
+      await assert.rejects(engine.spectrum(a.id, { k: 1000 }), isKind('too_large'));
+      const afterRefusal = await engine.memoryStats();
+      assert.equal(afterRefusal.wasmHeapBytes, before.wasmHeapBytes, 'the heap did not grow');
+      assert.ok(afterRefusal.wasmHeapInUseBytes <= before.wasmHeapInUseBytes + 4096, 'nothing was kept');
+      const sp = await engine.spectrum(a.id, { k: 10, vectors: false });  // fits: it runs
+      assert.equal(sp.eigenvalues.length, 10);
+    });
+
+    test('heapLimit must be a non-negative integer; the default ceiling is the build maximum', async () => {
+      await assert.rejects(createEngine({ threads: build.threads, heapLimit: -1 }), isKind('usage'));
+      await assert.rejects(createEngine({ threads: build.threads, heapLimit: 1.5 }), isKind('usage'));
+      const e = await createEngine({ threads: build.threads });
+      try {
+        const s = await e.memoryStats();
+        assert.ok(s.wasmHeapLimitBytes >= 4 * 1024 ** 3 - 65536, `default ceiling ${s.wasmHeapLimitBytes}`);
+      } finally {
+        e.terminate();
+      }
+    });
+  });
+}
