@@ -1,12 +1,16 @@
 #!/usr/bin/env bash
 # Fuzzes every reader with libFuzzer + ASan + UBSan (tests/fuzz): builds them with clang in
 # build/fuzz, seeds each harness with tests/data/malformed and small valid files, runs each for
-# SECONDS (default 60). Findings (crash-*, leak-*, timeout-*, oom-*) are written to
-# build/fuzz/findings/<harness>/; the exit status is non-zero if there are any.
-#   bash scripts/fuzz.sh [SECONDS]
+# SECONDS (default 60), one after the other (or only the HARNESSes named: mesh, text_readers).
+# Findings (crash-*, leak-*, timeout-*, oom-*) are written to build/fuzz/findings/<harness>/;
+# the exit status is non-zero if there are any.
+#   bash scripts/fuzz.sh [SECONDS] [HARNESS…]
 set -euo pipefail
 cd "$(dirname "$0")/.."
 secs=${1:-60}
+[ $# -gt 0 ] && shift
+harnesses=("$@")
+[ ${#harnesses[@]} -gt 0 ] || harnesses=(mesh text_readers)
 out=build/fuzz
 command -v clang++ >/dev/null || { echo "fuzz.sh: clang++ is missing (Debian: clang)" >&2; exit 2; }
 cmake -S . -B "$out" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo -DMESHMATCH_FUZZ=ON \
@@ -16,7 +20,7 @@ cmake --build "$out" -j"$(nproc)" --target meshmatch_fuzz_mesh meshmatch_fuzz_te
 # Seeds: the first byte selects the reader (tests/fuzz/*.cpp).
 seed() { mkdir -p "$1"; { printf "\\x$(printf %02x "$2")"; cat "$3"; } > "$1/$(basename "$3").$2"; }
 mesh_seeds=$out/seeds/mesh text_seeds=$out/seeds/text
-rm -rf "$out/seeds" "$out/findings"
+rm -rf "$out/seeds"
 for f in tests/data/malformed/* web/assets/default_a.glb; do
   case "${f##*.}" in off) k=0 ;; ply) k=1 ;; obj) k=2 ;; gltf) k=3 ;; glb) k=4 ;; xyz) k=5 ;; *) continue ;; esac
   seed "$mesh_seeds" "$k" "$f"
@@ -39,9 +43,10 @@ tail -n +2 tests/data/malformed/text/expected.tsv | while IFS=$'\t' read -r file
 done
 
 status=0
-for h in mesh text_readers; do
+for h in "${harnesses[@]}"; do
   seeds=$out/seeds/${h%%_*}
   corpus=$out/corpus/$h findings=$out/findings/$h
+  rm -rf "$findings"
   mkdir -p "$corpus" "$findings"
   echo "== meshmatch_fuzz_$h: ${secs} s"
   if ! "$out/tests/fuzz/meshmatch_fuzz_$h" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \

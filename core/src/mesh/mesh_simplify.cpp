@@ -193,7 +193,15 @@ SimplifyResult simplify_mesh(const Mesh& mesh, int target_vertices, const Simpli
       const Eigen::Vector3d n0 = (p[1] - p[0]).cross(p[2] - p[0]), n1 = (q[1] - q[0]).cross(q[2] - q[0]);
       const double l0 = n0.norm(), l1 = n1.norm();
       const double scale = std::max({(q[1] - q[0]).squaredNorm(), (q[2] - q[0]).squaredNorm(), (q[2] - q[1]).squaredNorm()});
-      if (!(l1 > 1e-12 * scale) || n0.dot(n1) < options.min_normal_cos * l0 * l1) {
+      const double scale0 = std::max({(p[1] - p[0]).squaredNorm(), (p[2] - p[0]).squaredNorm(), (p[2] - p[1]).squaredNorm()});
+      // Shape quality 2·area / (longest edge)² (sin 60° for an equilateral triangle, ~ the
+      // smallest angle for a sliver) must not fall below min_quality, unless the face was
+      // already worse and does not get worse: slivers make the cotan Laplacian so badly
+      // conditioned that its shifted factorization fails (a midpoint-subdivided TOSCA cat,
+      // 111k vertices simplified to 50k, left an angle of 3e-5°).
+      const double quality = l1 / scale, quality0 = scale0 > 0 ? l0 / scale0 : 0.0;
+      if (!(l1 > 1e-12 * scale) || quality < std::min(options.min_quality, quality0) ||
+          n0.dot(n1) < options.min_normal_cos * l0 * l1) {
         ok = false;
         break;
       }

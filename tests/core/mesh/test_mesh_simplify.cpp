@@ -4,6 +4,7 @@
 #include <catch2/catch.hpp>
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <set>
 
 #include <meshmatch/util/error.h>
@@ -79,6 +80,53 @@ TEST_CASE("simplify_mesh: a torus keeps its genus, an open rectangle its boundar
       CHECK(found);
     }
   CHECK(std::abs(mesh_report(rp.mesh).area - 2.0) < 1e-9);  // flat: the area is exact
+}
+
+namespace {
+// 1-to-4 midpoint subdivision: every new vertex lies on a flat pair of faces, where all the
+// quadric errors tie, the setting in which plain quadric collapses leave slivers.
+Mesh midpoint_subdivided(const Mesh& m) {
+  std::map<std::pair<int, int>, int> mid;
+  std::vector<Eigen::RowVector3d> V;
+  for (Eigen::Index i = 0; i < m.V.rows(); ++i) V.push_back(m.V.row(i));
+  std::vector<Eigen::RowVector3i> F;
+  auto at = [&](int a, int b) {
+    const auto k = std::make_pair(std::min(a, b), std::max(a, b));
+    const auto it = mid.find(k);
+    if (it != mid.end()) return it->second;
+    V.push_back((V[static_cast<std::size_t>(a)] + V[static_cast<std::size_t>(b)]) / 2);
+    return mid[k] = static_cast<int>(V.size()) - 1;
+  };
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    const int a = m.F(f, 0), b = m.F(f, 1), c = m.F(f, 2), ab = at(a, b), bc = at(b, c), ca = at(c, a);
+    F.insert(F.end(), {{a, ab, ca}, {ab, b, bc}, {ca, bc, c}, {ab, bc, ca}});
+  }
+  return test::from_lists(V, F);
+}
+double min_quality(const Mesh& m) {  // min over faces of 2·area / (longest edge)²
+  double q = 1;
+  for (Eigen::Index f = 0; f < m.F.rows(); ++f) {
+    const Eigen::Vector3d a = m.V.row(m.F(f, 0)), b = m.V.row(m.F(f, 1)), c = m.V.row(m.F(f, 2));
+    q = std::min(q, (b - a).cross(c - a).norm() / std::max({(b - a).squaredNorm(), (c - a).squaredNorm(), (c - b).squaredNorm()}));
+  }
+  return q;
+}
+}  // namespace
+
+// A midpoint-subdivided TOSCA cat (111k vertices) simplified to 50k kept an angle of 3e-5°, and
+// the matcher's cotan spectrum failed ("not positive definite"); the quality guard prevents it.
+TEST_CASE("simplify_mesh: no slivers below SimplifyOptions::min_quality on a midpoint-subdivided torus", "[simplify]") {
+  Mesh t = test::torus(1, 0.3, 12, 6);
+  for (int i = 0; i < 4; ++i) t = midpoint_subdivided(t);
+  REQUIRE(t.V.rows() == 18432);
+  const double q_in = min_quality(t);
+  const SimplifyResult r = simplify_mesh(t, 4608);
+  check_subset(t, r);
+  CHECK(r.mesh.V.rows() == 4608);
+  CHECK(min_quality(r.mesh) >= std::min(SimplifyOptions{}.min_quality, q_in));
+  SimplifyOptions off;
+  off.min_quality = 0;  // without the guard this input does get a worse triangle
+  CHECK(min_quality(simplify_mesh(t, 4608, off).mesh) < SimplifyOptions{}.min_quality);
 }
 
 TEST_CASE("simplify_mesh: at or below the target nothing changes; bad targets are usage errors", "[simplify]") {

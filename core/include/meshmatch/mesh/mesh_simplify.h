@@ -14,7 +14,7 @@
 // that holes and borders keep their shape. A collapse is refused when it would make the mesh
 // non-manifold (the link condition: u and v share exactly the neighbours opposite their common
 // faces), pinch a boundary (u on a boundary, the edge not), or turn a face over (its normal
-// rotating by more than ~78°) or make it degenerate. Genus, boundary loops and orientation are
+// rotating by more than ~78°) or make it degenerate or a sliver (SimplifyOptions::min_quality). Genus, boundary loops and orientation are
 // kept. Every removed vertex maps to the kept vertex nearest to it, found by walking downhill
 // over the simplified mesh from the vertex it was collapsed into (transitively).
 #pragma once
@@ -39,6 +39,11 @@ struct SimplifyOptions {
   double edge_length_weight = 0.01;
   // A face whose normal would turn by more than acos(min_normal_cos) refuses the collapse.
   double min_normal_cos = 0.2;
+  // A face whose shape quality 2·area / (longest edge)² would fall below this (and below its
+  // own quality before the collapse) refuses it: 0.02 ≈ a triangle whose smallest angle is
+  // ~1.2°. Without it a 111k-vertex mesh simplified to 50k kept angles of 3e-5°, and the cotan
+  // Laplacian's shifted factorization failed (tests/core/mesh/test_mesh_simplify.cpp).
+  double min_quality = 0.02;
   // Called now and then with the fraction of the collapses done; returning false stops the
   // simplification with Error(Cancelled).
   std::function<bool(double)> progress;
