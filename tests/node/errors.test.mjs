@@ -194,3 +194,32 @@ for (const build of BUILDS) {
     });
   });
 }
+
+// Every file of the malformed corpus (tests/data/malformed/expected.tsv), hostile claims
+// included (2 GiB buffers, 1e9 faces, 10^5-deep JSON), is refused by loadMesh with the CLI's
+// kind, without growing the heap towards what it claims.
+for (const build of BUILDS) {
+  describe(`${build.name} build: the malformed corpus`, () => {
+    let engine;
+    before(async () => { engine = await createEngine({ threads: build.threads }); });
+    after(() => engine?.terminate());
+
+    test('each file: the expected kind; the heap grows by less than 32 MB over all of them', async () => {
+      const dir = path.join(root, 'tests', 'data', 'malformed');
+      const rows = fs.readFileSync(path.join(dir, 'expected.tsv'), 'utf8').trim().split('\n').slice(1);
+      assert.ok(rows.length >= 40);
+      const s0 = await engine.memoryStats();
+      for (const row of rows) {
+        const [file, kind] = row.split('\t');
+        if (file.endsWith('.stl')) {  // not a format: refused in JS before the worker
+          assert.throws(() => api.formatFromName(file), isKind(kind));
+          continue;
+        }
+        await assert.rejects(engine.loadMesh(fs.readFileSync(path.join(dir, file)), api.formatFromName(file)),
+          (e) => { assert.equal(e.kind, kind, `${file}: ${e.message}`); return true; });
+      }
+      const s1 = await engine.memoryStats();
+      assert.ok(s1.wasmHeapBytes - s0.wasmHeapBytes < 32 << 20, `heap grew from ${s0.wasmHeapBytes} to ${s1.wasmHeapBytes}`);
+    });
+  });
+}
