@@ -3,14 +3,15 @@
 // stays open sees them, and whether memory grows. The native counterpart is bench/soak_bench.cpp
 // (meshmatch_bench_soak), with the same cycle.
 //
-//   node bench/soak_wasm_bench.mjs [--jobs 200] [--max-vertices 1500] [--builds st,mt] [SOURCE TARGET]
+//   node --expose-gc bench/soak_wasm_bench.mjs [--jobs 200] [--max-vertices 1500] [--builds st,mt] [SOURCE TARGET]
 //
 // A cycle of five jobs, repeated until --jobs jobs ran: load (both meshes), spectrum (k = 30 of
 // the source), geodesics (16 landmark heat fields on the target), match (simplified to
 // --max-vertices), free (the match and the older pair of meshes; one pair stays loaded). After
 // every cycle: the engine's heap in use (malloc's count, memoryStats().wasmHeapInUseBytes), the
 // WebAssembly memory size (wasmHeapBytes: it only grows) and this process's RSS (Node, the
-// worker and its heap). Printed: the samples and the growth from the end of the warm-up
+// worker and its heap; with --expose-gc, sampled after a full garbage collection of this
+// thread, else it includes the results not yet collected). Printed: the samples and the growth from the end of the warm-up
 // (cycle 4) to the last cycle, target ≤ 5 %. Needs dist/meshmatch (scripts/build_wasm.sh).
 import fs from 'node:fs';
 import path from 'node:path';
@@ -60,6 +61,7 @@ for (const build of builds) {
         failed++;
       }
     }
+    globalThis.gc?.();
     const s = await engine.memoryStats();
     heap.push(s.wasmHeapInUseBytes);
     size.push(s.wasmHeapBytes);

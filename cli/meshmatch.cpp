@@ -33,6 +33,7 @@ namespace meshmatch::cli {
 int cmd_align(int argc, char** argv);
 int cmd_evaluate(int argc, char** argv);
 int cmd_match(int argc, char** argv);
+int cmd_ensemble(int argc, char** argv);
 int cmd_qap(int argc, char** argv);
 }  // namespace meshmatch::cli
 
@@ -61,6 +62,10 @@ const char* kUsage =
     "                  [--laplacian intrinsic|cotan]\n"
     "                  [--no-refine]        (keep the align stage's maps: no precise-map refinement)\n"
     "                  [--out-points FILE] [--out-points-reverse FILE]  (vertex-to-point maps, 'face b0 b1 b2' per vertex)\n"
+    "  meshmatch ensemble MESH1 MESH2 MESH3 ... --out DIR [--hub I|auto] [--maps DIR] [--modes D]\n"
+    "                  [--iterations K] [--seed S] [--max-vertices N] [--one-feature-set] [--no-refine]\n"
+    "                  (a compact shape space over >= 3 meshes: DIR/maps/<j>.txt, DIR/points/<j>.txt from\n"
+    "                   MESH1 to input j, DIR/model.glb (mean + one morph target per mode), DIR/model.json)\n"
     "  meshmatch convert IN OUT            (format of each from its extension)\n"
     "  meshmatch --version | --help\n"
     "MESH: .off .ply .obj .gltf .glb. Output: JSON on stdout.\n"
@@ -273,6 +278,7 @@ int main(int argc, char** argv) {
     if (cmd == "align") return meshmatch::cli::cmd_align(argc, argv);
     if (cmd == "evaluate") return meshmatch::cli::cmd_evaluate(argc, argv);
     if (cmd == "match") return meshmatch::cli::cmd_match(argc, argv);
+    if (cmd == "ensemble") return meshmatch::cli::cmd_ensemble(argc, argv);
     if (cmd == "qap") return meshmatch::cli::cmd_qap(argc, argv);
     throw Error(ErrorKind::Usage, "unknown command '" + cmd + "'");
   } catch (const Error& e) {

@@ -4,6 +4,11 @@ include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 
 add_library(meshmatch_core STATIC
+  # ensemble
+  src/ensemble/ensemble.cpp
+  src/ensemble/ensemble_optimization.cpp
+  src/ensemble/shape_model.cpp
+  src/ensemble/surface_projection.cpp
   # geodesic
   src/geodesic/exact_geodesic.cpp
   src/geodesic/geodesic_bounds.cpp

@@ -4,7 +4,8 @@
 # SECONDS (default 60), one after the other (or only the HARNESSes named: mesh, text_readers).
 # Findings (crash-*, leak-*, timeout-*, oom-*) are written to build/fuzz/findings/<harness>/;
 # the exit status is non-zero if there are any.
-#   bash scripts/fuzz.sh [SECONDS] [HARNESS…]
+#   bash scripts/fuzz.sh [SECONDS] [HARNESS…]   (FUZZ_TIMEOUT: seconds one input may take, default 10;
+#   on a loaded machine a slow input can pass it: rerun a timeout-* file alone to check)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 secs=${1:-60}
@@ -49,7 +50,7 @@ for h in "${harnesses[@]}"; do
   rm -rf "$findings"
   mkdir -p "$corpus" "$findings"
   echo "== meshmatch_fuzz_$h: ${secs} s"
-  if ! "$out/tests/fuzz/meshmatch_fuzz_$h" -max_total_time="$secs" -timeout=10 -rss_limit_mb=2048 -print_final_stats=1 \
+  if ! "$out/tests/fuzz/meshmatch_fuzz_$h" -max_total_time="$secs" -timeout="${FUZZ_TIMEOUT:-10}" -rss_limit_mb=2048 -print_final_stats=1 \
       -artifact_prefix="$findings/" "$corpus" "$seeds" 2>&1 | tail -n 25; then
     status=1
   fi

@@ -364,4 +364,99 @@ std::vector<std::uint8_t> write_gltf(const Mesh& mesh, bool binary) {
   return std::vector<std::uint8_t>(s.begin(), s.end());
 }
 
+std::vector<std::uint8_t> write_gltf_morphs(const Mesh& mesh, const std::vector<Vertices>& displacements,
+                                            const std::vector<std::string>& names, bool binary, const std::string& extras_json) {
+  const std::size_t nv = static_cast<std::size_t>(mesh.V.rows()), nf = static_cast<std::size_t>(mesh.F.rows());
+  const std::size_t nt = displacements.size();
+  for (const Vertices& d : displacements)
+    if (static_cast<std::size_t>(d.rows()) != nv) throw Error(ErrorKind::Usage, "glTF morph target: one offset per vertex is needed");
+  std::vector<unsigned char> bin((nv * 12) * (1 + nt) + nf * 12);
+  auto put_vec3 = [&](std::size_t offset, const Vertices& X, std::vector<double>& lo, std::vector<double>& hi) {
+    lo.assign(3, std::numeric_limits<double>::max());
+    hi.assign(3, -std::numeric_limits<double>::max());
+    for (std::size_t i = 0; i < nv; ++i)
+      for (int c = 0; c < 3; ++c) {
+        const float v = static_cast<float>(X(static_cast<Eigen::Index>(i), c));
+        std::memcpy(&bin[offset + i * 12 + static_cast<std::size_t>(c) * 4], &v, 4);
+        lo[static_cast<std::size_t>(c)] = std::min<double>(lo[static_cast<std::size_t>(c)], v);
+        hi[static_cast<std::size_t>(c)] = std::max<double>(hi[static_cast<std::size_t>(c)], v);
+      }
+  };
+  tinygltf::Model model;
+  model.asset.version = "2.0";
+  model.asset.generator = "meshmatch";
+  if (!extras_json.empty()) {  // a JSON object of numbers, strings and arrays (the caller's)
+    tinygltf::Value v;
+    if (!tinygltf::ParseJsonAsValue(&v, nlohmann::json::parse(extras_json)))
+      throw Error(ErrorKind::Usage, "glTF extras: not a JSON value");
+    model.asset.extras = v;
+  }
+  auto add_view = [&](std::size_t offset, std::size_t length, int target) {
+    tinygltf::BufferView bv;
+    bv.buffer = 0;
+    bv.byteOffset = offset;
+    bv.byteLength = length;
+    bv.target = target;
+    model.bufferViews.push_back(bv);
+    return static_cast<int>(model.bufferViews.size()) - 1;
+  };
+  auto add_accessor = [&](int view, int type, int ctype, std::size_t count, const std::vector<double>& lo, const std::vector<double>& hi) {
+    tinygltf::Accessor a;
+    a.bufferView = view;
+    a.componentType = ctype;
+    a.count = count;
+    a.type = type;
+    a.minValues = lo;
+    a.maxValues = hi;
+    model.accessors.push_back(a);
+    return static_cast<int>(model.accessors.size()) - 1;
+  };
+  std::vector<double> lo, hi;
+  put_vec3(0, mesh.V, lo, hi);
+  const int pos = add_accessor(add_view(0, nv * 12, TINYGLTF_TARGET_ARRAY_BUFFER), TINYGLTF_TYPE_VEC3, TINYGLTF_COMPONENT_TYPE_FLOAT, nv, lo, hi);
+  tinygltf::Primitive prim;
+  prim.attributes["POSITION"] = pos;
+  for (std::size_t t = 0; t < nt; ++t) {
+    const std::size_t off = nv * 12 * (1 + t);
+    put_vec3(off, displacements[t], lo, hi);
+    const int acc = add_accessor(add_view(off, nv * 12, TINYGLTF_TARGET_ARRAY_BUFFER), TINYGLTF_TYPE_VEC3, TINYGLTF_COMPONENT_TYPE_FLOAT, nv, lo, hi);
+    prim.targets.push_back({{"POSITION", acc}});
+  }
+  const std::size_t ioff = nv * 12 * (1 + nt);
+  for (std::size_t f = 0; f < nf; ++f)
+    for (int c = 0; c < 3; ++c) {
+      const std::uint32_t v = static_cast<std::uint32_t>(mesh.F(static_cast<Eigen::Index>(f), c));
+      std::memcpy(&bin[ioff + f * 12 + static_cast<std::size_t>(c) * 4], &v, 4);
+    }
+  prim.indices = add_accessor(add_view(ioff, nf * 12, TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER), TINYGLTF_TYPE_SCALAR,
+                              TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT, nf * 3, {}, {});
+  prim.mode = TINYGLTF_MODE_TRIANGLES;
+  tinygltf::Buffer buffer;
+  buffer.data = bin;
+  model.buffers.push_back(buffer);
+  tinygltf::Mesh gm;
+  gm.primitives.push_back(prim);
+  gm.weights.assign(nt, 0.0);
+  if (!names.empty()) {
+    tinygltf::Value::Array arr;
+    for (const std::string& nm : names) arr.emplace_back(nm);
+    tinygltf::Value::Object obj;
+    obj["targetNames"] = tinygltf::Value(arr);
+    gm.extras = tinygltf::Value(obj);
+  }
+  model.meshes.push_back(gm);
+  tinygltf::Node node;
+  node.mesh = 0;
+  model.nodes.push_back(node);
+  tinygltf::Scene scene;
+  scene.nodes.push_back(0);
+  model.scenes.push_back(scene);
+  model.defaultScene = 0;
+  tinygltf::TinyGLTF writer;
+  std::ostringstream os;
+  if (!writer.WriteGltfSceneToStream(&model, os, false, binary)) throw Error(ErrorKind::Io, "glTF: cannot serialize");
+  const std::string s = os.str();
+  return std::vector<std::uint8_t>(s.begin(), s.end());
+}
+
 }  // namespace meshmatch

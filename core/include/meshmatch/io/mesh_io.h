@@ -82,6 +82,12 @@ std::vector<std::uint8_t> write_obj(const Mesh& mesh);
 std::vector<std::uint8_t> write_ply(const Mesh& mesh, PlyEncoding encoding = PlyEncoding::BinaryLittleEndian);
 // glTF with one buffer as a base64 data URI (binary=false) or a GLB container (binary=true).
 std::vector<std::uint8_t> write_gltf(const Mesh& mesh, bool binary);
+// The mesh with one glTF morph target per entry of `displacements` (#V × 3 each: the POSITION
+// offsets at weight 1; names in mesh.extras.targetNames, the convention three.js and Blender
+// read), all weights 0. `extras` (a JSON text, may be empty) goes into the asset's extras.
+std::vector<std::uint8_t> write_gltf_morphs(const Mesh& mesh, const std::vector<Vertices>& displacements,
+                                            const std::vector<std::string>& names, bool binary,
+                                            const std::string& extras_json = "");
 std::vector<std::uint8_t> write_mesh(const Mesh& mesh, MeshFormat format);
 void write_mesh_file(const Mesh& mesh, const std::string& path);
 

@@ -1,0 +1,71 @@
+// meshmatch — the ensemble pipeline (thesis ch. 4.3 after ch. 7's pairwise matcher): initial
+// maps from a hub shape, the compact-shape-space optimization, the statistical shape model,
+// and dense maps between the inputs through the urshape.
+//
+//   1. Initial maps: the automatic matcher (matcher.h) from the hub to every other input, its
+//      vertex-to-point maps (the hub's vertices as points on each surface); or maps the caller
+//      gives (then the hub is input 0). hub = −1 picks the input with the lowest mean cycle
+//      error |v − g(f(v))| (Euclidean, unit-area shapes) over all N(N−1)/2 pairwise matches:
+//      N(N−1)/2 matcher runs instead of N − 1.
+//   2. Every input is scaled to unit area (the model describes shape, not size; EnsembleModel::
+//      scale keeps each √area) and the urshape (the hub's mesh) is optimized on them
+//      (ensemble_optimization.h).
+//   3. The model (shape_model.h) of the initial and of the optimized points, with the three
+//      measures, so what the optimization bought is visible.
+//   4. Maps: input 0's vertex v is located on the deformed urshape on input 0 (closest point:
+//      an urshape face and barycentric coordinates), and the same face and coordinates on input
+//      j's deformed urshape, projected onto input j, give v's image: a point (vertex-to-point)
+//      and its nearest corner (vertex map). Maps between any two inputs go the same way, so they
+//      are cycle-consistent up to the projections.
+// Cost: N − 1 matcher runs (a 5k pair: ~3–8 s each natively) dominate; the optimization is
+// O(iterations · inner · N² m) plus O(N³) per evaluation; the model's leave-one-out O(N³ m).
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <meshmatch/ensemble/ensemble_optimization.h>
+#include <meshmatch/ensemble/shape_model.h>
+#include <meshmatch/matcher/matcher.h>
+#include <meshmatch/mesh/mesh.h>
+
+namespace meshmatch {
+
+struct EnsembleBuildOptions {
+  int hub = 0;                       // the urshape's input; −1: lowest mean cycle error (all pairs matched)
+  MatchOptions match;                // for the initial maps
+  EnsembleOptions optimization;      // its progress is set by build_ensemble
+  ShapeModelOptions model;
+  bool optimize = true;              // false: the model of the initial maps only
+  // Called with a stage name ("match", "optimize", "model", "maps") and its fraction; returning
+  // false cancels (Error Cancelled).
+  std::function<bool(const std::string& stage, double fraction)> progress;
+};
+
+struct EnsembleModel {
+  int hub = 0;
+  Mesh urshape;                              // the hub's mesh (unit area)
+  std::vector<double> scale;                 // per input: √area (inputs are optimized at unit area)
+  std::vector<std::vector<SurfacePoint>> initial_points, points;  // per input: urshape vertex → point
+  EnsembleResult optimization;
+  ShapeModel initial, model;                 // of the initial and of the optimized points
+  // Dense maps from input 0 to every input j (j = 0: to itself, through the urshape).
+  std::vector<std::vector<int>> maps;
+  std::vector<std::vector<SurfacePoint>> map_points;
+  double seconds_match = 0, seconds_optimize = 0, seconds_model = 0, seconds_maps = 0;
+};
+
+// inputs: N ≥ 3 meshes (Usage error otherwise). given (optional): per input j, input 0's
+// vertices as points on input j (given[0] may be empty); then no matching is done and the hub is 0.
+EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuildOptions& options = {},
+                             const std::vector<std::vector<SurfacePoint>>* given = nullptr);
+
+// Input a's vertices mapped to input b through the urshape (points on b, and nearest vertices).
+void ensemble_map(const EnsembleModel& model, const std::vector<Mesh>& unit_inputs, int a, int b,
+                  std::vector<SurfacePoint>& points, std::vector<int>& vertices);
+
+// The inputs at unit area (as the model holds them).
+std::vector<Mesh> unit_area_inputs(const std::vector<Mesh>& inputs, std::vector<double>* scale = nullptr);
+
+}  // namespace meshmatch

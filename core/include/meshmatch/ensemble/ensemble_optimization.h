@@ -1,0 +1,71 @@
+// meshmatch — dense correspondences across a collection by making its shape space compact
+// (thesis §4.3.3, Eq. 4.9, 4.12, 4.13; Kotcheff & Taylor's entropy).
+//
+// Every shape i holds the urshape's m vertices as points x_i(u_j) on its surface (face +
+// barycentric). The energy (Eq. 4.12)
+//   E(X) = E_H(X) + μ_L E_L(X),
+//   E_H  = ln det(G + δ I)   (Eq. 4.9; G the n × n Gram matrix of the rigidly aligned,
+//                             w-weighted point sets, Eq. 4.6/4.7, w the urshape's vertex areas),
+//   E_L  = Σ_i Σ_j 1/|N_j| |Σ_{k ∈ N_j} (x_i(u_j) − x_i(u_k))|²   (Eq. 4.13, the urshape's graph Laplacian),
+//   μ_L  = laplacian_weight · #triangles(U) / area(U)²   (the thesis' 0.25·10⁻⁵),
+// is minimized by L-BFGS (LBFGS++) with its analytic gradient (dE_H/dY = 2 Y (G + δI)⁻¹ for the
+// centred aligned data Y; dE_L/dX_i = 2 K X_i with K = Lᵀ D⁻¹ L). The variables of one L-BFGS
+// run are 2D offsets of each point in its face's tangent plane; after the run every point is
+// projected back onto its input surface (surface_projection.h: the mesh itself, not the
+// implicit surface of Eq. 4.14) and the rigid motions are re-fitted (generalized Procrustes,
+// rotation + translation: §4.3.3 factors out rigid motions; the thesis optimizes a small
+// rotation update with the points, here it is re-fitted between runs). δ decays geometrically
+// from delta_start to delta_end (relative to the mean eigenvalue of the initial G) over the
+// outer iterations: a large δ first lets the dominant modes form, a small one then sharpens
+// the spectrum (§4.3.2: δ is the accuracy of the model).
+//
+// Cost per outer iteration: inner_iterations × (O(n² m) for G and the gradient, O(n³) for the
+// n × n solve, O(n m) for E_L) plus the projections (O(n m) local searches). Deterministic
+// (no random numbers). progress(fraction) may return false to cancel (Error Cancelled).
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include <meshmatch/mesh/mesh.h>
+
+namespace meshmatch {
+
+struct EnsembleOptions {
+  int iterations = 30;              // outer iterations: an L-BFGS run, projection, re-alignment, δ step
+  int inner_iterations = 20;        // L-BFGS iterations per outer iteration
+  double delta_start = 1e-1;        // δ / (tr G₀ / n) at the first outer iteration
+  double delta_end = 1e-3;          // … at the last (geometric in between)
+  double laplacian_weight = 25;     // μ_L = laplacian_weight / area(U) (measured; see below)
+  // ln det(G / s + δI) with s = tr G / n instead of ln det(G + δI): only the shape of the
+  // spectrum counts, so sliding every point to where the shapes agree (shrinking all variance,
+  // the known bias of Eq. 4.9 on small collections) gains nothing.
+  bool normalized_entropy = true;
+  int fixed_shape = -1;             // this shape's points stay where they are (the urshape's own shape: its vertices); -1: all move
+  bool deformed_weights = false;    // weights from the deformed meshes' vertex areas (Eq. 4.7), re-computed per outer iteration
+  std::function<bool(double)> progress;  // fraction done; false cancels
+};
+
+struct EnsembleResult {
+  std::vector<std::vector<SurfacePoint>> points;  // per shape: urshape vertex j → its point on the shape
+  std::vector<Eigen::MatrixXd> positions;         // per shape: m × 3, the points' positions
+  std::vector<double> energy;     // E (with the final δ, so comparable) before and after each outer iteration
+  std::vector<double> entropy;    // its E_H part
+  std::vector<double> regularizer;  // its μ_L E_L part
+  std::vector<double> delta;      // the δ of each outer iteration (absolute)
+  double seconds = 0;
+};
+
+// shapes: n ≥ 2 meshes; urshape: the mesh whose vertices and edges define the points and E_L
+// (typically one of the shapes); initial[i][j]: urshape vertex j on shape i; weights: m point
+// weights (Σ = 1; the urshape's vertex areas normalized). Usage error when sizes differ.
+EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& urshape,
+                                 const std::vector<std::vector<SurfacePoint>>& initial, const Eigen::VectorXd& weights,
+                                 const EnsembleOptions& options = {});
+
+// The urshape's normalized vertex areas (lumped mass / area): the weights of the Gram matrix.
+Eigen::VectorXd urshape_weights(const Mesh& urshape);
+
+}  // namespace meshmatch

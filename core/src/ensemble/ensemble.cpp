@@ -1,0 +1,212 @@
+#include <meshmatch/ensemble/ensemble.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <meshmatch/ensemble/surface_projection.h>
+#include <meshmatch/util/error.h>
+
+namespace meshmatch {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+double area_of(const Mesh& M) {
+  double a = 0;
+  for (Eigen::Index f = 0; f < M.F.rows(); ++f) {
+    const Eigen::Vector3d p = M.V.row(M.F(f, 0)), q = M.V.row(M.F(f, 1)), r = M.V.row(M.F(f, 2));
+    a += 0.5 * (q - p).cross(r - p).norm();
+  }
+  return a;
+}
+
+Eigen::MatrixXd positions_of(const Mesh& M, const std::vector<SurfacePoint>& pts) {
+  const SurfaceProjector P(M);
+  Eigen::MatrixXd X(static_cast<Eigen::Index>(pts.size()), 3);
+  for (std::size_t j = 0; j < pts.size(); ++j) X.row(static_cast<Eigen::Index>(j)) = P.position(pts[j]).transpose();
+  return X;
+}
+
+SurfacePoint at_vertex(const Mesh& M, int v, const std::vector<int>& a_face_of) {
+  SurfacePoint p;
+  p.face = a_face_of[static_cast<std::size_t>(v)];
+  for (int c = 0; c < 3; ++c) p.b[c] = M.F(p.face, c) == v ? 1.0 : 0.0;
+  return p;
+}
+
+int nearest_corner(const Mesh& M, const SurfacePoint& p, const Eigen::Vector3d& x) {
+  int best = M.F(p.face, 0);
+  double d = std::numeric_limits<double>::infinity();
+  for (int c = 0; c < 3; ++c) {
+    const int v = M.F(p.face, c);
+    const double e = (M.V.row(v).transpose() - x).squaredNorm();
+    if (e < d) d = e, best = v;
+  }
+  return best;
+}
+
+}  // namespace
+
+std::vector<Mesh> unit_area_inputs(const std::vector<Mesh>& inputs, std::vector<double>* scale) {
+  std::vector<Mesh> out = inputs;
+  if (scale) scale->clear();
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    const double a = area_of(inputs[i]);
+    if (!(a > 0) || !std::isfinite(a)) throw Error(ErrorKind::InvalidMesh, "input " + std::to_string(i + 1) + " has no area");
+    const double s = std::sqrt(a);
+    out[i].V /= s;
+    if (scale) scale->push_back(s);
+  }
+  return out;
+}
+
+void ensemble_map(const EnsembleModel& model, const std::vector<Mesh>& unit, int a, int b, std::vector<SurfacePoint>& points,
+                  std::vector<int>& vertices) {
+  const Mesh& U = model.urshape;
+  Mesh Da;
+  Da.V = positions_of(unit[static_cast<std::size_t>(a)], model.points[static_cast<std::size_t>(a)]);
+  Da.F = U.F;
+  const Eigen::MatrixXd Xb = positions_of(unit[static_cast<std::size_t>(b)], model.points[static_cast<std::size_t>(b)]);
+  const SurfaceProjector on_a(Da), on_b(unit[static_cast<std::size_t>(b)]);
+  const Mesh& A = unit[static_cast<std::size_t>(a)];
+  const Mesh& B = unit[static_cast<std::size_t>(b)];
+  points.assign(static_cast<std::size_t>(A.V.rows()), SurfacePoint{});
+  vertices.assign(static_cast<std::size_t>(A.V.rows()), 0);
+  for (Eigen::Index v = 0; v < A.V.rows(); ++v) {
+    const SurfacePoint u = on_a.project_global(A.V.row(v).transpose());
+    Eigen::Vector3d x = Eigen::Vector3d::Zero();
+    for (int c = 0; c < 3; ++c) x += u.b[c] * Xb.row(U.F(u.face, c)).transpose();
+    const SurfacePoint p = on_b.project_global(x);
+    points[static_cast<std::size_t>(v)] = p;
+    vertices[static_cast<std::size_t>(v)] = nearest_corner(B, p, on_b.position(p));
+  }
+}
+
+EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuildOptions& o,
+                             const std::vector<std::vector<SurfacePoint>>* given) {
+  const int n = static_cast<int>(inputs.size());
+  if (n < 3) throw Error(ErrorKind::Usage, "an ensemble needs at least 3 meshes (got " + std::to_string(n) + ")");
+  if (o.hub < -1 || o.hub >= n) throw Error(ErrorKind::Usage, "hub " + std::to_string(o.hub) + " is not an input (0 … " + std::to_string(n - 1) + ")");
+  auto stage = [&](const char* s, double f) {
+    if (o.progress && !o.progress(s, f)) throw Error(ErrorKind::Cancelled, "ensemble cancelled");
+  };
+  EnsembleModel E;
+  const std::vector<Mesh> unit = unit_area_inputs(inputs, &E.scale);
+
+  // 1. initial points
+  auto t0 = Clock::now();
+  std::vector<std::vector<SurfacePoint>> init(static_cast<std::size_t>(n));
+  if (given) {
+    if (static_cast<int>(given->size()) != n) throw Error(ErrorKind::Usage, "one given map per input is needed");
+    E.hub = 0;
+    for (int j = 1; j < n; ++j) {
+      const auto& g = (*given)[static_cast<std::size_t>(j)];
+      if (static_cast<Eigen::Index>(g.size()) != inputs[0].V.rows())
+        throw Error(ErrorKind::Usage, "the given map to input " + std::to_string(j + 1) + " has " + std::to_string(g.size()) +
+                                          " entries, input 1 has " + std::to_string(inputs[0].V.rows()) + " vertices");
+      for (const SurfacePoint& p : g)
+        if (p.face < 0 || p.face >= inputs[static_cast<std::size_t>(j)].F.rows())
+          throw Error(ErrorKind::Usage, "the given map to input " + std::to_string(j + 1) + " refers to a face out of range");
+      init[static_cast<std::size_t>(j)] = g;
+    }
+  } else {
+    // hub → j (or all pairs for hub = −1), two threads allowed per match as in `meshmatch match`
+    const int pairs = o.hub == -1 ? n * (n - 1) / 2 : n - 1;
+    int done = 0;
+    std::vector<std::vector<std::vector<SurfacePoint>>> pts(static_cast<std::size_t>(n), std::vector<std::vector<SurfacePoint>>(static_cast<std::size_t>(n)));
+    std::vector<double> cycle(static_cast<std::size_t>(n), 0.0);
+    auto match = [&](int a, int b) {
+      MatchOptions mo = o.match;
+      mo.progress = [&](MatchStage st, double f) {
+        return !o.progress || o.progress("match", (done + (static_cast<int>(st) + f) / kMatchStages) / pairs);
+      };
+      Matcher M(inputs[static_cast<std::size_t>(a)], inputs[static_cast<std::size_t>(b)], mo);
+      const MatchResult& r = M.run();
+      pts[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)] = r.source_to_target_points;
+      pts[static_cast<std::size_t>(b)][static_cast<std::size_t>(a)] = r.target_to_source_points;
+      if (o.hub == -1) {
+        const Mesh& A = unit[static_cast<std::size_t>(a)];
+        const Mesh& B = unit[static_cast<std::size_t>(b)];
+        double ca = 0, cb = 0;
+        for (Eigen::Index v = 0; v < A.V.rows(); ++v)
+          ca += (A.V.row(v) - A.V.row(r.target_to_source[static_cast<std::size_t>(r.source_to_target[static_cast<std::size_t>(v)])])).norm();
+        for (Eigen::Index w = 0; w < B.V.rows(); ++w)
+          cb += (B.V.row(w) - B.V.row(r.source_to_target[static_cast<std::size_t>(r.target_to_source[static_cast<std::size_t>(w)])])).norm();
+        cycle[static_cast<std::size_t>(a)] += ca / static_cast<double>(A.V.rows()) / (n - 1);
+        cycle[static_cast<std::size_t>(b)] += cb / static_cast<double>(B.V.rows()) / (n - 1);
+      }
+      ++done;
+    };
+    if (o.hub == -1) {
+      for (int a = 0; a < n; ++a)
+        for (int b = a + 1; b < n; ++b) match(a, b);
+      E.hub = static_cast<int>(std::min_element(cycle.begin(), cycle.end()) - cycle.begin());
+    } else {
+      E.hub = o.hub;
+      for (int j = 0; j < n; ++j)
+        if (j != E.hub) match(E.hub, j);
+    }
+    for (int j = 0; j < n; ++j)
+      if (j != E.hub) init[static_cast<std::size_t>(j)] = pts[static_cast<std::size_t>(E.hub)][static_cast<std::size_t>(j)];
+  }
+  // the hub's own points: its vertices
+  {
+    const Mesh& H = inputs[static_cast<std::size_t>(E.hub)];
+    std::vector<int> face_of(static_cast<std::size_t>(H.V.rows()), -1);
+    for (Eigen::Index f = 0; f < H.F.rows(); ++f)
+      for (int c = 0; c < 3; ++c)
+        if (face_of[static_cast<std::size_t>(H.F(f, c))] < 0) face_of[static_cast<std::size_t>(H.F(f, c))] = static_cast<int>(f);
+    for (int v : face_of)
+      if (v < 0) throw Error(ErrorKind::InvalidMesh, "input " + std::to_string(E.hub + 1) + " (the hub) has a vertex in no face");
+    std::vector<SurfacePoint>& h = init[static_cast<std::size_t>(E.hub)];
+    h.clear();
+    for (Eigen::Index v = 0; v < H.V.rows(); ++v) h.push_back(at_vertex(H, static_cast<int>(v), face_of));
+  }
+  E.urshape = unit[static_cast<std::size_t>(E.hub)];
+  E.initial_points = init;
+  E.seconds_match = since(t0);
+
+  // 2. optimization
+  t0 = Clock::now();
+  const Eigen::VectorXd w = urshape_weights(E.urshape);
+  if (o.optimize) {
+    EnsembleOptions eo = o.optimization;
+    eo.progress = [&](double f) { return !o.progress || o.progress("optimize", f); };
+    E.optimization = optimize_ensemble(unit, E.urshape, init, w, eo);
+    E.points = E.optimization.points;
+  } else {
+    E.points = init;
+  }
+  E.seconds_optimize = since(t0);
+
+  // 3. models
+  t0 = Clock::now();
+  stage("model", 0);
+  std::vector<Eigen::MatrixXd> X0, X1;
+  for (int i = 0; i < n; ++i) {
+    X0.push_back(positions_of(unit[static_cast<std::size_t>(i)], E.initial_points[static_cast<std::size_t>(i)]));
+    X1.push_back(positions_of(unit[static_cast<std::size_t>(i)], E.points[static_cast<std::size_t>(i)]));
+  }
+  E.initial = build_shape_model(X0, w, o.model);
+  stage("model", 0.5);
+  E.model = build_shape_model(X1, w, o.model);
+  E.seconds_model = since(t0);
+
+  // 4. maps from input 0
+  t0 = Clock::now();
+  E.maps.resize(static_cast<std::size_t>(n));
+  E.map_points.resize(static_cast<std::size_t>(n));
+  for (int j = 0; j < n; ++j) {
+    stage("maps", static_cast<double>(j) / n);
+    ensemble_map(E, unit, 0, j, E.map_points[static_cast<std::size_t>(j)], E.maps[static_cast<std::size_t>(j)]);
+  }
+  E.seconds_maps = since(t0);
+  return E;
+}
+
+}  // namespace meshmatch

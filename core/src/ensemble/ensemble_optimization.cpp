@@ -1,0 +1,295 @@
+#include <meshmatch/ensemble/ensemble_optimization.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <set>
+#include <string>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Sparse>
+#include <LBFGS.h>
+
+#include <meshmatch/ensemble/shape_model.h>
+#include <meshmatch/ensemble/surface_projection.h>
+#include <meshmatch/util/error.h>
+
+namespace meshmatch {
+
+Eigen::VectorXd urshape_weights(const Mesh& U) {
+  Eigen::VectorXd w = Eigen::VectorXd::Zero(U.V.rows());
+  for (Eigen::Index f = 0; f < U.F.rows(); ++f) {
+    const Eigen::Vector3d a = U.V.row(U.F(f, 0)), b = U.V.row(U.F(f, 1)), c = U.V.row(U.F(f, 2));
+    const double A = 0.5 * (b - a).cross(c - a).norm();
+    for (int k = 0; k < 3; ++k) w[U.F(f, k)] += A / 3;
+  }
+  const double s = w.sum();
+  if (!(s > 0)) throw Error(ErrorKind::InvalidMesh, "the urshape has zero area");
+  return w / s;
+}
+
+namespace {
+
+using SpMat = Eigen::SparseMatrix<double>;
+
+// K = Lᵀ D⁻¹ L of the urshape's graph Laplacian (L = D − A, D_jj = |N_j|): E_L of one shape
+// is tr(Xᵀ K X) (Eq. 4.13).
+SpMat laplacian_energy_matrix(const Mesh& U) {
+  const int m = static_cast<int>(U.V.rows());
+  std::vector<std::set<int>> nb(static_cast<std::size_t>(m));
+  for (Eigen::Index f = 0; f < U.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) {
+      const int a = U.F(f, c), b = U.F(f, (c + 1) % 3);
+      nb[static_cast<std::size_t>(a)].insert(b);
+      nb[static_cast<std::size_t>(b)].insert(a);
+    }
+  std::vector<Eigen::Triplet<double>> t, td;
+  for (int j = 0; j < m; ++j) {
+    const double d = static_cast<double>(nb[static_cast<std::size_t>(j)].size());
+    t.emplace_back(j, j, d);
+    for (int k : nb[static_cast<std::size_t>(j)]) t.emplace_back(j, k, -1.0);
+    td.emplace_back(j, j, d > 0 ? 1.0 / d : 0.0);
+  }
+  SpMat L(m, m), Dinv(m, m);
+  L.setFromTriplets(t.begin(), t.end());
+  Dinv.setFromTriplets(td.begin(), td.end());
+  return SpMat(L.transpose() * Dinv * L);
+}
+
+double mesh_area(const Mesh& M) {
+  double a = 0;
+  for (Eigen::Index f = 0; f < M.F.rows(); ++f) {
+    const Eigen::Vector3d p = M.V.row(M.F(f, 0)), q = M.V.row(M.F(f, 1)), r = M.V.row(M.F(f, 2));
+    a += 0.5 * (q - p).cross(r - p).norm();
+  }
+  return a;
+}
+
+struct Problem {
+  int n = 0;
+  Eigen::Index m = 0;
+  const Eigen::VectorXd* w = nullptr;
+  Eigen::VectorXd sw;  // √w
+  const SpMat* K = nullptr;
+  double mu = 0, delta = 0;
+  std::vector<Eigen::MatrixXd> base;                  // per shape m × 3
+  std::vector<Eigen::MatrixXd> t1, t2;                // per shape m × 3 tangent bases
+  std::vector<Eigen::Matrix3d> R;
+  std::vector<Eigen::Vector3d> t;
+  double last_entropy = 0, last_reg = 0;
+  int fixed = -1;  // a shape whose points do not move (EnsembleOptions::fixed_shape)
+  bool normalized = true;  // EnsembleOptions::normalized_entropy
+
+  // positions from the tangent offsets v (2 per point per shape: v[2(i m + j) + {0, 1}])
+  void positions(const Eigen::VectorXd& v, std::vector<Eigen::MatrixXd>& X) const {
+    X.resize(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      Eigen::MatrixXd& x = X[static_cast<std::size_t>(i)];
+      x = base[static_cast<std::size_t>(i)];
+      for (Eigen::Index j = 0; j < m; ++j) {
+        const double a = v[2 * (i * m + j)], b = v[2 * (i * m + j) + 1];
+        x.row(j) += a * t1[static_cast<std::size_t>(i)].row(j) + b * t2[static_cast<std::size_t>(i)].row(j);
+      }
+    }
+  }
+
+  // E and dE/dX (per shape m × 3) at positions X.
+  double energy(const std::vector<Eigen::MatrixXd>& X, std::vector<Eigen::MatrixXd>* grad, double d) {
+    // aligned, centred, weighted: Z_i = √w ⊙ (R_i x_i + t_i − mean)
+    std::vector<Eigen::MatrixXd> Y(static_cast<std::size_t>(n));
+    Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(m, 3);
+    for (int i = 0; i < n; ++i) {
+      Y[static_cast<std::size_t>(i)] = (X[static_cast<std::size_t>(i)] * R[static_cast<std::size_t>(i)].transpose()).rowwise() + t[static_cast<std::size_t>(i)].transpose();
+      mean += Y[static_cast<std::size_t>(i)];
+    }
+    mean /= n;
+    for (int i = 0; i < n; ++i) Y[static_cast<std::size_t>(i)] = (Y[static_cast<std::size_t>(i)] - mean).array().colwise() * sw.array();
+    Eigen::MatrixXd G(n, n);
+    for (int i = 0; i < n; ++i)
+      for (int k = i; k < n; ++k) G(i, k) = G(k, i) = Y[static_cast<std::size_t>(i)].cwiseProduct(Y[static_cast<std::size_t>(k)]).sum();
+    // normalized: A = G / s + δ I with s = tr G / n (the spectrum's shape only: shrinking all
+    // variance by sliding points to where the shapes agree gains nothing; δ is then relative)
+    const double s = normalized ? std::max(G.trace() / n, 1e-300) : 1.0;
+    Eigen::MatrixXd A = G / s;
+    A.diagonal().array() += d;
+    Eigen::LDLT<Eigen::MatrixXd> ldlt(A);
+    const double eh = ldlt.vectorD().array().log().sum();
+    double el = 0;
+    std::vector<Eigen::MatrixXd> KX(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      KX[static_cast<std::size_t>(i)] = (*K) * X[static_cast<std::size_t>(i)];
+      el += X[static_cast<std::size_t>(i)].cwiseProduct(KX[static_cast<std::size_t>(i)]).sum();
+    }
+    last_entropy = eh;
+    last_reg = mu * el;
+    if (grad) {
+      // dE_H/dG = A⁻¹ / s − tr(A⁻¹ G) / (n s²) I  (the second term: normalized only)
+      const Eigen::MatrixXd Ainv = ldlt.solve(Eigen::MatrixXd::Identity(n, n));
+      Eigen::MatrixXd Ginv = Ainv / s;
+      if (normalized) Ginv.diagonal().array() -= (Ainv * G).trace() / (n * s * s);
+      grad->resize(static_cast<std::size_t>(n));
+      for (int i = 0; i < n; ++i) {
+        Eigen::MatrixXd gy = Eigen::MatrixXd::Zero(m, 3);  // dE_H/dZ_i = 2 Σ_k Z_k Ginv_ki
+        for (int k = 0; k < n; ++k) gy += (2.0 * Ginv(k, i)) * Y[static_cast<std::size_t>(k)];
+        gy = gy.array().colwise() * sw.array();  // dZ/dY = √w (the centring drops out: Σ_i Z_i = 0)
+        (*grad)[static_cast<std::size_t>(i)] = gy * R[static_cast<std::size_t>(i)] + 2.0 * mu * KX[static_cast<std::size_t>(i)];
+      }
+    }
+    return eh + mu * el;
+  }
+
+  double operator()(const Eigen::VectorXd& v, Eigen::VectorXd& g) {
+    std::vector<Eigen::MatrixXd> X, GX;
+    positions(v, X);
+    const double e = energy(X, &GX, delta);
+    for (int i = 0; i < n; ++i)
+      for (Eigen::Index j = 0; j < m; ++j) {
+        const bool frozen = i == fixed;
+        g[2 * (i * m + j)] = frozen ? 0.0 : GX[static_cast<std::size_t>(i)].row(j).dot(t1[static_cast<std::size_t>(i)].row(j));
+        g[2 * (i * m + j) + 1] = frozen ? 0.0 : GX[static_cast<std::size_t>(i)].row(j).dot(t2[static_cast<std::size_t>(i)].row(j));
+      }
+    return e;
+  }
+};
+
+}  // namespace
+
+EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
+                                 const std::vector<std::vector<SurfacePoint>>& initial, const Eigen::VectorXd& weights,
+                                 const EnsembleOptions& o) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const int n = static_cast<int>(shapes.size());
+  const Eigen::Index m = U.V.rows();
+  if (n < 2) throw Error(ErrorKind::Usage, "an ensemble needs at least 2 shapes");
+  if (static_cast<int>(initial.size()) != n) throw Error(ErrorKind::Usage, "one initial point set per shape is needed");
+  for (int i = 0; i < n; ++i) {
+    if (static_cast<Eigen::Index>(initial[static_cast<std::size_t>(i)].size()) != m)
+      throw Error(ErrorKind::Usage, "shape " + std::to_string(i) + ": the initial points are not one per urshape vertex");
+    for (const SurfacePoint& p : initial[static_cast<std::size_t>(i)])
+      if (p.face < 0 || p.face >= shapes[static_cast<std::size_t>(i)].F.rows())
+        throw Error(ErrorKind::Usage, "shape " + std::to_string(i) + ": an initial point's face is out of range");
+  }
+  if (weights.size() != m) throw Error(ErrorKind::Usage, "one weight per urshape vertex is needed");
+  if (o.iterations < 0 || o.inner_iterations < 1 || !(o.delta_start > 0) || !(o.delta_end > 0) || !(o.laplacian_weight >= 0))
+    throw Error(ErrorKind::Usage, "ensemble options: iterations ≥ 0, inner_iterations ≥ 1, δ > 0, laplacian_weight ≥ 0");
+
+  std::vector<SurfaceProjector> proj;
+  proj.reserve(static_cast<std::size_t>(n));
+  for (const Mesh& s : shapes) proj.emplace_back(s);
+  const SpMat K = laplacian_energy_matrix(U);
+  Problem P;
+  P.n = n;
+  P.m = m;
+  P.w = &weights;
+  P.sw = weights.cwiseMax(0).cwiseSqrt();
+  P.K = &K;
+  P.fixed = o.fixed_shape;
+  P.normalized = o.normalized_entropy;
+  const double areaU = mesh_area(U);
+  P.mu = o.laplacian_weight / areaU;  // scale-invariant (E_L ∝ length²), resolution-independent (measured)
+
+  EnsembleResult res;
+  res.points = initial;
+  Eigen::VectorXd wcur = weights;
+  auto refresh = [&]() {  // positions, tangent frames, rigid fit of the current points
+    P.base.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
+    P.t1.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
+    P.t2.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
+    for (int i = 0; i < n; ++i)
+      for (Eigen::Index j = 0; j < m; ++j) {
+        const SurfacePoint& p = res.points[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+        P.base[static_cast<std::size_t>(i)].row(j) = proj[static_cast<std::size_t>(i)].position(p).transpose();
+        Eigen::Vector3d a, b, nn;
+        proj[static_cast<std::size_t>(i)].frame(p.face, a, b, nn);
+        P.t1[static_cast<std::size_t>(i)].row(j) = a.transpose();
+        P.t2[static_cast<std::size_t>(i)].row(j) = b.transpose();
+      }
+    if (o.deformed_weights) {
+      // Eq. 4.7 integrates over the deformed meshes x_i(U): each point's weight is its vertex
+      // area on the deformed urshape, averaged over the shapes (lagged: fixed within an L-BFGS run).
+      Eigen::VectorXd wd = Eigen::VectorXd::Zero(m);
+      for (int i = 0; i < n; ++i) {
+        Eigen::VectorXd wi = Eigen::VectorXd::Zero(m);
+        const Eigen::MatrixXd& X = P.base[static_cast<std::size_t>(i)];
+        for (Eigen::Index f = 0; f < U.F.rows(); ++f) {
+          const Eigen::Vector3d a = X.row(U.F(f, 0)), b = X.row(U.F(f, 1)), c = X.row(U.F(f, 2));
+          const double A = 0.5 * (b - a).cross(c - a).norm();
+          for (int k = 0; k < 3; ++k) wi[U.F(f, k)] += A / 3;
+        }
+        if (wi.sum() > 0) wd += wi / wi.sum();
+      }
+      P.sw = (wd / n).cwiseSqrt();
+      wcur = wd / n;
+    }
+    ShapeModelOptions so;
+    so.measures = false;
+    const ShapeModel sm = build_shape_model(P.base, wcur, so);
+    P.R = sm.rotation;
+    P.t = sm.translation;
+  };
+  refresh();
+  // δ relative to the mean eigenvalue of the initial G (tr G₀ / n).
+  P.delta = 1;
+  {
+    std::vector<Eigen::MatrixXd> X = P.base;
+    P.energy(X, nullptr, 0.0);
+  }
+  double trace0 = 0;
+  {
+    Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(m, 3);
+    std::vector<Eigen::MatrixXd> Y(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      Y[static_cast<std::size_t>(i)] = (P.base[static_cast<std::size_t>(i)] * P.R[static_cast<std::size_t>(i)].transpose()).rowwise() + P.t[static_cast<std::size_t>(i)].transpose();
+      mean += Y[static_cast<std::size_t>(i)];
+    }
+    mean /= n;
+    for (int i = 0; i < n; ++i) trace0 += ((Y[static_cast<std::size_t>(i)] - mean).rowwise().squaredNorm().array() * weights.array()).sum();
+  }
+  const double scale = o.normalized_entropy ? 1.0 : std::max(trace0 / n, 1e-300);
+  const double d_end = o.delta_end * scale;
+  auto record = [&]() {
+    const double e = P.energy(P.base, nullptr, d_end);
+    res.energy.push_back(e);
+    res.entropy.push_back(P.last_entropy);
+    res.regularizer.push_back(P.last_reg);
+  };
+  record();
+
+  LBFGSpp::LBFGSParam<double> param;
+  param.m = 8;
+  param.max_iterations = o.inner_iterations;
+  param.epsilon = 1e-8;
+  param.epsilon_rel = 0;
+  param.max_linesearch = 30;
+  // Mean edge length of each shape: the most a point may move per L-BFGS run (then projected).
+  for (int it = 0; it < o.iterations; ++it) {
+    const double f = o.iterations > 1 ? static_cast<double>(it) / (o.iterations - 1) : 1.0;
+    P.delta = scale * o.delta_start * std::pow(o.delta_end / o.delta_start, f);
+    res.delta.push_back(P.delta);
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(2 * n * m);
+    double fx = 0;
+    try {
+      LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchBacktracking> solver(param);
+      solver.minimize(P, v, fx);
+    } catch (const std::runtime_error&) {
+      // LBFGS++ throws when the line search fails (e.g. at a kink of the projection): keep
+      // the best point it reached, which v holds.
+    }
+    std::vector<Eigen::MatrixXd> X;
+    P.positions(v, X);
+    for (int i = 0; i < n; ++i)
+      for (Eigen::Index j = 0; j < m; ++j) {
+        SurfacePoint& p = res.points[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
+        p = proj[static_cast<std::size_t>(i)].project(p, X[static_cast<std::size_t>(i)].row(j).transpose());
+      }
+    refresh();
+    record();
+    if (o.progress && !o.progress(static_cast<double>(it + 1) / o.iterations))
+      throw Error(ErrorKind::Cancelled, "ensemble optimization cancelled");
+  }
+  res.positions = P.base;
+  res.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+}  // namespace meshmatch

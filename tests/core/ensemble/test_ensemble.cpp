@@ -1,0 +1,191 @@
+// The ensemble (thesis ch. 4.3): a synthetic collection with a known low-rank model —
+// ellipsoids x = diag(a, b, c) s over the unit sphere s, three independent axes, each meshed
+// differently (the sphere's icosphere turned by a random rotation) — started from slid
+// correspondences (each shape's parameter turned by a random rotation of up to ~0.5 rad).
+// The optimization must recover the model (compactness of 3 modes ≥ 0.99, clearly lower
+// before) and bring the correspondences closer to the true ones; deterministic; the model's
+// algebra (coefficients reconstruct the shapes, measures monotone) and the projector.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <random>
+
+#include <meshmatch/ensemble/ensemble.h>
+#include <meshmatch/ensemble/ensemble_optimization.h>
+#include <meshmatch/ensemble/shape_model.h>
+#include <meshmatch/ensemble/surface_projection.h>
+#include <meshmatch/util/error.h>
+#include "shapes.h"
+
+using namespace meshmatch;
+
+namespace {
+
+struct Synthetic {
+  std::vector<Mesh> shapes;
+  std::vector<Eigen::Matrix3d> axes;
+  std::vector<std::vector<SurfacePoint>> initial;
+  Eigen::VectorXd weights;
+};
+
+Synthetic ellipsoids(int n, int level, double slide, unsigned seed) {
+  std::mt19937 rng(seed);
+  std::normal_distribution<double> g(0, 1);
+  auto rotation = [&](double angle) {
+    Eigen::Vector3d axis(g(rng), g(rng), g(rng));
+    return Eigen::AngleAxisd(angle, axis.normalized()).toRotationMatrix();
+  };
+  const Mesh S = test::icosphere(level);
+  Synthetic s;
+  for (int i = 0; i < n; ++i) {
+    const Eigen::Matrix3d D = Eigen::Vector3d(1 + 0.25 * g(rng), 0.7 + 0.15 * g(rng), 0.5 + 0.1 * g(rng)).asDiagonal();
+    const Eigen::Matrix3d Q = i == 0 ? Eigen::Matrix3d::Identity() : rotation(3.0 * g(rng));  // another meshing
+    Mesh m = S;
+    for (Eigen::Index v = 0; v < m.V.rows(); ++v) m.V.row(v) = (D * Q * S.V.row(v).transpose().normalized()).transpose();
+    s.shapes.push_back(m);
+    s.axes.push_back(D);
+  }
+  s.initial.resize(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    const SurfaceProjector P(s.shapes[static_cast<std::size_t>(i)]);
+    const Eigen::Matrix3d slid = i == 0 ? Eigen::Matrix3d::Identity() : rotation(slide * std::abs(g(rng)));
+    for (Eigen::Index j = 0; j < S.V.rows(); ++j)
+      s.initial[static_cast<std::size_t>(i)].push_back(P.project_global(s.axes[static_cast<std::size_t>(i)] * (slid * S.V.row(j).transpose().normalized())));
+  }
+  s.weights = urshape_weights(s.shapes[0]);
+  return s;
+}
+
+std::vector<Eigen::MatrixXd> positions(const Synthetic& s, const std::vector<std::vector<SurfacePoint>>& pts) {
+  std::vector<Eigen::MatrixXd> X;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const SurfaceProjector P(s.shapes[i]);
+    Eigen::MatrixXd x(static_cast<Eigen::Index>(pts[i].size()), 3);
+    for (std::size_t j = 0; j < pts[i].size(); ++j) x.row(static_cast<Eigen::Index>(j)) = P.position(pts[i][j]).transpose();
+    X.push_back(x);
+  }
+  return X;
+}
+
+// Mean distance of each shape's points to where the true correspondence puts the hub's point
+// (x on shape 0 ↦ parameter s = normalize(A_0⁻¹ x) ↦ A_i s on shape i).
+double correspondence_error(const Synthetic& s, const std::vector<Eigen::MatrixXd>& X) {
+  double e = 0;
+  const int n = static_cast<int>(X.size());
+  for (int i = 1; i < n; ++i) {
+    Eigen::MatrixXd T(X[0].rows(), 3);
+    for (Eigen::Index j = 0; j < X[0].rows(); ++j)
+      T.row(j) = (s.axes[static_cast<std::size_t>(i)] * (s.axes[0].inverse() * X[0].row(j).transpose()).normalized()).transpose();
+    e += weighted_mean_distance(X[static_cast<std::size_t>(i)], T, s.weights) / (n - 1);
+  }
+  return e;
+}
+
+}  // namespace
+
+TEST_CASE("closest_point_on_triangle and the projector: exact on a plane, stays on the surface", "[ensemble]") {
+  double b[3];
+  const Eigen::Vector3d a(0, 0, 0), c1(1, 0, 0), c2(0, 1, 0);
+  CHECK(closest_point_on_triangle(Eigen::Vector3d(0.25, 0.25, 2), a, c1, c2, b) == Approx(4.0));
+  CHECK(b[0] == Approx(0.5));
+  CHECK(b[1] == Approx(0.25));
+  CHECK(closest_point_on_triangle(Eigen::Vector3d(2, -1, 0), a, c1, c2, b) == Approx(2.0));  // nearest corner (1,0,0)
+  CHECK(b[1] == Approx(1.0));
+  const Mesh grid = test::rectangle(2, 1, 20, 10);
+  const SurfaceProjector P(grid);
+  SurfacePoint p = P.project_global(Eigen::Vector3d(0.3, 0.2, 0.5));
+  CHECK((P.position(p) - Eigen::Vector3d(0.3, 0.2, 0)).norm() < 1e-12);
+  // a long step from there: the local search widens until it finds the true closest point
+  p = P.project(p, Eigen::Vector3d(1.7, 0.9, -0.3));
+  CHECK((P.position(p) - Eigen::Vector3d(1.7, 0.9, 0)).norm() < 1e-12);
+}
+
+TEST_CASE("shape model: coefficients reconstruct the shapes; compactness rises to 1; generalization falls", "[ensemble]") {
+  const Synthetic s = ellipsoids(6, 2, 0.0, 3);
+  const std::vector<Eigen::MatrixXd> X = positions(s, s.initial);
+  ShapeModelOptions o;
+  o.specificity_samples = 100;
+  const ShapeModel M = build_shape_model(X, s.weights, o);
+  REQUIRE(M.modes.size() >= 3);
+  for (int i = 0; i < 6; ++i) {
+    const Eigen::MatrixXd r = model_instance(M, M.coefficients.row(i).transpose());
+    CHECK(weighted_mean_distance(r, M.aligned[static_cast<std::size_t>(i)], s.weights) < 1e-9);
+  }
+  for (std::size_t d = 1; d < M.compactness.size(); ++d) {
+    CHECK(M.compactness[d] >= M.compactness[d - 1] - 1e-12);
+    CHECK(M.generalization[d] <= M.generalization[d - 1] + 1e-9);
+  }
+  CHECK(M.compactness.back() == Approx(1.0));
+  CHECK(M.compactness[2] > 0.999);  // true correspondences: exactly three modes (up to the meshing)
+  // modes are orthonormal in the weighted inner product
+  for (std::size_t a = 0; a < M.modes.size(); ++a)
+    for (std::size_t b = 0; b < M.modes.size(); ++b) {
+      const double d = (M.modes[a].cwiseProduct(M.modes[b]).rowwise().sum().array() * M.weights.array()).sum();
+      CHECK(d == Approx(a == b ? 1.0 : 0.0).margin(1e-9));
+    }
+  CHECK_THROWS_AS(build_shape_model({X[0]}, s.weights), Error);
+}
+
+TEST_CASE("ensemble optimization recovers a known three-mode model from slid correspondences", "[ensemble]") {
+  const Synthetic s = ellipsoids(10, 3, 0.3, 7);
+  ShapeModelOptions mo;
+  mo.specificity_samples = 200;
+  const std::vector<Eigen::MatrixXd> X0 = positions(s, s.initial);
+  const ShapeModel before = build_shape_model(X0, s.weights, mo);
+  EnsembleOptions eo;
+  const EnsembleResult r = optimize_ensemble(s.shapes, s.shapes[0], s.initial, s.weights, eo);
+  const ShapeModel after = build_shape_model(r.positions, s.weights, mo);
+  INFO("compactness(3) before " << before.compactness[2] << ", after " << after.compactness[2]);
+  CHECK(before.compactness[2] < 0.97);
+  CHECK(after.compactness[2] >= 0.99);
+  const double e0 = correspondence_error(s, X0), e1 = correspondence_error(s, r.positions);
+  INFO("correspondence error before " << e0 << ", after " << e1);
+  CHECK(e1 < 0.7 * e0);
+  CHECK(after.generalization[2] < 0.5 * before.generalization[2]);
+  CHECK(after.specificity[2] < before.specificity[2]);
+  // the energy (at the final δ) went down
+  CHECK(r.energy.back() < r.energy.front());
+  // every point is on its surface
+  for (std::size_t i = 0; i < s.shapes.size(); ++i) {
+    const SurfaceProjector P(s.shapes[i]);
+    for (Eigen::Index j = 0; j < r.positions[i].rows(); ++j) {
+      const SurfacePoint& p = r.points[i][static_cast<std::size_t>(j)];
+      REQUIRE(p.face >= 0);
+      CHECK(std::abs(p.b[0] + p.b[1] + p.b[2] - 1) < 1e-9);
+      CHECK((P.position(p) - r.positions[i].row(j).transpose()).norm() < 1e-12);
+    }
+  }
+  // deterministic
+  const EnsembleResult again = optimize_ensemble(s.shapes, s.shapes[0], s.initial, s.weights, eo);
+  for (std::size_t i = 0; i < s.shapes.size(); ++i) CHECK((again.positions[i] - r.positions[i]).cwiseAbs().maxCoeff() == 0.0);
+}
+
+TEST_CASE("ensemble maps go through the urshape: a → b → a returns near the start; bad input is typed", "[ensemble]") {
+  const Synthetic s = ellipsoids(4, 2, 0.2, 11);
+  EnsembleModel E;
+  E.hub = 0;
+  E.urshape = s.shapes[0];
+  E.points = s.initial;
+  std::vector<SurfacePoint> ab, ba;
+  std::vector<int> vab, vba;
+  ensemble_map(E, s.shapes, 1, 2, ab, vab);
+  REQUIRE(ab.size() == static_cast<std::size_t>(s.shapes[1].V.rows()));
+  // map each vertex of 1 to 2 and back through the same deformed urshapes
+  ensemble_map(E, s.shapes, 2, 1, ba, vba);
+  const SurfaceProjector P1(s.shapes[1]);
+  double cycle = 0;
+  for (Eigen::Index v = 0; v < s.shapes[1].V.rows(); ++v)
+    cycle += (s.shapes[1].V.row(vba[static_cast<std::size_t>(vab[static_cast<std::size_t>(v)])]) - s.shapes[1].V.row(v)).norm();
+  cycle /= static_cast<double>(s.shapes[1].V.rows());
+  CHECK(cycle < 0.1);  // the mean edge length of these meshes is ~0.2
+  // fewer than three inputs, a bad hub, given maps of the wrong size
+  EnsembleBuildOptions o;
+  CHECK_THROWS_AS(build_ensemble({s.shapes[0], s.shapes[1]}, o), Error);
+  o.hub = 7;
+  CHECK_THROWS_AS(build_ensemble({s.shapes[0], s.shapes[1], s.shapes[2]}, o), Error);
+  o.hub = 0;
+  std::vector<std::vector<SurfacePoint>> given(3);
+  given[1] = s.initial[1];
+  given[2] = std::vector<SurfacePoint>(3);
+  CHECK_THROWS_AS(build_ensemble({s.shapes[0], s.shapes[1], s.shapes[2]}, o, &given), Error);
+}
