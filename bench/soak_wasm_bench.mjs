@@ -3,17 +3,19 @@
 // stays open sees them, and whether memory grows. The native counterpart is bench/soak_bench.cpp
 // (meshmatch_bench_soak), with the same cycle.
 //
-//   node --expose-gc bench/soak_wasm_bench.mjs [--jobs 200] [--max-vertices 1500] [--builds st,mt] [SOURCE TARGET]
+//   node bench/soak_wasm_bench.mjs [--jobs 200] [--max-vertices 1500] [--builds st,mt] [SOURCE TARGET]
 //
 // A cycle of five jobs, repeated until --jobs jobs ran: load (both meshes), spectrum (k = 30 of
 // the source), geodesics (16 landmark heat fields on the target), match (simplified to
 // --max-vertices), free (the match and the older pair of meshes; one pair stays loaded). After
 // every cycle: the engine's heap in use (malloc's count, memoryStats().wasmHeapInUseBytes), the
 // WebAssembly memory size (wasmHeapBytes: it only grows) and this process's RSS (Node, the
-// worker and its heap; with --expose-gc, sampled after a full garbage collection of this
-// thread, else it includes the results not yet collected). Printed: the samples and the growth from the end of the warm-up
+// worker and its heap; sampled after a full garbage collection of this thread, --no-gc: not,
+// so it includes the results not yet collected). Printed: the samples and the growth from the end of the warm-up
 // (cycle 4) to the last cycle, target ≤ 5 %. Needs dist/meshmatch (scripts/build_wasm.sh).
 import fs from 'node:fs';
+import v8 from 'node:v8';
+import vm from 'node:vm';
 import path from 'node:path';
 import { argParser, root } from './cli_args.mjs';
 
@@ -21,7 +23,14 @@ const { args, opt } = argParser();
 const jobs = Number(opt('--jobs', '200'));
 const maxVertices = Number(opt('--max-vertices', '1500'));
 const builds = opt('--builds', 'st,mt').split(',').filter(Boolean);
-const files = args.length === 2 ? args.map((a) => path.resolve(a))
+// --expose-gc on the command line is refused by worker_threads (execArgv): set it at run time.
+let gc = null;
+if (!args.includes('--no-gc')) {
+  v8.setFlagsFromString('--expose-gc');
+  gc = vm.runInNewContext('gc');
+}
+const positional = args.filter((a) => a !== '--no-gc');
+const files = positional.length === 2 ? positional.map((a) => path.resolve(a))
   : [path.join(root, 'web', 'assets', 'default_a.glb'), path.join(root, 'web', 'assets', 'default_b.glb')];
 const { createEngine, formatFromName } = await import(path.join(root, 'dist', 'meshmatch', 'meshmatch.mjs'));
 const bytes = files.map((f) => fs.readFileSync(f));
@@ -61,7 +70,7 @@ for (const build of builds) {
         failed++;
       }
     }
-    globalThis.gc?.();
+    gc?.();
     const s = await engine.memoryStats();
     heap.push(s.wasmHeapInUseBytes);
     size.push(s.wasmHeapBytes);

@@ -297,72 +297,7 @@ Mesh read_gltf(const std::uint8_t* data, std::size_t size, bool binary, const st
   return m;
 }
 
-std::vector<std::uint8_t> write_gltf(const Mesh& mesh, bool binary) {
-  const std::size_t nv = static_cast<std::size_t>(mesh.V.rows()), nf = static_cast<std::size_t>(mesh.F.rows());
-  std::vector<unsigned char> bin(nv * 12 + nf * 12);
-  Eigen::Vector3f lo = Eigen::Vector3f::Constant(std::numeric_limits<float>::max()), hi = -lo;
-  for (std::size_t i = 0; i < nv; ++i)
-    for (int c = 0; c < 3; ++c) {
-      const float v = static_cast<float>(mesh.V(static_cast<Eigen::Index>(i), c));
-      std::memcpy(&bin[i * 12 + static_cast<std::size_t>(c) * 4], &v, 4);
-      lo[c] = std::min(lo[c], v);
-      hi[c] = std::max(hi[c], v);
-    }
-  for (std::size_t f = 0; f < nf; ++f)
-    for (int c = 0; c < 3; ++c) {
-      const std::uint32_t v = static_cast<std::uint32_t>(mesh.F(static_cast<Eigen::Index>(f), c));
-      std::memcpy(&bin[nv * 12 + f * 12 + static_cast<std::size_t>(c) * 4], &v, 4);
-    }
-  tinygltf::Model model;
-  model.asset.version = "2.0";
-  model.asset.generator = "meshmatch";
-  tinygltf::Buffer buffer;
-  buffer.data = bin;
-  model.buffers.push_back(buffer);
-  tinygltf::BufferView pv;
-  pv.buffer = 0;
-  pv.byteOffset = 0;
-  pv.byteLength = nv * 12;
-  pv.target = TINYGLTF_TARGET_ARRAY_BUFFER;
-  tinygltf::BufferView iv;
-  iv.buffer = 0;
-  iv.byteOffset = nv * 12;
-  iv.byteLength = nf * 12;
-  iv.target = TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER;
-  model.bufferViews = {pv, iv};
-  tinygltf::Accessor pa;
-  pa.bufferView = 0;
-  pa.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
-  pa.count = nv;
-  pa.type = TINYGLTF_TYPE_VEC3;
-  pa.minValues = {lo[0], lo[1], lo[2]};
-  pa.maxValues = {hi[0], hi[1], hi[2]};
-  tinygltf::Accessor ia;
-  ia.bufferView = 1;
-  ia.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
-  ia.count = nf * 3;
-  ia.type = TINYGLTF_TYPE_SCALAR;
-  model.accessors = {pa, ia};
-  tinygltf::Primitive prim;
-  prim.attributes["POSITION"] = 0;
-  prim.indices = 1;
-  prim.mode = TINYGLTF_MODE_TRIANGLES;
-  tinygltf::Mesh gm;
-  gm.primitives.push_back(prim);
-  model.meshes.push_back(gm);
-  tinygltf::Node node;
-  node.mesh = 0;
-  model.nodes.push_back(node);
-  tinygltf::Scene scene;
-  scene.nodes.push_back(0);
-  model.scenes.push_back(scene);
-  model.defaultScene = 0;
-  tinygltf::TinyGLTF writer;
-  std::ostringstream os;
-  if (!writer.WriteGltfSceneToStream(&model, os, false, binary)) throw Error(ErrorKind::Io, "glTF: cannot serialize");
-  const std::string s = os.str();
-  return std::vector<std::uint8_t>(s.begin(), s.end());
-}
+std::vector<std::uint8_t> write_gltf(const Mesh& mesh, bool binary) { return write_gltf_morphs(mesh, {}, {}, binary); }
 
 std::vector<std::uint8_t> write_gltf_morphs(const Mesh& mesh, const std::vector<Vertices>& displacements,
                                             const std::vector<std::string>& names, bool binary, const std::string& extras_json) {

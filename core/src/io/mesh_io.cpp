@@ -12,6 +12,15 @@
 
 namespace meshmatch {
 
+double surface_area(const Mesh& M) {
+  double area = 0;
+  for (Eigen::Index f = 0; f < M.F.rows(); ++f) {
+    const Eigen::Vector3d a = M.V.row(M.F(f, 0)).transpose(), b = M.V.row(M.F(f, 1)).transpose(), c = M.V.row(M.F(f, 2)).transpose();
+    area += 0.5 * (b - a).cross(c - a).norm();
+  }
+  return area;
+}
+
 void validate_mesh(const Mesh& mesh, bool allow_points) {
   if (mesh.F.rows() == 0 && !allow_points)
     throw Error(ErrorKind::InvalidMesh, "the mesh has no triangles (point clouds and line sets are not surfaces)");

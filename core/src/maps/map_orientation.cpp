@@ -23,15 +23,6 @@ Eigen::MatrixXd vertex_normals(const Mesh& M) {  // area-weighted, unnormalized
   return N;
 }
 
-double surface_area(const Mesh& M) {
-  double area = 0;
-  for (Eigen::Index f = 0; f < M.F.rows(); ++f) {
-    const Eigen::Vector3d a = M.V.row(M.F(f, 0)).transpose(), b = M.V.row(M.F(f, 1)).transpose(), c = M.V.row(M.F(f, 2)).transpose();
-    area += 0.5 * (b - a).cross(c - a).norm();
-  }
-  return area;
-}
-
 // Orthonormal tangent basis (rows) of the plane with normal n.
 Eigen::Matrix<double, 2, 3> tangent_basis(const Eigen::Vector3d& n) {
   const Eigen::Vector3d z = n.normalized();

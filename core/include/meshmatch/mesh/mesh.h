@@ -33,4 +33,7 @@ struct SurfacePoint {
 // triangles, fewer than 3 vertices, non-finite coordinates or an index out of range.
 void validate_mesh(const Mesh& mesh, bool allow_points = false);
 
+// Σ over the faces of their areas.
+double surface_area(const Mesh& mesh);
+
 }  // namespace meshmatch
