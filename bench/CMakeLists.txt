@@ -32,3 +32,7 @@ add_subdirectory(experiments)
 add_executable(meshmatch_bench_soak soak_bench.cpp)
 target_link_libraries(meshmatch_bench_soak PRIVATE meshmatch_core)
 target_compile_definitions(meshmatch_bench_soak PRIVATE MESHMATCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# The ensemble (issue 33): ground-truth error of the maps before / after, the model measures.
+add_executable(meshmatch_bench_ensemble ensemble_bench.cpp)
+target_link_libraries(meshmatch_bench_ensemble PRIVATE meshmatch_core)
+target_compile_definitions(meshmatch_bench_ensemble PRIVATE MESHMATCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

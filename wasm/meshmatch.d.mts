@@ -673,6 +673,61 @@ export interface Alignment {
   laplacian: LaplacianPairReport;
 }
 
+/** engine.ensemble options (thesis ch. 4.3; core/include/meshmatch/ensemble/ensemble.h). */
+export interface EnsembleOptions {
+  /** The urshape's mesh, an index into ids (default 0), or 'auto': the lowest mean cycle error (matches all N(N−1)/2 pairs instead of N − 1). */
+  hub?: number | 'auto';
+  /** Outer iterations of the optimization (default 30; 0: the model of the matcher's maps only). */
+  iterations?: number;
+  /** Modes in the returned model (default min(N − 1, 10)). */
+  modes?: number;
+  /** Seed of the specificity samples (default 1). */
+  seed?: number;
+  /** For the hub's matches, as in match() (defaults: MatchOptions'). */
+  maxVertices?: number;
+  secondFeatureSet?: boolean;
+  refine?: boolean;
+  onProgress?: (p: { stage: 'match' | 'optimize' | 'model' | 'maps'; fraction: number }) => void;
+  signal?: AbortSignal;
+}
+
+/** The three measures as functions of the number of modes d (index d − 1), as ShapeWorks defines them; distances at unit surface area. */
+export interface EnsembleMeasures {
+  /** Cumulative variance fraction (higher: more compact). */
+  compactness: Float64Array;
+  /** Leave-one-out reconstruction error (lower is better). */
+  generalization: Float64Array;
+  /** Mean distance of 1000 model samples (fixed seed) to the nearest training shape (lower is better). */
+  specificity: Float64Array;
+}
+
+/** A statistical shape model of the ensemble, in the first mesh's units and frame. */
+export interface EnsembleModel extends EnsembleMeasures {
+  hub: number;
+  /** Vertices of the urshape (the hub's mesh) and so of the mean and of every mode. */
+  vertices: number;
+  modes: number;
+  /** Mean shape, xyz per vertex (3 × vertices). */
+  mean: Float32Array;
+  /** The urshape's triangles (3 per face). */
+  faces: Uint32Array;
+  /** Per mode k: the displacement of the mean at +1σ_k, xyz per vertex: shape = mean + Σ_k λ_k · modeVectors[k] with λ in units of σ. */
+  modeVectors: Float32Array[];
+  /** σ_k in the first mesh's units. */
+  sigma: Float64Array;
+  /** Each input's coefficients in units of σ, row-major N × modes. */
+  coefficients: Float64Array;
+  /** The measures of the model built from the matcher's maps, before the optimization. */
+  initial: EnsembleMeasures;
+  /** The energy (at the final δ) before and after each outer iteration. */
+  energy: Float64Array;
+  /** maps[j][v]: the vertex of input j that vertex v of input 0 maps to (through the urshape). */
+  maps: Int32Array[];
+  /** The model as a GLB: the mean mesh with one morph target per mode at +1σ. */
+  glb: Uint8Array;
+  seconds: { match: number; optimize: number; model: number; maps: number; total: number };
+}
+
 export interface EngineOptions {
   /**
    * 'auto' (default): the threaded build iff globalThis.crossOriginIsolated === true in a
@@ -735,6 +790,8 @@ export interface Engine {
   /** Re-runs PMF + alignment + refine only (the match's own options, refine included); kind 'usage' for a freed or lost match. */
   rematch(matchId: number, options: RematchOptions): Promise<Match>;
   freeMatch(matchId: number): Promise<void>;
+  /** A compact shape space over ≥ 3 loaded meshes (thesis ch. 4.3): model, measures before / after, maps from the first mesh. */
+  ensemble(ids: number[] | Int32Array, options?: EnsembleOptions): Promise<EnsembleModel>;
   /**
    * wasmHeapBytes: the WebAssembly memory size (it only grows: the peak so far of this worker's
    * engine); wasmHeapInUseBytes: bytes allocated now (malloc's count); wasmHeapLimitBytes: the

@@ -643,6 +643,43 @@ class Engine {
     return this.#call('rematch', args, transfer, { onProgress, signal });
   }
 
+  /**
+   * A compact shape space over three or more loaded meshes (thesis ch. 4.3,
+   * core/include/meshmatch/ensemble/ensemble.h): the matcher from the hub to every other mesh,
+   * the ensemble optimization, the PCA model (mean, modes at +1σ, coefficients) with its three
+   * measures before and after, and dense maps from the first mesh to every mesh.
+   * @returns {Promise<EnsembleModel>}
+   */
+  ensemble(ids, { hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine, onProgress = undefined,
+    signal = undefined } = {}) {
+    let list;
+    try {
+      if (!Array.isArray(ids) && !(ids instanceof Int32Array)) throw usage('ids must be an array of mesh ids');
+      list = Array.from(ids);
+      if (list.length < 3) throw usage(`an ensemble needs at least 3 meshes, got ${list.length}`);
+      if (list.length > 64) throw usage(`an ensemble takes at most 64 meshes, got ${list.length}`);
+      for (const id of list) checkId(id);
+      if (new Set(list).size !== list.length) throw usage('ids must be distinct');
+      const opt = (v, check) => { if (v !== undefined && v !== null) check(v); };
+      opt(hub, (v) => { if (v !== 'auto') checkInt(v, 'hub', 0, list.length - 1); });
+      opt(iterations, (v) => checkInt(v, 'iterations', 0, 10000));
+      opt(modes, (v) => checkInt(v, 'modes', 1, list.length - 1));
+      opt(seed, (v) => checkInt(v, 'seed', 0, 2147483647));
+      opt(maxVertices, (v) => {
+        checkInt(v, 'maxVertices', 0, 100000000);
+        if (v > 0 && v < 100) throw usage('maxVertices must be 0 (never simplify) or at least 100');
+      });
+      for (const [name, v] of Object.entries({ secondFeatureSet, refine }))
+        opt(v, (x) => { if (typeof x !== 'boolean') throw usage(`${name} must be a boolean`); });
+      checkProgress(onProgress);
+      checkSignal(signal);
+    } catch (e) {
+      return Promise.reject(e);
+    }
+    const options = { hub: hub === 'auto' ? -1 : hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine };
+    return this.#call('ensemble', { ids: Int32Array.from(list), options }, [], { onProgress, signal });
+  }
+
   /** Frees a match made by match(). */
   freeMatch(matchId) {
     try { checkId(matchId, 'match id'); } catch (e) { return Promise.reject(e); }

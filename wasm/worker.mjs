@@ -131,6 +131,11 @@ const qapBuffers = (r) => [
   ...Object.values(r.history).map((a) => a.buffer),
   ...(r.sourcePoints ? [r.sourcePoints.buffer, r.targetPoints.buffer] : []),
 ];
+const ensembleBuffers = (r) => [
+  r.mean.buffer, r.faces.buffer, ...r.modeVectors.map((v) => v.buffer), r.sigma.buffer, r.coefficients.buffer,
+  r.compactness.buffer, r.generalization.buffer, r.specificity.buffer, r.initial.compactness.buffer,
+  r.initial.generalization.buffer, r.initial.specificity.buffer, r.energy.buffer, ...r.maps.map((m) => m.buffer), r.glb.buffer,
+];
 const matchBuffers = (r) => [
   r.sourceToTarget.buffer, r.targetToSource.buffer, r.sourceFeatures.buffer, r.targetFeatures.buffer,
   r.sparse.buffer, r.dense.buffer, ...r.solutions.map((s) => s.permutation.buffer),
@@ -217,6 +222,12 @@ function run(op, args, id) {
       const progress = hook(id, args, (stage, fraction) => (stage === null ? null : { stage, fraction }));
       const r = unwrap(engine.rematch(args.matchId, args.solution, args.added, args.removed, progress));
       return { result: r, transfer: matchBuffers(r) };
+    }
+    case 'ensemble': {
+      const progress = hook(id, args, (stage, fraction) => ({ stage, fraction }));
+      const r = unwrap(engine.ensemble(args.ids, args.options, progress));
+      if (cancelRequested()) throw fail('cancelled', 'ensemble cancelled');
+      return { result: r, transfer: ensembleBuffers(r) };
     }
     case 'freeMatch':
       unwrap(engine.freeMatch(args.matchId));

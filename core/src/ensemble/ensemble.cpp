@@ -16,15 +16,6 @@ namespace {
 using Clock = std::chrono::steady_clock;
 double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
 
-double area_of(const Mesh& M) {
-  double a = 0;
-  for (Eigen::Index f = 0; f < M.F.rows(); ++f) {
-    const Eigen::Vector3d p = M.V.row(M.F(f, 0)), q = M.V.row(M.F(f, 1)), r = M.V.row(M.F(f, 2));
-    a += 0.5 * (q - p).cross(r - p).norm();
-  }
-  return a;
-}
-
 Eigen::MatrixXd positions_of(const Mesh& M, const std::vector<SurfacePoint>& pts) {
   const SurfaceProjector P(M);
   Eigen::MatrixXd X(static_cast<Eigen::Index>(pts.size()), 3);
@@ -56,7 +47,7 @@ std::vector<Mesh> unit_area_inputs(const std::vector<Mesh>& inputs, std::vector<
   std::vector<Mesh> out = inputs;
   if (scale) scale->clear();
   for (std::size_t i = 0; i < out.size(); ++i) {
-    const double a = area_of(inputs[i]);
+    const double a = surface_area(inputs[i]);
     if (!(a > 0) || !std::isfinite(a)) throw Error(ErrorKind::InvalidMesh, "input " + std::to_string(i + 1) + " has no area");
     const double s = std::sqrt(a);
     out[i].V /= s;

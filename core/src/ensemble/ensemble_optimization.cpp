@@ -32,37 +32,64 @@ namespace {
 
 using SpMat = Eigen::SparseMatrix<double>;
 
-// K = Lᵀ D⁻¹ L of the urshape's graph Laplacian (L = D − A, D_jj = |N_j|): E_L of one shape
-// is tr(Xᵀ K X) (Eq. 4.13).
-SpMat laplacian_energy_matrix(const Mesh& U) {
-  const int m = static_cast<int>(U.V.rows());
-  std::vector<std::set<int>> nb(static_cast<std::size_t>(m));
-  for (Eigen::Index f = 0; f < U.F.rows(); ++f)
-    for (int c = 0; c < 3; ++c) {
-      const int a = U.F(f, c), b = U.F(f, (c + 1) % 3);
-      nb[static_cast<std::size_t>(a)].insert(b);
-      nb[static_cast<std::size_t>(b)].insert(a);
-    }
-  std::vector<Eigen::Triplet<double>> t, td;
-  for (int j = 0; j < m; ++j) {
-    const double d = static_cast<double>(nb[static_cast<std::size_t>(j)].size());
-    t.emplace_back(j, j, d);
-    for (int k : nb[static_cast<std::size_t>(j)]) t.emplace_back(j, k, -1.0);
-    td.emplace_back(j, j, d > 0 ? 1.0 / d : 0.0);
-  }
-  SpMat L(m, m), Dinv(m, m);
-  L.setFromTriplets(t.begin(), t.end());
-  Dinv.setFromTriplets(td.begin(), td.end());
-  return SpMat(L.transpose() * Dinv * L);
-}
+// K = Lᵀ D⁻¹ L: E_L of one shape is tr(Xᵀ K X).
+//   Graph (Eq. 4.13): L = D − A the urshape's graph Laplacian, D_jj = |N_j|: zero when every
+//     point sits at the centroid of its neighbours (a uniform triangulation).
+//   Cotan: L the urshape's cotan Laplacian (Eq. 2.18, its own edge lengths), D the lumped
+//     mass: the bi-Laplacian (thin-plate) energy Σ_j |Δx_j|² A_j of the deformed urshape. By
+//     the cotan operator's linear precision the urshape's own vertices have no tangential
+//     Laplacian whatever its triangulation, and an isometric image of it keeps that (the
+//     weights are intrinsic): the term resists uneven sliding but not the true correspondence
+//     of near-isometric shapes, where the graph Laplacian pulls every shape toward a uniform
+//     sampling the inputs do not have.
+struct Regularizer {
+  SpMat L;
+  Eigen::VectorXd dinv;
+};
 
-double mesh_area(const Mesh& M) {
-  double a = 0;
-  for (Eigen::Index f = 0; f < M.F.rows(); ++f) {
-    const Eigen::Vector3d p = M.V.row(M.F(f, 0)), q = M.V.row(M.F(f, 1)), r = M.V.row(M.F(f, 2));
-    a += 0.5 * (q - p).cross(r - p).norm();
+Regularizer laplacian_energy_matrix(const Mesh& U, EnsembleOptions::Regularizer kind) {
+  const int m = static_cast<int>(U.V.rows());
+  std::vector<Eigen::Triplet<double>> t, td;
+  if (kind == EnsembleOptions::Regularizer::Graph) {
+    std::vector<std::set<int>> nb(static_cast<std::size_t>(m));
+    for (Eigen::Index f = 0; f < U.F.rows(); ++f)
+      for (int c = 0; c < 3; ++c) {
+        const int a = U.F(f, c), b = U.F(f, (c + 1) % 3);
+        nb[static_cast<std::size_t>(a)].insert(b);
+        nb[static_cast<std::size_t>(b)].insert(a);
+      }
+    for (int j = 0; j < m; ++j) {
+      const double d = static_cast<double>(nb[static_cast<std::size_t>(j)].size());
+      t.emplace_back(j, j, d);
+      for (int k : nb[static_cast<std::size_t>(j)]) t.emplace_back(j, k, -1.0);
+      td.emplace_back(j, j, d > 0 ? 1.0 / d : 0.0);
+    }
+  } else {
+    Eigen::VectorXd mass = Eigen::VectorXd::Zero(m);
+    for (Eigen::Index f = 0; f < U.F.rows(); ++f) {
+      const int i[3] = {U.F(f, 0), U.F(f, 1), U.F(f, 2)};
+      const Eigen::Vector3d p[3] = {U.V.row(i[0]), U.V.row(i[1]), U.V.row(i[2])};
+      const double area = 0.5 * (p[1] - p[0]).cross(p[2] - p[0]).norm();
+      if (!(area > 0)) continue;
+      for (int c = 0; c < 3; ++c) {
+        mass[i[c]] += area / 3;
+        const Eigen::Vector3d u = p[(c + 1) % 3] - p[c], v = p[(c + 2) % 3] - p[c];
+        const double cot = u.dot(v) / u.cross(v).norm();  // the angle at corner c, opposite edge (c+1, c+2)
+        const int a = i[(c + 1) % 3], b = i[(c + 2) % 3];
+        t.emplace_back(a, b, -0.5 * cot);
+        t.emplace_back(b, a, -0.5 * cot);
+        t.emplace_back(a, a, 0.5 * cot);
+        t.emplace_back(b, b, 0.5 * cot);
+      }
+    }
+    for (int j = 0; j < m; ++j) td.emplace_back(j, j, mass[j] > 0 ? 1.0 / mass[j] : 0.0);
   }
-  return a;
+  Regularizer r;
+  r.L.resize(m, m);
+  r.L.setFromTriplets(t.begin(), t.end());
+  r.dinv = Eigen::VectorXd::Zero(m);
+  for (const auto& e : td) r.dinv[e.row()] = e.value();
+  return r;
 }
 
 struct Problem {
@@ -70,7 +97,9 @@ struct Problem {
   Eigen::Index m = 0;
   const Eigen::VectorXd* w = nullptr;
   Eigen::VectorXd sw;  // √w
-  const SpMat* K = nullptr;
+  const Regularizer* K = nullptr;
+  bool tangential = true;                             // EnsembleOptions::tangential_regularizer
+  std::vector<Eigen::MatrixXd> nrm;                   // per shape m × 3 unit normals (of the base points' faces)
   double mu = 0, delta = 0;
   std::vector<Eigen::MatrixXd> base;                  // per shape m × 3
   std::vector<Eigen::MatrixXd> t1, t2;                // per shape m × 3 tangent bases
@@ -115,10 +144,18 @@ struct Problem {
     Eigen::LDLT<Eigen::MatrixXd> ldlt(A);
     const double eh = ldlt.vectorD().array().log().sum();
     double el = 0;
+    // E_L = Σ_j d_j |P_j (L x)_j|² (P_j: the tangent projection at the point, or I); its
+    // gradient Lᵀ (2 d ⊙ P L x).
     std::vector<Eigen::MatrixXd> KX(static_cast<std::size_t>(n));
     for (int i = 0; i < n; ++i) {
-      KX[static_cast<std::size_t>(i)] = (*K) * X[static_cast<std::size_t>(i)];
-      el += X[static_cast<std::size_t>(i)].cwiseProduct(KX[static_cast<std::size_t>(i)]).sum();
+      Eigen::MatrixXd r = K->L * X[static_cast<std::size_t>(i)];
+      if (tangential) {
+        const Eigen::MatrixXd& N = nrm[static_cast<std::size_t>(i)];
+        const Eigen::VectorXd rn = r.cwiseProduct(N).rowwise().sum();
+        r -= (N.array().colwise() * rn.array()).matrix();
+      }
+      el += (r.rowwise().squaredNorm().array() * K->dinv.array()).sum();
+      KX[static_cast<std::size_t>(i)] = K->L.transpose() * (r.array().colwise() * K->dinv.array()).matrix();
     }
     last_entropy = eh;
     last_reg = mu * el;
@@ -176,7 +213,7 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
   std::vector<SurfaceProjector> proj;
   proj.reserve(static_cast<std::size_t>(n));
   for (const Mesh& s : shapes) proj.emplace_back(s);
-  const SpMat K = laplacian_energy_matrix(U);
+  const Regularizer K = laplacian_energy_matrix(U, o.regularizer);
   Problem P;
   P.n = n;
   P.m = m;
@@ -184,10 +221,23 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
   P.sw = weights.cwiseMax(0).cwiseSqrt();
   P.K = &K;
   P.fixed = o.fixed_shape;
+  P.tangential = o.tangential_regularizer;
   P.normalized = o.normalized_entropy;
-  const double areaU = mesh_area(U);
-  P.mu = o.laplacian_weight / areaU;  // scale-invariant (E_L ∝ length²), resolution-independent (measured)
+  const double areaU = surface_area(U);
+  // Scale-invariant either way: the graph E_L grows with length², the cotan one does not.
+  P.mu = o.regularizer == EnsembleOptions::Regularizer::Graph ? o.laplacian_weight / areaU : o.cotan_weight;
 
+  std::vector<Eigen::MatrixXd> vnormals(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    const Mesh& S = shapes[static_cast<std::size_t>(i)];
+    Eigen::MatrixXd& N = vnormals[static_cast<std::size_t>(i)];
+    N = Eigen::MatrixXd::Zero(S.V.rows(), 3);
+    for (Eigen::Index f = 0; f < S.F.rows(); ++f) {
+      const Eigen::Vector3d a = S.V.row(S.F(f, 0)), b = S.V.row(S.F(f, 1)), c = S.V.row(S.F(f, 2));
+      const Eigen::RowVector3d fn = (b - a).cross(c - a).transpose();  // area-weighted
+      for (int k = 0; k < 3; ++k) N.row(S.F(f, k)) += fn;
+    }
+  }
   EnsembleResult res;
   res.points = initial;
   Eigen::VectorXd wcur = weights;
@@ -195,6 +245,7 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
     P.base.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
     P.t1.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
     P.t2.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
+    P.nrm.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
     for (int i = 0; i < n; ++i)
       for (Eigen::Index j = 0; j < m; ++j) {
         const SurfacePoint& p = res.points[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
@@ -203,6 +254,11 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
         proj[static_cast<std::size_t>(i)].frame(p.face, a, b, nn);
         P.t1[static_cast<std::size_t>(i)].row(j) = a.transpose();
         P.t2[static_cast<std::size_t>(i)].row(j) = b.transpose();
+        // the smooth (Phong) normal at the point: area-weighted vertex normals interpolated
+        const Mesh& Si = shapes[static_cast<std::size_t>(i)];
+        Eigen::Vector3d ns = Eigen::Vector3d::Zero();
+        for (int c = 0; c < 3; ++c) ns += p.b[c] * vnormals[static_cast<std::size_t>(i)].row(Si.F(p.face, c)).transpose();
+        P.nrm[static_cast<std::size_t>(i)].row(j) = (ns.norm() > 0 ? ns.normalized() : nn).transpose();
       }
     if (o.deformed_weights) {
       // Eq. 4.7 integrates over the deformed meshes x_i(U): each point's weight is its vertex

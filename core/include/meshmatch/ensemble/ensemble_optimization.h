@@ -7,7 +7,9 @@
 //   E_H  = ln det(G + δ I)   (Eq. 4.9; G the n × n Gram matrix of the rigidly aligned,
 //                             w-weighted point sets, Eq. 4.6/4.7, w the urshape's vertex areas),
 //   E_L  = Σ_i Σ_j 1/|N_j| |Σ_{k ∈ N_j} (x_i(u_j) − x_i(u_k))|²   (Eq. 4.13, the urshape's graph Laplacian),
-//   μ_L  = laplacian_weight · #triangles(U) / area(U)²   (the thesis' 0.25·10⁻⁵),
+//   μ_L  = laplacian_weight / area(U): scale-invariant. (The thesis sets 0.25·10⁻⁵ · #T / area²;
+//          on the synthetic ellipsoids of tests/core/ensemble the best weight fell as 1/#T, so it
+//          is resolution-independent here: 25 was best at both 642 and 2562 vertices.)
 // is minimized by L-BFGS (LBFGS++) with its analytic gradient (dE_H/dY = 2 Y (G + δI)⁻¹ for the
 // centred aligned data Y; dE_L/dX_i = 2 K X_i with K = Lᵀ D⁻¹ L). The variables of one L-BFGS
 // run are 2D offsets of each point in its face's tangent plane; after the run every point is
@@ -38,7 +40,22 @@ struct EnsembleOptions {
   int inner_iterations = 20;        // L-BFGS iterations per outer iteration
   double delta_start = 1e-1;        // δ / (tr G₀ / n) at the first outer iteration
   double delta_end = 1e-3;          // … at the last (geometric in between)
-  double laplacian_weight = 25;     // μ_L = laplacian_weight / area(U) (measured; see below)
+  // The regularizer E_L: Graph is Eq. 4.13 (the urshape's graph Laplacian: uniform sampling);
+  // Cotan the bi-Laplacian of the deformed urshape with the urshape's cotan weights and mass
+  // (see ensemble_optimization.cpp; zero tangentially at the urshape's own vertices).
+  // Measured (correspondence error, synthetic ellipsoids 642 / 2562 vertices, from 0.111;
+  // FAUST subject 0, 4 poses, Euclidean ×100 from 1.46): Graph 25 → 0.056 / 0.074, FAUST 1.61;
+  // Cotan 0.01 → 0.070 / 0.107 (not resolution-independent), FAUST 1.44. Graph is the default:
+  // it recovers the synthetic model at both resolutions; on the pose collection it costs 10 %.
+  enum class Regularizer { Graph, Cotan };
+  Regularizer regularizer = Regularizer::Graph;
+  // Penalize only the tangential part of each point's Laplacian (the normal part is the
+  // surface's curvature). Off: measured worse with either regularizer (ellipsoids 642 v:
+  // correspondence error 0.111 → 0.109 tangential against → 0.056 full, graph; FAUST subject 0:
+  // 1.46 → 2.68 against → 1.61 ×100, graph).
+  bool tangential_regularizer = false;
+  double laplacian_weight = 25;     // Graph: μ_L = laplacian_weight / area(U)
+  double cotan_weight = 1;          // Cotan: μ_L = cotan_weight (the energy is dimensionless)
   // ln det(G / s + δI) with s = tr G / n instead of ln det(G + δI): only the shape of the
   // spectrum counts, so sliding every point to where the shapes agree (shrinking all variance,
   // the known bias of Eq. 4.9 on small collections) gains nothing.

@@ -1,0 +1,134 @@
+// engine.ensemble (thesis ch. 4.3): three generated ellipsoid-like tori of different axes,
+// meshed alike; the model's arrays have the documented shapes, the measures are consistent,
+// the maps are complete, the GLB is a glTF with one morph target per mode, bad input is a
+// usage error, and the CLI on the same files gives the same initial model.
+import assert from 'node:assert/strict';
+import fs from 'node:fs';
+import path from 'node:path';
+import { after, before, describe, test } from 'node:test';
+
+import { api, BUILDS, cli, tmpDir } from './helpers.mjs';
+
+const { createEngine, MeshmatchError } = api;
+
+// A torus with axes (a, b, c) scaling, and a bump so that it has no symmetry to confuse the matcher.
+function shapeOff(nu, nv, a, b, c) {
+  const V = [], F = [];
+  for (let i = 0; i < nu; ++i)
+    for (let j = 0; j < nv; ++j) {
+      const u = (2 * Math.PI * i) / nu, v = (2 * Math.PI * j) / nv;
+      const bump = 0.35 * Math.exp(-((u - 1) ** 2) * 3);
+      const r = 0.35 + 0.1 * Math.cos(u) + bump * 0.3;
+      V.push([a * (1 + r * Math.cos(v)) * Math.cos(u), b * (1 + r * Math.cos(v)) * Math.sin(u), c * (r * Math.sin(v) + 0.2 * Math.cos(u))]);
+    }
+  const id = (i, j) => ((i + nu) % nu) * nv + ((j + nv) % nv);
+  for (let i = 0; i < nu; ++i)
+    for (let j = 0; j < nv; ++j) {
+      F.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)]);
+      F.push([id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+    }
+  return `OFF\n${V.length} ${F.length} 0\n${V.map((p) => p.map((x) => x.toFixed(6)).join(' ')).join('\n')}\n${F.map((f) => `3 ${f.join(' ')}`).join('\n')}\n`;
+}
+
+const isUsage = (e) => e instanceof MeshmatchError && e.kind === 'usage';
+
+for (const build of BUILDS) {
+  describe(`${build.name} build: ensemble`, () => {
+    let engine, dir, files;
+    before(async () => {
+      engine = await createEngine({ threads: build.threads });
+      dir = tmpDir();
+      files = [[1, 1, 1], [1.2, 0.9, 1], [0.9, 1.1, 1.2], [1.1, 1.15, 0.85]].map((abc, i) => {
+        const f = path.join(dir, `s${i}.off`);
+        fs.writeFileSync(f, shapeOff(40, 16, ...abc));
+        return f;
+      });
+    });
+    after(() => {
+      engine?.terminate();
+      fs.rmSync(dir, { recursive: true, force: true });
+    });
+
+    test('model, measures, maps and GLB; progress per stage', async () => {
+      const ids = [];
+      for (const f of files) ids.push((await engine.loadMesh(fs.readFileSync(f), 'off')).id);
+      const stages = new Set();
+      const m = await engine.ensemble(ids, { iterations: 5, secondFeatureSet: false, onProgress: ({ stage }) => stages.add(stage) });
+      for (const s of ['match', 'optimize', 'model', 'maps']) assert.ok(stages.has(s), `progress for ${s}: ${[...stages]}`);
+      const n = files.length, nv = 40 * 16;
+      assert.equal(m.hub, 0);
+      assert.equal(m.vertices, nv);
+      assert.equal(m.modes, n - 1);
+      assert.ok(m.mean instanceof Float32Array && m.mean.length === 3 * nv);
+      assert.ok(m.faces instanceof Uint32Array && m.faces.length === 3 * 2 * nv);
+      assert.equal(m.modeVectors.length, m.modes);
+      for (const v of m.modeVectors) assert.equal(v.length, 3 * nv);
+      assert.equal(m.sigma.length, m.modes);
+      for (let k = 1; k < m.modes; ++k) assert.ok(m.sigma[k] <= m.sigma[k - 1] + 1e-12, 'σ descending');
+      assert.equal(m.coefficients.length, n * m.modes);
+      // coefficients in units of σ: each mode's coefficients have sample variance 1 (Σ c² = n − 1)
+      for (let k = 0; k < m.modes; ++k) {
+        let s = 0;
+        for (let i = 0; i < n; ++i) s += m.coefficients[i * m.modes + k] ** 2;
+        assert.ok(Math.abs(s - (n - 1)) < 1e-6, `mode ${k}: Σ c² = ${s}`);
+      }
+      for (const ms of [m, m.initial]) {
+        assert.equal(ms.compactness.length, n - 1);
+        for (let d = 1; d < n - 1; ++d) assert.ok(ms.compactness[d] >= ms.compactness[d - 1] - 1e-12);
+        assert.ok(Math.abs(ms.compactness[n - 2] - 1) < 1e-9);
+        assert.ok(ms.generalization.every((x) => x >= 0) && ms.specificity.every((x) => x > 0));
+      }
+      assert.equal(m.energy.length, 6);
+      assert.ok(m.energy[5] < m.energy[0], `energy ${m.energy[0]} → ${m.energy[5]}`);
+      assert.equal(m.maps.length, n);
+      for (const map of m.maps) {
+        assert.equal(map.length, nv);
+        assert.ok(map.every((v) => v >= 0 && v < nv));
+      }
+      assert.equal(new TextDecoder().decode(m.glb.subarray(0, 4)), 'glTF');
+      const json = JSON.parse(new TextDecoder().decode(m.glb.subarray(20, 20 + new DataView(m.glb.buffer, m.glb.byteOffset).getUint32(12, true))));
+      assert.equal(json.meshes[0].primitives[0].targets.length, m.modes);
+      assert.equal(json.meshes[0].extras.targetNames.length, m.modes);
+      for (const k of ['match', 'optimize', 'model', 'maps', 'total']) assert.ok(m.seconds[k] >= 0);
+    });
+
+    test('bad input: fewer than 3, duplicates, unknown ids, bad options', async () => {
+      const a = (await engine.loadMesh(fs.readFileSync(files[0]), 'off')).id;
+      const b = (await engine.loadMesh(fs.readFileSync(files[1]), 'off')).id;
+      const c = (await engine.loadMesh(fs.readFileSync(files[2]), 'off')).id;
+      await assert.rejects(engine.ensemble([a, b]), isUsage);
+      await assert.rejects(engine.ensemble([a, b, b]), isUsage);
+      await assert.rejects(engine.ensemble([a, b, 987654]), isUsage);
+      await assert.rejects(engine.ensemble([a, b, c], { hub: 3 }), isUsage);
+      await assert.rejects(engine.ensemble([a, b, c], { modes: 3 }), isUsage);
+      await assert.rejects(engine.ensemble([a, b, c], { iterations: -1 }), isUsage);
+      await assert.rejects(engine.ensemble([a, b, c], { refine: 'yes' }), isUsage);
+      await assert.rejects(engine.ensemble('abc'), isUsage);
+    });
+  });
+}
+
+test('the CLI on the same meshes: the same initial model (no optimization), files written', () => {
+  const dir = tmpDir();
+  try {
+    const files = [[1, 1, 1], [1.2, 0.9, 1], [0.9, 1.1, 1.2]].map((abc, i) => {
+      const f = path.join(dir, `s${i}.off`);
+      fs.writeFileSync(f, shapeOff(40, 16, ...abc));
+      return f;
+    });
+    const out = path.join(dir, 'out');
+    const r = cli('ensemble', ...files, '--out', out, '--iterations', '0', '--one-feature-set');
+    assert.equal(r.hub, 0);
+    const model = JSON.parse(fs.readFileSync(path.join(out, 'model.json'), 'utf8'));
+    assert.deepEqual(model.shapes, files);
+    assert.equal(model.energy.length, 1);
+    for (const j of [1, 2]) {
+      assert.equal(fs.readFileSync(path.join(out, 'maps', `${j}.txt`), 'utf8').trim().split('\n').length, 640);
+      assert.equal(fs.readFileSync(path.join(out, 'points', `${j}.txt`), 'utf8').trim().split('\n').length, 640);
+    }
+    assert.equal(fs.readFileSync(path.join(out, 'model.glb')).subarray(0, 4).toString(), 'glTF');
+    assert.ok(Math.abs(model.initial.compactness[0] - model.compactness[0]) < 1e-12, 'no optimization: the same model');
+  } finally {
+    fs.rmSync(dir, { recursive: true, force: true });
+  }
+});
