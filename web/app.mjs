@@ -13,6 +13,7 @@ import { createMatchUi } from './match.mjs';
 import { colorEigenfunction, cssFieldGradient, cssGradient, positionColors } from './colormap.mjs';
 import { createGeodesics } from './app/geodesics.mjs';
 import { createAlignTab } from './app/align_tab.mjs';
+import { createEnsembleTab } from './app/ensemble_tab.mjs';
 
 const K_DEFAULT = 30;
 const K_MAX = 300;
@@ -43,6 +44,10 @@ const ui = {
   caption: $('mesh-caption'), busy: $('busy'), busyLabel: $('busy-label'),
   dropOverlay: $('drop-overlay'), help: $('help'), viewport: $('viewport'),
   viewSingle: $('view-single'), viewPair: $('view-pair'), viewMatch: $('view-match'), matchView: $('match-view'),
+  viewEnsemble: $('view-ensemble'), ensFiles: $('ens-files'), ensList: $('ens-list'), ensIterations: $('ens-iterations'),
+  ensRun: $('ens-run'), ensCancel: $('ens-cancel'), ensProgress: $('ens-progress'), ensResult: $('ens-result'),
+  ensShow: $('ens-show'), ensSample: $('ens-sample'), ensZero: $('ens-zero'), ensSliders: $('ens-sliders'),
+  ensPlot: $('ens-plot'), ensExportGlb: $('ens-export-glb'), ensExportJson: $('ens-export-json'),
   geoCount: $('geo-count'), geoMethod: $('geo-method'), geoLandmarks: $('geo-landmarks'), geoInfo: $('geo-info'),
   geoProgress: $('geo-progress'), geoProgressBar: $('geo-progress-bar'), geoProgressLabel: $('geo-progress-label'),
   geoMode: $('geo-mode'), geoReadout: $('geo-readout'),
@@ -145,9 +150,10 @@ const m = {
   get setView() { return setView; }, get showError() { return showError; },
   get showSingleView() { return showSingleView; }, get ui() { return ui; },
   get updateState() { return updateState; }, get vertexPosition() { return vertexPosition; },
-  get viewer() { return viewer; },
+  get viewer() { return viewer; }, get mm() { return mm; },
 };
 const { renderGeodesics, renderReadout, updateSingleMarkers, showEigenColors, applyGeodesicColors, computeLandmarks, selectSource, onSinglePick, wireGeodesics } = createGeodesics(m);
+const { wireEnsemble, ensembleReady } = createEnsembleTab(m);
 const { refreshAlignOptions, resetPair, renderConstraints, colorSourceAndTarget, buildPairScene, updatePairMarkers, showPairView, onPairPick, useExampleConstraints, runAlign, applyBlend, setPairView, wireAlign } = createAlignTab(m);
 
 // ------------------------------------------------------------------ state, errors, progress
@@ -286,6 +292,10 @@ function renderReport(report) {
 }
 
 function renderCaption() {
+  if (hook.view === 'ensemble') {
+    ui.caption.textContent = 'ensemble: the mean shape morphed by the sliders, or an input with the colours of the first';
+    return;
+  }
   if (hook.view === 'pair') {
     ui.caption.replaceChildren();
     if (!pair.source || !pair.target) return;
@@ -618,11 +628,14 @@ function setView(v, render = true) {
   ui.viewMatch.setAttribute('aria-pressed', String(v === 'match'));
   ui.viewSingle.setAttribute('aria-pressed', String(v === 'single'));
   ui.viewPair.setAttribute('aria-pressed', String(v === 'pair'));
+  ui.viewEnsemble.setAttribute('aria-pressed', String(v === 'ensemble'));
   if (v === 'match') {
     if (was !== 'match') matchUi?.activate();
     return;
   }
-  ui.help.textContent = v === 'pair'
+  ui.help.textContent = v === 'ensemble'
+    ? 'drag: orbit · right-drag / shift-drag: pan · wheel: zoom · R: reset view · the sliders morph the mean along each mode'
+    : v === 'pair'
     ? 'drag: orbit · right-drag / shift-drag: pan · wheel: zoom · R: reset view · click a point on one mesh, then its partner on the other'
     : 'drag: orbit · right-drag / shift-drag: pan · wheel: zoom · R: reset view · click: distance field from a vertex · shift-click: pin a second point';
   if (render) renderCaption();
@@ -700,6 +713,7 @@ function wireUi() {
   ui.resetView.addEventListener('click', () => viewer?.resetView());
   wireGeodesics();
   wireAlign();
+  wireEnsemble();
   window.addEventListener('keydown', (ev) => {
     if (ev.ctrlKey || ev.metaKey || ev.altKey) return;
     const t = ev.target;
@@ -797,6 +811,7 @@ async function main() {
   hook.threaded = Boolean(engine.threaded);
   renderBuild();
   matchUi.refreshOptions();
+  ensembleReady();
   updateState();
   await loadDefaults();
 }

@@ -1,0 +1,105 @@
+// The Ensemble tab in headless Chromium: open four generated meshes, build the shape space,
+// one slider per mode morphs the mean (the picture changes, and back at 0 it is the mean again),
+// "sample a random shape" moves the sliders, the measures are plotted before and after, an input
+// is shown with the colours carried over, the GLB and JSON exports are offered, and too few
+// meshes is a usage error on the page.
+import { after, before, describe, test } from 'node:test';
+import assert from 'node:assert/strict';
+import { decodePng, diffFraction, openPage } from './harness.mjs';
+
+const WAIT = 240_000;
+
+// a bumped torus scaled by (a, b, c): as tests/node/ensemble.test.mjs
+function shapeOff(nu, nv, a, b, c) {
+  const V = [], F = [];
+  for (let i = 0; i < nu; ++i)
+    for (let j = 0; j < nv; ++j) {
+      const u = (2 * Math.PI * i) / nu, v = (2 * Math.PI * j) / nv;
+      const bump = 0.35 * Math.exp(-((u - 1) ** 2) * 3);
+      const r = 0.35 + 0.1 * Math.cos(u) + bump * 0.3;
+      V.push([a * (1 + r * Math.cos(v)) * Math.cos(u), b * (1 + r * Math.cos(v)) * Math.sin(u), c * (r * Math.sin(v) + 0.2 * Math.cos(u))]);
+    }
+  const id = (i, j) => ((i + nu) % nu) * nv + ((j + nv) % nv);
+  for (let i = 0; i < nu; ++i)
+    for (let j = 0; j < nv; ++j) F.push([id(i, j), id(i + 1, j), id(i + 1, j + 1)], [id(i, j), id(i + 1, j + 1), id(i, j + 1)]);
+  return `OFF\n${V.length} ${F.length} 0\n${V.map((p) => p.map((x) => x.toFixed(6)).join(' ')).join('\n')}\n${F.map((f) => `3 ${f.join(' ')}`).join('\n')}\n`;
+}
+
+describe('Ensemble tab in Chromium', { timeout: 10 * 60_000 }, () => {
+  let origin, page, close, pageErrors;
+  before(async () => {
+    ({ origin, page, pageErrors, close } = await openPage({ viewport: { width: 1280, height: 800 }, acceptDownloads: false }));
+    await page.goto(origin + '/');
+    // the engine is up (the default pair loads on the Match tab meanwhile)
+    await page.waitForFunction(() => window.__meshmatch?.ensemble && window.__meshmatch.threaded !== null, null, { timeout: WAIT });
+  });
+  after(async () => { await close?.(); });
+
+  const hook = () => page.evaluate(() => JSON.parse(JSON.stringify(window.__meshmatch.ensemble)));
+  const shot = async () => decodePng(await page.locator('[data-testid=canvas]').screenshot());
+  const files = (count) => [[1, 1, 1], [1.2, 0.9, 1], [0.9, 1.1, 1.2], [1.1, 1.15, 0.85]].slice(0, count)
+    .map((abc, i) => ({ name: `shape${i}.off`, mimeType: 'application/octet-stream', buffer: Buffer.from(shapeOff(40, 16, ...abc)) }));
+
+  test('too few meshes: a usage error, nothing runs', async () => {
+    await page.locator('[data-testid=view-ensemble]').click();
+    await page.waitForFunction(() => window.__meshmatch.view === 'ensemble', null, { timeout: WAIT });
+    assert.ok(await page.locator('[data-testid=ens-card]').isVisible());
+    await page.locator('[data-testid=ens-files]').setInputFiles(files(2));
+    await page.waitForFunction(() => !document.querySelector('[data-testid=error-box]').hidden, null, { timeout: WAIT });
+    assert.equal(await page.locator('[data-testid=error-kind]').textContent(), 'usage');
+    assert.ok(await page.locator('[data-testid=ens-run]').isDisabled());
+    await page.locator('[data-testid=error-close]').click();
+  });
+
+  test('build the shape space, morph, sample, show an input, export', async () => {
+    await page.locator('[data-testid=ens-files]').setInputFiles(files(4));
+    await page.waitForFunction(() => window.__meshmatch.ensemble.files === 4, null, { timeout: WAIT });
+    assert.equal(await page.locator('[data-testid=ens-list] li').count(), 4);
+    await page.locator('[data-testid=ens-iterations]').fill('5');
+    await page.locator('[data-testid=ens-run]').click();
+    await page.waitForFunction(() => ['ready', 'error'].includes(window.__meshmatch.ensemble.state), null, { timeout: WAIT });
+    let h = await hook();
+    assert.equal(h.state, 'ready', JSON.stringify(h));
+    assert.equal(h.modes, 3);
+    assert.equal(h.shown, 'mean');
+    assert.equal(h.compactness.length, 3);
+    assert.ok(Math.abs(h.compactness[2] - 1) < 1e-9);
+    assert.equal(await page.locator('[data-testid=ens-sliders] input[type=range]').count(), 3);
+    for (const key of ['compactness', 'generalization', 'specificity'])
+      for (const cls of ['before', 'after'])
+        assert.equal(await page.locator(`[data-testid=ens-plot-${key}-${cls}]`).count(), 1, `${key} ${cls}`);
+    assert.match(await page.locator('[data-testid=ens-progress]').textContent(), /4 meshes, 640 points, 3 modes/);
+
+    // morph: the first mode at +3σ changes the picture; back at 0 it is the mean again
+    await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+    const mean = await shot();
+    const slider = page.locator('[data-testid=ens-mode-0]');
+    await slider.fill('3');
+    await page.waitForFunction(() => window.__meshmatch.ensemble.lambda?.[0] === 3, null, { timeout: WAIT });
+    await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
+    const moved = await shot();
+    assert.ok(diffFraction(mean, moved) > 0.002, `the morph shows: ${diffFraction(mean, moved)}`);
+    await page.locator('[data-testid=ens-zero]').click();
+    await page.waitForFunction(() => window.__meshmatch.ensemble.lambda?.every((x) => x === 0), null, { timeout: WAIT });
+    // sample: every slider moves somewhere in [−3, 3]
+    await page.locator('[data-testid=ens-sample]').click();
+    h = await hook();
+    assert.ok(h.lambda.some((x) => x !== 0) && h.lambda.every((x) => Math.abs(x) <= 3), JSON.stringify(h.lambda));
+    // an input with the colours carried over
+    await page.locator('[data-testid=ens-show]').selectOption('2');
+    await page.waitForFunction(() => window.__meshmatch.ensemble.shown === '2', null, { timeout: WAIT });
+    // exports
+    for (const id of ['ens-export-glb', 'ens-export-json']) {
+      const href = await page.locator(`[data-testid=${id}]`).getAttribute('href');
+      assert.ok(href?.startsWith('blob:'), `${id}: ${href}`);
+    }
+    h = await hook();
+    assert.ok(h.exports.glb > 1000 && h.exports.json > 100);
+    const glbMagic = await page.evaluate(async () => {
+      const r = await fetch(document.querySelector('[data-testid=ens-export-glb]').href);
+      return new TextDecoder().decode(new Uint8Array(await r.arrayBuffer()).subarray(0, 4));
+    });
+    assert.equal(glbMagic, 'glTF');
+    assert.deepEqual(pageErrors, []);
+  });
+});
