@@ -4,20 +4,25 @@
 // Every shape i holds the urshape's m vertices as points x_i(u_j) on its surface (face +
 // barycentric). The energy (Eq. 4.12)
 //   E(X) = E_H(X) + μ_L E_L(X),
-//   E_H  = ln det(G + δ I)   (Eq. 4.9; G the n × n Gram matrix of the rigidly aligned,
-//                             w-weighted point sets, Eq. 4.6/4.7, w the urshape's vertex areas),
-//   E_L  = Σ_i Σ_j 1/|N_j| |Σ_{k ∈ N_j} (x_i(u_j) − x_i(u_k))|²   (Eq. 4.13, the urshape's graph Laplacian),
-//   μ_L  = laplacian_weight / area(U): scale-invariant. (The thesis sets 0.25·10⁻⁵ · #T / area²;
-//          on the synthetic ellipsoids of tests/core/ensemble the best weight fell as 1/#T, so it
-//          is resolution-independent here: 25 was best at both 642 and 2562 vertices.)
-// is minimized by L-BFGS (LBFGS++) with its analytic gradient (dE_H/dY = 2 Y (G + δI)⁻¹ for the
-// centred aligned data Y; dE_L/dX_i = 2 K X_i with K = Lᵀ D⁻¹ L). The variables of one L-BFGS
+//   E_H  = ln det(G / s + δ I)  (Eq. 4.9; G the n × n Gram matrix of the rigidly aligned,
+//                                w-weighted point sets, Eq. 4.6/4.7, w the urshape's vertex areas;
+//                                s = tr G / n, see normalized_entropy: δ is then relative),
+//   E_L  = Σ_i Σ_j d_j |(L x_i)_j|²  with either
+//          Graph: L the urshape's graph Laplacian, d_j = 1/|N_j| (Eq. 4.13: uniform sampling),
+//                 μ_L = laplacian_weight / area(U) (scale-invariant; the thesis sets 0.25·10⁻⁵ ·
+//                 #T / area², but on the synthetic ellipsoids the best weight fell as 1/#T, so
+//                 it is resolution-independent here: 25 was best at 642 and at 2562 vertices);
+//          Cotan (default): L the urshape's cotan Laplacian, d_j = 1 / its lumped mass: the
+//                 bi-Laplacian (thin-plate) energy, μ_L = cotan_weight (dimensionless),
+// is minimized by L-BFGS (LBFGS++) with its analytic gradient (dE_H/dG = A⁻¹/s − tr(A⁻¹G)/(n s²) I
+// with A = G/s + δI, dE_H/dY = 2 Y dE_H/dG for the centred aligned data Y; dE_L/dX_i = 2 Lᵀ (d ⊙ L X_i)).
+// The variables of one L-BFGS
 // run are 2D offsets of each point in its face's tangent plane; after the run every point is
 // projected back onto its input surface (surface_projection.h: the mesh itself, not the
 // implicit surface of Eq. 4.14) and the rigid motions are re-fitted (generalized Procrustes,
 // rotation + translation: §4.3.3 factors out rigid motions; the thesis optimizes a small
 // rotation update with the points, here it is re-fitted between runs). δ decays geometrically
-// from delta_start to delta_end (relative to the mean eigenvalue of the initial G) over the
+// from delta_start to delta_end over the
 // outer iterations: a large δ first lets the dominant modes form, a small one then sharpens
 // the spectrum (§4.3.2: δ is the accuracy of the model).
 //
@@ -43,19 +48,22 @@ struct EnsembleOptions {
   // The regularizer E_L: Graph is Eq. 4.13 (the urshape's graph Laplacian: uniform sampling);
   // Cotan the bi-Laplacian of the deformed urshape with the urshape's cotan weights and mass
   // (see ensemble_optimization.cpp; zero tangentially at the urshape's own vertices).
-  // Measured (correspondence error, synthetic ellipsoids 642 / 2562 vertices, from 0.111;
-  // FAUST subject 0, 4 poses, Euclidean ×100 from 1.46): Graph 25 → 0.056 / 0.074, FAUST 1.61;
-  // Cotan 0.01 → 0.070 / 0.107 (not resolution-independent), FAUST 1.44. Graph is the default:
-  // it recovers the synthetic model at both resolutions; on the pose collection it costs 10 %.
+  // Measured (correspondence error of the synthetic ellipsoids of tests/core/ensemble, 642 /
+  // 2562 vertices, from 0.111; meshmatch_bench_ensemble, exact geodesic ×100, held out):
+  //   Graph 25:   0.056 / 0.074; fourleg 7.58 → 7.26, birds 29.2 → 27.6, faust1 1.45 → 2.01,
+  //               cats 2.47 → 2.67, SCAPE 1.31 → 1.59 (pose collections get worse);
+  //   Cotan 0.01: 0.070 / 0.107 (weaker at the finer resolution); fourleg 7.58 → 7.42,
+  //               faust1 1.45 → 1.42, cats 2.47 → 2.39 (better or equal on every collection).
+  // Cotan is the default: it never made the matcher's maps worse where measured.
   enum class Regularizer { Graph, Cotan };
-  Regularizer regularizer = Regularizer::Graph;
+  Regularizer regularizer = Regularizer::Cotan;
   // Penalize only the tangential part of each point's Laplacian (the normal part is the
   // surface's curvature). Off: measured worse with either regularizer (ellipsoids 642 v:
   // correspondence error 0.111 → 0.109 tangential against → 0.056 full, graph; FAUST subject 0:
   // 1.46 → 2.68 against → 1.61 ×100, graph).
   bool tangential_regularizer = false;
   double laplacian_weight = 25;     // Graph: μ_L = laplacian_weight / area(U)
-  double cotan_weight = 1;          // Cotan: μ_L = cotan_weight (the energy is dimensionless)
+  double cotan_weight = 0.01;       // Cotan: μ_L = cotan_weight (the energy is dimensionless; measured above)
   // ln det(G / s + δI) with s = tr G / n instead of ln det(G + δI): only the shape of the
   // spectrum counts, so sliding every point to where the shapes agree (shrinking all variance,
   // the known bias of Eq. 4.9 on small collections) gains nothing.
