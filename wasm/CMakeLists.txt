@@ -77,10 +77,11 @@ elseif(NOT MESHMATCH_WASM_SIMD STREQUAL "OFF")
   message(FATAL_ERROR "MESHMATCH_WASM_SIMD must be OFF, autovec, sse2, ssse3 or sse4.1, got '${MESHMATCH_WASM_SIMD}'")
 endif()
 
-# bindings.cpp also carries, for the threaded build only, a replacement of libunwind's
-# Unwind-wasm.o: with clang 14 + Emscripten 3.1.6's libunwind-mt, typed catch clauses never
-# match under -pthread otherwise (see the end of bindings.cpp).
-add_library(meshmatch_bindings OBJECT bindings.cpp)
+# The bindings: bindings.cpp (meshes, spectra, geodesics, alignment, matcher), qap_bindings.cpp,
+# ensemble_bindings.cpp (sharing bindings_common.h), and pthread_unwind.cpp: for the threaded build
+# only, a replacement of libunwind's Unwind-wasm.o (with clang 14 + Emscripten 3.1.6's
+# libunwind-mt, typed catch clauses never match under -pthread otherwise; see that file).
+add_library(meshmatch_bindings OBJECT bindings.cpp qap_bindings.cpp ensemble_bindings.cpp pthread_unwind.cpp)
 target_link_libraries(meshmatch_bindings PRIVATE meshmatch_core)
 
 set(MESHMATCH_ENGINE_LINK_OPTIONS

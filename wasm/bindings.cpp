@@ -13,7 +13,9 @@
 // the meshes of the first, so freeMesh frees a mesh's matches first. Typed arrays in the results are fresh copies
 // (never views of the wasm heap), so the worker can transfer them to the page.
 //
-// This file is the only place that includes Emscripten headers; core/ knows nothing of them.
+// The bindings are split by area: this file (meshes, spectra, geodesics, alignment, matcher),
+// qap_bindings.cpp, ensemble_bindings.cpp, sharing bindings_common.h; pthread_unwind.cpp is
+// the threaded build's libunwind fix. Only wasm/ includes Emscripten headers; core/ knows nothing of them.
 #include <emscripten/bind.h>
 #include <emscripten/heap.h>
 #include <malloc.h>
@@ -41,7 +43,6 @@
 #include <meshmatch/matcher/matcher.h>
 #include <meshmatch/mesh/mesh.h>
 #include <meshmatch/io/mesh_io.h>
-#include <meshmatch/ensemble/ensemble.h>
 #include <meshmatch/util/memory_estimate.h>
 #include <meshmatch/mesh/mesh_report.h>
 #include <meshmatch/util/parallel.h>
@@ -55,51 +56,16 @@
 #include <meshmatch/spectral/spectral_shape.h>
 #include <meshmatch/spectral/spectrum.h>
 
+#include "bindings_common.h"
+
 using emscripten::val;
 using meshmatch::Error;
 using meshmatch::ErrorKind;
+using namespace meshmatch_wasm;
 
 namespace {
 
-// One loaded mesh and what was computed on it. The solvers keep a reference to `mesh`
-// (declared first, so destroyed last); the Entry itself never moves (unique_ptr in the table).
-struct Entry {
-  meshmatch::Mesh mesh;
-  meshmatch::MeshReport report;
-  meshmatch::MeshReadStats stats;
-  bool point_cloud = false;  // read without faces and meshed by point_cloud_mesh
-  bool point_cloud_normals = false;  // … with the normals its file gave
-  // Geodesic field solvers (heat: factorizations; exact: adjacency), keyed by method and heat
-  // time scale, most recently used last; at most kMaxSolvers are kept.
-  struct Solver {
-    meshmatch::FieldMethod method;
-    double time_scale;  // 0 for exact
-    meshmatch::LaplacianKind laplacian;  // heat only (Intrinsic for exact)
-    std::unique_ptr<meshmatch::GeodesicFieldSolver> solver;
-  };
-  std::vector<Solver> solvers;
-  // Landmark bounds of the last successful landmarks() call.
-  std::unique_ptr<meshmatch::GeodesicBounds> bounds;
-  std::string bounds_method;
-  // Unit-area spectra for the alignment, keyed by (k, operator).
-  std::map<std::pair<int, int>, std::unique_ptr<meshmatch::SpectralShape>> spectra;
-  // shapeQap: the unit-area copy, its heat solver and 64 landmark bounds (as the matcher's
-  // prepare stage); `unit` is declared first so that the solver referring to it dies first.
-  struct UnitGeodesics {
-    meshmatch::Mesh unit;
-    std::unique_ptr<meshmatch::GeodesicFieldSolver> solver;
-    std::unique_ptr<meshmatch::GeodesicBounds> bounds;
-  };
-  std::unique_ptr<UnitGeodesics> unit;
-};
-constexpr std::size_t kMaxSolvers = 4;
-constexpr std::size_t kMaxSpectra = 4;
 
-// Threads parallel loops may use: the pthread pool size (threaded build, set by the worker
-// through setMaxThreads right after start-up) or 1. A pthread beyond the pre-started pool
-// would only start once this thread yields to the event loop, i.e. never while it blocks in
-// join, so core's parallel_for must be capped at the pool size.
-int pool_threads = 1;
 [[maybe_unused]] const bool cap_initialized = [] {
   meshmatch::set_max_threads(1);
   // The exact geodesic solver's per-thread storage outlives each call in every pool worker;
@@ -109,86 +75,6 @@ int pool_threads = 1;
   return true;
 }();
 
-// Lowers the cap for one call (threads > 0), restoring it afterwards.
-class ThreadCap {
- public:
-  explicit ThreadCap(int threads) : saved_(meshmatch::max_threads_cap().load()) {
-    if (threads > 0) meshmatch::set_max_threads(std::min(threads, pool_threads));
-  }
-  ~ThreadCap() { meshmatch::set_max_threads(saved_); }
-  ThreadCap(const ThreadCap&) = delete;
-  ThreadCap& operator=(const ThreadCap&) = delete;
-
- private:
-  int saved_;
-};
-
-std::map<int, std::unique_ptr<Entry>>& table() {
-  static std::map<int, std::unique_ptr<Entry>> t;
-  return t;
-}
-int next_id = 1;
-
-Entry& entry(int id) {
-  auto it = table().find(id);
-  if (it == table().end()) throw Error(ErrorKind::Usage, "no mesh with id " + std::to_string(id) + " is loaded");
-  return *it->second;
-}
-
-val failure(const char* kind, const std::string& message) {
-  val o = val::object();
-  o.set("ok", false);
-  o.set("kind", std::string(kind));
-  o.set("message", message);
-  return o;
-}
-
-template <class F>
-val guarded(F&& f) {
-  try {
-    return f();
-  } catch (const Error& e) {
-    return failure(e.kind_name(), e.what());
-  } catch (const std::bad_alloc&) {
-    return failure("too_large", "out of memory (the WebAssembly heap is limited to 4 GB)");
-  } catch (const std::exception& e) {
-    return failure("internal", std::string("internal error: ") + e.what());
-  } catch (...) {
-    return failure("internal", "internal error: unknown exception");
-  }
-}
-
-// The heap ceiling (issue 34): work whose estimated peak (core/include/meshmatch/util/
-// memory_estimate.h) does not fit in what the heap may still grow to is refused with
-// "too_large" before it allocates anything. 0: the build's maximum (-sMAXIMUM_MEMORY, 4 GB);
-// createEngine({ heapLimit }) lowers it.
-std::size_t heap_limit = 0;
-
-std::size_t heap_ceiling() {
-  const std::size_t max = emscripten_get_heap_max();
-  return heap_limit > 0 && heap_limit < max ? heap_limit : max;
-}
-std::size_t heap_in_use() { return static_cast<std::size_t>(static_cast<unsigned>(mallinfo().uordblks)); }
-
-void check_heap(std::size_t need, const std::string& what) {
-  const std::size_t used = heap_in_use(), ceiling = heap_ceiling();
-  if (need <= ceiling && used <= ceiling - need) return;
-  auto mb = [](std::size_t b) { return std::to_string((b + (1u << 20) - 1) >> 20); };
-  throw Error(ErrorKind::TooLarge, what + " needs about " + mb(need) + " MB of WebAssembly memory; " + mb(used) +
-                                       " MB are in use and the heap is limited to " + mb(ceiling) +
-                                       " MB (free meshes and matches, or use smaller meshes: maxVertices for match)");
-}
-
-void set_heap_limit(double bytes) {
-  if (!(bytes >= 0) || bytes != std::floor(bytes)) throw Error(ErrorKind::Usage, "heapLimit must be a non-negative integer");
-  heap_limit = bytes >= static_cast<double>(emscripten_get_heap_max()) ? 0 : static_cast<std::size_t>(bytes);
-}
-
-// A fresh JS typed array (own ArrayBuffer, not shared with the heap) holding a copy.
-template <class T>
-val typed_copy(const char* ctor, const T* data, std::size_t n) {
-  return val::global(ctor).new_(emscripten::typed_memory_view(n, data));
-}
 
 val report_val(const meshmatch::MeshReport& r, const meshmatch::MeshReadStats& s) {
   // Same keys as `meshmatch info` (cli/meshmatch.cpp). Counts go out as doubles: exact up
@@ -353,9 +239,6 @@ val free_mesh(int id) {
   });
 }
 
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 meshmatch::FieldMethod method_of(const std::string& name) { return meshmatch::field_method_from_name(name); }
 
@@ -389,19 +272,6 @@ const meshmatch::GeodesicFieldSolver& field_solver(Entry& e, meshmatch::FieldMet
   return *e.solvers.back().solver;
 }
 
-// A JS Int32Array (or array of numbers) into a vector.
-std::vector<int> int_vector(const val& a) {
-  const std::size_t n = a["length"].as<std::size_t>();
-  std::vector<int> v(n);
-  if (n > 0) val(emscripten::typed_memory_view(n, v.data())).call<void>("set", a);
-  return v;
-}
-
-void check_vertex(int v, int n, const char* what) {
-  if (v < 0 || v >= n)
-    throw Error(ErrorKind::Usage, std::string(what) + " " + std::to_string(v) + " is out of range (the mesh has " +
-                                      std::to_string(n) + " vertices)");
-}
 
 // Distances from one source vertex to every vertex (+inf on other components).
 val distance(int id, int source, std::string method, double time_scale, std::string laplacian) {
@@ -651,204 +521,6 @@ val align(int source_id, int target_id, val o, val progress) {
   });
 }
 
-// ------------------------------------------------------------------------------ QAP
-
-// A JS callback or nothing. Returning exactly false cancels.
-bool is_function(const val& f) { return f.typeOf().as<std::string>() == "function"; }
-
-// QAP options from JS (meshmatch.mjs validated and filled every field):
-// { relaxation: 'glb'|'lin'|'sdp-r3'|'fastbqp'|'tight', exact: 1|0|-1 (-1: n ≤ 15),
-//   kBest, timeLimit, seed }.
-struct QapJsOptions {
-  meshmatch::QapRelaxation kind = meshmatch::QapRelaxation::Lin;
-  int exact = -1;
-  int k_best = 1;
-  double time_limit = 30;
-  std::uint64_t seed = 1;
-};
-
-QapJsOptions qap_js_options(const val& o) {
-  QapJsOptions q;
-  q.kind = meshmatch::relaxation_from_name(o["relaxation"].as<std::string>());
-  q.exact = o["exact"].as<int>();
-  q.k_best = o["kBest"].as<int>();
-  if (q.k_best < 1 || q.k_best > 1000) throw Error(ErrorKind::Usage, "kBest must be an integer in [1, 1000]");
-  q.time_limit = o["timeLimit"].as<double>();
-  if (!(q.time_limit > 0) || q.time_limit > 86400) throw Error(ErrorKind::Usage, "timeLimit must be in (0, 86400] seconds");
-  const double seed = o["seed"].as<double>();
-  if (!(seed >= 0) || seed > 9007199254740992.0 || seed != std::floor(seed))
-    throw Error(ErrorKind::Usage, "seed must be a non-negative integer");
-  q.seed = static_cast<std::uint64_t>(seed);
-  return q;
-}
-
-// The bound curve (QapResult.history) as typed arrays.
-val history_val(const std::vector<meshmatch::QapProgress>& h) {
-  std::vector<int> it(h.size());
-  std::vector<double> nodes(h.size()), lo(h.size()), up(h.size()), sec(h.size());
-  for (std::size_t i = 0; i < h.size(); ++i) {
-    it[i] = h[i].iteration;
-    nodes[i] = static_cast<double>(h[i].nodes);
-    lo[i] = h[i].lower_bound;
-    up[i] = h[i].upper_bound;
-    sec[i] = h[i].seconds;
-  }
-  val o = val::object();
-  o.set("iteration", typed_copy("Int32Array", it.data(), it.size()));
-  o.set("nodes", typed_copy("Float64Array", nodes.data(), nodes.size()));
-  o.set("lower", typed_copy("Float64Array", lo.data(), lo.size()));
-  o.set("upper", typed_copy("Float64Array", up.data(), up.size()));
-  o.set("seconds", typed_copy("Float64Array", sec.data(), sec.size()));
-  return o;
-}
-
-val progress_event_val(const meshmatch::QapProgress& e) {
-  val o = val::object();
-  o.set("phase", std::string(e.phase == meshmatch::QapProgress::Phase::Search ? "search" : "relaxation"));
-  o.set("iteration", e.iteration);
-  o.set("nodes", static_cast<double>(e.nodes));
-  o.set("lowerBound", e.lower_bound);
-  o.set("upperBound", e.upper_bound);
-  o.set("seconds", e.seconds);
-  return o;
-}
-
-// Solves P as engine.qap / engine.shapeQap do: exact branch and bound (QapOptions.exact,
-// default n ≤ 15, or kBest > 1) or the relaxation alone with its roundings. `progress`
-// (JS, optional) receives each QapProgress as an object; every event also goes into the
-// history. Returns the QapResult fields.
-val solve_qap_val(const meshmatch::QapProblem& P, const QapJsOptions& q, const val& progress) {
-  if (q.kind != meshmatch::QapRelaxation::Glb && P.n > 40)
-    throw Error(ErrorKind::TooLarge, std::string("the lifted relaxation ") + meshmatch::relaxation_name(q.kind) +
-                                         " needs n ≤ 40 here (n = " + std::to_string(P.n) + "); use relaxation 'glb'");
-  std::vector<meshmatch::QapProgress> history;
-  const bool has_progress = is_function(progress);
-  auto cb = [&](const meshmatch::QapProgress& e) {
-    history.push_back(e);
-    if (!has_progress) return true;
-    const val r = progress(progress_event_val(e));
-    return !r.isFalse();
-  };
-  meshmatch::QapRelaxationOptions ro;
-  ro.kind = q.kind;
-  ro.seed = q.seed;
-  ro.time_limit = q.time_limit;
-  ro.keep_candidates = std::max(ro.keep_candidates, q.k_best);
-  const bool exact = q.exact == 1 || (q.exact < 0 && P.n <= 15) || q.k_best > 1;
-  val o = val::object();
-  o.set("ok", true);
-  o.set("n", P.n);
-  std::vector<meshmatch::QapCandidate> kbest;
-  auto common = [&](const auto& r) {
-    o.set("lowerBound", r.lower_bound);
-    o.set("upperBound", r.upper_bound);
-    o.set("permutation", typed_copy("Int32Array", r.permutation.data(), r.permutation.size()));
-    o.set("gap", r.gap);
-    o.set("certified", r.certified_optimal);
-    o.set("seconds", r.seconds);
-    o.set("iterations", r.iterations);
-  };
-  if (exact) {
-    meshmatch::QapSearchOptions so;
-    so.root = ro;
-    so.k_best = q.k_best;
-    so.time_limit = q.time_limit;
-    so.progress = cb;
-    const meshmatch::QapSearchResult r = meshmatch::solve_qap_exact(P, so);
-    common(r);
-    o.set("nodes", static_cast<double>(r.nodes));
-    o.set("complete", r.complete);
-    o.set("exact", true);
-    kbest = r.k_best;
-  } else {
-    ro.progress = cb;
-    const meshmatch::QapRelaxationResult r = meshmatch::solve_qap_relaxation(P, ro);
-    common(r);
-    o.set("nodes", 0);
-    o.set("complete", false);
-    o.set("exact", false);
-    kbest = r.candidates;
-  }
-  if (kbest.empty()) kbest.push_back({o["upperBound"].as<double>(), {}});
-  if (static_cast<int>(kbest.size()) > q.k_best) kbest.resize(static_cast<std::size_t>(q.k_best));
-  val list = val::array();
-  for (const meshmatch::QapCandidate& c : kbest) {
-    val s = val::object();
-    s.set("permutation", typed_copy("Int32Array", c.permutation.data(), c.permutation.size()));
-    s.set("cost", c.cost);
-    list.call<void>("push", s);
-  }
-  o.set("kBest", list);
-  o.set("relaxation", std::string(meshmatch::relaxation_name(q.kind)));
-  o.set("history", history_val(history));
-  return o;
-}
-
-// engine.qap: a QAPLIB .dat text.
-val qap(std::string text, val options, val progress) {
-  return guarded([&]() -> val {
-    const QapJsOptions q = qap_js_options(options);
-    const meshmatch::QapProblem P = meshmatch::parse_qaplib(text, "QAPLIB data");
-    return solve_qap_val(P, q, progress);
-  });
-}
-
-// The unit-area geodesics of an entry for shapeQap (cached), as Matcher::stage_prepare builds
-// them: the mesh scaled to unit area, the heat method, 64 farthest-point landmarks (seed 1).
-const Entry::UnitGeodesics& unit_geodesics(Entry& e, const std::function<bool(double)>& poll) {
-  if (e.unit) return *e.unit;
-  // (Point clouds are meshed on load, so every entry has triangles.)
-  if (e.mesh.F.rows() == 0) throw Error(ErrorKind::InvalidMesh, "the mesh has no triangles");
-  const double area = e.report.area;
-  if (!(area > 0)) throw Error(ErrorKind::InvalidMesh, "the mesh has no area");
-  auto u = std::make_unique<Entry::UnitGeodesics>();
-  u->unit = e.mesh;
-  u->unit.V /= std::sqrt(area);
-  meshmatch::GeodesicFieldOptions go;
-  go.method = meshmatch::FieldMethod::Heat;
-  go.threads = 0;
-  u->solver = std::make_unique<meshmatch::GeodesicFieldSolver>(u->unit, go);
-  meshmatch::LandmarkOptions lo;
-  lo.count = std::min(64, static_cast<int>(u->unit.V.rows()));
-  lo.seed = 1;
-  lo.progress = poll;
-  u->bounds = std::make_unique<meshmatch::GeodesicBounds>(meshmatch::landmark_bounds(*u->solver, lo).bounds);
-  e.unit = std::move(u);
-  return *e.unit;
-}
-
-// engine.shapeQap: feature points on both meshes (shape_feature_points on the landmark bounds
-// of the unit-area meshes, §6.4.2), their heat-method geodesic distances and the isometry QAP
-// of Eq. 6.24, solved like engine.qap. `points` in [3, 20]. progress: QapProgress objects,
-// and `null` while the geodesics are prepared (a cancellation poll; the answer false cancels).
-val shape_qap(int source_id, int target_id, int points, val options, val progress) {
-  return guarded([&]() -> val {
-    const QapJsOptions q = qap_js_options(options);
-    if (points < 3 || points > 20) throw Error(ErrorKind::Usage, "points must be an integer in [3, 20]");
-    Entry& src = entry(source_id);
-    Entry& tgt = entry(target_id);
-    std::function<bool(double)> poll;
-    if (is_function(progress)) poll = [&progress](double) { return !progress(val::null()).isFalse(); };
-    const auto t0 = std::chrono::steady_clock::now();
-    const Entry::UnitGeodesics& us = unit_geodesics(src, poll);
-    const Entry::UnitGeodesics& ut = unit_geodesics(tgt, poll);
-    meshmatch::FeaturePointOptions fo;
-    fo.count = std::min({points, static_cast<int>(src.mesh.V.rows()), static_cast<int>(tgt.mesh.V.rows())});
-    const std::vector<int> fs = meshmatch::shape_feature_points(*us.bounds, fo);
-    const std::vector<int> ft = meshmatch::shape_feature_points(*ut.bounds, fo);
-    if (fs.size() != ft.size() || fs.size() < 2)
-      throw Error(ErrorKind::Numerical, "feature points: got " + std::to_string(fs.size()) + " and " + std::to_string(ft.size()));
-    const double prepare = seconds_since(t0);
-    const meshmatch::QapProblem P = meshmatch::isometry_qap(meshmatch::point_distances(*us.solver, fs),
-                                                            meshmatch::point_distances(*ut.solver, ft));
-    val o = solve_qap_val(P, q, progress);
-    o.set("sourcePoints", typed_copy("Int32Array", fs.data(), fs.size()));
-    o.set("targetPoints", typed_copy("Int32Array", ft.data(), ft.size()));
-    o.set("prepareSeconds", prepare);
-    return o;
-  });
-}
-
 // ---------------------------------------------------------------------------- matcher
 
 struct MatchEntry {
@@ -1029,16 +701,6 @@ struct MatchProgressScope {
 // selectByCurvature, verifyAll, trilaterate, largestComponent, maxVertices, upsampleMaps, secondFeatureSet, refine, laplacian, finalists, finalistScore, orientationWeight, pmfSamples, eigenpairs, iterations,
 // qapTimeLimit }, each a value (meshmatch.mjs validated it) or undefined / null: then the
 // default of core/include/meshmatch/matcher/matcher.h's MatchOptions holds. progress: (stage, fraction) => any.
-bool given(const val& v) { return !v.isUndefined() && !v.isNull(); }
-// o[key] as an integer in [lo, hi] into out; undefined / null leaves out as it is.
-void int_option(const val& o, const char* key, int lo, int hi, int& out) {
-  const val v = o[key];
-  if (!given(v)) return;
-  const double d = v.as<double>();
-  if (!(d >= lo && d <= hi) || d != std::floor(d))
-    throw Error(ErrorKind::Usage, std::string(key) + " must be an integer in [" + std::to_string(lo) + ", " + std::to_string(hi) + "]");
-  out = static_cast<int>(d);
-}
 val match(int source_id, int target_id, val o, val progress) {
   return guarded([&]() -> val {
     Entry& src = entry(source_id);
@@ -1142,119 +804,6 @@ val free_match(int match_id) {
 }
 
 // Current size of the WebAssembly memory (it only grows: the peak so far).
-// engine.ensemble(ids, o, progress): a compact shape space over the meshes (thesis ch. 4.3,
-// core/include/meshmatch/ensemble/ensemble.h). o: { hub (−1: lowest mean cycle error), iterations,
-// modes, seed, maxVertices, secondFeatureSet, refine }, validated by meshmatch.mjs; undefined
-// keeps the core default. progress: (stage, fraction) => false cancels.
-val ensemble(val ids, val o, val progress) {
-  return guarded([&]() -> val {
-    const std::vector<int> id = int_vector(ids);
-    if (id.size() < 3) throw Error(ErrorKind::Usage, "ensemble needs at least 3 meshes (got " + std::to_string(id.size()) + ")");
-    std::vector<meshmatch::Mesh> inputs;
-    long long largest = 0, total = 0;
-    for (int i : id) {
-      const Entry& e = entry(i);
-      if (e.point_cloud) throw Error(ErrorKind::Usage, "mesh " + std::to_string(i) + " is a point cloud: an ensemble needs surfaces");
-      inputs.push_back(e.mesh);
-      largest = std::max<long long>(largest, e.mesh.num_vertices());
-      total += e.mesh.num_vertices();
-    }
-    meshmatch::EnsembleBuildOptions bo;
-    const int n = static_cast<int>(inputs.size());
-    auto int_in = [&](const char* key, int lo, int hi, int& out) { int_option(o, key, lo, hi, out); };
-    int_in("hub", -1, n - 1, bo.hub);
-    int_in("iterations", 0, 10000, bo.optimization.iterations);
-    int modes = std::min(n - 1, 10);
-    int_in("modes", 1, n - 1, modes);
-    int seed = 1;
-    int_in("seed", 0, 2147483647, seed);
-    bo.model.seed = static_cast<std::uint64_t>(seed);
-    int_in("maxVertices", 0, 100000000, bo.match.max_vertices);
-    if (given(o["secondFeatureSet"]) && !o["secondFeatureSet"].as<bool>()) bo.match.second_neighbourhood = 0;
-    if (given(o["refine"])) bo.match.refine = o["refine"].as<bool>();
-    bo.match.threads = 0;
-    // the largest pairwise match, plus the points, positions and gradients of the optimization
-    check_heap(meshmatch::estimate_match_bytes(largest, largest, bo.match.max_vertices) +
-                   static_cast<std::size_t>(total) * 600 + static_cast<std::size_t>(n) * static_cast<std::size_t>(largest) * 400,
-               "an ensemble of " + std::to_string(n) + " meshes");
-    if (is_function(progress))
-      bo.progress = [&progress](const std::string& stage, double f) { return !progress(stage, f).isFalse(); };
-    const auto t0 = std::chrono::steady_clock::now();
-    const meshmatch::EnsembleModel E = meshmatch::build_ensemble(inputs, bo);
-    const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    const meshmatch::ShapeModel& M = E.model;
-    const int d = std::min<int>(modes, static_cast<int>(M.modes.size()));
-    const double s0 = E.scale[0];
-    const std::size_t m = static_cast<std::size_t>(E.urshape.V.rows());
-    val r = val::object();
-    r.set("ok", true);
-    r.set("hub", E.hub);
-    r.set("vertices", static_cast<double>(m));
-    r.set("modes", d);
-    std::vector<float> mean(3 * m);
-    for (std::size_t j = 0; j < m; ++j)
-      for (int c = 0; c < 3; ++c) mean[3 * j + static_cast<std::size_t>(c)] = static_cast<float>(M.mean(static_cast<Eigen::Index>(j), c) * s0);
-    r.set("mean", typed_copy("Float32Array", mean.data(), mean.size()));
-    std::vector<std::uint32_t> faces(static_cast<std::size_t>(E.urshape.F.size()));
-    for (Eigen::Index f = 0; f < E.urshape.F.rows(); ++f)
-      for (int c = 0; c < 3; ++c) faces[static_cast<std::size_t>(3 * f + c)] = static_cast<std::uint32_t>(E.urshape.F(f, c));
-    r.set("faces", typed_copy("Uint32Array", faces.data(), faces.size()));
-    val mv = val::array();
-    std::vector<double> sigma(static_cast<std::size_t>(d));
-    std::vector<meshmatch::Vertices> targets;
-    std::vector<std::string> names;
-    for (int k = 0; k < d; ++k) {
-      sigma[static_cast<std::size_t>(k)] = M.sigma[k] * s0;
-      std::vector<float> v(3 * m);
-      meshmatch::Vertices t(static_cast<Eigen::Index>(m), 3);
-      for (std::size_t j = 0; j < m; ++j)
-        for (int c = 0; c < 3; ++c) {
-          const double x = M.modes[static_cast<std::size_t>(k)](static_cast<Eigen::Index>(j), c) * M.sigma[k] * s0;
-          v[3 * j + static_cast<std::size_t>(c)] = static_cast<float>(x);
-          t(static_cast<Eigen::Index>(j), c) = x;
-        }
-      mv.call<void>("push", typed_copy("Float32Array", v.data(), v.size()));
-      targets.push_back(t);
-      names.push_back("mode " + std::to_string(k + 1) + " (+1 sigma)");
-    }
-    r.set("modeVectors", mv);
-    r.set("sigma", typed_copy("Float64Array", sigma.data(), sigma.size()));
-    std::vector<double> coeffs(static_cast<std::size_t>(n) * static_cast<std::size_t>(d));
-    for (int i = 0; i < n; ++i)
-      for (int k = 0; k < d; ++k)
-        coeffs[static_cast<std::size_t>(i * d + k)] = M.sigma[k] > 0 ? M.coefficients(i, k) / M.sigma[k] : 0.0;
-    r.set("coefficients", typed_copy("Float64Array", coeffs.data(), coeffs.size()));
-    auto measures = [&](const meshmatch::ShapeModel& s) {
-      val x = val::object();
-      x.set("compactness", typed_copy("Float64Array", s.compactness.data(), s.compactness.size()));
-      x.set("generalization", typed_copy("Float64Array", s.generalization.data(), s.generalization.size()));
-      x.set("specificity", typed_copy("Float64Array", s.specificity.data(), s.specificity.size()));
-      return x;
-    };
-    val mm = measures(M);
-    r.set("compactness", mm["compactness"]);
-    r.set("generalization", mm["generalization"]);
-    r.set("specificity", mm["specificity"]);
-    r.set("initial", measures(E.initial));
-    r.set("energy", typed_copy("Float64Array", E.optimization.energy.data(), E.optimization.energy.size()));
-    val maps = val::array();
-    for (int j = 0; j < n; ++j) maps.call<void>("push", typed_copy("Int32Array", E.maps[static_cast<std::size_t>(j)].data(), E.maps[static_cast<std::size_t>(j)].size()));
-    r.set("maps", maps);
-    meshmatch::Mesh meanMesh;
-    meanMesh.V = (M.mean * s0).eval();
-    meanMesh.F = E.urshape.F;
-    const std::vector<std::uint8_t> glb = meshmatch::write_gltf_morphs(meanMesh, targets, names, true);
-    r.set("glb", typed_copy("Uint8Array", glb.data(), glb.size()));
-    val sec = val::object();
-    sec.set("match", E.seconds_match);
-    sec.set("optimize", E.seconds_optimize);
-    sec.set("model", E.seconds_model);
-    sec.set("maps", E.seconds_maps);
-    sec.set("total", total_s);
-    r.set("seconds", sec);
-    return r;
-  });
-}
 
 val heap_bytes() { return val(static_cast<double>(emscripten_get_heap_size())); }
 // { size: the heap now (it only grows), inUse: bytes allocated (dlmalloc's mallinfo), limit: the
@@ -1316,104 +865,12 @@ EMSCRIPTEN_BINDINGS(meshmatch) {
   emscripten::function("bounds", &bounds);
   emscripten::function("boundPairs", &bound_pairs);
   emscripten::function("align", &align);
-  emscripten::function("qap", &qap);
-  emscripten::function("shapeQap", &shape_qap);
   emscripten::function("match", &match);
   emscripten::function("rematch", &rematch);
   emscripten::function("freeMatch", &free_match);
   emscripten::function("heapBytes", &heap_bytes);
   emscripten::function("heapStats", &heap_stats);
-  emscripten::function("ensemble", &ensemble);
   emscripten::function("setHeapLimit", &set_heap_limit_val);
   emscripten::function("reserveIds", &reserve_ids);
   emscripten::function("setMaxThreads", &set_max_threads);
 }
-
-// ---------------------------------------------------------------------------------------
-// Threaded build only: typed catch clauses under -pthread with Debian's Emscripten 3.1.6 +
-// clang 14.
-//
-// With -fwasm-exceptions, every landing pad that clang 14 emits stores the landing-pad
-// index and LSDA into the global __wasm_lpad_context and calls _Unwind_CallPersonality,
-// which lets the C++ personality routine fill in the selector. clang 14 accesses that
-// global as an ordinary (non-thread-local) variable, but Emscripten 3.1.6's libunwind
-// (system/lib/libunwind/src/Unwind-wasm.c, built into libunwind-mt-except.a) declares it
-// thread_local. In a -pthread link the compiler-generated code then writes into the TLS
-// *template* while the personality routine reads the thread's own copy, so the selector
-// never matches: catch (const meshmatch::Error&), catch (std::exception&), even
-// catch (int) are all skipped and only catch (...) fires. (Single-threaded builds are not
-// affected: there thread_local is a plain global.) Later LLVM releases emit the access as
-// thread-local, matching libunwind.
-//
-// The code below replaces Unwind-wasm.o with the same code and a plain global, i.e. exactly
-// what clang 14's code generation expects; wasm-ld then never pulls libunwind's member.
-// Limitation (inherent to clang 14's code generation): two pthreads that are inside a
-// landing pad at the same instant share the context. The engine throws and catches only
-// on its own thread (the Web Worker / worker_thread that owns the module), so this is safe
-// for meshmatch. Compiled only into the threaded build
-// (__EMSCRIPTEN_PTHREADS__); tests/node checks that typed errors survive in both builds.
-//
-// Self-contained: the ABI types are restated here (from libunwind's unwind.h, wasm case)
-// because clang's own <unwind.h> would shadow libunwind's and declares these differently.
-#if defined(__EMSCRIPTEN_PTHREADS__) && defined(__wasm_exception_handling__)
-
-namespace {
-constexpr int kUrcForeignExceptionCaught = 1;  // _URC_FOREIGN_EXCEPTION_CAUGHT
-constexpr int kUaCleanupPhase = 2;             // _UA_CLEANUP_PHASE
-}  // namespace
-
-extern "C" {
-
-struct mm_unwind_exception {  // struct _Unwind_Exception (wasm layout, leading fields)
-  uint64_t exception_class;
-  void (*exception_cleanup)(int reason, mm_unwind_exception* exc);
-};
-
-int __gxx_personality_wasm0(int version, int actions, uint64_t exceptionClass, mm_unwind_exception* unwind_exception,
-                            void* context);
-
-struct mm_lpad_context {  // struct _Unwind_LandingPadContext
-  uintptr_t lpad_index;  // input to the personality function: landing pad index
-  uintptr_t lsda;        // input: LSDA address
-  uintptr_t selector;    // output: selector value
-};
-
-// Deliberately not thread_local (see above).
-mm_lpad_context __wasm_lpad_context;
-
-int _Unwind_CallPersonality(void* exception_ptr) {
-  mm_unwind_exception* exception_object = static_cast<mm_unwind_exception*>(exception_ptr);
-  __wasm_lpad_context.selector = 0;
-  return __gxx_personality_wasm0(1, kUaCleanupPhase, exception_object->exception_class, exception_object,
-                                 &__wasm_lpad_context);
-}
-
-int _Unwind_RaiseException(mm_unwind_exception* exception_object) {
-  __builtin_wasm_throw(0, exception_object);
-  __builtin_unreachable();
-}
-
-void _Unwind_DeleteException(mm_unwind_exception* exception_object) {
-  if (exception_object->exception_cleanup != nullptr)
-    (*exception_object->exception_cleanup)(kUrcForeignExceptionCaught, exception_object);
-}
-
-void _Unwind_SetGR(void* context, int index, uintptr_t value) {
-  if (index != 1) return;  // only the selector (index 1) is ever set
-  static_cast<mm_lpad_context*>(context)->selector = value;
-}
-
-uintptr_t _Unwind_GetIP(void* context) {
-  // Used as a 1-based index after decrementing 1, hence + 2.
-  return static_cast<mm_lpad_context*>(context)->lpad_index + 2;
-}
-
-void _Unwind_SetIP(void*, uintptr_t) {}
-
-uintptr_t _Unwind_GetLanguageSpecificData(void* context) { return static_cast<mm_lpad_context*>(context)->lsda; }
-
-uintptr_t _Unwind_GetRegionStart(void*) { return 0; }
-
-}  // extern "C"
-
-#endif
