@@ -69,6 +69,8 @@ int cmd_match(int argc, char** argv) {
                     {"orientation", f.orientation}, {"seconds", f.seconds}});
   json stages = json::object();
   for (int s = 0; s < kMatchStages; ++s) stages[match_stage_name(static_cast<MatchStage>(s))] = r.seconds[s];
+  json profile = json::array();  // MatchResult::profile: wall seconds per sub-step, in order
+  for (const ProfileEntry& e : r.profile) profile.push_back({{"name", e.name}, {"seconds", e.seconds}, {"count", e.count}});
   json j{{"source_vertices", src.V.rows()},
          {"target_vertices", tgt.V.rows()},
          {"source_features", r.source_features},
@@ -80,7 +82,7 @@ int cmd_match(int argc, char** argv) {
                   {"final_distortion_back", r.final_distortion_back}, {"final_curvature_back", r.final_curvature_back},
                   {"final_cycle", r.final_cycle}, {"final_orientation", r.final_orientation},
                   {"early_cycle", r.early_cycle}, {"early_orientation", r.early_orientation},
-                  {"finalist_fields", r.finalist_fields}, {"finalist_fields_shared", r.finalist_fields_shared}, {"nodes", r.qap_nodes},
+                  {"finalist_fields", r.finalist_fields}, {"finalist_fields_shared", r.finalist_fields_shared}, {"fields_memoized", r.fields_memoized}, {"nodes", r.qap_nodes},
                   {"search_seconds", r.qap_search_seconds}}},
          {"feature_sets", sets},
          {"feature_set", r.feature_set},
@@ -89,6 +91,7 @@ int cmd_match(int argc, char** argv) {
          {"alignment_energy", r.alignment_energy},
          {"trilateration", {{"anchors", r.trilateration_anchors}, {"moved", r.trilateration_moved}, {"fields", r.trilateration_fields}}},
          {"seconds", stages},
+         {"profile", profile},
          {"refinement", {{"method", r.refinement.method}, {"seconds", r.refinement.seconds}, {"iterations", r.refinement.iterations},
                          {"k", r.refinement.k}, {"moved", r.refinement.moved},
                          {"error_proxy", "bijectivity: mean d(x, g(f(x))) over samples of both shapes, landmark lower bounds, sqrt(area) units"},

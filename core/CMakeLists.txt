@@ -61,7 +61,8 @@ add_library(meshmatch_core STATIC
   src/spectral/spectral_shape.cpp
   src/spectral/spectrum.cpp
   # util
-  src/util/memory_estimate.cpp)
+  src/util/memory_estimate.cpp
+  src/util/profile.cpp)
 add_library(meshmatch::core ALIAS meshmatch_core)
 set_target_properties(meshmatch_core PROPERTIES EXPORT_NAME core)
 target_include_directories(meshmatch_core PUBLIC

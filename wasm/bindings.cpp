@@ -654,6 +654,16 @@ val match_val(int id, const MatchEntry& m) {
     sec.set(meshmatch::match_stage_name(static_cast<meshmatch::MatchStage>(i)), r.seconds[i]), total += r.seconds[i];
   sec.set("total", total);
   o.set("seconds", sec);
+  // Wall seconds per sub-step (MatchResult::profile), in order: [{name, seconds, count}].
+  val prof = val::array();
+  for (const meshmatch::ProfileEntry& e : r.profile) {
+    val x = val::object();
+    x.set("name", e.name);
+    x.set("seconds", e.seconds);
+    x.set("count", e.count);
+    prof.call<void>("push", x);
+  }
+  o.set("profile", prof);
   // The refine stage (MatchOptions::refine); the proxies are NaN when it did not run (as every
   // score of this result that was not computed).
   val ref = val::object();

@@ -21,7 +21,38 @@ GeodesicFieldSolver::~GeodesicFieldSolver() = default;
 int GeodesicFieldSolver::num_vertices() const { return static_cast<int>(mesh_.V.rows()); }
 
 Eigen::VectorXd GeodesicFieldSolver::field(const std::vector<int>& sources) const {
-  return heat_ ? heat_->distances(sources) : exact_->distances(sources);
+  const bool memo = options_.memo_bytes > 0 && sources.size() == 1;
+  if (memo) {
+    std::lock_guard<std::mutex> lock(memo_mutex_);
+    const auto it = memo_.find(sources.front());
+    if (it != memo_.end()) {
+      ++memo_hits_;
+      return it->second;
+    }
+  }
+  Eigen::VectorXd d = heat_ ? heat_->distances(sources) : exact_->distances(sources);
+  if (memo) {
+    const std::size_t b = static_cast<std::size_t>(d.size()) * sizeof(double);
+    std::lock_guard<std::mutex> lock(memo_mutex_);
+    if (memo_used_ + b <= options_.memo_bytes && memo_.emplace(sources.front(), d).second) memo_used_ += b;
+  }
+  return d;
+}
+
+int GeodesicFieldSolver::memo_hits() const {
+  std::lock_guard<std::mutex> lock(memo_mutex_);
+  return memo_hits_;
+}
+
+std::size_t GeodesicFieldSolver::memo_bytes_used() const {
+  std::lock_guard<std::mutex> lock(memo_mutex_);
+  return memo_used_;
+}
+
+void GeodesicFieldSolver::clear_memo() const {
+  std::lock_guard<std::mutex> lock(memo_mutex_);
+  memo_.clear();
+  memo_used_ = 0;
 }
 
 Eigen::MatrixXd GeodesicFieldSolver::fields(const std::vector<int>& sources) const {

@@ -1,6 +1,7 @@
 #include <meshmatch/geodesic/geodesic_trilateration.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <functional>
 #include <limits>
@@ -160,7 +161,9 @@ TrilaterationResult trilaterate_map(const Eigen::Ref<const RowMatrixXf>& source_
     for (std::size_t from = 0; from < redo.size(); from += 8) {
       std::vector<int> sources;
       for (std::size_t j = from; j < std::min(redo.size(), from + 8); ++j) sources.push_back(images[static_cast<std::size_t>(redo[j])]);
+      const auto tf = std::chrono::steady_clock::now();
       const Eigen::MatrixXd fresh = target.fields(sources);
+      res.field_seconds += std::chrono::duration<double>(std::chrono::steady_clock::now() - tf).count();
       for (std::size_t j = 0; j < sources.size(); ++j) {
         Ft.col(redo[from + j]) = fresh.col(static_cast<Eigen::Index>(j));
         if (options.cache) options.cache->add(sources[j], fresh.col(static_cast<Eigen::Index>(j)));

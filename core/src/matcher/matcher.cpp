@@ -129,6 +129,7 @@ HypothesisScores hypothesis_scores(const MatchResult& r) {
 
 void Matcher::stage_features() {
   const auto t0 = std::chrono::steady_clock::now();
+  ProfileTimer timer(&profile_, run_prefix() + "features");
   report(MatchStage::Features, 0);
   // Source: the `feature_points` most extreme points (farthest points if the shape has fewer
   // extrema); target: `target_candidates` of them, so that every repeatable source extremum
@@ -186,8 +187,10 @@ void Matcher::stage_qap() {
         D(i, j) = i == j ? 0.0 : 0.5 * (sh.feature_fields(pts[static_cast<std::size_t>(j)], i) + sh.feature_fields(pts[static_cast<std::size_t>(i)], j));
     return D;
   };
+  ProfileTimer fields(&profile_, run_prefix() + "qap.feature_fields");
   s_->feature_distances = distances(*s_, result_.source_features);
   t_->feature_distances = distances(*t_, result_.target_features);
+  fields.stop();
   const Eigen::MatrixXd& Ds = s_->feature_distances;
   const Eigen::MatrixXd& Dt = t_->feature_distances;
   const int ns = static_cast<int>(Ds.rows());
@@ -220,6 +223,7 @@ void Matcher::stage_qap() {
   const auto ts = std::chrono::steady_clock::now();
   const IsometryQamResult r = isometry_qam(Ds, Dt, qo);
   result_.qap_search_seconds = since(ts);
+  profile_.add(run_prefix() + "qap.search", result_.qap_search_seconds);
   result_.solutions.clear();
   std::vector<std::vector<int>> kept;
   for (const IsometryQamMatching& mt : r.best) {
@@ -298,6 +302,7 @@ Matcher::FinalStage Matcher::final_stage(int solution, const std::function<bool(
   report(MatchStage::Pmf, 0);
   pmf_for(solution, f.sparse, f.dense);
   f.pmf_seconds = since(t0);
+  profile_.add(run_prefix() + "final.pmf", f.pmf_seconds);
   f.complete = align_final(f, checkpoint);
   return f;
 }
@@ -316,7 +321,7 @@ void Matcher::apply(FinalStage&& f) {
 }
 
 AlignmentResult Matcher::align(const std::vector<std::pair<int, int>>& sparse, const std::vector<std::pair<int, int>>& dense,
-                               int iterations, int rounds, const std::function<bool(double)>& progress, bool final_map) const {
+                               int iterations, int rounds, const std::function<bool(double)>& progress, bool final_map, int threads) const {
   AlignmentOptions ao = options_.alignment;
   ao.iterations = iterations;
   const int its = std::max(1, iterations);
@@ -326,7 +331,7 @@ AlignmentResult Matcher::align(const std::vector<std::pair<int, int>>& sparse, c
   // verification (run in parallel with others) only the forward one; a solve followed by a
   // refinement round only the samples' images.
   const AlignmentOptions::Maps maps = final_map ? AlignmentOptions::Maps::Both : AlignmentOptions::Maps::SourceToTarget;
-  ao.threads = final_map ? options_.threads : 1;
+  ao.threads = final_map ? (threads >= 0 ? threads : options_.threads) : 1;
   ao.maps = rounds > 0 ? AlignmentOptions::Maps::None : maps;
   const std::vector<FunctionalConstraint> oriented = orientation_constraints(sparse);
   AlignmentResult r = aligner_->solve(dense, oriented, ao);
@@ -358,64 +363,87 @@ AlignmentResult Matcher::align(const std::vector<std::pair<int, int>>& sparse, c
   return r;
 }
 
-bool Matcher::align_final(FinalStage& f, const std::function<bool(const std::vector<int>&, const std::vector<int>&)>& checkpoint) const {
-  const auto t0 = std::chrono::steady_clock::now();
-  report(MatchStage::Align, 0.0);
-  const bool trilaterate = options_.trilaterate && s_->method == FieldMethod::Exact && t_->method == FieldMethod::Exact &&
-                           t_->unit.V.rows() <= options_.trilateration_max_vertices;
-  // The stage's progress: the alignment, then (when trilaterating) the target fields and the
-  // re-alignment — each part reports and may cancel (the fields are most of the time at 28k).
-  const double a_end = trilaterate ? 0.3 : 1.0, t_end = 0.9;
-  const AlignmentResult r = align(f.sparse, f.dense, options_.alignment.iterations, options_.refine_rounds,
-                                  [&](double f) { return report(MatchStage::Align, a_end * f); }, true);
+bool Matcher::trilaterates() const {
+  return options_.trilaterate && s_->method == FieldMethod::Exact && t_->method == FieldMethod::Exact &&
+         t_->unit.V.rows() <= options_.trilateration_max_vertices;
+}
+
+void Matcher::final_alignment(FinalStage& f, int threads, const std::function<bool(double)>& progress) const {
+  ProfileTimer timer(&profile_, run_prefix() + "final.align");
+  const AlignmentResult r = align(f.sparse, f.dense, options_.alignment.iterations, options_.refine_rounds, progress, true, threads);
   f.s2t = r.source_to_target;
   f.t2s = r.target_to_source;
   f.energy = r.energy;
   f.anchors = 0;
   f.moved = 0;
   f.fields = 0;
+}
+
+TrilaterationResult Matcher::final_trilateration(FinalStage& f, const std::function<bool(double)>& progress) const {
+  // Source fields of the landmarks (the bounds' rows) → trilaterated maps.
+  const GeodesicBounds& B = *s_->bounds;
+  const int ns = B.num_vertices(), all = B.num_landmarks();
+  const int k = options_.trilateration_anchors > 0 ? std::min(options_.trilateration_anchors, all) : all;
+  // The bounds' float rows as they are (#V × all, vertex-major), no copy; the first k columns.
+  const Eigen::Map<const RowMatrixXf> rows(B.row(0), ns, all);
+  const auto Fs = rows.leftCols(k);
+  const std::vector<int> anchors(B.landmarks().begin(), B.landmarks().begin() + k);
+  TrilaterationOptions to = options_.trilateration;
+  to.progress = progress;
+  to.cache = field_cache_;
+  const auto t0 = std::chrono::steady_clock::now();
+  TrilaterationResult tr = trilaterate_map(Fs, anchors, *t_->geodesics, f.s2t, to, f.t2s);
+  profile_.add(run_prefix() + "final.trilateration_fields", tr.field_seconds);
+  profile_.add(run_prefix() + "final.trilateration_maps", since(t0) - tr.field_seconds);
+  f.anchors = static_cast<int>(tr.anchors_used.size());
+  f.fields = tr.fields_computed;
+  return tr;
+}
+
+void Matcher::final_realignment(FinalStage& f, TrilaterationResult&& tr, int threads, const std::function<bool(double)>& progress) const {
+  const std::vector<int> aligned = f.s2t;  // the alignment's map (what `moved` compares with)
+  if (options_.trilateration_realign) {
+    std::vector<std::pair<int, int>> constraints = f.dense;
+    const std::vector<int>& S = s_->samples;
+    const int m = std::min(static_cast<int>(S.size()), std::max(2, options_.refine_samples));
+    for (int a = 0; a < m; ++a) constraints.emplace_back(S[static_cast<std::size_t>(a)], tr.source_to_target[static_cast<std::size_t>(S[static_cast<std::size_t>(a)])]);
+    AlignmentOptions ao = options_.alignment;
+    const int its = std::max(1, ao.iterations);
+    ao.progress = [&](int it, double) { return progress(static_cast<double>(it) / its); };
+    ao.threads = threads;
+    ProfileTimer realign(&profile_, run_prefix() + "final.realign");
+    const AlignmentResult r2 = aligner_->solve(constraints, orientation_constraints(f.sparse), ao);
+    realign.stop();
+    f.s2t = r2.source_to_target;
+    f.t2s = r2.target_to_source;
+  } else {
+    f.s2t = std::move(tr.source_to_target);
+    f.t2s = std::move(tr.target_to_source);
+  }
+  std::size_t moved = 0;
+  for (std::size_t v = 0; v < aligned.size(); ++v) moved += aligned[v] != f.s2t[v];
+  f.moved = aligned.empty() ? 0.0 : static_cast<double>(moved) / static_cast<double>(aligned.size());
+  for (const auto& [a, b] : added_) {  // the user's pairs stay as given
+    f.s2t[static_cast<std::size_t>(a)] = b;
+    f.t2s[static_cast<std::size_t>(b)] = a;
+  }
+}
+
+bool Matcher::align_final(FinalStage& f, const std::function<bool(const std::vector<int>&, const std::vector<int>&)>& checkpoint) const {
+  const auto t0 = std::chrono::steady_clock::now();
+  report(MatchStage::Align, 0.0);
+  const bool trilaterate = trilaterates();
+  // The stage's progress: the alignment, then (when trilaterating) the target fields and the
+  // re-alignment — each part reports and may cancel (the fields are most of the time at 28k).
+  const double a_end = trilaterate ? 0.3 : 1.0, t_end = 0.9;
+  final_alignment(f, -1, [&](double x) { return report(MatchStage::Align, a_end * x); });
   if (trilaterate && checkpoint && !checkpoint(f.s2t, f.t2s)) {
     f.align_seconds = since(t0);
     return false;
   }
   if (trilaterate) {
-    // Source fields of the landmarks (the bounds' rows) → trilaterated maps.
-    const GeodesicBounds& B = *s_->bounds;
-    const int ns = B.num_vertices(), all = B.num_landmarks();
-    const int k = options_.trilateration_anchors > 0 ? std::min(options_.trilateration_anchors, all) : all;
-    // The bounds' float rows as they are (#V × all, vertex-major), no copy; the first k columns.
-    const Eigen::Map<const RowMatrixXf> rows(B.row(0), ns, all);
-    const auto Fs = rows.leftCols(k);
-    const std::vector<int> anchors(B.landmarks().begin(), B.landmarks().begin() + k);
-    TrilaterationOptions to = options_.trilateration;
-    to.progress = [&](double f) { return report(MatchStage::Align, a_end + (t_end - a_end) * f); };
-    to.cache = field_cache_;
-    TrilaterationResult tr = trilaterate_map(Fs, anchors, *t_->geodesics, f.s2t, to, f.t2s);
-    f.anchors = static_cast<int>(tr.anchors_used.size());
-    f.fields = tr.fields_computed;
-    if (options_.trilateration_realign) {
-      std::vector<std::pair<int, int>> constraints = f.dense;
-      const std::vector<int>& S = s_->samples;
-      const int m = std::min(static_cast<int>(S.size()), std::max(2, options_.refine_samples));
-      for (int a = 0; a < m; ++a) constraints.emplace_back(S[static_cast<std::size_t>(a)], tr.source_to_target[static_cast<std::size_t>(S[static_cast<std::size_t>(a)])]);
-      AlignmentOptions ao = options_.alignment;
-      const int its = std::max(1, ao.iterations);
-      ao.progress = [&](int it, double) { return report(MatchStage::Align, t_end + (1 - t_end) * static_cast<double>(it) / its); };
-      ao.threads = options_.threads;
-      const AlignmentResult r2 = aligner_->solve(constraints, orientation_constraints(f.sparse), ao);
-      f.s2t = r2.source_to_target;
-      f.t2s = r2.target_to_source;
-    } else {
-      f.s2t = std::move(tr.source_to_target);
-      f.t2s = std::move(tr.target_to_source);
-    }
-    std::size_t moved = 0;
-    for (std::size_t v = 0; v < r.source_to_target.size(); ++v) moved += r.source_to_target[v] != f.s2t[v];
-    f.moved = r.source_to_target.empty() ? 0.0 : static_cast<double>(moved) / static_cast<double>(r.source_to_target.size());
-    for (const auto& [a, b] : added_) {  // the user's pairs stay as given
-      f.s2t[static_cast<std::size_t>(a)] = b;
-      f.t2s[static_cast<std::size_t>(b)] = a;
-    }
+    TrilaterationResult tr = final_trilateration(f, [&](double x) { return report(MatchStage::Align, a_end + (t_end - a_end) * x); });
+    final_realignment(f, std::move(tr), options_.threads, [&](double x) { return report(MatchStage::Align, t_end + (1 - t_end) * x); });
   }
   f.align_seconds = since(t0);
   return true;
@@ -458,6 +486,7 @@ FeatureSetRun Matcher::score_run(const std::vector<int>& ss, const Eigen::Matrix
   // The scores of the final maps that decide between the runs, on fixed sample sets so that
   // both runs are measured alike: the same two-way distortion and curvature agreement as the
   // finalists' (choose_among_finalists) and the orientation score.
+  ProfileTimer timer(&profile_, run_prefix() + "score");
   FeatureSetRun r;
   r.neighbourhood = neighbourhood_ >= 0 ? neighbourhood_ : options_.features.neighbourhood;
   r.chosen = result_.chosen;
@@ -470,6 +499,7 @@ FeatureSetRun Matcher::score_run(const std::vector<int>& ss, const Eigen::Matrix
 }
 
 const MatchResult& Matcher::run() {
+  profile_.clear();
   stage_prepare();
   result_.feature_sets.clear();
   result_.feature_set = 0;
@@ -528,9 +558,17 @@ const MatchResult& Matcher::run() {
     if (!failed) result_.feature_sets.push_back(b);
     result_.feature_set = take_b ? 1 : 0;
   }
+  // The runs are over: their shared fields go (the refine stage needs the memory).
+  result_.fields_memoized = s_->geodesics->memo_hits() + t_->geodesics->memo_hits();
+  s_->geodesics->clear_memo();
+  t_->geodesics->clear_memo();
   report(MatchStage::Align, 1.0);
   stage_refine();
-  publish();
+  {
+    ProfileTimer timer(&profile_, "publish");
+    publish();
+  }
+  (partial_ ? published_ : result_).profile = profile_.entries();
   report(MatchStage::Refine, 1.0);
   return result();
 }
@@ -546,7 +584,10 @@ void Matcher::stage_refine() {
   if (!options_.refine || f.empty() || g.empty()) return;
   report(MatchStage::Refine, 0);
   MatchRefinement& rep = result_.refinement;
+  ProfileTimer proxy_before(&profile_, "refine.proxy");
   rep.error_proxy_before = cycle_error(f, g);
+  proxy_before.stop();
+  ProfileTimer spectra_timer(&profile_, "refine.spectra");
   // The spectra of the unit-area shapes (k_end eigenpairs): 0 … 0.4 of the stage; the two
   // concurrently where the prepare stage runs the shapes concurrently (the target's on a second
   // thread that starts no others; progress and cancellation from this thread only).
@@ -586,6 +627,8 @@ void Matcher::stage_refine() {
   }
   progress[0].store(1.0), progress[1].store(1.0);
   report_both();
+  spectra_timer.stop();
+  ProfileTimer levels(&profile_, "refine.levels");
   MapRefinementOptions ro = options_.refinement;
   ro.threads = options_.threads;
   ro.progress = [&](double x) { return report(MatchStage::Refine, 0.4 + 0.6 * x); };
@@ -605,7 +648,10 @@ void Matcher::stage_refine() {
   rep.iterations = rr.levels;
   rep.k = rr.k_final;
   rep.moved = rr.moved;
+  levels.stop();
+  ProfileTimer proxy_after(&profile_, "refine.proxy");
   rep.error_proxy_after = cycle_error(f, g);
+  proxy_after.stop();
   rep.seconds = since(t0);
   result_.seconds[static_cast<int>(MatchStage::Refine)] = rep.seconds;
 }
@@ -626,8 +672,12 @@ void Matcher::match_from_features() {
     std::vector<int> qs;
     for (int q = 0; q < static_cast<int>(result_.solutions.size()); ++q)
       if (options_.verify_all || competes(static_cast<std::size_t>(q))) qs.push_back(q);
+    ProfileTimer verify(&profile_, run_prefix() + "qap.verify");
     verify_batch(qs, 0.5, 0.85);
+    verify.stop();
+    ProfileTimer flips(&profile_, run_prefix() + "qap.flips");
     if (options_.prefer_orientation && options_.symmetric_flips) add_flipped_hypotheses();
+    flips.stop();
     result_.chosen = select_hypothesis();
     result_.seconds[2] += since(tv);
   }
@@ -805,8 +855,6 @@ void Matcher::choose_among_finalists() {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   std::vector<double> fd(n, nan), fh(n, nan), fc(n, nan), fo(n, nan), ec(n, nan), eo(n, nan);
   std::vector<double> fdb(n, nan), fhb(n, nan);  // target → source
-  std::vector<FinalStage> finals;  // per finalist (a stopped one: empty)
-  double pmf_s = 0, align_s = 0;
   // Anchor images the finalists share (within the trilateration's reuse_radius) share fields.
   TrilaterationFieldCache cache;
   field_cache_ = &cache;
@@ -814,33 +862,98 @@ void Matcher::choose_among_finalists() {
     Matcher* m;
     ~Reset() { m->field_cache_ = nullptr, m->align_from_ = 0, m->align_to_ = 1; }
   } reset{this};
-  for (std::size_t k = 0; k < fin.size(); ++k) {
-    align_from_ = static_cast<double>(k) / static_cast<double>(fin.size());
-    align_to_ = static_cast<double>(k + 1) / static_cast<double>(fin.size());
-    const std::size_t q = static_cast<std::size_t>(fin[k]);
-    // The checkpoint after the alignment (MatchOptions::finalist_prune_ratio): the best-ranked
-    // (k = 0) always goes on; a challenger stops there if its map clearly cannot win (a
-    // symmetric flip only by the wider finalist_flip_prune_ratio).
-    FinalStage f = final_stage(fin[k], [&](const std::vector<int>& s2t, const std::vector<int>& t2s) {
-      ec[q] = cycle_error(s2t, t2s);
-      eo[q] = orientation_score(s2t);
-      return finalist_continues(static_cast<int>(k), result_.solutions[q].flipped_from >= 0, ec[q], eo[q],
-                                ec[static_cast<std::size_t>(fin.front())], policy);
+  align_from_ = 0;
+  align_to_ = 1;
+  // The finalists in three phases, each finalist's work the same as align_final's: (A) PMF and
+  // alignment, then the checkpoint scores, of all finalists at once on options.threads; (B)
+  // the trilaterations in rank order (their target fields are parallel already, and the field
+  // cache fills in the same order as one finalist after the other: the same maps); (C) the
+  // re-alignments and final scores of those that went on, at once. The checkpoint compares a
+  // challenger only with the best-ranked finalist's early cycle error, known after A.
+  const auto t_fin = std::chrono::steady_clock::now();
+  const int count = static_cast<int>(fin.size());
+  std::vector<FinalStage> finals(fin.size());  // per finalist (a stopped one: empty)
+  const bool trilaterate = trilaterates();
+  const double a_end = trilaterate ? 0.3 : 0.9, t_end = 0.9;
+  const std::thread::id caller = std::this_thread::get_id();
+  // Runs body(k) for the finalists `ks` on options.threads; progress(k)(x) reports the phase's
+  // fraction from..to from the calling thread only (the WASM build's callback is JavaScript) and
+  // stops the other threads once one failed or was cancelled.
+  auto in_parallel = [&](const std::vector<int>& ks, double from, double to,
+                         const std::function<void(int, const std::function<bool(double)>&)>& body) {
+    std::atomic<bool> stop{false};
+    std::atomic<int> finished{0};
+    double reported = from;
+    const int m = static_cast<int>(ks.size());
+    parallel_for(m, options_.threads, [&](int i) {
+      auto progress = [&](double x) {
+        if (std::this_thread::get_id() == caller) {
+          reported = std::max(reported, from + (to - from) * std::min(1.0, (finished.load() + x) / static_cast<double>(m)));
+          report(MatchStage::Align, reported);
+        }
+        return !stop.load();
+      };
+      try {
+        body(ks[static_cast<std::size_t>(i)], progress);
+      } catch (...) {
+        stop.store(true);
+        throw;
+      }
+      finished.fetch_add(1);
     });
-    pmf_s += f.pmf_seconds;
-    align_s += f.align_seconds;
-    if (!f.complete) {
-      finals.emplace_back();
-      continue;
+  };
+  report(MatchStage::Pmf, 0);
+  report(MatchStage::Align, 0);
+  std::vector<int> all(fin.size());
+  std::iota(all.begin(), all.end(), 0);
+  in_parallel(all, 0.0, a_end, [&](int k, const std::function<bool(double)>& progress) {
+    FinalStage& f = finals[static_cast<std::size_t>(k)];
+    const auto tp = std::chrono::steady_clock::now();
+    pmf_for(fin[static_cast<std::size_t>(k)], f.sparse, f.dense);
+    f.pmf_seconds = since(tp);
+    profile_.add(run_prefix() + "final.pmf", f.pmf_seconds);
+    final_alignment(f, 1, progress);
+    f.align_seconds = since(tp) - f.pmf_seconds;
+    if (trilaterate) {  // the checkpoint's scores (MatchOptions::finalist_prune_ratio)
+      const std::size_t q = static_cast<std::size_t>(fin[static_cast<std::size_t>(k)]);
+      ProfileTimer scores(&profile_, run_prefix() + "final.scores");
+      ec[q] = cycle_error(f.s2t, f.t2s);
+      eo[q] = orientation_score(f.s2t);
     }
+  });
+  // The checkpoint: the best-ranked (k = 0) always goes on; a challenger stops if its map
+  // clearly cannot win (a symmetric flip only by the wider finalist_flip_prune_ratio).
+  std::vector<int> going_on;
+  for (int k = 0; k < count; ++k) {
+    const std::size_t q = static_cast<std::size_t>(fin[static_cast<std::size_t>(k)]);
+    if (!trilaterate || finalist_continues(k, result_.solutions[q].flipped_from >= 0, ec[q], eo[q], ec[static_cast<std::size_t>(fin.front())], policy))
+      going_on.push_back(k);
+    else
+      finals[static_cast<std::size_t>(k)] = FinalStage{};
+  }
+  std::vector<TrilaterationResult> tri(fin.size());
+  if (trilaterate)
+    for (std::size_t i = 0; i < going_on.size(); ++i) {
+      const double from = a_end + (t_end - a_end) * static_cast<double>(i) / static_cast<double>(going_on.size());
+      const double to = a_end + (t_end - a_end) * static_cast<double>(i + 1) / static_cast<double>(going_on.size());
+      const std::size_t k = static_cast<std::size_t>(going_on[i]);
+      tri[k] = final_trilateration(finals[k], [&](double x) { return report(MatchStage::Align, from + (to - from) * x); });
+    }
+  in_parallel(going_on, t_end, 1.0, [&](int k, const std::function<bool(double)>& progress) {
+    FinalStage& f = finals[static_cast<std::size_t>(k)];
+    if (trilaterate) final_realignment(f, std::move(tri[static_cast<std::size_t>(k)]), 1, progress);
+    const std::size_t q = static_cast<std::size_t>(fin[static_cast<std::size_t>(k)]);
+    ProfileTimer scores(&profile_, run_prefix() + "final.scores");
     fd[q] = map_distortion(f.s2t);
     fh[q] = map_correlation(s_->curvature.H, s_->curvature.mass, t_->curvature.H, f.s2t);
     fc[q] = cycle_error(f.s2t, f.t2s);
     fo[q] = orientation_score(f.s2t);
     fdb[q] = map_distortion(*t_, *s_, f.t2s);
     fhb[q] = map_correlation(t_->curvature.H, t_->curvature.mass, s_->curvature.H, f.t2s);
-    finals.push_back(std::move(f));
-  }
+  });
+  double pmf_s = 0;
+  for (const FinalStage& f : finals) pmf_s += f.pmf_seconds;
+  const double align_s = std::max(0.0, since(t_fin) - pmf_s);
   const int win = choose_finalist(fin, FinalistScores{fc, fo, fd, fdb, fh, fhb}, policy);
   const std::size_t w = static_cast<std::size_t>(std::find(fin.begin(), fin.end(), win) - fin.begin());
   result_.finalists = fin;
@@ -926,10 +1039,15 @@ const MatchResult& Matcher::rerun(int chosen, const std::vector<std::pair<int, i
   removed_.clear();
   for (int v : removed)
     if (v >= 0 && v < source_.V.rows()) removed_.push_back(s_->part.from_input[static_cast<std::size_t>(v)]);
+  profile_.clear();
   apply(final_stage(result_.chosen));
   report(MatchStage::Align, 1.0);
   stage_refine();
-  publish();
+  {
+    ProfileTimer timer(&profile_, "publish");
+    publish();
+  }
+  (partial_ ? published_ : result_).profile = profile_.entries();
   report(MatchStage::Refine, 1.0);
   return result();
 }

@@ -133,16 +133,21 @@ double prepare_surface(Matcher::Shape& s, const Mesh& m, const char* name, const
 // 2. Its intrinsic data at unit area: winding, mean curvature, the landmark fields and bounds
 //    (ch. 3; landmark_progress in [0, 1], false cancels) and the spectrum (Green's embedding).
 void prepare_fields(Matcher::Shape& s, const char* name, double area, const MatchOptions& o,
-                    const std::function<bool(double)>& landmark_progress) {
+                    const std::function<bool(double)>& landmark_progress, Profile& profile) {
+  const std::string step = std::string("prepare.") + name + ".";
   if (s.unit.V.rows() < o.eigenpairs)
     throw Error(ErrorKind::InvalidMesh, std::string("the ") + name + " mesh is too small to match: " + std::to_string(s.unit.V.rows()) +
                                             (s.part.whole ? " vertices" : " vertices on its largest component") + ", at least " +
                                             std::to_string(o.eigenpairs) + " are needed (one per eigenpair)");
   s.unit.V /= std::sqrt(area);
+  ProfileTimer curvature(&profile, step + "curvature");
   s.winding = mesh_winding(s.unit);
   s.curvature = mean_curvature(s.unit);
+  curvature.stop();
   GeodesicFieldOptions go;
   go.threads = o.threads;  // (the landmark fields come one at a time: no threads)
+  // (Only where the finalists and the second run repeat fields: up to finalists_max_vertices.)
+  go.memo_bytes = s.unit.V.rows() <= o.finalists_max_vertices ? o.field_memo_bytes : 0;
   go.heat.laplacian.kind = o.laplacian;
   // (Point clouds' meshes too: window propagation treats their few non-manifold edges as
   // boundary, see mesh_topology.h.)
@@ -153,7 +158,10 @@ void prepare_fields(Matcher::Shape& s, const char* name, double area, const Matc
   lo.count = std::min(o.landmarks, static_cast<int>(s.unit.V.rows()));
   lo.seed = 1;
   lo.progress = landmark_progress;
+  ProfileTimer landmarks(&profile, step + "landmark_fields");
   s.bounds = std::make_unique<GeodesicBounds>(landmark_bounds(*s.geodesics, lo).bounds);
+  landmarks.stop();
+  ProfileTimer spectrum(&profile, step + "spectrum");
   try {
     LaplacianOptions lo_spectrum;
     lo_spectrum.kind = o.laplacian;
@@ -193,8 +201,10 @@ void Matcher::stage_prepare() {
       };
     };
     // the first 10 % for a simplification, then the landmark fields up to 90 %
+    ProfileTimer surface(&profile_, std::string("prepare.") + name + ".surface");
     const double area = prepare_surface(*s, m, name, options_, poll(0.0, 0.1));
-    prepare_fields(*s, name, area, options_, poll(s->simplified_from > 0 ? 0.1 : 0.0, 0.9));
+    surface.stop();
+    prepare_fields(*s, name, area, options_, poll(s->simplified_from > 0 ? 0.1 : 0.0, 0.9), profile_);
     progress[which].store(1.0);
     return s;
   };
@@ -230,7 +240,9 @@ void Matcher::stage_prepare() {
   partial_ = !s_->part.whole || !t_->part.whole;
   // Every alignment of this pair (verifications, finalists, re-runs) shares the embeddings,
   // samples and target k-d tree.
+  ProfileTimer aligner(&profile_, "prepare.aligner");
   aligner_ = std::make_unique<GreenAligner>(s_->spectrum, t_->spectrum, options_.alignment);
+  aligner.stop();
   result_.seconds[0] = since(t0);
 }
 

@@ -324,6 +324,7 @@ AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, 
   std::vector<char> all(static_cast<std::size_t>(U), 1);
   if (opt.alpha <= 0)
     for (int i = 0; i < d; ++i) all[static_cast<std::size_t>(d * d + d + i)] = 0;
+  std::vector<std::pair<int, int>> previous;  // the last iteration's correspondences
   for (int it = 1; it <= opt.iterations; ++it) {
     // Eq. 5.28 between the sample sets, both directions.
     for (std::size_t i = 0; i < res.samples_source.size(); ++i)
@@ -340,6 +341,17 @@ AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, 
       for (std::size_t i = 0; i < fwd.size(); ++i) C1.emplace_back(res.samples_source[i], res.samples_target[static_cast<std::size_t>(fwd[i])]);
       for (std::size_t j = 0; j < bwd.size(); ++j) C1.emplace_back(res.samples_source[static_cast<std::size_t>(bwd[j])], res.samples_target[j]);
     }
+    // A fixed point: the same correspondences as in the previous iteration give the same
+    // normal equations, so the same solution, so the same correspondences again — every
+    // further iteration would repeat this one exactly. Its energy is recorded for each of them
+    // (the result is what all `iterations` give, bit for bit).
+    if (it > 1 && C1 == previous) {
+      for (; it <= opt.iterations; ++it) {
+        res.energy.push_back(res.energy.back());
+        if (opt.progress && !opt.progress(it, res.energy.back())) throw Error(ErrorKind::Cancelled, "alignment cancelled");
+      }
+      break;
+    }
     // Eq. 5.29.
     Normal Ne(d);
     add_points(Ne, Gs, Gt, C0, lam_s, lam_t, opt.alpha, true);
@@ -349,6 +361,7 @@ AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, 
     unpack(x);
     res.energy.push_back(Ne.energy(x));
     if (opt.progress && !opt.progress(it, res.energy.back())) throw Error(ErrorKind::Cancelled, "alignment cancelled");
+    previous = std::move(C1);
   }
   // Dense maps (Algorithm 1, line 7).
   if (opt.maps != AlignmentOptions::Maps::None) {

@@ -2,7 +2,10 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstddef>
 #include <memory>
+#include <mutex>
+#include <unordered_map>
 #include <vector>
 
 #include <meshmatch/geodesic/exact_geodesic.h>
@@ -24,6 +27,11 @@ struct GeodesicFieldOptions {
   HeatGeodesicOptions heat;
   ExactGeodesicOptions exact;
   int threads = 0;  // for batches; 0 = hardware concurrency
+  // Single-source fields kept by their source vertex, up to this many bytes (0: none), and
+  // returned for the same source again instead of recomputed (both methods are deterministic:
+  // the same values). The matcher turns it on (MatchOptions::field_memo_bytes): its landmark,
+  // feature and trilateration fields often share sources, across the two feature-set runs too.
+  std::size_t memo_bytes = 0;
 };
 
 // Factorizes / precomputes once per mesh; fields are then computed per source, in parallel
@@ -40,12 +48,21 @@ class GeodesicFieldSolver {
   int num_vertices() const;
   // The heat solver (its operator: heat()->laplacian()), or nullptr for exact fields.
   const HeatGeodesicSolver* heat() const { return heat_.get(); }
+  // The memo (GeodesicFieldOptions::memo_bytes): fields returned from it, its bytes, and
+  // dropping it (the matcher does after the runs that share it, before its refine stage).
+  int memo_hits() const;
+  std::size_t memo_bytes_used() const;
+  void clear_memo() const;
 
  private:
   const Mesh& mesh_;
   GeodesicFieldOptions options_;
   std::unique_ptr<HeatGeodesicSolver> heat_;
   std::unique_ptr<ExactGeodesicSolver> exact_;
+  mutable std::mutex memo_mutex_;
+  mutable std::unordered_map<int, Eigen::VectorXd> memo_;
+  mutable std::size_t memo_used_ = 0;
+  mutable int memo_hits_ = 0;
 };
 
 }  // namespace meshmatch

@@ -74,6 +74,7 @@ struct TrilaterationResult {
   std::vector<int> anchors_used;       // indices into the anchors of the last iteration
   std::vector<double> anchor_distortion;  // per anchor, mean |d_S(a_i, a_j) − d_T(b_i, b_j)| of the last iteration
   int fields_computed = 0;                // target fields computed over all iterations
+  double field_seconds = 0;               // wall-clock seconds spent computing them (the rest: the maps)
 };
 
 using RowMatrixXf = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;

@@ -38,6 +38,7 @@
 
 #include <meshmatch/geodesic/geodesic_bounds.h>
 #include <meshmatch/geodesic/geodesic_trilateration.h>
+#include <meshmatch/util/profile.h>
 #include <meshmatch/spectral/green_alignment.h>
 #include <meshmatch/maps/map_orientation.h>
 #include <meshmatch/maps/map_refinement.h>
@@ -90,6 +91,12 @@ struct MatchOptions {
   // The landmark fields are farthest-point samples, sequential within a shape, so this is the
   // prepare stage's only parallelism.
   int parallel_prepare_max_vertices = 30000;
+  // Bytes per shape of single-source geodesic fields kept by source vertex while the runs from
+  // the features on are made (GeodesicFieldOptions::memo_bytes; dropped before the refine
+  // stage): landmark, feature and trilateration fields share sources, also between the two
+  // feature-set runs (5k FAUST pair: 63 of 369 fields). The same values, so the same maps.
+  // 0: off.
+  std::size_t field_memo_bytes = std::size_t(32) << 20;
   // A shape without triangles (a point cloud) is meshed over its points first
   // (point_cloud_mesh.h: local tangent-plane Delaunay umbrellas); its map is still per point.
   PointCloudMeshOptions point_cloud;
@@ -374,6 +381,9 @@ struct MatchResult {
   int trilateration_fields = 0;  // target distance fields it computed
   // With finalists: target fields computed for all of them, and taken from another's instead.
   int finalist_fields = 0, finalist_fields_shared = 0;
+  // Geodesic fields both shapes' solvers took from their memo instead of computing them
+  // (MatchOptions::field_memo_bytes), over all runs.
+  int fields_memoized = 0;
   double seconds[kMatchStages] = {0, 0, 0, 0, 0, 0};  // per MatchStage (align: with upsample_maps' interpolation)
   // > 0: that shape was a point cloud, meshed into this many triangles (MatchOptions::point_cloud)
   int source_point_cloud_faces = 0, target_point_cloud_faces = 0;
@@ -399,6 +409,14 @@ struct MatchResult {
   // The operator each shape's spectrum was computed on (MatchOptions::laplacian): kind,
   // intrinsic edge flips, tufted cover, seconds.
   LaplacianInfo source_laplacian, target_laplacian;
+  // Wall-clock seconds per sub-step (util/profile.h), in order: "prepare.source.surface",
+  // ".curvature", ".landmark_fields", ".spectrum" (both shapes, concurrently where the prepare
+  // stage runs them so), "prepare.aligner", then per feature-set run ("run1.", "run2.")
+  // "features", "qap.feature_fields", "qap.search", "qap.verify", "qap.flips", "final.pmf",
+  // "final.align", "final.trilateration_fields", "final.trilateration_maps", "final.realign",
+  // "final.scores", "score"; "refine.spectra", "refine.levels", "refine.proxy", "publish".
+  // Steps run concurrently (finalists) add their own seconds.
+  std::vector<ProfileEntry> profile;
 };
 
 class Matcher {
@@ -463,7 +481,7 @@ class Matcher {
   // final_map: both dense maps, on options.threads (else the forward map only, serially: the
   // verifications run in parallel).
   AlignmentResult align(const std::vector<std::pair<int, int>>& sparse, const std::vector<std::pair<int, int>>& dense,
-                        int iterations, int rounds, const std::function<bool(double)>& progress, bool final_map) const;
+                        int iterations, int rounds, const std::function<bool(double)>& progress, bool final_map, int threads = -1) const;
   bool competes(std::size_t q) const;
   double pmf_for(int solution, std::vector<std::pair<int, int>>& sparse, std::vector<std::pair<int, int>>& dense) const;
   // `checkpoint`, if given, sees the map after the alignment, before the trilateration (only
@@ -471,6 +489,14 @@ class Matcher {
   // MatchOptions::refine: the final maps made precise (core/include/meshmatch/maps/map_refinement.h).
   void stage_refine();
   bool align_final(FinalStage& f, const std::function<bool(const std::vector<int>& s2t, const std::vector<int>& t2s)>& checkpoint) const;
+  // align_final's steps (the finalists run them in phases, choose_among_finalists):
+  // whether the trilateration runs; the alignment (threads for its dense maps, −1:
+  // options.threads); the trilateration (field_cache_; sequential); the re-alignment from its
+  // map, `moved` and the user's pairs.
+  bool trilaterates() const;
+  void final_alignment(FinalStage& f, int threads, const std::function<bool(double)>& progress) const;
+  TrilaterationResult final_trilateration(FinalStage& f, const std::function<bool(double)>& progress) const;
+  void final_realignment(FinalStage& f, TrilaterationResult&& tr, int threads, const std::function<bool(double)>& progress) const;
   bool report(MatchStage s, double f) const;
   std::vector<std::pair<int, double>> rank_candidates() const;
   void choose_among_finalists();
@@ -492,6 +518,8 @@ class Matcher {
   int run_of_two_ = 0;
   double neighbourhood_ = -1;  // the current run's feature neighbourhood (< 0: options_.features')
   TrilaterationFieldCache* field_cache_ = nullptr;  // target fields shared by the finalists' trilaterations
+  mutable Profile profile_;  // MatchResult::profile of the current run()
+  std::string run_prefix() const { return run_of_two_ == 2 ? "run2." : "run1."; }
   MatchResult result_;  // in the matched components' vertex indices
   // MatchOptions::largest_component: where a shape is not matched whole, result_ with every
   // vertex index taken back to the inputs' (publish()).
