@@ -34,7 +34,7 @@ Eigen::VectorXd GeodesicFieldSolver::field(const std::vector<int>& sources) cons
   if (memo) {
     const std::size_t b = static_cast<std::size_t>(d.size()) * sizeof(double);
     std::lock_guard<std::mutex> lock(memo_mutex_);
-    if (memo_used_ + b <= options_.memo_bytes && memo_.emplace(sources.front(), d).second) memo_used_ += b;
+    if (memo_recording_ && memo_used_ + b <= options_.memo_bytes && memo_.emplace(sources.front(), d).second) memo_used_ += b;
   }
   return d;
 }
@@ -47,6 +47,11 @@ int GeodesicFieldSolver::memo_hits() const {
 std::size_t GeodesicFieldSolver::memo_bytes_used() const {
   std::lock_guard<std::mutex> lock(memo_mutex_);
   return memo_used_;
+}
+
+void GeodesicFieldSolver::set_memo_recording(bool on) const {
+  std::lock_guard<std::mutex> lock(memo_mutex_);
+  memo_recording_ = on;
 }
 
 void GeodesicFieldSolver::clear_memo() const {

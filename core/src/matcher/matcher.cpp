@@ -526,7 +526,13 @@ const MatchResult& Matcher::run() {
       int pairs;
     };
     run_of_two_ = 1;
+    // The second run asks for many of the first run's feature and trilateration fields again
+    // (MatchOptions::field_memo_bytes): the first run's are kept, the second's are not.
+    s_->geodesics->set_memo_recording(true);
+    t_->geodesics->set_memo_recording(true);
     match_from_features();
+    s_->geodesics->set_memo_recording(false);
+    t_->geodesics->set_memo_recording(false);
     RunState first{result_, s_->samples, t_->samples, s_->sample_distances, t_->sample_distances, s_->feature_fields,
                    t_->feature_fields, s_->feature_distances, t_->feature_distances, qam_sigma_, qam_pairs_};
     const FeatureSetRun a = score_run(first.ss, first.sd, first.ts, first.td);

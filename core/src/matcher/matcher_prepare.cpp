@@ -159,6 +159,7 @@ void prepare_fields(Matcher::Shape& s, const char* name, double area, const Matc
   lo.seed = 1;
   lo.progress = landmark_progress;
   ProfileTimer landmarks(&profile, step + "landmark_fields");
+  s.geodesics->set_memo_recording(false);  // (run() records its first run's fields)
   s.bounds = std::make_unique<GeodesicBounds>(landmark_bounds(*s.geodesics, lo).bounds);
   landmarks.stop();
   ProfileTimer spectrum(&profile, step + "spectrum");

@@ -130,26 +130,39 @@ void add_functional(Normal& N, const std::vector<std::pair<Eigen::VectorXd, Eige
   }
 }
 
-Eigen::VectorXd solve_normal(const Normal& N, const std::vector<char>& active) {
+// solve_normal's storage, kept across an alignment's iterations (the same sizes every time:
+// no allocation per iteration, which in the threaded WASM build serialized the finalists'
+// alignments on the allocator's lock).
+struct NormalWorkspace {
   std::vector<int> map;
+  Eigen::MatrixXd H;
+  Eigen::VectorXd g, y, x;
+  Eigen::LDLT<Eigen::MatrixXd> ldlt;
+};
+
+const Eigen::VectorXd& solve_normal(const Normal& N, const std::vector<char>& active, NormalWorkspace& w) {
+  w.map.clear();
   for (int i = 0; i < static_cast<int>(active.size()); ++i)
-    if (active[static_cast<std::size_t>(i)]) map.push_back(i);
+    if (active[static_cast<std::size_t>(i)]) w.map.push_back(i);
+  const std::vector<int>& map = w.map;
   const int m = static_cast<int>(map.size());
-  Eigen::MatrixXd H(m, m);
-  Eigen::VectorXd g(m);
-  for (int a = 0; a < m; ++a) {
-    g[a] = N.g[map[static_cast<std::size_t>(a)]];
-    for (int b = 0; b < m; ++b) H(a, b) = N.H(map[static_cast<std::size_t>(a)], map[static_cast<std::size_t>(b)]);
-  }
+  Eigen::MatrixXd& H = w.H;
+  Eigen::VectorXd& g = w.g;
+  H.resize(m, m);
+  g.resize(m);
+  for (int b = 0; b < m; ++b)
+    for (int a = 0; a < m; ++a) H(a, b) = N.H(map[static_cast<std::size_t>(a)], map[static_cast<std::size_t>(b)]);
+  for (int a = 0; a < m; ++a) g[a] = N.g[map[static_cast<std::size_t>(a)]];
   // A tiny ridge keeps unconstrained directions at 0 rather than undefined.
   const double ridge = 1e-12 * std::max(1.0, H.diagonal().cwiseAbs().maxCoeff());
   H.diagonal().array() += ridge;
-  Eigen::LDLT<Eigen::MatrixXd> ldlt(H);
-  if (ldlt.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "Green's alignment: the normal equations are singular");
-  const Eigen::VectorXd y = ldlt.solve(-g);
-  Eigen::VectorXd x = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(active.size()));
-  for (int a = 0; a < m; ++a) x[map[static_cast<std::size_t>(a)]] = y[a];
-  return x;
+  w.ldlt.compute(H);
+  if (w.ldlt.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "Green's alignment: the normal equations are singular");
+  g = -g;
+  w.y = w.ldlt.solve(g);
+  w.x.setZero(static_cast<Eigen::Index>(active.size()));
+  for (int a = 0; a < m; ++a) w.x[map[static_cast<std::size_t>(a)]] = w.y[a];
+  return w.x;
 }
 
 using KDTree = nanoflann::KDTreeEigenMatrixAdaptor<RowMat, -1, nanoflann::metric_L2, true>;
@@ -168,6 +181,39 @@ std::vector<int> nearest(const KDTree& tree, const RowMat& queries) {
 std::vector<int> nearest(const RowMat& data, const RowMat& queries) {
   KDTree tree(static_cast<std::size_t>(data.cols()), std::cref(data), 10);
   return nearest(tree, queries);
+}
+
+// nearest(data, queries) without building a tree, for few queries against points that change
+// every iteration (the moved source embedding, Eq. 5.28): each squared distance summed exactly
+// as nanoflann's L2 metric sums it (groups of four, then the rest), the first of equal
+// distances kept, and a point dropped once its partial sum exceeds the best (partial sums of
+// squares only grow): the k-d tree's exact answers, without an O(n log n) build and its many
+// small allocations per iteration (the threaded WASM build's allocator takes a lock for each).
+void nearest_exhaustive(const RowMat& data, const RowMat& queries, std::vector<int>& out) {
+  const Eigen::Index n = data.rows(), dim = data.cols();
+  out.assign(static_cast<std::size_t>(queries.rows()), 0);
+  for (Eigen::Index i = 0; i < queries.rows(); ++i) {
+    const double* q = queries.row(i).data();
+    double best = std::numeric_limits<double>::infinity();
+    Eigen::Index arg = 0;
+    for (Eigen::Index p = 0; p < n; ++p) {
+      const double* x = data.row(p).data();
+      double r = 0;
+      Eigen::Index d = 0;
+      for (; d + 3 < dim; d += 4) {
+        const double e0 = q[d] - x[d], e1 = q[d + 1] - x[d + 1], e2 = q[d + 2] - x[d + 2], e3 = q[d + 3] - x[d + 3];
+        r += e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3;
+        if (r > best) break;
+      }
+      if (r > best) continue;
+      for (; d < dim; ++d) {
+        const double e0 = q[d] - x[d];
+        r += e0 * e0;
+      }
+      if (r < best) best = r, arg = p;
+    }
+    out[static_cast<std::size_t>(i)] = static_cast<int>(arg);
+  }
 }
 
 }  // namespace
@@ -312,7 +358,8 @@ AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, 
     for (int i = 0; i < d * d; ++i) Ne.H(i, i) += opt.epsilon;
     std::vector<char> active(static_cast<std::size_t>(U), 0);
     for (int i = 0; i < d * d; ++i) active[static_cast<std::size_t>(i)] = 1;
-    const Eigen::VectorXd x = solve_normal(Ne, active);
+    NormalWorkspace w0;
+    const Eigen::VectorXd x = solve_normal(Ne, active, w0);
     unpack(x);
     res.energy.push_back(Ne.energy(x));
     if (opt.progress && !opt.progress(0, res.energy.back())) throw Error(ErrorKind::Cancelled, "alignment cancelled");
@@ -325,15 +372,25 @@ AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, 
   if (opt.alpha <= 0)
     for (int i = 0; i < d; ++i) all[static_cast<std::size_t>(d * d + d + i)] = 0;
   std::vector<std::pair<int, int>> previous;  // the last iteration's correspondences
+  // The normal equations of the constraints every iteration shares (C0, the functional ones),
+  // summed once; each iteration starts from a copy (the same sums in the same order as
+  // adding them afresh: the same bits).
+  Normal base(d), Ne(d);
+  add_points(base, Gs, Gt, C0, lam_s, lam_t, opt.alpha, true);
+  add_functional(base, fh, lam_s, lam_t, opt.alpha, true);
+  NormalWorkspace work;
+  RowMat moved_all(Gs.rows(), d);  // (match_to_all) the moved source embedding
+  std::vector<int> bwd;
   for (int it = 1; it <= opt.iterations; ++it) {
     // Eq. 5.28 between the sample sets, both directions.
     for (std::size_t i = 0; i < res.samples_source.size(); ++i)
       Ss.row(static_cast<Eigen::Index>(i)) = (res.B * Gs.row(res.samples_source[i]).transpose() + res.t).transpose();
     std::vector<std::pair<int, int>> C1;
     if (opt.match_to_all) {
-      const RowMat moved_all = (Gs * res.B.transpose()).rowwise() + res.t.transpose();
+      moved_all.noalias() = Gs * res.B.transpose();
+      moved_all.rowwise() += res.t.transpose();
       const std::vector<int> fwd = nearest(*m.target_tree, Ss);
-      const std::vector<int> bwd = nearest(moved_all, St);
+      nearest_exhaustive(moved_all, St, bwd);
       for (std::size_t i = 0; i < fwd.size(); ++i) C1.emplace_back(res.samples_source[i], fwd[i]);
       for (std::size_t j = 0; j < bwd.size(); ++j) C1.emplace_back(bwd[j], res.samples_target[j]);
     } else {
@@ -352,12 +409,12 @@ AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, 
       }
       break;
     }
-    // Eq. 5.29.
-    Normal Ne(d);
-    add_points(Ne, Gs, Gt, C0, lam_s, lam_t, opt.alpha, true);
-    add_functional(Ne, fh, lam_s, lam_t, opt.alpha, true);
+    // Eq. 5.29: the fixed constraints' part, then this iteration's correspondences.
+    Ne.H = base.H;
+    Ne.g = base.g;
+    Ne.c = base.c;
     add_points(Ne, Gs, Gt, C1, lam_s, lam_t, opt.alpha, true);
-    const Eigen::VectorXd x = solve_normal(Ne, all);
+    const Eigen::VectorXd& x = solve_normal(Ne, all, work);
     unpack(x);
     res.energy.push_back(Ne.energy(x));
     if (opt.progress && !opt.progress(it, res.energy.back())) throw Error(ErrorKind::Cancelled, "alignment cancelled");

@@ -840,3 +840,62 @@ TEST_CASE("matcher: a symmetric flip among the finalists is stopped only by a wi
   CHECK(fpf >= 0.85);
   CHECK(fd >= 0.95);
 }
+
+TEST_CASE("matcher: the same maps on one thread and on two, with and without the field memo; the profile names every sub-step", "[matcher]") {
+  // The finalists run in phases on all threads (alignments, re-alignments and scores in
+  // parallel, the trilaterations in rank order) and fields come from the memo where a source
+  // repeats: neither may change a map. The page's default pair (3.4k vertices, two runs, four
+  // finalists).
+  const Mesh S = read_mesh_file(std::string(MESHMATCH_SOURCE_DIR) + "/web/assets/default_a.glb");
+  const Mesh T = read_mesh_file(std::string(MESHMATCH_SOURCE_DIR) + "/web/assets/default_b.glb");
+  MatchOptions one;
+  one.finalist_margin = 10;  // every competing hypothesis a finalist (by default this pair has none)
+  one.finalist_prune_ratio = 100;  // and none stopped at the checkpoint
+  one.threads = 1;
+  one.field_memo_bytes = 0;
+  Matcher m1(S, T, one);
+  const MatchResult a = m1.run();
+  REQUIRE(a.feature_sets.size() == 2);
+  REQUIRE(a.finalists.size() >= 2);
+  CHECK(a.fields_memoized == 0);
+  MatchOptions two = one;
+  two.threads = 2;
+  two.field_memo_bytes = MatchOptions{}.field_memo_bytes;
+  Matcher m2(S, T, two);
+  const MatchResult& b = m2.run();
+  CHECK(b.fields_memoized > 0);
+  CHECK(b.source_to_target == a.source_to_target);
+  CHECK(b.target_to_source == a.target_to_source);
+  CHECK(b.chosen == a.chosen);
+  CHECK(b.finalists == a.finalists);
+  CHECK(b.feature_set == a.feature_set);
+  CHECK(b.finalist_fields_shared == a.finalist_fields_shared);
+  for (std::size_t q = 0; q < a.final_cycle.size(); ++q)
+    if (std::isfinite(a.final_cycle[q])) CHECK(b.final_cycle[q] == a.final_cycle[q]);
+  REQUIRE(b.source_to_target_points.size() == a.source_to_target_points.size());
+  for (std::size_t v = 0; v < a.source_to_target_points.size(); ++v) {
+    CHECK(b.source_to_target_points[v].face == a.source_to_target_points[v].face);
+    CHECK(b.source_to_target_points[v].b[1] == a.source_to_target_points[v].b[1]);
+  }
+  // The profile: each sub-step once by name, every stage represented, no negative seconds;
+  // the prepare and refine entries lie within their stages' seconds.
+  auto find = [&](const std::string& name) {
+    for (const ProfileEntry& e : b.profile)
+      if (e.name == name) return &e;
+    return static_cast<const ProfileEntry*>(nullptr);
+  };
+  for (const char* name : {"prepare.source.surface", "prepare.target.landmark_fields", "prepare.source.spectrum", "prepare.aligner",
+                           "run1.features", "run1.qap.feature_fields", "run1.qap.search", "run1.qap.verify", "run1.final.align",
+                           "run1.final.trilateration_fields", "run1.final.realign", "run1.final.scores", "run2.features",
+                           "run2.final.align", "refine.spectra", "refine.levels", "publish"}) {
+    INFO(name);
+    CHECK(find(name) != nullptr);
+  }
+  for (std::size_t i = 0; i < b.profile.size(); ++i) {
+    CHECK(b.profile[i].seconds >= 0);
+    CHECK(b.profile[i].count >= 1);
+    for (std::size_t j = i + 1; j < b.profile.size(); ++j) CHECK(b.profile[i].name != b.profile[j].name);
+  }
+  CHECK(find("prepare.source.landmark_fields")->seconds <= b.seconds[0]);
+  CHECK(find("refine.spectra")->seconds + find("refine.levels")->seconds <= b.seconds[5] + 1e-9);
+}

@@ -208,3 +208,43 @@ TEST_CASE("a point cloud aligns to a shuffled mesh copy", "[green][pointcloud]")
   INFO("mean Euclidean error " << err << " (mean edge ~0.08)");
   CHECK(err < 0.1);
 }
+
+TEST_CASE("Green's alignment: once its correspondences repeat, further iterations change nothing", "[green]") {
+  // The iterations stop at an exact fixed point (the same correspondences give the same normal
+  // equations): then the result of I iterations is the result of any I' > I, bit for bit, and
+  // the energy curve has I + 1 entries, constant from the fixed point on.
+  const Mesh a = blob(3);
+  Mesh b = blob(3);
+  for (Eigen::Index i = 0; i < b.V.rows(); ++i) b.V(i, 2) *= 1.0 + 0.1 * b.V(i, 0);
+  const SpectralShape M = spectral_shape(a, 20), N = spectral_shape(b, 20);
+  const std::vector<std::pair<int, int>> C = {{0, 0}, {100, 100}, {400, 400}, {600, 600}};
+  const GreenAligner aligner(M, N, AlignmentOptions{});
+  AlignmentOptions o;
+  o.iterations = 40;
+  const AlignmentResult r40 = aligner.solve(C, {}, o);
+  REQUIRE(r40.energy.size() == 41);
+  // Where it became constant (the fixed point), and that it did well before 40 iterations.
+  std::size_t fixed = r40.energy.size() - 1;
+  while (fixed > 1 && r40.energy[fixed - 1] == r40.energy.back()) --fixed;
+  REQUIRE(fixed < 30);
+  o.iterations = 80;
+  const AlignmentResult r80 = aligner.solve(C, {}, o);
+  REQUIRE(r80.energy.size() == 81);
+  CHECK((r80.B - r40.B).norm() == 0.0);
+  CHECK((r80.t - r40.t).norm() == 0.0);
+  CHECK(r80.source_to_target == r40.source_to_target);
+  CHECK(r80.target_to_source == r40.target_to_source);
+  for (std::size_t i = fixed; i < r80.energy.size(); ++i) CHECK(r80.energy[i] == r40.energy.back());
+  // Fewer iterations than the fixed point needs: a different (earlier) state, and progress is
+  // reported once per iteration either way.
+  o.iterations = static_cast<int>(fixed) - 1;
+  int calls = 0;
+  o.progress = [&](int, double) { return ++calls, true; };
+  const AlignmentResult early = aligner.solve(C, {}, o);
+  CHECK(calls == o.iterations + 1);
+  CHECK(early.energy.size() == fixed);
+  o.iterations = 60;
+  calls = 0;
+  aligner.solve(C, {}, o);
+  CHECK(calls == 61);
+}

@@ -53,6 +53,10 @@ class GeodesicFieldSolver {
   int memo_hits() const;
   std::size_t memo_bytes_used() const;
   void clear_memo() const;
+  // Whether fields computed from now on are kept (lookups always are); on by default. The
+  // matcher keeps only its first run's feature and trilateration fields, which the second run
+  // asks for again (its landmark fields are not asked for twice often enough to pay for it).
+  void set_memo_recording(bool on) const;
 
  private:
   const Mesh& mesh_;
@@ -63,6 +67,7 @@ class GeodesicFieldSolver {
   mutable std::unordered_map<int, Eigen::VectorXd> memo_;
   mutable std::size_t memo_used_ = 0;
   mutable int memo_hits_ = 0;
+  mutable bool memo_recording_ = true;
 };
 
 }  // namespace meshmatch

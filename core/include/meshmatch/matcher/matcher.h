@@ -91,11 +91,11 @@ struct MatchOptions {
   // The landmark fields are farthest-point samples, sequential within a shape, so this is the
   // prepare stage's only parallelism.
   int parallel_prepare_max_vertices = 30000;
-  // Bytes per shape of single-source geodesic fields kept by source vertex while the runs from
-  // the features on are made (GeodesicFieldOptions::memo_bytes; dropped before the refine
-  // stage): landmark, feature and trilateration fields share sources, also between the two
-  // feature-set runs (5k FAUST pair: 63 of 369 fields). The same values, so the same maps.
-  // 0: off.
+  // Bytes per shape of the first feature-set run's feature and trilateration fields, kept by
+  // source vertex for the second run, which asks for many of them again
+  // (GeodesicFieldOptions::memo_bytes; dropped before the refine stage; only where both runs
+  // are made). The same values, so the same maps: FAUST 5k pair 49 fields fewer, 0.24 s
+  // natively, the peak heap unchanged (bench/README "Speed"). 0: off.
   std::size_t field_memo_bytes = std::size_t(32) << 20;
   // A shape without triangles (a point cloud) is meshed over its points first
   // (point_cloud_mesh.h: local tangent-plane Delaunay umbrellas); its map is still per point.
