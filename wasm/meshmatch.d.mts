@@ -627,8 +627,26 @@ export interface Match {
   qap: { lowerBound: number; upperBound: number; gap: number; certified: boolean; nodes: number; searchSeconds: number; history: QapHistory };
   /** Per stage (of the latest run of each), and their sum (refine: 0 when off). */
   seconds: { prepare: number; features: number; qap: number; pmf: number; align: number; refine: number; total: number };
+  /**
+   * Wall seconds per sub-step of the latest match / rematch, in order of first appearance:
+   * 'prepare.source.surface', '….curvature', '….landmark_fields', '….spectrum' (and the
+   * target's), 'prepare.aligner', then per feature-set run ('run1.', 'run2.') 'features',
+   * 'qap.feature_fields', 'qap.search', 'qap.verify', 'qap.flips', 'final.pmf', 'final.align',
+   * 'final.trilateration_fields', 'final.trilateration_maps', 'final.realign', 'final.scores',
+   * 'score'; 'refine.spectra', 'refine.levels', 'refine.proxy', 'publish'. Steps that ran
+   * concurrently (the finalists, the two shapes) each add their own seconds.
+   */
+  profile: ProfileEntry[];
   /** The operators the two shapes' spectra were computed on (option laplacian). */
   laplacian: LaplacianPairReport;
+}
+
+/** One sub-step of Match.profile. */
+export interface ProfileEntry {
+  name: string;
+  /** wall seconds, summed over `count` times it ran */
+  seconds: number;
+  count: number;
 }
 
 export interface MatchedPart {

@@ -24,6 +24,14 @@ export const STAGES = ['prepare', 'features', 'qap', 'pmf', 'align', 'refine'];
 const RERUN_STAGES = new Set(['pmf', 'align', 'refine']);
 const MAX_PROGRESS = 5000; // progress events kept in the hook
 
+const FAST_NOTE = 'about half the time; accuracy cost: see bench/README "Speed"';
+// The "speed" setting: the match options of each choice and what the fast one costs, measured
+// (bench/README "Speed": 45 held-out and fresh pairs of TOSCA, FAUST, SCAPE and SHREC'07).
+export const SPEEDS = {
+  precise: { options: {}, note: '' },
+  fast: { options: { secondFeatureSet: false, finalists: 2 }, note: FAST_NOTE },
+};
+
 export function createMatchUi(ctx) {
   const $ = (id) => document.getElementById(id);
   const ui = {
@@ -33,6 +41,7 @@ export function createMatchUi(ctx) {
     selS: $('match-source'), selT: $('match-target'), slotS: $('slot-source'), slotT: $('slot-target'),
     fileS: $('match-file-source'), fileT: $('match-file-target'), files: $('match-files'),
     run: $('match-run'), cancel: $('match-cancel'), status: $('match-status'), stages: $('match-stages'),
+    speed: $('match-speed'), speedNote: $('match-speed-note'),
     summary: $('match-summary'), plot: $('match-plot'), solutions: $('solutions'),
     corrList: $('corr-list'), corrCount: $('corr-count'), corrPending: $('corr-pending'),
     rerun: $('match-rerun'), resetEdits: $('match-reset-edits'),
@@ -64,6 +73,8 @@ export function createMatchUi(ctx) {
     edits: { added: [], removed: [] },
     exports: null,        // { csv, json, report } blob URLs
     display: 'both', lines: true, linked: true,
+    speed: null,          // the setting of the match shown ('precise' | 'fast'; rematches keep it)
+    speedSetting: 'precise', // the speed select's value
     // The "precise map (refined)" toggle: true shows the result's refined map (its vertex-to-point
     // map when it has one), false the map before refinement, computed on first use by a second
     // match with refine: false (then freed). shown: which map coloured the target; transfer:
@@ -94,6 +105,7 @@ export function createMatchUi(ctx) {
     added: new Map(), removed: new Set(), appliedSig: '',
     pending: null, selectedCorr: null, hoverCorr: null,
     display: 'both', lines: true, linked: true,
+    resultSpeed: 'precise',  // the speed setting the result shown was matched with
     geomS: null, geomT: null, builtFor: null,
     occlusion: new Map(), occlusionTimer: 0, overlayPending: false,
     exportUrls: [],
@@ -418,7 +430,7 @@ export function createMatchUi(ctx) {
     const t0 = performance.now();
     let u = null;
     try {
-      u = await eng.match(st.source.id, st.target.id, { refine: false, onProgress, signal: job.abort.signal });
+      u = await eng.match(st.source.id, st.target.id, { ...SPEEDS[st.resultSpeed ?? 'precise'].options, refine: false, onProgress, signal: job.abort.signal });
       if (!mine()) return;
       // The same hypothesis and edits as the result shown (the refine stage never changes the
       // choice, so a plain match normally picks the same one; a rematch's result needs rematch).
@@ -498,7 +510,9 @@ export function createMatchUi(ctx) {
     const { token, abort } = beginRun('match', 'matching…');
     const t0 = performance.now();
     try {
-      const r = await eng.match(src.id, tgt.id, { onProgress: (p) => { if (token === st.token) onStageProgress(p); }, signal: abort.signal });
+      const speed = SPEEDS[ui.speed?.value] ? ui.speed.value : 'precise';
+      const r = await eng.match(src.id, tgt.id, { ...SPEEDS[speed].options, onProgress: (p) => { if (token === st.token) onStageProgress(p); }, signal: abort.signal });
+      hook.match.speed = speed;
       if (token !== st.token) { eng.freeMatch?.(r.id).catch(() => {}); return; }
       if (old && old.id !== r.id) eng.freeMatch?.(old.id).catch(() => {});
       st.result = r;
@@ -506,6 +520,7 @@ export function createMatchUi(ctx) {
       st.resultKind = 'match';
       st.resultEdits = null;
       st.resultFor = `${src.key}>${tgt.key}`;
+      st.resultSpeed = speed;
       st.firstSeconds = { ...r.seconds };
       st.wall = (performance.now() - t0) / 1000;
       st.added.clear();
@@ -644,6 +659,10 @@ export function createMatchUi(ctx) {
       components: r.components ? { source: { ...r.components.source }, target: { ...r.components.target } } : null,
       refinement: r.refinement ? { ...r.refinement } : null,
       points: { source: r.sourceToTargetPoints?.faces.length ?? 0, target: r.targetToSourcePoints?.faces.length ?? 0 },
+      // the speed setting's effect: feature-set runs made, finalists given the final stage
+      featureSets: r.featureSets?.length ?? 0,
+      finalists: Array.from(r.finalCycle ?? []).filter((x) => Number.isFinite(x)).length,
+      speed: st.resultSpeed,
     };
     // plain words first, the numbers in a "details" disclosure that stays open once opened
     renderSummary(ui.summary, r, { names: { source: st.source?.name ?? 'the source', target: st.target?.name ?? 'the target' }, wall: st.wall }).open = wasOpen;
@@ -656,6 +675,7 @@ export function createMatchUi(ctx) {
     const have = Boolean(eng && st.source && st.target);
     const r = currentResult();
     ui.run.disabled = !have || busy();
+    ui.speed.disabled = busy();
     ui.run.textContent = r ? 'Match again' : 'Match';
     ui.cancel.disabled = !busy();
     ui.selS.disabled = ui.selT.disabled = !eng || ctx.entries().length === 0;
@@ -680,6 +700,9 @@ export function createMatchUi(ctx) {
   }
 
   // ---------------------------------------------------------------- wiring
+  const renderSpeedNote = () => { ui.speedNote.textContent = SPEEDS[ui.speed.value]?.note ?? ''; hook.match.speedSetting = ui.speed.value; };
+  ui.speed.addEventListener('change', renderSpeedNote);
+  renderSpeedNote();
   ui.selS.addEventListener('change', () => { const e = ctx.entry(ui.selS.value); if (e) { ctx.clearError(); setSlots(e, null); } });
   ui.selT.addEventListener('change', () => { const e = ctx.entry(ui.selT.value); if (e) { ctx.clearError(); setSlots(null, e); } });
   const pickFile = (input, side) => input.addEventListener('change', () => {

@@ -522,6 +522,33 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     assert.match(await page.locator('[data-testid=caption-target]').innerText(), /rest\.glb/);
   });
 
+  test('the speed setting: "fast" matches with one feature set and at most 2 finalists, says what it costs; "precise" is the default', async () => {
+    assert.equal(await page.locator('[data-testid=match-speed]').inputValue(), 'precise');
+    assert.equal((await page.locator('[data-testid=match-speed-note]').innerText()).trim(), '');
+    const before = await match();
+    assert.equal(before.result.speed, 'precise');
+    assert.equal(before.result.featureSets, 2, 'the default pair: both feature-set runs');
+    await page.locator('[data-testid=match-speed]').selectOption('fast');
+    assert.match(await page.locator('[data-testid=match-speed-note]').innerText(), /accuracy/);
+    const runs = before.runs;
+    await page.locator('[data-testid=match-run]').click();
+    await waitDone(runs);
+    const m = await match();
+    assert.equal(m.speed, 'fast');
+    assert.equal(m.result.speed, 'fast');
+    assert.equal(m.result.featureSets, 0, 'one run: no feature-set comparison');
+    assert.ok(m.result.finalists <= 2, `finalists ${m.result.finalists}`);
+    const d = await data();
+    assert.ok(indexAccuracy(d.sourceToTarget, d.targetPositions) > 0.6);
+    // back to precise: the same result as the first visit's
+    await page.locator('[data-testid=match-speed]').selectOption('precise');
+    await page.locator('[data-testid=match-run]').click();
+    await waitDone(runs + 1);
+    const p = await match();
+    assert.equal(p.result.speed, 'precise');
+    assert.equal(p.result.featureSets, 2);
+  });
+
   test('one mesh dropped on the target view replaces the target only', async () => {
     const runs = (await match()).runs;
     await drop('[data-testid=canvas-target]', [['bent2.glb', GLB_B]]);

@@ -130,6 +130,15 @@ for (const build of BUILDS) {
       assert.ok(m.dense.length >= m.sparse.length);
       for (const k of [...STAGES, 'total']) assert.ok(m.seconds[k] >= 0, k);
       assert.ok(Math.abs(m.seconds.total - STAGES.reduce((s, k) => s + m.seconds[k], 0)) < 1e-9);
+      // The profile: every stage's sub-steps once by name, with their seconds and counts.
+      const names = m.profile.map((e) => e.name);
+      assert.equal(new Set(names).size, names.length, 'each sub-step once');
+      for (const n of ['prepare.source.landmark_fields', 'prepare.target.spectrum', 'prepare.aligner', 'run1.features', 'run1.qap.search',
+        'run1.final.align', 'run1.final.trilateration_fields', 'refine.spectra', 'refine.levels', 'publish'])
+        assert.ok(names.includes(n), `profile has ${n}: ${names.join(', ')}`);
+      for (const e of m.profile) assert.ok(e.seconds >= 0 && Number.isInteger(e.count) && e.count >= 1, JSON.stringify(e));
+      const sum = (p) => m.profile.filter((e) => e.name.startsWith(p)).reduce((s, e) => s + e.seconds, 0);
+      assert.ok(sum('refine.spectra') + sum('refine.levels') <= m.seconds.refine + 1e-9);
       // The final map was trilaterated from the 70 % most consistent of the landmarks.
       assert.ok(m.trilateration.anchors >= 3, `${m.trilateration.anchors} anchors`);
       assert.ok(m.trilateration.moved >= 0 && m.trilateration.moved <= 1);
