@@ -9,8 +9,8 @@
 //
 // DIR: a checkout of the baseline revision built like this one (DIR/build/native/meshmatch and
 // DIR/dist/meshmatch/meshmatch.mjs): `bash scripts/build_baseline.sh REV DIR` makes one.
-// --fast: today's binary also with the page's "fast" setting (one feature set, two finalists:
-// secondFeatureSet false, finalists 2; CLI --one-feature-set --finalists 2); its maps differ by
+// --fast: today's binary also with the page's "fast" setting (one feature-set run:
+// secondFeatureSet false; CLI --one-feature-set); its maps differ by
 // design, so the table gives their time only (their accuracy: bench/README "Speed").
 // --profile: print today's profile of every run.
 // Native wall time includes process start and reading the meshes; WASM: the match() call
@@ -113,8 +113,8 @@ try {
     for (const build of builds) {
       const run = (who, variant) =>
         build === 'native'
-          ? runNative(who, s, t, variant === 'fast' ? ['--one-feature-set', '--finalists', '2'] : [])
-          : runWasm(who, build, s, t, variant === 'fast' ? { secondFeatureSet: false, finalists: 2 } : {});
+          ? runNative(who, s, t, variant === 'fast' ? ['--one-feature-set'] : [])
+          : runWasm(who, build, s, t, variant === 'fast' ? { secondFeatureSet: false } : {});
       const res = { baseline: [], today: [], fast: [] };
       for (let k = 0; k < repeats; ++k) {
         res.baseline.push(await run('baseline'));
@@ -139,6 +139,17 @@ const md = ['| pair | build | baseline s | today s | today ÷ baseline | maps | 
 for (const r of rows)
   md.push(`| ${r.pair} | ${r.build} | ${r.baseline.toFixed(2)} | ${r.today.toFixed(2)} | ${r.ratio.toFixed(2)} | ${r.same ? 'identical' : '**differ**'} | ` +
     `${r.peakBaseline.toFixed(0)} → ${r.peakToday.toFixed(0)} |` + (fast ? ` ${r.fast.toFixed(2)} |` : ''));
+// Today's profile per pair, one column per build (MatchResult::profile: wall seconds per
+// sub-step; steps that ran concurrently each count their own seconds).
+for (const name of [...new Set(rows.map((r) => r.pair))]) {
+  const rs = rows.filter((r) => r.pair === name);
+  const steps = [...new Set(rs.flatMap((r) => r.profile.map((e) => e.name)))];
+  md.push('', `Profile of today's ${name} run (seconds; ×N: times the step ran):`, '',
+    `| step | ${rs.map((r) => r.build).join(' | ')} |`, `|---|${rs.map(() => '---:').join('|')}|`);
+  for (const step of steps)
+    md.push(`| ${step} | ${rs.map((r) => { const e = r.profile.find((x) => x.name === step); return e ? `${e.seconds.toFixed(3)}${e.count > 1 ? ` ×${e.count}` : ''}` : '–'; }).join(' | ')} |`);
+  md.push(`| **wall** | ${rs.map((r) => `**${r.today.toFixed(2)}**`).join(' | ')} |`);
+}
 fs.writeFileSync(path.join(outDir, 'speed.md'), md.join('\n') + '\n');
 fs.writeFileSync(path.join(outDir, 'speed.json'), JSON.stringify(rows, null, 1));
 console.log(md.join('\n'));

@@ -29,7 +29,7 @@ const FAST_NOTE = 'about half the time; accuracy cost: see bench/README "Speed"'
 // (bench/README "Speed": 45 held-out and fresh pairs of TOSCA, FAUST, SCAPE and SHREC'07).
 export const SPEEDS = {
   precise: { options: {}, note: '' },
-  fast: { options: { secondFeatureSet: false, finalists: 2 }, note: FAST_NOTE },
+  fast: { options: { secondFeatureSet: false }, note: FAST_NOTE },
 };
 
 export function createMatchUi(ctx) {

@@ -522,7 +522,7 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     assert.match(await page.locator('[data-testid=caption-target]').innerText(), /rest\.glb/);
   });
 
-  test('the speed setting: "fast" matches with one feature set and at most 2 finalists, says what it costs; "precise" is the default', async () => {
+  test('the speed setting: "fast" matches with one feature set and says what it costs; "precise" is the default', async () => {
     assert.equal(await page.locator('[data-testid=match-speed]').inputValue(), 'precise');
     assert.equal((await page.locator('[data-testid=match-speed-note]').innerText()).trim(), '');
     const before = await match();
@@ -537,7 +537,6 @@ describe('match tab in Chromium', { timeout: 15 * 60_000 }, () => {
     assert.equal(m.speed, 'fast');
     assert.equal(m.result.speed, 'fast');
     assert.equal(m.result.featureSets, 0, 'one run: no feature-set comparison');
-    assert.ok(m.result.finalists <= 2, `finalists ${m.result.finalists}`);
     const d = await data();
     assert.ok(indexAccuracy(d.sourceToTarget, d.targetPositions) > 0.6);
     // back to precise: the same result as the first visit's

@@ -385,7 +385,7 @@ Eigen::VectorXd ExactGeodesicSolver::run(const std::vector<int>& sources, const 
     const double slack = 1e-9 * L;
     const double dC = w.sigma + norm2(cx - sx, cy - sy);
     const bool sees_C = xC >= w.b0 - slack && xC <= w.b1 + slack;
-    if (sees_C) {
+    if (sees_C && dC < dist[C] - tol) {  // (update_vertex's test first: the angle costs an atan2)
       // Back direction C→s inside the corner at C (which spans C→A .. C→B).
       const double ax = -cx, ay = -cy, qx = sx - cx, qy = sy - cy;
       const double local = std::atan2(std::abs(cross2(ax, ay, qx, qy)), ax * qx + ay * qy);

@@ -216,8 +216,13 @@ MapRefinementResult refine_maps(const Mesh& S, SpectralShape s, const Mesh& T, S
   RowMatrixXf QS, QT;
   for (std::size_t li = 0; li < levels.size(); ++li) {
     const int k = levels[li];
-    Eigen::MatrixXd C = pullback(PS, s.mass, PT, f, k);  // Φ_Sᵀ M_S Π_f Φ_T
-    Eigen::MatrixXd D = pullback(PT, t.mass, PS, g, k);  // Φ_Tᵀ M_T Π_g Φ_S
+    // The two pullbacks (and below the two queries) are independent: on two threads where
+    // allowed (each the same computation as alone: the same bits).
+    Eigen::MatrixXd C, D;
+    parallel_for(2, opt.threads, [&](int side) {
+      if (side == 0) C = pullback(PS, s.mass, PT, f, k);  // Φ_Sᵀ M_S Π_f Φ_T
+      else D = pullback(PT, t.mass, PS, g, k);            // Φ_Tᵀ M_T Π_g Φ_S
+    });
     if (opt.bijective) C = 0.5 * (C + D.transpose());
     if (opt.commutativity > 0)
       for (int i = 0; i < k; ++i)
@@ -236,8 +241,10 @@ MapRefinementResult refine_maps(const Mesh& S, SpectralShape s, const Mesh& T, S
     }
     const Eigen::MatrixXf Cf32 = C.cast<float>();
     const Eigen::MatrixXf Dg32 = (opt.bijective ? Eigen::MatrixXd(C.transpose()) : D).cast<float>();
-    QS = PS.leftCols(k) * Cf32;   // Φ_S(x) C ≈ Φ_T(f(x))
-    QT = PT.leftCols(k) * Dg32;   // Φ_T(y) Cᵀ ≈ Φ_S(g(y))
+    parallel_for(2, opt.threads, [&](int side) {
+      if (side == 0) QS = PS.leftCols(k) * Cf32;  // Φ_S(x) C ≈ Φ_T(f(x))
+      else QT = PT.leftCols(k) * Dg32;            // Φ_T(y) Cᵀ ≈ Φ_S(g(y))
+    });
     std::vector<int> nf = nearest_by_descent(QS, PT, k, rs, rt, f, opt.ring_seeds, opt.threads);
     std::vector<int> ng = nearest_by_descent(QT, PS, k, rt, rs, g, opt.ring_seeds, opt.threads);
     f.swap(nf), g.swap(ng);

@@ -103,6 +103,73 @@ void validate_match_options(const MatchOptions& o) {
   in("finalist_margin", o.finalist_margin, 0, 1e300);
 }
 
+// The refine stage's spectra computed ahead (start_background_spectra): each shape's is
+// claimed once, by the background thread or, if it has not begun it when the refine stage
+// starts, by the calling thread (so that stage never waits longer than computing both itself).
+struct Matcher::BackgroundSpectra {
+  std::thread worker;
+  std::atomic<bool> cancel{false};
+  std::atomic<bool> claimed[2] = {{false}, {false}};
+  std::atomic<bool> done{false};
+  std::atomic<double> progress[2] = {{0.0}, {0.0}};
+  SpectralShape spectra[2];
+  std::exception_ptr error;
+  ~BackgroundSpectra() {
+    cancel.store(true);
+    if (worker.joinable()) worker.join();
+  }
+};
+
+namespace {
+// One shape's spectrum for the refine stage (k_end eigenpairs, at most a third of its vertices).
+SpectralShape refine_spectrum(const Mesh& unit, const MatchOptions& o, const std::function<bool(double)>& progress) {
+  SpectrumOptions so;
+  so.tolerance = o.refine_spectrum_tolerance;
+  so.basis_factor = o.refine_basis_factor;
+  so.progress = progress;
+  LaplacianOptions lo;
+  lo.kind = o.laplacian;
+  const int k = std::max(1, std::min(o.refinement.k_end, static_cast<int>(unit.V.rows()) / 3));
+  return spectral_shape(unit, k, so, lo);
+}
+}  // namespace
+
+void Matcher::start_background_spectra() {
+  background_.reset();
+  if (!options_.refine || !options_.background_refine_spectra) return;
+  const int cap = max_threads_cap().load();
+  int threads = options_.threads > 0 ? options_.threads : default_threads();
+  if (cap > 0) threads = std::min(threads, cap);
+  const int limit = options_.parallel_prepare_max_vertices;
+  if (threads < 2 || s_->unit.V.rows() > limit || t_->unit.V.rows() > limit) return;
+  auto b = std::make_unique<BackgroundSpectra>();
+  BackgroundSpectra* p = b.get();
+  const Mesh* units[2] = {&s_->unit, &t_->unit};
+  const MatchOptions* o = &options_;
+  try {
+    // One thread that starts no others (the WASM build's pthreads are a fixed pool; the runs'
+    // parallel loops use the rest).
+    p->worker = std::thread([p, units, o]() {
+      try {
+        for (int which = 0; which < 2; ++which) {
+          if (p->claimed[which].exchange(true)) continue;
+          p->spectra[which] = refine_spectrum(*units[which], *o, [p, which](double x) {
+            p->progress[which].store(x);
+            return !p->cancel.load();
+          });
+          p->progress[which].store(1.0);
+        }
+      } catch (...) {
+        p->error = std::current_exception();
+      }
+      p->done.store(true);
+    });
+  } catch (const std::system_error&) {
+    return;  // no thread to be had: the refine stage computes them
+  }
+  background_ = std::move(b);
+}
+
 Matcher::~Matcher() = default;
 
 bool Matcher::report(MatchStage s, double f) const {
@@ -500,7 +567,17 @@ FeatureSetRun Matcher::score_run(const std::vector<int>& ss, const Eigen::Matrix
 
 const MatchResult& Matcher::run() {
   profile_.clear();
+  background_.reset();  // (a previous run()'s, before its shapes are replaced)
   stage_prepare();
+  start_background_spectra();
+  // An error or cancellation from here on stops the background thread before it leaves run().
+  struct StopBackground {
+    Matcher* m;
+    bool armed = true;
+    ~StopBackground() {
+      if (armed) m->background_.reset();
+    }
+  } stop_background{this};
   result_.feature_sets.clear();
   result_.feature_set = 0;
   neighbourhood_ = -1;
@@ -575,6 +652,7 @@ const MatchResult& Matcher::run() {
     publish();
   }
   (partial_ ? published_ : result_).profile = profile_.entries();
+  stop_background.armed = false;  // (consumed by stage_refine, or not started)
   report(MatchStage::Refine, 1.0);
   return result();
 }
@@ -587,7 +665,10 @@ void Matcher::stage_refine() {
   result_.seconds[static_cast<int>(MatchStage::Refine)] = 0;
   std::vector<int>& f = result_.source_to_target;
   std::vector<int>& g = result_.target_to_source;
-  if (!options_.refine || f.empty() || g.empty()) return;
+  if (!options_.refine || f.empty() || g.empty()) {
+    background_.reset();
+    return;
+  }
   report(MatchStage::Refine, 0);
   MatchRefinement& rep = result_.refinement;
   ProfileTimer proxy_before(&profile_, "refine.proxy");
@@ -597,24 +678,16 @@ void Matcher::stage_refine() {
   // The spectra of the unit-area shapes (k_end eigenpairs): 0 … 0.4 of the stage; the two
   // concurrently where the prepare stage runs the shapes concurrently (the target's on a second
   // thread that starts no others; progress and cancellation from this thread only).
-  const int k_end = options_.refinement.k_end;
-  LaplacianOptions lo;
-  lo.kind = options_.laplacian;
   std::atomic<double> progress[2] = {{0.0}, {0.0}};
   std::atomic<bool> cancel{false};
   const std::thread::id caller = std::this_thread::get_id();
   std::function<void()> report_both;
   auto spectrum_of = [&](const Shape& sh, int which) {
-    SpectrumOptions so;
-    so.tolerance = options_.refine_spectrum_tolerance;
-    so.basis_factor = options_.refine_basis_factor;
-    so.progress = [&, which](double x) {
+    return refine_spectrum(sh.unit, options_, [&, which](double x) {
       progress[which].store(x);
       if (std::this_thread::get_id() == caller) report_both();  // (may throw Cancelled)
       return !cancel.load();
-    };
-    const int k = std::max(1, std::min(k_end, static_cast<int>(sh.unit.V.rows()) / 3));
-    return spectral_shape(sh.unit, k, so, lo);
+    });
   };
   report_both = [&]() { report(MatchStage::Refine, 0.2 * (progress[0].load() + progress[1].load())); };
   SpectralShape ss, ts;
@@ -624,7 +697,25 @@ void Matcher::stage_refine() {
   int threads = options_.threads > 0 ? options_.threads : default_threads();
   if (cap > 0) threads = std::min(threads, cap);
   const int limit = options_.parallel_prepare_max_vertices;
-  if (threads >= 2 && s_->unit.V.rows() <= limit && t_->unit.V.rows() <= limit) {
+  if (background_) {
+    // Computed during the runs (start_background_spectra): the target's here if the background
+    // thread has not begun it, then wait for the rest, reporting and polling for cancellation.
+    BackgroundSpectra& b = *background_;
+    report_both = [&]() {
+      report(MatchStage::Refine, 0.2 * (std::max(progress[0].load(), b.progress[0].load()) + std::max(progress[1].load(), b.progress[1].load())));
+    };
+    for (int which : {1, 0})
+      if (!b.claimed[which].exchange(true)) b.spectra[which] = spectrum_of(which ? *t_ : *s_, which), progress[which].store(1.0);
+    while (!b.done.load()) {
+      report_both();
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    b.worker.join();
+    if (b.error) std::rethrow_exception(b.error);
+    ss = std::move(b.spectra[0]);
+    ts = std::move(b.spectra[1]);
+    background_.reset();
+  } else if (threads >= 2 && s_->unit.V.rows() <= limit && t_->unit.V.rows() <= limit) {
     run_both_shapes([&]() { ss = spectrum_of(*s_, 0); }, [&]() { ts = spectrum_of(*t_, 1); }, report_both, cancel);
   } else {
     ss = spectrum_of(*s_, 0);

@@ -898,4 +898,16 @@ TEST_CASE("matcher: the same maps on one thread and on two, with and without the
   }
   CHECK(find("prepare.source.landmark_fields")->seconds <= b.seconds[0]);
   CHECK(find("refine.spectra")->seconds + find("refine.levels")->seconds <= b.seconds[5] + 1e-9);
+  // The refine stage's spectra computed during the runs (on two threads) or in the stage: the
+  // same maps; and a second run() of the same matcher (its background thread restarted).
+  MatchOptions ahead = two;
+  ahead.background_refine_spectra = true;
+  Matcher m3(S, T, ahead);
+  const MatchResult& c = m3.run();
+  CHECK(c.source_to_target == a.source_to_target);
+  CHECK(c.target_to_source == a.target_to_source);
+  const std::vector<int> first = b.source_to_target;
+  const MatchResult& again = m2.run();
+  CHECK(again.source_to_target == first);
+  CHECK(again.target_to_source == a.target_to_source);
 }

@@ -91,6 +91,13 @@ struct MatchOptions {
   // The landmark fields are farthest-point samples, sequential within a shape, so this is the
   // prepare stage's only parallelism.
   int parallel_prepare_max_vertices = 30000;
+  // true: the refine stage's spectra (k_end eigenpairs per shape, the same values either way)
+  // are computed on a background thread during the feature-set runs, where threads allow two
+  // and both meshes have at most parallel_prepare_max_vertices vertices, filling the cores the
+  // runs' serial steps leave idle. Measured on FAUST 000 → 001 natively: 4.48 → 4.23 s, but the
+  // peak heap in use 60.2 → 68.0 MB (the spectra and a Lanczos basis held beside the runs' data),
+  // so off by default (bench/README "Speed").
+  bool background_refine_spectra = false;
   // Bytes per shape of the first feature-set run's feature and trilateration fields, kept by
   // source vertex for the second run, which asks for many of them again
   // (GeodesicFieldOptions::memo_bytes; dropped before the refine stage; only where both runs
@@ -488,6 +495,11 @@ class Matcher {
   // when that runs); false stops the stage there (the map stays the aligned one): returns false.
   // MatchOptions::refine: the final maps made precise (core/include/meshmatch/maps/map_refinement.h).
   void stage_refine();
+  // The refine stage's spectra depend on the prepared shapes only: run() computes them on a
+  // background thread while the runs from the features on are made (where two threads are
+  // allowed, MatchOptions::background_refine_spectra), and stage_refine takes them from there.
+  struct BackgroundSpectra;
+  void start_background_spectra();
   bool align_final(FinalStage& f, const std::function<bool(const std::vector<int>& s2t, const std::vector<int>& t2s)>& checkpoint) const;
   // align_final's steps (the finalists run them in phases, choose_among_finalists):
   // whether the trilateration runs; the alignment (threads for its dense maps, −1:
@@ -527,6 +539,8 @@ class Matcher {
   MatchResult published_;
   // The refine stage's vertex-to-point maps on the matched copies (unit faces): [0] S → T, [1] T → S.
   std::vector<SurfacePoint> unit_points_[2];
+  // (Last: destroyed first, its thread joined while the shapes it reads still exist.)
+  std::unique_ptr<BackgroundSpectra> background_;
   void publish();
   // Those points on the input's faces, one per input vertex of `from` (see publish()).
   std::vector<SurfacePoint> published_points(const std::vector<SurfacePoint>& unit_points, const Shape& from, const Shape& to,
