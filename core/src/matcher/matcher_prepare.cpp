@@ -146,8 +146,8 @@ void prepare_fields(Matcher::Shape& s, const char* name, double area, const Matc
   curvature.stop();
   GeodesicFieldOptions go;
   go.threads = o.threads;  // (the landmark fields come one at a time: no threads)
-  // (Only where the finalists and the second run repeat fields: up to finalists_max_vertices.)
-  go.memo_bytes = s.unit.V.rows() <= o.finalists_max_vertices ? o.field_memo_bytes : 0;
+  // (Only where the second run repeats fields and the memo costs no heap: MatchOptions.)
+  go.memo_bytes = s.unit.V.rows() <= std::min(o.finalists_max_vertices, o.field_memo_max_vertices) ? o.field_memo_bytes : 0;
   go.heat.laplacian.kind = o.laplacian;
   // (Point clouds' meshes too: window propagation treats their few non-manifold edges as
   // boundary, see mesh_topology.h.)

@@ -183,34 +183,39 @@ std::vector<int> nearest(const RowMat& data, const RowMat& queries) {
   return nearest(tree, queries);
 }
 
-// nearest(data, queries) without building a tree, for few queries against points that change
-// every iteration (the moved source embedding, Eq. 5.28): each squared distance summed exactly
-// as nanoflann's L2 metric sums it (groups of four, then the rest), the first of equal
-// distances kept, and a point dropped once its partial sum exceeds the best (partial sums of
-// squares only grow): the k-d tree's exact answers, without an O(n log n) build and its many
-// small allocations per iteration (the threaded WASM build's allocator takes a lock for each).
-void nearest_exhaustive(const RowMat& data, const RowMat& queries, std::vector<int>& out) {
+// nearest(data, queries) by a scan, for few queries against points that move every iteration
+// (the moved source embedding, Eq. 5.28), warm-started from `out` (the previous iteration's
+// answers, if it holds one per query): each squared distance is summed exactly as nanoflann's L2
+// metric sums it (groups of four, then the rest), a point is dropped once its partial sum
+// exceeds the best so far (partial sums of squares only grow), and of equal distances the
+// lowest index wins — the k-d tree's exact answers, without building one per iteration (the
+// warm start's small bound drops most points after their first four coordinates, the largest
+// ones of the embedding).
+void nearest_scan(const RowMat& data, const RowMat& queries, std::vector<int>& out) {
   const Eigen::Index n = data.rows(), dim = data.cols();
-  out.assign(static_cast<std::size_t>(queries.rows()), 0);
+  const bool warm = static_cast<Eigen::Index>(out.size()) == queries.rows();
+  if (!warm) out.assign(static_cast<std::size_t>(queries.rows()), 0);
+  auto distance = [&](const double* q, const double* x, double bound) {
+    double r = 0;
+    Eigen::Index d = 0;
+    for (; d + 3 < dim; d += 4) {
+      const double e0 = q[d] - x[d], e1 = q[d + 1] - x[d + 1], e2 = q[d + 2] - x[d + 2], e3 = q[d + 3] - x[d + 3];
+      r += e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3;
+      if (r > bound) return r;
+    }
+    for (; d < dim; ++d) {
+      const double e0 = q[d] - x[d];
+      r += e0 * e0;
+    }
+    return r;
+  };
   for (Eigen::Index i = 0; i < queries.rows(); ++i) {
     const double* q = queries.row(i).data();
-    double best = std::numeric_limits<double>::infinity();
-    Eigen::Index arg = 0;
+    Eigen::Index arg = warm ? out[static_cast<std::size_t>(i)] : 0;
+    double best = distance(q, data.row(arg).data(), std::numeric_limits<double>::infinity());
     for (Eigen::Index p = 0; p < n; ++p) {
-      const double* x = data.row(p).data();
-      double r = 0;
-      Eigen::Index d = 0;
-      for (; d + 3 < dim; d += 4) {
-        const double e0 = q[d] - x[d], e1 = q[d + 1] - x[d + 1], e2 = q[d + 2] - x[d + 2], e3 = q[d + 3] - x[d + 3];
-        r += e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3;
-        if (r > best) break;
-      }
-      if (r > best) continue;
-      for (; d < dim; ++d) {
-        const double e0 = q[d] - x[d];
-        r += e0 * e0;
-      }
-      if (r < best) best = r, arg = p;
+      const double r = distance(q, data.row(p).data(), best);
+      if (r < best || (r == best && p < arg)) best = r, arg = p;
     }
     out[static_cast<std::size_t>(i)] = static_cast<int>(arg);
   }
@@ -380,7 +385,7 @@ AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, 
   add_functional(base, fh, lam_s, lam_t, opt.alpha, true);
   NormalWorkspace work;
   RowMat moved_all(Gs.rows(), d);  // (match_to_all) the moved source embedding
-  std::vector<int> bwd;
+  std::vector<int> bwd;            // and the target samples' nearest points in it
   for (int it = 1; it <= opt.iterations; ++it) {
     // Eq. 5.28 between the sample sets, both directions.
     for (std::size_t i = 0; i < res.samples_source.size(); ++i)
@@ -390,7 +395,7 @@ AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, 
       moved_all.noalias() = Gs * res.B.transpose();
       moved_all.rowwise() += res.t.transpose();
       const std::vector<int> fwd = nearest(*m.target_tree, Ss);
-      nearest_exhaustive(moved_all, St, bwd);
+      nearest_scan(moved_all, St, bwd);
       for (std::size_t i = 0; i < fwd.size(); ++i) C1.emplace_back(res.samples_source[i], fwd[i]);
       for (std::size_t j = 0; j < bwd.size(); ++j) C1.emplace_back(bwd[j], res.samples_target[j]);
     } else {

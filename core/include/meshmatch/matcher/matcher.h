@@ -101,9 +101,13 @@ struct MatchOptions {
   // Bytes per shape of the first feature-set run's feature and trilateration fields, kept by
   // source vertex for the second run, which asks for many of them again
   // (GeodesicFieldOptions::memo_bytes; dropped before the refine stage; only where both runs
-  // are made). The same values, so the same maps: FAUST 5k pair 49 fields fewer, 0.24 s
-  // natively, the peak heap unchanged (bench/README "Speed"). 0: off.
+  // are made, on shapes of at most field_memo_max_vertices). The same values, so the same maps.
+  // Measured (bench/README "Speed"): FAUST 5k pair 49 fields fewer, −0.24 s native, −0.3…0.7 s
+  // WASM, the peak heap unchanged in all three builds; SCAPE 12.5k −0.4 s native, −1.3 s WASM
+  // st, but the WASM heap grew 133 → 191 MB (st) and 191 → 229 MB (mt) — the freed fields leave
+  // holes the refine stage's large blocks cannot use — hence the size limit. 0: off.
   std::size_t field_memo_bytes = std::size_t(32) << 20;
+  int field_memo_max_vertices = 8000;
   // A shape without triangles (a point cloud) is meshed over its points first
   // (point_cloud_mesh.h: local tangent-plane Delaunay umbrellas); its map is still per point.
   PointCloudMeshOptions point_cloud;
