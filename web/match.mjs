@@ -24,7 +24,7 @@ export const STAGES = ['prepare', 'features', 'qap', 'pmf', 'align', 'refine'];
 const RERUN_STAGES = new Set(['pmf', 'align', 'refine']);
 const MAX_PROGRESS = 5000; // progress events kept in the hook
 
-const FAST_NOTE = 'one feature-set run: ~0.7× the time (5k pair: 4.6 → 3.2 s natively, 6.5 → 4.1 s here threaded); on 42 benchmark pairs, under 0.25 geodesic error 0.987 → 0.983 of the points, mean error 3.7 → 4.0 % of √area';
+const FAST_NOTE = 'one feature-set run: ~0.7× the time (5k pair: 4.6 → 3.2 s natively, 6.5 → 4.1 s here threaded); accuracy on 42 benchmark pairs: under 0.25 geodesic error 0.987 → 0.983 of the points, mean error 3.7 → 4.0 % of √area';
 // The "speed" setting: the match options of each choice and what the fast one costs, measured
 // (bench/README "Speed": 45 held-out and fresh pairs of TOSCA, FAUST, SCAPE and SHREC'07).
 export const SPEEDS = {
