@@ -17,6 +17,10 @@ describe('Ensemble tab in Chromium', { timeout: 10 * 60_000 }, () => {
     await page.goto(origin + '/');
     // the engine is up (the default pair loads on the Match tab meanwhile)
     await page.waitForFunction(() => window.__meshmatch?.ensemble && window.__meshmatch.threaded !== null, null, { timeout: WAIT });
+    // and the default pair is loaded and matched: showing a freshly loaded mesh switches a view
+    // other than Match to the Shape tab (app.mjs show()), which on a loaded machine raced the
+    // click on the Ensemble tab below (seen once in a full run)
+    await page.waitForFunction(() => window.__meshmatch.match?.runs >= 1, null, { timeout: WAIT });
   });
   after(async () => { await close?.(); });
 
