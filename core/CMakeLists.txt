@@ -31,6 +31,7 @@ add_library(meshmatch_core STATIC
   # matcher
   src/matcher/hypothesis_selection.cpp
   src/matcher/matcher.cpp
+  src/matcher/matcher_final.cpp
   src/matcher/matcher_prepare.cpp
   src/matcher/matcher_publish.cpp
   src/matcher/shape_qap.cpp

@@ -1,7 +1,8 @@
 // meshmatch — what the matcher's source files share (private: not installed). The matcher is
-// split by stage: matcher.cpp (the pipeline: features, QAP, verification, selection, final
-// stage, refine, re-runs), matcher_prepare.cpp (the prepare stage, per shape) and
-// matcher_publish.cpp (the result in the inputs' vertex indices).
+// split by stage: matcher.cpp (the pipeline: features, QAP, verification, selection, refine,
+// re-runs), matcher_final.cpp (the final stage of a hypothesis and the finalists' phases),
+// matcher_prepare.cpp (the prepare stage, per shape) and matcher_publish.cpp (the result in the
+// inputs' vertex indices).
 #pragma once
 
 #include <atomic>
