@@ -137,9 +137,7 @@ SpectralShape refine_spectrum(const Mesh& unit, const MatchOptions& o, const std
 void Matcher::start_background_spectra() {
   background_.reset();
   if (!options_.refine || !options_.background_refine_spectra) return;
-  const int cap = max_threads_cap().load();
-  int threads = options_.threads > 0 ? options_.threads : default_threads();
-  if (cap > 0) threads = std::min(threads, cap);
+  const int threads = detail::allowed_threads(options_.threads);
   const int limit = options_.parallel_prepare_max_vertices;
   if (threads < 2 || s_->unit.V.rows() > limit || t_->unit.V.rows() > limit) return;
   auto b = std::make_unique<BackgroundSpectra>();
@@ -540,9 +538,7 @@ void Matcher::stage_refine() {
   SpectralShape ss, ts;
   // (Not kept between rerun()s: k_end × n doubles per shape would raise the peak memory; a
   // rerun computes them again.)
-  const int cap = max_threads_cap().load();
-  int threads = options_.threads > 0 ? options_.threads : default_threads();
-  if (cap > 0) threads = std::min(threads, cap);
+  const int threads = detail::allowed_threads(options_.threads);
   const int limit = options_.parallel_prepare_max_vertices;
   if (background_) {
     // Computed during the runs (start_background_spectra): the target's here if the background

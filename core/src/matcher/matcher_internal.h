@@ -5,6 +5,7 @@
 // inputs' vertex indices).
 #pragma once
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <exception>
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include <meshmatch/matcher/matcher.h>
+#include <meshmatch/util/parallel.h>
 #include <meshmatch/mesh/mesh_components.h>
 #include <meshmatch/operators/mean_curvature.h>
 
@@ -42,6 +44,13 @@ struct Matcher::Shape {
 };
 
 namespace detail {
+// The threads a stage may use: MatchOptions::threads (0: the hardware's), within the process cap.
+inline int allowed_threads(int requested) {
+  const int cap = max_threads_cap().load();
+  const int threads = requested > 0 ? requested : default_threads();
+  return cap > 0 ? std::min(threads, cap) : threads;
+}
+
 inline double since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }

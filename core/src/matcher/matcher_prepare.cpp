@@ -209,9 +209,7 @@ void Matcher::stage_prepare() {
     progress[which].store(1.0);
     return s;
   };
-  const int cap = max_threads_cap().load();
-  int threads = options_.threads > 0 ? options_.threads : default_threads();
-  if (cap > 0) threads = std::min(threads, cap);
+  const int threads = detail::allowed_threads(options_.threads);
   const int limit = options_.parallel_prepare_max_vertices;
   if (threads >= 2 && source_.V.rows() <= limit && target_.V.rows() <= limit) {
     std::unique_ptr<Shape> target;
