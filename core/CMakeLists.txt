@@ -7,6 +7,8 @@ add_library(meshmatch_core STATIC
   # ensemble
   src/ensemble/ensemble.cpp
   src/ensemble/ensemble_optimization.cpp
+  src/ensemble/part_ensemble.cpp
+  src/ensemble/part_synthesis.cpp
   src/ensemble/shape_model.cpp
   src/ensemble/surface_projection.cpp
   # geodesic
@@ -40,6 +42,7 @@ add_library(meshmatch_core STATIC
   src/mesh/mesh_components.cpp
   src/mesh/mesh_report.cpp
   src/mesh/mesh_simplify.cpp
+  src/mesh/part_segmentation.cpp
   src/mesh/mesh_topology.cpp
   src/mesh/point_cloud_mesh.cpp
   src/mesh/surface_sampling.cpp

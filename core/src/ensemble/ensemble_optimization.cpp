@@ -105,7 +105,8 @@ struct Problem {
   std::vector<Eigen::MatrixXd> t1, t2;                // per shape m × 3 tangent bases
   std::vector<Eigen::Matrix3d> R;
   std::vector<Eigen::Vector3d> t;
-  double last_entropy = 0, last_reg = 0;
+  double last_entropy = 0, last_reg = 0, last_anchor = 0;
+  std::vector<std::vector<EnsembleAnchor>> anchors;  // per shape (EnsembleOptions::anchors)
   int fixed = -1;  // a shape whose points do not move (EnsembleOptions::fixed_shape)
   bool normalized = true;  // EnsembleOptions::normalized_entropy
 
@@ -157,8 +158,12 @@ struct Problem {
       el += (r.rowwise().squaredNorm().array() * K->dinv.array()).sum();
       KX[static_cast<std::size_t>(i)] = K->L.transpose() * (r.array().colwise() * K->dinv.array()).matrix();
     }
+    double ea = 0;  // E_A = Σ w |x − target|²
+    for (std::size_t i = 0; i < anchors.size(); ++i)
+      for (const EnsembleAnchor& a : anchors[i]) ea += a.weight * (X[i].row(a.vertex).transpose() - a.target).squaredNorm();
     last_entropy = eh;
     last_reg = mu * el;
+    last_anchor = ea;
     if (grad) {
       // dE_H/dG = A⁻¹ / s − tr(A⁻¹ G) / (n s²) I  (the second term: normalized only)
       const Eigen::MatrixXd Ainv = ldlt.solve(Eigen::MatrixXd::Identity(n, n));
@@ -170,9 +175,13 @@ struct Problem {
         for (int k = 0; k < n; ++k) gy += (2.0 * Ginv(k, i)) * Y[static_cast<std::size_t>(k)];
         gy = gy.array().colwise() * sw.array();  // dZ/dY = √w (the centring drops out: Σ_i Z_i = 0)
         (*grad)[static_cast<std::size_t>(i)] = gy * R[static_cast<std::size_t>(i)] + 2.0 * mu * KX[static_cast<std::size_t>(i)];
+        if (static_cast<std::size_t>(i) < anchors.size())
+          for (const EnsembleAnchor& a : anchors[static_cast<std::size_t>(i)])
+            (*grad)[static_cast<std::size_t>(i)].row(a.vertex) +=
+                (2.0 * a.weight * (X[static_cast<std::size_t>(i)].row(a.vertex).transpose() - a.target)).transpose();
       }
     }
-    return eh + mu * el;
+    return eh + mu * el + ea;
   }
 
   double operator()(const Eigen::VectorXd& v, Eigen::VectorXd& g) {
@@ -308,7 +317,19 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
     res.energy.push_back(e);
     res.entropy.push_back(P.last_entropy);
     res.regularizer.push_back(P.last_reg);
+    res.anchor.push_back(P.last_anchor);
   };
+  auto set_anchors = [&]() {
+    if (!o.anchors) return;
+    P.anchors.assign(static_cast<std::size_t>(n), {});
+    o.anchors(P.base, P.anchors);
+    if (static_cast<int>(P.anchors.size()) != n) throw Error(ErrorKind::Usage, "ensemble anchors: one list per shape is needed");
+    for (const auto& l : P.anchors)
+      for (const EnsembleAnchor& a : l)
+        if (a.vertex < 0 || a.vertex >= m || !(a.weight >= 0) || !a.target.allFinite())
+          throw Error(ErrorKind::Usage, "ensemble anchors: a vertex out of range or a bad weight / target");
+  };
+  set_anchors();
   record();
 
   LBFGSpp::LBFGSParam<double> param;
@@ -339,6 +360,7 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
         p = proj[static_cast<std::size_t>(i)].project(p, X[static_cast<std::size_t>(i)].row(j).transpose());
       }
     refresh();
+    set_anchors();
     record();
     if (o.progress && !o.progress(static_cast<double>(it + 1) / o.iterations))
       throw Error(ErrorKind::Cancelled, "ensemble optimization cancelled");

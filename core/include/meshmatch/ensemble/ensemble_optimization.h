@@ -40,6 +40,14 @@
 
 namespace meshmatch {
 
+// A soft point constraint of the ensemble energy: urshape vertex `vertex` of one shape is pulled
+// to `target` (that shape's coordinates) with energy weight · |x − target|².
+struct EnsembleAnchor {
+  int vertex = 0;
+  Eigen::Vector3d target = Eigen::Vector3d::Zero();
+  double weight = 0;
+};
+
 struct EnsembleOptions {
   int iterations = 30;              // outer iterations: an L-BFGS run, projection, re-alignment, δ step
   int inner_iterations = 20;        // L-BFGS iterations per outer iteration
@@ -71,6 +79,12 @@ struct EnsembleOptions {
   int fixed_shape = -1;             // this shape's points stay where they are (the urshape's own shape: its vertices); -1: all move
   bool deformed_weights = false;    // weights from the deformed meshes' vertex areas (Eq. 4.7), re-computed per outer iteration
   std::function<bool(double)> progress;  // fraction done; false cancels
+  // Soft point constraints E_A = Σ_i Σ_a weight_a |x_i(u_a) − target_a|² added to E (the part
+  // boundaries of thesis Eq. 4.15 and the boundary consistency of §4.4.1, part_ensemble.h):
+  // called before every L-BFGS run with the shapes' current positions (m × 3 each, their own
+  // coordinates), it fills one anchor list per shape; the targets stay fixed during the run
+  // (closest points re-found per outer iteration, as in ICP). Unset: no anchors.
+  std::function<void(const std::vector<Eigen::MatrixXd>& positions, std::vector<std::vector<EnsembleAnchor>>& anchors)> anchors;
 };
 
 struct EnsembleResult {
@@ -80,6 +94,7 @@ struct EnsembleResult {
   std::vector<double> entropy;    // its E_H part
   std::vector<double> regularizer;  // its μ_L E_L part
   std::vector<double> delta;      // the δ of each outer iteration (absolute)
+  std::vector<double> anchor;     // its E_A part (0 without anchors)
   double seconds = 0;
 };
 

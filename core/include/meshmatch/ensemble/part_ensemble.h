@@ -1,0 +1,125 @@
+// meshmatch — part-based shape spaces (thesis §4.4.1 "Analysis"): a collection whose shapes are
+// assemblies of typed parts (a coarse segmentation per shape, part_segmentation.h), one compact
+// shape space per part type (the energy of §4.3, ensemble_optimization.h), parts docked along
+// shared boundaries, and the part boundaries themselves optimized.
+//
+//   1. Decomposition: every input's labels are cleaned and cut into one piece per type
+//      (decompose_parts). A type's urshape is its piece on the hub (or, for a type the hub has
+//      not, on the first input that has it); every piece of a type must have the urshape's
+//      topology (boundary loops and Euler characteristic; Usage error otherwise). The urshape's
+//      boundary loops are the type's docking sites.
+//   2. Initial correspondences: the automatic matcher (matcher.h) from each urshape's input to
+//      every other input that has the type, its vertex-to-point map restricted to the type's
+//      piece (points off the piece are projected onto it); or maps the caller gives (input 0
+//      must then have every type). The thesis cuts the pieces into discs and cross-
+//      parameterizes them (Fig. 4.5): not built (see the README's "part-based" notes).
+//   3. Optimization per type, every point held on its whole input surface (so boundaries can
+//      move), with soft anchors (EnsembleOptions::anchors):
+//        phase 1, E_B (Eq. 4.15): every urshape boundary vertex is pulled to the closest point
+//          of its piece's boundary (squared distance, closest points re-found per iteration);
+//        phase 2, boundary optimization (§4.4.1), `boundary_rounds` alternations: the docks
+//          are re-read (below), each boundary vertex of a docked site gets its partner point on
+//          the other type's site (the circular mean over all shapes of the closest-point
+//          parameters: one consistent correspondence for every instance), and is pulled to the
+//          midpoint between itself and its partner; E_B stays only on the inputs' own open
+//          boundaries. The types of one round run in parallel (Jacobi: each sees the others'
+//          positions from the round's start).
+//      The rigid motion per part is the ensemble's generalized Procrustes (§4.3.3).
+//   4. Docks: site s of type p docks site t of type q on a shape when, there, s's points lie
+//      next to t's (mean distance to t's closest point < 1/4 of s's diameter); the docking
+//      rules are the observed (p, s, q, t) with where they were seen and the partner
+//      parameters of both loops (what synthesis glues with).
+//   5. Models: per type the PCA model (shape_model.h) of its initial and optimized points; the
+//      optimized segmentation: every face goes to the type whose deformed urshape is nearest
+//      to its centroid; maps from input 0 to every input through the type's urshape (a vertex
+//      whose type input j lacks maps to −1).
+// Cost: the matcher runs (one per input and urshape source), then per type O(iterations ·
+// inner · n_p² m_p + n_p³) as in ensemble_optimization.h, plus the docks O(shapes · sites · loop²).
+#pragma once
+
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <meshmatch/ensemble/ensemble_optimization.h>
+#include <meshmatch/ensemble/shape_model.h>
+#include <meshmatch/matcher/matcher.h>
+#include <meshmatch/mesh/mesh.h>
+#include <meshmatch/mesh/part_segmentation.h>
+
+namespace meshmatch {
+
+struct PartEnsembleOptions {
+  int hub = 0;                    // the input whose pieces are the urshapes (types it lacks: their first input)
+  MatchOptions match;             // for the initial correspondences
+  // The per-type optimization; `iterations` is the total per type: half for phase 1, the rest
+  // split over the boundary rounds (δ decays over all of them).
+  EnsembleOptions optimization;
+  ShapeModelOptions model;
+  PartOptions parts;
+  bool optimize = true;           // false: the models of the initial correspondences only
+  // Phase 2 alternations; 0: the input boundaries are kept (E_B throughout). Measured on the
+  // synthetic assemblies of tests/core/ensemble/part_shapes.h with the body/arm boundary painted
+  // a quarter arm too far on half the shapes (faces with the true label 0.921 before, 0.924 with
+  // E_B only, 30 iterations): rounds 3 / weight 10: 0.927, 3 / 1: 0.942, 6 / 1: 0.956,
+  // 10 / 1: 0.952, 6 / 3: 0.941, 6 / 0.1: 0.925 (the parts drift apart).
+  int boundary_rounds = 6;
+  // Anchor weights, dimensionless: an anchor's energy is weight · |x − target|² / (|∂U| ℓ²) with
+  // |∂U| the urshape's boundary vertices and ℓ its mean edge length, so moving the whole
+  // boundary by one edge length costs `weight`.
+  double boundary_weight = 10;    // μ_B of E_B (Eq. 4.15)
+  double consistency_weight = 1;  // the boundary consistency of phase 2 (measured above)
+  int threads = 0;                // for the types of a round (0: default)
+  // The initial correspondences given instead of matched: called with (source, input), it
+  // returns the source input's vertices as points on the input (one per source vertex).
+  // Unset: the automatic matcher.
+  std::function<std::vector<SurfacePoint>(int source, int input)> initial_map;
+  std::function<bool(const std::string& stage, double fraction)> progress;  // "match", "optimize", "model", "maps"; false cancels
+};
+
+struct PartSite {
+  std::vector<int> vertices;      // urshape vertices along the loop, in order
+  int neighbour = -1;             // the type across it on the urshape's own input (−1: an open boundary)
+};
+
+struct PartDock {
+  int type_a = 0, site_a = 0, type_b = 0, site_b = 0;   // (type_a, site_a) < (type_b, site_b)
+  std::vector<int> shapes;        // inputs where it is observed
+  // Per vertex of site a's loop: its place on site b's loop (k + f: f of the way from loop
+  // vertex k to k + 1, cyclic), and the same for b on a.
+  std::vector<double> a_on_b, b_on_a;
+};
+
+struct PartTypeModel {
+  int type = -1;
+  int source = -1;                          // the input whose piece is the urshape
+  Mesh urshape;                             // that piece (unit area of its input)
+  std::vector<int> urshape_vertices;        // urshape vertex → source input vertex
+  std::vector<PartSite> sites;
+  std::vector<int> shapes;                  // the inputs that have the type, ascending
+  std::vector<std::vector<SurfacePoint>> initial_points, points;  // per entry of shapes: urshape vertex → point on the whole input
+  ShapeModel initial, model;                // no modes when one input has the type
+  std::vector<double> energy;               // the type's energy before and after each outer iteration (all phases; anchors included)
+};
+
+struct PartEnsemble {
+  int hub = 0;
+  std::vector<double> scale;                // per input: √area (everything is at unit area)
+  std::vector<PartTypeModel> types;         // indexed by type id; a type no input has: shapes empty
+  std::vector<PartDock> docks;              // the docking rules (read off the optimized points)
+  std::vector<std::vector<int>> labels_initial, labels;  // per input, per face: the cleaned input and the optimized segmentation
+  std::vector<int> relabeled;               // per input: faces the cleaning moved
+  std::vector<std::vector<int>> maps;       // from input 0 to each input j (−1: the vertex's type is absent on j)
+  std::vector<std::vector<SurfacePoint>> map_points;  // (face −1 where the map is −1)
+  std::vector<std::vector<std::vector<int>>> layouts;  // per input: its docks as {type a, site a, type b, site b}
+  double seconds_match = 0, seconds_optimize = 0, seconds_model = 0, seconds_maps = 0;
+};
+
+// inputs: N ≥ 3 meshes; labels: one per face of each.
+PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vector<std::vector<int>>& labels,
+                                 const PartEnsembleOptions& options = {});
+
+// The positions (unit area) of a type's points on the k-th of its shapes.
+Eigen::MatrixXd part_positions(const PartEnsemble& E, const std::vector<Mesh>& unit_inputs, int type, int k);
+
+}  // namespace meshmatch

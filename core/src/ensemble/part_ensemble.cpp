@@ -1,0 +1,552 @@
+#include <meshmatch/ensemble/part_ensemble.h>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <map>
+#include <string>
+#include <thread>
+
+#include <meshmatch/ensemble/ensemble.h>
+#include <meshmatch/ensemble/surface_projection.h>
+#include <meshmatch/util/error.h>
+#include <meshmatch/util/parallel.h>
+
+namespace meshmatch {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+constexpr double kPi = 3.14159265358979323846;
+
+Eigen::MatrixXd positions_on(const Mesh& M, const std::vector<SurfacePoint>& pts) {
+  Eigen::MatrixXd X(static_cast<Eigen::Index>(pts.size()), 3);
+  for (std::size_t j = 0; j < pts.size(); ++j) {
+    const SurfacePoint& p = pts[j];
+    Eigen::Vector3d x = Eigen::Vector3d::Zero();
+    for (int c = 0; c < 3; ++c) x += p.b[c] * M.V.row(M.F(p.face, c)).transpose();
+    X.row(static_cast<Eigen::Index>(j)) = x.transpose();
+  }
+  return X;
+}
+
+// Closest point of the polyline through rows `loop` of X (closed) to q: the parameter k + f
+// and the squared distance.
+template <class Matrix>
+double closest_on_loop(const Matrix& X, const std::vector<int>& loop, const Eigen::Vector3d& q, double& param) {
+  double best = std::numeric_limits<double>::infinity();
+  param = 0;
+  const std::size_t L = loop.size();
+  for (std::size_t k = 0; k < L; ++k) {
+    const Eigen::Vector3d a = X.row(loop[k]).transpose(), b = X.row(loop[(k + 1) % L]).transpose();
+    const Eigen::Vector3d ab = b - a;
+    const double l2 = ab.squaredNorm();
+    const double f = l2 > 0 ? std::clamp((q - a).dot(ab) / l2, 0.0, 1.0) : 0.0;
+    const double d = (a + f * ab - q).squaredNorm();
+    if (d < best) best = d, param = static_cast<double>(k) + f;
+  }
+  return best;
+}
+
+template <class Matrix>
+Eigen::Vector3d at_param(const Matrix& X, const std::vector<int>& loop, double t) {
+  const std::size_t L = loop.size();
+  double k = std::floor(t);
+  const double f = t - k;
+  const std::size_t a = static_cast<std::size_t>(static_cast<long>(k) % static_cast<long>(L) + static_cast<long>(L)) % L;
+  return (1 - f) * X.row(loop[a]).transpose() + f * X.row(loop[(a + 1) % L]).transpose();
+}
+
+double loop_diameter(const Eigen::MatrixXd& X, const std::vector<int>& loop) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (int v : loop) c += X.row(v).transpose();
+  c /= static_cast<double>(loop.size());
+  double r = 0;
+  for (int v : loop) r += (X.row(v).transpose() - c).norm();
+  return 2 * r / static_cast<double>(loop.size());
+}
+
+double mean_edge_length(const Mesh& M) {
+  double s = 0;
+  for (Eigen::Index f = 0; f < M.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) s += (M.V.row(M.F(f, c)) - M.V.row(M.F(f, (c + 1) % 3))).norm();
+  return M.F.rows() ? s / (3.0 * static_cast<double>(M.F.rows())) : 1.0;
+}
+
+SurfacePoint vertex_point(const Mesh& M, int v, const std::vector<int>& face_of) {
+  SurfacePoint p;
+  p.face = face_of[static_cast<std::size_t>(v)];
+  for (int c = 0; c < 3; ++c) p.b[c] = M.F(p.face, c) == v ? 1.0 : 0.0;
+  return p;
+}
+
+std::vector<int> first_faces(const Mesh& M) {
+  std::vector<int> face_of(static_cast<std::size_t>(M.V.rows()), -1);
+  for (Eigen::Index f = 0; f < M.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c)
+      if (face_of[static_cast<std::size_t>(M.F(f, c))] < 0) face_of[static_cast<std::size_t>(M.F(f, c))] = static_cast<int>(f);
+  return face_of;
+}
+
+ShapeModel single_model(const Eigen::MatrixXd& X, const Eigen::VectorXd& w) {
+  ShapeModel m;
+  m.mean = X;
+  m.aligned = {X};
+  m.rotation = {Eigen::Matrix3d::Identity()};
+  m.translation = {Eigen::Vector3d::Zero()};
+  m.weights = w;
+  m.sigma = Eigen::VectorXd();
+  m.eigenvalues = Eigen::VectorXd();
+  m.coefficients = Eigen::MatrixXd(1, 0);
+  return m;
+}
+
+}  // namespace
+
+Eigen::MatrixXd part_positions(const PartEnsemble& E, const std::vector<Mesh>& unit, int type, int k) {
+  const PartTypeModel& T = E.types[static_cast<std::size_t>(type)];
+  return positions_on(unit[static_cast<std::size_t>(T.shapes[static_cast<std::size_t>(k)])], T.points[static_cast<std::size_t>(k)]);
+}
+
+namespace {
+
+// The docks read off the current points: for each type's site, on each shape, the other type's
+// site its points lie next to.
+std::vector<PartDock> find_docks(const std::vector<PartTypeModel>& types, const std::vector<std::vector<Eigen::MatrixXd>>& X, int n) {
+  std::map<std::array<int, 4>, PartDock> found;
+  for (int i = 0; i < n; ++i) {
+    for (const PartTypeModel& P : types) {
+      const auto ip = std::find(P.shapes.begin(), P.shapes.end(), i);
+      if (ip == P.shapes.end()) continue;
+      const Eigen::MatrixXd& XP = X[static_cast<std::size_t>(P.type)][static_cast<std::size_t>(ip - P.shapes.begin())];
+      for (std::size_t s = 0; s < P.sites.size(); ++s) {
+        if (P.sites[s].neighbour < 0) continue;
+        const double diam = loop_diameter(XP, P.sites[s].vertices);
+        double best = std::numeric_limits<double>::infinity();
+        int bq = -1, bt = -1;
+        for (const PartTypeModel& Q : types) {
+          if (Q.type == P.type) continue;
+          const auto iq = std::find(Q.shapes.begin(), Q.shapes.end(), i);
+          if (iq == Q.shapes.end()) continue;
+          const Eigen::MatrixXd& XQ = X[static_cast<std::size_t>(Q.type)][static_cast<std::size_t>(iq - Q.shapes.begin())];
+          for (std::size_t t = 0; t < Q.sites.size(); ++t) {
+            double d = 0, par = 0;
+            for (int v : P.sites[s].vertices) d += std::sqrt(closest_on_loop(XQ, Q.sites[t].vertices, XP.row(v).transpose(), par));
+            d /= static_cast<double>(P.sites[s].vertices.size());
+            if (d < best) best = d, bq = Q.type, bt = static_cast<int>(t);
+          }
+        }
+        if (bq < 0 || !(best < 0.25 * diam)) continue;
+        std::array<int, 4> key{P.type, static_cast<int>(s), bq, bt};
+        if (std::make_pair(bq, bt) < std::make_pair(P.type, static_cast<int>(s))) key = {bq, bt, P.type, static_cast<int>(s)};
+        PartDock& D = found[key];
+        D.type_a = key[0], D.site_a = key[1], D.type_b = key[2], D.site_b = key[3];
+        if (std::find(D.shapes.begin(), D.shapes.end(), i) == D.shapes.end()) D.shapes.push_back(i);
+      }
+    }
+  }
+  // partner parameters: circular means over the shapes of the closest-point parameters
+  std::vector<PartDock> out;
+  for (auto& kv : found) {
+    PartDock D = kv.second;
+    std::sort(D.shapes.begin(), D.shapes.end());
+    auto partner = [&](int ta, int sa, int tb, int sb) {
+      const PartTypeModel& A = types[static_cast<std::size_t>(ta)];
+      const PartTypeModel& B = types[static_cast<std::size_t>(tb)];
+      const auto& la = A.sites[static_cast<std::size_t>(sa)].vertices;
+      const auto& lb = B.sites[static_cast<std::size_t>(sb)].vertices;
+      const double L = static_cast<double>(lb.size());
+      std::vector<double> c(la.size(), 0.0), s(la.size(), 0.0);
+      for (int i : D.shapes) {
+        const Eigen::MatrixXd& XA = X[static_cast<std::size_t>(ta)][static_cast<std::size_t>(std::find(A.shapes.begin(), A.shapes.end(), i) - A.shapes.begin())];
+        const Eigen::MatrixXd& XB = X[static_cast<std::size_t>(tb)][static_cast<std::size_t>(std::find(B.shapes.begin(), B.shapes.end(), i) - B.shapes.begin())];
+        for (std::size_t k = 0; k < la.size(); ++k) {
+          double par = 0;
+          closest_on_loop(XB, lb, XA.row(la[k]).transpose(), par);
+          c[k] += std::cos(2 * kPi * par / L);
+          s[k] += std::sin(2 * kPi * par / L);
+        }
+      }
+      std::vector<double> r(la.size());
+      for (std::size_t k = 0; k < la.size(); ++k) {
+        double a = std::atan2(s[k], c[k]);
+        if (a < 0) a += 2 * kPi;
+        r[k] = std::min(a / (2 * kPi) * L, std::nextafter(L, 0.0));
+      }
+      return r;
+    };
+    D.a_on_b = partner(D.type_a, D.site_a, D.type_b, D.site_b);
+    D.b_on_a = partner(D.type_b, D.site_b, D.type_a, D.site_a);
+    out.push_back(std::move(D));
+  }
+  return out;
+}
+
+}  // namespace
+
+PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vector<std::vector<int>>& labels,
+                                 const PartEnsembleOptions& o) {
+  const int n = static_cast<int>(inputs.size());
+  if (n < 3) throw Error(ErrorKind::Usage, "an ensemble needs at least 3 meshes (got " + std::to_string(n) + ")");
+  if (static_cast<int>(labels.size()) != n) throw Error(ErrorKind::Usage, "parts: one label list per input is needed");
+  if (o.hub < 0 || o.hub >= n) throw Error(ErrorKind::Usage, "hub " + std::to_string(o.hub) + " is not an input (0 … " + std::to_string(n - 1) + ")");
+  if (o.boundary_rounds < 0 || !(o.boundary_weight >= 0) || !(o.consistency_weight >= 0))
+    throw Error(ErrorKind::Usage, "part ensemble options: boundary_rounds ≥ 0, weights ≥ 0");
+  auto stage = [&](const char* s, double f) {
+    if (o.progress && !o.progress(s, f)) throw Error(ErrorKind::Cancelled, "ensemble cancelled");
+  };
+  PartEnsemble E;
+  E.hub = o.hub;
+  const std::vector<Mesh> unit = unit_area_inputs(inputs, &E.scale);
+
+  // 1. decomposition
+  std::vector<PartDecomposition> D;
+  int K = 0;
+  for (int i = 0; i < n; ++i) {
+    try {
+      D.push_back(decompose_parts(unit[static_cast<std::size_t>(i)], labels[static_cast<std::size_t>(i)], o.parts));
+    } catch (const Error& e) {
+      throw Error(e.kind(), "input " + std::to_string(i) + ": " + e.what());
+    }
+    E.labels_initial.push_back(D.back().labels);
+    E.relabeled.push_back(D.back().relabeled_faces);
+    K = std::max(K, static_cast<int>(D.back().part_of_type.size()));
+  }
+  auto piece = [&](int i, int t) -> const PartInstance* {
+    const auto& pt = D[static_cast<std::size_t>(i)].part_of_type;
+    if (t >= static_cast<int>(pt.size()) || pt[static_cast<std::size_t>(t)] < 0) return nullptr;
+    return &D[static_cast<std::size_t>(i)].parts[static_cast<std::size_t>(pt[static_cast<std::size_t>(t)])];
+  };
+  E.types.resize(static_cast<std::size_t>(K));
+  for (int t = 0; t < K; ++t) {
+    PartTypeModel& T = E.types[static_cast<std::size_t>(t)];
+    T.type = t;
+    for (int i = 0; i < n; ++i)
+      if (piece(i, t)) T.shapes.push_back(i);
+    if (T.shapes.empty()) continue;
+    T.source = piece(E.hub, t) ? E.hub : T.shapes.front();
+    const PartInstance& S = *piece(T.source, t);
+    T.urshape = S.mesh;
+    T.urshape_vertices = S.vertices;
+    for (std::size_t l = 0; l < S.loops.size(); ++l) T.sites.push_back({S.loops[l], S.loop_neighbour[l]});
+    for (int i : T.shapes) {
+      const PartInstance& Pi = *piece(i, t);
+      if (Pi.loops.size() != S.loops.size() || Pi.euler != S.euler)
+        throw Error(ErrorKind::Usage, "parts: type " + std::to_string(t) + " has " + std::to_string(Pi.loops.size()) + " boundary loops (Euler characteristic " +
+                                          std::to_string(Pi.euler) + ") on input " + std::to_string(i) + " but " + std::to_string(S.loops.size()) + " (" +
+                                          std::to_string(S.euler) + ") on input " + std::to_string(T.source) +
+                                          ": every piece of a type needs the same topology");
+    }
+  }
+
+  // 2. initial points
+  auto t0 = Clock::now();
+  std::map<std::pair<int, int>, std::vector<SurfacePoint>> matched;  // (source, input) → source vertices on input
+  {
+    std::vector<std::pair<int, int>> need;
+    for (const PartTypeModel& T : E.types)
+      for (int i : T.shapes)
+        if (i != T.source && std::find(need.begin(), need.end(), std::make_pair(T.source, i)) == need.end()) need.push_back({T.source, i});
+    int done = 0;
+    for (const auto& pr : need) {
+      if (o.initial_map) {
+        matched[pr] = o.initial_map(pr.first, pr.second);
+        if (static_cast<Eigen::Index>(matched[pr].size()) != inputs[static_cast<std::size_t>(pr.first)].V.rows())
+          throw Error(ErrorKind::Usage, "the given map from input " + std::to_string(pr.first) + " to input " + std::to_string(pr.second) +
+                                            " is not one point per vertex of input " + std::to_string(pr.first));
+        for (const SurfacePoint& p : matched[pr])
+          if (p.face < 0 || p.face >= inputs[static_cast<std::size_t>(pr.second)].F.rows())
+            throw Error(ErrorKind::Usage, "the given map to input " + std::to_string(pr.second) + " refers to a face out of range");
+        stage("match", static_cast<double>(++done) / static_cast<double>(need.size()));
+        continue;
+      }
+      MatchOptions mo = o.match;
+      const int pairs = static_cast<int>(need.size());
+      mo.progress = [&](MatchStage st, double f) {
+        return !o.progress || o.progress("match", (done + (static_cast<int>(st) + f) / kMatchStages) / pairs);
+      };
+      Matcher M(inputs[static_cast<std::size_t>(pr.first)], inputs[static_cast<std::size_t>(pr.second)], mo);
+      matched[pr] = M.run().source_to_target_points;
+      ++done;
+    }
+  }
+  for (PartTypeModel& T : E.types) {
+    if (T.shapes.empty()) continue;
+    for (int i : T.shapes) {
+      const Mesh& Mi = unit[static_cast<std::size_t>(i)];
+      std::vector<SurfacePoint> pts;
+      if (i == T.source) {
+        const std::vector<int> face_of = first_faces(Mi);
+        for (int v : T.urshape_vertices) pts.push_back(vertex_point(Mi, v, face_of));
+      } else {
+        const PartInstance& Pi = *piece(i, T.type);
+        const SurfaceProjector on_piece(Pi.mesh);
+        const auto& all = matched.at({T.source, i});
+        const auto& lab = D[static_cast<std::size_t>(i)].labels;
+        for (int v : T.urshape_vertices) {
+          SurfacePoint p = all[static_cast<std::size_t>(v)];
+          if (lab[static_cast<std::size_t>(p.face)] != T.type) {  // off the piece: its closest point on the piece
+            Eigen::Vector3d x = Eigen::Vector3d::Zero();
+            for (int c = 0; c < 3; ++c) x += p.b[c] * Mi.V.row(Mi.F(p.face, c)).transpose();
+            const SurfacePoint q = on_piece.project_global(x);
+            p.face = Pi.faces[static_cast<std::size_t>(q.face)];
+            for (int c = 0; c < 3; ++c) p.b[c] = q.b[c];
+          }
+          pts.push_back(p);
+        }
+      }
+      T.initial_points.push_back(pts);
+    }
+    T.points = T.initial_points;
+  }
+  E.seconds_match = since(t0);
+
+  // 3. optimization
+  t0 = Clock::now();
+  auto all_positions = [&]() {
+    std::vector<std::vector<Eigen::MatrixXd>> X(static_cast<std::size_t>(K));
+    for (const PartTypeModel& T : E.types)
+      for (std::size_t k = 0; k < T.shapes.size(); ++k)
+        X[static_cast<std::size_t>(T.type)].push_back(positions_on(unit[static_cast<std::size_t>(T.shapes[k])], T.points[k]));
+    return X;
+  };
+  if (o.optimize && o.optimization.iterations > 0) {
+    const int total = o.optimization.iterations;
+    const int rounds = o.boundary_rounds;
+    const int it1 = rounds > 0 ? std::max(1, total / 2) : total;
+    std::vector<int> slices{it1};
+    for (int r = 0; r < rounds; ++r) slices.push_back(std::max(1, (total - it1) / rounds));
+    int done = 0;
+    const int all_its = [&] { int s = 0; for (int x : slices) s += x; return s; }();
+    const std::thread::id caller = std::this_thread::get_id();
+    std::atomic<bool> cancelled{false};
+    for (std::size_t phase = 0; phase < slices.size(); ++phase) {
+      const std::vector<std::vector<Eigen::MatrixXd>> X0 = all_positions();
+      const std::vector<PartDock> docks = phase == 0 ? std::vector<PartDock>{} : find_docks(E.types, X0, n);
+      std::vector<int> todo;
+      for (const PartTypeModel& T : E.types)
+        if (T.shapes.size() >= 2) todo.push_back(T.type);
+      const double f0 = static_cast<double>(done) / all_its, f1 = static_cast<double>(done + slices[phase]) / all_its;
+      parallel_for(static_cast<int>(todo.size()), o.threads, [&](int ti) {
+        PartTypeModel& T = E.types[static_cast<std::size_t>(todo[static_cast<std::size_t>(ti)])];
+        const int np = static_cast<int>(T.shapes.size());
+        std::vector<Mesh> shapes;
+        for (int i : T.shapes) shapes.push_back(unit[static_cast<std::size_t>(i)]);
+        int nb = 0;
+        for (const PartSite& s : T.sites) nb += static_cast<int>(s.vertices.size());
+        const double ell = mean_edge_length(T.urshape);
+        const double wb = o.boundary_weight / (std::max(nb, 1) * ell * ell), wc = o.consistency_weight / (std::max(nb, 1) * ell * ell);
+        // the boundary loops of each shape's piece, in that input's vertex indices
+        std::vector<std::vector<std::vector<int>>> piece_loops, open_loops;
+        for (int i : T.shapes) {
+          const PartInstance& Pi = *piece(i, T.type);
+          std::vector<std::vector<int>> ls, os;
+          for (std::size_t l = 0; l < Pi.loops.size(); ++l) {
+            std::vector<int> g;
+            for (int v : Pi.loops[l]) g.push_back(Pi.vertices[static_cast<std::size_t>(v)]);
+            ls.push_back(g);
+            if (Pi.loop_neighbour[l] < 0) os.push_back(g);
+          }
+          piece_loops.push_back(ls);
+          open_loops.push_back(os);
+        }
+        EnsembleOptions eo = o.optimization;
+        eo.iterations = slices[phase];
+        const double q0 = static_cast<double>(done) / all_its, q1 = static_cast<double>(done + slices[phase]) / all_its;
+        eo.delta_start = o.optimization.delta_start * std::pow(o.optimization.delta_end / o.optimization.delta_start, q0);
+        eo.delta_end = o.optimization.delta_start * std::pow(o.optimization.delta_end / o.optimization.delta_start, std::max(q0, q1 - 1.0 / all_its));
+        eo.fixed_shape = -1;
+        eo.progress = [&](double f) {
+          if (cancelled.load()) return false;
+          if (std::this_thread::get_id() == caller && o.progress && !o.progress("optimize", f0 + (f1 - f0) * f)) {
+            cancelled.store(true);
+            return false;
+          }
+          return true;
+        };
+        eo.anchors = [&](const std::vector<Eigen::MatrixXd>& Xs, std::vector<std::vector<EnsembleAnchor>>& A) {
+          for (int k = 0; k < np; ++k) {
+            const Mesh& Mi = shapes[static_cast<std::size_t>(k)];
+            auto to_boundary = [&](int u, const std::vector<std::vector<int>>& loops, double w) {
+              double best = std::numeric_limits<double>::infinity();
+              Eigen::Vector3d target = Xs[static_cast<std::size_t>(k)].row(u).transpose();
+              for (const auto& l : loops) {
+                double par = 0;
+                const double d = closest_on_loop(Mi.V, l, Xs[static_cast<std::size_t>(k)].row(u).transpose(), par);
+                if (d < best) best = d, target = at_param(Mi.V, l, par);
+              }
+              if (std::isfinite(best)) A[static_cast<std::size_t>(k)].push_back({u, target, w});
+            };
+            if (phase == 0) {
+              for (const PartSite& s : T.sites)
+                for (int u : s.vertices) to_boundary(u, piece_loops[static_cast<std::size_t>(k)], wb);
+              continue;
+            }
+            const int i = T.shapes[static_cast<std::size_t>(k)];
+            for (std::size_t si = 0; si < T.sites.size(); ++si) {
+              const PartDock* dk = nullptr;
+              bool a_side = true;
+              for (const PartDock& d : docks) {
+                if (std::find(d.shapes.begin(), d.shapes.end(), i) == d.shapes.end()) continue;
+                if (d.type_a == T.type && d.site_a == static_cast<int>(si)) dk = &d, a_side = true;
+                else if (d.type_b == T.type && d.site_b == static_cast<int>(si)) dk = &d, a_side = false;
+                if (dk) break;
+              }
+              const auto& verts = T.sites[si].vertices;
+              if (!dk) {  // an open boundary of the input (or not docked here): E_B to the input's open loops
+                if (!open_loops[static_cast<std::size_t>(k)].empty())
+                  for (int u : verts) to_boundary(u, open_loops[static_cast<std::size_t>(k)], wb);
+                continue;
+              }
+              const int tq = a_side ? dk->type_b : dk->type_a, sq = a_side ? dk->site_b : dk->site_a;
+              const PartTypeModel& Q = E.types[static_cast<std::size_t>(tq)];
+              const Eigen::MatrixXd& XQ = X0[static_cast<std::size_t>(tq)][static_cast<std::size_t>(std::find(Q.shapes.begin(), Q.shapes.end(), i) - Q.shapes.begin())];
+              const std::vector<double>& par = a_side ? dk->a_on_b : dk->b_on_a;
+              for (std::size_t v = 0; v < verts.size(); ++v) {
+                const Eigen::Vector3d mine = Xs[static_cast<std::size_t>(k)].row(verts[v]).transpose();
+                const Eigen::Vector3d other = at_param(XQ, Q.sites[static_cast<std::size_t>(sq)].vertices, par[v]);
+                A[static_cast<std::size_t>(k)].push_back({verts[v], 0.5 * (mine + other), wc});
+              }
+            }
+          }
+        };
+        const EnsembleResult r = optimize_ensemble(shapes, T.urshape, T.points, urshape_weights(T.urshape), eo);
+        T.points = r.points;
+        T.energy.insert(T.energy.end(), r.energy.begin() + (T.energy.empty() ? 0 : 1), r.energy.end());
+      });
+      if (cancelled.load()) throw Error(ErrorKind::Cancelled, "ensemble cancelled");
+      done += slices[phase];
+      stage("optimize", static_cast<double>(done) / all_its);
+    }
+  }
+  E.seconds_optimize = since(t0);
+
+  // 4. docks, models, segmentation
+  t0 = Clock::now();
+  stage("model", 0);
+  const std::vector<std::vector<Eigen::MatrixXd>> X = all_positions();
+  E.docks = find_docks(E.types, X, n);
+  E.layouts.assign(static_cast<std::size_t>(n), {});
+  for (const PartDock& d : E.docks)
+    for (int i : d.shapes) E.layouts[static_cast<std::size_t>(i)].push_back({d.type_a, d.site_a, d.type_b, d.site_b});
+  for (PartTypeModel& T : E.types) {
+    if (T.shapes.empty()) continue;
+    const Eigen::VectorXd w = urshape_weights(T.urshape);
+    std::vector<Eigen::MatrixXd> X0;
+    for (std::size_t k = 0; k < T.shapes.size(); ++k) X0.push_back(positions_on(unit[static_cast<std::size_t>(T.shapes[k])], T.initial_points[k]));
+    const auto& X1 = X[static_cast<std::size_t>(T.type)];
+    if (T.shapes.size() >= 2) {
+      T.initial = build_shape_model(X0, w, o.model);
+      T.model = build_shape_model(X1, w, o.model);
+    } else {
+      T.initial = single_model(X0[0], w);
+      T.model = single_model(X1[0], w);
+    }
+  }
+  // optimized segmentation: each face to the nearest deformed urshape
+  E.labels.resize(static_cast<std::size_t>(n));
+  parallel_for(n, o.threads, [&](int i) {
+    const Mesh& Mi = unit[static_cast<std::size_t>(i)];
+    std::vector<int> present;
+    std::vector<Mesh> deformed;
+    for (const PartTypeModel& T : E.types) {
+      const auto it = std::find(T.shapes.begin(), T.shapes.end(), i);
+      if (it == T.shapes.end()) continue;
+      present.push_back(T.type);
+      Mesh Dm;
+      Dm.V = X[static_cast<std::size_t>(T.type)][static_cast<std::size_t>(it - T.shapes.begin())];
+      Dm.F = T.urshape.F;
+      deformed.push_back(std::move(Dm));
+    }
+    std::vector<SurfaceProjector> pj;
+    pj.reserve(deformed.size());
+    for (const Mesh& Dm : deformed) pj.emplace_back(Dm);
+    std::vector<int> lab(static_cast<std::size_t>(Mi.F.rows()));
+    for (Eigen::Index f = 0; f < Mi.F.rows(); ++f) {
+      const Eigen::Vector3d c = (Mi.V.row(Mi.F(f, 0)) + Mi.V.row(Mi.F(f, 1)) + Mi.V.row(Mi.F(f, 2))).transpose() / 3.0;
+      double best = std::numeric_limits<double>::infinity();
+      int bt = E.labels_initial[static_cast<std::size_t>(i)][static_cast<std::size_t>(f)];
+      for (std::size_t k = 0; k < pj.size(); ++k) {
+        const SurfacePoint p = pj[k].project_global(c);
+        const double d = (pj[k].position(p) - c).squaredNorm();
+        if (d < best - 1e-18) best = d, bt = present[k];
+      }
+      lab[static_cast<std::size_t>(f)] = bt;
+    }
+    try {  // the same cleaning as the input's; if it cannot make one piece per type, the raw labels
+      lab = decompose_parts(Mi, lab, o.parts).labels;
+    } catch (const Error&) {
+    }
+    E.labels[static_cast<std::size_t>(i)] = std::move(lab);
+  });
+  E.seconds_model = since(t0);
+
+  // 5. maps from input 0 through each type's urshape
+  t0 = Clock::now();
+  E.maps.assign(static_cast<std::size_t>(n), {});
+  E.map_points.assign(static_cast<std::size_t>(n), {});
+  {
+    const Mesh& A = unit[0];
+    std::vector<int> types0;
+    std::vector<SurfaceProjector> on0;
+    std::vector<Mesh> def0;
+    for (const PartTypeModel& T : E.types)
+      if (!T.shapes.empty() && T.shapes.front() == 0) {
+        types0.push_back(T.type);
+        Mesh Dm;
+        Dm.V = X[static_cast<std::size_t>(T.type)][0];
+        Dm.F = T.urshape.F;
+        def0.push_back(std::move(Dm));
+      }
+    on0.reserve(def0.size());
+    for (const Mesh& Dm : def0) on0.emplace_back(Dm);
+    // each vertex of input 0: its type's deformed urshape (the optimized segmentation's, by its first face) and place there
+    const std::vector<int> face_of = first_faces(A);
+    std::vector<int> vtype(static_cast<std::size_t>(A.V.rows()));
+    std::vector<SurfacePoint> vu(static_cast<std::size_t>(A.V.rows()));
+    for (Eigen::Index v = 0; v < A.V.rows(); ++v) {
+      const int want = E.labels[0][static_cast<std::size_t>(face_of[static_cast<std::size_t>(v)])];
+      double best = std::numeric_limits<double>::infinity();
+      for (std::size_t k = 0; k < on0.size(); ++k) {
+        const SurfacePoint p = on0[k].project_global(A.V.row(v).transpose());
+        double d = (on0[k].position(p) - A.V.row(v).transpose()).squaredNorm();
+        if (types0[k] == want) d -= 1e-12;  // ties (a shared boundary) go to the vertex's own type
+        if (d < best) best = d, vtype[static_cast<std::size_t>(v)] = types0[k], vu[static_cast<std::size_t>(v)] = p;
+      }
+    }
+    parallel_for(n, o.threads, [&](int j) {
+      const Mesh& B = unit[static_cast<std::size_t>(j)];
+      const SurfaceProjector on_b(B);
+      std::vector<int>& map = E.maps[static_cast<std::size_t>(j)];
+      std::vector<SurfacePoint>& pts = E.map_points[static_cast<std::size_t>(j)];
+      map.assign(static_cast<std::size_t>(A.V.rows()), -1);
+      pts.assign(static_cast<std::size_t>(A.V.rows()), SurfacePoint{-1, {1, 0, 0}});
+      for (Eigen::Index v = 0; v < A.V.rows(); ++v) {
+        const PartTypeModel& T = E.types[static_cast<std::size_t>(vtype[static_cast<std::size_t>(v)])];
+        const auto it = std::find(T.shapes.begin(), T.shapes.end(), j);
+        if (it == T.shapes.end()) continue;
+        const Eigen::MatrixXd& XB = X[static_cast<std::size_t>(T.type)][static_cast<std::size_t>(it - T.shapes.begin())];
+        const SurfacePoint& u = vu[static_cast<std::size_t>(v)];
+        Eigen::Vector3d x = Eigen::Vector3d::Zero();
+        for (int c = 0; c < 3; ++c) x += u.b[c] * XB.row(T.urshape.F(u.face, c)).transpose();
+        const SurfacePoint p = on_b.project_global(x);
+        pts[static_cast<std::size_t>(v)] = p;
+        int best = B.F(p.face, 0);
+        double bd = std::numeric_limits<double>::infinity();
+        const Eigen::Vector3d px = on_b.position(p);
+        for (int c = 0; c < 3; ++c) {
+          const double d = (B.V.row(B.F(p.face, c)).transpose() - px).squaredNorm();
+          if (d < bd) bd = d, best = B.F(p.face, c);
+        }
+        map[static_cast<std::size_t>(v)] = best;
+      }
+    });
+  }
+  E.seconds_maps = since(t0);
+  return E;
+}
+
+}  // namespace meshmatch
