@@ -14,6 +14,10 @@
 
 #include "cli_common.h"
 #include <meshmatch/ensemble/ensemble.h>
+#include <meshmatch/ensemble/part_ensemble.h>
+#include <meshmatch/ensemble/part_synthesis.h>
+#include <meshmatch/io/part_model_io.h>
+#include <meshmatch/mesh/part_segmentation.h>
 #include <meshmatch/io/mesh_io.h>
 #include <meshmatch/maps/map_evaluation.h>
 
@@ -55,16 +59,56 @@ void remove_tree(const std::string& p) {
     }
     ::rmdir((p + sub).c_str());
   }
+  for (const char* sub : {"/parts", "/part_models"}) {
+    for (int j = 0; j < 100000; ++j) {
+      bool any = false;
+      for (const char* ext : {".parts", ".glb"}) {
+        const std::string f = p + sub + "/" + std::to_string(j) + ext;
+        if (exists(f)) any = true, std::remove(f.c_str());
+      }
+      if (!any && j > 300) break;
+    }
+    ::rmdir((p + sub).c_str());
+  }
   std::remove((p + "/model.glb").c_str());
   std::remove((p + "/model.json").c_str());
+  std::remove((p + "/parts_model.json").c_str());
   ::rmdir(p.c_str());
+}
+
+// MESH.parts next to a mesh: "<path without extension>.parts", else "<path>.parts".
+std::string parts_path(const std::string& mesh) {
+  const auto slash = mesh.find_last_of('/');
+  const auto dot = mesh.find_last_of('.');
+  if (dot != std::string::npos && (slash == std::string::npos || dot > slash)) {
+    const std::string a = mesh.substr(0, dot) + ".parts";
+    if (exists(a)) return a;
+  }
+  return mesh + ".parts";
+}
+
+// Moves a staged output folder into place (an existing folder: file by file).
+void publish(const std::string& stage, const std::string& out, const std::vector<std::string>& files) {
+  if (!exists(out)) {
+    if (std::rename(stage.c_str(), out.c_str()) != 0) throw Error(ErrorKind::Io, "cannot move the results to '" + out + "'");
+    return;
+  }
+  for (const std::string& f : files) {
+    const auto slash = f.find('/', 1);
+    if (slash != std::string::npos) make_dir(out + f.substr(0, slash));
+    if (std::rename((stage + f).c_str(), (out + f).c_str()) != 0) throw Error(ErrorKind::Io, "cannot write '" + out + f + "'");
+  }
+  remove_tree(stage);
 }
 
 }  // namespace
 
+int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const EnsembleBuildOptions& base,
+                       const std::vector<std::vector<SurfacePoint>>& given, int modes);
+
 int cmd_ensemble(int argc, char** argv) {
-  const Args a = parse(argc, argv, {"--hub", "--maps", "--modes", "--iterations", "--seed", "--out", "--weld", "--max-vertices"},
-                       {"--one-feature-set", "--no-refine"});
+  const Args a = parse(argc, argv, {"--hub", "--maps", "--modes", "--iterations", "--seed", "--out", "--weld", "--max-vertices", "--boundary-rounds", "--part-init"},
+                       {"--one-feature-set", "--no-refine", "--parts"});
   const int n = static_cast<int>(a.positional.size());
   if (n < 3) throw Error(ErrorKind::Usage, "ensemble needs at least 3 meshes (got " + std::to_string(n) + ")");
   if (!a.options.count("--out")) throw Error(ErrorKind::Usage, "--out DIR is required");
@@ -141,6 +185,8 @@ int cmd_ensemble(int argc, char** argv) {
     }
     return true;
   };
+  if (a.options.count("--parts")) return cmd_ensemble_parts(a, inputs, o, given, modes);
+  if (a.options.count("--boundary-rounds") || a.options.count("--part-init")) throw Error(ErrorKind::Usage, "--boundary-rounds and --part-init need --parts");
   const auto t0 = std::chrono::steady_clock::now();
   const EnsembleModel E = build_ensemble(inputs, o, given.empty() ? nullptr : &given);
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -226,6 +272,179 @@ int cmd_ensemble(int argc, char** argv) {
                {"generalization", {{"initial", E.initial.generalization[static_cast<std::size_t>(d - 1)]}, {"optimized", M.generalization[static_cast<std::size_t>(d - 1)]}}},
                {"specificity", {{"initial", E.initial.specificity[static_cast<std::size_t>(d - 1)]}, {"optimized", M.specificity[static_cast<std::size_t>(d - 1)]}}},
                {"seconds", model["seconds"]}};
+  std::cout << summary.dump() << "\n";
+  return 0;
+}
+
+// --parts: a part-based shape space (thesis §4.4; part_ensemble.h). Writes, besides maps/ and
+// points/, DIR/parts/<i>.parts (the optimized segmentation of input i), DIR/part_models/<t>.glb
+// (type t's mean with ±1σ morph targets), DIR/parts_model.json (the space, for `meshmatch
+// synthesize`), DIR/model.glb (input 0's layout synthesized at its mean, one morph target per
+// part mode at +1σ) and DIR/model.json.
+int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const EnsembleBuildOptions& base,
+                       const std::vector<std::vector<SurfacePoint>>& given, int modes) {
+  const int n = static_cast<int>(inputs.size());
+  const std::string out = a.options.at("--out");
+  std::vector<std::vector<int>> labels;
+  for (int i = 0; i < n; ++i) {
+    const std::string pp = parts_path(a.positional[static_cast<std::size_t>(i)]);
+    try {
+      labels.push_back(read_part_labels(pp, inputs[static_cast<std::size_t>(i)].F.rows()));
+    } catch (const Error& e) {
+      throw Error(e.kind(), "input " + std::to_string(i) + " ('" + a.positional[static_cast<std::size_t>(i)] + "'): " + e.what());
+    }
+  }
+  PartEnsembleOptions o;
+  o.hub = base.hub < 0 ? 0 : base.hub;
+  if (base.hub < 0) throw Error(ErrorKind::Usage, "--hub auto is not available with --parts (give --hub I)");
+  o.match = base.match;
+  o.optimization = base.optimization;
+  o.model = base.model;
+  o.progress = base.progress;
+  if (a.options.count("--boundary-rounds")) o.boundary_rounds = static_cast<int>(parse_int(a.options.at("--boundary-rounds"), "--boundary-rounds", 0, 1000));
+  if (a.options.count("--part-init")) {
+    const std::string& v = a.options.at("--part-init");
+    if (v == "matcher") o.initialization = PartEnsembleOptions::Initialization::Matcher;
+    else if (v == "rigid") o.initialization = PartEnsembleOptions::Initialization::Rigid;
+    else throw Error(ErrorKind::Usage, "--part-init must be matcher or rigid");
+  }
+  if (!given.empty()) {
+    o.initial_map = [&given, n](int source, int input) -> std::vector<SurfacePoint> {
+      if (source != 0)
+        throw Error(ErrorKind::Usage, "--maps are maps from input 0: with --parts, input 0 must have every part type (a type it lacks needs a map from input " +
+                                          std::to_string(source) + ")");
+      if (input <= 0 || input >= n) throw Error(ErrorKind::Usage, "--maps: no map to input " + std::to_string(input));
+      return given[static_cast<std::size_t>(input)];
+    };
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const PartEnsemble E = build_part_ensemble(inputs, labels, o);
+  const PartShapeSpace S = part_shape_space(E);
+  const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  auto measures = [&](const ShapeModel& m) {
+    return json{{"compactness", m.compactness}, {"generalization", m.generalization}, {"specificity", m.specificity}};
+  };
+  // per type: its GLB and its entry in model.json
+  json types = json::array();
+  std::vector<std::pair<int, std::vector<std::uint8_t>>> type_glb;
+  for (const PartTypeModel& T : E.types) {
+    if (T.shapes.empty()) continue;
+    const ShapeModel& M = T.model;
+    const int d = std::min<int>(modes, static_cast<int>(M.modes.size()));
+    const double s0 = S.scale;
+    Mesh mean;
+    mean.V = (M.mean * s0).eval();
+    mean.F = T.urshape.F;
+    std::vector<Vertices> targets;
+    std::vector<std::string> names;
+    std::vector<double> sigma;
+    for (int k = 0; k < d; ++k) {
+      targets.push_back((M.modes[static_cast<std::size_t>(k)] * (M.sigma[k] * s0)).eval());
+      names.push_back("mode " + std::to_string(k + 1) + " (+1 sigma)");
+      sigma.push_back(M.sigma[k] * s0);
+    }
+    json extras{{"meshmatch", "part type " + std::to_string(T.type) + ": mean, one morph target per mode at +1 sigma"}, {"sigma", sigma}};
+    type_glb.push_back({T.type, write_gltf_morphs(mean, targets, names, true, extras.dump())});
+    json coeffs = json::array();
+    for (std::size_t k = 0; k < T.shapes.size(); ++k) {
+      json row = json::array();
+      for (int m = 0; m < d; ++m) row.push_back(M.sigma[m] > 0 ? M.coefficients(static_cast<Eigen::Index>(k), m) / M.sigma[m] : 0.0);
+      coeffs.push_back(row);
+    }
+    json sites = json::array();
+    for (const PartSite& s : T.sites) sites.push_back({{"vertices", s.vertices.size()}, {"neighbour", s.neighbour}});
+    json entry{{"type", T.type}, {"source", T.source}, {"shapes", T.shapes}, {"vertices", T.urshape.V.rows()}, {"modes", d},
+               {"sites", sites}, {"sigma", sigma}, {"coefficients", coeffs}, {"energy", T.energy},
+               {"rigid_initialized", std::vector<int>(T.rigid_initialized.begin(), T.rigid_initialized.end())}};
+    entry.update(measures(M));
+    entry["initial"] = measures(T.initial);
+    types.push_back(entry);
+  }
+  json docks = json::array();
+  for (const PartDock& d : E.docks)
+    docks.push_back({{"type_a", d.type_a}, {"site_a", d.site_a}, {"type_b", d.type_b}, {"site_b", d.site_b}, {"shapes", d.shapes}});
+  json layouts = json::array();
+  for (int i = 0; i < n; ++i) layouts.push_back(json::parse(assembly_to_json(input_assembly(S, i))));
+  // model.glb: input 0's layout at the mean, one morph target per part mode
+  std::vector<std::uint8_t> glb;
+  json assembly_report;
+  {
+    Assembly A0 = input_assembly(S, 0);
+    for (AssemblyPart& p : A0.parts) p.params.clear();
+    const SynthesisResult R0 = synthesize_assembly(S, A0);
+    std::vector<Vertices> targets;
+    std::vector<std::string> names;
+    for (std::size_t p = 0; p < A0.parts.size(); ++p) {
+      const PartTypeSpace& T = S.types[static_cast<std::size_t>(A0.parts[p].type)];
+      for (int k = 0; k < std::min<int>(modes, static_cast<int>(T.modes.size())); ++k) {
+        Assembly Ak = A0;
+        Ak.parts[p].params.assign(static_cast<std::size_t>(k) + 1, 0.0);
+        Ak.parts[p].params[static_cast<std::size_t>(k)] = 1.0;
+        const SynthesisResult Rk = synthesize_assembly(S, Ak);
+        // remove the rigid difference so the morph is the shape change only
+        Eigen::Matrix3d Rr;
+        Eigen::Vector3d tr;
+        const Eigen::MatrixXd X = Rk.mesh.V, Y = R0.mesh.V;
+        weighted_rigid_fit(X, Y, Eigen::VectorXd::Constant(X.rows(), 1.0 / static_cast<double>(X.rows())), Rr, tr);
+        const Eigen::MatrixXd Xa = (X * Rr.transpose()).rowwise() + tr.transpose();
+        targets.push_back((Xa - Y).eval());
+        names.push_back("type " + std::to_string(T.type) + " mode " + std::to_string(k + 1) + " (+1 sigma)");
+      }
+    }
+    json extras{{"meshmatch", "part-based ensemble: input 0's layout at the mean, one morph target per part mode at +1 sigma"},
+                {"face_type", R0.face_type}};
+    glb = write_gltf_morphs(R0.mesh, targets, names, true, extras.dump());
+    assembly_report = {{"vertices", R0.mesh.V.rows()}, {"faces", R0.mesh.F.rows()}, {"welded", R0.welded}, {"t_junctions", R0.t_junctions}};
+  }
+  json model{{"shapes", a.positional},
+             {"hub", E.hub},
+             {"parts", true},
+             {"units", "input hub's units (sigma); coefficients in units of sigma; measures at unit surface area"},
+             {"types", types},
+             {"docks", docks},
+             {"layouts", layouts},
+             {"relabeled", E.relabeled},
+             {"assembly", assembly_report},
+             {"seconds", {{"match", E.seconds_match}, {"optimize", E.seconds_optimize}, {"model", E.seconds_model},
+                          {"maps", E.seconds_maps}, {"total", total}}}};
+  const std::string stage = out + ".partial-" + std::to_string(::getpid());
+  std::vector<std::string> files;
+  try {
+    make_dir(stage);
+    for (const char* sub : {"/maps", "/points", "/parts", "/part_models"}) make_dir(stage + sub);
+    for (int j = 1; j < n; ++j) {
+      write_map(stage + "/maps/" + std::to_string(j) + ".txt", E.maps[static_cast<std::size_t>(j)]);
+      write_point_map(stage + "/points/" + std::to_string(j) + ".txt", E.map_points[static_cast<std::size_t>(j)]);
+      files.push_back("/maps/" + std::to_string(j) + ".txt");
+      files.push_back("/points/" + std::to_string(j) + ".txt");
+    }
+    for (int i = 0; i < n; ++i) {
+      write_bytes(stage + "/parts/" + std::to_string(i) + ".parts", format_part_labels(E.labels[static_cast<std::size_t>(i)]));
+      files.push_back("/parts/" + std::to_string(i) + ".parts");
+    }
+    for (const auto& tg : type_glb) {
+      write_bytes(stage + "/part_models/" + std::to_string(tg.first) + ".glb", std::string(tg.second.begin(), tg.second.end()));
+      files.push_back("/part_models/" + std::to_string(tg.first) + ".glb");
+    }
+    write_bytes(stage + "/model.glb", std::string(glb.begin(), glb.end()));
+    write_bytes(stage + "/model.json", model.dump(1) + "\n");
+    write_bytes(stage + "/parts_model.json", part_space_to_json(S) + "\n");
+    for (const char* f : {"/model.glb", "/model.json", "/parts_model.json"}) files.push_back(f);
+    publish(stage, out, files);
+  } catch (...) {
+    remove_tree(stage);
+    throw;
+  }
+  json summary{{"out", out}, {"shapes", n}, {"hub", E.hub}, {"parts", true}, {"types", static_cast<int>(types.size())},
+               {"docks", static_cast<int>(E.docks.size())}, {"relabeled", E.relabeled}, {"seconds", model["seconds"]}};
+  json per = json::array();
+  for (const json& t : types) {
+    const int d = t["modes"].get<int>();
+    per.push_back({{"type", t["type"]}, {"shapes", t["shapes"].size()}, {"modes", d},
+                   {"compactness", {{"initial", d > 0 ? t["initial"]["compactness"][static_cast<std::size_t>(d - 1)] : json(nullptr)},
+                                    {"optimized", d > 0 ? t["compactness"][static_cast<std::size_t>(d - 1)] : json(nullptr)}}}});
+  }
+  summary["per_type"] = per;
   std::cout << summary.dump() << "\n";
   return 0;
 }

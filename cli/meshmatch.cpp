@@ -34,6 +34,7 @@ int cmd_align(int argc, char** argv);
 int cmd_evaluate(int argc, char** argv);
 int cmd_match(int argc, char** argv);
 int cmd_ensemble(int argc, char** argv);
+int cmd_synthesize(int argc, char** argv);
 int cmd_qap(int argc, char** argv);
 }  // namespace meshmatch::cli
 
@@ -66,6 +67,11 @@ const char* kUsage =
     "                  [--iterations K] [--seed S] [--max-vertices N] [--one-feature-set] [--no-refine]\n"
     "                  (a compact shape space over >= 3 meshes: DIR/maps/<j>.txt, DIR/points/<j>.txt from\n"
     "                   MESH1 to input j, DIR/model.glb (mean + one morph target per mode), DIR/model.json)\n"
+    "                  [--parts] [--boundary-rounds R] [--part-init matcher|rigid]  (part-based, thesis 4.4: reads MESH.parts, one part type\n"
+    "                   per face line; adds DIR/parts/<i>.parts (optimized segmentation), DIR/part_models/<t>.glb,\n"
+    "                   DIR/parts_model.json)\n"
+    "  meshmatch synthesize MODEL_DIR --layout LAYOUT.json|input:K --out NEW.glb [--params P:v1,v2;...]\n"
+    "                  [--iterations N]  (a new assembly from a part-based model, thesis Eq. 4.16)\n"
     "  meshmatch convert IN OUT            (format of each from its extension)\n"
     "  meshmatch --version | --help\n"
     "MESH: .off .ply .obj .gltf .glb. Output: JSON on stdout.\n"
@@ -279,6 +285,7 @@ int main(int argc, char** argv) {
     if (cmd == "evaluate") return meshmatch::cli::cmd_evaluate(argc, argv);
     if (cmd == "match") return meshmatch::cli::cmd_match(argc, argv);
     if (cmd == "ensemble") return meshmatch::cli::cmd_ensemble(argc, argv);
+    if (cmd == "synthesize") return meshmatch::cli::cmd_synthesize(argc, argv);
     if (cmd == "qap") return meshmatch::cli::cmd_qap(argc, argv);
     throw Error(ErrorKind::Usage, "unknown command '" + cmd + "'");
   } catch (const Error& e) {

@@ -20,6 +20,7 @@ add_library(meshmatch_core STATIC
   # io
   src/io/gltf_io.cpp
   src/io/mesh_io.cpp
+  src/io/part_model_io.cpp
   src/io/obj_io.cpp
   src/io/off_io.cpp
   src/io/ply_io.cpp

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <map>
 #include <set>
 #include <string>
 
@@ -89,6 +90,18 @@ Regularizer laplacian_energy_matrix(const Mesh& U, EnsembleOptions::Regularizer 
   r.L.setFromTriplets(t.begin(), t.end());
   r.dinv = Eigen::VectorXd::Zero(m);
   for (const auto& e : td) r.dinv[e.row()] = e.value();
+  // An open urshape (a part, part_ensemble.h): a boundary vertex's row is no Laplacian (its
+  // neighbours lie on one side, so even the urshape itself has a large one, pointing inward),
+  // and penalizing it would pull every boundary into its part. Its row is dropped: the energy
+  // sums over the interior vertices. A closed urshape has none.
+  std::map<std::pair<int, int>, int> edge_faces;
+  for (Eigen::Index f = 0; f < U.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c) {
+      const int a = U.F(f, c), b = U.F(f, (c + 1) % 3);
+      ++edge_faces[{std::min(a, b), std::max(a, b)}];
+    }
+  for (const auto& e : edge_faces)
+    if (e.second == 1) r.dinv[e.first.first] = r.dinv[e.first.second] = 0;
   return r;
 }
 

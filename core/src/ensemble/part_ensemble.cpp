@@ -104,6 +104,116 @@ ShapeModel single_model(const Eigen::MatrixXd& X, const Eigen::VectorXd& w) {
   return m;
 }
 
+
+// The matcher's map of the urshape's vertices restricted to the type's piece on input i (a point
+// off the piece goes to its closest point on the piece).
+std::vector<SurfacePoint> restricted_map(const Mesh& Mi, const PartInstance& Pi, const std::vector<SurfacePoint>& all,
+                                         const std::vector<int>& urshape_vertices, const std::vector<int>& labels, int type) {
+  const SurfaceProjector on_piece(Pi.mesh);
+  std::vector<SurfacePoint> pts;
+  for (int v : urshape_vertices) {
+    SurfacePoint p = all[static_cast<std::size_t>(v)];
+    if (labels[static_cast<std::size_t>(p.face)] != type) {
+      Eigen::Vector3d x = Eigen::Vector3d::Zero();
+      for (int c = 0; c < 3; ++c) x += p.b[c] * Mi.V.row(Mi.F(p.face, c)).transpose();
+      const SurfacePoint q = on_piece.project_global(x);
+      p.face = Pi.faces[static_cast<std::size_t>(q.face)];
+      for (int c = 0; c < 3; ++c) p.b[c] = q.b[c];
+    }
+    pts.push_back(p);
+  }
+  return pts;
+}
+
+// The piece's loops in input coordinates, and each loop's centroid.
+std::vector<Eigen::Vector3d> loop_centroids(const PartInstance& P, const Mesh& M) {
+  std::vector<Eigen::Vector3d> c;
+  for (const auto& l : P.loops) {
+    Eigen::Vector3d s = Eigen::Vector3d::Zero();
+    for (int v : l) s += M.V.row(P.vertices[static_cast<std::size_t>(v)]).transpose();
+    c.push_back(s / static_cast<double>(l.size()));
+  }
+  return c;
+}
+
+// Does the map send every docking site of the urshape to the piece's loop bordering the same
+// type (the part graph)? A site's loop is the piece loop nearest to its points.
+bool graph_consistent(const Mesh& Mi, const PartInstance& Pi, const PartTypeModel& T, const std::vector<SurfacePoint>& pts) {
+  const Eigen::MatrixXd X = positions_on(Mi, pts);
+  const std::vector<Eigen::Vector3d> cen = loop_centroids(Pi, Mi);
+  for (const PartSite& s : T.sites) {
+    if (s.neighbour < 0) continue;
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    for (int u : s.vertices) c += X.row(u).transpose();
+    c /= static_cast<double>(s.vertices.size());
+    int best = -1;
+    double bd = std::numeric_limits<double>::infinity();
+    for (std::size_t l = 0; l < cen.size(); ++l) {
+      const double d = (cen[l] - c).squaredNorm();
+      if (d < bd) bd = d, best = static_cast<int>(l);
+    }
+    if (best < 0 || Pi.loop_neighbour[static_cast<std::size_t>(best)] != s.neighbour) return false;
+  }
+  return true;
+}
+
+// A similarity of the source piece onto piece Pi from the part graph — each site's loop
+// centroid onto the centroid of Pi's loop bordering the same type, the area centroids onto each
+// other, scale √(area ratio) — refined by 10 rounds of ICP (closest points on Pi, rotation and
+// translation), then every urshape vertex's closest point on Pi.
+std::vector<SurfacePoint> rigid_initialization(const PartInstance& Src, const Mesh& Ms, const PartInstance& Pi, const Mesh& Mi,
+                                               const PartTypeModel& T) {
+  const double scale = std::sqrt(std::max(surface_area(Pi.mesh), 1e-300) / std::max(surface_area(Src.mesh), 1e-300));
+  auto area_centroid = [](const Mesh& M) {
+    Eigen::Vector3d c = Eigen::Vector3d::Zero();
+    double a = 0;
+    for (Eigen::Index f = 0; f < M.F.rows(); ++f) {
+      const Eigen::Vector3d p = M.V.row(M.F(f, 0)), q = M.V.row(M.F(f, 1)), r = M.V.row(M.F(f, 2));
+      const double w = 0.5 * (q - p).cross(r - p).norm();
+      c += w * (p + q + r) / 3;
+      a += w;
+    }
+    return a > 0 ? Eigen::Vector3d(c / a) : Eigen::Vector3d::Zero();
+  };
+  std::vector<Eigen::Vector3d> A{area_centroid(Src.mesh)}, B{area_centroid(Pi.mesh)};
+  const std::vector<Eigen::Vector3d> cs = loop_centroids(Src, Ms), ci = loop_centroids(Pi, Mi);
+  for (std::size_t s = 0; s < Src.loops.size(); ++s)
+    for (std::size_t l = 0; l < Pi.loops.size(); ++l)
+      if (Pi.loop_neighbour[l] == Src.loop_neighbour[s]) {
+        A.push_back(cs[s]);
+        B.push_back(ci[l]);
+        break;
+      }
+  Eigen::MatrixXd XA(static_cast<Eigen::Index>(A.size()), 3), XB(static_cast<Eigen::Index>(B.size()), 3);
+  for (std::size_t k = 0; k < A.size(); ++k) XA.row(static_cast<Eigen::Index>(k)) = scale * A[k].transpose(), XB.row(static_cast<Eigen::Index>(k)) = B[k].transpose();
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d t = Eigen::Vector3d::Zero();
+  const Eigen::VectorXd wa = Eigen::VectorXd::Constant(XA.rows(), 1.0 / static_cast<double>(XA.rows()));
+  if (XA.rows() >= 2) weighted_rigid_fit(XA, XB, wa, R, t);
+  else t = XB.row(0).transpose() - XA.row(0).transpose();
+  Eigen::MatrixXd U = T.urshape.V * scale;
+  const SurfaceProjector on_piece(Pi.mesh);
+  const Eigen::VectorXd w = urshape_weights(T.urshape);
+  std::vector<SurfacePoint> q(static_cast<std::size_t>(U.rows()));
+  for (int round = 0; round <= 10; ++round) {
+    const Eigen::MatrixXd Y = (U * R.transpose()).rowwise() + t.transpose();
+    Eigen::MatrixXd C(U.rows(), 3);
+    for (Eigen::Index j = 0; j < U.rows(); ++j) {
+      q[static_cast<std::size_t>(j)] = on_piece.project_global(Y.row(j).transpose());
+      C.row(j) = on_piece.position(q[static_cast<std::size_t>(j)]).transpose();
+    }
+    if (round == 10) break;
+    weighted_rigid_fit(U, C, w, R, t);
+  }
+  std::vector<SurfacePoint> pts;
+  for (const SurfacePoint& p : q) {
+    SurfacePoint g = p;
+    g.face = Pi.faces[static_cast<std::size_t>(p.face)];
+    pts.push_back(g);
+  }
+  return pts;
+}
+
 }  // namespace
 
 Eigen::MatrixXd part_positions(const PartEnsemble& E, const std::vector<Mesh>& unit, int type, int k) {
@@ -178,8 +288,28 @@ std::vector<PartDock> find_docks(const std::vector<PartTypeModel>& types, const 
       }
       return r;
     };
-    D.a_on_b = partner(D.type_a, D.site_a, D.type_b, D.site_b);
-    D.b_on_a = partner(D.type_b, D.site_b, D.type_a, D.site_a);
+    // Types cut from one input whose sites are the same vertices there share them exactly
+    // (Fig. 4.6a); else the circular means of the closest-point parameters.
+    auto shared = [&](int ta, int sa, int tb, int sb, std::vector<double>& r) {
+      const PartTypeModel& A = types[static_cast<std::size_t>(ta)];
+      const PartTypeModel& B = types[static_cast<std::size_t>(tb)];
+      if (A.source != B.source) return false;
+      const auto& la = A.sites[static_cast<std::size_t>(sa)].vertices;
+      const auto& lb = B.sites[static_cast<std::size_t>(sb)].vertices;
+      std::map<int, int> at;
+      for (std::size_t k = 0; k < lb.size(); ++k) at[B.urshape_vertices[static_cast<std::size_t>(lb[k])]] = static_cast<int>(k);
+      r.clear();
+      for (int u : la) {
+        const auto it = at.find(A.urshape_vertices[static_cast<std::size_t>(u)]);
+        if (it == at.end()) return false;
+        r.push_back(it->second);
+      }
+      return true;
+    };
+    if (!shared(D.type_a, D.site_a, D.type_b, D.site_b, D.a_on_b) || !shared(D.type_b, D.site_b, D.type_a, D.site_a, D.b_on_a)) {
+      D.a_on_b = partner(D.type_a, D.site_a, D.type_b, D.site_b);
+      D.b_on_a = partner(D.type_b, D.site_b, D.type_a, D.site_a);
+    }
     out.push_back(std::move(D));
   }
   return out;
@@ -249,7 +379,9 @@ PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vec
     std::vector<std::pair<int, int>> need;
     for (const PartTypeModel& T : E.types)
       for (int i : T.shapes)
-        if (i != T.source && std::find(need.begin(), need.end(), std::make_pair(T.source, i)) == need.end()) need.push_back({T.source, i});
+        if (i != T.source && o.initialization == PartEnsembleOptions::Initialization::Matcher &&
+            std::find(need.begin(), need.end(), std::make_pair(T.source, i)) == need.end())
+          need.push_back({T.source, i});
     int done = 0;
     for (const auto& pr : need) {
       if (o.initial_map) {
@@ -275,30 +407,26 @@ PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vec
   }
   for (PartTypeModel& T : E.types) {
     if (T.shapes.empty()) continue;
+    const PartInstance& Src = *piece(T.source, T.type);
     for (int i : T.shapes) {
       const Mesh& Mi = unit[static_cast<std::size_t>(i)];
       std::vector<SurfacePoint> pts;
+      bool rigid = false;
       if (i == T.source) {
         const std::vector<int> face_of = first_faces(Mi);
         for (int v : T.urshape_vertices) pts.push_back(vertex_point(Mi, v, face_of));
       } else {
         const PartInstance& Pi = *piece(i, T.type);
-        const SurfaceProjector on_piece(Pi.mesh);
-        const auto& all = matched.at({T.source, i});
-        const auto& lab = D[static_cast<std::size_t>(i)].labels;
-        for (int v : T.urshape_vertices) {
-          SurfacePoint p = all[static_cast<std::size_t>(v)];
-          if (lab[static_cast<std::size_t>(p.face)] != T.type) {  // off the piece: its closest point on the piece
-            Eigen::Vector3d x = Eigen::Vector3d::Zero();
-            for (int c = 0; c < 3; ++c) x += p.b[c] * Mi.V.row(Mi.F(p.face, c)).transpose();
-            const SurfacePoint q = on_piece.project_global(x);
-            p.face = Pi.faces[static_cast<std::size_t>(q.face)];
-            for (int c = 0; c < 3; ++c) p.b[c] = q.b[c];
-          }
-          pts.push_back(p);
+        if (o.initialization == PartEnsembleOptions::Initialization::Matcher) {
+          pts = restricted_map(Mi, Pi, matched.at({T.source, i}), T.urshape_vertices, D[static_cast<std::size_t>(i)].labels, T.type);
+          rigid = !graph_consistent(Mi, Pi, T, pts);
+        } else {
+          rigid = true;
         }
+        if (rigid) pts = rigid_initialization(Src, unit[static_cast<std::size_t>(T.source)], Pi, Mi, T);
       }
       T.initial_points.push_back(pts);
+      T.rigid_initialized.push_back(rigid);
     }
     T.points = T.initial_points;
   }
@@ -315,17 +443,21 @@ PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vec
   };
   if (o.optimize && o.optimization.iterations > 0) {
     const int total = o.optimization.iterations;
-    const int rounds = o.boundary_rounds;
-    const int it1 = rounds > 0 ? std::max(1, total / 2) : total;
-    std::vector<int> slices{it1};
-    for (int r = 0; r < rounds; ++r) slices.push_back(std::max(1, (total - it1) / rounds));
+    // rounds of: re-read the docks and their partner points, then every type's optimization with
+    // E_B and the consistency anchors (E_B released in the second half with release_boundaries)
+    const int rounds = std::max(1, std::min(o.boundary_rounds, total));
+    std::vector<int> slices;
+    for (int r = 0; r < rounds; ++r) slices.push_back(total / rounds + (r < total % rounds ? 1 : 0));
     int done = 0;
     const int all_its = [&] { int s = 0; for (int x : slices) s += x; return s; }();
     const std::thread::id caller = std::this_thread::get_id();
     std::atomic<bool> cancelled{false};
     for (std::size_t phase = 0; phase < slices.size(); ++phase) {
       const std::vector<std::vector<Eigen::MatrixXd>> X0 = all_positions();
-      const std::vector<PartDock> docks = phase == 0 ? std::vector<PartDock>{} : find_docks(E.types, X0, n);
+      // the docks of the round's start: their partner points give the consistency anchors (also
+      // in phase 1, where E_B alone would let docked loops slide along their curves independently)
+      const std::vector<PartDock> docks = find_docks(E.types, X0, n);
+      const bool released = o.release_boundaries && 2 * static_cast<int>(phase) >= rounds;
       std::vector<int> todo;
       for (const PartTypeModel& T : E.types)
         if (T.shapes.size() >= 2) todo.push_back(T.type);
@@ -380,10 +512,11 @@ PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vec
               }
               if (std::isfinite(best)) A[static_cast<std::size_t>(k)].push_back({u, target, w});
             };
-            if (phase == 0) {
-              for (const PartSite& s : T.sites)
-                for (int u : s.vertices) to_boundary(u, piece_loops[static_cast<std::size_t>(k)], wb);
-              continue;
+            {
+              const double wphase = released ? 0.0 : wb;
+              if (wphase > 0)
+                for (const PartSite& s : T.sites)
+                  for (int u : s.vertices) to_boundary(u, piece_loops[static_cast<std::size_t>(k)], wphase);
             }
             const int i = T.shapes[static_cast<std::size_t>(k)];
             for (std::size_t si = 0; si < T.sites.size(); ++si) {
@@ -397,7 +530,7 @@ PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vec
               }
               const auto& verts = T.sites[si].vertices;
               if (!dk) {  // an open boundary of the input (or not docked here): E_B to the input's open loops
-                if (!open_loops[static_cast<std::size_t>(k)].empty())
+                if (released && !open_loops[static_cast<std::size_t>(k)].empty())
                   for (int u : verts) to_boundary(u, open_loops[static_cast<std::size_t>(k)], wb);
                 continue;
               }

@@ -8,23 +8,30 @@
 //      not, on the first input that has it); every piece of a type must have the urshape's
 //      topology (boundary loops and Euler characteristic; Usage error otherwise). The urshape's
 //      boundary loops are the type's docking sites.
-//   2. Initial correspondences: the automatic matcher (matcher.h) from each urshape's input to
-//      every other input that has the type, its vertex-to-point map restricted to the type's
-//      piece (points off the piece are projected onto it); or maps the caller gives (input 0
-//      must then have every type). The thesis cuts the pieces into discs and cross-
-//      parameterizes them (Fig. 4.5): not built (see the README's "part-based" notes).
+//   2. Initial correspondences (PartEnsembleOptions::initialization): the automatic matcher
+//      (matcher.h, or maps the caller gives) from each urshape's input to every other input
+//      that has the type, its vertex-to-point map restricted to the type's piece and checked
+//      against the part graph, else a rigid initialization from the part graph (below). The
+//      thesis cuts the pieces into discs and cross-parameterizes them (Fig. 4.5): not built.
 //   3. Optimization per type, every point held on its whole input surface (so boundaries can
-//      move), with soft anchors (EnsembleOptions::anchors):
-//        phase 1, E_B (Eq. 4.15): every urshape boundary vertex is pulled to the closest point
-//          of its piece's boundary (squared distance, closest points re-found per iteration);
-//        phase 2, boundary optimization (§4.4.1), `boundary_rounds` alternations: the docks
-//          are re-read (below), each boundary vertex of a docked site gets its partner point on
-//          the other type's site (the circular mean over all shapes of the closest-point
-//          parameters: one consistent correspondence for every instance), and is pulled to the
-//          midpoint between itself and its partner; E_B stays only on the inputs' own open
-//          boundaries. The types of one round run in parallel (Jacobi: each sees the others'
-//          positions from the round's start).
-//      The rigid motion per part is the ensemble's generalized Procrustes (§4.3.3).
+//      move), with soft anchors (EnsembleOptions::anchors), in `boundary_rounds` alternations
+//      (§4.4.1 "Boundary optimization": closest-point consistency, then the part energies):
+//        the docks are re-read (below) and each boundary vertex of a docked site gets its partner
+//        point on the other type's site (the circular mean over all shapes of the closest-point
+//        parameters: one consistent boundary correspondence for every instance; types cut from
+//        one input share their boundary vertices exactly, Fig. 4.6a); then every type runs its
+//        share of the iterations with
+//          E_B (Eq. 4.15, squared): each urshape boundary vertex pulled to the closest point of
+//            its piece's boundary (closest points re-found per iteration), and
+//          the consistency anchors: each docked boundary vertex pulled to the midpoint between
+//            itself and its partner point;
+//        the types of one round run in parallel (Jacobi: each sees the others' positions from
+//        the round's start). release_boundaries drops E_B in the second half (the thesis's
+//        second phase as written). The rigid motion per part is the ensemble's generalized
+//        Procrustes (§4.3.3). Measured on the synthetic assemblies (bench/README "Part-based"):
+//        the consistency halves the seam gap between docked parts (2.3 → 1.2 edge lengths) at a
+//        small compactness cost; releasing E_B raises compactness but moves boundaries away from
+//        the true ones (faces with the true label 1.000 → 0.957), so it is off.
 //   4. Docks: site s of type p docks site t of type q on a shape when, there, s's points lie
 //      next to t's (mean distance to t's closest point < 1/4 of s's diameter); the docking
 //      rules are the observed (p, s, q, t) with where they were seen and the partner
@@ -58,12 +65,14 @@ struct PartEnsembleOptions {
   ShapeModelOptions model;
   PartOptions parts;
   bool optimize = true;           // false: the models of the initial correspondences only
-  // Phase 2 alternations; 0: the input boundaries are kept (E_B throughout). Measured on the
-  // synthetic assemblies of tests/core/ensemble/part_shapes.h with the body/arm boundary painted
-  // a quarter arm too far on half the shapes (faces with the true label 0.921 before, 0.924 with
-  // E_B only, 30 iterations): rounds 3 / weight 10: 0.927, 3 / 1: 0.942, 6 / 1: 0.956,
-  // 10 / 1: 0.952, 6 / 3: 0.941, 6 / 0.1: 0.925 (the parts drift apart).
+  // Alternations of the boundary optimization: each re-reads the docks and their partner points
+  // from the current correspondences, then runs every type's optimization for its share of the
+  // iterations with E_B and the consistency anchors.
   int boundary_rounds = 6;
+  // The thesis's second phase as written: E_B dropped for the second half of the rounds, so the
+  // boundaries move by the part energies and the consistency alone. Off: measured worse (see
+  // bench/README "Part-based shape spaces").
+  bool release_boundaries = false;
   // Anchor weights, dimensionless: an anchor's energy is weight · |x − target|² / (|∂U| ℓ²) with
   // |∂U| the urshape's boundary vertices and ℓ its mean edge length, so moving the whole
   // boundary by one edge length costs `weight`.
@@ -74,6 +83,14 @@ struct PartEnsembleOptions {
   // returns the source input's vertices as points on the input (one per source vertex).
   // Unset: the automatic matcher.
   std::function<std::vector<SurfacePoint>(int source, int input)> initial_map;
+  // Matcher: the matcher's (or initial_map's) correspondences restricted to the piece, checked
+  // against the part graph (every docking site must land at the piece's loop that borders the
+  // same type; a near-symmetric shape can make the matcher flip a part); where the check fails,
+  // Rigid for that piece. Rigid: no matching; a similarity from the part graph (the sites' loop
+  // centroids and the area centroid onto the piece's, scale √(area ratio)) refined by ICP, then
+  // closest points on the piece.
+  enum class Initialization { Matcher, Rigid };
+  Initialization initialization = Initialization::Matcher;
   std::function<bool(const std::string& stage, double fraction)> progress;  // "match", "optimize", "model", "maps"; false cancels
 };
 
@@ -98,6 +115,7 @@ struct PartTypeModel {
   std::vector<PartSite> sites;
   std::vector<int> shapes;                  // the inputs that have the type, ascending
   std::vector<std::vector<SurfacePoint>> initial_points, points;  // per entry of shapes: urshape vertex → point on the whole input
+  std::vector<char> rigid_initialized;      // per entry of shapes: the rigid initialization was used
   ShapeModel initial, model;                // no modes when one input has the type
   std::vector<double> energy;               // the type's energy before and after each outer iteration (all phases; anchors included)
 };
