@@ -36,3 +36,8 @@ target_compile_definitions(meshmatch_bench_soak PRIVATE MESHMATCH_SOURCE_DIR="${
 add_executable(meshmatch_bench_ensemble ensemble_bench.cpp)
 target_link_libraries(meshmatch_bench_ensemble PRIVATE meshmatch_core)
 target_compile_definitions(meshmatch_bench_ensemble PRIVATE MESHMATCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+
+# Part-based shape spaces (issue 36): single-part vs part-based ensembles on shared collections.
+add_executable(meshmatch_bench_parts parts_bench.cpp)
+target_link_libraries(meshmatch_bench_parts PRIVATE meshmatch_core)
+target_compile_definitions(meshmatch_bench_parts PRIVATE MESHMATCH_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

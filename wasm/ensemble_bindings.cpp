@@ -3,11 +3,15 @@
 #include <emscripten/bind.h>
 
 #include <chrono>
+#include <map>
 #include <string>
 #include <vector>
 
 #include "bindings_common.h"
 #include <meshmatch/ensemble/ensemble.h>
+#include <meshmatch/ensemble/part_ensemble.h>
+#include <meshmatch/ensemble/part_synthesis.h>
+#include <meshmatch/io/part_model_io.h>
 #include <meshmatch/util/memory_estimate.h>
 
 using namespace meshmatch_wasm;
@@ -128,6 +132,216 @@ val ensemble(val ids, val o, val progress) {
   });
 }
 
+// Part-based shape spaces kept for synthesize (thesis §4.4): id → space.
+std::map<int, meshmatch::PartShapeSpace>& part_spaces() {
+  static std::map<int, meshmatch::PartShapeSpace> s;
+  return s;
+}
+int next_space = 1;
+constexpr std::size_t kMaxSpaces = 8;
+
+int keep_space(meshmatch::PartShapeSpace S) {
+  auto& t = part_spaces();
+  while (t.size() >= kMaxSpaces) t.erase(t.begin());  // the oldest goes
+  const int id = next_space++;
+  t[id] = std::move(S);
+  return id;
+}
+
+val measures_val(const meshmatch::ShapeModel& s) {
+  val x = val::object();
+  x.set("compactness", typed_copy("Float64Array", s.compactness.data(), s.compactness.size()));
+  x.set("generalization", typed_copy("Float64Array", s.generalization.data(), s.generalization.size()));
+  x.set("specificity", typed_copy("Float64Array", s.specificity.data(), s.specificity.size()));
+  return x;
+}
+
+val synthesis_val(const meshmatch::SynthesisResult& R, const meshmatch::Assembly& A, bool glb) {
+  val r = val::object();
+  r.set("ok", true);
+  std::vector<float> v(static_cast<std::size_t>(R.mesh.V.size()));
+  for (Eigen::Index i = 0; i < R.mesh.V.rows(); ++i)
+    for (int c = 0; c < 3; ++c) v[static_cast<std::size_t>(3 * i + c)] = static_cast<float>(R.mesh.V(i, c));
+  std::vector<std::uint32_t> f(static_cast<std::size_t>(R.mesh.F.size()));
+  for (Eigen::Index i = 0; i < R.mesh.F.rows(); ++i)
+    for (int c = 0; c < 3; ++c) f[static_cast<std::size_t>(3 * i + c)] = static_cast<std::uint32_t>(R.mesh.F(i, c));
+  r.set("positions", typed_copy("Float32Array", v.data(), v.size()));
+  r.set("indices", typed_copy("Uint32Array", f.data(), f.size()));
+  r.set("faceType", typed_copy("Int32Array", R.face_type.data(), R.face_type.size()));
+  r.set("facePart", typed_copy("Int32Array", R.face_part.data(), R.face_part.size()));
+  r.set("welded", R.welded);
+  r.set("tJunctions", R.t_junctions);
+  r.set("energy", R.energy);
+  r.set("iterations", R.iterations);
+  r.set("layout", meshmatch::assembly_to_json(A));
+  if (glb) {
+    const std::vector<std::uint8_t> g = meshmatch::write_gltf_morphs(R.mesh, {}, {}, true);
+    r.set("glb", typed_copy("Uint8Array", g.data(), g.size()));
+  }
+  return r;
+}
+
+// engine.ensemble(ids, {parts}) → ensembleParts(ids, labels, o, progress): a part-based shape
+// space (core/include/meshmatch/ensemble/part_ensemble.h). labels: one Int32Array per mesh (a
+// part type per face). o: { hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine,
+// boundaryRounds, partInit ("matcher" | "rigid"), releaseBoundaries }. Keeps the space for
+// synthesize (its id: spaceId).
+val ensemble_parts(val ids, val labels, val o, val progress) {
+  return guarded([&]() -> val {
+    const std::vector<int> id = int_vector(ids);
+    if (id.size() < 3) throw Error(ErrorKind::Usage, "ensemble needs at least 3 meshes (got " + std::to_string(id.size()) + ")");
+    if (labels["length"].as<int>() != static_cast<int>(id.size())) throw Error(ErrorKind::Usage, "parts: one label array per mesh is needed");
+    std::vector<meshmatch::Mesh> inputs;
+    std::vector<std::vector<int>> lab;
+    long long largest = 0, total = 0;
+    for (std::size_t k = 0; k < id.size(); ++k) {
+      const Entry& e = entry(id[k]);
+      if (e.point_cloud) throw Error(ErrorKind::Usage, "mesh " + std::to_string(id[k]) + " is a point cloud: an ensemble needs surfaces");
+      inputs.push_back(e.mesh);
+      lab.push_back(int_vector(labels[k]));
+      largest = std::max<long long>(largest, e.mesh.num_vertices());
+      total += e.mesh.num_vertices();
+    }
+    meshmatch::PartEnsembleOptions po;
+    const int n = static_cast<int>(inputs.size());
+    auto int_in = [&](const char* key, int lo, int hi, int& out) { int_option(o, key, lo, hi, out); };
+    int_in("hub", 0, n - 1, po.hub);
+    int_in("iterations", 0, 10000, po.optimization.iterations);
+    int_in("boundaryRounds", 0, 1000, po.boundary_rounds);
+    int modes = std::min(n - 1, 10);
+    int_in("modes", 1, n - 1, modes);
+    int seed = 1;
+    int_in("seed", 0, 2147483647, seed);
+    po.model.seed = static_cast<std::uint64_t>(seed);
+    int_in("maxVertices", 0, 100000000, po.match.max_vertices);
+    if (given(o["secondFeatureSet"]) && !o["secondFeatureSet"].as<bool>()) po.match.second_neighbourhood = 0;
+    if (given(o["refine"])) po.match.refine = o["refine"].as<bool>();
+    if (given(o["releaseBoundaries"])) po.release_boundaries = o["releaseBoundaries"].as<bool>();
+    if (given(o["partInit"]))
+      po.initialization = o["partInit"].as<std::string>() == "rigid" ? meshmatch::PartEnsembleOptions::Initialization::Rigid
+                                                                       : meshmatch::PartEnsembleOptions::Initialization::Matcher;
+    po.match.threads = 0;
+    check_heap(meshmatch::estimate_match_bytes(largest, largest, po.match.max_vertices) +
+                   static_cast<std::size_t>(total) * 800 + static_cast<std::size_t>(n) * static_cast<std::size_t>(largest) * 400,
+               "a part-based ensemble of " + std::to_string(n) + " meshes");
+    if (is_function(progress))
+      po.progress = [&progress](const std::string& stage, double f) { return !progress(stage, f).isFalse(); };
+    const auto t0 = std::chrono::steady_clock::now();
+    const meshmatch::PartEnsemble E = meshmatch::build_part_ensemble(inputs, lab, po);
+    meshmatch::PartShapeSpace S = meshmatch::part_shape_space(E);
+    const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    val r = val::object();
+    r.set("ok", true);
+    r.set("parts", true);
+    r.set("hub", E.hub);
+    r.set("scale", S.scale);
+    val types = val::array();
+    for (const meshmatch::PartTypeModel& T : E.types) {
+      if (T.shapes.empty()) continue;
+      const meshmatch::ShapeModel& M = T.model;
+      const int d = std::min<int>(modes, static_cast<int>(M.modes.size()));
+      val t = val::object();
+      t.set("type", T.type);
+      t.set("source", T.source);
+      t.set("shapes", typed_copy("Int32Array", T.shapes.data(), T.shapes.size()));
+      t.set("vertices", static_cast<double>(T.urshape.V.rows()));
+      t.set("modes", d);
+      t.set("sites", static_cast<int>(T.sites.size()));
+      std::vector<double> sigma;
+      for (int k = 0; k < d; ++k) sigma.push_back(M.sigma[k] * S.scale);
+      t.set("sigma", typed_copy("Float64Array", sigma.data(), sigma.size()));
+      std::vector<double> coeffs(T.shapes.size() * static_cast<std::size_t>(d));
+      for (std::size_t i = 0; i < T.shapes.size(); ++i)
+        for (int k = 0; k < d; ++k) coeffs[i * static_cast<std::size_t>(d) + static_cast<std::size_t>(k)] = M.sigma[k] > 0 ? M.coefficients(static_cast<Eigen::Index>(i), k) / M.sigma[k] : 0.0;
+      t.set("coefficients", typed_copy("Float64Array", coeffs.data(), coeffs.size()));
+      val mm = measures_val(M);
+      t.set("compactness", mm["compactness"]);
+      t.set("generalization", mm["generalization"]);
+      t.set("specificity", mm["specificity"]);
+      t.set("initial", measures_val(T.initial));
+      std::vector<int> rigid(T.rigid_initialized.begin(), T.rigid_initialized.end());
+      t.set("rigidInitialized", typed_copy("Int32Array", rigid.data(), rigid.size()));
+      t.set("energy", typed_copy("Float64Array", T.energy.data(), T.energy.size()));
+      types.call<void>("push", t);
+    }
+    r.set("types", types);
+    val docks = val::array();
+    for (const meshmatch::PartDock& d : E.docks) {
+      val x = val::object();
+      x.set("typeA", d.type_a);
+      x.set("siteA", d.site_a);
+      x.set("typeB", d.type_b);
+      x.set("siteB", d.site_b);
+      x.set("shapes", typed_copy("Int32Array", d.shapes.data(), d.shapes.size()));
+      docks.call<void>("push", x);
+    }
+    r.set("docks", docks);
+    val layouts = val::array();
+    for (int i = 0; i < n; ++i) layouts.call<void>("push", val(meshmatch::assembly_to_json(meshmatch::input_assembly(S, i))));
+    r.set("layouts", layouts);
+    val lb = val::array(), lb0 = val::array(), maps = val::array();
+    for (int i = 0; i < n; ++i) {
+      lb.call<void>("push", typed_copy("Int32Array", E.labels[static_cast<std::size_t>(i)].data(), E.labels[static_cast<std::size_t>(i)].size()));
+      lb0.call<void>("push", typed_copy("Int32Array", E.labels_initial[static_cast<std::size_t>(i)].data(), E.labels_initial[static_cast<std::size_t>(i)].size()));
+      maps.call<void>("push", typed_copy("Int32Array", E.maps[static_cast<std::size_t>(i)].data(), E.maps[static_cast<std::size_t>(i)].size()));
+    }
+    r.set("labels", lb);
+    r.set("labelsInitial", lb0);
+    r.set("maps", maps);
+    r.set("relabeled", typed_copy("Int32Array", E.relabeled.data(), E.relabeled.size()));
+    r.set("model", meshmatch::part_space_to_json(S));
+    val sec = val::object();
+    sec.set("match", E.seconds_match);
+    sec.set("optimize", E.seconds_optimize);
+    sec.set("model", E.seconds_model);
+    sec.set("maps", E.seconds_maps);
+    sec.set("total", total_s);
+    r.set("seconds", sec);
+    r.set("spaceId", keep_space(std::move(S)));
+    return r;
+  });
+}
+
+// A part model JSON (what ensemble returns as .model, or a CLI parts_model.json) kept for synthesize.
+val load_part_model(std::string json) {
+  return guarded([&]() -> val {
+    meshmatch::PartShapeSpace S = meshmatch::part_space_from_json(json);
+    val r = val::object();
+    r.set("ok", true);
+    r.set("inputs", static_cast<int>(S.input_types.size()));
+    r.set("spaceId", keep_space(std::move(S)));
+    return r;
+  });
+}
+
+// synthesize(spaceId, layoutJson, iterations, glb): a new assembly (part_synthesis.h; the layout
+// format of core/include/meshmatch/io/part_model_io.h).
+val synthesize(int space, std::string layout, int iterations, bool glb) {
+  return guarded([&]() -> val {
+    const auto it = part_spaces().find(space);
+    if (it == part_spaces().end()) throw Error(ErrorKind::Usage, "no part model " + std::to_string(space) + " (freed, or more than 8 kept)");
+    meshmatch::SynthesisOptions so;
+    if (iterations > 0) so.iterations = iterations;
+    const meshmatch::Assembly A = meshmatch::assembly_from_json(layout, it->second, &so);
+    return synthesis_val(meshmatch::synthesize_assembly(it->second, A, so), A, glb);
+  });
+}
+
+val free_part_model(int space) {
+  return guarded([&]() -> val {
+    part_spaces().erase(space);
+    val r = val::object();
+    r.set("ok", true);
+    return r;
+  });
+}
+
 }  // namespace
 
-EMSCRIPTEN_BINDINGS(meshmatch_ensemble) { emscripten::function("ensemble", &ensemble); }
+EMSCRIPTEN_BINDINGS(meshmatch_ensemble) {
+  emscripten::function("ensemble", &ensemble);
+  emscripten::function("ensembleParts", &ensemble_parts);
+  emscripten::function("loadPartModel", &load_part_model);
+  emscripten::function("synthesize", &synthesize);
+  emscripten::function("freePartModel", &free_part_model);
+}

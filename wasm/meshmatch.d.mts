@@ -709,6 +709,99 @@ export interface EnsembleOptions {
   signal?: AbortSignal;
 }
 
+/**
+ * engine.ensemble options of a part-based shape space (thesis §4.4,
+ * core/include/meshmatch/ensemble/part_ensemble.h): `parts` makes it one.
+ */
+export interface PartEnsembleOptions extends Omit<EnsembleOptions, 'hub'> {
+  /** One part type (0 … 255) per face of each mesh, in the order of ids. */
+  parts: (Int32Array | number[])[];
+  /** The urshapes' input for the types it has (default 0; 'auto' is not available). */
+  hub?: number;
+  /** Alternations of the boundary optimization (default 6). */
+  boundaryRounds?: number;
+  /** 'matcher' (default: the matcher's maps checked against the part graph, rigid where they fail) or 'rigid' (no matching). */
+  partInit?: 'matcher' | 'rigid';
+  /** Drop E_B (Eq. 4.15) in the second half of the rounds (default false: measured worse). */
+  releaseBoundaries?: boolean;
+}
+
+/** One part type of a part-based shape space. */
+export interface PartTypeModel extends EnsembleMeasures {
+  type: number;
+  /** The input whose piece is the type's urshape. */
+  source: number;
+  /** The inputs that have the type, ascending. */
+  shapes: Int32Array;
+  vertices: number;
+  modes: number;
+  /** Docking sites (the urshape's boundary loops). */
+  sites: number;
+  /** σ_k in the hub's units. */
+  sigma: Float64Array;
+  /** Per entry of shapes: its coefficients in units of σ, row-major shapes × modes. */
+  coefficients: Float64Array;
+  initial: EnsembleMeasures;
+  /** Per entry of shapes: 1 where the rigid initialization was used. */
+  rigidInitialized: Int32Array;
+  energy: Float64Array;
+}
+
+/** A layout of parts and docks (core/include/meshmatch/io/part_model_io.h). */
+export interface PartLayout {
+  /** Start from input K's parts, docks and coefficients. */
+  input?: number;
+  parts?: { type: number; params?: number[] }[];
+  docks?: { a: number; site_a: number; b: number; site_b: number }[];
+  /** Swap a part's type keeping its docks (the site the docking rules allow). */
+  replace?: { part: number; type: number; params?: number[] }[];
+  /** Soft position constraints in the hub's units. */
+  handles?: { part: number; vertex: number; position: [number, number, number] }[];
+}
+
+/** A part-based shape space: per type a model, the docking rules, each input's layout. */
+export interface PartEnsembleModel {
+  parts: true;
+  hub: number;
+  scale: number;
+  types: PartTypeModel[];
+  /** The observed docking rules: site siteA of typeA docks site siteB of typeB on `shapes`. */
+  docks: { typeA: number; siteA: number; typeB: number; siteB: number; shapes: Int32Array }[];
+  /** Each input's layout with its coefficients. */
+  layouts: { parts: { type: number; params: number[] }[]; docks: { a: number; site_a: number; b: number; site_b: number }[] }[];
+  /** Per input, per face: the optimized segmentation and the (cleaned) input one. */
+  labels: Int32Array[];
+  labelsInitial: Int32Array[];
+  /** Faces the cleaning moved, per input. */
+  relabeled: Int32Array;
+  /** maps[j][v]: the vertex of input j that vertex v of input 0 maps to through its part type (−1: input j lacks that type). */
+  maps: Int32Array[];
+  /** The space as JSON (the CLI's parts_model.json; loadPartModel() reads it back). */
+  model: string;
+  /** The engine's handle of the space for synthesize() (lost if the worker is recreated: then 'usage'). */
+  spaceId: number;
+  seconds: { match: number; optimize: number; model: number; maps: number; total: number };
+}
+
+/** A synthesized assembly (Eq. 4.16). */
+export interface Assembly {
+  /** xyz per vertex in the hub's units. */
+  positions: Float32Array;
+  indices: Uint32Array;
+  /** Per face: its part type and its part's index in the layout. */
+  faceType: Int32Array;
+  facePart: Int32Array;
+  /** Seam vertices shared exactly, and placed on the other part's loop. */
+  welded: number;
+  tJunctions: number;
+  energy: number;
+  iterations: number;
+  /** The layout used (the input's, with replacements and params applied). */
+  layout: PartLayout;
+  /** The assembly as GLB (option glb: true). */
+  glb?: Uint8Array;
+}
+
 /** The three measures as functions of the number of modes d (index d − 1), as ShapeWorks defines them; distances at unit surface area. */
 export interface EnsembleMeasures {
   /** Cumulative variance fraction (higher: more compact). */
@@ -810,6 +903,17 @@ export interface Engine {
   freeMatch(matchId: number): Promise<void>;
   /** A compact shape space over ≥ 3 loaded meshes (thesis ch. 4.3): model, measures before / after, maps from the first mesh. */
   ensemble(ids: number[] | Int32Array, options?: EnsembleOptions): Promise<EnsembleModel>;
+  /** A part-based shape space (thesis §4.4): one model per part type, docking rules, the optimized segmentation. */
+  ensemble(ids: number[] | Int32Array, options: PartEnsembleOptions): Promise<PartEnsembleModel>;
+  /** Keeps a part model (a PartEnsembleModel's `model`, or a CLI parts_model.json) for synthesize(). */
+  loadPartModel(json: string): Promise<{ spaceId: number; inputs: number }>;
+  /**
+   * A new assembly: layout an input's index or a PartLayout; params { [part]: λ/σ values }.
+   * Rejects with kind 'usage' for a dock the collection never showed, 'parse' for a bad layout.
+   */
+  synthesize(model: PartEnsembleModel | number, layout: number | PartLayout,
+    options?: { params?: Record<number, number[]>; iterations?: number; glb?: boolean; signal?: AbortSignal }): Promise<Assembly>;
+  freePartModel(spaceId: number): Promise<void>;
   /**
    * wasmHeapBytes: the WebAssembly memory size (it only grows: the peak so far of this worker's
    * engine); wasmHeapInUseBytes: bytes allocated now (malloc's count); wasmHeapLimitBytes: the

@@ -650,8 +650,8 @@ class Engine {
    * measures before and after, and dense maps from the first mesh to every mesh.
    * @returns {Promise<EnsembleModel>}
    */
-  ensemble(ids, { hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine, onProgress = undefined,
-    signal = undefined } = {}) {
+  ensemble(ids, { hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine, parts, boundaryRounds, partInit,
+    releaseBoundaries, onProgress = undefined, signal = undefined } = {}) {
     let list;
     try {
       if (!Array.isArray(ids) && !(ids instanceof Int32Array)) throw usage('ids must be an array of mesh ids');
@@ -676,8 +676,80 @@ class Engine {
     } catch (e) {
       return Promise.reject(e);
     }
+    if (parts !== undefined && parts !== null) {
+      // part-based (thesis §4.4, core/include/meshmatch/ensemble/part_ensemble.h): one label array per mesh
+      let labels;
+      try {
+        if (!Array.isArray(parts) || parts.length !== list.length) throw usage(`parts must be one label array per mesh (${list.length})`);
+        labels = parts.map((p, i) => {
+          if (!(p instanceof Int32Array) && !Array.isArray(p)) throw usage(`parts[${i}] must be an Int32Array or an array of part types`);
+          const a = Int32Array.from(p);
+          for (const v of a) if (!(v >= 0 && v < 256)) throw usage(`parts[${i}] holds ${v}: part types are 0 … 255`);
+          return a;
+        });
+        if (hub === 'auto') throw usage("hub 'auto' is not available with parts: give an index");
+        const opt = (v, check) => { if (v !== undefined && v !== null) check(v); };
+        opt(boundaryRounds, (v) => checkInt(v, 'boundaryRounds', 0, 1000));
+        opt(partInit, (v) => { if (v !== 'matcher' && v !== 'rigid') throw usage("partInit must be 'matcher' or 'rigid'"); });
+        opt(releaseBoundaries, (v) => { if (typeof v !== 'boolean') throw usage('releaseBoundaries must be a boolean'); });
+      } catch (e) {
+        return Promise.reject(e);
+      }
+      const options = { hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine, boundaryRounds, partInit, releaseBoundaries };
+      return this.#call('ensembleParts', { ids: Int32Array.from(list), labels, options }, labels.map((a) => a.buffer), { onProgress, signal });
+    }
+    for (const [name, v] of Object.entries({ boundaryRounds, partInit, releaseBoundaries }))
+      if (v !== undefined && v !== null) return Promise.reject(usage(`${name} needs parts`));
     const options = { hub: hub === 'auto' ? -1 : hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine };
     return this.#call('ensemble', { ids: Int32Array.from(list), options }, [], { onProgress, signal });
+  }
+
+  /**
+   * A part model kept in the engine for synthesize(): the JSON of a part-based ensemble's
+   * `.model`, or a CLI `parts_model.json`. (ensemble() with parts keeps its own: `.spaceId`.)
+   * @returns {Promise<{spaceId: number, inputs: number}>}
+   */
+  loadPartModel(json) {
+    if (typeof json !== 'string') return Promise.reject(usage('the part model must be a JSON string'));
+    return this.#call('loadPartModel', { json });
+  }
+
+  /**
+   * A new assembly from a part-based shape space (thesis §4.4 "Synthesis", Eq. 4.16,
+   * core/include/meshmatch/ensemble/part_synthesis.h). model: a part-based ensemble result or its
+   * spaceId. layout: an input's index, or { input, parts, docks, replace, handles } as in
+   * core/include/meshmatch/io/part_model_io.h. params: { [part]: [λ/σ, …] } over the layout's.
+   * @returns {Promise<Assembly>}
+   */
+  synthesize(model, layout, { params, iterations = 0, glb = false, signal = undefined } = {}) {
+    let spaceId, text;
+    try {
+      spaceId = typeof model === 'number' ? model : model?.spaceId;
+      checkId(spaceId, 'part model id');
+      let l = typeof layout === 'number' ? { input: layout } : layout;
+      if (l === null || typeof l !== 'object') throw usage('layout must be an input index or a layout object');
+      if (params !== undefined && params !== null) {
+        if (typeof params !== 'object') throw usage('params must be an object of part → values');
+        for (const [k, v] of Object.entries(params)) {
+          if (!Array.isArray(v) && !ArrayBuffer.isView(v)) throw usage(`params[${k}] must be a list of numbers`);
+          for (const x of v) if (!Number.isFinite(x)) throw usage(`params[${k}] holds a value that is not finite`);
+        }
+        l = { ...l, params: Object.fromEntries(Object.entries(params).map(([k, v]) => [k, Array.from(v)])) };
+      }
+      checkInt(iterations, 'iterations', 0, 10000);
+      if (typeof glb !== 'boolean') throw usage('glb must be a boolean');
+      checkSignal(signal);
+      text = JSON.stringify(l);
+    } catch (e) {
+      return Promise.reject(e);
+    }
+    return this.#call('synthesize', { spaceId, layout: text, iterations, glb }, [], { signal });
+  }
+
+  /** Frees a part model kept by ensemble() with parts or loadPartModel(). */
+  freePartModel(spaceId) {
+    try { checkId(spaceId, 'part model id'); } catch (e) { return Promise.reject(e); }
+    return this.#call('freePartModel', { spaceId }).then(() => undefined);
   }
 
   /** Frees a match made by match(). */

@@ -8,8 +8,8 @@
 //   worker -> page  { type: 'ready' } | { type: 'init-error', kind, message }
 //   page -> worker  { id, op, args }
 //        op: loadMesh | geometry | spectrum | freeMesh | distance | landmarks | bounds |
-//            boundPairs | align | qap | shapeQap | match | rematch | freeMatch |
-//            memoryStats | reserveIds
+//            boundPairs | align | qap | shapeQap | match | rematch | freeMatch | ensemble |
+//            ensembleParts | loadPartModel | synthesize | freePartModel | memoryStats | reserveIds
 //        args.progress: post progress messages; args.cancellable: poll the cancel flag
 //   worker -> page  { id, type: 'progress', value }
 //        spectrum, landmarks: value = fraction done in [0, 1];
@@ -136,6 +136,16 @@ const ensembleBuffers = (r) => [
   r.compactness.buffer, r.generalization.buffer, r.specificity.buffer, r.initial.compactness.buffer,
   r.initial.generalization.buffer, r.initial.specificity.buffer, r.energy.buffer, ...r.maps.map((m) => m.buffer), r.glb.buffer,
 ];
+const partEnsembleBuffers = (r) => {
+  r.layouts = r.layouts.map((l) => JSON.parse(l));
+  return [
+    ...r.types.flatMap((t) => [t.shapes.buffer, t.sigma.buffer, t.coefficients.buffer, t.compactness.buffer, t.generalization.buffer,
+      t.specificity.buffer, t.initial.compactness.buffer, t.initial.generalization.buffer, t.initial.specificity.buffer,
+      t.rigidInitialized.buffer, t.energy.buffer]),
+    ...r.docks.map((d) => d.shapes.buffer), ...r.labels.map((a) => a.buffer), ...r.labelsInitial.map((a) => a.buffer),
+    ...r.maps.map((a) => a.buffer), r.relabeled.buffer,
+  ];
+};
 const matchBuffers = (r) => [
   r.sourceToTarget.buffer, r.targetToSource.buffer, r.sourceFeatures.buffer, r.targetFeatures.buffer,
   r.sparse.buffer, r.dense.buffer, ...r.solutions.map((s) => s.permutation.buffer),
@@ -229,6 +239,22 @@ function run(op, args, id) {
       if (cancelRequested()) throw fail('cancelled', 'ensemble cancelled');
       return { result: r, transfer: ensembleBuffers(r) };
     }
+    case 'ensembleParts': {
+      const progress = hook(id, args, (stage, fraction) => ({ stage, fraction }));
+      const r = unwrap(engine.ensembleParts(args.ids, args.labels, args.options, progress));
+      if (cancelRequested()) throw fail('cancelled', 'ensemble cancelled');
+      return { result: r, transfer: partEnsembleBuffers(r) };
+    }
+    case 'loadPartModel':
+      return { result: unwrap(engine.loadPartModel(args.json)), transfer: [] };
+    case 'synthesize': {
+      const r = unwrap(engine.synthesize(args.spaceId, args.layout, args.iterations, args.glb));
+      r.layout = JSON.parse(r.layout);
+      return { result: r, transfer: [r.positions.buffer, r.indices.buffer, r.faceType.buffer, r.facePart.buffer, ...(r.glb ? [r.glb.buffer] : [])] };
+    }
+    case 'freePartModel':
+      unwrap(engine.freePartModel(args.spaceId));
+      return { result: undefined, transfer: [] };
     case 'freeMatch':
       unwrap(engine.freeMatch(args.matchId));
       return { result: undefined, transfer: [] };

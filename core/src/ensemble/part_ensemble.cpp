@@ -619,67 +619,76 @@ PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vec
 
   // 5. maps from input 0 through each type's urshape
   t0 = Clock::now();
+  stage("maps", 0);
   E.maps.assign(static_cast<std::size_t>(n), {});
   E.map_points.assign(static_cast<std::size_t>(n), {});
-  {
-    const Mesh& A = unit[0];
-    std::vector<int> types0;
-    std::vector<SurfaceProjector> on0;
-    std::vector<Mesh> def0;
-    for (const PartTypeModel& T : E.types)
-      if (!T.shapes.empty() && T.shapes.front() == 0) {
-        types0.push_back(T.type);
-        Mesh Dm;
-        Dm.V = X[static_cast<std::size_t>(T.type)][0];
-        Dm.F = T.urshape.F;
-        def0.push_back(std::move(Dm));
-      }
-    on0.reserve(def0.size());
-    for (const Mesh& Dm : def0) on0.emplace_back(Dm);
-    // each vertex of input 0: its type's deformed urshape (the optimized segmentation's, by its first face) and place there
-    const std::vector<int> face_of = first_faces(A);
-    std::vector<int> vtype(static_cast<std::size_t>(A.V.rows()));
-    std::vector<SurfacePoint> vu(static_cast<std::size_t>(A.V.rows()));
-    for (Eigen::Index v = 0; v < A.V.rows(); ++v) {
-      const int want = E.labels[0][static_cast<std::size_t>(face_of[static_cast<std::size_t>(v)])];
-      double best = std::numeric_limits<double>::infinity();
-      for (std::size_t k = 0; k < on0.size(); ++k) {
-        const SurfacePoint p = on0[k].project_global(A.V.row(v).transpose());
-        double d = (on0[k].position(p) - A.V.row(v).transpose()).squaredNorm();
-        if (types0[k] == want) d -= 1e-12;  // ties (a shared boundary) go to the vertex's own type
-        if (d < best) best = d, vtype[static_cast<std::size_t>(v)] = types0[k], vu[static_cast<std::size_t>(v)] = p;
-      }
-    }
-    parallel_for(n, o.threads, [&](int j) {
-      const Mesh& B = unit[static_cast<std::size_t>(j)];
-      const SurfaceProjector on_b(B);
-      std::vector<int>& map = E.maps[static_cast<std::size_t>(j)];
-      std::vector<SurfacePoint>& pts = E.map_points[static_cast<std::size_t>(j)];
-      map.assign(static_cast<std::size_t>(A.V.rows()), -1);
-      pts.assign(static_cast<std::size_t>(A.V.rows()), SurfacePoint{-1, {1, 0, 0}});
-      for (Eigen::Index v = 0; v < A.V.rows(); ++v) {
-        const PartTypeModel& T = E.types[static_cast<std::size_t>(vtype[static_cast<std::size_t>(v)])];
-        const auto it = std::find(T.shapes.begin(), T.shapes.end(), j);
-        if (it == T.shapes.end()) continue;
-        const Eigen::MatrixXd& XB = X[static_cast<std::size_t>(T.type)][static_cast<std::size_t>(it - T.shapes.begin())];
-        const SurfacePoint& u = vu[static_cast<std::size_t>(v)];
-        Eigen::Vector3d x = Eigen::Vector3d::Zero();
-        for (int c = 0; c < 3; ++c) x += u.b[c] * XB.row(T.urshape.F(u.face, c)).transpose();
-        const SurfacePoint p = on_b.project_global(x);
-        pts[static_cast<std::size_t>(v)] = p;
-        int best = B.F(p.face, 0);
-        double bd = std::numeric_limits<double>::infinity();
-        const Eigen::Vector3d px = on_b.position(p);
-        for (int c = 0; c < 3; ++c) {
-          const double d = (B.V.row(B.F(p.face, c)).transpose() - px).squaredNorm();
-          if (d < bd) bd = d, best = B.F(p.face, c);
-        }
-        map[static_cast<std::size_t>(v)] = best;
-      }
-    });
-  }
+  parallel_for(n, o.threads, [&](int j) {
+    part_ensemble_map(E, unit, 0, j, E.map_points[static_cast<std::size_t>(j)], E.maps[static_cast<std::size_t>(j)]);
+  });
   E.seconds_maps = since(t0);
   return E;
+}
+
+void part_ensemble_map(const PartEnsemble& E, const std::vector<Mesh>& unit, int a, int b, std::vector<SurfacePoint>& points,
+                       std::vector<int>& vertices) {
+  const int n = static_cast<int>(unit.size());
+  if (a < 0 || a >= n || b < 0 || b >= n || static_cast<int>(E.labels.size()) != n)
+    throw Error(ErrorKind::Usage, "part ensemble map: inputs " + std::to_string(a) + " → " + std::to_string(b) + " are not in the ensemble");
+  const Mesh& A = unit[static_cast<std::size_t>(a)];
+  const Mesh& B = unit[static_cast<std::size_t>(b)];
+  // input a's deformed urshapes
+  std::vector<int> types_a;
+  std::vector<Mesh> def;
+  for (const PartTypeModel& T : E.types) {
+    const auto it = std::find(T.shapes.begin(), T.shapes.end(), a);
+    if (it == T.shapes.end()) continue;
+    types_a.push_back(T.type);
+    Mesh Dm;
+    Dm.V = positions_on(A, T.points[static_cast<std::size_t>(it - T.shapes.begin())]);
+    Dm.F = T.urshape.F;
+    def.push_back(std::move(Dm));
+  }
+  std::vector<SurfaceProjector> on_a;
+  on_a.reserve(def.size());
+  for (const Mesh& Dm : def) on_a.emplace_back(Dm);
+  std::vector<Eigen::MatrixXd> XB(E.types.size());
+  for (const PartTypeModel& T : E.types) {
+    const auto it = std::find(T.shapes.begin(), T.shapes.end(), b);
+    if (it != T.shapes.end()) XB[static_cast<std::size_t>(T.type)] = positions_on(B, T.points[static_cast<std::size_t>(it - T.shapes.begin())]);
+  }
+  const SurfaceProjector on_b(B);
+  const std::vector<int> face_of = first_faces(A);
+  points.assign(static_cast<std::size_t>(A.V.rows()), SurfacePoint{-1, {1, 0, 0}});
+  vertices.assign(static_cast<std::size_t>(A.V.rows()), -1);
+  for (Eigen::Index v = 0; v < A.V.rows(); ++v) {
+    // the vertex's place on the nearest deformed urshape (ties, on a shared boundary, go to the
+    // type of the vertex's first face in the optimized segmentation)
+    const int fv = face_of[static_cast<std::size_t>(v)];
+    const int want = fv >= 0 ? E.labels[static_cast<std::size_t>(a)][static_cast<std::size_t>(fv)] : -1;
+    double best = std::numeric_limits<double>::infinity();
+    int type = -1;
+    SurfacePoint u;
+    for (std::size_t k = 0; k < on_a.size(); ++k) {
+      const SurfacePoint p = on_a[k].project_global(A.V.row(v).transpose());
+      double d = (on_a[k].position(p) - A.V.row(v).transpose()).squaredNorm();
+      if (types_a[k] == want) d -= 1e-12;
+      if (d < best) best = d, type = types_a[k], u = p;
+    }
+    if (type < 0 || XB[static_cast<std::size_t>(type)].rows() == 0) continue;  // the type is absent on b
+    const PartTypeModel& T = E.types[static_cast<std::size_t>(type)];
+    Eigen::Vector3d x = Eigen::Vector3d::Zero();
+    for (int c = 0; c < 3; ++c) x += u.b[c] * XB[static_cast<std::size_t>(type)].row(T.urshape.F(u.face, c)).transpose();
+    const SurfacePoint p = on_b.project_global(x);
+    points[static_cast<std::size_t>(v)] = p;
+    int nearest = B.F(p.face, 0);
+    double bd = std::numeric_limits<double>::infinity();
+    const Eigen::Vector3d px = on_b.position(p);
+    for (int c = 0; c < 3; ++c) {
+      const double d = (B.V.row(B.F(p.face, c)).transpose() - px).squaredNorm();
+      if (d < bd) bd = d, nearest = B.F(p.face, c);
+    }
+    vertices[static_cast<std::size_t>(v)] = nearest;
+  }
 }
 
 }  // namespace meshmatch

@@ -201,6 +201,26 @@ Assembly assembly_from_json(const std::string& text, const PartShapeSpace& S, Sy
       }
     }
   }
+  if (j.contains("params")) {  // {"P": [λ/σ, …]}: part P's parameters over the layout's
+    const json& pr = get<json>(j, "params", "layout");
+    if (!pr.is_object()) throw Error(ErrorKind::Parse, "layout: 'params' is not an object of part → values");
+    for (auto it = pr.begin(); it != pr.end(); ++it) {
+      std::size_t used = 0;
+      int part = -1;
+      try {
+        part = std::stoi(it.key(), &used);
+      } catch (...) {
+        used = 0;
+      }
+      if (used != it.key().size() || part < 0 || part >= static_cast<int>(A.parts.size()))
+        throw Error(ErrorKind::Usage, "layout: params names part '" + it.key() + "', which is not in the layout");
+      try {
+        A.parts[static_cast<std::size_t>(part)].params = it.value().get<std::vector<double>>();
+      } catch (const json::exception&) {
+        throw Error(ErrorKind::Parse, "layout: params of part " + it.key() + " are not a list of numbers");
+      }
+    }
+  }
   if (options && j.contains("handles")) {
     for (const json& h : get<json>(j, "handles", "layout")) {
       const std::vector<double> p = get<std::vector<double>>(h, "position", "layout handle");

@@ -137,6 +137,13 @@ struct PartEnsemble {
 PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vector<std::vector<int>>& labels,
                                  const PartEnsembleOptions& options = {});
 
+// Input a's vertices mapped to input b through their types' urshapes (each vertex is placed on
+// the nearest deformed urshape of input a, the same place on b's, projected onto b): points on
+// b (face −1) and nearest vertices (−1) where b lacks the vertex's type. unit_inputs: the
+// inputs at unit area (unit_area_inputs, ensemble.h).
+void part_ensemble_map(const PartEnsemble& E, const std::vector<Mesh>& unit_inputs, int a, int b, std::vector<SurfacePoint>& points,
+                       std::vector<int>& vertices);
+
 // The positions (unit area) of a type's points on the k-th of its shapes.
 Eigen::MatrixXd part_positions(const PartEnsemble& E, const std::vector<Mesh>& unit_inputs, int type, int k);
 

@@ -14,6 +14,7 @@
 //   "replace": [{"part": i, "type": t}] (swap a part's type, keeping its docks; the new type's
 //              site at each dock is the one the docking rules allow there, Usage error when
 //              none or several),
+//   "params": {"P": [λ/σ, …]} (part P's parameters, over the parts'),
 //   "handles": [{"part": i, "vertex": v, "position": [x, y, z]}]}  (in the model's units × scale)
 // Parse error for malformed JSON or fields of the wrong kind; Usage error for a layout that
 // does not fit the model.
