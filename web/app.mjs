@@ -48,6 +48,13 @@ const ui = {
   ensRun: $('ens-run'), ensCancel: $('ens-cancel'), ensProgress: $('ens-progress'), ensResult: $('ens-result'),
   ensShow: $('ens-show'), ensSample: $('ens-sample'), ensZero: $('ens-zero'), ensSliders: $('ens-sliders'),
   ensPlot: $('ens-plot'), ensExportGlb: $('ens-export-glb'), ensExportJson: $('ens-export-json'),
+  ensParts: $('ens-parts'), ensDemo: $('ens-demo'), ensPartsPanel: $('ens-parts-panel'), ensPartsFiles: $('ens-parts-files'),
+  ensPaintInput: $('ens-paint-input'), ensPaintType: $('ens-paint-type'), ensPaintRadius: $('ens-paint-radius'),
+  ensPaint: $('ens-paint'), ensUndo: $('ens-undo'), ensExportLabels: $('ens-export-labels'), ensPartsStatus: $('ens-parts-status'),
+  ensPartsResult: $('ens-parts-result'), ensPartsShow: $('ens-parts-show'), ensSwaps: $('ens-swaps'),
+  ensPartsSample: $('ens-parts-sample'), ensPartsZero: $('ens-parts-zero'), ensPartSliders: $('ens-part-sliders'),
+  ensMeasureType: $('ens-measure-type'), ensPartsPlot: $('ens-parts-plot'), ensAssemblyInfo: $('ens-assembly-info'),
+  ensExportAssembly: $('ens-export-assembly'), ensExportPartsModel: $('ens-export-parts-model'),
   geoCount: $('geo-count'), geoMethod: $('geo-method'), geoLandmarks: $('geo-landmarks'), geoInfo: $('geo-info'),
   geoProgress: $('geo-progress'), geoProgressBar: $('geo-progress-bar'), geoProgressLabel: $('geo-progress-label'),
   geoMode: $('geo-mode'), geoReadout: $('geo-readout'),
@@ -654,7 +661,7 @@ function showSingleView() {
 
 function onPick(hit, ev) {
   if (hook.view === 'pair') onPairPick(hit);
-  else onSinglePick(hit, ev);
+  else if (hook.view === 'single') onSinglePick(hit, ev);  // not on the Ensemble tab's meshes (a click there paints or nothing)
 }
 
 function onHover(hit) {

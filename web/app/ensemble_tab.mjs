@@ -1,10 +1,12 @@
 // The Ensemble tab (thesis ch. 4.3): 3–20 meshes → engine.ensemble → the mean shape with one
 // slider per mode (±3σ) morphing it live, a random sample, the three measures against the
 // number of modes (the matcher's maps before, the optimized ones after), each input with the
-// colours of the first carried over by the ensemble's maps, and the model as GLB and JSON.
+// colours of the first carried over by the ensemble's maps, and the model as GLB and JSON. With
+// "part-based" on, the part half (parts_panel.mjs): labels, painting, synthesis, swaps.
 // Part of the page shell (web/app.mjs): m is its context.
 import { positionColors } from '../colormap.mjs';
 import { Viewer } from '../viewer.mjs';
+import { createPartsPanel } from './parts_panel.mjs';
 
 const MIN_MESHES = 3, MAX_MESHES = 20;
 const SVG = 'http://www.w3.org/2000/svg';
@@ -29,13 +31,20 @@ export function createEnsembleTab(m) {
     ui.ensCancel.hidden = st.running === null;
   }
 
+  // File objects (meshes, and .parts files matched to them by name), or { name, bytes, labels }
+  // entries (the demo assemblies).
   async function openFiles(fileList) {
-    const files = [...fileList];
+    const all = [...fileList];
+    const isParts = (f) => /\.parts$/i.test(f.name);
+    const files = all.filter((f) => !isParts(f)), labelFiles = all.filter(isParts);
     if (files.length < MIN_MESHES || files.length > MAX_MESHES) {
       m.showError({ kind: 'usage', message: `the ensemble needs ${MIN_MESHES} to ${MAX_MESHES} meshes; ${files.length} chosen` }, 'ensemble');
       return;
     }
-    st.files = await Promise.all(files.map(async (f) => ({ name: f.name, bytes: new Uint8Array(await f.arrayBuffer()) })));
+    parts.stopPainting();
+    // (a File has a bytes() method in recent browsers: tell the two kinds apart by Blob)
+    st.files = await Promise.all(files.map(async (f) => (f instanceof Blob ? { name: f.name, bytes: new Uint8Array(await f.arrayBuffer()), labels: null }
+      : { name: f.name, bytes: f.bytes, labels: f.labels ?? null })));
     hook.ensemble.files = st.files.length;
     ui.ensList.replaceChildren(...st.files.map((f, i) => {
       const li = document.createElement('li');
@@ -43,6 +52,13 @@ export function createEnsembleTab(m) {
       return li;
     }));
     ui.ensProgress.textContent = `${st.files.length} meshes: press “Build the shape space”`;
+    if (labelFiles.length) {
+      await parts.attachLabelFiles(labelFiles);
+      if (!ui.ensParts.checked) { ui.ensParts.checked = true; ui.ensParts.dispatchEvent(new Event('change')); }
+    }
+    parts.renderList();
+    parts.refreshPaintList();
+    parts.refreshStatus();
     setState('chosen');
   }
 
@@ -70,10 +86,21 @@ export function createEnsembleTab(m) {
         st.inputs.push({ name: f.name, positions: g.positions, indices: g.indices });
       }
       const iterations = Math.max(0, Math.min(200, Math.round(Number(ui.ensIterations.value) || 0)));
-      const model = await m.engine.ensemble(st.ids, {
-        iterations, signal: ctl.signal,
-        onProgress: ({ stage, fraction }) => { ui.ensProgress.textContent = `${stage} ${(100 * fraction).toFixed(0)} %…`; },
-      });
+      const onProgress = ({ stage, fraction }) => { ui.ensProgress.textContent = `${stage} ${(100 * fraction).toFixed(0)} %…`; };
+      if (parts.enabled()) {
+        const labels = parts.labelsForRun();
+        const model = await m.engine.ensemble(st.ids, { parts: labels, iterations, signal: ctl.signal, onProgress });
+        st.model = null;
+        ui.ensProgress.textContent = `${st.files.length} meshes, ${model.types.length} part types, ${model.docks.length} docking rules in ` +
+          `${((performance.now() - t0) / 1000).toFixed(1)} s (match ${model.seconds.match.toFixed(1)} s, optimize ${model.seconds.optimize.toFixed(1)} s)`;
+        hook.ensemble.modes = 0;
+        parts.showModel(model);
+        st.running = null;
+        setState('ready');
+        return;
+      }
+      parts.reset();
+      const model = await m.engine.ensemble(st.ids, { iterations, signal: ctl.signal, onProgress });
       st.model = model;
       ui.ensProgress.textContent = `${st.files.length} meshes, ${model.vertices} points, ${model.modes} modes in ` +
         `${((performance.now() - t0) / 1000).toFixed(1)} s (match ${model.seconds.match.toFixed(1)} s, optimize ${model.seconds.optimize.toFixed(1)} s)`;
@@ -97,6 +124,7 @@ export function createEnsembleTab(m) {
     hook.ensemble.compactness = [...M.compactness];
     hook.ensemble.initialCompactness = [...M.initial.compactness];
     ui.ensResult.hidden = false;
+    ui.ensPartsResult.hidden = true;
     // sliders
     st.lambda = new Array(M.modes).fill(0);
     ui.ensSliders.replaceChildren(...Array.from({ length: M.modes }, (_, k) => {
@@ -222,8 +250,11 @@ export function createEnsembleTab(m) {
 
   // Three small charts: compactness, generalization, specificity against the number of modes,
   // before (dashed) and after (solid) the optimization.
-  function plotMeasures() {
-    const M = st.model, svg = ui.ensPlot;
+  function plotMeasures() { plotInto(ui.ensPlot, st.model, null); }
+
+  // The three charts of a model's measures (M.initial dashed, M solid) into svg; the polylines'
+  // test ids are ens-plot-<key>-<before|after>, with `tag` inserted after ens-plot- when given.
+  function plotInto(svg, M, tag) {
     svg.replaceChildren();
     const W = 100, H = 80, pad = 12;
     const charts = [['compactness', '↑'], ['generalization', '↓'], ['specificity', '↓']];
@@ -237,7 +268,7 @@ export function createEnsembleTab(m) {
         const p = document.createElementNS(SVG, 'polyline');
         p.setAttribute('points', Array.from(vals, (v, i) => `${x(i).toFixed(1)},${y(v).toFixed(1)}`).join(' '));
         p.setAttribute('class', cls);
-        p.setAttribute('data-testid', `ens-plot-${key}-${cls}`);
+        p.setAttribute('data-testid', tag ? `ens-plot-${tag}-${key}-${cls}` : `ens-plot-${key}-${cls}`);
         svg.append(p);
       };
       line(a, 'before');
@@ -279,7 +310,10 @@ export function createEnsembleTab(m) {
     hook.ensemble.exports = { glb: M.glb.length, json: json.length };
   }
 
+  const parts = createPartsPanel(m, st, plotInto, openFiles);
+
   function wire() {
+    parts.wire();
     ui.ensFiles.addEventListener('change', () => { openFiles(ui.ensFiles.files); ui.ensFiles.value = ''; });
     ui.ensRun.addEventListener('click', () => run());
     ui.ensCancel.addEventListener('click', () => st.running?.abort());
@@ -289,6 +323,7 @@ export function createEnsembleTab(m) {
     ui.viewEnsemble.addEventListener('click', () => {
       m.setView('ensemble');
       if (st.model) showInput(hook.ensemble.shown);
+      else parts.showCurrent();
       m.updateState();
     });
   }
