@@ -152,7 +152,14 @@ bool graph_consistent(const Mesh& Mi, const PartInstance& Pi, const PartTypeMode
       const double d = (cen[l] - c).squaredNorm();
       if (d < bd) bd = d, best = static_cast<int>(l);
     }
-    if (best < 0 || Pi.loop_neighbour[static_cast<std::size_t>(best)] != s.neighbour) return false;
+    if (best < 0) return false;
+    const int got = Pi.loop_neighbour[static_cast<std::size_t>(best)];
+    const bool has = std::find(Pi.loop_neighbour.begin(), Pi.loop_neighbour.end(), s.neighbour) != Pi.loop_neighbour.end();
+    // a site whose neighbour type this piece lacks (another part docks there: a swap) must land
+    // at a loop whose neighbour the urshape lacks
+    bool source_has_got = false;
+    for (const PartSite& t : T.sites) source_has_got |= t.neighbour == got;
+    if (has ? got != s.neighbour : source_has_got) return false;
   }
   return true;
 }
@@ -177,13 +184,26 @@ std::vector<SurfacePoint> rigid_initialization(const PartInstance& Src, const Me
   };
   std::vector<Eigen::Vector3d> A{area_centroid(Src.mesh)}, B{area_centroid(Pi.mesh)};
   const std::vector<Eigen::Vector3d> cs = loop_centroids(Src, Ms), ci = loop_centroids(Pi, Mi);
+  std::vector<char> used_s(Src.loops.size(), 0), used_l(Pi.loops.size(), 0);
   for (std::size_t s = 0; s < Src.loops.size(); ++s)
     for (std::size_t l = 0; l < Pi.loops.size(); ++l)
-      if (Pi.loop_neighbour[l] == Src.loop_neighbour[s]) {
+      if (!used_l[l] && Pi.loop_neighbour[l] == Src.loop_neighbour[s]) {
         A.push_back(cs[s]);
         B.push_back(ci[l]);
+        used_s[s] = used_l[l] = 1;
         break;
       }
+  {  // one site left on each side (a swapped part docks there): they correspond
+    int ls = -1, ll = -1, ns = 0, nl = 0;
+    for (std::size_t s = 0; s < used_s.size(); ++s)
+      if (!used_s[s]) ls = static_cast<int>(s), ++ns;
+    for (std::size_t l = 0; l < used_l.size(); ++l)
+      if (!used_l[l]) ll = static_cast<int>(l), ++nl;
+    if (ns == 1 && nl == 1) {
+      A.push_back(cs[static_cast<std::size_t>(ls)]);
+      B.push_back(ci[static_cast<std::size_t>(ll)]);
+    }
+  }
   Eigen::MatrixXd XA(static_cast<Eigen::Index>(A.size()), 3), XB(static_cast<Eigen::Index>(B.size()), 3);
   for (std::size_t k = 0; k < A.size(); ++k) XA.row(static_cast<Eigen::Index>(k)) = scale * A[k].transpose(), XB.row(static_cast<Eigen::Index>(k)) = B[k].transpose();
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
