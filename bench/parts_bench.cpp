@@ -3,7 +3,7 @@
 // collections, with coarse segmentations derived from each collection's landmarks.
 //
 //   meshmatch_bench_parts [--collections a,b,…] [--iterations K] [--max-pairs N] [--part-init matcher|rigid]
-//                         [--boundary-rounds R] [--release] [--write-parts DIR] [--data DIR] [--out DIR]
+//                         [--boundary-rounds R] [--keep-boundaries] [--write-parts DIR] [--data DIR] [--out DIR]
 //
 // Collections (../shared/data):
 //   horses            TOSCA 5k horse0, 5, 6                       (one layout)
@@ -50,6 +50,7 @@
 
 #include <meshmatch/ensemble/ensemble.h>
 #include <meshmatch/ensemble/part_ensemble.h>
+#include <meshmatch/ensemble/part_synthesis.h>
 #include <meshmatch/geodesic/exact_geodesic.h>
 #include <meshmatch/io/mesh_io.h>
 #include <meshmatch/maps/map_evaluation.h>
@@ -240,7 +241,7 @@ int main(int argc, char** argv) {
   std::string data = std::string(MESHMATCH_SOURCE_DIR) + "/../shared/data", out = std::string(MESHMATCH_SOURCE_DIR) + "/bench/out";
   std::string only, write_parts;
   int iterations = -1, max_pairs = 500, rounds = -1;
-  bool release = false;
+  bool keep = false;
   PartEnsembleOptions::Initialization init = PartEnsembleOptions{}.initialization;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
@@ -248,20 +249,20 @@ int main(int argc, char** argv) {
     else if (a == "--iterations" && i + 1 < argc) iterations = std::atoi(argv[++i]);
     else if (a == "--max-pairs" && i + 1 < argc) max_pairs = std::atoi(argv[++i]);
     else if (a == "--boundary-rounds" && i + 1 < argc) rounds = std::atoi(argv[++i]);
-    else if (a == "--release") release = true;
+    else if (a == "--keep-boundaries") keep = true;
     else if (a == "--part-init" && i + 1 < argc) init = std::string(argv[++i]) == "rigid" ? PartEnsembleOptions::Initialization::Rigid : PartEnsembleOptions::Initialization::Matcher;
     else if (a == "--write-parts" && i + 1 < argc) write_parts = argv[++i];
     else if (a == "--data" && i + 1 < argc) data = argv[++i];
     else if (a == "--out" && i + 1 < argc) out = argv[++i];
     else {
       std::cerr << "usage: meshmatch_bench_parts [--collections a,b] [--iterations K] [--max-pairs N] [--part-init matcher|rigid]\n"
-                   "                             [--boundary-rounds R] [--release] [--write-parts DIR] [--data DIR] [--out DIR]\n";
+                   "                             [--boundary-rounds R] [--keep-boundaries] [--write-parts DIR] [--data DIR] [--out DIR]\n";
       return 2;
     }
   }
   std::ostringstream md, types_md;
-  md << "| collection | N | layouts | dense GT: initial | single-part | part-based | landmark GT: initial | single-part | part-based | s match / single / parts |\n"
-        "|---|---|---|---|---|---|---|---|---|---|\n";
+  md << "| collection | N | layouts | dense GT: initial | single-part | part-based | landmark GT: initial | single-part | part-based | s match / single / parts | synthesis of input 0's layout: ms, vertices, seams welded / on a loop |\n"
+        "|---|---|---|---|---|---|---|---|---|---|---|\n";
   types_md << "| collection | type | shapes | vertices | rigid init | compactness(d) before → after | generalization(d) | specificity(d) | d |\n"
               "|---|---|---|---|---|---|---|---|---|\n";
   std::cout << md.str() << std::flush;
@@ -301,7 +302,7 @@ int main(int argc, char** argv) {
     PartEnsembleOptions po;
     po.hub = 0;
     po.initialization = init;
-    po.release_boundaries = release;
+    if (keep) po.release_boundaries = false;
     if (rounds >= 0) po.boundary_rounds = rounds;
     if (iterations >= 0) po.optimization.iterations = iterations;
     po.model.specificity_samples = 200;
@@ -337,10 +338,15 @@ int main(int argc, char** argv) {
     }
     std::map<std::string, int> classes;
     for (const Shape& s : S) ++classes[s.cls];
+    // synthesis of input 0's own layout at its coefficients
+    const PartShapeSpace space = part_shape_space(parts);
+    t0 = Clock::now();
+    const SynthesisResult syn = synthesize_assembly(space, input_assembly(space, 0));
+    const double t_syn = since(t0);
     char row[1024];
-    std::snprintf(row, sizeof row, "| %s | %zu | %zu | %s | %s | %s | %s | %s | %s | %.0f / %.0f / %.0f |\n", c.name.c_str(), S.size(), classes.size(),
-                  d0.str().c_str(), d1.str().c_str(), d2.str().c_str(), s0.str().c_str(), s1.str().c_str(), s2.str().c_str(), t_match, t_single,
-                  t_parts);
+    std::snprintf(row, sizeof row, "| %s | %zu | %zu | %s | %s | %s | %s | %s | %s | %.0f / %.0f / %.0f | %.0f ms, %ld, %d / %d |\n", c.name.c_str(), S.size(),
+                  classes.size(), d0.str().c_str(), d1.str().c_str(), d2.str().c_str(), s0.str().c_str(), s1.str().c_str(), s2.str().c_str(), t_match,
+                  t_single, t_parts, t_syn * 1000, static_cast<long>(syn.mesh.V.rows()), syn.welded, syn.t_junctions);
     std::cout << row << std::flush;
     md << row;
     for (const PartTypeModel& T : parts.types) {

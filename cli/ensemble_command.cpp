@@ -108,7 +108,7 @@ int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const Ens
 
 int cmd_ensemble(int argc, char** argv) {
   const Args a = parse(argc, argv, {"--hub", "--maps", "--modes", "--iterations", "--seed", "--out", "--weld", "--max-vertices", "--boundary-rounds", "--part-init"},
-                       {"--one-feature-set", "--no-refine", "--parts"});
+                       {"--one-feature-set", "--no-refine", "--parts", "--keep-boundaries"});
   const int n = static_cast<int>(a.positional.size());
   if (n < 3) throw Error(ErrorKind::Usage, "ensemble needs at least 3 meshes (got " + std::to_string(n) + ")");
   if (!a.options.count("--out")) throw Error(ErrorKind::Usage, "--out DIR is required");
@@ -186,7 +186,8 @@ int cmd_ensemble(int argc, char** argv) {
     return true;
   };
   if (a.options.count("--parts")) return cmd_ensemble_parts(a, inputs, o, given, modes);
-  if (a.options.count("--boundary-rounds") || a.options.count("--part-init")) throw Error(ErrorKind::Usage, "--boundary-rounds and --part-init need --parts");
+  if (a.options.count("--boundary-rounds") || a.options.count("--part-init") || a.options.count("--keep-boundaries"))
+    throw Error(ErrorKind::Usage, "--boundary-rounds, --part-init and --keep-boundaries need --parts");
   const auto t0 = std::chrono::steady_clock::now();
   const EnsembleModel E = build_ensemble(inputs, o, given.empty() ? nullptr : &given);
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -302,6 +303,7 @@ int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const Ens
   o.model = base.model;
   o.progress = base.progress;
   if (a.options.count("--boundary-rounds")) o.boundary_rounds = static_cast<int>(parse_int(a.options.at("--boundary-rounds"), "--boundary-rounds", 0, 1000));
+  if (a.options.count("--keep-boundaries")) o.release_boundaries = false;
   if (a.options.count("--part-init")) {
     const std::string& v = a.options.at("--part-init");
     if (v == "matcher") o.initialization = PartEnsembleOptions::Initialization::Matcher;

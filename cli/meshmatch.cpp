@@ -67,7 +67,7 @@ const char* kUsage =
     "                  [--iterations K] [--seed S] [--max-vertices N] [--one-feature-set] [--no-refine]\n"
     "                  (a compact shape space over >= 3 meshes: DIR/maps/<j>.txt, DIR/points/<j>.txt from\n"
     "                   MESH1 to input j, DIR/model.glb (mean + one morph target per mode), DIR/model.json)\n"
-    "                  [--parts] [--boundary-rounds R] [--part-init matcher|rigid]  (part-based, thesis 4.4: reads MESH.parts, one part type\n"
+    "                  [--parts] [--boundary-rounds R] [--part-init matcher|rigid] [--keep-boundaries]  (part-based, thesis 4.4: reads MESH.parts, one part type\n"
     "                   per face line; adds DIR/parts/<i>.parts (optimized segmentation), DIR/part_models/<t>.glb,\n"
     "                   DIR/parts_model.json)\n"
     "  meshmatch synthesize MODEL_DIR --layout LAYOUT.json|input:K --out NEW.glb [--params P:v1,v2;...]\n"

@@ -722,7 +722,7 @@ export interface PartEnsembleOptions extends Omit<EnsembleOptions, 'hub'> {
   boundaryRounds?: number;
   /** 'matcher' (default: the matcher's maps checked against the part graph, rigid where they fail) or 'rigid' (no matching). */
   partInit?: 'matcher' | 'rigid';
-  /** Drop E_B (Eq. 4.15) in the second half of the rounds (default false: measured worse). */
+  /** Drop E_B (Eq. 4.15) in the second half of the rounds, so the boundaries can move (default true; false keeps them where painted). */
   releaseBoundaries?: boolean;
 }
 

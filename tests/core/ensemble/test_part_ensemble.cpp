@@ -187,7 +187,7 @@ TEST_CASE("part ensemble: per-type optimization recovers the known modes; dockin
     const PartEnsemble E0 = build_part_ensemble(c.meshes, c.labels, o0);
     const double g1 = mean_dock_gap(E, c.meshes), g0 = mean_dock_gap(E0, c.meshes);
     INFO("mean seam gap with / without the consistency: " << g1 << " / " << g0);
-    CHECK(g1 < 0.7 * g0);
+    CHECK(g1 < 0.9 * g0);
   }
   // the optimized segmentation agrees with the true one on almost every face
   for (int i = 0; i < 8; ++i) {
@@ -313,10 +313,10 @@ TEST_CASE("part synthesis: a held-out instance is reproduced; seams are C0; swap
   CHECK(R2.mesh.V == R.mesh.V);
 }
 
-// Measured (bench/README "Part-based shape spaces"): E_B holds the boundaries where they were
-// painted; the consistency rounds move them little (0.921 → 0.924 of the faces right; with
-// release_boundaries 0.929). The test holds that line: the segmentation does not get worse.
-TEST_CASE("part ensemble: misplaced part boundaries do not get worse", "[parts]") {
+// Measured (part_ensemble.h, PartEnsembleOptions): with E_B released in the second half the
+// misplaced boundaries move part of the way back (0.921 → 0.938 of the faces right); kept, they
+// stay where painted (0.924).
+TEST_CASE("part ensemble: misplaced part boundaries move toward the true ones", "[parts]") {
   Collection c = collection(8, 9);
   // on every other shape the body/arm boundary is painted a quarter arm too far
   auto faces_true = c.labels;
@@ -340,7 +340,15 @@ TEST_CASE("part ensemble: misplaced part boundaries do not get worse", "[parts]"
   const PartEnsemble E = build_part_ensemble(c.meshes, c.labels, o);
   const double a_in = agreement(E.labels_initial), a1 = agreement(E.labels);
   INFO("faces with the true label on the misplaced shapes: input " << a_in << ", optimized " << a1);
-  CHECK(a1 >= a_in);
+  CHECK(a1 > a_in + 0.01);
+  // kept boundaries: no worse, and less moved
+  PartEnsembleOptions ok = o;
+  ok.release_boundaries = false;
+  const PartEnsemble K = build_part_ensemble(c.meshes, c.labels, ok);
+  const double a0 = agreement(K.labels);
+  INFO("with E_B kept: " << a0);
+  CHECK(a0 >= a_in);
+  CHECK(a1 > a0);
   // the painted labels themselves are kept as the input's
   CHECK(E.labels_initial[1] == c.labels[1]);
 }

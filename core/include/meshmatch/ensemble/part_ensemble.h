@@ -27,11 +27,9 @@
 //            itself and its partner point;
 //        the types of one round run in parallel (Jacobi: each sees the others' positions from
 //        the round's start). release_boundaries drops E_B in the second half (the thesis's
-//        second phase as written). The rigid motion per part is the ensemble's generalized
-//        Procrustes (§4.3.3). Measured on the synthetic assemblies (bench/README "Part-based"):
-//        the consistency halves the seam gap between docked parts (2.3 → 1.2 edge lengths) at a
-//        small compactness cost; releasing E_B raises compactness but moves boundaries away from
-//        the true ones (faces with the true label 1.000 → 0.957), so it is off.
+//        second phase: the boundaries move by the part energies, held together by the
+//        consistency). The rigid motion per part is the ensemble's generalized Procrustes
+//        (§4.3.3). Measured on the synthetic assemblies: see PartEnsembleOptions.
 //   4. Docks: site s of type p docks site t of type q on a shape when, there, s's points lie
 //      next to t's (mean distance to t's closest point < 1/4 of s's diameter); the docking
 //      rules are the observed (p, s, q, t) with where they were seen and the partner
@@ -69,15 +67,22 @@ struct PartEnsembleOptions {
   // from the current correspondences, then runs every type's optimization for its share of the
   // iterations with E_B and the consistency anchors.
   int boundary_rounds = 6;
-  // The thesis's second phase as written: E_B dropped for the second half of the rounds, so the
-  // boundaries move by the part energies and the consistency alone. Off: measured worse (see
-  // bench/README "Part-based shape spaces").
-  bool release_boundaries = false;
+  // The thesis's second phase: E_B dropped for the second half of the rounds, so the boundaries
+  // move by the part energies, held together by the consistency alone.
+  bool release_boundaries = true;
   // Anchor weights, dimensionless: an anchor's energy is weight · |x − target|² / (|∂U| ℓ²) with
   // |∂U| the urshape's boundary vertices and ℓ its mean edge length, so moving the whole
   // boundary by one edge length costs `weight`.
   double boundary_weight = 10;    // μ_B of E_B (Eq. 4.15)
-  double consistency_weight = 1;  // the boundary consistency of phase 2 (measured above)
+  // The boundary consistency. Measured on the synthetic assemblies of
+  // tests/core/ensemble/part_shapes.h (6 rounds, 30 iterations; faces with the true label where
+  // the boundaries were painted right / where the body–arm boundary was painted a quarter arm
+  // too far on half the shapes (0.921 as painted); mean seam gap in edge lengths):
+  //   E_B kept:     weight 0: 1.000 / 0.924, gap 0.24;  1: 1.000 / 0.924, 0.16;  3: 1.000 / 0.924, 0.11
+  //   E_B released: weight 1: 0.963 / 0.957, 0.57;      3: 1.000 / 0.938, 0.21;  5: 1.000 / 0.930, 0.14;
+  //                 10: 1.000 / 0.927, 0.09
+  // so released with weight 3: right boundaries stay, misplaced ones move part of the way.
+  double consistency_weight = 3;
   int threads = 0;                // for the types of a round (0: default)
   // The initial correspondences given instead of matched: called with (source, input), it
   // returns the source input's vertices as points on the input (one per source vertex).
