@@ -1,7 +1,7 @@
 // meshmatch synthesize: a new assembly from a part-based shape space (thesis §4.4.1
 // "Synthesis", Eq. 4.16; core/include/meshmatch/ensemble/part_synthesis.h).
 //   meshmatch synthesize MODEL_DIR --layout LAYOUT.json|input:K [--params P:v1,v2;P2:…]
-//                        [--iterations N] --out NEW.glb|.off|.obj|.ply
+//                        [--iterations N] [--no-blend] --out NEW.glb|.off|.obj|.ply
 // MODEL_DIR is what `meshmatch ensemble --parts --out MODEL_DIR` wrote (its parts_model.json);
 // LAYOUT.json is described in core/include/meshmatch/io/part_model_io.h; --params sets part P's
 // shape parameters (in units of σ) over the layout's. A .glb output carries the per-face part
@@ -51,7 +51,7 @@ std::vector<std::string> split(const std::string& s, char c) {
 }  // namespace
 
 int cmd_synthesize(int argc, char** argv) {
-  const Args a = parse(argc, argv, {"--layout", "--params", "--out", "--iterations"});
+  const Args a = parse(argc, argv, {"--layout", "--params", "--out", "--iterations"}, {"--no-blend"});
   if (a.positional.size() != 1) throw Error(ErrorKind::Usage, "synthesize needs one MODEL_DIR (what `ensemble --parts --out DIR` wrote)");
   if (!a.options.count("--out")) throw Error(ErrorKind::Usage, "--out NEW.glb is required");
   if (!a.options.count("--layout")) throw Error(ErrorKind::Usage, "--layout LAYOUT.json (or input:K) is required");
@@ -59,6 +59,7 @@ int cmd_synthesize(int argc, char** argv) {
   const MeshFormat format = format_from_name(out);
   const PartShapeSpace S = part_space_from_json(read_text(a.positional[0] + "/parts_model.json", "parts model"));
   SynthesisOptions so;
+  if (a.options.count("--no-blend")) so.blend = false;
   if (a.options.count("--iterations")) so.iterations = static_cast<int>(parse_int(a.options.at("--iterations"), "--iterations", 1, 10000));
   const std::string& lay = a.options.at("--layout");
   Assembly A;
@@ -110,6 +111,7 @@ int cmd_synthesize(int argc, char** argv) {
                     {"faces", R.mesh.F.rows()},
                     {"welded", R.welded},
                     {"t_junctions", R.t_junctions},
+                    {"blended_docks", R.blended_docks},
                     {"energy", R.energy},
                     {"iterations", R.iterations},
                     {"layout", json::parse(assembly_to_json(A))}}

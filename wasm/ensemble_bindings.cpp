@@ -171,6 +171,7 @@ val synthesis_val(const meshmatch::SynthesisResult& R, const meshmatch::Assembly
   r.set("facePart", typed_copy("Int32Array", R.face_part.data(), R.face_part.size()));
   r.set("welded", R.welded);
   r.set("tJunctions", R.t_junctions);
+  r.set("blendedDocks", R.blended_docks);
   r.set("energy", R.energy);
   r.set("iterations", R.iterations);
   r.set("layout", meshmatch::assembly_to_json(A));
@@ -314,14 +315,15 @@ val load_part_model(std::string json) {
   });
 }
 
-// synthesize(spaceId, layoutJson, iterations, glb): a new assembly (part_synthesis.h; the layout
+// synthesize(spaceId, layoutJson, iterations, glb, blend): a new assembly (part_synthesis.h; the layout
 // format of core/include/meshmatch/io/part_model_io.h).
-val synthesize(int space, std::string layout, int iterations, bool glb) {
+val synthesize(int space, std::string layout, int iterations, bool glb, bool blend) {
   return guarded([&]() -> val {
     const auto it = part_spaces().find(space);
     if (it == part_spaces().end()) throw Error(ErrorKind::Usage, "no part model " + std::to_string(space) + " (freed, or more than 8 kept)");
     meshmatch::SynthesisOptions so;
     if (iterations > 0) so.iterations = iterations;
+    so.blend = blend;
     const meshmatch::Assembly A = meshmatch::assembly_from_json(layout, it->second, &so);
     return synthesis_val(meshmatch::synthesize_assembly(it->second, A, so), A, glb);
   });

@@ -794,6 +794,8 @@ export interface Assembly {
   /** Seam vertices shared exactly, and placed on the other part's loop. */
   welded: number;
   tJunctions: number;
+  /** Docks whose pair geometry was blended in near the seam (option blend). */
+  blendedDocks: number;
   energy: number;
   iterations: number;
   /** The layout used (the input's, with replacements and params applied). */
@@ -912,7 +914,7 @@ export interface Engine {
    * Rejects with kind 'usage' for a dock the collection never showed, 'parse' for a bad layout.
    */
   synthesize(model: PartEnsembleModel | number, layout: number | PartLayout,
-    options?: { params?: Record<number, number[]>; iterations?: number; glb?: boolean; signal?: AbortSignal }): Promise<Assembly>;
+    options?: { params?: Record<number, number[]>; iterations?: number; glb?: boolean; blend?: boolean; signal?: AbortSignal }): Promise<Assembly>;
   freePartModel(spaceId: number): Promise<void>;
   /**
    * wasmHeapBytes: the WebAssembly memory size (it only grows: the peak so far of this worker's

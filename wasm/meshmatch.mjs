@@ -719,9 +719,10 @@ class Engine {
    * core/include/meshmatch/ensemble/part_synthesis.h). model: a part-based ensemble result or its
    * spaceId. layout: an input's index, or { input, parts, docks, replace, handles } as in
    * core/include/meshmatch/io/part_model_io.h. params: { [part]: [λ/σ, …] } over the layout's.
+   * blend (default true): blend toward the docks' pair geometry near each seam (Fig. 4.6c).
    * @returns {Promise<Assembly>}
    */
-  synthesize(model, layout, { params, iterations = 0, glb = false, signal = undefined } = {}) {
+  synthesize(model, layout, { params, iterations = 0, glb = false, blend = true, signal = undefined } = {}) {
     let spaceId, text;
     try {
       spaceId = typeof model === 'number' ? model : model?.spaceId;
@@ -738,12 +739,13 @@ class Engine {
       }
       checkInt(iterations, 'iterations', 0, 10000);
       if (typeof glb !== 'boolean') throw usage('glb must be a boolean');
+      if (typeof blend !== 'boolean') throw usage('blend must be a boolean');
       checkSignal(signal);
       text = JSON.stringify(l);
     } catch (e) {
       return Promise.reject(e);
     }
-    return this.#call('synthesize', { spaceId, layout: text, iterations, glb }, [], { signal });
+    return this.#call('synthesize', { spaceId, layout: text, iterations, glb, blend }, [], { signal });
   }
 
   /** Frees a part model kept by ensemble() with parts or loadPartModel(). */

@@ -248,7 +248,7 @@ function run(op, args, id) {
     case 'loadPartModel':
       return { result: unwrap(engine.loadPartModel(args.json)), transfer: [] };
     case 'synthesize': {
-      const r = unwrap(engine.synthesize(args.spaceId, args.layout, args.iterations, args.glb));
+      const r = unwrap(engine.synthesize(args.spaceId, args.layout, args.iterations, args.glb, args.blend));
       r.layout = JSON.parse(r.layout);
       return { result: r, transfer: [r.positions.buffer, r.indices.buffer, r.faceType.buffer, r.facePart.buffer, ...(r.glb ? [r.glb.buffer] : [])] };
     }

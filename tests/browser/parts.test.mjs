@@ -102,6 +102,7 @@ describe('Ensemble tab, part-based, in Chromium', { timeout: 10 * 60_000 }, () =
     h = await hook();
     assert.deepEqual(h.parts.assembly.types, [0, 1, 3]);
     assert.ok(h.parts.assembly.tJunctions > 0);
+    assert.equal(h.parts.assembly.blendedDocks, 2);
 
     // an input with its optimized segmentation
     await page.locator('[data-testid=ens-parts-show]').selectOption('input:4');

@@ -96,6 +96,10 @@ test('meshmatch ensemble --parts and synthesize: outputs, layouts, swaps, errors
     const rb = JSON.parse(b.stdout);
     assert.ok(rb.t_junctions > 0, 'the cap comes from input 2: its seam lies on the body loop');
     assert.deepEqual(rb.layout.parts.map((p) => p.type).sort(), [0, 1, 3]);
+    assert.equal(rb.blended_docks, 2, 'both seams blend toward their pair geometry');
+    const nb = syn('--layout', join(dir, 'swap.json'), '--no-blend', '--out', join(dir, 'nb.off'));
+    assert.equal(nb.status, 0, nb.stderr);
+    assert.equal(JSON.parse(nb.stdout).blended_docks, 0);
     const glb = readFileSync(join(dir, 'b.glb'));
     assert.equal(glb.subarray(0, 4).toString(), 'glTF');
     // deterministic

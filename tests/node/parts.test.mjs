@@ -72,6 +72,11 @@ for (const build of BUILDS) {
       assert.deepEqual([...new Set(b.faceType)].sort(), [0, 1, 3]);
       assert.ok(b.tJunctions > 0);
       assert.deepEqual(b.layout.parts[arm].params, [2]);
+      assert.equal(b.blendedDocks, 2);
+      const plain = await engine.synthesize(model, { input: 0, replace: [{ part: leg, type: 3 }] }, { params: { [arm]: [2] }, blend: false });
+      assert.equal(plain.blendedDocks, 0);
+      assert.notDeepEqual(plain.positions, b.positions);
+      await assert.rejects(engine.synthesize(model, 0, { blend: 'yes' }), isKind('usage'));
       // the same space read back from its JSON synthesizes the same assembly
       const again = await engine.loadPartModel(model.model);
       assert.notEqual(again.spaceId, model.spaceId);

@@ -315,9 +315,11 @@ export function createPartsPanel(m, st, plotInto, openFiles) {
       hook.ensemble.parts.synth++;
       hook.ensemble.parts.layout = a.layout;
       hook.ensemble.parts.assembly = { vertices: a.positions.length / 3, faces: a.faceType.length, welded: a.welded, tJunctions: a.tJunctions,
+        blendedDocks: a.blendedDocks,
         types: [...new Set(a.faceType)].sort((x, y) => x - y) };
       ui.ensAssemblyInfo.textContent = `${a.layout.parts.length} parts (types ${hook.ensemble.parts.assembly.types.join(', ')}), ` +
-        `${a.positions.length / 3} vertices; seams: ${a.welded} shared vertices, ${a.tJunctions} on the other part's boundary`;
+        `${a.positions.length / 3} vertices; seams: ${a.welded} shared vertices, ${a.tJunctions} on the other part's boundary, ` +
+        `${a.blendedDocks} blended toward their pair geometry`;
       const geometry = Viewer.makeGeometry({ positions: a.positions, indices: a.indices });
       geometry.getAttribute('color').array.set(labelColours(a.indices, a.faceType, a.positions.length / 3));
       if (ps.model && ui.ensPartsShow.value.startsWith('layout:')) display(geometry);

@@ -69,6 +69,11 @@ double loop_diameter(const Eigen::MatrixXd& X, const std::vector<int>& loop) {
   return 2 * r / static_cast<double>(loop.size());
 }
 
+// The largest extent of a point set (its bounding box diagonal).
+double part_diameter(const Eigen::MatrixXd& X) {
+  return X.rows() ? (X.colwise().maxCoeff() - X.colwise().minCoeff()).norm() : 0.0;
+}
+
 double mean_edge_length(const Mesh& M) {
   double s = 0;
   for (Eigen::Index f = 0; f < M.F.rows(); ++f)
@@ -585,6 +590,44 @@ PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vec
   E.layouts.assign(static_cast<std::size_t>(n), {});
   for (const PartDock& d : E.docks)
     for (int i : d.shapes) E.layouts[static_cast<std::size_t>(i)].push_back({d.type_a, d.site_a, d.type_b, d.site_b});
+  // the pair geometry of every dock
+  for (PartDock& d : E.docks) {
+    auto band = [&](int t, int site, std::vector<int>& out, double& sigma) {
+      const PartTypeModel& T = E.types[static_cast<std::size_t>(t)];
+      const Eigen::MatrixXd U = T.urshape.V;
+      sigma = std::max(part_diameter(U) / 3.0, 1e-12);
+      const auto& loop = T.sites[static_cast<std::size_t>(site)].vertices;
+      out.clear();
+      for (Eigen::Index v = 0; v < U.rows(); ++v) {
+        double par = 0;
+        if (closest_on_loop(U, loop, U.row(v).transpose(), par) <= 4 * sigma * sigma) out.push_back(static_cast<int>(v));
+      }
+    };
+    band(d.type_a, d.site_a, d.band_a, d.sigma_a);
+    band(d.type_b, d.site_b, d.band_b, d.sigma_b);
+    const PartTypeModel& A = E.types[static_cast<std::size_t>(d.type_a)];
+    const PartTypeModel& B = E.types[static_cast<std::size_t>(d.type_b)];
+    const Eigen::VectorXd wa = urshape_weights(A.urshape), wb = urshape_weights(B.urshape);
+    const Eigen::Index rows = static_cast<Eigen::Index>(d.band_a.size() + d.band_b.size());
+    Eigen::VectorXd w(rows);
+    for (std::size_t k = 0; k < d.band_a.size(); ++k) w[static_cast<Eigen::Index>(k)] = wa[d.band_a[k]];
+    for (std::size_t k = 0; k < d.band_b.size(); ++k) w[static_cast<Eigen::Index>(d.band_a.size() + k)] = wb[d.band_b[k]];
+    w /= std::max(w.sum(), 1e-300);
+    std::vector<Eigen::MatrixXd> P;
+    for (int i : d.shapes) {
+      const auto ka = std::find(A.shapes.begin(), A.shapes.end(), i) - A.shapes.begin();
+      const auto kb = std::find(B.shapes.begin(), B.shapes.end(), i) - B.shapes.begin();
+      const Eigen::MatrixXd& XA = X[static_cast<std::size_t>(d.type_a)][static_cast<std::size_t>(ka)];
+      const Eigen::MatrixXd& XB = X[static_cast<std::size_t>(d.type_b)][static_cast<std::size_t>(kb)];
+      Eigen::MatrixXd Y(rows, 3);
+      for (std::size_t k = 0; k < d.band_a.size(); ++k) Y.row(static_cast<Eigen::Index>(k)) = XA.row(d.band_a[k]);
+      for (std::size_t k = 0; k < d.band_b.size(); ++k) Y.row(static_cast<Eigen::Index>(d.band_a.size() + k)) = XB.row(d.band_b[k]);
+      P.push_back(std::move(Y));
+    }
+    ShapeModelOptions mo = o.model;
+    mo.measures = false;
+    d.pair = P.size() >= 2 ? build_shape_model(P, w, mo) : single_model(P[0], w);
+  }
   for (PartTypeModel& T : E.types) {
     if (T.shapes.empty()) continue;
     const Eigen::VectorXd w = urshape_weights(T.urshape);

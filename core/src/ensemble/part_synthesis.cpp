@@ -132,6 +132,12 @@ SynthesisResult synthesize_assembly(const PartShapeSpace& S, const Assembly& A, 
   for (int v = 0; v < N; ++v) expr[static_cast<std::size_t>(v)] = {{v, 1.0}};
   std::set<std::pair<int, int>> used_sites;
   SynthesisResult R;
+  struct Docked {
+    const PartDock* rule;
+    bool same;  // the rule's side a is the assembly dock's part_a
+    AssemblyDock d;
+  };
+  std::vector<Docked> docked;
   for (const AssemblyDock& d : A.docks) {
     if (d.part_a < 0 || d.part_a >= np || d.part_b < 0 || d.part_b >= np || d.part_a == d.part_b)
       throw Error(ErrorKind::Usage, "synthesis: a dock refers to a part that is not in the layout");
@@ -161,6 +167,7 @@ SynthesisResult synthesize_assembly(const PartShapeSpace& S, const Assembly& A, 
                                         std::to_string(d.site_b) + " of type " + std::to_string(tb) + " in the collection (it docks: " +
                                         (allowed.empty() ? "nothing" : allowed) + ")");
     }
+    docked.push_back({rule, same, d});
     // b's loop vertices on a's loop
     const std::vector<int>& la = TA.sites[static_cast<std::size_t>(d.site_a)].vertices;
     const std::vector<int>& lb = TB.sites[static_cast<std::size_t>(d.site_b)].vertices;
@@ -235,6 +242,77 @@ SynthesisResult synthesize_assembly(const PartShapeSpace& S, const Assembly& A, 
     }
   }
   const double wmean = ecount ? wsum / static_cast<double>(ecount) : 1.0;
+  // Blending toward the pair geometry near each seam (Fig. 4.6c): an edge of part p in the band
+  // of one of its docks takes the pair model's edge vector with weight g = exp(−d²/σ_bdr²) (d:
+  // the edge midpoint's distance to the site on p's mean) and p's own with 1 − Σ g (g's
+  // normalized where bands overlap). The weights per edge sum to ω, so the system matrix is the same.
+  struct PairEdge {
+    int part, edge, ri, rj;  // the part, its edge, the edge's endpoints' rows in the pair model
+    double g;
+  };
+  struct PairTerm {
+    const PartDock* rule;
+    std::vector<int> rows;        // global vertex of each pair-model row
+    std::vector<PairEdge> edges;
+    Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+    Eigen::MatrixXd y;            // the pair instance
+  };
+  std::vector<PairTerm> pairs;
+  std::vector<std::vector<double>> own(static_cast<std::size_t>(np));  // per part edge: its own factor
+  for (int p = 0; p < np; ++p) own[static_cast<std::size_t>(p)].assign(edges[static_cast<std::size_t>(p)].size(), 1.0);
+  if (o.blend) {
+    std::vector<std::vector<double>> gsum(static_cast<std::size_t>(np));
+    for (int p = 0; p < np; ++p) gsum[static_cast<std::size_t>(p)].assign(edges[static_cast<std::size_t>(p)].size(), 0.0);
+    for (const Docked& dk : docked) {
+      const PartDock& r = *dk.rule;
+      if (r.band_a.empty() || r.band_b.empty() || r.pair.mean.rows() != static_cast<Eigen::Index>(r.band_a.size() + r.band_b.size())) continue;
+      PairTerm t;
+      t.rule = &r;
+      t.y = r.pair.mean;
+      const int pa = dk.same ? dk.d.part_a : dk.d.part_b, pb = dk.same ? dk.d.part_b : dk.d.part_a;
+      auto side = [&](int part, int site, const std::vector<int>& band, double sigma, int row0) {
+        const PartTypeSpace& T = S.types[static_cast<std::size_t>(A.parts[static_cast<std::size_t>(part)].type)];
+        const int off = offset[static_cast<std::size_t>(part)];
+        std::vector<int> row(static_cast<std::size_t>(T.mean.V.rows()), -1);
+        for (std::size_t k = 0; k < band.size(); ++k) {
+          row[static_cast<std::size_t>(band[k])] = row0 + static_cast<int>(k);
+          t.rows.push_back(off + band[k]);
+        }
+        // distance of each band vertex to the site on the mean
+        const auto& loop = T.sites[static_cast<std::size_t>(site)].vertices;
+        std::vector<double> dist(static_cast<std::size_t>(T.mean.V.rows()), 0.0);
+        for (int v : band) {
+          double best = std::numeric_limits<double>::infinity();
+          for (std::size_t k = 0; k < loop.size(); ++k) {
+            const Eigen::Vector3d a = T.mean.V.row(loop[k]).transpose(), b = T.mean.V.row(loop[(k + 1) % loop.size()]).transpose();
+            const Eigen::Vector3d q = T.mean.V.row(v).transpose();
+            const double l2 = (b - a).squaredNorm();
+            const double f = l2 > 0 ? std::clamp((q - a).dot(b - a) / l2, 0.0, 1.0) : 0.0;
+            best = std::min(best, (a + f * (b - a) - q).norm());
+          }
+          dist[static_cast<std::size_t>(v)] = best;
+        }
+        const auto& E = edges[static_cast<std::size_t>(part)];
+        for (std::size_t e = 0; e < E.size(); ++e) {
+          const int ri = row[static_cast<std::size_t>(E[e].i)], rj = row[static_cast<std::size_t>(E[e].j)];
+          if (ri < 0 || rj < 0) continue;
+          const double dm = 0.5 * (dist[static_cast<std::size_t>(E[e].i)] + dist[static_cast<std::size_t>(E[e].j)]);
+          const double g = std::exp(-dm * dm / (sigma * sigma));
+          t.edges.push_back({part, static_cast<int>(e), ri, rj, g});
+          gsum[static_cast<std::size_t>(part)][e] += g;
+        }
+      };
+      side(pa, r.site_a, r.band_a, r.sigma_a, 0);
+      side(pb, r.site_b, r.band_b, r.sigma_b, static_cast<int>(r.band_a.size()));
+      pairs.push_back(std::move(t));
+    }
+    for (PairTerm& t : pairs)
+      for (PairEdge& e : t.edges) e.g /= std::max(1.0, gsum[static_cast<std::size_t>(e.part)][static_cast<std::size_t>(e.edge)]);
+    for (int p = 0; p < np; ++p)
+      for (std::size_t e = 0; e < own[static_cast<std::size_t>(p)].size(); ++e)
+        own[static_cast<std::size_t>(p)][e] = 1.0 - std::min(1.0, gsum[static_cast<std::size_t>(p)][e]);
+  }
+  R.blended_docks = static_cast<int>(pairs.size());
   const double eps = 1e-8 * wmean;
   Eigen::MatrixXd init(N, 3);
   for (int p = 0; p < np; ++p) init.middleRows(offset[static_cast<std::size_t>(p)], Y[static_cast<std::size_t>(p)].rows()) = Y[static_cast<std::size_t>(p)];
@@ -256,14 +334,26 @@ SynthesisResult synthesize_assembly(const PartShapeSpace& S, const Assembly& A, 
   std::vector<Eigen::Matrix3d> Rot(static_cast<std::size_t>(np), Eigen::Matrix3d::Identity());
   Eigen::MatrixXd V = init;
   double last = std::numeric_limits<double>::infinity();
+  bool with_pairs = false;  // from the second iteration on (the pair instances need a first solve)
   auto energy = [&](const Eigen::MatrixXd& X) {
     double e = 0;
     for (int p = 0; p < np; ++p) {
       const int off = offset[static_cast<std::size_t>(p)];
       const Eigen::MatrixXd& y = Y[static_cast<std::size_t>(p)];
-      for (const Edge& ed : edges[static_cast<std::size_t>(p)])
-        e += ed.w * ((X.row(off + ed.i) - X.row(off + ed.j)).transpose() - Rot[static_cast<std::size_t>(p)] * (y.row(ed.i) - y.row(ed.j)).transpose()).squaredNorm();
+      const auto& E = edges[static_cast<std::size_t>(p)];
+      for (std::size_t k = 0; k < E.size(); ++k) {
+        const Edge& ed = E[k];
+        const double f = with_pairs ? own[static_cast<std::size_t>(p)][k] : 1.0;
+        e += f * ed.w * ((X.row(off + ed.i) - X.row(off + ed.j)).transpose() - Rot[static_cast<std::size_t>(p)] * (y.row(ed.i) - y.row(ed.j)).transpose()).squaredNorm();
+      }
     }
+    if (with_pairs)
+      for (const PairTerm& t : pairs)
+        for (const PairEdge& pe : t.edges) {
+          const Edge& ed = edges[static_cast<std::size_t>(pe.part)][static_cast<std::size_t>(pe.edge)];
+          const int off = offset[static_cast<std::size_t>(pe.part)];
+          e += pe.g * ed.w * ((X.row(off + ed.i) - X.row(off + ed.j)).transpose() - t.R * (t.y.row(pe.ri) - t.y.row(pe.rj)).transpose()).squaredNorm();
+        }
     return e;
   };
   for (int it = 0; it < o.iterations; ++it) {
@@ -271,12 +361,24 @@ SynthesisResult synthesize_assembly(const PartShapeSpace& S, const Assembly& A, 
     for (int p = 0; p < np; ++p) {
       const int off = offset[static_cast<std::size_t>(p)];
       const Eigen::MatrixXd& y = Y[static_cast<std::size_t>(p)];
-      for (const Edge& e : edges[static_cast<std::size_t>(p)]) {
-        const Eigen::RowVector3d d = (Rot[static_cast<std::size_t>(p)] * (y.row(e.i) - y.row(e.j)).transpose()).transpose() * e.w;
+      const auto& E = edges[static_cast<std::size_t>(p)];
+      for (std::size_t k = 0; k < E.size(); ++k) {
+        const Edge& e = E[k];
+        const double f = with_pairs ? own[static_cast<std::size_t>(p)][k] : 1.0;
+        const Eigen::RowVector3d d = (Rot[static_cast<std::size_t>(p)] * (y.row(e.i) - y.row(e.j)).transpose()).transpose() * (f * e.w);
         b.row(off + e.i) += d;
         b.row(off + e.j) -= d;
       }
     }
+    if (with_pairs)
+      for (const PairTerm& t : pairs)
+        for (const PairEdge& pe : t.edges) {
+          const Edge& e = edges[static_cast<std::size_t>(pe.part)][static_cast<std::size_t>(pe.edge)];
+          const int off = offset[static_cast<std::size_t>(pe.part)];
+          const Eigen::RowVector3d d = (t.R * (t.y.row(pe.ri) - t.y.row(pe.rj)).transpose()).transpose() * (pe.g * e.w);
+          b.row(off + e.i) += d;
+          b.row(off + e.j) -= d;
+        }
     const Eigen::MatrixXd bf = P.transpose() * b;
     Eigen::MatrixXd yf(nf, 3);
     for (int k = 0; k < 3; ++k) yf.col(k) = solver.solve(bf.col(k));
@@ -294,8 +396,30 @@ SynthesisResult synthesize_assembly(const PartShapeSpace& S, const Assembly& A, 
       if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) D(2, 2) = -1;
       Rot[static_cast<std::size_t>(p)] = svd.matrixU() * D * svd.matrixV().transpose();
     }
+    // the pair instances: each pair model fitted to the current seam region (its coefficients,
+    // clamped to ±3σ), and its rotation
+    for (PairTerm& t : pairs) {
+      Eigen::MatrixXd Vk(static_cast<Eigen::Index>(t.rows.size()), 3);
+      for (std::size_t k = 0; k < t.rows.size(); ++k) Vk.row(static_cast<Eigen::Index>(k)) = V.row(t.rows[k]);
+      const ShapeModel& M = t.rule->pair;
+      Eigen::VectorXd lam = M.modes.empty() ? Eigen::VectorXd() : model_coefficients(M, Vk);
+      for (Eigen::Index k = 0; k < lam.size(); ++k) lam[k] = std::clamp(lam[k], -3.0, 3.0) * M.sigma[k];
+      t.y = lam.size() ? model_instance(M, lam) : M.mean;
+      Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
+      for (const PairEdge& pe : t.edges) {
+        const Edge& e = edges[static_cast<std::size_t>(pe.part)][static_cast<std::size_t>(pe.edge)];
+        const int off = offset[static_cast<std::size_t>(pe.part)];
+        C += pe.g * e.w * (V.row(off + e.i) - V.row(off + e.j)).transpose() * (t.y.row(pe.ri) - t.y.row(pe.rj));
+      }
+      Eigen::JacobiSVD<Eigen::Matrix3d> svd(C, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      Eigen::Matrix3d D = Eigen::Matrix3d::Identity();
+      if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) D(2, 2) = -1;
+      t.R = svd.matrixU() * D * svd.matrixV().transpose();
+    }
+    const bool first = !with_pairs && !pairs.empty();
+    with_pairs = !pairs.empty();
     const double e = energy(V);
-    if (std::abs(last - e) <= 1e-12 * std::max(1.0, e)) {
+    if (!first && std::abs(last - e) <= 1e-12 * std::max(1.0, e)) {
       last = e;
       break;
     }

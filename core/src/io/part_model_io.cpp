@@ -60,9 +60,19 @@ std::string part_space_to_json(const PartShapeSpace& S) {
                      {"weights", w}, {"sites", sites}});
   }
   json docks = json::array();
-  for (const PartDock& d : S.docks)
-    docks.push_back({{"type_a", d.type_a}, {"site_a", d.site_a}, {"type_b", d.type_b}, {"site_b", d.site_b}, {"shapes", d.shapes},
-                     {"a_on_b", d.a_on_b}, {"b_on_a", d.b_on_a}});
+  for (const PartDock& d : S.docks) {
+    json x{{"type_a", d.type_a}, {"site_a", d.site_a}, {"type_b", d.type_b}, {"site_b", d.site_b}, {"shapes", d.shapes},
+           {"a_on_b", d.a_on_b}, {"b_on_a", d.b_on_a}};
+    if (d.pair.mean.rows() > 0) {
+      json modes = json::array();
+      for (const Eigen::MatrixXd& m : d.pair.modes) modes.push_back(matrix_json(m));
+      std::vector<double> sigma(d.pair.sigma.data(), d.pair.sigma.data() + d.pair.sigma.size());
+      std::vector<double> w(d.pair.weights.data(), d.pair.weights.data() + d.pair.weights.size());
+      x["pair"] = {{"band_a", d.band_a}, {"band_b", d.band_b}, {"sigma_a", d.sigma_a}, {"sigma_b", d.sigma_b},
+                   {"mean", matrix_json(d.pair.mean)}, {"modes", modes}, {"sigma", sigma}, {"weights", w}};
+    }
+    docks.push_back(x);
+  }
   json inputs = json::array();
   for (std::size_t i = 0; i < S.input_types.size(); ++i)
     inputs.push_back({{"types", S.input_types[i]}, {"docks", S.input_docks[i]}, {"coefficients", S.coefficients[i]}});
@@ -137,6 +147,27 @@ PartShapeSpace part_space_from_json(const std::string& text) {
       if (!(t >= 0 && t < static_cast<double>(lb))) throw Error(ErrorKind::Parse, "parts model: a partner parameter is out of range");
     for (double t : D.b_on_a)
       if (!(t >= 0 && t < static_cast<double>(la))) throw Error(ErrorKind::Parse, "parts model: a partner parameter is out of range");
+    if (d.contains("pair")) {  // the pair geometry (optional: without it synthesis does not blend at this dock)
+      const json& p = d.at("pair");
+      D.band_a = get<std::vector<int>>(p, "band_a", "parts model pair");
+      D.band_b = get<std::vector<int>>(p, "band_b", "parts model pair");
+      D.sigma_a = get<double>(p, "sigma_a", "parts model pair");
+      D.sigma_b = get<double>(p, "sigma_b", "parts model pair");
+      const Eigen::Index ma = S.types[static_cast<std::size_t>(D.type_a)].mean.V.rows(), mb = S.types[static_cast<std::size_t>(D.type_b)].mean.V.rows();
+      for (int v : D.band_a)
+        if (v < 0 || v >= ma) throw Error(ErrorKind::Parse, "parts model: a pair band vertex is out of range");
+      for (int v : D.band_b)
+        if (v < 0 || v >= mb) throw Error(ErrorKind::Parse, "parts model: a pair band vertex is out of range");
+      const Eigen::Index rows = static_cast<Eigen::Index>(D.band_a.size() + D.band_b.size());
+      D.pair.mean = matrix_from(get<json>(p, "mean", "parts model pair"), rows, "pair mean");
+      for (const json& md : get<json>(p, "modes", "parts model pair")) D.pair.modes.push_back(matrix_from(md, rows, "pair modes"));
+      const std::vector<double> sg = get<std::vector<double>>(p, "sigma", "parts model pair");
+      const std::vector<double> w = get<std::vector<double>>(p, "weights", "parts model pair");
+      if (sg.size() != D.pair.modes.size() || static_cast<Eigen::Index>(w.size()) != rows || !(D.sigma_a > 0) || !(D.sigma_b > 0))
+        throw Error(ErrorKind::Parse, "parts model: a pair model's sigma, weights or band widths do not fit");
+      D.pair.sigma = Eigen::Map<const Eigen::VectorXd>(sg.data(), static_cast<Eigen::Index>(sg.size()));
+      D.pair.weights = Eigen::Map<const Eigen::VectorXd>(w.data(), rows);
+    }
     S.docks.push_back(std::move(D));
   }
   for (const json& in : get<json>(j, "inputs", "parts model")) {

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <map>
 #include <set>
+#include <meshmatch/io/part_model_io.h>
 
 #include <meshmatch/ensemble/ensemble.h>
 #include <meshmatch/ensemble/part_ensemble.h>
@@ -106,6 +107,35 @@ double mean_dock_gap(const PartEnsemble& E, const std::vector<Mesh>& meshes) {
     }
   }
   return count ? gap / static_cast<double>(count) : 0.0;
+}
+
+// The faces of type `type` (a hemispherical cap) against the sphere through their rim (centre:
+// the rim's centroid, radius: its mean distance): the mean relative radial deviation.
+double cap_error(const SynthesisResult& R, int type) {
+  std::map<std::pair<int, int>, int> count;
+  std::set<int> verts;
+  for (Eigen::Index f = 0; f < R.mesh.F.rows(); ++f) {
+    if (R.face_type[static_cast<std::size_t>(f)] != type) continue;
+    for (int k = 0; k < 3; ++k) {
+      const int a = R.mesh.F(f, k), b = R.mesh.F(f, (k + 1) % 3);
+      ++count[{std::min(a, b), std::max(a, b)}];
+      verts.insert(a);
+    }
+  }
+  std::set<int> rim;
+  for (const auto& kv : count)
+    if (kv.second == 1) rim.insert(kv.first.first), rim.insert(kv.first.second);
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (int v : rim) c += R.mesh.V.row(v).transpose();
+  c /= static_cast<double>(std::max<std::size_t>(rim.size(), 1));
+  double r = 0;
+  for (int v : rim) r += (R.mesh.V.row(v).transpose() - c).norm();
+  r /= static_cast<double>(std::max<std::size_t>(rim.size(), 1));
+  double e = 0;
+  int n = 0;
+  for (int v : verts)
+    if (!rim.count(v)) e += std::abs((R.mesh.V.row(v).transpose() - c).norm() - r), ++n;
+  return n ? e / n / r : 0.0;
 }
 
 }  // namespace
@@ -297,6 +327,16 @@ TEST_CASE("part synthesis: a held-out instance is reproduced; seams are C0; swap
   for (std::size_t k = 0; k < B.parts.size(); ++k)
     if (B.parts[k].type == 3) cap_part = static_cast<int>(k);
   CHECK(max_seam_gap(RS, cap_part) < 1e-9);
+  // the pair geometry (Fig. 4.6b, c): the swapped cap follows the body's radius at the seam. The
+  // ideal cap is the hemisphere on the body's bottom loop; with the blending the cap is closer.
+  CHECK(RS.blended_docks == 2);
+  SynthesisOptions plain;
+  plain.blend = false;
+  const SynthesisResult RP = synthesize_assembly(S, B, plain);
+  CHECK(RP.blended_docks == 0);
+  const double cb = cap_error(RS, 3), cp = cap_error(RP, 3);
+  INFO("swapped cap against the ideal hemisphere (relative): blended " << cb << ", not blended " << cp);
+  CHECK(cb < 0.6 * cp);
   CHECK(RS.mesh.V.allFinite());
   // forbidden: the arm's site on the leg's
   Assembly F;
@@ -308,9 +348,13 @@ TEST_CASE("part synthesis: a held-out instance is reproduced; seams are C0; swap
   } catch (const Error& e) {
     CHECK(e.kind() == ErrorKind::Usage);
   }
-  // deterministic
+  // deterministic, and the same through the model's JSON (pair geometry included)
   const SynthesisResult R2 = synthesize_assembly(S, A);
   CHECK(R2.mesh.V == R.mesh.V);
+  const PartShapeSpace SJ = part_space_from_json(part_space_to_json(S));
+  const SynthesisResult RJ = synthesize_assembly(SJ, B);
+  CHECK(RJ.blended_docks == RS.blended_docks);
+  CHECK((RJ.mesh.V - RS.mesh.V).cwiseAbs().maxCoeff() < 1e-9);
 }
 
 // Measured (part_ensemble.h, PartEnsembleOptions): with E_B released in the second half the

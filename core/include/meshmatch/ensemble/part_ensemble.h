@@ -110,6 +110,13 @@ struct PartDock {
   // Per vertex of site a's loop: its place on site b's loop (k + f: f of the way from loop
   // vertex k to k + 1, cyclic), and the same for b on a.
   std::vector<double> a_on_b, b_on_a;
+  // The pair geometry (§4.4.1 "Improved smoothness", Fig. 4.6b): the urshape vertices of each
+  // side within 2 σ_bdr of its site (σ_bdr = a third of that part's diameter, Euclidean on the
+  // urshape), and a PCA model of their positions (band a's rows, then band b's) over the shapes
+  // where the dock is seen (a mean only when seen once). Synthesis blends toward it near the seam.
+  std::vector<int> band_a, band_b;
+  double sigma_a = 0, sigma_b = 0;   // σ_bdr of each side
+  ShapeModel pair;
 };
 
 struct PartTypeModel {

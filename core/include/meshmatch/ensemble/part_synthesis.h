@@ -19,7 +19,11 @@
 // of two), so the result is C⁰ along every seam by construction; where the two loops are the
 // same vertices (types cut from one input) the output shares them (a welded seam), else the
 // seam has T-junctions. Handles are soft (weight · mean ω · |v − c|²).
-// Not built: the pair-geometry models and their blending across docking sites (Fig. 4.6b, c).
+// Improved smoothness (Fig. 4.6b, c): near each seam an edge's target blends from its part's
+// model to the dock's pair-geometry model (PartDock::pair: a PCA of the region around the seam
+// over the shapes with that dock), with weight exp(−d²/σ_bdr²) by the distance d to the site;
+// the pair instance is the pair model fitted to the current seam region (its coefficients
+// clamped to ±3σ) with its own rotation, re-fitted every iteration after the first.
 // Cost: one sparse LDLᵀ of the assembly's vertices, then per iteration three back-solves.
 // Deterministic.
 #pragma once
@@ -78,6 +82,9 @@ struct SynthesisOptions {
   int iterations = 30;             // alternations of the linear solve and the rotation fits
   double handle_weight = 100;      // × the mean ω
   std::vector<SynthesisHandle> handles;
+  // Blend toward the docks' pair geometry near each seam (Fig. 4.6b, c; PartDock::pair): false
+  // leaves every part's own edge vectors up to the seam.
+  bool blend = true;
 };
 
 struct SynthesisResult {
@@ -89,6 +96,7 @@ struct SynthesisResult {
   int iterations = 0;
   int welded = 0;                  // seam vertices shared exactly
   int t_junctions = 0;             // seam vertices placed on the other part's loop between two of its vertices
+  int blended_docks = 0;           // docks whose pair geometry was blended in
 };
 
 // Usage error for an unknown type, a site out of range, a dock no rule allows or a site docked twice.
