@@ -2,9 +2,12 @@
 // The ensemble in WebAssembly (issue 33 target: 10 shapes of 5k vertices in ≤ 60 s threaded):
 // engine.ensemble on N meshes, seconds per stage, per build.
 //
-//   node bench/ensemble_wasm_bench.mjs [--builds mt,st] [--iterations K] [MESH…]
+//   node bench/ensemble_wasm_bench.mjs [--builds mt,st] [--iterations K] [--parts DIR] [MESH…]
 //
 // MESH… defaults to ten FAUST 5k shapes of ../shared/data (tr_reg_000–003, 010–013, 020, 021).
+// --parts DIR: part-based (thesis §4.4), each mesh's labels from DIR/<name>.parts (what
+// `meshmatch_bench_parts --write-parts DIR` writes); MESH… then defaults to the TOSCA 5k horses
+// and centaurs; also times engine.synthesize of input 0's layout and of a swap at every dock.
 import fs from 'node:fs';
 import path from 'node:path';
 import { argParser, root } from './cli_args.mjs';
@@ -12,15 +15,49 @@ import { argParser, root } from './cli_args.mjs';
 const { args, opt } = argParser();
 const builds = opt('--builds', 'mt').split(',').filter(Boolean);
 const iterations = opt('--iterations', undefined);
+const partsDir = opt('--parts', undefined);
 const faust = path.join(root, '..', 'shared', 'data', 'faust_5k_bcicp');
+const tosca = path.join(root, '..', 'shared', 'data', 'tosca_5k_bcicp');
 const files = args.length ? args.map((a) => path.resolve(a))
-  : ['000', '001', '002', '003', '010', '011', '012', '013', '020', '021'].map((s) => path.join(faust, `tr_reg_${s}.off`));
+  : partsDir ? ['horse0', 'horse5', 'horse6', 'centaur0', 'centaur1', 'centaur2'].map((s) => path.join(tosca, `${s}.off`))
+    : ['000', '001', '002', '003', '010', '011', '012', '013', '020', '021'].map((s) => path.join(faust, `tr_reg_${s}.off`));
+const readParts = (f) => Int32Array.from(fs.readFileSync(path.join(partsDir, path.basename(f).replace(/\.[^.]*$/, '') + '.parts'), 'utf8')
+  .trim().split('\n').map(Number));
 const { createEngine, formatFromName } = await import(path.join(root, 'dist', 'meshmatch', 'meshmatch.mjs'));
 for (const build of builds) {
   const engine = await createEngine({ threads: build === 'mt' });
   const ids = [];
   for (const f of files) ids.push((await engine.loadMesh(fs.readFileSync(f), formatFromName(f))).id);
   const t0 = performance.now();
+  if (partsDir) {
+    const m = await engine.ensemble(ids, { parts: files.map(readParts), ...(iterations === undefined ? {} : { iterations: Number(iterations) }) });
+    const wall = (performance.now() - t0) / 1000;
+    const s = m.seconds;
+    let t1 = performance.now();
+    const a = await engine.synthesize(m, 0);
+    const tSyn = performance.now() - t1;
+    // a swap at every dock of input 0's layout where another type docked in the collection
+    const swaps = [];
+    for (const d of m.layouts[0].docks) {
+      const ta = m.layouts[0].parts[d.a].type, tb = m.layouts[0].parts[d.b].type;
+      for (const r of m.docks) {
+        const other = r.typeA === ta && r.siteA === d.site_a ? r.typeB : r.typeB === ta && r.siteB === d.site_a ? r.typeA : -1;
+        if (other >= 0 && other !== tb) swaps.push({ part: d.b, type: other });
+      }
+    }
+    const swapTimes = [];
+    for (const r of swaps) {
+      t1 = performance.now();
+      await engine.synthesize(m, { input: 0, replace: [r] });
+      swapTimes.push(((performance.now() - t1) / 1000).toFixed(2));
+    }
+    console.log(`${build}: ${files.length} meshes, part-based, ${m.types.length} types, ${m.docks.length} docks: ${wall.toFixed(1)} s wall ` +
+      `(match ${s.match.toFixed(1)}, optimize ${s.optimize.toFixed(1)}, model ${s.model.toFixed(1)}, maps ${s.maps.toFixed(1)}); ` +
+      `synthesis of input 0's layout ${(tSyn / 1000).toFixed(2)} s (${a.positions.length / 3} vertices, ${a.blendedDocks} seams blended); ` +
+      `swaps ${swapTimes.join(', ') || 'none'} s; peak WASM memory ${((await engine.memoryStats()).wasmHeapBytes / 1e6).toFixed(0)} MB`);
+    engine.terminate();
+    continue;
+  }
   const m = await engine.ensemble(ids, iterations === undefined ? {} : { iterations: Number(iterations) });
   const wall = (performance.now() - t0) / 1000;
   const s = m.seconds;
