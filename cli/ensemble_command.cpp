@@ -76,15 +76,45 @@ void remove_tree(const std::string& p) {
   ::rmdir(p.c_str());
 }
 
-// MESH.parts next to a mesh: "<path without extension>.parts", else "<path>.parts".
-std::string parts_path(const std::string& mesh) {
+// MESH.<ext> next to a mesh: "<path without extension>.<ext>", else "<path>.<ext>".
+std::string beside(const std::string& mesh, const std::string& ext) {
   const auto slash = mesh.find_last_of('/');
   const auto dot = mesh.find_last_of('.');
   if (dot != std::string::npos && (slash == std::string::npos || dot > slash)) {
-    const std::string a = mesh.substr(0, dot) + ".parts";
+    const std::string a = mesh.substr(0, dot) + ext;
     if (exists(a)) return a;
   }
-  return mesh + ".parts";
+  return mesh + ext;
+}
+std::string parts_path(const std::string& mesh) { return beside(mesh, ".parts"); }
+
+// A landmark file: one vertex index per line (0-based; −1: the mesh lacks that landmark),
+// blank lines and '#' comments skipped.
+std::vector<int> read_landmark_file(const std::string& path, long vertices) {
+  std::ifstream in(path);
+  if (!in) throw Error(ErrorKind::Io, "cannot open the landmarks '" + path + "'");
+  std::vector<int> out;
+  std::string line;
+  long number = 0;
+  while (std::getline(in, line)) {
+    ++number;
+    const auto b = line.find_first_not_of(" \t\r");
+    if (b == std::string::npos || line[b] == '#') continue;
+    const auto e = line.find_last_not_of(" \t\r");
+    const std::string tok = line.substr(b, e - b + 1);
+    std::size_t used = 0;
+    long v = -2;
+    try {
+      v = std::stol(tok, &used);
+    } catch (...) {
+      used = 0;
+    }
+    if (used != tok.size() || v < -1 || v >= vertices)
+      throw Error(ErrorKind::Parse, "'" + path + "' line " + std::to_string(number) + ": not a vertex of the mesh (0 … " + std::to_string(vertices - 1) +
+                                        ", or −1): '" + tok.substr(0, 40) + "'");
+    out.push_back(static_cast<int>(v));
+  }
+  return out;
 }
 
 // Moves a staged output folder into place (an existing folder: file by file).
@@ -108,7 +138,7 @@ int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const Ens
 
 int cmd_ensemble(int argc, char** argv) {
   const Args a = parse(argc, argv, {"--hub", "--maps", "--modes", "--iterations", "--seed", "--out", "--weld", "--max-vertices", "--boundary-rounds", "--part-init"},
-                       {"--one-feature-set", "--no-refine", "--parts", "--keep-boundaries"});
+                       {"--one-feature-set", "--no-refine", "--parts", "--keep-boundaries", "--landmarks"});
   const int n = static_cast<int>(a.positional.size());
   if (n < 3) throw Error(ErrorKind::Usage, "ensemble needs at least 3 meshes (got " + std::to_string(n) + ")");
   if (!a.options.count("--out")) throw Error(ErrorKind::Usage, "--out DIR is required");
@@ -186,8 +216,9 @@ int cmd_ensemble(int argc, char** argv) {
     return true;
   };
   if (a.options.count("--parts")) return cmd_ensemble_parts(a, inputs, o, given, modes);
-  if (a.options.count("--boundary-rounds") || a.options.count("--part-init") || a.options.count("--keep-boundaries"))
-    throw Error(ErrorKind::Usage, "--boundary-rounds, --part-init and --keep-boundaries need --parts");
+  if (a.options.count("--boundary-rounds") || a.options.count("--part-init") || a.options.count("--keep-boundaries") ||
+      a.options.count("--landmarks"))
+    throw Error(ErrorKind::Usage, "--boundary-rounds, --part-init, --keep-boundaries and --landmarks need --parts");
   const auto t0 = std::chrono::steady_clock::now();
   const EnsembleModel E = build_ensemble(inputs, o, given.empty() ? nullptr : &given);
   const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -304,6 +335,16 @@ int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const Ens
   o.progress = base.progress;
   if (a.options.count("--boundary-rounds")) o.boundary_rounds = static_cast<int>(parse_int(a.options.at("--boundary-rounds"), "--boundary-rounds", 0, 1000));
   if (a.options.count("--keep-boundaries")) o.release_boundaries = false;
+  if (a.options.count("--landmarks")) {  // MESH.landmarks next to each mesh
+    for (int i = 0; i < n; ++i) {
+      const std::string& m = a.positional[static_cast<std::size_t>(i)];
+      try {
+        o.landmarks.push_back(read_landmark_file(beside(m, ".landmarks"), inputs[static_cast<std::size_t>(i)].V.rows()));
+      } catch (const Error& e) {
+        throw Error(e.kind(), "input " + std::to_string(i) + " ('" + m + "'): " + e.what());
+      }
+    }
+  }
   if (a.options.count("--part-init")) {
     const std::string& v = a.options.at("--part-init");
     if (v == "matcher") o.initialization = PartEnsembleOptions::Initialization::Matcher;

@@ -18,6 +18,25 @@ using namespace meshmatch_wasm;
 
 namespace {
 
+// The options of engine.ensemble with and without parts: hub (from hub_lo: −1 allows the lowest
+// mean cycle error), iterations, modes (returned; default min(N − 1, 10)), seed, and the
+// matcher's maxVertices, secondFeatureSet, refine. undefined keeps the core default.
+int common_options(const val& o, int n, int hub_lo, int& hub, int& iterations, meshmatch::ShapeModelOptions& model,
+                   meshmatch::MatchOptions& match) {
+  int_option(o, "hub", hub_lo, n - 1, hub);
+  int_option(o, "iterations", 0, 10000, iterations);
+  int modes = std::min(n - 1, 10);
+  int_option(o, "modes", 1, n - 1, modes);
+  int seed = 1;
+  int_option(o, "seed", 0, 2147483647, seed);
+  model.seed = static_cast<std::uint64_t>(seed);
+  int_option(o, "maxVertices", 0, 100000000, match.max_vertices);
+  if (given(o["secondFeatureSet"]) && !o["secondFeatureSet"].as<bool>()) match.second_neighbourhood = 0;
+  if (given(o["refine"])) match.refine = o["refine"].as<bool>();
+  match.threads = 0;
+  return modes;
+}
+
 // engine.ensemble(ids, o, progress): a compact shape space over the meshes (thesis ch. 4.3,
 // core/include/meshmatch/ensemble/ensemble.h). o: { hub (−1: lowest mean cycle error), iterations,
 // modes, seed, maxVertices, secondFeatureSet, refine }, validated by meshmatch.mjs; undefined
@@ -37,18 +56,7 @@ val ensemble(val ids, val o, val progress) {
     }
     meshmatch::EnsembleBuildOptions bo;
     const int n = static_cast<int>(inputs.size());
-    auto int_in = [&](const char* key, int lo, int hi, int& out) { int_option(o, key, lo, hi, out); };
-    int_in("hub", -1, n - 1, bo.hub);
-    int_in("iterations", 0, 10000, bo.optimization.iterations);
-    int modes = std::min(n - 1, 10);
-    int_in("modes", 1, n - 1, modes);
-    int seed = 1;
-    int_in("seed", 0, 2147483647, seed);
-    bo.model.seed = static_cast<std::uint64_t>(seed);
-    int_in("maxVertices", 0, 100000000, bo.match.max_vertices);
-    if (given(o["secondFeatureSet"]) && !o["secondFeatureSet"].as<bool>()) bo.match.second_neighbourhood = 0;
-    if (given(o["refine"])) bo.match.refine = o["refine"].as<bool>();
-    bo.match.threads = 0;
+    const int modes = common_options(o, n, -1, bo.hub, bo.optimization.iterations, bo.model, bo.match);
     // the largest pairwise match, plus the points, positions and gradients of the optimization
     check_heap(meshmatch::estimate_match_bytes(largest, largest, bo.match.max_vertices) +
                    static_cast<std::size_t>(total) * 600 + static_cast<std::size_t>(n) * static_cast<std::size_t>(largest) * 400,
@@ -185,7 +193,7 @@ val synthesis_val(const meshmatch::SynthesisResult& R, const meshmatch::Assembly
 // engine.ensemble(ids, {parts}) → ensembleParts(ids, labels, o, progress): a part-based shape
 // space (core/include/meshmatch/ensemble/part_ensemble.h). labels: one Int32Array per mesh (a
 // part type per face). o: { hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine,
-// boundaryRounds, partInit ("matcher" | "rigid"), releaseBoundaries }. Keeps the space for
+// boundaryRounds, partInit ("matcher" | "rigid"), releaseBoundaries, landmarks }. Keeps the space for
 // synthesize (its id: spaceId).
 val ensemble_parts(val ids, val labels, val o, val progress) {
   return guarded([&]() -> val {
@@ -205,23 +213,17 @@ val ensemble_parts(val ids, val labels, val o, val progress) {
     }
     meshmatch::PartEnsembleOptions po;
     const int n = static_cast<int>(inputs.size());
-    auto int_in = [&](const char* key, int lo, int hi, int& out) { int_option(o, key, lo, hi, out); };
-    int_in("hub", 0, n - 1, po.hub);
-    int_in("iterations", 0, 10000, po.optimization.iterations);
-    int_in("boundaryRounds", 0, 1000, po.boundary_rounds);
-    int modes = std::min(n - 1, 10);
-    int_in("modes", 1, n - 1, modes);
-    int seed = 1;
-    int_in("seed", 0, 2147483647, seed);
-    po.model.seed = static_cast<std::uint64_t>(seed);
-    int_in("maxVertices", 0, 100000000, po.match.max_vertices);
-    if (given(o["secondFeatureSet"]) && !o["secondFeatureSet"].as<bool>()) po.match.second_neighbourhood = 0;
-    if (given(o["refine"])) po.match.refine = o["refine"].as<bool>();
+    const int modes = common_options(o, n, 0, po.hub, po.optimization.iterations, po.model, po.match);
+    int_option(o, "boundaryRounds", 0, 1000, po.boundary_rounds);
+    if (given(o["landmarks"])) {  // one Int32Array per mesh: landmark k's vertex (−1: absent)
+      const val lm = o["landmarks"];
+      if (lm["length"].as<int>() != n) throw Error(ErrorKind::Usage, "landmarks: one list per mesh is needed");
+      for (int i = 0; i < n; ++i) po.landmarks.push_back(int_vector(lm[i]));
+    }
     if (given(o["releaseBoundaries"])) po.release_boundaries = o["releaseBoundaries"].as<bool>();
     if (given(o["partInit"]))
       po.initialization = o["partInit"].as<std::string>() == "rigid" ? meshmatch::PartEnsembleOptions::Initialization::Rigid
                                                                        : meshmatch::PartEnsembleOptions::Initialization::Matcher;
-    po.match.threads = 0;
     check_heap(meshmatch::estimate_match_bytes(largest, largest, po.match.max_vertices) +
                    static_cast<std::size_t>(total) * 800 + static_cast<std::size_t>(n) * static_cast<std::size_t>(largest) * 400,
                "a part-based ensemble of " + std::to_string(n) + " meshes");

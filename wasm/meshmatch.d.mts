@@ -722,6 +722,11 @@ export interface PartEnsembleOptions extends Omit<EnsembleOptions, 'hub'> {
   boundaryRounds?: number;
   /** 'matcher' (default: the matcher's maps checked against the part graph, rigid where they fail) or 'rigid' (no matching). */
   partInit?: 'matcher' | 'rigid';
+  /**
+   * Optional landmark correspondences: per mesh, landmark k's vertex (−1: the mesh lacks it),
+   * every mesh with the same count. They constrain the matcher and pull the points throughout.
+   */
+  landmarks?: (Int32Array | number[])[];
   /** Drop E_B (Eq. 4.15) in the second half of the rounds, so the boundaries can move (default true; false keeps them where painted). */
   releaseBoundaries?: boolean;
 }

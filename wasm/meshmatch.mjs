@@ -651,7 +651,7 @@ class Engine {
    * @returns {Promise<EnsembleModel>}
    */
   ensemble(ids, { hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine, parts, boundaryRounds, partInit,
-    releaseBoundaries, onProgress = undefined, signal = undefined } = {}) {
+    releaseBoundaries, landmarks, onProgress = undefined, signal = undefined } = {}) {
     let list;
     try {
       if (!Array.isArray(ids) && !(ids instanceof Int32Array)) throw usage('ids must be an array of mesh ids');
@@ -678,7 +678,7 @@ class Engine {
     }
     if (parts !== undefined && parts !== null) {
       // part-based (thesis §4.4, core/include/meshmatch/ensemble/part_ensemble.h): one label array per mesh
-      let labels;
+      let labels, marks;
       try {
         if (!Array.isArray(parts) || parts.length !== list.length) throw usage(`parts must be one label array per mesh (${list.length})`);
         labels = parts.map((p, i) => {
@@ -692,13 +692,25 @@ class Engine {
         opt(boundaryRounds, (v) => checkInt(v, 'boundaryRounds', 0, 1000));
         opt(partInit, (v) => { if (v !== 'matcher' && v !== 'rigid') throw usage("partInit must be 'matcher' or 'rigid'"); });
         opt(releaseBoundaries, (v) => { if (typeof v !== 'boolean') throw usage('releaseBoundaries must be a boolean'); });
+        if (landmarks !== undefined && landmarks !== null) {
+          if (!Array.isArray(landmarks) || landmarks.length !== list.length) throw usage(`landmarks must be one list per mesh (${list.length})`);
+          marks = landmarks.map((l, i) => {
+            if (!(l instanceof Int32Array) && !Array.isArray(l)) throw usage(`landmarks[${i}] must be an Int32Array or an array of vertex indices`);
+            const a = Int32Array.from(l);
+            for (const v of a) if (!Number.isInteger(v) || v < -1) throw usage(`landmarks[${i}] holds ${v}: a vertex index, or −1 for an absent landmark`);
+            if (a.length !== (Array.isArray(landmarks[0]) || landmarks[0] instanceof Int32Array ? landmarks[0].length : -1))
+              throw usage(`landmarks[${i}] has ${a.length} entries, landmarks[0] ${landmarks[0].length}: one entry per landmark on every mesh`);
+            return a;
+          });
+        }
       } catch (e) {
         return Promise.reject(e);
       }
-      const options = { hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine, boundaryRounds, partInit, releaseBoundaries };
-      return this.#call('ensembleParts', { ids: Int32Array.from(list), labels, options }, labels.map((a) => a.buffer), { onProgress, signal });
+      const options = { hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine, boundaryRounds, partInit, releaseBoundaries, landmarks: marks };
+      return this.#call('ensembleParts', { ids: Int32Array.from(list), labels, options },
+        [...labels.map((a) => a.buffer), ...(marks ? marks.map((a) => a.buffer) : [])], { onProgress, signal });
     }
-    for (const [name, v] of Object.entries({ boundaryRounds, partInit, releaseBoundaries }))
+    for (const [name, v] of Object.entries({ boundaryRounds, partInit, releaseBoundaries, landmarks }))
       if (v !== undefined && v !== null) return Promise.reject(usage(`${name} needs parts`));
     const options = { hub: hub === 'auto' ? -1 : hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine };
     return this.#call('ensemble', { ids: Int32Array.from(list), options }, [], { onProgress, signal });

@@ -154,6 +154,23 @@ test('meshmatch ensemble --parts and synthesize: outputs, layouts, swaps, errors
       assert.match(e.error, re);
       assert.ok(!existsSync(none));
     }
+    // landmarks: MESH.landmarks next to each mesh (the arm's tip: the last vertex; −1 for a second one input 3 lacks)
+    meshes.forEach((f, i) => {
+      const nv = readOffCounts(readFileSync(f, 'utf8')).nv;
+      writeFileSync(f.replace(/\.off$/, '.landmarks'), `# arm tip, body vertex 30\n${nv - 1}\n${i === 3 ? -1 : 30}\n`);
+    });
+    const lm = run('ensemble', ...meshes, '--parts', '--landmarks', '--part-init', 'rigid', '--iterations', '2', '--boundary-rounds', '1', '--out', join(dir, 'lm'));
+    assert.equal(lm.status, 0, lm.stderr);
+    writeFileSync(join(dir, 's1.landmarks'), '5\n999999\n');
+    const badLm = run('ensemble', ...meshes, '--parts', '--landmarks', '--part-init', 'rigid', '--iterations', '1', '--out', none);
+    assert.equal(badLm.status, 3);
+    assert.equal(lastError(badLm).kind, 'parse');
+    assert.match(lastError(badLm).error, /input 1 .*s1\.landmarks' line 2: not a vertex/);
+    writeFileSync(join(dir, 's1.landmarks'), '5\n');
+    const shortLm = run('ensemble', ...meshes, '--parts', '--landmarks', '--part-init', 'rigid', '--iterations', '1', '--out', none);
+    assert.equal(shortLm.status, 2);
+    assert.match(lastError(shortLm).error, /landmarks: input 1 has 1 landmarks, input 0 has 2/);
+    assert.ok(!existsSync(none));
     const noParts = run('ensemble', ...meshes.slice(0, 3), '--boundary-rounds', '2', '--out', none);
     assert.equal(noParts.status, 2);
     assert.match(lastError(noParts).error, /need --parts/);

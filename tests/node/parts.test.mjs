@@ -104,6 +104,16 @@ for (const build of BUILDS) {
       await assert.rejects(engine.ensemble(ids, { boundaryRounds: 2 }), isKind('usage'));
       await assert.rejects(engine.ensemble(ids, { parts: labels, partInit: 'magic' }), isKind('usage'));
       await assert.rejects(engine.ensemble(ids, { parts: labels, hub: 'auto' }), isKind('usage'));
+      await assert.rejects(engine.ensemble(ids, { landmarks: labels.map(() => [0]) }), isKind('usage'));
+      await assert.rejects(engine.ensemble(ids, { parts: labels, landmarks: [[0], [0], [0]] }), isKind('usage'));
+      await assert.rejects(engine.ensemble(ids, { parts: labels, landmarks: [[0], [0, 1], [0], [0]] }), isKind('usage'));
+      await assert.rejects(engine.ensemble(ids, { parts: labels, landmarks: [[0], [-2], [0], [0]] }), isKind('usage'));
+      await assert.rejects(engine.ensemble(ids, { parts: labels, landmarks: [[0], [0], [99999], [0]], iterations: 1 }),
+        (e) => isKind('usage')(e) && /out of range/.test(e.message));
+      // accepted: the arm's tip (every assembly's last vertex)
+      const tips = demo.map((a) => [Number(a.off.split('\n')[1].split(' ')[0]) - 1]);
+      const lm = await engine.ensemble(ids, { parts: labels, landmarks: tips, partInit: 'rigid', iterations: 2, boundaryRounds: 1 });
+      assert.equal(lm.types.length, 4);
     });
   });
 }

@@ -8,6 +8,7 @@
 #include <map>
 #include <string>
 #include <thread>
+#include <tuple>
 
 #include <meshmatch/ensemble/ensemble.h>
 #include <meshmatch/ensemble/surface_projection.h>
@@ -350,6 +351,28 @@ PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vec
   if (o.hub < 0 || o.hub >= n) throw Error(ErrorKind::Usage, "hub " + std::to_string(o.hub) + " is not an input (0 … " + std::to_string(n - 1) + ")");
   if (o.boundary_rounds < 0 || !(o.boundary_weight >= 0) || !(o.consistency_weight >= 0))
     throw Error(ErrorKind::Usage, "part ensemble options: boundary_rounds ≥ 0, weights ≥ 0");
+  if (!o.landmarks.empty()) {
+    if (static_cast<int>(o.landmarks.size()) != n) throw Error(ErrorKind::Usage, "landmarks: one list per input is needed");
+    for (int i = 0; i < n; ++i) {
+      const auto& l = o.landmarks[static_cast<std::size_t>(i)];
+      if (l.size() != o.landmarks[0].size())
+        throw Error(ErrorKind::Usage, "landmarks: input " + std::to_string(i) + " has " + std::to_string(l.size()) + " landmarks, input 0 has " +
+                                          std::to_string(o.landmarks[0].size()) + " (give −1 for one an input lacks)");
+      for (int v : l)
+        if (v < -1 || v >= inputs[static_cast<std::size_t>(i)].V.rows())
+          throw Error(ErrorKind::Usage, "landmarks: input " + std::to_string(i) + " has landmark vertex " + std::to_string(v) + ", out of range");
+    }
+    if (!(o.landmark_weight >= 0)) throw Error(ErrorKind::Usage, "landmarks: the weight must be ≥ 0");
+  }
+  auto landmark_pairs = [&](int a, int b) {
+    std::vector<std::pair<int, int>> p;
+    if (o.landmarks.empty()) return p;
+    for (std::size_t k = 0; k < o.landmarks[0].size(); ++k) {
+      const int va = o.landmarks[static_cast<std::size_t>(a)][k], vb = o.landmarks[static_cast<std::size_t>(b)][k];
+      if (va >= 0 && vb >= 0) p.push_back({va, vb});
+    }
+    return p;
+  };
   auto stage = [&](const char* s, double f) {
     if (o.progress && !o.progress(s, f)) throw Error(ErrorKind::Cancelled, "ensemble cancelled");
   };
@@ -426,7 +449,10 @@ PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vec
         return !o.progress || o.progress("match", (done + (static_cast<int>(st) + f) / kMatchStages) / pairs);
       };
       Matcher M(inputs[static_cast<std::size_t>(pr.first)], inputs[static_cast<std::size_t>(pr.second)], mo);
-      matched[pr] = M.run().source_to_target_points;
+      M.run();
+      const std::vector<std::pair<int, int>> lp = landmark_pairs(pr.first, pr.second);
+      if (!lp.empty()) M.rerun(M.result().chosen, lp);  // the landmarks as the matcher's added constraints
+      matched[pr] = M.result().source_to_target_points;
       ++done;
     }
   }
@@ -524,7 +550,22 @@ PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vec
           }
           return true;
         };
+        // the landmarks on this type's source piece: (shape index, urshape vertex, target)
+        std::vector<std::tuple<int, int, Eigen::Vector3d>> marks;
+        if (!o.landmarks.empty() && o.landmark_weight > 0) {
+          std::map<int, int> local;
+          for (std::size_t u = 0; u < T.urshape_vertices.size(); ++u) local[T.urshape_vertices[u]] = static_cast<int>(u);
+          for (int k = 0; k < np; ++k) {
+            const int i = T.shapes[static_cast<std::size_t>(k)];
+            for (const auto& pr : landmark_pairs(T.source, i)) {
+              const auto it = local.find(pr.first);
+              if (it != local.end()) marks.emplace_back(k, it->second, unit[static_cast<std::size_t>(i)].V.row(pr.second).transpose());
+            }
+          }
+        }
+        const double wl = o.landmark_weight / (ell * ell);
         eo.anchors = [&](const std::vector<Eigen::MatrixXd>& Xs, std::vector<std::vector<EnsembleAnchor>>& A) {
+          for (const auto& mk : marks) A[static_cast<std::size_t>(std::get<0>(mk))].push_back({std::get<1>(mk), std::get<2>(mk), wl});
           for (int k = 0; k < np; ++k) {
             const Mesh& Mi = shapes[static_cast<std::size_t>(k)];
             auto to_boundary = [&](int u, const std::vector<std::vector<int>>& loops, double w) {

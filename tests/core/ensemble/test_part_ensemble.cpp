@@ -396,3 +396,63 @@ TEST_CASE("part ensemble: misplaced part boundaries move toward the true ones", 
   // the painted labels themselves are kept as the input's
   CHECK(E.labels_initial[1] == c.labels[1]);
 }
+
+TEST_CASE("part ensemble: landmark pairs pull the correspondences to the truth; bad lists are typed errors", "[parts]") {
+  const Collection c = collection(6, 13);
+  // three landmarks per part type at t = 0.5 of that part (−1 where the shape lacks it)
+  std::vector<std::vector<int>> marks;
+  for (const PartShape& s : c.shapes) {
+    std::vector<int> m;
+    for (int type = 0; type < 4; ++type)
+     for (double th : {0.3, 2.4, 4.5}) {
+      const bool has = type < 2 || (type == 2) == s.p.leg;
+      if (!has) {
+        m.push_back(-1);
+        continue;
+      }
+      const Eigen::Vector3d x = part_point(s.p, type, th, 0.5);
+      Eigen::Index best = 0;
+      (s.mesh.V.rowwise() - x.transpose()).rowwise().squaredNorm().minCoeff(&best);
+      m.push_back(static_cast<int>(best));
+    }
+    marks.push_back(m);
+  }
+  // the body's mean angular error against the truth (every shape's points vs the source's part coordinates)
+  auto body_error = [&](const PartEnsemble& E) {
+    const PartTypeModel& T = E.types[0];
+    const std::vector<Mesh> unit = unit_area_inputs(c.meshes);
+    double err = 0;
+    long n = 0;
+    for (std::size_t k = 1; k < T.shapes.size(); ++k) {
+      const Eigen::MatrixXd X = part_positions(E, unit, 0, static_cast<int>(k));
+      for (std::size_t u = 0; u < T.urshape_vertices.size(); ++u) {
+        int type = 0;
+        double th = 0, t = 0;
+        part_coordinates(c.shapes[static_cast<std::size_t>(T.source)], T.urshape_vertices[u], type, th, t);
+        if (t < 0.1 || t > 0.9) continue;  // away from the seams (the rings there are shared)
+        const double got = std::atan2(X(static_cast<Eigen::Index>(u), 1), X(static_cast<Eigen::Index>(u), 0));
+        err += std::abs(std::remainder(got - th, 2 * kPartPi));
+        ++n;
+      }
+    }
+    return err / static_cast<double>(std::max(n, 1L));
+  };
+  PartEnsembleOptions o = options_for(c, 1.2);
+  const PartEnsemble E0 = build_part_ensemble(c.meshes, c.labels, o);
+  o.landmarks = marks;
+  const PartEnsemble E1 = build_part_ensemble(c.meshes, c.labels, o);
+  const double e0 = body_error(E0), e1 = body_error(E1);
+  INFO("body angular error: without landmarks " << e0 << " rad, with " << e1);
+  CHECK(e1 < 0.3 * e0);
+  // typed errors
+  PartEnsembleOptions bad = options_for(c, 0.0);
+  bad.optimize = false;
+  bad.landmarks = marks;
+  bad.landmarks[2].pop_back();
+  CHECK_THROWS_AS(build_part_ensemble(c.meshes, c.labels, bad), Error);
+  bad.landmarks = marks;
+  bad.landmarks[1][0] = static_cast<int>(c.meshes[1].V.rows());
+  CHECK_THROWS_AS(build_part_ensemble(c.meshes, c.labels, bad), Error);
+  bad.landmarks = {marks[0]};
+  CHECK_THROWS_AS(build_part_ensemble(c.meshes, c.labels, bad), Error);
+}

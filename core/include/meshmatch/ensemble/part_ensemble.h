@@ -83,6 +83,17 @@ struct PartEnsembleOptions {
   //                 10: 1.000 / 0.927, 0.09
   // so released with weight 3: right boundaries stay, misplaced ones move part of the way.
   double consistency_weight = 3;
+  // Optional landmark correspondences (§4.4.1: "a few additional landmark matches"):
+  // landmarks[i][k] is the vertex of input i that is landmark k (−1: input i lacks it), every
+  // input with the same number. They constrain the matcher (the pairs from a type's source to
+  // each input, as the matcher's added constraints) and pull the points as anchors throughout
+  // (landmark_weight / ℓ² per landmark, ℓ the urshape's mean edge length). Empty: none.
+  // Measured on the synthetic assemblies with correspondences twisted by 1.2 rad (the body's
+  // mean angular error, 0.459 rad without landmarks), one / three landmarks per part:
+  // weight 0.1: 0.253 / 0.033, 0.3: 0.254 / 0.035, 1: 0.281 / 0.039, 3: 0.389 / 0.061,
+  // 10: 0.554 / 0.206, 100: 0.755 / 0.572 (a strong pull bends the surface around the point).
+  std::vector<std::vector<int>> landmarks;
+  double landmark_weight = 0.3;
   int threads = 0;                // for the types of a round (0: default)
   // The initial correspondences given instead of matched: called with (source, input), it
   // returns the source input's vertices as points on the input (one per source vertex).
