@@ -9,6 +9,7 @@
 #include <fstream>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -88,33 +89,17 @@ std::string beside(const std::string& mesh, const std::string& ext) {
 }
 std::string parts_path(const std::string& mesh) { return beside(mesh, ".parts"); }
 
-// A landmark file: one vertex index per line (0-based; −1: the mesh lacks that landmark),
-// blank lines and '#' comments skipped.
+// A landmark file (core: parse_landmark_vertices), errors naming the file.
 std::vector<int> read_landmark_file(const std::string& path, long vertices) {
-  std::ifstream in(path);
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(ErrorKind::Io, "cannot open the landmarks '" + path + "'");
-  std::vector<int> out;
-  std::string line;
-  long number = 0;
-  while (std::getline(in, line)) {
-    ++number;
-    const auto b = line.find_first_not_of(" \t\r");
-    if (b == std::string::npos || line[b] == '#') continue;
-    const auto e = line.find_last_not_of(" \t\r");
-    const std::string tok = line.substr(b, e - b + 1);
-    std::size_t used = 0;
-    long v = -2;
-    try {
-      v = std::stol(tok, &used);
-    } catch (...) {
-      used = 0;
-    }
-    if (used != tok.size() || v < -1 || v >= vertices)
-      throw Error(ErrorKind::Parse, "'" + path + "' line " + std::to_string(number) + ": not a vertex of the mesh (0 … " + std::to_string(vertices - 1) +
-                                        ", or −1): '" + tok.substr(0, 40) + "'");
-    out.push_back(static_cast<int>(v));
+  std::ostringstream text;
+  text << in.rdbuf();
+  try {
+    return parse_landmark_vertices(text.str(), vertices);
+  } catch (const Error& e) {
+    throw Error(e.kind(), "'" + path + "' " + e.what());
   }
-  return out;
 }
 
 // Moves a staged output folder into place (an existing folder: file by file).

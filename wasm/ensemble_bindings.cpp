@@ -18,6 +18,15 @@ using namespace meshmatch_wasm;
 
 namespace {
 
+// The three measures of a model as typed arrays.
+val measures_val(const meshmatch::ShapeModel& s) {
+  val x = val::object();
+  x.set("compactness", typed_copy("Float64Array", s.compactness.data(), s.compactness.size()));
+  x.set("generalization", typed_copy("Float64Array", s.generalization.data(), s.generalization.size()));
+  x.set("specificity", typed_copy("Float64Array", s.specificity.data(), s.specificity.size()));
+  return x;
+}
+
 // The options of engine.ensemble with and without parts: hub (from hub_lo: −1 allows the lowest
 // mean cycle error), iterations, modes (returned; default min(N − 1, 10)), seed, and the
 // matcher's maxVertices, secondFeatureSet, refine. undefined keeps the core default.
@@ -108,18 +117,11 @@ val ensemble(val ids, val o, val progress) {
       for (int k = 0; k < d; ++k)
         coeffs[static_cast<std::size_t>(i * d + k)] = M.sigma[k] > 0 ? M.coefficients(i, k) / M.sigma[k] : 0.0;
     r.set("coefficients", typed_copy("Float64Array", coeffs.data(), coeffs.size()));
-    auto measures = [&](const meshmatch::ShapeModel& s) {
-      val x = val::object();
-      x.set("compactness", typed_copy("Float64Array", s.compactness.data(), s.compactness.size()));
-      x.set("generalization", typed_copy("Float64Array", s.generalization.data(), s.generalization.size()));
-      x.set("specificity", typed_copy("Float64Array", s.specificity.data(), s.specificity.size()));
-      return x;
-    };
-    val mm = measures(M);
+    val mm = measures_val(M);
     r.set("compactness", mm["compactness"]);
     r.set("generalization", mm["generalization"]);
     r.set("specificity", mm["specificity"]);
-    r.set("initial", measures(E.initial));
+    r.set("initial", measures_val(E.initial));
     r.set("energy", typed_copy("Float64Array", E.optimization.energy.data(), E.optimization.energy.size()));
     val maps = val::array();
     for (int j = 0; j < n; ++j) maps.call<void>("push", typed_copy("Int32Array", E.maps[static_cast<std::size_t>(j)].data(), E.maps[static_cast<std::size_t>(j)].size()));
@@ -156,13 +158,6 @@ int keep_space(meshmatch::PartShapeSpace S) {
   return id;
 }
 
-val measures_val(const meshmatch::ShapeModel& s) {
-  val x = val::object();
-  x.set("compactness", typed_copy("Float64Array", s.compactness.data(), s.compactness.size()));
-  x.set("generalization", typed_copy("Float64Array", s.generalization.data(), s.generalization.size()));
-  x.set("specificity", typed_copy("Float64Array", s.specificity.data(), s.specificity.size()));
-  return x;
-}
 
 val synthesis_val(const meshmatch::SynthesisResult& R, const meshmatch::Assembly& A, bool glb) {
   val r = val::object();

@@ -165,7 +165,7 @@ test('meshmatch ensemble --parts and synthesize: outputs, layouts, swaps, errors
     const badLm = run('ensemble', ...meshes, '--parts', '--landmarks', '--part-init', 'rigid', '--iterations', '1', '--out', none);
     assert.equal(badLm.status, 3);
     assert.equal(lastError(badLm).kind, 'parse');
-    assert.match(lastError(badLm).error, /input 1 .*s1\.landmarks' line 2: not a vertex/);
+    assert.match(lastError(badLm).error, /input 1 .*s1\.landmarks' line 2 is not a vertex/);
     writeFileSync(join(dir, 's1.landmarks'), '5\n');
     const shortLm = run('ensemble', ...meshes, '--parts', '--landmarks', '--part-init', 'rigid', '--iterations', '1', '--out', none);
     assert.equal(shortLm.status, 2);

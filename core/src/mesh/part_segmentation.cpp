@@ -185,8 +185,12 @@ PartDecomposition decompose_parts(const Mesh& M, const std::vector<int>& in_labe
   return D;
 }
 
-std::vector<int> parse_part_labels(const std::string& text, long faces) {
-  std::vector<int> labels;
+namespace {
+
+// Integers one per line in [lo, hi] (blank lines and '#' comments skipped); Parse error naming
+// the line and what a value must be.
+std::vector<int> parse_int_lines(const std::string& text, long lo, long hi, const std::string& what) {
+  std::vector<int> values;
   std::istringstream in(text);
   std::string line;
   long number = 0;
@@ -197,19 +201,35 @@ std::vector<int> parse_part_labels(const std::string& text, long faces) {
     const auto e = line.find_last_not_of(" \t\r");
     const std::string tok = line.substr(b, e - b + 1);
     std::size_t used = 0;
-    long v = 0;
+    long v = lo - 1;
     try {
       v = std::stol(tok, &used);
     } catch (...) {
       used = 0;
     }
-    if (used != tok.size() || v < 0 || v > 1000000)
-      throw Error(ErrorKind::Parse, "parts: line " + std::to_string(number) + " is not a part label (a non-negative integer): '" + tok.substr(0, 40) + "'");
-    labels.push_back(static_cast<int>(v));
+    if (used != tok.size() || v < lo || v > hi)
+      throw Error(ErrorKind::Parse, "line " + std::to_string(number) + " is not " + what + ": '" + tok.substr(0, 40) + "'");
+    values.push_back(static_cast<int>(v));
+  }
+  return values;
+}
+
+}  // namespace
+
+std::vector<int> parse_part_labels(const std::string& text, long faces) {
+  std::vector<int> labels;
+  try {
+    labels = parse_int_lines(text, 0, 1000000, "a part label (a non-negative integer)");
+  } catch (const Error& e) {
+    throw Error(e.kind(), std::string("parts: ") + e.what());
   }
   if (static_cast<long>(labels.size()) != faces)
     throw Error(ErrorKind::Parse, "parts: " + std::to_string(labels.size()) + " labels for a mesh of " + std::to_string(faces) + " faces (one label per face is needed)");
   return labels;
+}
+
+std::vector<int> parse_landmark_vertices(const std::string& text, long vertices) {
+  return parse_int_lines(text, -1, vertices - 1, "a vertex of the mesh (0 … " + std::to_string(vertices - 1) + ", or −1)");
 }
 
 std::vector<int> read_part_labels(const std::string& path, long faces) {

@@ -51,4 +51,9 @@ std::vector<int> parse_part_labels(const std::string& text, long faces);
 std::vector<int> read_part_labels(const std::string& path, long faces);
 std::string format_part_labels(const std::vector<int>& labels);
 
+// A landmark file (`MESH.landmarks`, part_ensemble.h): one vertex index per line (line k is
+// landmark k; −1: the mesh lacks it), blank lines and '#' comments skipped; Parse error (with
+// the line) on anything else or a vertex out of range.
+std::vector<int> parse_landmark_vertices(const std::string& text, long vertices);
+
 }  // namespace meshmatch
