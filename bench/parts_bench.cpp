@@ -97,16 +97,6 @@ std::vector<int> part_of_landmark(const std::string& cls) {
   return p;
 }
 
-int nearest_vertex(const Mesh& M, const Eigen::RowVector3d& x) {
-  int best = 0;
-  double bd = std::numeric_limits<double>::infinity();
-  for (Eigen::Index v = 0; v < M.V.rows(); ++v) {
-    const double d = (M.V.row(v) - x).squaredNorm();
-    if (d < bd) bd = d, best = static_cast<int>(v);
-  }
-  return best;
-}
-
 std::vector<Shape> load(const Collection& c, const std::string& data) {
   std::vector<Shape> out;
   std::map<std::string, std::vector<int>> pose0_lines;  // class → landmark → corres line on the class's pose 0
