@@ -27,6 +27,18 @@ val measures_val(const meshmatch::ShapeModel& s) {
   return x;
 }
 
+// The stage seconds of an ensemble (EnsembleModel or PartEnsemble) and the total.
+template <class Ensemble>
+val seconds_val(const Ensemble& E, double total) {
+  val sec = val::object();
+  sec.set("match", E.seconds_match);
+  sec.set("optimize", E.seconds_optimize);
+  sec.set("model", E.seconds_model);
+  sec.set("maps", E.seconds_maps);
+  sec.set("total", total);
+  return sec;
+}
+
 // The options of engine.ensemble with and without parts: hub (from hub_lo: −1 allows the lowest
 // mean cycle error), iterations, modes (returned; default min(N − 1, 10)), seed, and the
 // matcher's maxVertices, secondFeatureSet, refine. undefined keeps the core default.
@@ -131,13 +143,7 @@ val ensemble(val ids, val o, val progress) {
     meanMesh.F = E.urshape.F;
     const std::vector<std::uint8_t> glb = meshmatch::write_gltf_morphs(meanMesh, targets, names, true);
     r.set("glb", typed_copy("Uint8Array", glb.data(), glb.size()));
-    val sec = val::object();
-    sec.set("match", E.seconds_match);
-    sec.set("optimize", E.seconds_optimize);
-    sec.set("model", E.seconds_model);
-    sec.set("maps", E.seconds_maps);
-    sec.set("total", total_s);
-    r.set("seconds", sec);
+    r.set("seconds", seconds_val(E, total_s));
     return r;
   });
 }
@@ -288,13 +294,7 @@ val ensemble_parts(val ids, val labels, val o, val progress) {
     r.set("maps", maps);
     r.set("relabeled", typed_copy("Int32Array", E.relabeled.data(), E.relabeled.size()));
     r.set("model", meshmatch::part_space_to_json(S));
-    val sec = val::object();
-    sec.set("match", E.seconds_match);
-    sec.set("optimize", E.seconds_optimize);
-    sec.set("model", E.seconds_model);
-    sec.set("maps", E.seconds_maps);
-    sec.set("total", total_s);
-    r.set("seconds", sec);
+    r.set("seconds", seconds_val(E, total_s));
     r.set("spaceId", keep_space(std::move(S)));
     return r;
   });

@@ -341,6 +341,81 @@ std::vector<PartDock> find_docks(const std::vector<PartTypeModel>& types, const 
   return out;
 }
 
+// Every vertex of input a placed on the nearest of a's deformed urshapes: its type (−1: none)
+// and its point there. Ties (a shared boundary) go to the type of the vertex's first face in
+// the optimized segmentation.
+struct Placement {
+  std::vector<int> type;
+  std::vector<SurfacePoint> at;
+};
+
+Placement place_on_types(const PartEnsemble& E, const std::vector<Mesh>& unit, int a) {
+  const Mesh& A = unit[static_cast<std::size_t>(a)];
+  std::vector<int> types_a;
+  std::vector<Mesh> def;
+  for (const PartTypeModel& T : E.types) {
+    const auto it = std::find(T.shapes.begin(), T.shapes.end(), a);
+    if (it == T.shapes.end()) continue;
+    types_a.push_back(T.type);
+    Mesh Dm;
+    Dm.V = positions_on(A, T.points[static_cast<std::size_t>(it - T.shapes.begin())]);
+    Dm.F = T.urshape.F;
+    def.push_back(std::move(Dm));
+  }
+  std::vector<SurfaceProjector> on_a;
+  on_a.reserve(def.size());
+  for (const Mesh& Dm : def) on_a.emplace_back(Dm);
+  const std::vector<int> face_of = first_faces(A);
+  Placement P;
+  P.type.assign(static_cast<std::size_t>(A.V.rows()), -1);
+  P.at.assign(static_cast<std::size_t>(A.V.rows()), SurfacePoint{});
+  for (Eigen::Index v = 0; v < A.V.rows(); ++v) {
+    const int fv = face_of[static_cast<std::size_t>(v)];
+    const int want = fv >= 0 ? E.labels[static_cast<std::size_t>(a)][static_cast<std::size_t>(fv)] : -1;
+    double best = std::numeric_limits<double>::infinity();
+    for (std::size_t k = 0; k < on_a.size(); ++k) {
+      const SurfacePoint p = on_a[k].project_global(A.V.row(v).transpose());
+      double d = (on_a[k].position(p) - A.V.row(v).transpose()).squaredNorm();
+      if (types_a[k] == want) d -= 1e-12;
+      if (d < best) best = d, P.type[static_cast<std::size_t>(v)] = types_a[k], P.at[static_cast<std::size_t>(v)] = p;
+    }
+  }
+  return P;
+}
+
+// The placed vertices carried to input b: the same urshape point on b's deformed urshape,
+// projected onto b (face −1 / vertex −1 where b lacks the type).
+void map_placement(const PartEnsemble& E, const std::vector<Mesh>& unit, const Placement& P, int b, std::vector<SurfacePoint>& points,
+                   std::vector<int>& vertices) {
+  const Mesh& B = unit[static_cast<std::size_t>(b)];
+  std::vector<Eigen::MatrixXd> XB(E.types.size());
+  for (const PartTypeModel& T : E.types) {
+    const auto it = std::find(T.shapes.begin(), T.shapes.end(), b);
+    if (it != T.shapes.end()) XB[static_cast<std::size_t>(T.type)] = positions_on(B, T.points[static_cast<std::size_t>(it - T.shapes.begin())]);
+  }
+  const SurfaceProjector on_b(B);
+  points.assign(P.type.size(), SurfacePoint{-1, {1, 0, 0}});
+  vertices.assign(P.type.size(), -1);
+  for (std::size_t v = 0; v < P.type.size(); ++v) {
+    const int type = P.type[v];
+    if (type < 0 || XB[static_cast<std::size_t>(type)].rows() == 0) continue;  // the type is absent on b
+    const PartTypeModel& T = E.types[static_cast<std::size_t>(type)];
+    const SurfacePoint& u = P.at[v];
+    Eigen::Vector3d x = Eigen::Vector3d::Zero();
+    for (int c = 0; c < 3; ++c) x += u.b[c] * XB[static_cast<std::size_t>(type)].row(T.urshape.F(u.face, c)).transpose();
+    const SurfacePoint p = on_b.project_global(x);
+    points[v] = p;
+    int nearest = B.F(p.face, 0);
+    double bd = std::numeric_limits<double>::infinity();
+    const Eigen::Vector3d px = on_b.position(p);
+    for (int c = 0; c < 3; ++c) {
+      const double d = (B.V.row(B.F(p.face, c)).transpose() - px).squaredNorm();
+      if (d < bd) bd = d, nearest = B.F(p.face, c);
+    }
+    vertices[v] = nearest;
+  }
+}
+
 }  // namespace
 
 PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vector<std::vector<int>>& labels,
@@ -726,8 +801,9 @@ PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vec
   stage("maps", 0);
   E.maps.assign(static_cast<std::size_t>(n), {});
   E.map_points.assign(static_cast<std::size_t>(n), {});
+  const Placement P0 = place_on_types(E, unit, 0);  // input 0's vertices placed once, carried to every input
   parallel_for(n, o.threads, [&](int j) {
-    part_ensemble_map(E, unit, 0, j, E.map_points[static_cast<std::size_t>(j)], E.maps[static_cast<std::size_t>(j)]);
+    map_placement(E, unit, P0, j, E.map_points[static_cast<std::size_t>(j)], E.maps[static_cast<std::size_t>(j)]);
   });
   E.seconds_maps = since(t0);
   return E;
@@ -738,61 +814,7 @@ void part_ensemble_map(const PartEnsemble& E, const std::vector<Mesh>& unit, int
   const int n = static_cast<int>(unit.size());
   if (a < 0 || a >= n || b < 0 || b >= n || static_cast<int>(E.labels.size()) != n)
     throw Error(ErrorKind::Usage, "part ensemble map: inputs " + std::to_string(a) + " → " + std::to_string(b) + " are not in the ensemble");
-  const Mesh& A = unit[static_cast<std::size_t>(a)];
-  const Mesh& B = unit[static_cast<std::size_t>(b)];
-  // input a's deformed urshapes
-  std::vector<int> types_a;
-  std::vector<Mesh> def;
-  for (const PartTypeModel& T : E.types) {
-    const auto it = std::find(T.shapes.begin(), T.shapes.end(), a);
-    if (it == T.shapes.end()) continue;
-    types_a.push_back(T.type);
-    Mesh Dm;
-    Dm.V = positions_on(A, T.points[static_cast<std::size_t>(it - T.shapes.begin())]);
-    Dm.F = T.urshape.F;
-    def.push_back(std::move(Dm));
-  }
-  std::vector<SurfaceProjector> on_a;
-  on_a.reserve(def.size());
-  for (const Mesh& Dm : def) on_a.emplace_back(Dm);
-  std::vector<Eigen::MatrixXd> XB(E.types.size());
-  for (const PartTypeModel& T : E.types) {
-    const auto it = std::find(T.shapes.begin(), T.shapes.end(), b);
-    if (it != T.shapes.end()) XB[static_cast<std::size_t>(T.type)] = positions_on(B, T.points[static_cast<std::size_t>(it - T.shapes.begin())]);
-  }
-  const SurfaceProjector on_b(B);
-  const std::vector<int> face_of = first_faces(A);
-  points.assign(static_cast<std::size_t>(A.V.rows()), SurfacePoint{-1, {1, 0, 0}});
-  vertices.assign(static_cast<std::size_t>(A.V.rows()), -1);
-  for (Eigen::Index v = 0; v < A.V.rows(); ++v) {
-    // the vertex's place on the nearest deformed urshape (ties, on a shared boundary, go to the
-    // type of the vertex's first face in the optimized segmentation)
-    const int fv = face_of[static_cast<std::size_t>(v)];
-    const int want = fv >= 0 ? E.labels[static_cast<std::size_t>(a)][static_cast<std::size_t>(fv)] : -1;
-    double best = std::numeric_limits<double>::infinity();
-    int type = -1;
-    SurfacePoint u;
-    for (std::size_t k = 0; k < on_a.size(); ++k) {
-      const SurfacePoint p = on_a[k].project_global(A.V.row(v).transpose());
-      double d = (on_a[k].position(p) - A.V.row(v).transpose()).squaredNorm();
-      if (types_a[k] == want) d -= 1e-12;
-      if (d < best) best = d, type = types_a[k], u = p;
-    }
-    if (type < 0 || XB[static_cast<std::size_t>(type)].rows() == 0) continue;  // the type is absent on b
-    const PartTypeModel& T = E.types[static_cast<std::size_t>(type)];
-    Eigen::Vector3d x = Eigen::Vector3d::Zero();
-    for (int c = 0; c < 3; ++c) x += u.b[c] * XB[static_cast<std::size_t>(type)].row(T.urshape.F(u.face, c)).transpose();
-    const SurfacePoint p = on_b.project_global(x);
-    points[static_cast<std::size_t>(v)] = p;
-    int nearest = B.F(p.face, 0);
-    double bd = std::numeric_limits<double>::infinity();
-    const Eigen::Vector3d px = on_b.position(p);
-    for (int c = 0; c < 3; ++c) {
-      const double d = (B.V.row(B.F(p.face, c)).transpose() - px).squaredNorm();
-      if (d < bd) bd = d, nearest = B.F(p.face, c);
-    }
-    vertices[static_cast<std::size_t>(v)] = nearest;
-  }
+  map_placement(E, unit, place_on_types(E, unit, a), b, points, vertices);
 }
 
 }  // namespace meshmatch

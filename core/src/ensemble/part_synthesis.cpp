@@ -229,8 +229,7 @@ SynthesisResult synthesize_assembly(const PartShapeSpace& S, const Assembly& A, 
   long ecount = 0;
   for (int p = 0; p < np; ++p) {
     const PartTypeSpace& T = S.types[static_cast<std::size_t>(A.parts[static_cast<std::size_t>(p)].type)];
-    Mesh mean = T.mean;
-    edges[static_cast<std::size_t>(p)] = cotan_edges(mean);
+    edges[static_cast<std::size_t>(p)] = cotan_edges(T.mean);
     const int off = offset[static_cast<std::size_t>(p)];
     for (const Edge& e : edges[static_cast<std::size_t>(p)]) {
       lt.emplace_back(off + e.i, off + e.i, e.w);
