@@ -2,12 +2,16 @@
 // The ensemble in WebAssembly (issue 33 target: 10 shapes of 5k vertices in ≤ 60 s threaded):
 // engine.ensemble on N meshes, seconds per stage, per build.
 //
-//   node bench/ensemble_wasm_bench.mjs [--builds mt,st] [--iterations K] [--parts DIR] [MESH…]
+//   node bench/ensemble_wasm_bench.mjs [--builds mt,st] [--iterations K] [--parts DIR] [--concurrent 0,1] [MESH…]
 //
 // MESH… defaults to ten FAUST 5k shapes of ../shared/data (tr_reg_000–003, 010–013, 020, 021).
 // --parts DIR: part-based (thesis §4.4), each mesh's labels from DIR/<name>.parts (what
 // `meshmatch_bench_parts --write-parts DIR` writes); MESH… then defaults to the TOSCA 5k horses
 // and centaurs; also times engine.synthesize of input 0's layout and of a swap at every dock.
+// --concurrent LIST: one run per value of the concurrentMatches option (0: the initial matches
+// side by side, one per pthread; 1: one after the other), each printed with an MD5 of its maps
+// (the same maps either way).
+import crypto from 'node:crypto';
 import fs from 'node:fs';
 import path from 'node:path';
 import { argParser, root } from './cli_args.mjs';
@@ -16,6 +20,12 @@ const { args, opt } = argParser();
 const builds = opt('--builds', 'mt').split(',').filter(Boolean);
 const iterations = opt('--iterations', undefined);
 const partsDir = opt('--parts', undefined);
+const concurrentList = opt('--concurrent', '').split(',').filter((x) => x !== '').map(Number);
+const md5 = (arrays) => {
+  const h = crypto.createHash('md5');
+  for (const a of arrays) h.update(Buffer.from(a.buffer, a.byteOffset, a.byteLength));
+  return h.digest('hex').slice(0, 12);
+};
 const faust = path.join(root, '..', 'shared', 'data', 'faust_5k_bcicp');
 const tosca = path.join(root, '..', 'shared', 'data', 'tosca_5k_bcicp');
 const files = args.length ? args.map((a) => path.resolve(a))
@@ -24,13 +34,14 @@ const files = args.length ? args.map((a) => path.resolve(a))
 const readParts = (f) => Int32Array.from(fs.readFileSync(path.join(partsDir, path.basename(f).replace(/\.[^.]*$/, '') + '.parts'), 'utf8')
   .trim().split('\n').map(Number));
 const { createEngine, formatFromName } = await import(path.join(root, 'dist', 'meshmatch', 'meshmatch.mjs'));
-for (const build of builds) {
+for (const build of builds) for (const concurrent of concurrentList.length ? concurrentList : [undefined]) {
   const engine = await createEngine({ threads: build === 'mt' });
+  const extra = concurrent === undefined ? {} : { concurrentMatches: concurrent };
   const ids = [];
   for (const f of files) ids.push((await engine.loadMesh(fs.readFileSync(f), formatFromName(f))).id);
   const t0 = performance.now();
   if (partsDir) {
-    const m = await engine.ensemble(ids, { parts: files.map(readParts), ...(iterations === undefined ? {} : { iterations: Number(iterations) }) });
+    const m = await engine.ensemble(ids, { parts: files.map(readParts), ...extra, ...(iterations === undefined ? {} : { iterations: Number(iterations) }) });
     const wall = (performance.now() - t0) / 1000;
     const s = m.seconds;
     let t1 = performance.now();
@@ -51,18 +62,19 @@ for (const build of builds) {
       await engine.synthesize(m, { input: 0, replace: [r] });
       swapTimes.push(((performance.now() - t1) / 1000).toFixed(2));
     }
-    console.log(`${build}: ${files.length} meshes, part-based, ${m.types.length} types, ${m.docks.length} docks: ${wall.toFixed(1)} s wall ` +
+    console.log(`${build}: ${files.length} meshes, part-based, ${m.types.length} types, ${m.docks.length} docks, ${m.concurrentMatches} matches at once: ${wall.toFixed(1)} s wall ` +
       `(match ${s.match.toFixed(1)}, optimize ${s.optimize.toFixed(1)}, model ${s.model.toFixed(1)}, maps ${s.maps.toFixed(1)}); ` +
       `synthesis of input 0's layout ${(tSyn / 1000).toFixed(2)} s (${a.positions.length / 3} vertices, ${a.blendedDocks} seams blended); ` +
-      `swaps ${swapTimes.join(', ') || 'none'} s; peak WASM memory ${((await engine.memoryStats()).wasmHeapBytes / 1e6).toFixed(0)} MB`);
+      `swaps ${swapTimes.join(', ') || 'none'} s; maps ${md5(m.maps.filter(Boolean))}; peak WASM memory ${((await engine.memoryStats()).wasmHeapBytes / 1e6).toFixed(0)} MB`);
     engine.terminate();
     continue;
   }
-  const m = await engine.ensemble(ids, iterations === undefined ? {} : { iterations: Number(iterations) });
+  const m = await engine.ensemble(ids, { ...extra, ...(iterations === undefined ? {} : { iterations: Number(iterations) }) });
   const wall = (performance.now() - t0) / 1000;
   const s = m.seconds;
-  console.log(`${build}: ${files.length} meshes, ${m.vertices} points: ${wall.toFixed(1)} s wall ` +
+  const dm = Math.min(3, m.compactness.length) - 1;
+  console.log(`${build}: ${files.length} meshes, ${m.vertices} points, ${m.concurrentMatches} matches at once: ${wall.toFixed(1)} s wall ` +
     `(match ${s.match.toFixed(1)}, optimize ${s.optimize.toFixed(1)}, model ${s.model.toFixed(1)}, maps ${s.maps.toFixed(1)}); ` +
-    `compactness(3) ${m.initial.compactness[2].toFixed(4)} → ${m.compactness[2].toFixed(4)}; peak WASM memory ${((await engine.memoryStats()).wasmHeapBytes / 1e6).toFixed(0)} MB`);
+    `compactness(${dm + 1}) ${m.initial.compactness[dm].toFixed(4)} → ${m.compactness[dm].toFixed(4)}; maps ${md5(m.maps)}; peak WASM memory ${((await engine.memoryStats()).wasmHeapBytes / 1e6).toFixed(0)} MB`);
   engine.terminate();
 }

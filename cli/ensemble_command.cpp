@@ -122,7 +122,8 @@ int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const Ens
                        const std::vector<std::vector<SurfacePoint>>& given, int modes);
 
 int cmd_ensemble(int argc, char** argv) {
-  const Args a = parse(argc, argv, {"--hub", "--maps", "--modes", "--iterations", "--seed", "--out", "--weld", "--max-vertices", "--boundary-rounds", "--part-init"},
+  const Args a = parse(argc, argv, {"--hub", "--maps", "--modes", "--iterations", "--seed", "--out", "--weld", "--max-vertices", "--boundary-rounds", "--part-init",
+                        "--concurrent-matches"},
                        {"--one-feature-set", "--no-refine", "--parts", "--keep-boundaries", "--landmarks"});
   const int n = static_cast<int>(a.positional.size());
   if (n < 3) throw Error(ErrorKind::Usage, "ensemble needs at least 3 meshes (got " + std::to_string(n) + ")");
@@ -138,6 +139,8 @@ int cmd_ensemble(int argc, char** argv) {
   if (a.options.count("--seed")) o.model.seed = static_cast<std::uint64_t>(parse_int(a.options.at("--seed"), "--seed", 0, 1LL << 62));
   if (a.options.count("--one-feature-set")) o.match.second_neighbourhood = 0;
   if (a.options.count("--no-refine")) o.match.refine = false;
+  if (a.options.count("--concurrent-matches"))
+    o.matches.concurrent = static_cast<int>(parse_int(a.options.at("--concurrent-matches"), "--concurrent-matches", 0, 1024));
   if (a.options.count("--max-vertices")) o.match.max_vertices = static_cast<int>(parse_int(a.options.at("--max-vertices"), "--max-vertices", 0, 100'000'000));
   int modes = std::min(n - 1, 10);
   if (a.options.count("--modes")) modes = static_cast<int>(parse_int(a.options.at("--modes"), "--modes", 1, n - 1));
@@ -245,7 +248,8 @@ int cmd_ensemble(int argc, char** argv) {
              {"energy", E.optimization.energy},
              {"initial", measures(E.initial)},
              {"seconds", {{"match", E.seconds_match}, {"optimize", E.seconds_optimize}, {"model", E.seconds_model},
-                          {"maps", E.seconds_maps}, {"total", total}}}};
+                          {"maps", E.seconds_maps}, {"total", total}}},
+             {"concurrent_matches", E.concurrent_matches}};
   json extras{{"meshmatch", "ensemble model: mean shape, one morph target per mode at +1 sigma"}, {"sigma", sigma}};
   const std::vector<std::uint8_t> glb = write_gltf_morphs(mean, targets, names, true, extras.dump());
 
@@ -288,7 +292,8 @@ int cmd_ensemble(int argc, char** argv) {
                {"compactness", {{"initial", E.initial.compactness[static_cast<std::size_t>(d - 1)]}, {"optimized", M.compactness[static_cast<std::size_t>(d - 1)]}}},
                {"generalization", {{"initial", E.initial.generalization[static_cast<std::size_t>(d - 1)]}, {"optimized", M.generalization[static_cast<std::size_t>(d - 1)]}}},
                {"specificity", {{"initial", E.initial.specificity[static_cast<std::size_t>(d - 1)]}, {"optimized", M.specificity[static_cast<std::size_t>(d - 1)]}}},
-               {"seconds", model["seconds"]}};
+               {"seconds", model["seconds"]},
+               {"concurrent_matches", E.concurrent_matches}};
   std::cout << summary.dump() << "\n";
   return 0;
 }
@@ -315,6 +320,7 @@ int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const Ens
   o.hub = base.hub < 0 ? 0 : base.hub;
   if (base.hub < 0) throw Error(ErrorKind::Usage, "--hub auto is not available with --parts (give --hub I)");
   o.match = base.match;
+  o.matches = base.matches;
   o.optimization = base.optimization;
   o.model = base.model;
   o.progress = base.progress;
@@ -434,7 +440,8 @@ int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const Ens
              {"relabeled", E.relabeled},
              {"assembly", assembly_report},
              {"seconds", {{"match", E.seconds_match}, {"optimize", E.seconds_optimize}, {"model", E.seconds_model},
-                          {"maps", E.seconds_maps}, {"total", total}}}};
+                          {"maps", E.seconds_maps}, {"total", total}}},
+             {"concurrent_matches", E.concurrent_matches}};
   const std::string stage = out + ".partial-" + std::to_string(::getpid());
   std::vector<std::string> files;
   try {
@@ -464,7 +471,8 @@ int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const Ens
     throw;
   }
   json summary{{"out", out}, {"shapes", n}, {"hub", E.hub}, {"parts", true}, {"types", static_cast<int>(types.size())},
-               {"docks", static_cast<int>(E.docks.size())}, {"relabeled", E.relabeled}, {"seconds", model["seconds"]}};
+               {"docks", static_cast<int>(E.docks.size())}, {"relabeled", E.relabeled}, {"seconds", model["seconds"]},
+               {"concurrent_matches", E.concurrent_matches}};
   json per = json::array();
   for (const json& t : types) {
     const int d = t["modes"].get<int>();

@@ -67,6 +67,7 @@ const char* kUsage =
     "                  [--iterations K] [--seed S] [--max-vertices N] [--one-feature-set] [--no-refine]\n"
     "                  (a compact shape space over >= 3 meshes: DIR/maps/<j>.txt, DIR/points/<j>.txt from\n"
     "                   MESH1 to input j, DIR/model.glb (mean + one morph target per mode), DIR/model.json)\n"
+    "                  [--concurrent-matches N]  (initial matches side by side, one thread each; 0: one per core (default), 1: one after the other)\n"
     "                  [--parts] [--boundary-rounds R] [--part-init matcher|rigid] [--keep-boundaries] [--landmarks]  (part-based, thesis 4.4: reads MESH.parts, one part type\n"
     "                   per face line; --landmarks: MESH.landmarks, one vertex per line, line k = landmark k, -1: absent;\n"
     "                   adds DIR/parts/<i>.parts (optimized segmentation), DIR/part_models/<t>.glb,\n"

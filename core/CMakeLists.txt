@@ -33,6 +33,7 @@ add_library(meshmatch_core STATIC
   src/maps/orientation_functions.cpp
   # matcher
   src/matcher/hypothesis_selection.cpp
+  src/matcher/match_batch.cpp
   src/matcher/matcher.cpp
   src/matcher/matcher_final.cpp
   src/matcher/matcher_prepare.cpp

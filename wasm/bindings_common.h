@@ -134,6 +134,11 @@ inline std::size_t heap_ceiling() {
 }
 inline std::size_t heap_in_use() { return static_cast<std::size_t>(static_cast<unsigned>(mallinfo().uordblks)); }
 
+inline bool heap_fits(std::size_t need) {
+  const std::size_t used = heap_in_use(), ceiling = heap_ceiling();
+  return need <= ceiling && used <= ceiling - need;
+}
+
 inline void check_heap(std::size_t need, const std::string& what) {
   const std::size_t used = heap_in_use(), ceiling = heap_ceiling();
   if (need <= ceiling && used <= ceiling - need) return;

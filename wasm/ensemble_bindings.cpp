@@ -43,7 +43,7 @@ val seconds_val(const Ensemble& E, double total) {
 // mean cycle error), iterations, modes (returned; default min(N − 1, 10)), seed, and the
 // matcher's maxVertices, secondFeatureSet, refine. undefined keeps the core default.
 int common_options(const val& o, int n, int hub_lo, int& hub, int& iterations, meshmatch::ShapeModelOptions& model,
-                   meshmatch::MatchOptions& match) {
+                   meshmatch::MatchOptions& match, meshmatch::MatchBatchOptions& batch) {
   int_option(o, "hub", hub_lo, n - 1, hub);
   int_option(o, "iterations", 0, 10000, iterations);
   int modes = std::min(n - 1, 10);
@@ -55,7 +55,20 @@ int common_options(const val& o, int n, int hub_lo, int& hub, int& iterations, m
   if (given(o["secondFeatureSet"]) && !o["secondFeatureSet"].as<bool>()) match.second_neighbourhood = 0;
   if (given(o["refine"])) match.refine = o["refine"].as<bool>();
   match.threads = 0;
+  int_option(o, "concurrentMatches", 0, 64, batch.concurrent);
   return modes;
+}
+
+// Checks the heap for `matches` initial matches of the largest mesh at once plus `rest`; where
+// several at once do not fit but one does, they run one after the other (batch.concurrent = 1).
+void check_ensemble_heap(long long largest, const meshmatch::MatchOptions& match, meshmatch::MatchBatchOptions& batch, int pairs,
+                         std::size_t rest, const std::string& what) {
+  const std::size_t one = meshmatch::estimate_match_bytes(largest, largest, match.max_vertices);
+  int k = batch.concurrent > 0 ? batch.concurrent : pool_threads;
+  k = std::max(1, std::min({k, pool_threads, pairs}));
+  if (largest > batch.concurrent_max_vertices) k = 1;
+  if (k > 1 && !heap_fits(static_cast<std::size_t>(k) * one + rest)) batch.concurrent = k = 1;
+  check_heap(static_cast<std::size_t>(k) * one + rest, what);
 }
 
 // engine.ensemble(ids, o, progress): a compact shape space over the meshes (thesis ch. 4.3,
@@ -77,11 +90,11 @@ val ensemble(val ids, val o, val progress) {
     }
     meshmatch::EnsembleBuildOptions bo;
     const int n = static_cast<int>(inputs.size());
-    const int modes = common_options(o, n, -1, bo.hub, bo.optimization.iterations, bo.model, bo.match);
-    // the largest pairwise match, plus the points, positions and gradients of the optimization
-    check_heap(meshmatch::estimate_match_bytes(largest, largest, bo.match.max_vertices) +
-                   static_cast<std::size_t>(total) * 600 + static_cast<std::size_t>(n) * static_cast<std::size_t>(largest) * 400,
-               "an ensemble of " + std::to_string(n) + " meshes");
+    const int modes = common_options(o, n, -1, bo.hub, bo.optimization.iterations, bo.model, bo.match, bo.matches);
+    // the largest pairwise matches at once, plus the points, positions and gradients of the optimization
+    check_ensemble_heap(largest, bo.match, bo.matches, bo.hub == -1 ? n * (n - 1) / 2 : n - 1,
+                        static_cast<std::size_t>(total) * 600 + static_cast<std::size_t>(n) * static_cast<std::size_t>(largest) * 400,
+                        "an ensemble of " + std::to_string(n) + " meshes");
     if (is_function(progress))
       bo.progress = [&progress](const std::string& stage, double f) { return !progress(stage, f).isFalse(); };
     const auto t0 = std::chrono::steady_clock::now();
@@ -144,6 +157,7 @@ val ensemble(val ids, val o, val progress) {
     const std::vector<std::uint8_t> glb = meshmatch::write_gltf_morphs(meanMesh, targets, names, true);
     r.set("glb", typed_copy("Uint8Array", glb.data(), glb.size()));
     r.set("seconds", seconds_val(E, total_s));
+    r.set("concurrentMatches", E.concurrent_matches);
     return r;
   });
 }
@@ -214,7 +228,7 @@ val ensemble_parts(val ids, val labels, val o, val progress) {
     }
     meshmatch::PartEnsembleOptions po;
     const int n = static_cast<int>(inputs.size());
-    const int modes = common_options(o, n, 0, po.hub, po.optimization.iterations, po.model, po.match);
+    const int modes = common_options(o, n, 0, po.hub, po.optimization.iterations, po.model, po.match, po.matches);
     int_option(o, "boundaryRounds", 0, 1000, po.boundary_rounds);
     if (given(o["landmarks"])) {  // one Int32Array per mesh: landmark k's vertex (−1: absent)
       const val lm = o["landmarks"];
@@ -225,9 +239,9 @@ val ensemble_parts(val ids, val labels, val o, val progress) {
     if (given(o["partInit"]))
       po.initialization = o["partInit"].as<std::string>() == "rigid" ? meshmatch::PartEnsembleOptions::Initialization::Rigid
                                                                        : meshmatch::PartEnsembleOptions::Initialization::Matcher;
-    check_heap(meshmatch::estimate_match_bytes(largest, largest, po.match.max_vertices) +
-                   static_cast<std::size_t>(total) * 800 + static_cast<std::size_t>(n) * static_cast<std::size_t>(largest) * 400,
-               "a part-based ensemble of " + std::to_string(n) + " meshes");
+    check_ensemble_heap(largest, po.match, po.matches, n - 1,
+                        static_cast<std::size_t>(total) * 800 + static_cast<std::size_t>(n) * static_cast<std::size_t>(largest) * 400,
+                        "a part-based ensemble of " + std::to_string(n) + " meshes");
     if (is_function(progress))
       po.progress = [&progress](const std::string& stage, double f) { return !progress(stage, f).isFalse(); };
     const auto t0 = std::chrono::steady_clock::now();
@@ -295,6 +309,7 @@ val ensemble_parts(val ids, val labels, val o, val progress) {
     r.set("relabeled", typed_copy("Int32Array", E.relabeled.data(), E.relabeled.size()));
     r.set("model", meshmatch::part_space_to_json(S));
     r.set("seconds", seconds_val(E, total_s));
+    r.set("concurrentMatches", E.concurrent_matches);
     r.set("spaceId", keep_space(std::move(S)));
     return r;
   });

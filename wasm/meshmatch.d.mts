@@ -705,6 +705,12 @@ export interface EnsembleOptions {
   maxVertices?: number;
   secondFeatureSet?: boolean;
   refine?: boolean;
+  /**
+   * Initial matches run side by side, one thread each (core/include/meshmatch/matcher/match_batch.h; the same maps either way):
+   * 0 (default) one per pthread of the threaded engine, 1 one after the other. Where several at once would not fit the heap,
+   * one after the other.
+   */
+  concurrentMatches?: number;
   onProgress?: (p: { stage: 'match' | 'optimize' | 'model' | 'maps'; fraction: number }) => void;
   signal?: AbortSignal;
 }
@@ -786,6 +792,8 @@ export interface PartEnsembleModel {
   /** The engine's handle of the space for synthesize() (lost if the worker is recreated: then 'usage'). */
   spaceId: number;
   seconds: { match: number; optimize: number; model: number; maps: number; total: number };
+  /** The initial matches run at once (option concurrentMatches; 0: none were run). */
+  concurrentMatches: number;
 }
 
 /** A synthesized assembly (Eq. 4.16). */
@@ -844,6 +852,8 @@ export interface EnsembleModel extends EnsembleMeasures {
   /** The model as a GLB: the mean mesh with one morph target per mode at +1σ. */
   glb: Uint8Array;
   seconds: { match: number; optimize: number; model: number; maps: number; total: number };
+  /** The initial matches run at once (option concurrentMatches; 0: none were run). */
+  concurrentMatches: number;
 }
 
 export interface EngineOptions {

@@ -650,7 +650,7 @@ class Engine {
    * measures before and after, and dense maps from the first mesh to every mesh.
    * @returns {Promise<EnsembleModel>}
    */
-  ensemble(ids, { hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine, parts, boundaryRounds, partInit,
+  ensemble(ids, { hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine, concurrentMatches, parts, boundaryRounds, partInit,
     releaseBoundaries, landmarks, onProgress = undefined, signal = undefined } = {}) {
     let list;
     try {
@@ -665,6 +665,7 @@ class Engine {
       opt(iterations, (v) => checkInt(v, 'iterations', 0, 10000));
       opt(modes, (v) => checkInt(v, 'modes', 1, list.length - 1));
       opt(seed, (v) => checkInt(v, 'seed', 0, 2147483647));
+      opt(concurrentMatches, (v) => checkInt(v, 'concurrentMatches', 0, 64));
       opt(maxVertices, (v) => {
         checkInt(v, 'maxVertices', 0, 100000000);
         if (v > 0 && v < 100) throw usage('maxVertices must be 0 (never simplify) or at least 100');
@@ -706,13 +707,13 @@ class Engine {
       } catch (e) {
         return Promise.reject(e);
       }
-      const options = { hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine, boundaryRounds, partInit, releaseBoundaries, landmarks: marks };
+      const options = { hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine, concurrentMatches, boundaryRounds, partInit, releaseBoundaries, landmarks: marks };
       return this.#call('ensembleParts', { ids: Int32Array.from(list), labels, options },
         [...labels.map((a) => a.buffer), ...(marks ? marks.map((a) => a.buffer) : [])], { onProgress, signal });
     }
     for (const [name, v] of Object.entries({ boundaryRounds, partInit, releaseBoundaries, landmarks }))
       if (v !== undefined && v !== null) return Promise.reject(usage(`${name} needs parts`));
-    const options = { hub: hub === 'auto' ? -1 : hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine };
+    const options = { hub: hub === 'auto' ? -1 : hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine, concurrentMatches };
     return this.#call('ensemble', { ids: Int32Array.from(list), options }, [], { onProgress, signal });
   }
 

@@ -7,7 +7,9 @@
 #include <string>
 
 #include <meshmatch/ensemble/surface_projection.h>
+#include <meshmatch/matcher/match_batch.h>
 #include <meshmatch/util/error.h>
+#include <meshmatch/util/parallel.h>
 
 namespace meshmatch {
 
@@ -56,26 +58,44 @@ std::vector<Mesh> unit_area_inputs(const std::vector<Mesh>& inputs, std::vector<
   return out;
 }
 
-void ensemble_map(const EnsembleModel& model, const std::vector<Mesh>& unit, int a, int b, std::vector<SurfacePoint>& points,
-                  std::vector<int>& vertices) {
-  const Mesh& U = model.urshape;
+namespace {
+
+// Input a's vertices located on its deformed urshape (closest points: urshape faces and
+// barycentric coordinates), the first half of every map from a.
+std::vector<SurfacePoint> on_deformed_urshape(const EnsembleModel& model, const std::vector<Mesh>& unit, int a) {
   Mesh Da;
   Da.V = positions_of(unit[static_cast<std::size_t>(a)], model.points[static_cast<std::size_t>(a)]);
-  Da.F = U.F;
-  const Eigen::MatrixXd Xb = positions_of(unit[static_cast<std::size_t>(b)], model.points[static_cast<std::size_t>(b)]);
-  const SurfaceProjector on_a(Da), on_b(unit[static_cast<std::size_t>(b)]);
+  Da.F = model.urshape.F;
+  const SurfaceProjector on_a(Da);
   const Mesh& A = unit[static_cast<std::size_t>(a)];
+  std::vector<SurfacePoint> u(static_cast<std::size_t>(A.V.rows()));
+  for (Eigen::Index v = 0; v < A.V.rows(); ++v) u[static_cast<std::size_t>(v)] = on_a.project_global(A.V.row(v).transpose());
+  return u;
+}
+
+// The second half: the same urshape faces and coordinates on b's deformed urshape, projected onto b.
+void map_from_urshape(const EnsembleModel& model, const std::vector<Mesh>& unit, const std::vector<SurfacePoint>& u, int b,
+                      std::vector<SurfacePoint>& points, std::vector<int>& vertices) {
+  const Mesh& U = model.urshape;
+  const Eigen::MatrixXd Xb = positions_of(unit[static_cast<std::size_t>(b)], model.points[static_cast<std::size_t>(b)]);
+  const SurfaceProjector on_b(unit[static_cast<std::size_t>(b)]);
   const Mesh& B = unit[static_cast<std::size_t>(b)];
-  points.assign(static_cast<std::size_t>(A.V.rows()), SurfacePoint{});
-  vertices.assign(static_cast<std::size_t>(A.V.rows()), 0);
-  for (Eigen::Index v = 0; v < A.V.rows(); ++v) {
-    const SurfacePoint u = on_a.project_global(A.V.row(v).transpose());
+  points.assign(u.size(), SurfacePoint{});
+  vertices.assign(u.size(), 0);
+  for (std::size_t v = 0; v < u.size(); ++v) {
     Eigen::Vector3d x = Eigen::Vector3d::Zero();
-    for (int c = 0; c < 3; ++c) x += u.b[c] * Xb.row(U.F(u.face, c)).transpose();
+    for (int c = 0; c < 3; ++c) x += u[v].b[c] * Xb.row(U.F(u[v].face, c)).transpose();
     const SurfacePoint p = on_b.project_global(x);
-    points[static_cast<std::size_t>(v)] = p;
-    vertices[static_cast<std::size_t>(v)] = nearest_corner(B, p, on_b.position(p));
+    points[v] = p;
+    vertices[v] = nearest_corner(B, p, on_b.position(p));
   }
+}
+
+}  // namespace
+
+void ensemble_map(const EnsembleModel& model, const std::vector<Mesh>& unit, int a, int b, std::vector<SurfacePoint>& points,
+                  std::vector<int>& vertices) {
+  map_from_urshape(model, unit, on_deformed_urshape(model, unit, a), b, points, vertices);
 }
 
 EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuildOptions& o,
@@ -106,16 +126,20 @@ EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuil
       init[static_cast<std::size_t>(j)] = g;
     }
   } else {
-    // hub → j (or all pairs for hub = −1), two threads allowed per match as in `meshmatch match`
-    const int pairs = o.hub == -1 ? n * (n - 1) / 2 : n - 1;
-    int done = 0;
+    // hub → j (or all pairs for hub = −1), side by side on the threads (match_batch.h: each
+    // match the same on one thread as on several, so the same maps)
+    std::vector<std::pair<int, int>> pairs;
+    if (o.hub == -1) {
+      for (int a = 0; a < n; ++a)
+        for (int b = a + 1; b < n; ++b) pairs.push_back({a, b});
+    } else {
+      for (int j = 0; j < n; ++j)
+        if (j != o.hub) pairs.push_back({o.hub, j});
+    }
     std::vector<std::vector<std::vector<SurfacePoint>>> pts(static_cast<std::size_t>(n), std::vector<std::vector<SurfacePoint>>(static_cast<std::size_t>(n)));
-    std::vector<double> cycle(static_cast<std::size_t>(n), 0.0);
-    auto match = [&](int a, int b) {
-      MatchOptions mo = o.match;
-      mo.progress = [&](MatchStage st, double f) {
-        return !o.progress || o.progress("match", (done + (static_cast<int>(st) + f) / kMatchStages) / pairs);
-      };
+    std::vector<double> ca(pairs.size(), 0.0), cb(pairs.size(), 0.0);  // per pair: each side's mean cycle error (hub = −1)
+    auto match = [&](std::size_t k, const MatchOptions& mo) {
+      const int a = pairs[k].first, b = pairs[k].second;
       Matcher M(inputs[static_cast<std::size_t>(a)], inputs[static_cast<std::size_t>(b)], mo);
       const MatchResult& r = M.run();
       pts[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)] = r.source_to_target_points;
@@ -123,24 +147,29 @@ EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuil
       if (o.hub == -1) {
         const Mesh& A = unit[static_cast<std::size_t>(a)];
         const Mesh& B = unit[static_cast<std::size_t>(b)];
-        double ca = 0, cb = 0;
+        double sa = 0, sb = 0;
         for (Eigen::Index v = 0; v < A.V.rows(); ++v)
-          ca += (A.V.row(v) - A.V.row(r.target_to_source[static_cast<std::size_t>(r.source_to_target[static_cast<std::size_t>(v)])])).norm();
+          sa += (A.V.row(v) - A.V.row(r.target_to_source[static_cast<std::size_t>(r.source_to_target[static_cast<std::size_t>(v)])])).norm();
         for (Eigen::Index w = 0; w < B.V.rows(); ++w)
-          cb += (B.V.row(w) - B.V.row(r.source_to_target[static_cast<std::size_t>(r.target_to_source[static_cast<std::size_t>(w)])])).norm();
-        cycle[static_cast<std::size_t>(a)] += ca / static_cast<double>(A.V.rows()) / (n - 1);
-        cycle[static_cast<std::size_t>(b)] += cb / static_cast<double>(B.V.rows()) / (n - 1);
+          sb += (B.V.row(w) - B.V.row(r.source_to_target[static_cast<std::size_t>(r.target_to_source[static_cast<std::size_t>(w)])])).norm();
+        ca[k] = sa / static_cast<double>(A.V.rows()) / (n - 1);
+        cb[k] = sb / static_cast<double>(B.V.rows()) / (n - 1);
       }
-      ++done;
     };
+    auto size_of = [&](std::size_t k) {
+      return static_cast<long long>(std::max(inputs[static_cast<std::size_t>(pairs[k].first)].V.rows(), inputs[static_cast<std::size_t>(pairs[k].second)].V.rows()));
+    };
+    E.concurrent_matches = run_match_batch(pairs.size(), o.match, match, size_of,
+                                           [&](double f) { return !o.progress || o.progress("match", f); }, o.matches);
     if (o.hub == -1) {
-      for (int a = 0; a < n; ++a)
-        for (int b = a + 1; b < n; ++b) match(a, b);
+      std::vector<double> cycle(static_cast<std::size_t>(n), 0.0);
+      for (std::size_t k = 0; k < pairs.size(); ++k) {  // in pair order, as one after the other
+        cycle[static_cast<std::size_t>(pairs[k].first)] += ca[k];
+        cycle[static_cast<std::size_t>(pairs[k].second)] += cb[k];
+      }
       E.hub = static_cast<int>(std::min_element(cycle.begin(), cycle.end()) - cycle.begin());
     } else {
       E.hub = o.hub;
-      for (int j = 0; j < n; ++j)
-        if (j != E.hub) match(E.hub, j);
     }
     for (int j = 0; j < n; ++j)
       if (j != E.hub) init[static_cast<std::size_t>(j)] = pts[static_cast<std::size_t>(E.hub)][static_cast<std::size_t>(j)];
@@ -192,9 +221,13 @@ EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuil
   t0 = Clock::now();
   E.maps.resize(static_cast<std::size_t>(n));
   E.map_points.resize(static_cast<std::size_t>(n));
-  for (int j = 0; j < n; ++j) {
-    stage("maps", static_cast<double>(j) / n);
-    ensemble_map(E, unit, 0, j, E.map_points[static_cast<std::size_t>(j)], E.maps[static_cast<std::size_t>(j)]);
+  stage("maps", 0);
+  {
+    // input 0's vertices on its deformed urshape once for all the maps, then the maps on the threads
+    const std::vector<SurfacePoint> u = on_deformed_urshape(E, unit, 0);
+    parallel_for(n, o.optimization.threads, [&](int j) {
+      map_from_urshape(E, unit, u, j, E.map_points[static_cast<std::size_t>(j)], E.maps[static_cast<std::size_t>(j)]);
+    });
   }
   E.seconds_maps = since(t0);
   return E;

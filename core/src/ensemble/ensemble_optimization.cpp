@@ -14,6 +14,7 @@
 #include <meshmatch/ensemble/shape_model.h>
 #include <meshmatch/ensemble/surface_projection.h>
 #include <meshmatch/util/error.h>
+#include <meshmatch/util/parallel.h>
 
 namespace meshmatch {
 
@@ -123,30 +124,49 @@ struct Problem {
   int fixed = -1;  // a shape whose points do not move (EnsembleOptions::fixed_shape)
   bool normalized = true;  // EnsembleOptions::normalized_entropy
 
-  // positions from the tangent offsets v (2 per point per shape: v[2(i m + j) + {0, 1}])
-  void positions(const Eigen::VectorXd& v, std::vector<Eigen::MatrixXd>& X) const {
-    X.resize(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) {
-      Eigen::MatrixXd& x = X[static_cast<std::size_t>(i)];
-      x = base[static_cast<std::size_t>(i)];
-      for (Eigen::Index j = 0; j < m; ++j) {
-        const double a = v[2 * (i * m + j)], b = v[2 * (i * m + j) + 1];
-        x.row(j) += a * t1[static_cast<std::size_t>(i)].row(j) + b * t2[static_cast<std::size_t>(i)].row(j);
-      }
+  int threads = 0;  // EnsembleOptions::threads: the per-shape work of each evaluation
+
+  // Shape i's positions from the tangent offsets v (2 per point per shape: v[2(i m + j) + {0, 1}]).
+  void position(const Eigen::VectorXd& v, int i, Eigen::MatrixXd& x) const {
+    x = base[static_cast<std::size_t>(i)];
+    for (Eigen::Index j = 0; j < m; ++j) {
+      const double a = v[2 * (i * m + j)], b = v[2 * (i * m + j) + 1];
+      x.row(j) += a * t1[static_cast<std::size_t>(i)].row(j) + b * t2[static_cast<std::size_t>(i)].row(j);
     }
   }
+  void positions(const Eigen::VectorXd& v, std::vector<Eigen::MatrixXd>& X) const {
+    X.resize(static_cast<std::size_t>(n));
+    parallel_for(n, threads, [&](int i) { position(v, i, X[static_cast<std::size_t>(i)]); });
+  }
 
-  // E and dE/dX (per shape m × 3) at positions X.
-  double energy(const std::vector<Eigen::MatrixXd>& X, std::vector<Eigen::MatrixXd>* grad, double d) {
+  // E and dE/dX (per shape m × 3) at positions X (v given: X is computed from it first, in
+  // the same parallel pass). Per-shape work runs on `threads`; every sum over the shapes is
+  // taken in shape order, so the value does not depend on the threads.
+  double energy(std::vector<Eigen::MatrixXd>& X, std::vector<Eigen::MatrixXd>* grad, double d, const Eigen::VectorXd* v = nullptr) {
     // aligned, centred, weighted: Z_i = √w ⊙ (R_i x_i + t_i − mean)
     std::vector<Eigen::MatrixXd> Y(static_cast<std::size_t>(n));
+    // E_L = Σ_j d_j |P_j (L x)_j|² (P_j: the tangent projection at the point, or I); its
+    // gradient Lᵀ (2 d ⊙ P L x).
+    std::vector<Eigen::MatrixXd> KX(static_cast<std::size_t>(n));
+    std::vector<double> el_i(static_cast<std::size_t>(n), 0.0);
+    if (v) X.resize(static_cast<std::size_t>(n));
+    parallel_for(n, threads, [&](int i) {
+      const std::size_t u = static_cast<std::size_t>(i);
+      if (v) position(*v, i, X[u]);
+      Y[u] = (X[u] * R[u].transpose()).rowwise() + t[u].transpose();
+      Eigen::MatrixXd r = K->L * X[u];
+      if (tangential) {
+        const Eigen::MatrixXd& N = nrm[u];
+        const Eigen::VectorXd rn = r.cwiseProduct(N).rowwise().sum();
+        r -= (N.array().colwise() * rn.array()).matrix();
+      }
+      el_i[u] = (r.rowwise().squaredNorm().array() * K->dinv.array()).sum();
+      KX[u] = K->L.transpose() * (r.array().colwise() * K->dinv.array()).matrix();
+    });
     Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(m, 3);
-    for (int i = 0; i < n; ++i) {
-      Y[static_cast<std::size_t>(i)] = (X[static_cast<std::size_t>(i)] * R[static_cast<std::size_t>(i)].transpose()).rowwise() + t[static_cast<std::size_t>(i)].transpose();
-      mean += Y[static_cast<std::size_t>(i)];
-    }
+    for (int i = 0; i < n; ++i) mean += Y[static_cast<std::size_t>(i)];
     mean /= n;
-    for (int i = 0; i < n; ++i) Y[static_cast<std::size_t>(i)] = (Y[static_cast<std::size_t>(i)] - mean).array().colwise() * sw.array();
+    parallel_for(n, threads, [&](int i) { Y[static_cast<std::size_t>(i)] = (Y[static_cast<std::size_t>(i)] - mean).array().colwise() * sw.array(); });
     Eigen::MatrixXd G(n, n);
     for (int i = 0; i < n; ++i)
       for (int k = i; k < n; ++k) G(i, k) = G(k, i) = Y[static_cast<std::size_t>(i)].cwiseProduct(Y[static_cast<std::size_t>(k)]).sum();
@@ -158,19 +178,7 @@ struct Problem {
     Eigen::LDLT<Eigen::MatrixXd> ldlt(A);
     const double eh = ldlt.vectorD().array().log().sum();
     double el = 0;
-    // E_L = Σ_j d_j |P_j (L x)_j|² (P_j: the tangent projection at the point, or I); its
-    // gradient Lᵀ (2 d ⊙ P L x).
-    std::vector<Eigen::MatrixXd> KX(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) {
-      Eigen::MatrixXd r = K->L * X[static_cast<std::size_t>(i)];
-      if (tangential) {
-        const Eigen::MatrixXd& N = nrm[static_cast<std::size_t>(i)];
-        const Eigen::VectorXd rn = r.cwiseProduct(N).rowwise().sum();
-        r -= (N.array().colwise() * rn.array()).matrix();
-      }
-      el += (r.rowwise().squaredNorm().array() * K->dinv.array()).sum();
-      KX[static_cast<std::size_t>(i)] = K->L.transpose() * (r.array().colwise() * K->dinv.array()).matrix();
-    }
+    for (int i = 0; i < n; ++i) el += el_i[static_cast<std::size_t>(i)];
     double ea = 0;  // E_A = Σ w |x − target|²
     for (std::size_t i = 0; i < anchors.size(); ++i)
       for (const EnsembleAnchor& a : anchors[i]) ea += a.weight * (X[i].row(a.vertex).transpose() - a.target).squaredNorm();
@@ -183,7 +191,7 @@ struct Problem {
       Eigen::MatrixXd Ginv = Ainv / s;
       if (normalized) Ginv.diagonal().array() -= (Ainv * G).trace() / (n * s * s);
       grad->resize(static_cast<std::size_t>(n));
-      for (int i = 0; i < n; ++i) {
+      parallel_for(n, threads, [&](int i) {
         Eigen::MatrixXd gy = Eigen::MatrixXd::Zero(m, 3);  // dE_H/dZ_i = 2 Σ_k Z_k Ginv_ki
         for (int k = 0; k < n; ++k) gy += (2.0 * Ginv(k, i)) * Y[static_cast<std::size_t>(k)];
         gy = gy.array().colwise() * sw.array();  // dZ/dY = √w (the centring drops out: Σ_i Z_i = 0)
@@ -192,15 +200,14 @@ struct Problem {
           for (const EnsembleAnchor& a : anchors[static_cast<std::size_t>(i)])
             (*grad)[static_cast<std::size_t>(i)].row(a.vertex) +=
                 (2.0 * a.weight * (X[static_cast<std::size_t>(i)].row(a.vertex).transpose() - a.target)).transpose();
-      }
+      });
     }
     return eh + mu * el + ea;
   }
 
   double operator()(const Eigen::VectorXd& v, Eigen::VectorXd& g) {
     std::vector<Eigen::MatrixXd> X, GX;
-    positions(v, X);
-    const double e = energy(X, &GX, delta);
+    const double e = energy(X, &GX, delta, &v);
     for (int i = 0; i < n; ++i)
       for (Eigen::Index j = 0; j < m; ++j) {
         const bool frozen = i == fixed;
@@ -245,6 +252,7 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
   P.fixed = o.fixed_shape;
   P.tangential = o.tangential_regularizer;
   P.normalized = o.normalized_entropy;
+  P.threads = o.threads;
   const double areaU = surface_area(U);
   // Scale-invariant either way: the graph E_L grows with length², the cotan one does not.
   P.mu = o.regularizer == EnsembleOptions::Regularizer::Graph ? o.laplacian_weight / areaU : o.cotan_weight;
@@ -268,7 +276,7 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
     P.t1.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
     P.t2.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
     P.nrm.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
-    for (int i = 0; i < n; ++i)
+    parallel_for(n, o.threads, [&](int i) {  // per shape (each its own projector)
       for (Eigen::Index j = 0; j < m; ++j) {
         const SurfacePoint& p = res.points[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
         P.base[static_cast<std::size_t>(i)].row(j) = proj[static_cast<std::size_t>(i)].position(p).transpose();
@@ -282,6 +290,7 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
         for (int c = 0; c < 3; ++c) ns += p.b[c] * vnormals[static_cast<std::size_t>(i)].row(Si.F(p.face, c)).transpose();
         P.nrm[static_cast<std::size_t>(i)].row(j) = (ns.norm() > 0 ? ns.normalized() : nn).transpose();
       }
+    });
     if (o.deformed_weights) {
       // Eq. 4.7 integrates over the deformed meshes x_i(U): each point's weight is its vertex
       // area on the deformed urshape, averaged over the shapes (lagged: fixed within an L-BFGS run).
@@ -367,11 +376,12 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
     }
     std::vector<Eigen::MatrixXd> X;
     P.positions(v, X);
-    for (int i = 0; i < n; ++i)
+    parallel_for(n, o.threads, [&](int i) {
       for (Eigen::Index j = 0; j < m; ++j) {
         SurfacePoint& p = res.points[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
         p = proj[static_cast<std::size_t>(i)].project(p, X[static_cast<std::size_t>(i)].row(j).transpose());
       }
+    });
     refresh();
     set_anchors();
     record();

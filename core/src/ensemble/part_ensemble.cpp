@@ -505,9 +505,9 @@ PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vec
         if (i != T.source && o.initialization == PartEnsembleOptions::Initialization::Matcher &&
             std::find(need.begin(), need.end(), std::make_pair(T.source, i)) == need.end())
           need.push_back({T.source, i});
-    int done = 0;
-    for (const auto& pr : need) {
-      if (o.initial_map) {
+    if (o.initial_map) {
+      int done = 0;
+      for (const auto& pr : need) {
         matched[pr] = o.initial_map(pr.first, pr.second);
         if (static_cast<Eigen::Index>(matched[pr].size()) != inputs[static_cast<std::size_t>(pr.first)].V.rows())
           throw Error(ErrorKind::Usage, "the given map from input " + std::to_string(pr.first) + " to input " + std::to_string(pr.second) +
@@ -516,19 +516,24 @@ PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vec
           if (p.face < 0 || p.face >= inputs[static_cast<std::size_t>(pr.second)].F.rows())
             throw Error(ErrorKind::Usage, "the given map to input " + std::to_string(pr.second) + " refers to a face out of range");
         stage("match", static_cast<double>(++done) / static_cast<double>(need.size()));
-        continue;
       }
-      MatchOptions mo = o.match;
-      const int pairs = static_cast<int>(need.size());
-      mo.progress = [&](MatchStage st, double f) {
-        return !o.progress || o.progress("match", (done + (static_cast<int>(st) + f) / kMatchStages) / pairs);
+    } else {
+      // side by side on the threads (match_batch.h: the same maps as one after the other)
+      std::vector<std::vector<SurfacePoint>> out(need.size());
+      auto match = [&](std::size_t k, const MatchOptions& mo) {
+        const auto& pr = need[k];
+        Matcher M(inputs[static_cast<std::size_t>(pr.first)], inputs[static_cast<std::size_t>(pr.second)], mo);
+        M.run();
+        const std::vector<std::pair<int, int>> lp = landmark_pairs(pr.first, pr.second);
+        if (!lp.empty()) M.rerun(M.result().chosen, lp);  // the landmarks as the matcher's added constraints
+        out[k] = M.result().source_to_target_points;
       };
-      Matcher M(inputs[static_cast<std::size_t>(pr.first)], inputs[static_cast<std::size_t>(pr.second)], mo);
-      M.run();
-      const std::vector<std::pair<int, int>> lp = landmark_pairs(pr.first, pr.second);
-      if (!lp.empty()) M.rerun(M.result().chosen, lp);  // the landmarks as the matcher's added constraints
-      matched[pr] = M.result().source_to_target_points;
-      ++done;
+      auto size_of = [&](std::size_t k) {
+        return static_cast<long long>(std::max(inputs[static_cast<std::size_t>(need[k].first)].V.rows(), inputs[static_cast<std::size_t>(need[k].second)].V.rows()));
+      };
+      E.concurrent_matches = run_match_batch(need.size(), o.match, match, size_of,
+                                             [&](double f) { return !o.progress || o.progress("match", f); }, o.matches);
+      for (std::size_t k = 0; k < need.size(); ++k) matched[need[k]] = std::move(out[k]);
     }
   }
   for (PartTypeModel& T : E.types) {

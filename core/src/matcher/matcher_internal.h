@@ -46,7 +46,7 @@ struct Matcher::Shape {
 namespace detail {
 // The threads a stage may use: MatchOptions::threads (0: the hardware's), within the process cap.
 inline int allowed_threads(int requested) {
-  const int cap = max_threads_cap().load();
+  const int cap = threads_cap();
   const int threads = requested > 0 ? requested : default_threads();
   return cap > 0 ? std::min(threads, cap) : threads;
 }

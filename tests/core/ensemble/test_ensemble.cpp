@@ -155,9 +155,16 @@ TEST_CASE("ensemble optimization recovers a known three-mode model from slid cor
       CHECK((P.position(p) - r.positions[i].row(j).transpose()).norm() < 1e-12);
     }
   }
-  // deterministic
+  // deterministic, and the same on one thread as on two (the per-shape work in parallel, every
+  // sum over the shapes in shape order)
+  eo.threads = 1;
   const EnsembleResult again = optimize_ensemble(s.shapes, s.shapes[0], s.initial, s.weights, eo);
   for (std::size_t i = 0; i < s.shapes.size(); ++i) CHECK((again.positions[i] - r.positions[i]).cwiseAbs().maxCoeff() == 0.0);
+  CHECK(again.energy == r.energy);
+  eo.threads = 2;
+  const EnsembleResult two = optimize_ensemble(s.shapes, s.shapes[0], s.initial, s.weights, eo);
+  for (std::size_t i = 0; i < s.shapes.size(); ++i) CHECK((two.positions[i] - r.positions[i]).cwiseAbs().maxCoeff() == 0.0);
+  CHECK(two.energy == r.energy);
 }
 
 TEST_CASE("ensemble maps go through the urshape: a → b → a returns near the start; bad input is typed", "[ensemble]") {

@@ -17,7 +17,8 @@
 //      j's deformed urshape, projected onto input j, give v's image: a point (vertex-to-point)
 //      and its nearest corner (vertex map). Maps between any two inputs go the same way, so they
 //      are cycle-consistent up to the projections.
-// Cost: N − 1 matcher runs (a 5k pair: ~3–8 s each natively) dominate; the optimization is
+// Cost: N − 1 matcher runs (a 5k pair: ~3–8 s each natively; side by side on the threads,
+// one thread each, EnsembleBuildOptions::matches) dominate; the optimization is
 // O(iterations · inner · N² m) plus O(N³) per evaluation; the model's leave-one-out O(N³ m).
 #pragma once
 
@@ -27,6 +28,7 @@
 
 #include <meshmatch/ensemble/ensemble_optimization.h>
 #include <meshmatch/ensemble/shape_model.h>
+#include <meshmatch/matcher/match_batch.h>
 #include <meshmatch/matcher/matcher.h>
 #include <meshmatch/mesh/mesh.h>
 
@@ -35,6 +37,7 @@ namespace meshmatch {
 struct EnsembleBuildOptions {
   int hub = 0;                       // the urshape's input; −1: lowest mean cycle error (all pairs matched)
   MatchOptions match;                // for the initial maps
+  MatchBatchOptions matches;         // how many of them run at once, one thread each (match_batch.h)
   EnsembleOptions optimization;      // its progress is set by build_ensemble
   ShapeModelOptions model;
   bool optimize = true;              // false: the model of the initial maps only
@@ -53,6 +56,7 @@ struct EnsembleModel {
   // Dense maps from input 0 to every input j (j = 0: to itself, through the urshape).
   std::vector<std::vector<int>> maps;
   std::vector<std::vector<SurfacePoint>> map_points;
+  int concurrent_matches = 0;                // the initial matches run at once (0: none run)
   double seconds_match = 0, seconds_optimize = 0, seconds_model = 0, seconds_maps = 0;
 };
 

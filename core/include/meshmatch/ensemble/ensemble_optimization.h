@@ -78,6 +78,9 @@ struct EnsembleOptions {
   bool normalized_entropy = true;
   int fixed_shape = -1;             // this shape's points stay where they are (the urshape's own shape: its vertices); -1: all move
   bool deformed_weights = false;    // weights from the deformed meshes' vertex areas (Eq. 4.7), re-computed per outer iteration
+  // Threads for the per-shape work of each evaluation and projection (0 = default_threads();
+  // the same result on any number: sums over the shapes are taken in shape order).
+  int threads = 0;
   std::function<bool(double)> progress;  // fraction done; false cancels
   // Soft point constraints E_A = Σ_i Σ_a weight_a |x_i(u_a) − target_a|² added to E (the part
   // boundaries of thesis Eq. 4.15 and the boundary consistency of §4.4.1, part_ensemble.h):

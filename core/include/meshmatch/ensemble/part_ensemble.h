@@ -48,6 +48,7 @@
 
 #include <meshmatch/ensemble/ensemble_optimization.h>
 #include <meshmatch/ensemble/shape_model.h>
+#include <meshmatch/matcher/match_batch.h>
 #include <meshmatch/matcher/matcher.h>
 #include <meshmatch/mesh/mesh.h>
 #include <meshmatch/mesh/part_segmentation.h>
@@ -57,6 +58,7 @@ namespace meshmatch {
 struct PartEnsembleOptions {
   int hub = 0;                    // the input whose pieces are the urshapes (types it lacks: their first input)
   MatchOptions match;             // for the initial correspondences
+  MatchBatchOptions matches;      // how many of them run at once, one thread each (match_batch.h)
   // The per-type optimization; `iterations` is the total per type: half for phase 1, the rest
   // split over the boundary rounds (δ decays over all of them).
   EnsembleOptions optimization;
@@ -153,6 +155,7 @@ struct PartEnsemble {
   std::vector<std::vector<int>> maps;       // from input 0 to each input j (−1: the vertex's type is absent on j)
   std::vector<std::vector<SurfacePoint>> map_points;  // (face −1 where the map is −1)
   std::vector<std::vector<std::vector<int>>> layouts;  // per input: its docks as {type a, site a, type b, site b}
+  int concurrent_matches = 0;  // the initial matches run at once (0: none run)
   double seconds_match = 0, seconds_optimize = 0, seconds_model = 0, seconds_maps = 0;
 };
 

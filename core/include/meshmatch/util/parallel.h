@@ -19,19 +19,49 @@ inline std::atomic<int>& max_threads_cap() {
 }
 inline void set_max_threads(int n) { max_threads_cap().store(n); }
 
+// A cap for the calling thread only (0 = none), below the process-wide one: a thread that runs
+// one job of a batch while others run theirs (match_batch.h) sets 1, so nothing it calls starts
+// threads of its own (in the WASM build they would have to come from the same fixed pool).
+inline int& calling_thread_cap() {
+  thread_local int cap = 0;
+  return cap;
+}
+
+// The cap in force on this thread: the smaller of the two (0 = none).
+inline int threads_cap() {
+  const int p = max_threads_cap().load(), t = calling_thread_cap();
+  if (p > 0 && t > 0) return std::min(p, t);
+  return p > 0 ? p : t;
+}
+
+// Sets calling_thread_cap for a scope.
+class ScopedCallingThreadCap {
+ public:
+  explicit ScopedCallingThreadCap(int cap) : saved_(calling_thread_cap()) { calling_thread_cap() = cap; }
+  ~ScopedCallingThreadCap() { calling_thread_cap() = saved_; }
+  ScopedCallingThreadCap(const ScopedCallingThreadCap&) = delete;
+  ScopedCallingThreadCap& operator=(const ScopedCallingThreadCap&) = delete;
+
+ private:
+  int saved_;
+};
+
 // Threads to use when the caller says 0: the hardware concurrency (at least 1), capped.
 inline int default_threads() {
   int n = std::max(1u, std::thread::hardware_concurrency());
-  const int cap = max_threads_cap().load();
+  const int cap = threads_cap();
   return cap > 0 ? std::min(n, cap) : n;
 }
 
 // Calls body(i) for i in [0, count) on up to `threads` threads (0 = default_threads()),
-// handing out indices dynamically. The first exception thrown by a body is rethrown.
+// handing out indices dynamically. The first exception thrown by a body is rethrown. Where it
+// runs on several threads, the bodies (the caller's share too) run under calling_thread_cap 1:
+// a parallel loop inside one runs serially (in the WASM build, nested threads would exceed the
+// fixed pool).
 template <class Body>
 void parallel_for(int count, int threads, Body body) {
   if (threads <= 0) threads = default_threads();
-  if (max_threads_cap().load() > 0) threads = std::min(threads, max_threads_cap().load());
+  if (threads_cap() > 0) threads = std::min(threads, threads_cap());
   threads = std::min(threads, count);
   if (threads <= 1) {
     for (int i = 0; i < count; ++i) body(i);
@@ -41,6 +71,7 @@ void parallel_for(int count, int threads, Body body) {
   std::exception_ptr error;
   std::atomic<bool> failed{false};
   auto worker = [&]() {
+    const ScopedCallingThreadCap nested(1);  // a parallel_for inside a body runs serially
     for (;;) {
       const int i = next.fetch_add(1);
       if (i >= count || failed.load()) return;

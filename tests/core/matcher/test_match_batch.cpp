@@ -1,0 +1,190 @@
+// Several matches side by side (core/include/meshmatch/matcher/match_batch.h): each job on one
+// thread with nothing it calls starting threads of its own, progress and cancellation from the
+// calling thread only, the error a run one after the other would have met first, and the same
+// maps as one after the other (the ensemble's initial matches).
+#include <catch2/catch.hpp>
+
+#include <atomic>
+#include <chrono>
+#include <mutex>
+#include <set>
+#include <thread>
+
+#include <meshmatch/ensemble/ensemble.h>
+#include <meshmatch/matcher/match_batch.h>
+#include <meshmatch/util/error.h>
+#include <meshmatch/util/parallel.h>
+#include "../shapes.h"
+
+using namespace meshmatch;
+
+namespace {
+
+MatchBatchOptions at_once(int k) {
+  MatchBatchOptions b;
+  b.concurrent = k;
+  return b;
+}
+
+}  // namespace
+
+TEST_CASE("match batch: one thread per job, nothing nested, progress from the caller only", "[matcher][batch]") {
+  const std::thread::id caller = std::this_thread::get_id();
+  const std::size_t jobs = 4;
+  std::vector<int> seen_threads(jobs, -1), inner_threads(jobs, -1), ran(jobs, 0), refused(jobs, 0);
+  std::vector<std::thread::id> ran_on(jobs);
+  std::mutex mu;
+  std::vector<double> reports;
+  std::set<std::thread::id> reporters;
+  auto job = [&](std::size_t k, const MatchOptions& mo) {
+    seen_threads[k] = mo.threads;
+    std::set<std::thread::id> inner;
+    std::mutex m;
+    parallel_for(8, 0, [&](int) {  // threads 0 = default_threads(): must be 1 inside a batch
+      std::lock_guard<std::mutex> l(m);
+      inner.insert(std::this_thread::get_id());
+    });
+    inner_threads[k] = static_cast<int>(inner.size());
+    for (int s = 0; s <= 10; ++s) {
+      refused[k] += !mo.progress(MatchStage::Align, s / 10.0);  // (no Catch2 assertion off the main thread)
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    ran[k] = 1;
+    ran_on[k] = std::this_thread::get_id();
+  };
+  auto progress = [&](double f) {
+    std::lock_guard<std::mutex> l(mu);
+    reports.push_back(f);
+    reporters.insert(std::this_thread::get_id());
+    return true;
+  };
+  const int used = run_match_batch(jobs, MatchOptions{}, job, {}, progress, at_once(2));
+  CHECK(used == 2);
+  for (std::size_t k = 0; k < jobs; ++k) {
+    CHECK(ran[k] == 1);
+    CHECK(refused[k] == 0);
+    CHECK(seen_threads[k] == 1);
+    CHECK(inner_threads[k] == 1);
+    CHECK(ran_on[k] != caller);  // the caller only waits and reports
+  }
+  REQUIRE(!reports.empty());
+  CHECK(reporters == std::set<std::thread::id>{caller});
+  for (std::size_t i = 1; i < reports.size(); ++i) CHECK(reports[i] >= reports[i - 1]);
+  CHECK(reports.back() <= 1.0);
+  CHECK(calling_thread_cap() == 0);  // the caller's own cap untouched
+
+  // One at a time: on the calling thread, with the options' threads, progress through the job.
+  reports.clear();
+  reporters.clear();
+  MatchOptions two;
+  two.threads = 2;
+  CHECK(run_match_batch(jobs, two, job, {}, progress, at_once(1)) == 1);
+  for (std::size_t k = 0; k < jobs; ++k) {
+    CHECK(seen_threads[k] == 2);
+    CHECK(ran_on[k] == caller);
+  }
+  CHECK(reporters == std::set<std::thread::id>{caller});
+  CHECK(reports.back() == Approx((3 + 5.0 / 6) / 4));  // the last job at the end of its align stage
+  // Large meshes: one at a time.
+  auto big = [](std::size_t) { return 100000LL; };
+  CHECK(run_match_batch(jobs, MatchOptions{}, job, big, progress, at_once(2)) == 1);
+  // Five jobs on two threads: the fifth would end alone on one thread, so one job comes first,
+  // on the calling thread with the options' threads, then two rounds of two.
+  std::vector<int> seen5(5, -1);
+  std::vector<std::thread::id> on5(5);
+  auto job5 = [&](std::size_t k, const MatchOptions& mo) {
+    seen5[k] = mo.threads;
+    on5[k] = std::this_thread::get_id();
+  };
+  CHECK(run_match_batch(5, two, job5, {}, progress, at_once(2)) == 2);
+  CHECK(seen5[0] == 2);
+  CHECK(on5[0] == caller);
+  for (std::size_t k = 1; k < 5; ++k) {
+    CHECK(seen5[k] == 1);
+    CHECK(on5[k] != caller);
+  }
+  CHECK_THROWS_AS(run_match_batch(jobs, MatchOptions{}, job, {}, progress, at_once(-1)), Error);
+}
+
+TEST_CASE("match batch: the first job's error in job order; a cancel stops every job", "[matcher][batch]") {
+  // Four at once: job 3 fails at once, job 1 later; job 1's error is the one a run in order
+  // meets first. Job 0 (before it) runs to its end, job 2 (after it) is cancelled, jobs 4 and 5
+  // never start (8 jobs: a multiple of 4, so none runs first on its own).
+  std::vector<std::atomic<int>> finished(8);
+  for (auto& f : finished) f.store(0);
+  auto job = [&](std::size_t k, const MatchOptions& mo) {
+    if (k == 1) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(150));
+      throw Error(ErrorKind::InvalidMesh, "job one");
+    }
+    if (k == 3) throw Error(ErrorKind::InvalidMesh, "job three");
+    for (int s = 0; s < 40; ++s) {
+      if (!mo.progress(MatchStage::Qap, s / 40.0)) throw Error(ErrorKind::Cancelled, "cancelled");
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    finished[k].store(1);
+  };
+  try {
+    run_match_batch(8, MatchOptions{}, job, {}, [](double) { return true; }, at_once(4));
+    FAIL("no error");
+  } catch (const Error& e) {
+    CHECK(std::string(e.what()) == "job one");
+  }
+  CHECK(finished[0].load() == 1);
+  CHECK(finished[2].load() == 0);
+  for (std::size_t k = 4; k < 8; ++k) CHECK(finished[k].load() == 0);
+
+  // The caller cancels on its first report: every job stops, Cancelled comes out.
+  for (auto& f : finished) f.store(0);
+  auto slow = [&](std::size_t k, const MatchOptions& mo) {
+    for (int s = 0; s < 2000; ++s) {
+      if (!mo.progress(MatchStage::Qap, s / 2000.0)) throw Error(ErrorKind::Cancelled, "cancelled");
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    finished[k].store(1);
+  };
+  const auto t0 = std::chrono::steady_clock::now();
+  try {
+    run_match_batch(4, MatchOptions{}, slow, {}, [](double) { return false; }, at_once(2));
+    FAIL("not cancelled");
+  } catch (const Error& e) {
+    CHECK(e.kind() == ErrorKind::Cancelled);
+  }
+  CHECK(std::chrono::steady_clock::now() - t0 < std::chrono::seconds(3));  // not the 4 × 4 s of the jobs
+  for (auto& f : finished) CHECK(f.load() == 0);
+}
+
+TEST_CASE("matcher: an ensemble's initial maps side by side (match batch) equal those one after the other", "[matcher][batch][ensemble]") {
+  // Three ellipsoids (642 vertices; the second turned and scaled, the third with other axes):
+  // two hub matches, and all three pairs for the lowest-cycle-error hub.
+  const auto [S, T] = test::ellipsoid_pair();
+  Mesh U = S;
+  U.V.col(0) *= 1.2;
+  U.V.col(2) *= 0.9;
+  for (int hub : {0, -1}) {
+    INFO("hub " << hub);
+    EnsembleBuildOptions o;
+    o.hub = hub;
+    o.match = test::ellipsoid_match_options();
+    o.match.second_neighbourhood = 0;  // one feature-set run (the cost of the test)
+    o.optimization.iterations = 2;
+    o.matches.concurrent = 1;
+    const EnsembleModel a = build_ensemble({S, T, U}, o);
+    CHECK(a.concurrent_matches == 1);
+    o.matches.concurrent = 2;
+    const EnsembleModel b = build_ensemble({S, T, U}, o);
+    CHECK(b.concurrent_matches == 2);
+    CHECK(b.hub == a.hub);
+    REQUIRE(b.initial_points.size() == a.initial_points.size());
+    for (std::size_t i = 0; i < a.initial_points.size(); ++i) {
+      REQUIRE(b.initial_points[i].size() == a.initial_points[i].size());
+      for (std::size_t v = 0; v < a.initial_points[i].size(); ++v) {
+        CHECK(b.initial_points[i][v].face == a.initial_points[i][v].face);
+        CHECK(b.initial_points[i][v].b[0] == a.initial_points[i][v].b[0]);
+        CHECK(b.initial_points[i][v].b[1] == a.initial_points[i][v].b[1]);
+      }
+    }
+    CHECK(b.maps == a.maps);
+    CHECK(b.model.compactness == a.model.compactness);
+  }
+}
