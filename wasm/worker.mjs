@@ -73,7 +73,7 @@ async function loadEngine(threaded, baseUrl) {
     }
     const cores = typeof os.availableParallelism === 'function' ? os.availableParallelism() : os.cpus().length;
     const poolSize = Math.max(1, Math.min(4, cores));
-    return configure(await factory({ wasmBinary, pthreadPoolSize: poolSize, onAbort }), threaded, poolSize);
+    return configure(await factory({ wasmBinary, pthreadPoolSize: pthreads(poolSize), onAbort }), threaded, poolSize);
   }
   let mod;
   try {
@@ -83,7 +83,16 @@ async function loadEngine(threaded, baseUrl) {
   }
   const cores = globalThis.navigator?.hardwareConcurrency || 4;
   const poolSize = Math.max(1, Math.min(4, cores));
-  return configure(await mod.default({ pthreadPoolSize: poolSize, onAbort }), threaded, poolSize);
+  return configure(await mod.default({ pthreadPoolSize: pthreads(poolSize), onAbort }), threaded, poolSize);
+}
+
+// Pre-started pthreads for `threads` compute threads: core's long-lived parallel_for workers
+// (threads − 1, core/include/meshmatch/util/parallel.h) stay parked in the pool, and the threads
+// started per call come on top (an ensemble's matches side by side: `threads`; a match's second
+// shape: 1). A pthread beyond the pool would only start once the engine yields, i.e. never
+// during a call.
+function pthreads(threads) {
+  return 2 * threads;
 }
 
 // core's parallel loops may use at most the pre-started pthreads (see bindings.cpp).

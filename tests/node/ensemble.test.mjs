@@ -4,6 +4,7 @@
 // usage error, and the CLI on the same files gives the same initial model.
 import assert from 'node:assert/strict';
 import fs from 'node:fs';
+import os from 'node:os';
 import path from 'node:path';
 import { after, before, describe, test } from 'node:test';
 
@@ -74,6 +75,21 @@ for (const build of BUILDS) {
       for (const k of ['match', 'optimize', 'model', 'maps', 'total']) assert.ok(m.seconds[k] >= 0);
     });
 
+    test('the initial matches side by side (concurrentMatches) give the same maps as one after the other', async () => {
+      const ids = [];
+      for (const f of files) ids.push((await engine.loadMesh(fs.readFileSync(f), 'off')).id);
+      const o = { iterations: 2, secondFeatureSet: false };
+      const one = await engine.ensemble(ids, { ...o, concurrentMatches: 1 });
+      const auto = await engine.ensemble(ids, o);
+      assert.equal(one.concurrentMatches, 1);
+      // the threaded engine: as many at once as it has compute threads (min(4, cores), worker.mjs)
+      assert.equal(auto.concurrentMatches, build.threads ? Math.min(3, 4, os.availableParallelism()) : 1);
+      assert.equal(auto.maps.length, one.maps.length);
+      for (let j = 0; j < one.maps.length; ++j) assert.deepEqual(auto.maps[j], one.maps[j], `map to input ${j}`);
+      assert.deepEqual(auto.mean, one.mean);
+      for (const id of ids) await engine.freeMesh(id);
+    });
+
     test('bad input: fewer than 3, duplicates, unknown ids, bad options', async () => {
       const a = (await engine.loadMesh(fs.readFileSync(files[0]), 'off')).id;
       const b = (await engine.loadMesh(fs.readFileSync(files[1]), 'off')).id;
@@ -85,6 +101,8 @@ for (const build of BUILDS) {
       await assert.rejects(engine.ensemble([a, b, c], { modes: 3 }), isUsage);
       await assert.rejects(engine.ensemble([a, b, c], { iterations: -1 }), isUsage);
       await assert.rejects(engine.ensemble([a, b, c], { refine: 'yes' }), isUsage);
+      await assert.rejects(engine.ensemble([a, b, c], { concurrentMatches: -1 }), isUsage);
+      await assert.rejects(engine.ensemble([a, b, c], { concurrentMatches: 1.5 }), isUsage);
       await assert.rejects(engine.ensemble('abc'), isUsage);
     });
   });

@@ -139,34 +139,54 @@ struct Problem {
     parallel_for(n, threads, [&](int i) { position(v, i, X[static_cast<std::size_t>(i)]); });
   }
 
+  // Per-shape work buffers, kept between evaluations: no allocation inside the parallel loops
+  // (in the threaded WASM build, dlmalloc's lock made two threads slower than one: 10 FAUST
+  // shapes, optimize 7.8 s on one thread, 15.9 s on two with per-evaluation temporaries).
+  std::vector<Eigen::MatrixXd> Yb, KXb, Rb, Gyb, Xb, GXb;
+  std::vector<Eigen::VectorXd> RNb;
+  void buffers() {
+    for (auto* b : {&Yb, &KXb, &Rb, &Gyb, &Xb, &GXb})
+      if (static_cast<int>(b->size()) != n) b->assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
+    if (static_cast<int>(RNb.size()) != n) RNb.assign(static_cast<std::size_t>(n), Eigen::VectorXd(m));
+  }
+
   // E and dE/dX (per shape m × 3) at positions X (v given: X is computed from it first, in
   // the same parallel pass). Per-shape work runs on `threads`; every sum over the shapes is
   // taken in shape order, so the value does not depend on the threads.
   double energy(std::vector<Eigen::MatrixXd>& X, std::vector<Eigen::MatrixXd>* grad, double d, const Eigen::VectorXd* v = nullptr) {
+    buffers();
     // aligned, centred, weighted: Z_i = √w ⊙ (R_i x_i + t_i − mean)
-    std::vector<Eigen::MatrixXd> Y(static_cast<std::size_t>(n));
+    std::vector<Eigen::MatrixXd>& Y = Yb;
     // E_L = Σ_j d_j |P_j (L x)_j|² (P_j: the tangent projection at the point, or I); its
     // gradient Lᵀ (2 d ⊙ P L x).
-    std::vector<Eigen::MatrixXd> KX(static_cast<std::size_t>(n));
+    std::vector<Eigen::MatrixXd>& KX = KXb;
     std::vector<double> el_i(static_cast<std::size_t>(n), 0.0);
-    if (v) X.resize(static_cast<std::size_t>(n));
+    if (v && static_cast<int>(X.size()) != n) X.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
     parallel_for(n, threads, [&](int i) {
       const std::size_t u = static_cast<std::size_t>(i);
       if (v) position(*v, i, X[u]);
-      Y[u] = (X[u] * R[u].transpose()).rowwise() + t[u].transpose();
-      Eigen::MatrixXd r = K->L * X[u];
+      Y[u].noalias() = X[u] * R[u].transpose();
+      Y[u].rowwise() += t[u].transpose();
+      Eigen::MatrixXd& r = Rb[u];
+      r.noalias() = K->L * X[u];
       if (tangential) {
         const Eigen::MatrixXd& N = nrm[u];
-        const Eigen::VectorXd rn = r.cwiseProduct(N).rowwise().sum();
+        Eigen::VectorXd& rn = RNb[u];
+        rn = r.cwiseProduct(N).rowwise().sum();
         r -= (N.array().colwise() * rn.array()).matrix();
       }
       el_i[u] = (r.rowwise().squaredNorm().array() * K->dinv.array()).sum();
-      KX[u] = K->L.transpose() * (r.array().colwise() * K->dinv.array()).matrix();
+      r.array().colwise() *= K->dinv.array();
+      KX[u].noalias() = K->L.transpose() * r;
     });
     Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(m, 3);
     for (int i = 0; i < n; ++i) mean += Y[static_cast<std::size_t>(i)];
     mean /= n;
-    parallel_for(n, threads, [&](int i) { Y[static_cast<std::size_t>(i)] = (Y[static_cast<std::size_t>(i)] - mean).array().colwise() * sw.array(); });
+    parallel_for(n, threads, [&](int i) {
+      Eigen::MatrixXd& y = Y[static_cast<std::size_t>(i)];
+      y -= mean;
+      y.array().colwise() *= sw.array();
+    });
     Eigen::MatrixXd G(n, n);
     for (int i = 0; i < n; ++i)
       for (int k = i; k < n; ++k) G(i, k) = G(k, i) = Y[static_cast<std::size_t>(i)].cwiseProduct(Y[static_cast<std::size_t>(k)]).sum();
@@ -190,23 +210,27 @@ struct Problem {
       const Eigen::MatrixXd Ainv = ldlt.solve(Eigen::MatrixXd::Identity(n, n));
       Eigen::MatrixXd Ginv = Ainv / s;
       if (normalized) Ginv.diagonal().array() -= (Ainv * G).trace() / (n * s * s);
-      grad->resize(static_cast<std::size_t>(n));
+      if (static_cast<int>(grad->size()) != n) grad->assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
       parallel_for(n, threads, [&](int i) {
-        Eigen::MatrixXd gy = Eigen::MatrixXd::Zero(m, 3);  // dE_H/dZ_i = 2 Σ_k Z_k Ginv_ki
+        Eigen::MatrixXd& gy = Gyb[static_cast<std::size_t>(i)];  // dE_H/dZ_i = 2 Σ_k Z_k Ginv_ki
+        gy.setZero();
         for (int k = 0; k < n; ++k) gy += (2.0 * Ginv(k, i)) * Y[static_cast<std::size_t>(k)];
-        gy = gy.array().colwise() * sw.array();  // dZ/dY = √w (the centring drops out: Σ_i Z_i = 0)
-        (*grad)[static_cast<std::size_t>(i)] = gy * R[static_cast<std::size_t>(i)] + 2.0 * mu * KX[static_cast<std::size_t>(i)];
+        gy.array().colwise() *= sw.array();  // dZ/dY = √w (the centring drops out: Σ_i Z_i = 0)
+        Eigen::MatrixXd& gi = (*grad)[static_cast<std::size_t>(i)];
+        gi.noalias() = gy * R[static_cast<std::size_t>(i)];
+        gi += 2.0 * mu * KX[static_cast<std::size_t>(i)];
         if (static_cast<std::size_t>(i) < anchors.size())
           for (const EnsembleAnchor& a : anchors[static_cast<std::size_t>(i)])
-            (*grad)[static_cast<std::size_t>(i)].row(a.vertex) +=
-                (2.0 * a.weight * (X[static_cast<std::size_t>(i)].row(a.vertex).transpose() - a.target)).transpose();
+            gi.row(a.vertex) += (2.0 * a.weight * (X[static_cast<std::size_t>(i)].row(a.vertex).transpose() - a.target)).transpose();
       });
     }
     return eh + mu * el + ea;
   }
 
   double operator()(const Eigen::VectorXd& v, Eigen::VectorXd& g) {
-    std::vector<Eigen::MatrixXd> X, GX;
+    std::vector<Eigen::MatrixXd>& X = Xb;
+    std::vector<Eigen::MatrixXd>& GX = GXb;
+    buffers();
     const double e = energy(X, &GX, delta, &v);
     for (int i = 0; i < n; ++i)
       for (Eigen::Index j = 0; j < m; ++j) {

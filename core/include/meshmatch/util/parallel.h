@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cstdint>
 #include <exception>
 #include <thread>
 #include <vector>
@@ -58,6 +59,27 @@ inline int default_threads() {
 // runs on several threads, the bodies (the caller's share too) run under calling_thread_cap 1:
 // a parallel loop inside one runs serially (in the WASM build, nested threads would exceed the
 // fixed pool).
+// Long-lived worker threads for parallel_for, started on first use and kept (joined at process
+// exit). Starting a thread per loop costs ~20 µs natively but ~3 ms in the WASM build (a pooled
+// Web Worker is handed the thread by message and handed back on exit): a loop in each of the
+// ensemble optimization's ~750 evaluations doubled its time (7.8 → 15.4 s, 10 FAUST shapes).
+// One loop at a time uses the workers; a loop started while they are busy (from another
+// thread) runs on its caller alone.
+class ParallelWorkers {
+ public:
+  static ParallelWorkers& instance();
+  // Runs task() on `extra` workers (started as needed) while the caller runs it too, and
+  // returns once all have returned; task must not throw. False (nothing run): the workers are
+  // busy with another caller's loop, or no thread could be started.
+  bool run(int extra, void (*task)(void*), void* context);
+  ~ParallelWorkers();
+
+ private:
+  ParallelWorkers() = default;
+  struct State;
+  State* state_ = nullptr;
+};
+
 template <class Body>
 void parallel_for(int count, int threads, Body body) {
   if (threads <= 0) threads = default_threads();
@@ -83,10 +105,8 @@ void parallel_for(int count, int threads, Body body) {
       }
     }
   };
-  std::vector<std::thread> pool;
-  for (int t = 1; t < threads; ++t) pool.emplace_back(worker);
-  worker();
-  for (auto& th : pool) th.join();
+  using Worker = decltype(worker);
+  if (!ParallelWorkers::instance().run(threads - 1, [](void* w) { (*static_cast<Worker*>(w))(); }, &worker)) worker();
   if (error) std::rethrow_exception(error);
 }
 
