@@ -68,7 +68,6 @@ add_library(meshmatch_core STATIC
   src/spectral/spectrum.cpp
   # util
   src/util/memory_estimate.cpp
-  src/util/parallel.cpp
   src/util/profile.cpp)
 add_library(meshmatch::core ALIAS meshmatch_core)
 set_target_properties(meshmatch_core PROPERTIES EXPORT_NAME core)

@@ -86,13 +86,12 @@ async function loadEngine(threaded, baseUrl) {
   return configure(await mod.default({ pthreadPoolSize: pthreads(poolSize), onAbort }), threaded, poolSize);
 }
 
-// Pre-started pthreads for `threads` compute threads: core's long-lived parallel_for workers
-// (threads − 1, core/include/meshmatch/util/parallel.h) stay parked in the pool, and the threads
-// started per call come on top (an ensemble's matches side by side: `threads`; a match's second
-// shape: 1). A pthread beyond the pool would only start once the engine yields, i.e. never
-// during a call.
+// Pre-started pthreads for `threads` compute threads: a parallel loop takes threads − 1, and one
+// nested in the calling thread's share as many again (core/include/meshmatch/util/parallel.h);
+// an ensemble's matches side by side take `threads` (each match then on one thread). A pthread
+// beyond the pool would only start once the engine yields, i.e. never during a call.
 function pthreads(threads) {
-  return 2 * threads;
+  return Math.max(threads, 2 * threads - 2);
 }
 
 // core's parallel loops may use at most the pre-started pthreads (see bindings.cpp).

@@ -141,9 +141,10 @@ struct Scratch {
   }
 };
 
-inline double min_distance(const Window& w) {
+// d0, d1: w.d0(), w.d1() (computed once by the caller).
+inline double min_distance(const Window& w, double d0, double d1) {
   if (w.sx >= w.b0 && w.sx <= w.b1) return w.sigma - w.sy;
-  return w.sigma + std::min(w.d0(), w.d1());
+  return w.sigma + std::min(d0, d1);
 }
 
 inline double cross2(double ax, double ay, double bx, double by) { return ax * by - ay * bx; }
@@ -274,11 +275,12 @@ Eigen::VectorXd ExactGeodesicSolver::run(const std::vector<int>& sources, const 
     if (!(w.b1 - w.b0 > 1e-10 * L)) return;
     const int A = F(g / 3, g % 3), B = F(g / 3, (g % 3 + 1) % 3);
     // ICH filter: an end vertex reaches every point of the window more cheaply.
-    if (dist[A] + w.b1 < sigma + w.d1() - tol || dist[B] + (L - w.b0) < sigma + w.d0() - tol) return;
+    const double d0 = w.d0(), d1 = w.d1();
+    if (dist[A] + w.b1 < sigma + d1 - tol || dist[B] + (L - w.b0) < sigma + d0 - tol) return;
     if (++st.windows_created > budget)
       throw Error(ErrorKind::Numerical, "exact geodesics: window budget exceeded (pathological mesh?)");
     windows.push_back(w);
-    queue.push({min_distance(w), static_cast<int>(windows.size()) - 1});
+    queue.push({min_distance(w, d0, d1), static_cast<int>(windows.size()) - 1});
   };
 
   for (int s : sources) {

@@ -3,7 +3,6 @@
 
 #include <algorithm>
 #include <atomic>
-#include <cstdint>
 #include <exception>
 #include <thread>
 #include <vector>
@@ -55,31 +54,12 @@ inline int default_threads() {
 }
 
 // Calls body(i) for i in [0, count) on up to `threads` threads (0 = default_threads()),
-// handing out indices dynamically. The first exception thrown by a body is rethrown. Where it
-// runs on several threads, the bodies (the caller's share too) run under calling_thread_cap 1:
-// a parallel loop inside one runs serially (in the WASM build, nested threads would exceed the
-// fixed pool).
-// Long-lived worker threads for parallel_for, started on first use and kept (joined at process
-// exit). Starting a thread per loop costs ~20 µs natively but ~3 ms in the WASM build (a pooled
-// Web Worker is handed the thread by message and handed back on exit): a loop in each of the
-// ensemble optimization's ~750 evaluations doubled its time (7.8 → 15.4 s, 10 FAUST shapes).
-// One loop at a time uses the workers; a loop started while they are busy (from another
-// thread) runs on its caller alone.
-class ParallelWorkers {
- public:
-  static ParallelWorkers& instance();
-  // Runs task() on `extra` workers (started as needed) while the caller runs it too, and
-  // returns once all have returned; task must not throw. False (nothing run): the workers are
-  // busy with another caller's loop, or no thread could be started.
-  bool run(int extra, void (*task)(void*), void* context);
-  ~ParallelWorkers();
-
- private:
-  ParallelWorkers() = default;
-  struct State;
-  State* state_ = nullptr;
-};
-
+// handing out indices dynamically. The first exception thrown by a body is rethrown. The
+// threads it starts run their bodies under calling_thread_cap 1: a parallel loop inside one of
+// them runs serially (in the WASM build nested threads come from the same fixed pool); the
+// caller's own share may still start threads (so its nested loops stay parallel, and the fields
+// they compute keep their scratch in short-lived threads: measured, running them on the caller
+// instead raised a 5k pair's peak by 5–15 MB).
 template <class Body>
 void parallel_for(int count, int threads, Body body) {
   if (threads <= 0) threads = default_threads();
@@ -93,7 +73,6 @@ void parallel_for(int count, int threads, Body body) {
   std::exception_ptr error;
   std::atomic<bool> failed{false};
   auto worker = [&]() {
-    const ScopedCallingThreadCap nested(1);  // a parallel_for inside a body runs serially
     for (;;) {
       const int i = next.fetch_add(1);
       if (i >= count || failed.load()) return;
@@ -105,8 +84,16 @@ void parallel_for(int count, int threads, Body body) {
       }
     }
   };
-  using Worker = decltype(worker);
-  if (!ParallelWorkers::instance().run(threads - 1, [](void* w) { (*static_cast<Worker*>(w))(); }, &worker)) worker();
+  // A thread per loop (not long-lived workers: measured, those kept each thread's exact-geodesic
+  // scratch, +13–15 MB peak on a 5k pair, for no measurable speed-up, bench/README "Speed").
+  std::vector<std::thread> pool;
+  for (int t = 1; t < threads; ++t)
+    pool.emplace_back([&]() {
+      const ScopedCallingThreadCap nested(1);  // a parallel_for inside a body here runs serially
+      worker();
+    });
+  worker();
+  for (auto& th : pool) th.join();
   if (error) std::rethrow_exception(error);
 }
 
