@@ -124,7 +124,11 @@ struct Problem {
   int fixed = -1;  // a shape whose points do not move (EnsembleOptions::fixed_shape)
   bool normalized = true;  // EnsembleOptions::normalized_entropy
 
-  int threads = 0;  // EnsembleOptions::threads: the per-shape work of each evaluation
+  ThreadTeam* team = nullptr;  // the per-shape work of each evaluation (EnsembleOptions::threads)
+  template <class Body>
+  void each_shape(Body body) const {
+    team->parallel_for(n, body);
+  }
 
   // Shape i's positions from the tangent offsets v (2 per point per shape: v[2(i m + j) + {0, 1}]).
   void position(const Eigen::VectorXd& v, int i, Eigen::MatrixXd& x) const {
@@ -136,7 +140,7 @@ struct Problem {
   }
   void positions(const Eigen::VectorXd& v, std::vector<Eigen::MatrixXd>& X) const {
     X.resize(static_cast<std::size_t>(n));
-    parallel_for(n, threads, [&](int i) { position(v, i, X[static_cast<std::size_t>(i)]); });
+    each_shape([&](int i) { position(v, i, X[static_cast<std::size_t>(i)]); });
   }
 
   // Per-shape work buffers, kept between evaluations: no allocation inside the parallel loops
@@ -162,7 +166,7 @@ struct Problem {
     std::vector<Eigen::MatrixXd>& KX = KXb;
     std::vector<double> el_i(static_cast<std::size_t>(n), 0.0);
     if (v && static_cast<int>(X.size()) != n) X.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
-    parallel_for(n, threads, [&](int i) {
+    each_shape([&](int i) {
       const std::size_t u = static_cast<std::size_t>(i);
       if (v) position(*v, i, X[u]);
       Y[u].noalias() = X[u] * R[u].transpose();
@@ -182,7 +186,7 @@ struct Problem {
     Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(m, 3);
     for (int i = 0; i < n; ++i) mean += Y[static_cast<std::size_t>(i)];
     mean /= n;
-    parallel_for(n, threads, [&](int i) {
+    each_shape([&](int i) {
       Eigen::MatrixXd& y = Y[static_cast<std::size_t>(i)];
       y -= mean;
       y.array().colwise() *= sw.array();
@@ -211,7 +215,7 @@ struct Problem {
       Eigen::MatrixXd Ginv = Ainv / s;
       if (normalized) Ginv.diagonal().array() -= (Ainv * G).trace() / (n * s * s);
       if (static_cast<int>(grad->size()) != n) grad->assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
-      parallel_for(n, threads, [&](int i) {
+      each_shape([&](int i) {
         Eigen::MatrixXd& gy = Gyb[static_cast<std::size_t>(i)];  // dE_H/dZ_i = 2 Σ_k Z_k Ginv_ki
         gy.setZero();
         for (int k = 0; k < n; ++k) gy += (2.0 * Ginv(k, i)) * Y[static_cast<std::size_t>(k)];
@@ -276,7 +280,8 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
   P.fixed = o.fixed_shape;
   P.tangential = o.tangential_regularizer;
   P.normalized = o.normalized_entropy;
-  P.threads = o.threads;
+  ThreadTeam team(std::min(o.threads > 0 ? o.threads : default_threads(), n));  // kept for the whole run: ~750 evaluations
+  P.team = &team;
   const double areaU = surface_area(U);
   // Scale-invariant either way: the graph E_L grows with length², the cotan one does not.
   P.mu = o.regularizer == EnsembleOptions::Regularizer::Graph ? o.laplacian_weight / areaU : o.cotan_weight;
@@ -300,7 +305,7 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
     P.t1.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
     P.t2.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
     P.nrm.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
-    parallel_for(n, o.threads, [&](int i) {  // per shape (each its own projector)
+    team.parallel_for(n, [&](int i) {  // per shape (each its own projector)
       for (Eigen::Index j = 0; j < m; ++j) {
         const SurfacePoint& p = res.points[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
         P.base[static_cast<std::size_t>(i)].row(j) = proj[static_cast<std::size_t>(i)].position(p).transpose();
@@ -400,7 +405,7 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
     }
     std::vector<Eigen::MatrixXd> X;
     P.positions(v, X);
-    parallel_for(n, o.threads, [&](int i) {
+    team.parallel_for(n, [&](int i) {
       for (Eigen::Index j = 0; j < m; ++j) {
         SurfacePoint& p = res.points[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
         p = proj[static_cast<std::size_t>(i)].project(p, X[static_cast<std::size_t>(i)].row(j).transpose());
