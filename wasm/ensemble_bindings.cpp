@@ -91,6 +91,10 @@ val ensemble(val ids, val o, val progress) {
     meshmatch::EnsembleBuildOptions bo;
     const int n = static_cast<int>(inputs.size());
     const int modes = common_options(o, n, -1, bo.hub, bo.optimization.iterations, bo.model, bo.match, bo.matches);
+    // The optimization and the maps on this thread: measured on ten FAUST 5k shapes, their
+    // per-shape loops on two pthreads took 14.7 s (optimize) and 2.3 s (maps) against 7.8 s and
+    // 1.7 s on one (natively two threads halve them); bench/README "Ensembles".
+    bo.optimization.threads = 1;
     // the largest pairwise matches at once, plus the points, positions and gradients of the optimization
     check_ensemble_heap(largest, bo.match, bo.matches, bo.hub == -1 ? n * (n - 1) / 2 : n - 1,
                         static_cast<std::size_t>(total) * 600 + static_cast<std::size_t>(n) * static_cast<std::size_t>(largest) * 400,
@@ -229,6 +233,7 @@ val ensemble_parts(val ids, val labels, val o, val progress) {
     meshmatch::PartEnsembleOptions po;
     const int n = static_cast<int>(inputs.size());
     const int modes = common_options(o, n, 0, po.hub, po.optimization.iterations, po.model, po.match, po.matches);
+    po.optimization.threads = 1;  // (the types run side by side; each type's loops on its thread, as in ensemble above)
     int_option(o, "boundaryRounds", 0, 1000, po.boundary_rounds);
     if (given(o["landmarks"])) {  // one Int32Array per mesh: landmark k's vertex (−1: absent)
       const val lm = o["landmarks"];
