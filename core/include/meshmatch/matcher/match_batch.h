@@ -41,8 +41,9 @@ struct MatchBatchOptions {
 // own outputs. vertices(k): the larger vertex count of job k's meshes (concurrent_max_vertices).
 // progress(fraction of all jobs) is called from the calling thread; false cancels (Error
 // Cancelled). Returns the jobs run at once (1: one after the other). Measured (bench/README
-// "Ensembles"): 2 at once on the 2-core VM, each match 10–20 % slower on one thread than half
-// its two-thread time (memory traffic of two matches), ~10 % less wall than one after the other.
+// "Ensembles", 2-core VM): a FAUST 5k match on one thread beside another takes ~10.75 s against
+// 9.8 s alone (single-threaded WASM), so the gain is modest: ten shapes' match stage 64.3 →
+// 60.5 s in threaded WASM, five shapes' 18.4 → 17.1 s natively. Peak memory: the matches at once.
 int run_match_batch(std::size_t count, const MatchOptions& options,
                     const std::function<void(std::size_t k, const MatchOptions& options)>& job,
                     const std::function<long long(std::size_t k)>& vertices, const std::function<bool(double)>& progress,
