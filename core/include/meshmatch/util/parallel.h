@@ -58,26 +58,13 @@ inline int default_threads() {
   return cap > 0 ? std::min(n, cap) : n;
 }
 
-// Calls body(i) for i in [0, count) on up to `threads` threads (0 = default_threads()),
-// handing out indices dynamically. The first exception thrown by a body is rethrown. The
-// threads it starts run their bodies under calling_thread_cap 1: a parallel loop inside one of
-// them runs serially (in the WASM build nested threads come from the same fixed pool); the
-// caller's own share may still start threads (so its nested loops stay parallel, and the fields
-// they compute keep their scratch in short-lived threads: measured, running them on the caller
-// instead raised a 5k pair's peak by 5–15 MB).
+namespace detail {
+// The indices [0, count) handed out one at a time to every thread that calls run(); after a
+// body throws, no new index is handed out and the first error is kept for rethrow().
 template <class Body>
-void parallel_for(int count, int threads, Body body) {
-  if (threads <= 0) threads = default_threads();
-  if (threads_cap() > 0) threads = std::min(threads, threads_cap());
-  threads = std::min(threads, count);
-  if (threads <= 1) {
-    for (int i = 0; i < count; ++i) body(i);
-    return;
-  }
-  std::atomic<int> next{0};
-  std::exception_ptr error;
-  std::atomic<bool> failed{false};
-  auto worker = [&]() {
+struct LoopShare {
+  LoopShare(int n, Body& b) : count(n), body(b) {}
+  void run() {
     for (;;) {
       const int i = next.fetch_add(1);
       if (i >= count || failed.load()) return;
@@ -88,18 +75,45 @@ void parallel_for(int count, int threads, Body body) {
         return;
       }
     }
-  };
+  }
+  void rethrow() const {
+    if (error) std::rethrow_exception(error);
+  }
+  const int count;
+  Body& body;
+  std::atomic<int> next{0};
+  std::exception_ptr error;
+  std::atomic<bool> failed{false};
+};
+}  // namespace detail
+
+// Calls body(i) for i in [0, count) on up to `threads` threads (0 = default_threads()),
+// handing out indices dynamically. The first exception thrown by a body is rethrown. The
+// threads it starts run their bodies under calling_thread_cap 1: a parallel loop inside one of
+// them runs serially (in the WASM build nested threads come from the same fixed pool); the
+// caller's own share may still start threads (its nested loops stay parallel, as before; with
+// the cap on the caller too, one native FAUST 5k run peaked at 81 MB against 72).
+template <class Body>
+void parallel_for(int count, int threads, Body body) {
+  if (threads <= 0) threads = default_threads();
+  if (threads_cap() > 0) threads = std::min(threads, threads_cap());
+  threads = std::min(threads, count);
+  if (threads <= 1) {
+    for (int i = 0; i < count; ++i) body(i);
+    return;
+  }
+  detail::LoopShare<Body> share(count, body);
   // A thread per loop (not long-lived workers: measured, those kept each thread's exact-geodesic
   // scratch, +13–15 MB peak on a 5k pair, for no measurable speed-up, bench/README "Speed").
   std::vector<std::thread> pool;
   for (int t = 1; t < threads; ++t)
     pool.emplace_back([&]() {
       const ScopedCallingThreadCap nested(1);  // a parallel_for inside a body here runs serially
-      worker();
+      share.run();
     });
-  worker();
+  share.run();
   for (auto& th : pool) th.join();
-  if (error) std::rethrow_exception(error);
+  share.rethrow();
 }
 
 // A team of threads kept for the many short loops of one computation (an optimization's
@@ -143,21 +157,8 @@ class ThreadTeam {
       for (int i = 0; i < count; ++i) body(i);
       return;
     }
-    std::atomic<int> next{0};
-    std::exception_ptr error;
-    std::atomic<bool> failed{false};
-    std::function<void()> work = [&]() {
-      for (;;) {
-        const int i = next.fetch_add(1);
-        if (i >= count || failed.load()) return;
-        try {
-          body(i);
-        } catch (...) {
-          if (!failed.exchange(true)) error = std::current_exception();
-          return;
-        }
-      }
-    };
+    detail::LoopShare<Body> share(count, body);
+    std::function<void()> work = [&]() { share.run(); };
     {
       std::lock_guard<std::mutex> l(mu_);
       task_ = &work;
@@ -172,7 +173,7 @@ class ThreadTeam {
       done_.wait(l, [&] { return running_ == 0; });
       task_ = nullptr;
     }
-    if (error) std::rethrow_exception(error);
+    share.rethrow();
   }
 
  private:
