@@ -73,7 +73,7 @@ async function loadEngine(threaded, baseUrl) {
     }
     const cores = typeof os.availableParallelism === 'function' ? os.availableParallelism() : os.cpus().length;
     const poolSize = Math.max(1, Math.min(4, cores));
-    return configure(await factory({ wasmBinary, pthreadPoolSize: pthreads(poolSize), onAbort }), threaded, poolSize);
+    return configure(await factory({ wasmBinary, pthreadPoolSize: poolSize, onAbort }), threaded, poolSize);
   }
   let mod;
   try {
@@ -83,15 +83,7 @@ async function loadEngine(threaded, baseUrl) {
   }
   const cores = globalThis.navigator?.hardwareConcurrency || 4;
   const poolSize = Math.max(1, Math.min(4, cores));
-  return configure(await mod.default({ pthreadPoolSize: pthreads(poolSize), onAbort }), threaded, poolSize);
-}
-
-// Pre-started pthreads for `threads` compute threads: a parallel loop takes threads − 1, and one
-// nested in the calling thread's share as many again (core/include/meshmatch/util/parallel.h);
-// an ensemble's matches side by side take `threads` (each match then on one thread). A pthread
-// beyond the pool would only start once the engine yields, i.e. never during a call.
-function pthreads(threads) {
-  return Math.max(threads, 2 * threads - 2);
+  return configure(await mod.default({ pthreadPoolSize: poolSize, onAbort }), threaded, poolSize);
 }
 
 // core's parallel loops may use at most the pre-started pthreads (see bindings.cpp).

@@ -124,10 +124,10 @@ struct Problem {
   int fixed = -1;  // a shape whose points do not move (EnsembleOptions::fixed_shape)
   bool normalized = true;  // EnsembleOptions::normalized_entropy
 
-  ThreadTeam* team = nullptr;  // the per-shape work of each evaluation (EnsembleOptions::threads)
+  int threads = 0;  // EnsembleOptions::threads: the per-shape work of each evaluation
   template <class Body>
   void each_shape(Body body) const {
-    team->parallel_for(n, body);
+    parallel_for(n, threads, body);
   }
 
   // Shape i's positions from the tangent offsets v (2 per point per shape: v[2(i m + j) + {0, 1}]).
@@ -143,9 +143,7 @@ struct Problem {
     each_shape([&](int i) { position(v, i, X[static_cast<std::size_t>(i)]); });
   }
 
-  // Per-shape work buffers, kept between evaluations: no allocation inside the parallel loops
-  // (in the threaded WASM build, dlmalloc's lock made two threads slower than one: 10 FAUST
-  // shapes, optimize 7.8 s on one thread, 15.9 s on two with per-evaluation temporaries).
+  // Per-shape work buffers, kept between evaluations (no m × 3 temporaries per evaluation).
   std::vector<Eigen::MatrixXd> Yb, KXb, Rb, Gyb, Xb, GXb;
   std::vector<Eigen::VectorXd> RNb;
   void buffers() {
@@ -155,7 +153,7 @@ struct Problem {
   }
 
   // E and dE/dX (per shape m × 3) at positions X (v given: X is computed from it first, in
-  // the same parallel pass). Per-shape work runs on `threads`; every sum over the shapes is
+  // the same parallel pass). The per-shape work runs on `threads`; every sum over the shapes is
   // taken in shape order, so the value does not depend on the threads.
   double energy(std::vector<Eigen::MatrixXd>& X, std::vector<Eigen::MatrixXd>* grad, double d, const Eigen::VectorXd* v = nullptr) {
     buffers();
@@ -280,8 +278,7 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
   P.fixed = o.fixed_shape;
   P.tangential = o.tangential_regularizer;
   P.normalized = o.normalized_entropy;
-  ThreadTeam team(std::min(o.threads > 0 ? o.threads : default_threads(), n));  // kept for the whole run: ~750 evaluations
-  P.team = &team;
+  P.threads = o.threads;
   const double areaU = surface_area(U);
   // Scale-invariant either way: the graph E_L grows with length², the cotan one does not.
   P.mu = o.regularizer == EnsembleOptions::Regularizer::Graph ? o.laplacian_weight / areaU : o.cotan_weight;
@@ -305,7 +302,7 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
     P.t1.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
     P.t2.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
     P.nrm.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
-    team.parallel_for(n, [&](int i) {  // per shape (each its own projector)
+    parallel_for(n, o.threads, [&](int i) {  // per shape (each its own projector)
       for (Eigen::Index j = 0; j < m; ++j) {
         const SurfacePoint& p = res.points[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
         P.base[static_cast<std::size_t>(i)].row(j) = proj[static_cast<std::size_t>(i)].position(p).transpose();
@@ -405,7 +402,7 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
     }
     std::vector<Eigen::MatrixXd> X;
     P.positions(v, X);
-    team.parallel_for(n, [&](int i) {
+    parallel_for(n, o.threads, [&](int i) {
       for (Eigen::Index j = 0; j < m; ++j) {
         SurfacePoint& p = res.points[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
         p = proj[static_cast<std::size_t>(i)].project(p, X[static_cast<std::size_t>(i)].row(j).transpose());

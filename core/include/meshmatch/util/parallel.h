@@ -3,12 +3,7 @@
 
 #include <algorithm>
 #include <atomic>
-#include <condition_variable>
-#include <cstdint>
-#include <functional>
-#include <mutex>
 #include <exception>
-#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -115,92 +110,5 @@ void parallel_for(int count, int threads, Body body) {
   for (auto& th : pool) th.join();
   share.rethrow();
 }
-
-// A team of threads kept for the many short loops of one computation (an optimization's
-// per-evaluation work): starting a thread costs ~3 ms in the WASM build (a pooled Web Worker is
-// handed the thread by message and handed back on exit), so a thread per loop doubled the
-// ensemble optimization there (10 FAUST shapes: 7.2 → 15.9 s). threads − 1 threads (0 =
-// default_threads(), capped as parallel_for) are started by the constructor and joined by the
-// destructor; they run their bodies under calling_thread_cap 1. Not for thread-local caches
-// that should not outlive a loop (the threads live as long as the team).
-class ThreadTeam {
- public:
-  explicit ThreadTeam(int threads) {
-    if (threads <= 0) threads = default_threads();
-    if (threads_cap() > 0) threads = std::min(threads, threads_cap());
-    for (int k = 0; k + 1 < threads; ++k) {
-      try {
-        threads_.emplace_back([this, k] { loop(k); });
-      } catch (const std::system_error&) {
-        break;
-      }
-    }
-  }
-  ~ThreadTeam() {
-    {
-      std::lock_guard<std::mutex> l(mu_);
-      stop_ = true;
-    }
-    start_.notify_all();
-    for (auto& t : threads_) t.join();
-  }
-  ThreadTeam(const ThreadTeam&) = delete;
-  ThreadTeam& operator=(const ThreadTeam&) = delete;
-  int size() const { return static_cast<int>(threads_.size()) + 1; }
-
-  // As the free parallel_for, on the team (and the caller). Not reentrant: one loop at a time,
-  // from the thread that made the team.
-  template <class Body>
-  void parallel_for(int count, Body body) {
-    const int helpers = std::min(static_cast<int>(threads_.size()), count - 1);
-    if (helpers <= 0) {
-      for (int i = 0; i < count; ++i) body(i);
-      return;
-    }
-    detail::LoopShare<Body> share(count, body);
-    std::function<void()> work = [&]() { share.run(); };
-    {
-      std::lock_guard<std::mutex> l(mu_);
-      task_ = &work;
-      wanted_ = helpers;
-      running_ = helpers;
-      ++generation_;
-    }
-    start_.notify_all();
-    work();
-    {
-      std::unique_lock<std::mutex> l(mu_);
-      done_.wait(l, [&] { return running_ == 0; });
-      task_ = nullptr;
-    }
-    share.rethrow();
-  }
-
- private:
-  void loop(int k) {
-    const ScopedCallingThreadCap nested(1);
-    std::uint64_t seen = 0;
-    for (;;) {
-      const std::function<void()>* t = nullptr;
-      {
-        std::unique_lock<std::mutex> l(mu_);
-        start_.wait(l, [&] { return stop_ || (generation_ != seen && k < wanted_); });
-        if (stop_) return;
-        seen = generation_;
-        t = task_;
-      }
-      (*t)();
-      std::lock_guard<std::mutex> l(mu_);
-      if (--running_ == 0) done_.notify_all();
-    }
-  }
-  std::vector<std::thread> threads_;
-  std::mutex mu_;
-  std::condition_variable start_, done_;
-  const std::function<void()>* task_ = nullptr;
-  std::uint64_t generation_ = 0;
-  int wanted_ = 0, running_ = 0;
-  bool stop_ = false;
-};
 
 }  // namespace meshmatch
