@@ -149,16 +149,11 @@ inline double min_distance(const Window& w, double d0, double d1) {
 
 inline double cross2(double ax, double ay, double bx, double by) { return ax * by - ay * bx; }
 
-// Position of q in the frame with origin o, x axis along unit u, y axis toward `side`.
-inline void to_frame(double ox, double oy, double ux, double uy, double side_x, double side_y, double qx, double qy,
-                     double& x, double& y) {
-  double nx = -uy, ny = ux;
-  if ((side_x - ox) * nx + (side_y - oy) * ny < 0) {
-    nx = -nx;
-    ny = -ny;
-  }
+// Position of q in the frame with origin o and x axis along unit u: x, and |y| (the side the
+// y axis points to does not matter, emit() takes |y|).
+inline void to_frame(double ox, double oy, double ux, double uy, double qx, double qy, double& x, double& y) {
   x = (qx - ox) * ux + (qy - oy) * uy;
-  y = (qx - ox) * nx + (qy - oy) * ny;
+  y = (qx - ox) * -uy + (qy - oy) * ux;
 }
 
 }  // namespace
@@ -186,6 +181,15 @@ ExactGeodesicSolver::ExactGeodesicSolver(const Mesh& mesh, ExactGeodesicOptions 
       if (h == first) break;
     }
     fan_ok_[v] = h == first && steps + 1 == e - b;
+  }
+  // The third corner of every half-edge's face in that half-edge's frame (see apex_).
+  apex_.resize(2 * topo_.length.size());
+  for (std::size_t h = 0; h < topo_.length.size(); ++h) {
+    const std::size_t f3 = h - h % 3;
+    const double L = topo_.length[h], lBC = topo_.length[f3 + (h % 3 + 1) % 3], lAC = topo_.length[f3 + (h % 3 + 2) % 3];
+    const double cx = (L * L + lAC * lAC - lBC * lBC) / (2.0 * L);
+    apex_[2 * h] = cx;
+    apex_[2 * h + 1] = std::sqrt(std::max(0.0, lAC * lAC - cx * cx));
   }
   // Pseudo-sources (geodesics may bend there): saddles, boundary vertices, and vertices whose
   // faces do not form one closed fan (non-manifold, e.g. two fans meeting at a vertex, as in
@@ -335,8 +339,8 @@ Eigen::VectorXd ExactGeodesicSolver::run(const std::vector<int>& sources, const 
         update_vertex(b, d + lb, fan_start_[static_cast<std::size_t>(cb)]);
         const int hab = 3 * f + (c + 1) % 3;
         const double lab = len[static_cast<std::size_t>(hab)];
-        // v in the frame of a→b (face f at y > 0).
-        const double vx = (lab * lab + la * la - lb * lb) / (2.0 * lab), vy = std::sqrt(std::max(0.0, la * la - vx * vx));
+        // v in the frame of a→b (face f at y > 0): the apex of a→b (|va| = la, |bv| = lb).
+        const double vx = apex_[2 * static_cast<std::size_t>(hab)], vy = apex_[2 * static_cast<std::size_t>(hab) + 1];
         if (!cone) {
           emit(hab, 0.0, lab, vx, vy, d);
           continue;
@@ -377,8 +381,7 @@ Eigen::VectorXd ExactGeodesicSolver::run(const std::vector<int>& sources, const 
     st.windows_propagated++;
     const int hBC = 3 * f + (c + 1) % 3, hCA = 3 * f + (c + 2) % 3;
     const double lBC = len[static_cast<std::size_t>(hBC)], lAC = len[static_cast<std::size_t>(hCA)];
-    const double cx = (L * L + lAC * lAC - lBC * lBC) / (2.0 * L);
-    const double cy = std::sqrt(std::max(0.0, lAC * lAC - cx * cx));
+    const double cx = apex_[2 * static_cast<std::size_t>(w.he)], cy = apex_[2 * static_cast<std::size_t>(w.he) + 1];
     const double sx = w.sx, sy = w.sy;
     // Where the ray from the source through C crosses the edge.
     const double xC = cy - sy > 0 ? sx + (cx - sx) * (-sy) / (cy - sy) : cx;
@@ -425,13 +428,13 @@ Eigen::VectorXd ExactGeodesicSolver::run(const std::vector<int>& sources, const 
     if (left_hi > w.b0) {  // left child on C→A: rays through [b0, left_hi]; frame origin C, x toward A, y toward B
       const double m0 = on_AC(w.b0), me = on_AC(left_hi);
       double px, py;
-      to_frame(cx, cy, -cx / lAC, -cy / lAC, L, 0.0, sx, sy, px, py);
+      to_frame(cx, cy, -cx / lAC, -cy / lAC, sx, sy, px, py);
       emit(hCA, (1.0 - me) * lAC, (1.0 - m0) * lAC, px, py, w.sigma);
     }
     if (right_lo < w.b1) {  // right child on B→C: rays through [right_lo, b1]; origin B, x toward C, y toward A
       const double m1 = on_BC(w.b1), ms = on_BC(right_lo);
       double px, py;
-      to_frame(L, 0.0, (cx - L) / lBC, cy / lBC, 0.0, 0.0, sx, sy, px, py);
+      to_frame(L, 0.0, (cx - L) / lBC, cy / lBC, sx, sy, px, py);
       emit(hBC, m1 * lBC, ms * lBC, px, py, w.sigma);
     }
   }

@@ -78,6 +78,10 @@ class ExactGeodesicSolver {
   std::vector<char> pseudo_source_;  // saddle or boundary vertex
   std::vector<double> fan_start_;    // per corner: angle of its first edge around the vertex
   std::vector<char> fan_ok_;         // per vertex: the fan is one closed cycle
+  // Per half-edge h (A→B, L = |AB|): the face's third corner C in h's frame (A at the origin,
+  // B at (L, 0)), as {x, y}: the same expression the propagation computed per window before
+  // (one division and one square root each time), so the distances are bit for bit the same.
+  std::vector<double> apex_;
 };
 
 // Each thread keeps the solver's working storage (windows, events) between calls, which is
