@@ -1,6 +1,7 @@
 #include <meshmatch/ensemble/ensemble.h>
 
 #include <algorithm>
+#include <memory>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -138,9 +139,15 @@ EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuil
     }
     std::vector<std::vector<std::vector<SurfacePoint>>> pts(static_cast<std::size_t>(n), std::vector<std::vector<SurfacePoint>>(static_cast<std::size_t>(n)));
     std::vector<double> ca(pairs.size(), 0.0), cb(pairs.size(), 0.0);  // per pair: each side's mean cycle error (hub = −1)
+    // A fixed hub is the source of every match: its prepare stage (landmark fields, spectrum)
+    // is made once and copied by each (the same maps, matcher.h PreparedShape).
+    std::shared_ptr<const PreparedShape> hub_prepared;
+    if (o.hub >= 0 && pairs.size() >= 2)
+      hub_prepared = std::make_shared<const PreparedShape>(inputs[static_cast<std::size_t>(o.hub)], o.match,
+                                                           [&](double) { return !o.progress || o.progress("match", 0.0); });
     auto match = [&](std::size_t k, const MatchOptions& mo) {
       const int a = pairs[k].first, b = pairs[k].second;
-      Matcher M(inputs[static_cast<std::size_t>(a)], inputs[static_cast<std::size_t>(b)], mo);
+      Matcher M(inputs[static_cast<std::size_t>(a)], inputs[static_cast<std::size_t>(b)], mo, hub_prepared);
       const MatchResult& r = M.run();
       pts[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)] = r.source_to_target_points;
       pts[static_cast<std::size_t>(b)][static_cast<std::size_t>(a)] = r.target_to_source_points;

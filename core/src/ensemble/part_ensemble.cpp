@@ -1,6 +1,7 @@
 #include <meshmatch/ensemble/part_ensemble.h>
 
 #include <algorithm>
+#include <memory>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -520,9 +521,17 @@ PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vec
     } else {
       // side by side on the threads (match_batch.h: the same maps as one after the other)
       std::vector<std::vector<SurfacePoint>> out(need.size());
+      // A source of several matches is prepared once (the same maps, matcher.h PreparedShape).
+      std::map<int, std::shared_ptr<const PreparedShape>> prepared;
+      for (const auto& pr : need)
+        if (!prepared.count(pr.first) && std::count_if(need.begin(), need.end(), [&](const auto& q) { return q.first == pr.first; }) >= 2)
+          prepared[pr.first] = std::make_shared<const PreparedShape>(inputs[static_cast<std::size_t>(pr.first)], o.match,
+                                                                    [&](double) { return !o.progress || o.progress("match", 0.0); });
       auto match = [&](std::size_t k, const MatchOptions& mo) {
         const auto& pr = need[k];
-        Matcher M(inputs[static_cast<std::size_t>(pr.first)], inputs[static_cast<std::size_t>(pr.second)], mo);
+        const auto it = prepared.find(pr.first);
+        Matcher M(inputs[static_cast<std::size_t>(pr.first)], inputs[static_cast<std::size_t>(pr.second)], mo,
+                  it == prepared.end() ? nullptr : it->second);
         M.run();
         const std::vector<std::pair<int, int>> lp = landmark_pairs(pr.first, pr.second);
         if (!lp.empty()) M.rerun(M.result().chosen, lp);  // the landmarks as the matcher's added constraints

@@ -79,6 +79,13 @@ Matcher::Matcher(const Mesh& source, const Mesh& target, MatchOptions options)
   validate_match_options(options_);
 }
 
+Matcher::Matcher(const Mesh& source, const Mesh& target, MatchOptions options, std::shared_ptr<const PreparedShape> source_prepared)
+    : source_(source), target_(target), options_(std::move(options)), source_prepared_(std::move(source_prepared)) {
+  validate_match_options(options_);
+  if (source_prepared_ && !source_prepared_->compatible(source_, options_))
+    throw Error(ErrorKind::Usage, "the prepared shape was made from another source mesh or with other prepare options");
+}
+
 void validate_match_options(const MatchOptions& o) {
   // The ranges of docs/match_options.json (the front ends' table), by core field name; the
   // front ends check their own names first, so these messages reach only C++ callers.

@@ -130,6 +130,19 @@ double prepare_surface(Matcher::Shape& s, const Mesh& m, const char* name, const
   return area;
 }
 
+// The geodesic solver's options for shape s (its unit mesh made).
+GeodesicFieldOptions field_options(const Matcher::Shape& s, const MatchOptions& o) {
+  GeodesicFieldOptions go;
+  go.threads = o.threads;  // (the landmark fields come one at a time: no threads)
+  // (Only where the second run repeats fields and the memo costs no heap: MatchOptions.)
+  go.memo_bytes = s.unit.V.rows() <= std::min(o.finalists_max_vertices, o.field_memo_max_vertices) ? o.field_memo_bytes : 0;
+  go.heat.laplacian.kind = o.laplacian;
+  // (Point clouds' meshes too: window propagation treats their few non-manifold edges as
+  // boundary, see mesh_topology.h.)
+  go.method = s.unit.V.rows() <= o.exact_landmarks_max_vertices ? FieldMethod::Exact : FieldMethod::Heat;
+  return go;
+}
+
 // 2. Its intrinsic data at unit area: winding, mean curvature, the landmark fields and bounds
 //    (ch. 3; landmark_progress in [0, 1], false cancels) and the spectrum (Green's embedding).
 void prepare_fields(Matcher::Shape& s, const char* name, double area, const MatchOptions& o,
@@ -144,14 +157,7 @@ void prepare_fields(Matcher::Shape& s, const char* name, double area, const Matc
   s.winding = mesh_winding(s.unit);
   s.curvature = mean_curvature(s.unit);
   curvature.stop();
-  GeodesicFieldOptions go;
-  go.threads = o.threads;  // (the landmark fields come one at a time: no threads)
-  // (Only where the second run repeats fields and the memo costs no heap: MatchOptions.)
-  go.memo_bytes = s.unit.V.rows() <= std::min(o.finalists_max_vertices, o.field_memo_max_vertices) ? o.field_memo_bytes : 0;
-  go.heat.laplacian.kind = o.laplacian;
-  // (Point clouds' meshes too: window propagation treats their few non-manifold edges as
-  // boundary, see mesh_topology.h.)
-  go.method = s.unit.V.rows() <= o.exact_landmarks_max_vertices ? FieldMethod::Exact : FieldMethod::Heat;
+  const GeodesicFieldOptions go = field_options(s, o);
   s.method = go.method;
   s.geodesics = std::make_unique<GeodesicFieldSolver>(s.unit, go);
   LandmarkOptions lo;
@@ -172,7 +178,62 @@ void prepare_fields(Matcher::Shape& s, const char* name, double area, const Matc
     throw Error(e.kind(), std::string("the ") + name + ": " + e.what());
   }
 }
+// A match's own copy of a prepared shape (PreparedShape): everything the prepare stage made,
+// and a geodesic solver of its own over the copy (its memo belongs to this match's runs).
+std::unique_ptr<Matcher::Shape> copy_prepared(const Matcher::Shape& p, const MatchOptions& o) {
+  auto s = std::make_unique<Matcher::Shape>();
+  s->unit = p.unit;
+  s->bounds = std::make_unique<GeodesicBounds>(*p.bounds);
+  s->spectrum = p.spectrum;
+  s->method = p.method;
+  s->winding = p.winding;
+  s->curvature = p.curvature;
+  s->point_cloud_faces = p.point_cloud_faces;
+  s->part = p.part;
+  s->faces_reoriented = p.faces_reoriented;
+  s->welded = p.welded;
+  s->simplified_from = p.simplified_from;
+  s->full_to_input = p.full_to_input;
+  s->full_from_input = p.full_from_input;
+  s->full_to_unit = p.full_to_unit;
+  s->geodesics = std::make_unique<GeodesicFieldSolver>(s->unit, field_options(*s, o));
+  s->geodesics->set_memo_recording(false);  // (as prepare_fields leaves it)
+  return s;
+}
 }  // namespace
+
+PreparedShape::PreparedShape(const Mesh& mesh, const MatchOptions& options, const std::function<bool(double)>& progress)
+    : mesh_(&mesh), vertices_(mesh.V.rows()), faces_(mesh.F.rows()), options_(options) {
+  validate_match_options(options_);
+  options_.progress = nullptr;
+  auto poll = [&](double from, double to) {
+    return [&progress, from, to](double f) {
+      if (progress && !progress(from + (to - from) * std::min(f, 1.0))) throw Error(ErrorKind::Cancelled, "matching cancelled during prepare");
+      return true;
+    };
+  };
+  Profile profile;
+  shape_ = std::make_unique<Matcher::Shape>();
+  ProfileTimer surface(&profile, "prepare.source.surface");
+  const double area = prepare_surface(*shape_, mesh, "source", options_, poll(0.0, 0.1));
+  surface.stop();
+  prepare_fields(*shape_, "source", area, options_, poll(shape_->simplified_from > 0 ? 0.1 : 0.0, 1.0), profile);
+  profile_ = profile.entries();
+}
+
+PreparedShape::~PreparedShape() = default;
+
+bool PreparedShape::compatible(const Mesh& mesh, const MatchOptions& o) const {
+  const MatchOptions& p = options_;
+  const PointCloudMeshOptions &a = p.point_cloud, &b = o.point_cloud;
+  const SimplifyOptions &c = p.simplify, &d = o.simplify;
+  return &mesh == mesh_ && mesh.V.rows() == vertices_ && mesh.F.rows() == faces_ && p.largest_component == o.largest_component &&
+         p.max_vertices == o.max_vertices && p.eigenpairs == o.eigenpairs && p.landmarks == o.landmarks &&
+         p.exact_landmarks_max_vertices == o.exact_landmarks_max_vertices && p.laplacian == o.laplacian && a.neighbours == b.neighbours &&
+         a.min_votes == b.min_votes && a.max_tilt_degrees == b.max_tilt_degrees && a.max_hole_edges == b.max_hole_edges &&
+         a.max_normal_angle_degrees == b.max_normal_angle_degrees && c.boundary_weight == d.boundary_weight &&
+         c.edge_length_weight == d.edge_length_weight && c.min_normal_cos == d.min_normal_cos && c.min_quality == d.min_quality;
+}
 
 void Matcher::stage_prepare() {
   const auto t0 = std::chrono::steady_clock::now();
@@ -211,7 +272,13 @@ void Matcher::stage_prepare() {
   };
   const int threads = detail::allowed_threads(options_.threads);
   const int limit = options_.parallel_prepare_max_vertices;
-  if (threads >= 2 && source_.V.rows() <= limit && target_.V.rows() <= limit) {
+  if (source_prepared_) {  // the source's from PreparedShape (checked in the constructor)
+    ProfileTimer copy(&profile_, "prepare.source.copy");
+    s_ = copy_prepared(*source_prepared_->shape_, options_);
+    copy.stop();
+    progress[0].store(1.0);
+    t_ = make(target_, 1);
+  } else if (threads >= 2 && source_.V.rows() <= limit && target_.V.rows() <= limit) {
     std::unique_ptr<Shape> target;
     run_both_shapes([&]() { s_ = make(source_, 0); }, [&]() { target = make(target_, 1); }, report_both, cancel);
     t_ = std::move(target);

@@ -188,3 +188,49 @@ TEST_CASE("matcher: an ensemble's initial maps side by side (match batch) equal 
     CHECK(b.model.compactness == a.model.compactness);
   }
 }
+
+TEST_CASE("matcher: a prepared source (PreparedShape) gives the result of a match that prepares it itself", "[matcher][batch][prepared]") {
+  // The ensemble's hub is prepared once for all its matches: each copy must give the same maps,
+  // the same vertex-to-point maps and the same selection, bit for bit, with both feature-set
+  // runs and the refine stage on.
+  const auto [S, T] = test::ellipsoid_pair();
+  Mesh U = T;
+  U.V.col(1) *= 1.15;
+  MatchOptions o = test::ellipsoid_match_options();
+  auto prepared = std::make_shared<const PreparedShape>(S, o);
+  REQUIRE(!prepared->profile().empty());
+  CHECK(prepared->profile().front().name == "prepare.source.surface");
+  for (const Mesh* target : {&T, static_cast<const Mesh*>(&U)}) {
+    Matcher plain(S, *target, o);
+    const MatchResult& a = plain.run();
+    Matcher copied(S, *target, o, prepared);
+    const MatchResult& b = copied.run();
+    CHECK(b.source_to_target == a.source_to_target);
+    CHECK(b.target_to_source == a.target_to_source);
+    CHECK(b.chosen == a.chosen);
+    CHECK(b.source_features == a.source_features);
+    REQUIRE(b.source_to_target_points.size() == a.source_to_target_points.size());
+    std::size_t same = 0;
+    for (std::size_t v = 0; v < a.source_to_target_points.size(); ++v)
+      same += b.source_to_target_points[v].face == a.source_to_target_points[v].face &&
+              b.source_to_target_points[v].b[0] == a.source_to_target_points[v].b[0] &&
+              b.source_to_target_points[v].b[1] == a.source_to_target_points[v].b[1];
+    CHECK(same == a.source_to_target_points.size());
+    bool copy_step = false, source_landmarks = false;
+    for (const ProfileEntry& e : b.profile) {
+      copy_step |= e.name == "prepare.source.copy";
+      source_landmarks |= e.name == "prepare.source.landmark_fields";
+    }
+    CHECK(copy_step);
+    CHECK(!source_landmarks);
+  }
+  // Another mesh, or options that change the prepare stage: a usage error.
+  Mesh S2 = S;
+  CHECK_THROWS_MATCHES(Matcher(S2, T, o, prepared), Error, Catch::Predicate<Error>([](const Error& e) { return e.kind() == ErrorKind::Usage; }));
+  MatchOptions o2 = o;
+  o2.landmarks = o.landmarks - 1;
+  CHECK_THROWS_MATCHES(Matcher(S, T, o2, prepared), Error, Catch::Predicate<Error>([](const Error& e) { return e.kind() == ErrorKind::Usage; }));
+  MatchOptions o3 = o;
+  o3.threads = 1;  // (threads do not change the prepare stage)
+  CHECK_NOTHROW(Matcher(S, T, o3, prepared));
+}

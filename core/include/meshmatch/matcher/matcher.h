@@ -430,9 +430,15 @@ struct MatchResult {
   std::vector<ProfileEntry> profile;
 };
 
+class PreparedShape;
+
 class Matcher {
  public:
   Matcher(const Mesh& source, const Mesh& target, MatchOptions options = {});
+  // The source's prepare stage taken from `source_prepared` (made from this source mesh with
+  // these options, see PreparedShape) instead of being done again: the same result bit for bit.
+  // The prepared shape must outlive run() calls (it is copied from at each).
+  Matcher(const Mesh& source, const Mesh& target, MatchOptions options, std::shared_ptr<const PreparedShape> source_prepared);
   ~Matcher();
   // Runs every stage.
   const MatchResult& run();
@@ -520,6 +526,7 @@ class Matcher {
   const Mesh& source_;
   const Mesh& target_;
   MatchOptions options_;
+  std::shared_ptr<const PreparedShape> source_prepared_;  // (or null: prepared by stage_prepare)
   std::unique_ptr<Shape> s_, t_;
   std::unique_ptr<GreenAligner> aligner_;  // made with the shapes (stage_prepare)
   std::vector<std::pair<int, int>> added_;
@@ -554,6 +561,34 @@ class Matcher {
   // component vertices whose image was blended.
   std::vector<int> upsampled_map(const std::vector<int>& map, const Shape& from, const Shape& to, const Mesh& from_input,
                                  const Mesh& to_input, int* upsampled) const;
+};
+
+// One shape's prepare stage as the source of a match (its unit-area copy of the matched
+// component, curvature, landmark fields and bounds, spectrum: stage "prepare.source" of
+// MatchResult::profile), made once for several matches from the same source mesh with the same
+// options — an ensemble's hub → j matches (ensemble.h). Each Matcher given it copies it (a few MB
+// at 5k vertices: each match changes its shape's per-run state and geodesic memo) instead of
+// computing the landmark fields again, and returns the same result bit for bit. Immutable once
+// made; may be shared by matches on several threads. `mesh` must outlive it and stay unchanged;
+// a Matcher given it for another mesh (checked by address and size) or with options that change
+// the prepare stage throws ErrorKind::Usage. progress(fraction) may cancel (ErrorKind::Cancelled).
+class PreparedShape {
+ public:
+  PreparedShape(const Mesh& mesh, const MatchOptions& options, const std::function<bool(double)>& progress = {});
+  ~PreparedShape();
+  PreparedShape(const PreparedShape&) = delete;
+  PreparedShape& operator=(const PreparedShape&) = delete;
+  // The seconds it took (the prepare.source.* steps of a match that prepares it itself).
+  const std::vector<ProfileEntry>& profile() const { return profile_; }
+
+ private:
+  friend class Matcher;
+  const Mesh* mesh_;
+  Eigen::Index vertices_, faces_;
+  MatchOptions options_;  // (those the prepare stage reads: PreparedShape::compatible)
+  std::unique_ptr<Matcher::Shape> shape_;
+  std::vector<ProfileEntry> profile_;
+  bool compatible(const Mesh& mesh, const MatchOptions& o) const;
 };
 
 }  // namespace meshmatch
