@@ -27,9 +27,12 @@ struct Window {
   double d1() const { return norm2(b1 - sx, sy); }
 };
 
+// A window travels in its event (it is read once, when taken): the queue holds only the
+// frontier's windows, not every window made (≈ 40 per vertex), and taking one reads one line.
 struct Event {
   double key;
-  int id;  // ≥ 0: window index; < 0: vertex -(id+1)
+  int id;    // ≥ 0: the window w; < 0: vertex -(id+1)
+  Window w;  // (id ≥ 0)
   bool operator>(const Event& o) const { return key > o.key; }
 };
 
@@ -107,34 +110,11 @@ class EventQueue {
   std::size_t cur_ = 0, head_ = 0;
 };
 
-// Windows in fixed blocks of 2^14 (768 KB): no reallocation copies, no 1.5× peak while a
-// vector regrows, and equal-sized blocks that the allocator reuses (the WASM heap's high-water
-// mark counts).
-class WindowStore {
- public:
-  static constexpr int kShift = 14;
-  static constexpr std::size_t kBlock = std::size_t{1} << kShift;
-  void clear() { size_ = 0; }
-  std::size_t size() const { return size_; }
-  std::size_t bytes() const { return blocks_.size() * kBlock * sizeof(Window); }
-  void push_back(const Window& w) {
-    if ((size_ >> kShift) >= blocks_.size()) blocks_.emplace_back(new Window[kBlock]);
-    blocks_[size_ >> kShift][size_ & (kBlock - 1)] = w;
-    ++size_;
-  }
-  const Window& operator[](std::size_t i) const { return blocks_[i >> kShift][i & (kBlock - 1)]; }
-
- private:
-  std::vector<std::unique_ptr<Window[]>> blocks_;
-  std::size_t size_ = 0;
-};
-
 struct Scratch {
-  WindowStore windows;
   std::vector<Event> heap;
   std::vector<std::vector<Event>> buckets, spare;
   std::size_t bytes() const {
-    std::size_t n = windows.bytes() + heap.capacity() * sizeof(Event);
+    std::size_t n = heap.capacity() * sizeof(Event);
     for (const auto& b : buckets) n += b.capacity() * sizeof(Event);
     for (const auto& b : spare) n += b.capacity() * sizeof(Event);
     return n;
@@ -237,22 +217,22 @@ Eigen::VectorXd ExactGeodesicSolver::run(const std::vector<int>& sources, const 
   const auto& F = mesh_.F;
   const auto& len = topo_.length;
   const auto& opp = topo_.opposite;
-  // The windows and the event heap live in per-thread scratch storage kept between calls:
-  // growing them afresh (≈ 40 windows per vertex, 10 MB at 5k vertices) was ~60 % of the time
-  // natively at 5k (page faults and copies on every reallocation; 95 → 36 ms per field).
+  // The event queue (the frontier's windows) lives in per-thread scratch storage kept between
+  // calls: growing the window storage afresh (then every window made, ≈ 40 per vertex, 10 MB at
+  // 5k vertices) was ~60 % of the time natively at 5k (page faults and copies on every
+  // reallocation; 95 → 36 ms per field).
   thread_local Scratch scratch;
-  // Kept for the next call unless over the limit (a 28k-vertex mesh needs ~80 MB), on every
-  // exit, an error (window budget, bad source) included.
+  // Kept for the next call unless over the limit, on every exit, an error (window budget, bad
+  // source) included. (A driver computing fields on a 28k-vertex mesh: peak RSS 101 MB with
+  // every window kept, 35 MB with the frontier's only.)
   struct Trim {
     Scratch& s;
     ~Trim() {
       if (s.bytes() > exact_geodesic_scratch_limit().load()) s = Scratch{};
     }
   } trim{scratch};
-  WindowStore& windows = scratch.windows;
   EventQueue queue(scratch.heap, scratch.buckets, scratch.spare, options_.strict_order ? 0.0 : options_.bucket_width * topo_.mean_edge_length,
                    topo_.mean_edge_length * static_cast<double>(topo_.length.size()));  // ≥ the sum of all edges
-  windows.clear();
   ExactGeodesicStats st;
   const double budget = options_.max_windows_per_vertex * nv;
   // Per half-edge h (= per corner C opposite h): the best distance to C by a window on h,
@@ -265,7 +245,7 @@ Eigen::VectorXd ExactGeodesicSolver::run(const std::vector<int>& sources, const 
     if (d < dist[v] - tol) {
       dist[v] = d;
       arrival[static_cast<std::size_t>(v)] = back_angle;
-      if (pseudo_source_[static_cast<std::size_t>(v)]) queue.push({d, -(v + 1)});
+      if (pseudo_source_[static_cast<std::size_t>(v)]) queue.push({d, -(v + 1), {}});
     }
   };
   // A window found inside face he/3 on its half-edge he, with interval [t0, t1] and source
@@ -283,15 +263,14 @@ Eigen::VectorXd ExactGeodesicSolver::run(const std::vector<int>& sources, const 
     if (dist[A] + w.b1 < sigma + d1 - tol || dist[B] + (L - w.b0) < sigma + d0 - tol) return;
     if (++st.windows_created > budget)
       throw Error(ErrorKind::Numerical, "exact geodesics: window budget exceeded (pathological mesh?)");
-    windows.push_back(w);
-    queue.push({min_distance(w, d0, d1), static_cast<int>(windows.size()) - 1});
+    queue.push({min_distance(w, d0, d1), 0, w});
   };
 
   for (int s : sources) {
     if (s < 0 || s >= nv) throw Error(ErrorKind::Usage, "source vertex " + std::to_string(s) + " is out of range");
     if (dist[s] > 0) {
       dist[s] = 0;
-      queue.push({0.0, -(s + 1)});
+      queue.push({0.0, -(s + 1), {}});
     }
   }
 
@@ -373,7 +352,7 @@ Eigen::VectorXd ExactGeodesicSolver::run(const std::vector<int>& sources, const 
       }
       continue;
     }
-    const Window w = windows[static_cast<std::size_t>(ev.id)];
+    const Window& w = ev.w;
     const int f = w.he / 3, c = w.he % 3;
     const int A = F(f, c), B = F(f, (c + 1) % 3), C = F(f, (c + 2) % 3);
     const double L = len[static_cast<std::size_t>(w.he)];
