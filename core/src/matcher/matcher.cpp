@@ -127,7 +127,7 @@ struct Matcher::BackgroundSpectra {
   }
 };
 
-namespace {
+namespace detail {
 // One shape's spectrum for the refine stage (k_end eigenpairs, at most a third of its vertices).
 SpectralShape refine_spectrum(const Mesh& unit, const MatchOptions& o, const std::function<bool(double)>& progress) {
   SpectrumOptions so;
@@ -139,7 +139,8 @@ SpectralShape refine_spectrum(const Mesh& unit, const MatchOptions& o, const std
   const int k = std::max(1, std::min(o.refinement.k_end, static_cast<int>(unit.V.rows()) / 3));
   return spectral_shape(unit, k, so, lo);
 }
-}  // namespace
+}  // namespace detail
+using detail::refine_spectrum;
 
 void Matcher::start_background_spectra() {
   background_.reset();
@@ -149,6 +150,7 @@ void Matcher::start_background_spectra() {
   if (threads < 2 || s_->unit.V.rows() > limit || t_->unit.V.rows() > limit) return;
   auto b = std::make_unique<BackgroundSpectra>();
   BackgroundSpectra* p = b.get();
+  if (source_prepared_ && source_prepared_->refine_spectrum_for(options_)) p->claimed[0].store(true);  // (stage_refine copies it)
   const Mesh* units[2] = {&s_->unit, &t_->unit};
   const MatchOptions* o = &options_;
   try {
@@ -547,6 +549,12 @@ void Matcher::stage_refine() {
   // rerun computes them again.)
   const int threads = detail::allowed_threads(options_.threads);
   const int limit = options_.parallel_prepare_max_vertices;
+  // A prepared source's (PreparedShape) is copied: only the target's is computed.
+  const bool source_ready = source_prepared_ && source_prepared_->refine_spectrum_for(options_);
+  if (source_ready) {
+    ss = source_prepared_->refine_spectrum_;
+    progress[0].store(1.0);
+  }
   if (background_) {
     // Computed during the runs (start_background_spectra): the target's here if the background
     // thread has not begun it, then wait for the rest, reporting and polling for cancellation.
@@ -562,9 +570,11 @@ void Matcher::stage_refine() {
     }
     b.worker.join();
     if (b.error) std::rethrow_exception(b.error);
-    ss = std::move(b.spectra[0]);
+    if (!source_ready) ss = std::move(b.spectra[0]);
     ts = std::move(b.spectra[1]);
     background_.reset();
+  } else if (source_ready) {
+    ts = spectrum_of(*t_, 1);
   } else if (threads >= 2 && s_->unit.V.rows() <= limit && t_->unit.V.rows() <= limit) {
     run_both_shapes([&]() { ss = spectrum_of(*s_, 0); }, [&]() { ts = spectrum_of(*t_, 1); }, report_both, cancel);
   } else {

@@ -51,6 +51,9 @@ inline int allowed_threads(int requested) {
   return cap > 0 ? std::min(threads, cap) : threads;
 }
 
+// One shape's spectrum for the refine stage (matcher.cpp).
+SpectralShape refine_spectrum(const Mesh& unit, const MatchOptions& o, const std::function<bool(double)>& progress);
+
 inline double since(std::chrono::steady_clock::time_point t) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
 }

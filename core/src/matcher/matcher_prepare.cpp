@@ -217,8 +217,34 @@ PreparedShape::PreparedShape(const Mesh& mesh, const MatchOptions& options, cons
   ProfileTimer surface(&profile, "prepare.source.surface");
   const double area = prepare_surface(*shape_, mesh, "source", options_, poll(0.0, 0.1));
   surface.stop();
-  prepare_fields(*shape_, "source", area, options_, poll(shape_->simplified_from > 0 ? 0.1 : 0.0, 1.0), profile);
+  auto fields = [&]() { prepare_fields(*shape_, "source", area, options_, poll(shape_->simplified_from > 0 ? 0.1 : 0.0, 1.0), profile); };
+  if (!options_.refine) {
+    fields();
+  } else {
+    // The refine stage's spectrum of the unit-area shape (fields() scales shape_->unit to unit
+    // area first, so it works on its own copy of it), beside the landmark fields where a second
+    // thread is allowed (it reports nothing: progress and cancellation from this thread only).
+    Mesh unit = shape_->unit;
+    unit.V /= std::sqrt(area);
+    std::atomic<bool> cancel{false};
+    auto spectrum = [&]() {
+      ProfileTimer t(&profile, "refine.spectra.source");
+      refine_spectrum_ = detail::refine_spectrum(unit, options_, [&](double) { return !cancel.load(); });
+    };
+    const int limit = options_.parallel_prepare_max_vertices;
+    if (detail::allowed_threads(options_.threads) >= 2 && unit.V.rows() <= limit) {
+      detail::run_both_shapes(fields, spectrum, [] {}, cancel);
+    } else {
+      fields();
+      spectrum();
+    }
+  }
   profile_ = profile.entries();
+}
+
+bool PreparedShape::refine_spectrum_for(const MatchOptions& o) const {
+  return o.refine && options_.refine && o.refine_spectrum_tolerance == options_.refine_spectrum_tolerance &&
+         o.refine_basis_factor == options_.refine_basis_factor && o.refinement.k_end == options_.refinement.k_end;
 }
 
 PreparedShape::~PreparedShape() = default;

@@ -200,10 +200,17 @@ TEST_CASE("matcher: a prepared source (PreparedShape) gives the result of a matc
   auto prepared = std::make_shared<const PreparedShape>(S, o);
   REQUIRE(!prepared->profile().empty());
   CHECK(prepared->profile().front().name == "prepare.source.surface");
+  bool refine_spectrum = false;
+  for (const ProfileEntry& e : prepared->profile()) refine_spectrum |= e.name == "refine.spectra.source";
+  CHECK(refine_spectrum);
+  // Made on two threads (the refine spectrum beside the landmark fields): the same.
+  MatchOptions o2t = o;
+  o2t.threads = 2;
+  auto prepared2 = std::make_shared<const PreparedShape>(S, o2t);
   for (const Mesh* target : {&T, static_cast<const Mesh*>(&U)}) {
     Matcher plain(S, *target, o);
     const MatchResult& a = plain.run();
-    Matcher copied(S, *target, o, prepared);
+    Matcher copied(S, *target, o, target == &T ? prepared : prepared2);
     const MatchResult& b = copied.run();
     CHECK(b.source_to_target == a.source_to_target);
     CHECK(b.target_to_source == a.target_to_source);

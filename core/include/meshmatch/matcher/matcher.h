@@ -565,10 +565,12 @@ class Matcher {
 
 // One shape's prepare stage as the source of a match (its unit-area copy of the matched
 // component, curvature, landmark fields and bounds, spectrum: stage "prepare.source" of
-// MatchResult::profile), made once for several matches from the same source mesh with the same
-// options — an ensemble's hub → j matches (ensemble.h). Each Matcher given it copies it (a few MB
-// at 5k vertices: each match changes its shape's per-run state and geodesic memo) instead of
-// computing the landmark fields again, and returns the same result bit for bit. Immutable once
+// MatchResult::profile), and with MatchOptions::refine its refine-stage spectrum (k_end
+// eigenpairs: half of "refine.spectra", on a second thread beside the landmark fields where two
+// are allowed), made once for several matches from the same source mesh with the same options —
+// an ensemble's hub → j matches (ensemble.h). Each Matcher given it copies it (a few MB at 5k
+// vertices, 6 MB more for the refine spectrum: each match changes its shape's per-run state and
+// geodesic memo) instead of computing them again, and returns the same result bit for bit. Immutable once
 // made; may be shared by matches on several threads. `mesh` must outlive it and stay unchanged;
 // a Matcher given it for another mesh (checked by address and size) or with options that change
 // the prepare stage throws ErrorKind::Usage. progress(fraction) may cancel (ErrorKind::Cancelled).
@@ -587,8 +589,11 @@ class PreparedShape {
   Eigen::Index vertices_, faces_;
   MatchOptions options_;  // (those the prepare stage reads: PreparedShape::compatible)
   std::unique_ptr<Matcher::Shape> shape_;
+  SpectralShape refine_spectrum_;  // (empty without MatchOptions::refine)
   std::vector<ProfileEntry> profile_;
   bool compatible(const Mesh& mesh, const MatchOptions& o) const;
+  // Whether refine_spectrum_ is the one a match with options o computes for its source.
+  bool refine_spectrum_for(const MatchOptions& o) const;
 };
 
 }  // namespace meshmatch
