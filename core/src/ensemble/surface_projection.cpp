@@ -1,6 +1,7 @@
 #include <meshmatch/ensemble/surface_projection.h>
 
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <map>
 #include <memory>
@@ -78,6 +79,18 @@ SurfaceProjector::SurfaceProjector(const Mesh& mesh) : mesh_(mesh) {
   for (int f = 0; f < nf; ++f)
     for (int c = 0; c < 3; ++c) vertex_faces_[static_cast<std::size_t>(fill[static_cast<std::size_t>(mesh.F(f, c))]++)] = f;
   mark_.assign(static_cast<std::size_t>(nf), 0);
+  sphere_.assign(static_cast<std::size_t>(nf) * 4, 0.0);
+  const double diagonal = (mesh.V.colwise().maxCoeff() - mesh.V.colwise().minCoeff()).norm();
+  slack_ = 1e-6 * (std::isfinite(diagonal) ? diagonal : 0.0);
+  for (int f = 0; f < nf; ++f) {
+    const Eigen::RowVector3d c = (mesh.V.row(mesh.F(f, 0)) + mesh.V.row(mesh.F(f, 1)) + mesh.V.row(mesh.F(f, 2))) / 3.0;
+    double r = 0;
+    for (int k = 0; k < 3; ++k) r = std::max(r, (mesh.V.row(mesh.F(f, k)) - c).norm());
+    double* S = &sphere_[4 * static_cast<std::size_t>(f)];
+    S[0] = c[0], S[1] = c[1], S[2] = c[2];
+    // (NaN coordinates: an infinite sphere, never skipped)
+    S[3] = std::isfinite(r) && c.allFinite() ? r * (1.0 + 1e-9) : std::numeric_limits<double>::infinity();
+  }
 }
 
 Eigen::Vector3d SurfaceProjector::position(const SurfacePoint& p) const {
@@ -110,21 +123,33 @@ SurfacePoint SurfaceProjector::project(const SurfacePoint& from, const Eigen::Ve
       std::fill(mark_.begin(), mark_.end(), 0);
       stamp_ = 1;
     }
-    std::vector<int> level{from.face}, next;
+    std::vector<int>& level = level_;
+    std::vector<int>& next = next_;
+    level.assign(1, from.face);
+    next.clear();
     mark_[static_cast<std::size_t>(from.face)] = stamp_;
     double best = std::numeric_limits<double>::infinity();
+    double reach = best;  // √best
     SurfacePoint out = from;
     int best_level = 0;
     for (int r = 0; r <= rings && !level.empty(); ++r) {
       for (int f : level) {
-        double b[3];
-        const double d = closest_point_on_triangle(q, mesh_.V.row(mesh_.F(f, 0)), mesh_.V.row(mesh_.F(f, 1)),
-                                                   mesh_.V.row(mesh_.F(f, 2)), b);
-        if (d < best) {
-          best = d;
-          out.face = f;
-          out.b[0] = b[0], out.b[1] = b[1], out.b[2] = b[2];
-          best_level = r;
+        // Skipped if its sphere lies beyond √best (widened by 1e-6 relative and slack_, far
+        // beyond the few ulps either distance can be off): its closest point cannot win.
+        const double* S = &sphere_[4 * static_cast<std::size_t>(f)];
+        const double dx = q[0] - S[0], dy = q[1] - S[1], dz = q[2] - S[2];
+        const double R = (S[3] + reach) * (1.0 + 1e-6) + slack_;
+        if (!(dx * dx + dy * dy + dz * dz > R * R)) {
+          double b[3];
+          const double d = closest_point_on_triangle(q, mesh_.V.row(mesh_.F(f, 0)), mesh_.V.row(mesh_.F(f, 1)),
+                                                     mesh_.V.row(mesh_.F(f, 2)), b);
+          if (d < best) {
+            best = d;
+            reach = std::sqrt(d);
+            out.face = f;
+            out.b[0] = b[0], out.b[1] = b[1], out.b[2] = b[2];
+            best_level = r;
+          }
         }
         if (r == rings) continue;
         for (int c = 0; c < 3; ++c) {

@@ -44,6 +44,13 @@ class SurfaceProjector {
   std::vector<int> vertex_face_start_, vertex_faces_;
   mutable std::vector<int> mark_;
   mutable int stamp_ = 0;
+  mutable std::vector<int> level_, next_;  // project()'s search fronts (kept: no allocation per call)
+  // Per face: a sphere around it (centroid x, y, z and the largest corner distance, widened),
+  // and slack_ (1e-6 of the bounding box's diagonal): project() skips a face that lies
+  // farther from q than the best point so far, by more than the rounding of either distance
+  // (so the result is the one the face would have lost to anyway, bit for bit).
+  std::vector<double> sphere_;
+  double slack_ = 0;
   struct VertexTree;
   mutable std::shared_ptr<VertexTree> tree_;  // built on the first project_global
   // (project and project_global are not thread-safe: one projector per thread)
