@@ -30,13 +30,43 @@ Eigen::VectorXd GeodesicFieldSolver::field(const std::vector<int>& sources) cons
       return it->second;
     }
   }
-  Eigen::VectorXd d = heat_ ? heat_->distances(sources) : exact_->distances(sources);
+  Eigen::VectorXd d;
+  const bool shared = shared_ && sources.size() == 1;
+  if (!shared || !shared_->find(sources.front(), d)) {
+    d = heat_ ? heat_->distances(sources) : exact_->distances(sources);
+    if (shared) shared_->insert(sources.front(), d);
+  }
   if (memo) {
     const std::size_t b = static_cast<std::size_t>(d.size()) * sizeof(double);
     std::lock_guard<std::mutex> lock(memo_mutex_);
     if (memo_recording_ && memo_used_ + b <= options_.memo_bytes && memo_.emplace(sources.front(), d).second) memo_used_ += b;
   }
   return d;
+}
+
+bool SharedFieldStore::find(int source, Eigen::VectorXd& out) const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const auto it = fields_.find(source);
+  if (it == fields_.end()) return false;
+  out = it->second;
+  ++hits_;
+  return true;
+}
+
+void SharedFieldStore::insert(int source, const Eigen::VectorXd& field) {
+  const std::size_t b = static_cast<std::size_t>(field.size()) * sizeof(double);
+  std::lock_guard<std::mutex> lock(mutex_);
+  if (used_ + b <= max_bytes_ && fields_.emplace(source, field).second) used_ += b;
+}
+
+int SharedFieldStore::hits() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return hits_;
+}
+
+std::size_t SharedFieldStore::bytes_used() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return used_;
 }
 
 int GeodesicFieldSolver::memo_hits() const {

@@ -180,7 +180,7 @@ void prepare_fields(Matcher::Shape& s, const char* name, double area, const Matc
 }
 // A match's own copy of a prepared shape (PreparedShape): everything the prepare stage made,
 // and a geodesic solver of its own over the copy (its memo belongs to this match's runs).
-std::unique_ptr<Matcher::Shape> copy_prepared(const Matcher::Shape& p, const MatchOptions& o) {
+std::unique_ptr<Matcher::Shape> copy_prepared(const Matcher::Shape& p, const MatchOptions& o, std::shared_ptr<SharedFieldStore> fields) {
   auto s = std::make_unique<Matcher::Shape>();
   s->unit = p.unit;
   s->bounds = std::make_unique<GeodesicBounds>(*p.bounds);
@@ -198,6 +198,7 @@ std::unique_ptr<Matcher::Shape> copy_prepared(const Matcher::Shape& p, const Mat
   s->full_to_unit = p.full_to_unit;
   s->geodesics = std::make_unique<GeodesicFieldSolver>(s->unit, field_options(*s, o));
   s->geodesics->set_memo_recording(false);  // (as prepare_fields leaves it)
+  s->geodesics->set_shared_store(std::move(fields));
   return s;
 }
 }  // namespace
@@ -240,6 +241,9 @@ PreparedShape::PreparedShape(const Mesh& mesh, const MatchOptions& options, cons
     }
   }
   profile_ = profile.entries();
+  const GeodesicFieldOptions go = field_options(*shape_, options_);
+  if (go.memo_bytes > 0)
+    fields_ = std::make_shared<SharedFieldStore>(std::min(go.memo_bytes, std::size_t{64} * static_cast<std::size_t>(shape_->unit.V.rows()) * sizeof(double)));
 }
 
 bool PreparedShape::refine_spectrum_for(const MatchOptions& o) const {
@@ -300,7 +304,7 @@ void Matcher::stage_prepare() {
   const int limit = options_.parallel_prepare_max_vertices;
   if (source_prepared_) {  // the source's from PreparedShape (checked in the constructor)
     ProfileTimer copy(&profile_, "prepare.source.copy");
-    s_ = copy_prepared(*source_prepared_->shape_, options_);
+    s_ = copy_prepared(*source_prepared_->shape_, options_, source_prepared_->fields_);
     copy.stop();
     progress[0].store(1.0);
     t_ = make(target_, 1);

@@ -207,11 +207,14 @@ TEST_CASE("matcher: a prepared source (PreparedShape) gives the result of a matc
   MatchOptions o2t = o;
   o2t.threads = 2;
   auto prepared2 = std::make_shared<const PreparedShape>(S, o2t);
-  for (const Mesh* target : {&T, static_cast<const Mesh*>(&U)}) {
+  int round = 0;
+  for (const Mesh* target : {&T, static_cast<const Mesh*>(&U), &T}) {
+    INFO("match " << round);
     Matcher plain(S, *target, o);
     const MatchResult& a = plain.run();
-    Matcher copied(S, *target, o, target == &T ? prepared : prepared2);
+    Matcher copied(S, *target, o, round++ < 2 ? prepared : prepared2);
     const MatchResult& b = copied.run();
+    CHECK(b.fields_memoized == a.fields_memoized);
     CHECK(b.source_to_target == a.source_to_target);
     CHECK(b.target_to_source == a.target_to_source);
     CHECK(b.chosen == a.chosen);
@@ -231,6 +234,9 @@ TEST_CASE("matcher: a prepared source (PreparedShape) gives the result of a matc
     CHECK(copy_step);
     CHECK(!source_landmarks);
   }
+  // The second match from `prepared` took the source's feature fields the first one computed.
+  CHECK(prepared->shared_field_hits() >= 3);
+  CHECK(prepared2->shared_field_hits() == 0);
   // Another mesh, or options that change the prepare stage: a usage error.
   Mesh S2 = S;
   CHECK_THROWS_MATCHES(Matcher(S2, T, o, prepared), Error, Catch::Predicate<Error>([](const Error& e) { return e.kind() == ErrorKind::Usage; }));

@@ -34,6 +34,25 @@ struct GeodesicFieldOptions {
   std::size_t memo_bytes = 0;
 };
 
+// Single-source fields shared by several solvers over the same mesh, e.g. the matches of an
+// ensemble from one hub shape (matcher.h PreparedShape): each field is computed by whichever
+// solver asks first and then read by the others (two asking at once may both compute it: the
+// same values). Thread-safe; up to max_bytes of fields.
+class SharedFieldStore {
+ public:
+  explicit SharedFieldStore(std::size_t max_bytes) : max_bytes_(max_bytes) {}
+  bool find(int source, Eigen::VectorXd& out) const;
+  void insert(int source, const Eigen::VectorXd& field);
+  int hits() const;
+  std::size_t bytes_used() const;
+
+ private:
+  mutable std::mutex mutex_;
+  std::unordered_map<int, Eigen::VectorXd> fields_;
+  std::size_t max_bytes_, used_ = 0;
+  mutable int hits_ = 0;
+};
+
 // Factorizes / precomputes once per mesh; fields are then computed per source, in parallel
 // for batches.
 class GeodesicFieldSolver {
@@ -57,6 +76,10 @@ class GeodesicFieldSolver {
   // matcher keeps only its first run's feature and trilateration fields, which the second run
   // asks for again (its landmark fields are not asked for twice often enough to pay for it).
   void set_memo_recording(bool on) const;
+  // Single-source fields are also looked up in (after the memo) and added to `store`, shared
+  // with other solvers over an identical mesh and options (nullptr: none). The memo and its
+  // hits are the same as without it. Set before computing fields.
+  void set_shared_store(std::shared_ptr<SharedFieldStore> store) { shared_ = std::move(store); }
 
  private:
   const Mesh& mesh_;
@@ -68,6 +91,7 @@ class GeodesicFieldSolver {
   mutable std::size_t memo_used_ = 0;
   mutable int memo_hits_ = 0;
   mutable bool memo_recording_ = true;
+  std::shared_ptr<SharedFieldStore> shared_;
 };
 
 }  // namespace meshmatch

@@ -570,7 +570,9 @@ class Matcher {
 // are allowed), made once for several matches from the same source mesh with the same options —
 // an ensemble's hub → j matches (ensemble.h). Each Matcher given it copies it (a few MB at 5k
 // vertices, 6 MB more for the refine spectrum: each match changes its shape's per-run state and
-// geodesic memo) instead of computing them again, and returns the same result bit for bit. Immutable once
+// geodesic memo) instead of computing them again, and returns the same result bit for bit. The
+// source's feature fields, the same in every match, are shared too (the first match to need one
+// computes it; up to 64 fields where MatchOptions::field_memo_max_vertices allows a memo). Immutable once
 // made; may be shared by matches on several threads. `mesh` must outlive it and stay unchanged;
 // a Matcher given it for another mesh (checked by address and size) or with options that change
 // the prepare stage throws ErrorKind::Usage. progress(fraction) may cancel (ErrorKind::Cancelled).
@@ -582,6 +584,8 @@ class PreparedShape {
   PreparedShape& operator=(const PreparedShape&) = delete;
   // The seconds it took (the prepare.source.* steps of a match that prepares it itself).
   const std::vector<ProfileEntry>& profile() const { return profile_; }
+  // Fields the matches given it took from its shared store so far.
+  int shared_field_hits() const { return fields_ ? fields_->hits() : 0; }
 
  private:
   friend class Matcher;
@@ -590,6 +594,9 @@ class PreparedShape {
   MatchOptions options_;  // (those the prepare stage reads: PreparedShape::compatible)
   std::unique_ptr<Matcher::Shape> shape_;
   SpectralShape refine_spectrum_;  // (empty without MatchOptions::refine)
+  // The fields the matches compute on this shape (its feature points' of both feature-set
+  // runs, the same in every match), shared: each computed by the first match that asks.
+  std::shared_ptr<SharedFieldStore> fields_;
   std::vector<ProfileEntry> profile_;
   bool compatible(const Mesh& mesh, const MatchOptions& o) const;
   // Whether refine_spectrum_ is the one a match with options o computes for its source.
