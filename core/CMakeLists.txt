@@ -70,6 +70,11 @@ add_library(meshmatch_core STATIC
   src/util/memory_estimate.cpp
   src/util/profile.cpp)
 add_library(meshmatch::core ALIAS meshmatch_core)
+# The exact geodesics' square roots need no errno (their arguments are never negative, and no
+# caller reads errno): without the check GCC inlines sqrtsd alone. The same distances bit for bit,
+# ~4 % less time per field natively (bench/README "Speed"); clang's WASM target has no errno
+# for them already.
+set_source_files_properties(src/geodesic/exact_geodesic.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 set_target_properties(meshmatch_core PROPERTIES EXPORT_NAME core)
 target_include_directories(meshmatch_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
