@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <chrono>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -183,6 +184,9 @@ std::vector<int> nearest(const RowMat& data, const RowMat& queries) {
   return nearest(tree, queries);
 }
 
+}  // namespace
+
+namespace detail {
 // nearest(data, queries) by a scan, for few queries against points that move every iteration
 // (the moved source embedding, Eq. 5.28), warm-started from `out` (the previous iteration's
 // answers, if it holds one per query): each squared distance is summed exactly as nanoflann's L2
@@ -191,7 +195,15 @@ std::vector<int> nearest(const RowMat& data, const RowMat& queries) {
 // lowest index wins — the k-d tree's exact answers, without building one per iteration (the
 // warm start's small bound drops most points after their first four coordinates, the largest
 // ones of the embedding).
-void nearest_scan(const RowMat& data, const RowMat& queries, std::vector<int>& out) {
+//
+// The points are visited outward from the query along their first coordinate (sorted by it
+// once per call): a point whose first term alone, fl((q₀ − x₀)²), exceeds the best distance so
+// far cannot win or tie (the sum only adds non-negative terms, and rounding is monotone, so it
+// never falls below its first term), and neither can any point farther along that coordinate,
+// so each direction stops there. The answer is the lexicographic minimum of (distance, index)
+// over all points whatever the visiting order: the same as the full scan, bit for bit. (NaN
+// coordinates: the full scan.)
+void nearest_scan(const RowMatrix& data, const RowMatrix& queries, std::vector<int>& out) {
   const Eigen::Index n = data.rows(), dim = data.cols();
   const bool warm = static_cast<Eigen::Index>(out.size()) == queries.rows();
   if (!warm) out.assign(static_cast<std::size_t>(queries.rows()), 0);
@@ -209,19 +221,43 @@ void nearest_scan(const RowMat& data, const RowMat& queries, std::vector<int>& o
     }
     return r;
   };
+  // (first coordinate, index), ascending; empty where a first coordinate is NaN
+  std::vector<std::pair<double, Eigen::Index>> axis;
+  if (dim > 0 && data.col(0).allFinite()) {
+    axis.resize(static_cast<std::size_t>(n));
+    for (Eigen::Index p = 0; p < n; ++p) axis[static_cast<std::size_t>(p)] = {data(p, 0), p};
+    std::sort(axis.begin(), axis.end());
+  }
   for (Eigen::Index i = 0; i < queries.rows(); ++i) {
     const double* q = queries.row(i).data();
     Eigen::Index arg = warm ? out[static_cast<std::size_t>(i)] : 0;
     double best = distance(q, data.row(arg).data(), std::numeric_limits<double>::infinity());
-    for (Eigen::Index p = 0; p < n; ++p) {
+    auto consider = [&](Eigen::Index p) {
       const double r = distance(q, data.row(p).data(), best);
       if (r < best || (r == best && p < arg)) best = r, arg = p;
+    };
+    if (axis.empty() || !std::isfinite(q[0])) {
+      for (Eigen::Index p = 0; p < n; ++p) consider(p);
+    } else {
+      const double q0 = q[0];
+      const std::size_t mid = static_cast<std::size_t>(
+          std::lower_bound(axis.begin(), axis.end(), q0, [](const std::pair<double, Eigen::Index>& a, double v) { return a.first < v; }) - axis.begin());
+      for (std::size_t j = mid; j < axis.size(); ++j) {
+        const double e = q0 - axis[j].first;
+        if (e * e > best) break;
+        consider(axis[j].second);
+      }
+      for (std::size_t j = mid; j-- > 0;) {
+        const double e = q0 - axis[j].first;
+        if (e * e > best) break;
+        consider(axis[j].second);
+      }
     }
     out[static_cast<std::size_t>(i)] = static_cast<int>(arg);
   }
 }
 
-}  // namespace
+}  // namespace detail
 
 std::vector<int> farthest_point_samples(const Eigen::MatrixXd& E, int count, std::uint64_t seed) {
   const int n = static_cast<int>(E.rows());
@@ -395,7 +431,7 @@ AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, 
       moved_all.noalias() = Gs * res.B.transpose();
       moved_all.rowwise() += res.t.transpose();
       const std::vector<int> fwd = nearest(*m.target_tree, Ss);
-      nearest_scan(moved_all, St, bwd);
+      detail::nearest_scan(moved_all, St, bwd);
       for (std::size_t i = 0; i < fwd.size(); ++i) C1.emplace_back(res.samples_source[i], fwd[i]);
       for (std::size_t j = 0; j < bwd.size(); ++j) C1.emplace_back(bwd[j], res.samples_target[j]);
     } else {

@@ -108,4 +108,13 @@ Eigen::MatrixXd functional_map_from_points(const SpectralShape& M, const Spectra
 // Farthest-point sampling in an embedding (Euclidean distance between rows).
 std::vector<int> farthest_point_samples(const Eigen::MatrixXd& embedding, int count, std::uint64_t seed);
 
+namespace detail {
+using RowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+// For each query row, the index of the nearest data row (squared distances summed as
+// nanoflann's L2 metric does; ties: the lowest index), warm-started from `out` where it holds
+// one index per query — the k-d tree's exact answers, for points that move every iteration
+// (GreenAligner::solve, match_to_all). Exposed for the tests.
+void nearest_scan(const RowMatrix& data, const RowMatrix& queries, std::vector<int>& out);
+}  // namespace detail
+
 }  // namespace meshmatch
