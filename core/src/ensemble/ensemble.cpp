@@ -1,10 +1,10 @@
 #include <meshmatch/ensemble/ensemble.h>
 
 #include <algorithm>
-#include <memory>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <string>
 
 #include <meshmatch/ensemble/surface_projection.h>

@@ -1,12 +1,12 @@
 #include <meshmatch/ensemble/part_ensemble.h>
 
 #include <algorithm>
-#include <memory>
 #include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
 #include <map>
+#include <memory>
 #include <string>
 #include <thread>
 #include <tuple>

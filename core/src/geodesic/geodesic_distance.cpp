@@ -64,11 +64,6 @@ int SharedFieldStore::hits() const {
   return hits_;
 }
 
-std::size_t SharedFieldStore::bytes_used() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return used_;
-}
-
 int GeodesicFieldSolver::memo_hits() const {
   std::lock_guard<std::mutex> lock(memo_mutex_);
   return memo_hits_;

@@ -23,8 +23,10 @@ namespace meshmatch {
 
 struct Matcher::Shape {
   Mesh unit;  // scaled to unit area, so that geodesic scales agree between the shapes
-  std::unique_ptr<GeodesicFieldSolver> geodesics;
-  std::unique_ptr<GeodesicBounds> bounds;
+  // (Shared pointers so that a PreparedShape's copy can copy a Shape whole: copy_prepared then
+  // gives the copy a solver of its own; the bounds are immutable and shared.)
+  std::shared_ptr<GeodesicFieldSolver> geodesics;
+  std::shared_ptr<const GeodesicBounds> bounds;
   SpectralShape spectrum;
   std::vector<int> samples;  // PMF samples: the feature points first, then farthest points
   Eigen::MatrixXd sample_distances;  // d_min between the samples (Eq. 3.3)

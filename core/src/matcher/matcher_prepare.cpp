@@ -178,25 +178,12 @@ void prepare_fields(Matcher::Shape& s, const char* name, double area, const Matc
     throw Error(e.kind(), std::string("the ") + name + ": " + e.what());
   }
 }
-// A match's own copy of a prepared shape (PreparedShape): everything the prepare stage made,
-// and a geodesic solver of its own over the copy (its memo belongs to this match's runs).
+// A match's own copy of a prepared shape (PreparedShape): everything the prepare stage made
+// (the bounds shared, they are immutable), and a geodesic solver of its own over the copy (its
+// memo belongs to this match's runs; `fields` is the store shared by all the copies).
 std::unique_ptr<Matcher::Shape> copy_prepared(const Matcher::Shape& p, const MatchOptions& o, std::shared_ptr<SharedFieldStore> fields) {
-  auto s = std::make_unique<Matcher::Shape>();
-  s->unit = p.unit;
-  s->bounds = std::make_unique<GeodesicBounds>(*p.bounds);
-  s->spectrum = p.spectrum;
-  s->method = p.method;
-  s->winding = p.winding;
-  s->curvature = p.curvature;
-  s->point_cloud_faces = p.point_cloud_faces;
-  s->part = p.part;
-  s->faces_reoriented = p.faces_reoriented;
-  s->welded = p.welded;
-  s->simplified_from = p.simplified_from;
-  s->full_to_input = p.full_to_input;
-  s->full_from_input = p.full_from_input;
-  s->full_to_unit = p.full_to_unit;
-  s->geodesics = std::make_unique<GeodesicFieldSolver>(s->unit, field_options(*s, o));
+  auto s = std::make_unique<Matcher::Shape>(p);
+  s->geodesics = std::make_shared<GeodesicFieldSolver>(s->unit, field_options(*s, o));
   s->geodesics->set_memo_recording(false);  // (as prepare_fields leaves it)
   s->geodesics->set_shared_store(std::move(fields));
   return s;

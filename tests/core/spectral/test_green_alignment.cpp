@@ -256,55 +256,55 @@ TEST_CASE("green alignment: the moved points' nearest-neighbour scan gives the b
   // same sums: groups of four, then the rest), cold or warm-started, with duplicate points (ties)
   // and a NaN coordinate (then the full scan).
   for (const int dim : {2, 5, 19}) {  // (in few dimensions the first coordinate often decides)
-  INFO("dimension " << dim);
-  std::mt19937 rng(5);
-  std::normal_distribution<double> g(0.0, 1.0);
-  const int n = 600, queries = 80;
-  detail::RowMatrix data(n, dim), Q(queries, dim);
-  for (int p = 0; p < n; ++p)
-    for (int k = 0; k < dim; ++k) data(p, k) = g(rng) / (1.0 + 0.1 * k);
-  for (int p = 0; p < 40; ++p) data.row(n - 1 - p) = data.row(p);  // duplicates: ties
-  for (int i = 0; i < queries; ++i) {
-    Q.row(i) = data.row(i % 4 == 0 ? i * 3 % n : i * 7 % n);  // every fourth exactly on a point
-    if (i % 4 != 0)
-      for (int k = 0; k < dim; ++k) Q(i, k) += 0.3 * g(rng);
-  }
-  auto brute = [&](const detail::RowMatrix& D, const detail::RowMatrix& Qs) {
-    std::vector<int> out;
-    for (int i = 0; i < Qs.rows(); ++i) {
-      double best = std::numeric_limits<double>::infinity();
-      int arg = -1;
-      for (int p = 0; p < D.rows(); ++p) {
-        double r = 0;
-        int k = 0;
-        for (; k + 3 < dim; k += 4) {
-          const double e0 = Qs(i, k) - D(p, k), e1 = Qs(i, k + 1) - D(p, k + 1), e2 = Qs(i, k + 2) - D(p, k + 2), e3 = Qs(i, k + 3) - D(p, k + 3);
-          r += e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3;
-        }
-        for (; k < dim; ++k) r += (Qs(i, k) - D(p, k)) * (Qs(i, k) - D(p, k));
-        if (r < best) best = r, arg = p;
-      }
-      out.push_back(arg);
+    INFO("dimension " << dim);
+    std::mt19937 rng(5);
+    std::normal_distribution<double> g(0.0, 1.0);
+    const int n = 600, queries = 80;
+    detail::RowMatrix data(n, dim), Q(queries, dim);
+    for (int p = 0; p < n; ++p)
+      for (int k = 0; k < dim; ++k) data(p, k) = g(rng) / (1.0 + 0.1 * k);
+    for (int p = 0; p < 40; ++p) data.row(n - 1 - p) = data.row(p);  // duplicates: ties
+    for (int i = 0; i < queries; ++i) {
+      Q.row(i) = data.row(i % 4 == 0 ? i * 3 % n : i * 7 % n);  // every fourth exactly on a point
+      if (i % 4 != 0)
+        for (int k = 0; k < dim; ++k) Q(i, k) += 0.3 * g(rng);
     }
-    return out;
-  };
-  const std::vector<int> want = brute(data, Q);
-  std::vector<int> cold;
-  detail::nearest_scan(data, Q, cold);
-  CHECK(cold == want);
-  std::vector<int> warm(static_cast<std::size_t>(queries));
-  for (int i = 0; i < queries; ++i) warm[static_cast<std::size_t>(i)] = (i * 13) % n;  // a poor warm start
-  detail::nearest_scan(data, Q, warm);
-  CHECK(warm == want);
-  std::vector<int> again = want;  // warm from the answer itself, the ties' higher copies included
-  for (int i = 0; i < queries; ++i)
-    if (want[static_cast<std::size_t>(i)] < 40) again[static_cast<std::size_t>(i)] = n - 1 - want[static_cast<std::size_t>(i)];
-  detail::nearest_scan(data, Q, again);
-  CHECK(again == want);
-  detail::RowMatrix bad = data;
-  bad(7, 0) = std::numeric_limits<double>::quiet_NaN();
-  std::vector<int> with_nan;
-  detail::nearest_scan(bad, Q, with_nan);
-  CHECK(with_nan == brute(bad, Q));
+    auto brute = [&](const detail::RowMatrix& D, const detail::RowMatrix& Qs) {
+      std::vector<int> out;
+      for (int i = 0; i < Qs.rows(); ++i) {
+        double best = std::numeric_limits<double>::infinity();
+        int arg = -1;
+        for (int p = 0; p < D.rows(); ++p) {
+          double r = 0;
+          int k = 0;
+          for (; k + 3 < dim; k += 4) {
+            const double e0 = Qs(i, k) - D(p, k), e1 = Qs(i, k + 1) - D(p, k + 1), e2 = Qs(i, k + 2) - D(p, k + 2), e3 = Qs(i, k + 3) - D(p, k + 3);
+            r += e0 * e0 + e1 * e1 + e2 * e2 + e3 * e3;
+          }
+          for (; k < dim; ++k) r += (Qs(i, k) - D(p, k)) * (Qs(i, k) - D(p, k));
+          if (r < best) best = r, arg = p;
+        }
+        out.push_back(arg);
+      }
+      return out;
+    };
+    const std::vector<int> want = brute(data, Q);
+    std::vector<int> cold;
+    detail::nearest_scan(data, Q, cold);
+    CHECK(cold == want);
+    std::vector<int> warm(static_cast<std::size_t>(queries));
+    for (int i = 0; i < queries; ++i) warm[static_cast<std::size_t>(i)] = (i * 13) % n;  // a poor warm start
+    detail::nearest_scan(data, Q, warm);
+    CHECK(warm == want);
+    std::vector<int> again = want;  // warm from the answer itself, the ties' higher copies included
+    for (int i = 0; i < queries; ++i)
+      if (want[static_cast<std::size_t>(i)] < 40) again[static_cast<std::size_t>(i)] = n - 1 - want[static_cast<std::size_t>(i)];
+    detail::nearest_scan(data, Q, again);
+    CHECK(again == want);
+    detail::RowMatrix bad = data;
+    bad(7, 0) = std::numeric_limits<double>::quiet_NaN();
+    std::vector<int> with_nan;
+    detail::nearest_scan(bad, Q, with_nan);
+    CHECK(with_nan == brute(bad, Q));
   }
 }

@@ -44,7 +44,6 @@ class SharedFieldStore {
   bool find(int source, Eigen::VectorXd& out) const;
   void insert(int source, const Eigen::VectorXd& field);
   int hits() const;
-  std::size_t bytes_used() const;
 
  private:
   mutable std::mutex mutex_;
