@@ -4,7 +4,8 @@ include(Catch)
 file(GLOB_RECURSE MESHMATCH_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/core/*.cpp)
 add_executable(meshmatch_tests ${MESHMATCH_TEST_SOURCES})
 target_link_libraries(meshmatch_tests PRIVATE meshmatch_core Catch2::Catch2)
-target_include_directories(meshmatch_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/core)
+target_include_directories(meshmatch_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/core
+  ${PROJECT_SOURCE_DIR}/core/src)  # (the library's internal headers, e.g. util/kd_nearest.h)
 target_compile_definitions(meshmatch_tests PRIVATE
   MESHMATCH_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   MESHMATCH_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"

@@ -8,17 +8,17 @@
 #include <numeric>
 #include <string>
 
-#include <nanoflann.hpp>
-
 #include <meshmatch/util/error.h>
 #include <meshmatch/util/parallel.h>
+
+#include "../util/kd_nearest.h"
 
 namespace meshmatch {
 
 namespace {
 
-using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-using KDTree = nanoflann::KDTreeEigenMatrixAdaptor<RowMat, -1, nanoflann::metric_L2, true>;
+using RowMat = detail::KdRowMatrix;
+using KDTree = detail::KdTree;
 
 // The rows of F restricted to the columns `use`; +inf (a vertex its anchor cannot reach) becomes
 // `far`, on both shapes alike, so unreachable parts stay apart from reachable ones.
@@ -46,18 +46,18 @@ double largest_finite(const M& F) {
 }
 
 // For each query row: the nearest data row, unless the current one (`current`, may be empty)
-// is within `tolerance` RMS per column of it.
+// is within `tolerance` RMS per column of it. The current row seeds the search (kd_nearest.h:
+// the same answer, except that of rows at exactly the current one's distance it is kept; the
+// current map is mostly right, so most of the tree is pruned at once).
 std::vector<int> nearest_rows(const RowMat& data, const RowMat& queries, const std::vector<int>& current, double tolerance) {
   KDTree tree(static_cast<std::size_t>(data.cols()), std::cref(data), 10);
   std::vector<int> out(static_cast<std::size_t>(queries.rows()));
   const double dims = static_cast<double>(std::max<Eigen::Index>(1, data.cols()));
   parallel_for(static_cast<int>(queries.rows()), 0, [&](int q) {
-    Eigen::Index idx = 0;
     double dist = 0;  // squared
-    tree.query(queries.row(q).data(), 1, &idx, &dist);
-    int pick = static_cast<int>(idx);
-    if (!current.empty() && tolerance > 0) {
-      const int c = current[static_cast<std::size_t>(q)];
+    const int c = current.empty() ? -1 : current[static_cast<std::size_t>(q)];
+    int pick = static_cast<int>(detail::kd_nearest(tree, queries.row(q).data(), c, &dist));
+    if (c >= 0 && tolerance > 0) {
       const double now = std::sqrt((data.row(c) - queries.row(q)).squaredNorm() / dims);
       if (now <= std::sqrt(std::max(0.0, dist) / dims) + tolerance) pick = c;
     }

@@ -6,17 +6,18 @@
 #include <cmath>
 #include <limits>
 #include <memory>
-#include <nanoflann.hpp>
 #include <random>
 
 #include <meshmatch/util/error.h>
 #include <meshmatch/util/parallel.h>
 
+#include "../util/kd_nearest.h"
+
 namespace meshmatch {
 
 namespace {
 
-using RowMat = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using RowMat = detail::KdRowMatrix;
 
 // Σ w (aᵀx + c)² accumulated as normal equations over x = [vec_row(B); t; t̃].
 struct Normal {
@@ -166,7 +167,7 @@ const Eigen::VectorXd& solve_normal(const Normal& N, const std::vector<char>& ac
   return w.x;
 }
 
-using KDTree = nanoflann::KDTreeEigenMatrixAdaptor<RowMat, -1, nanoflann::metric_L2, true>;
+using KDTree = detail::KdTree;
 
 std::vector<int> nearest(const KDTree& tree, const RowMat& queries) {
   std::vector<int> out(static_cast<std::size_t>(queries.rows()));
@@ -330,18 +331,21 @@ GreenAligner::GreenAligner(GreenAligner&&) noexcept = default;
 GreenAligner& GreenAligner::operator=(GreenAligner&&) noexcept = default;
 
 namespace {
-// nearest() over the rows of `queries`, on `threads` threads (parallel_for; same results).
+// nearest() over the rows of `queries` (the dense maps: every vertex), in chunks of 512 rows on
+// `threads` threads (parallel_for; the same results for any thread count). Each query is seeded
+// with the previous row's answer in its chunk (kd_nearest.h: the same points but where another
+// lies at exactly that distance): a mesh's consecutive vertices are mostly near each other, so
+// the seed's radius prunes most of the tree at once.
 std::vector<int> nearest_parallel(const KDTree& tree, const RowMat& queries, int threads) {
-  if (threads == 1) return nearest(tree, queries);
   std::vector<int> out(static_cast<std::size_t>(queries.rows()));
   const int chunk = 512, chunks = static_cast<int>((queries.rows() + chunk - 1) / chunk);
   parallel_for(chunks, threads, [&](int c) {
-    const Eigen::Index end = std::min<Eigen::Index>(queries.rows(), static_cast<Eigen::Index>(c + 1) * chunk);
-    for (Eigen::Index i = static_cast<Eigen::Index>(c) * chunk; i < end; ++i) {
-      Eigen::Index idx = 0;
-      double dist = 0;
-      tree.query(queries.row(i).data(), 1, &idx, &dist);
-      out[static_cast<std::size_t>(i)] = static_cast<int>(idx);
+    const Eigen::Index begin = static_cast<Eigen::Index>(c) * chunk;
+    const Eigen::Index end = std::min<Eigen::Index>(queries.rows(), begin + chunk);
+    Eigen::Index seed = -1;
+    for (Eigen::Index i = begin; i < end; ++i) {
+      seed = detail::kd_nearest(tree, queries.row(i).data(), seed);
+      out[static_cast<std::size_t>(i)] = static_cast<int>(seed);
     }
   });
   return out;
@@ -422,6 +426,7 @@ AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, 
   NormalWorkspace work;
   RowMat moved_all(Gs.rows(), d);  // (match_to_all) the moved source embedding
   std::vector<int> bwd;            // and the target samples' nearest points in it
+  std::vector<int> fwd;            // (match_to_all) the moved source samples' nearest target points
   for (int it = 1; it <= opt.iterations; ++it) {
     // Eq. 5.28 between the sample sets, both directions.
     for (std::size_t i = 0; i < res.samples_source.size(); ++i)
@@ -430,7 +435,11 @@ AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, 
     if (opt.match_to_all) {
       moved_all.noalias() = Gs * res.B.transpose();
       moved_all.rowwise() += res.t.transpose();
-      const std::vector<int> fwd = nearest(*m.target_tree, Ss);
+      // Each seeded with its previous answer (kd_nearest.h: the same points but where another
+      // lies at exactly the previous one's distance).
+      fwd.resize(static_cast<std::size_t>(Ss.rows()), -1);
+      for (Eigen::Index i = 0; i < Ss.rows(); ++i)
+        fwd[static_cast<std::size_t>(i)] = static_cast<int>(detail::kd_nearest(*m.target_tree, Ss.row(i).data(), fwd[static_cast<std::size_t>(i)]));
       detail::nearest_scan(moved_all, St, bwd);
       for (std::size_t i = 0; i < fwd.size(); ++i) C1.emplace_back(res.samples_source[i], fwd[i]);
       for (std::size_t j = 0; j < bwd.size(); ++j) C1.emplace_back(bwd[j], res.samples_target[j]);
