@@ -4,7 +4,14 @@
 // optimization, and the three model measures.
 //
 //   meshmatch_bench_ensemble [--collections a,b,…] [--iterations K] [--regularizer graph|cotan] [--weight W]
-//                            [--max-pairs N] [--data DIR] [--out DIR]
+//                            [--max-pairs N] [--data DIR] [--out DIR] [--sync R [--pair-maps DIR]]
+//
+// --sync R: every pair matched (as the ensemble's hub = −1 does), then R rounds of map
+// synchronization (map_synchronization.h); the table then compares, from input 0, the direct
+// maps and the synchronized ones, each before and after the optimization (given maps).
+// --pair-maps DIR: the pairwise maps are read from DIR/<collection>/<a>-<b>.pts where present
+// (vertex-to-point, `meshmatch match --out-points`; both directions of each match), else
+// matched and written there.
 //
 // Collections (the first mesh is the hub; names in ../shared/data):
 //   fourleg   SHREC'07 381–388 (different four-legged animals; sparse landmarks)
@@ -30,8 +37,10 @@
 #include <vector>
 
 #include <meshmatch/ensemble/ensemble.h>
+#include <meshmatch/ensemble/map_synchronization.h>
 #include <meshmatch/io/mesh_io.h>
 #include <meshmatch/maps/map_evaluation.h>
+#include <meshmatch/matcher/matcher.h>
 
 using namespace meshmatch;
 
@@ -76,7 +85,16 @@ struct Scores {
   double mean = 0, under = 0;
 };
 
+Scores evaluate_points(const Collection& c, const std::string& data, const std::vector<Mesh>& in,
+                       const std::vector<std::vector<SurfacePoint>>& from0, int max_pairs);
+
 Scores evaluate(const Collection& c, const std::string& data, const std::vector<Mesh>& in, const EnsembleModel& E, int max_pairs) {
+  return evaluate_points(c, data, in, E.map_points, max_pairs);
+}
+
+// from0[j]: input 0's vertices as points on input j (j ≥ 1).
+Scores evaluate_points(const Collection& c, const std::string& data, const std::vector<Mesh>& in,
+                       const std::vector<std::vector<SurfacePoint>>& from0, int max_pairs) {
   Scores s;
   const int n = static_cast<int>(in.size());
   MapEvaluationOptions eo;
@@ -92,11 +110,54 @@ Scores evaluate(const Collection& c, const std::string& data, const std::vector<
                                     read_vertex_ids(d + c.shapes[static_cast<std::size_t>(j)] + ".vts",
                                                     static_cast<int>(in[static_cast<std::size_t>(j)].V.rows()), base));
     }
-    const MapEvaluation m = evaluate_point_map(in[static_cast<std::size_t>(j)], E.map_points[static_cast<std::size_t>(j)], gt, eo);
+    const MapEvaluation m = evaluate_point_map(in[static_cast<std::size_t>(j)], from0[static_cast<std::size_t>(j)], gt, eo);
     s.mean += m.mean / (n - 1);
     s.under += m.fraction_below_025 / (n - 1);
   }
   return s;
+}
+
+bool read_points(const std::string& path, Eigen::Index count, const Mesh& on, std::vector<SurfacePoint>& out) {
+  std::ifstream f(path);
+  if (!f) return false;
+  out.clear();
+  SurfacePoint p;
+  while (f >> p.face >> p.b[0] >> p.b[1] >> p.b[2]) {
+    if (p.face < 0 || p.face >= on.F.rows()) return false;
+    out.push_back(p);
+  }
+  return static_cast<Eigen::Index>(out.size()) == count;
+}
+
+void write_points(const std::string& path, const std::vector<SurfacePoint>& pts) {
+  std::ofstream f(path);
+  f.precision(17);
+  for (const SurfacePoint& p : pts) f << p.face << ' ' << p.b[0] << ' ' << p.b[1] << ' ' << p.b[2] << '\n';
+}
+
+// Every ordered pair's vertex-to-point map (both directions of each match), cached in dir.
+std::vector<std::vector<std::vector<SurfacePoint>>> pair_maps(const Collection& c, const std::vector<Mesh>& in, const std::string& dir,
+                                                              double& seconds) {
+  const std::size_t n = in.size();
+  std::vector<std::vector<std::vector<SurfacePoint>>> P(n, std::vector<std::vector<SurfacePoint>>(n));
+  const auto t0 = std::chrono::steady_clock::now();
+  for (std::size_t a = 0; a < n; ++a)
+    for (std::size_t b = a + 1; b < n; ++b) {
+      const std::string ab = dir.empty() ? "" : dir + "/" + c.name + "/" + c.shapes[a] + "-" + c.shapes[b] + ".pts";
+      const std::string ba = dir.empty() ? "" : dir + "/" + c.name + "/" + c.shapes[b] + "-" + c.shapes[a] + ".pts";
+      if (!dir.empty() && read_points(ab, in[a].V.rows(), in[b], P[a][b]) && read_points(ba, in[b].V.rows(), in[a], P[b][a])) continue;
+      Matcher M(in[a], in[b], MatchOptions{});
+      const MatchResult& r = M.run();
+      P[a][b] = r.source_to_target_points;
+      P[b][a] = r.target_to_source_points;
+      if (!dir.empty()) {
+        (void)std::system(("mkdir -p '" + dir + "/" + c.name + "'").c_str());
+        write_points(ab, P[a][b]);
+        write_points(ba, P[b][a]);
+      }
+    }
+  seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return P;
 }
 
 }  // namespace
@@ -104,7 +165,8 @@ Scores evaluate(const Collection& c, const std::string& data, const std::vector<
 int main(int argc, char** argv) {
   std::string data = std::string(MESHMATCH_SOURCE_DIR) + "/../shared/data", out = std::string(MESHMATCH_SOURCE_DIR) + "/bench/out";
   std::string only;
-  int iterations = -1, max_pairs = 500;
+  int iterations = -1, max_pairs = 500, sync = 0;
+  std::string pair_dir;
   EnsembleOptions::Regularizer reg = EnsembleOptions{}.regularizer;
   double weight = -1;
   for (int i = 1; i < argc; ++i) {
@@ -115,13 +177,22 @@ int main(int argc, char** argv) {
     else if (a == "--regularizer" && i + 1 < argc) reg = std::string(argv[++i]) == "cotan" ? EnsembleOptions::Regularizer::Cotan : EnsembleOptions::Regularizer::Graph;
     else if (a == "--weight" && i + 1 < argc) weight = std::atof(argv[++i]);
     else if (a == "--data" && i + 1 < argc) data = argv[++i];
+    else if (a == "--sync" && i + 1 < argc) sync = std::atoi(argv[++i]);
+    else if (a == "--pair-maps" && i + 1 < argc) pair_dir = argv[++i];
     else if (a == "--out" && i + 1 < argc) out = argv[++i];
     else {
-      std::cerr << "usage: meshmatch_bench_ensemble [--collections a,b] [--iterations K] [--max-pairs N] [--data DIR] [--out DIR]\n";
+      std::cerr << "usage: meshmatch_bench_ensemble [--collections a,b] [--iterations K] [--max-pairs N] [--data DIR] [--out DIR]"
+                   " [--sync R [--pair-maps DIR]]\n";
       return 2;
     }
   }
   std::ostringstream md;
+  if (sync > 0) {
+    md << "| collection | split | N | direct: mean error ×100 → optimized | <0.25 | synchronized (" << sync
+       << " rounds): mean error ×100 → optimized | <0.25 | changed per round | compactness(d) direct → synchronized, optimized | s match / sync |\n"
+          "|---|---|---|---|---|---|---|---|---|---|\n";
+    std::cout << md.str() << std::flush;
+  } else
   md << "| collection | split | N | mean error ×100 before → after | <0.25 before → after | compactness(d) before → after | "
         "generalization(d) | specificity(d) | d | s match / optimize |\n|---|---|---|---|---|---|---|---|---|---|\n";
   std::cout << md.str() << std::flush;
@@ -139,6 +210,37 @@ int main(int argc, char** argv) {
       }
     }
     if (!ok) continue;
+    if (sync > 0) {
+      double match_s = 0;
+      const auto P = pair_maps(c, in, pair_dir, match_s);
+      const std::vector<Mesh> unit = unit_area_inputs(in);
+      MapSynchronizationOptions so;
+      so.rounds = sync;
+      const auto t1 = std::chrono::steady_clock::now();
+      const MapSynchronizationResult S = synchronize_maps(unit, P, so);
+      const double sync_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+      std::vector<std::vector<SurfacePoint>> direct = P[0], synced = S.maps[0];
+      EnsembleBuildOptions o;
+      if (iterations >= 0) o.optimization.iterations = iterations;
+      o.optimization.regularizer = reg;
+      if (weight >= 0) (reg == EnsembleOptions::Regularizer::Cotan ? o.optimization.cotan_weight : o.optimization.laplacian_weight) = weight;
+      o.model.specificity_samples = 1000;
+      const EnsembleModel Ed = build_ensemble(in, o, &direct), Es = build_ensemble(in, o, &synced);
+      const Scores d0 = evaluate_points(c, data, in, direct, max_pairs), d1 = evaluate(c, data, in, Ed, max_pairs);
+      const Scores s0 = evaluate_points(c, data, in, synced, max_pairs), s1 = evaluate(c, data, in, Es, max_pairs);
+      const int dm = std::min<int>(3, static_cast<int>(in.size()) - 2);
+      const std::size_t k = static_cast<std::size_t>(std::max(dm, 1) - 1);
+      std::string changed;
+      for (double x : S.changed) changed += (changed.empty() ? "" : ", ") + std::to_string(x).substr(0, 5);
+      char row[768];
+      std::snprintf(row, sizeof row, "| %s | %s | %zu | %.2f → %.2f | %.3f → %.3f | %.2f → %.2f | %.3f → %.3f | %s | %.4f → %.4f, %.4f | %.0f / %.1f |\n",
+                    c.name.c_str(), c.tuned ? "tuned" : "held out", in.size(), d0.mean * 100, d1.mean * 100, d0.under, d1.under,
+                    s0.mean * 100, s1.mean * 100, s0.under, s1.under, changed.c_str(), Ed.initial.compactness[k], Es.initial.compactness[k],
+                    Es.model.compactness[k], match_s, sync_s);
+      std::cout << row << std::flush;
+      md << row;
+      continue;
+    }
     EnsembleBuildOptions o;
     o.hub = 0;
     o.optimize = false;

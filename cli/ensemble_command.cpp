@@ -123,7 +123,7 @@ int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const Ens
 
 int cmd_ensemble(int argc, char** argv) {
   const Args a = parse(argc, argv, {"--hub", "--maps", "--modes", "--iterations", "--seed", "--out", "--weld", "--max-vertices", "--boundary-rounds", "--part-init",
-                        "--concurrent-matches"},
+                        "--concurrent-matches", "--sync-rounds"},
                        {"--one-feature-set", "--no-refine", "--parts", "--keep-boundaries", "--landmarks"});
   const int n = static_cast<int>(a.positional.size());
   if (n < 3) throw Error(ErrorKind::Usage, "ensemble needs at least 3 meshes (got " + std::to_string(n) + ")");
@@ -134,6 +134,10 @@ int cmd_ensemble(int argc, char** argv) {
   if (a.options.count("--hub")) {
     const std::string& h = a.options.at("--hub");
     o.hub = h == "auto" ? -1 : static_cast<int>(parse_int(h, "--hub", 0, n - 1));
+  }
+  if (a.options.count("--sync-rounds")) {
+    if (o.hub != -1) throw Error(ErrorKind::Usage, "--sync-rounds needs --hub auto (every pair matched)");
+    o.synchronize.rounds = static_cast<int>(parse_int(a.options.at("--sync-rounds"), "--sync-rounds", 0, 20));
   }
   if (a.options.count("--iterations")) o.optimization.iterations = static_cast<int>(parse_int(a.options.at("--iterations"), "--iterations", 0, 10000));
   if (a.options.count("--seed")) o.model.seed = static_cast<std::uint64_t>(parse_int(a.options.at("--seed"), "--seed", 0, 1LL << 62));
@@ -246,6 +250,7 @@ int cmd_ensemble(int argc, char** argv) {
              {"generalization", M.generalization},
              {"specificity", M.specificity},
              {"energy", E.optimization.energy},
+             {"synchronization", E.synchronization_changed},
              {"initial", measures(E.initial)},
              {"seconds", {{"match", E.seconds_match}, {"optimize", E.seconds_optimize}, {"model", E.seconds_model},
                           {"maps", E.seconds_maps}, {"total", total}}},

@@ -68,6 +68,8 @@ const char* kUsage =
     "                  (a compact shape space over >= 3 meshes: DIR/maps/<j>.txt, DIR/points/<j>.txt from\n"
     "                   MESH1 to input j, DIR/model.glb (mean + one morph target per mode), DIR/model.json)\n"
     "                  [--concurrent-matches N]  (initial matches side by side, one thread each; 0: one per core (default), 1: one after the other)\n"
+    "                  [--sync-rounds R]  (with --hub auto: every pair matched, then R rounds (default 2, 0: off) making the maps\n"
+    "                   consistent: per point the consensus of the direct map and the compositions through the other inputs)\n"
     "                  [--parts] [--boundary-rounds R] [--part-init matcher|rigid] [--keep-boundaries] [--landmarks]  (part-based, thesis 4.4: reads MESH.parts, one part type\n"
     "                   per face line; --landmarks: MESH.landmarks, one vertex per line, line k = landmark k, -1: absent;\n"
     "                   adds DIR/parts/<i>.parts (optimized segmentation), DIR/part_models/<t>.glb,\n"

@@ -7,6 +7,7 @@ add_library(meshmatch_core STATIC
   # ensemble
   src/ensemble/ensemble.cpp
   src/ensemble/ensemble_optimization.cpp
+  src/ensemble/map_synchronization.cpp
   src/ensemble/part_ensemble.cpp
   src/ensemble/part_synthesis.cpp
   src/ensemble/shape_model.cpp

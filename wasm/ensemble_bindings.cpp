@@ -72,7 +72,7 @@ void check_ensemble_heap(long long largest, const meshmatch::MatchOptions& match
 }
 
 // engine.ensemble(ids, o, progress): a compact shape space over the meshes (thesis ch. 4.3,
-// core/include/meshmatch/ensemble/ensemble.h). o: { hub (−1: lowest mean cycle error), iterations,
+// core/include/meshmatch/ensemble/ensemble.h). o: { hub (−1: lowest mean cycle error), syncRounds (hub −1), iterations,
 // modes, seed, maxVertices, secondFeatureSet, refine }, validated by meshmatch.mjs; undefined
 // keeps the core default. progress: (stage, fraction) => false cancels.
 val ensemble(val ids, val o, val progress) {
@@ -91,13 +91,17 @@ val ensemble(val ids, val o, val progress) {
     meshmatch::EnsembleBuildOptions bo;
     const int n = static_cast<int>(inputs.size());
     const int modes = common_options(o, n, -1, bo.hub, bo.optimization.iterations, bo.model, bo.match, bo.matches);
+    int_option(o, "syncRounds", 0, 20, bo.synchronize.rounds);
+    bo.synchronize.threads = 1;  // (as the optimization below)
     // The optimization and the maps on this thread: measured on ten FAUST 5k shapes, their
     // per-shape loops on two pthreads took 14.7 s (optimize) and 2.3 s (maps) against 7.8 s and
     // 1.7 s on one (natively two threads halve them); bench/README "Ensembles".
     bo.optimization.threads = 1;
     // the largest pairwise matches at once, plus the points, positions and gradients of the optimization
+    // (hub −1: every ordered pair's points, twice while the maps are synchronized)
+    const std::size_t pair_points = bo.hub == -1 ? 2 * static_cast<std::size_t>(total) * static_cast<std::size_t>(n - 1) * sizeof(meshmatch::SurfacePoint) : 0;
     check_ensemble_heap(largest, bo.match, bo.matches, bo.hub == -1 ? n * (n - 1) / 2 : n - 1,
-                        static_cast<std::size_t>(total) * 600 + static_cast<std::size_t>(n) * static_cast<std::size_t>(largest) * 400,
+                        static_cast<std::size_t>(total) * 600 + static_cast<std::size_t>(n) * static_cast<std::size_t>(largest) * 400 + pair_points,
                         "an ensemble of " + std::to_string(n) + " meshes");
     if (is_function(progress))
       bo.progress = [&progress](const std::string& stage, double f) { return !progress(stage, f).isFalse(); };
@@ -152,6 +156,7 @@ val ensemble(val ids, val o, val progress) {
     r.set("specificity", mm["specificity"]);
     r.set("initial", measures_val(E.initial));
     r.set("energy", typed_copy("Float64Array", E.optimization.energy.data(), E.optimization.energy.size()));
+    r.set("synchronization", typed_copy("Float64Array", E.synchronization_changed.data(), E.synchronization_changed.size()));
     val maps = val::array();
     for (int j = 0; j < n; ++j) maps.call<void>("push", typed_copy("Int32Array", E.maps[static_cast<std::size_t>(j)].data(), E.maps[static_cast<std::size_t>(j)].size()));
     r.set("maps", maps);

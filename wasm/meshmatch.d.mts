@@ -695,6 +695,8 @@ export interface Alignment {
 export interface EnsembleOptions {
   /** The urshape's mesh, an index into ids (default 0), or 'auto': the lowest mean cycle error (matches all N(N−1)/2 pairs instead of N − 1). */
   hub?: number | 'auto';
+  /** With hub 'auto': rounds making the all-pairs maps consistent over the collection before the optimization (default 2; 0: off; map_synchronization.h). */
+  syncRounds?: number;
   /** Outer iterations of the optimization (default 30; 0: the model of the matcher's maps only). */
   iterations?: number;
   /** Modes in the returned model (default min(N − 1, 10)). */
@@ -847,6 +849,8 @@ export interface EnsembleModel extends EnsembleMeasures {
   initial: EnsembleMeasures;
   /** The energy (at the final δ) before and after each outer iteration. */
   energy: Float64Array;
+  /** Per synchronization round (hub 'auto'): the fraction of points it changed (empty otherwise). */
+  synchronization: Float64Array;
   /** maps[j][v]: the vertex of input j that vertex v of input 0 maps to (through the urshape). */
   maps: Int32Array[];
   /** The model as a GLB: the mean mesh with one morph target per mode at +1σ. */

@@ -645,12 +645,13 @@ class Engine {
 
   /**
    * A compact shape space over three or more loaded meshes (thesis ch. 4.3,
-   * core/include/meshmatch/ensemble/ensemble.h): the matcher from the hub to every other mesh,
-   * the ensemble optimization, the PCA model (mean, modes at +1σ, coefficients) with its three
+   * core/include/meshmatch/ensemble/ensemble.h): the matcher from the hub to every other mesh
+   * (hub 'auto': between every pair, the maps then made consistent over the collection in
+   * syncRounds rounds, core/include/meshmatch/ensemble/map_synchronization.h), the ensemble optimization, the PCA model (mean, modes at +1σ, coefficients) with its three
    * measures before and after, and dense maps from the first mesh to every mesh.
    * @returns {Promise<EnsembleModel>}
    */
-  ensemble(ids, { hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine, concurrentMatches, parts, boundaryRounds, partInit,
+  ensemble(ids, { hub, syncRounds, iterations, modes, seed, maxVertices, secondFeatureSet, refine, concurrentMatches, parts, boundaryRounds, partInit,
     releaseBoundaries, landmarks, onProgress = undefined, signal = undefined } = {}) {
     let list;
     try {
@@ -662,6 +663,10 @@ class Engine {
       if (new Set(list).size !== list.length) throw usage('ids must be distinct');
       const opt = (v, check) => { if (v !== undefined && v !== null) check(v); };
       opt(hub, (v) => { if (v !== 'auto') checkInt(v, 'hub', 0, list.length - 1); });
+      opt(syncRounds, (v) => {
+        checkInt(v, 'syncRounds', 0, 20);
+        if (hub !== 'auto') throw usage("syncRounds needs hub 'auto' (every pair matched)");
+      });
       opt(iterations, (v) => checkInt(v, 'iterations', 0, 10000));
       opt(modes, (v) => checkInt(v, 'modes', 1, list.length - 1));
       opt(seed, (v) => checkInt(v, 'seed', 0, 2147483647));
@@ -713,7 +718,7 @@ class Engine {
     }
     for (const [name, v] of Object.entries({ boundaryRounds, partInit, releaseBoundaries, landmarks }))
       if (v !== undefined && v !== null) return Promise.reject(usage(`${name} needs parts`));
-    const options = { hub: hub === 'auto' ? -1 : hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine, concurrentMatches };
+    const options = { hub: hub === 'auto' ? -1 : hub, syncRounds, iterations, modes, seed, maxVertices, secondFeatureSet, refine, concurrentMatches };
     return this.#call('ensemble', { ids: Int32Array.from(list), options }, [], { onProgress, signal });
   }
 

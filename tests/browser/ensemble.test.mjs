@@ -91,4 +91,24 @@ describe('Ensemble tab in Chromium', { timeout: 10 * 60_000 }, () => {
     assert.equal(glbMagic, 'glTF');
     assert.deepEqual(pageErrors, []);
   });
+
+  test('all pairs, consistent: every pair matched, the maps synchronized', async () => {
+    const box = page.locator('[data-testid=ens-all-pairs]');
+    assert.equal(await box.isChecked(), false, 'off by default');
+    await box.check();
+    await page.locator('[data-testid=ens-iterations]').fill('2');
+    await page.locator('[data-testid=ens-run]').click();
+    // (the previous run left the state 'ready': wait for this run's result)
+    await page.waitForFunction(() => {
+      const e = window.__meshmatch.ensemble;
+      return e.state === 'error' || (e.state === 'ready' && e.synchronization?.length > 0);
+    }, null, { timeout: WAIT });
+    const h = await hook();
+    assert.equal(h.state, 'ready', JSON.stringify(h));
+    assert.equal(h.synchronization.length, 2, JSON.stringify(h.synchronization));
+    assert.ok(h.hub >= 0 && h.hub < 4);
+    assert.match(await page.locator('[data-testid=ens-progress]').textContent(), /all pairs, hub /);
+    await box.uncheck();
+    assert.deepEqual(pageErrors, []);
+  });
 });

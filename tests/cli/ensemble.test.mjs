@@ -56,6 +56,16 @@ test('meshmatch ensemble: outputs, summary, errors', () => {
     assert.equal(again.status, 0, again.stderr);
     assert.deepEqual(readdirSync(dir).filter((f) => f.includes('partial')), []);
     assert.equal(readFileSync(join(out, 'maps', '1.txt'), 'utf8').split('\n').length, 641);
+    assert.deepEqual(model.synchronization, [], 'a fixed hub: no synchronization');
+
+    // every pair matched, then the maps synchronized (map_synchronization.h): one entry per round
+    const all = join(dir, 'all');
+    const sync = run(...meshes, '--out', all, '--hub', 'auto', '--sync-rounds', '3', '--iterations', '2', '--one-feature-set');
+    assert.equal(sync.status, 0, sync.stderr);
+    const ms = JSON.parse(readFileSync(join(all, 'model.json'), 'utf8'));
+    assert.equal(ms.synchronization.length, 3);
+    for (const f of ms.synchronization) assert.ok(f >= 0 && f <= 1, `changed fraction ${f}`);
+    assert.ok(JSON.parse(sync.stdout).hub >= 0 && JSON.parse(sync.stdout).hub < 3);
 
     // errors: exit 2 for usage, 3 for the input; an unreadable mesh is named; nothing written
     const bad = join(dir, 'bad.off');
@@ -64,6 +74,8 @@ test('meshmatch ensemble: outputs, summary, errors', () => {
     const cases = [
       [[meshes[0], meshes[1], '--out', none], 2, 'usage'],
       [[...meshes, '--out', none, '--hub', '3'], 2, 'usage'],
+      [[...meshes, '--out', none, '--sync-rounds', '2'], 2, 'usage'],
+      [[...meshes, '--out', none, '--hub', 'auto', '--sync-rounds', '-1'], 2, 'usage'],
       [[...meshes, '--out', none, '--modes', '3'], 2, 'usage'],
       [[...meshes, '--out', none, '--iterations', '-1'], 2, 'usage'],
       [[...meshes], 2, 'usage'],

@@ -90,6 +90,25 @@ for (const build of BUILDS) {
       for (const id of ids) await engine.freeMesh(id);
     });
 
+    test("hub 'auto' with syncRounds: every pair matched, the maps synchronized, as the CLI does", async () => {
+      const ids = [];
+      for (const f of files.slice(0, 3)) ids.push((await engine.loadMesh(fs.readFileSync(f), 'off')).id);
+      const m = await engine.ensemble(ids, { hub: 'auto', syncRounds: 2, iterations: 0, secondFeatureSet: false });
+      assert.ok(m.synchronization instanceof Float64Array && m.synchronization.length === 2);
+      for (const f of m.synchronization) assert.ok(f >= 0 && f <= 1);
+      assert.ok(m.hub >= 0 && m.hub < 3);
+      const plain = await engine.ensemble(ids, { iterations: 0, secondFeatureSet: false });
+      assert.equal(plain.synchronization.length, 0);
+      const out = path.join(dir, 'sync-cli');
+      const r = cli('ensemble', ...files.slice(0, 3), '--out', out, '--hub', 'auto', '--sync-rounds', '2', '--iterations', '0', '--one-feature-set');
+      assert.equal(r.hub, m.hub);
+      for (const j of [1, 2]) {
+        const lines = fs.readFileSync(path.join(out, 'maps', `${j}.txt`), 'utf8').trim().split('\n').map(Number);
+        assert.deepEqual(Int32Array.from(lines), m.maps[j], `map to input ${j}: the CLI's`);
+      }
+      for (const id of ids) await engine.freeMesh(id);
+    });
+
     test('bad input: fewer than 3, duplicates, unknown ids, bad options', async () => {
       const a = (await engine.loadMesh(fs.readFileSync(files[0]), 'off')).id;
       const b = (await engine.loadMesh(fs.readFileSync(files[1]), 'off')).id;
@@ -98,6 +117,8 @@ for (const build of BUILDS) {
       await assert.rejects(engine.ensemble([a, b, b]), isUsage);
       await assert.rejects(engine.ensemble([a, b, 987654]), isUsage);
       await assert.rejects(engine.ensemble([a, b, c], { hub: 3 }), isUsage);
+      await assert.rejects(engine.ensemble([a, b, c], { syncRounds: 2 }), isUsage);
+      await assert.rejects(engine.ensemble([a, b, c], { hub: 'auto', syncRounds: 21 }), isUsage);
       await assert.rejects(engine.ensemble([a, b, c], { modes: 3 }), isUsage);
       await assert.rejects(engine.ensemble([a, b, c], { iterations: -1 }), isUsage);
       await assert.rejects(engine.ensemble([a, b, c], { refine: 'yes' }), isUsage);

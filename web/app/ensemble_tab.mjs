@@ -100,10 +100,14 @@ export function createEnsembleTab(m) {
         return;
       }
       parts.reset();
-      const model = await m.engine.ensemble(st.ids, { iterations, signal: ctl.signal, onProgress });
+      const allPairs = ui.ensAllPairs?.checked ? { hub: 'auto' } : {};
+      const model = await m.engine.ensemble(st.ids, { ...allPairs, iterations, signal: ctl.signal, onProgress });
       st.model = model;
+      hook.ensemble.hub = model.hub;
+      hook.ensemble.synchronization = Array.from(model.synchronization ?? []);
       ui.ensProgress.textContent = `${st.files.length} meshes, ${model.vertices} points, ${model.modes} modes in ` +
-        `${((performance.now() - t0) / 1000).toFixed(1)} s (match ${model.seconds.match.toFixed(1)} s, optimize ${model.seconds.optimize.toFixed(1)} s)`;
+        `${((performance.now() - t0) / 1000).toFixed(1)} s (match ${model.seconds.match.toFixed(1)} s, optimize ${model.seconds.optimize.toFixed(1)} s)` +
+        (allPairs.hub ? `; all pairs, hub ${st.files[model.hub]?.name ?? model.hub}` : '');
       showModel();
       setState('ready');
     } catch (e) {

@@ -178,6 +178,15 @@ EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuil
     } else {
       E.hub = o.hub;
     }
+    if (o.hub == -1 && o.synchronize.rounds > 0) {
+      // Every pair is matched: the maps made consistent over the collection first
+      // (map_synchronization.h; the hub is chosen by the matcher's own maps above).
+      MapSynchronizationOptions so = o.synchronize;
+      so.progress = [&](double f) { return !o.progress || o.progress("synchronize", f); };
+      MapSynchronizationResult sr = synchronize_maps(unit, std::move(pts), so);
+      pts.swap(sr.maps);
+      E.synchronization_changed = sr.changed;
+    }
     for (int j = 0; j < n; ++j)
       if (j != E.hub) init[static_cast<std::size_t>(j)] = pts[static_cast<std::size_t>(E.hub)][static_cast<std::size_t>(j)];
   }

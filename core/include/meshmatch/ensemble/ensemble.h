@@ -6,7 +6,10 @@
 //      vertex-to-point maps (the hub's vertices as points on each surface); or maps the caller
 //      gives (then the hub is input 0). hub = −1 picks the input with the lowest mean cycle
 //      error |v − g(f(v))| (Euclidean, unit-area shapes) over all N(N−1)/2 pairwise matches:
-//      N(N−1)/2 matcher runs instead of N − 1.
+//      N(N−1)/2 matcher runs instead of N − 1. Then (hub = −1, synchronize.rounds > 0) the
+//      maps between every pair are made consistent over the collection (map_synchronization.h:
+//      per point the consensus of the direct map and the compositions through every other
+//      input) before the hub's are taken.
 //   2. Every input is scaled to unit area (the model describes shape, not size; EnsembleModel::
 //      scale keeps each √area) and the urshape (the hub's mesh) is optimized on them
 //      (ensemble_optimization.h).
@@ -27,6 +30,7 @@
 #include <vector>
 
 #include <meshmatch/ensemble/ensemble_optimization.h>
+#include <meshmatch/ensemble/map_synchronization.h>
 #include <meshmatch/ensemble/shape_model.h>
 #include <meshmatch/matcher/match_batch.h>
 #include <meshmatch/matcher/matcher.h>
@@ -36,6 +40,7 @@ namespace meshmatch {
 
 struct EnsembleBuildOptions {
   int hub = 0;                       // the urshape's input; −1: lowest mean cycle error (all pairs matched)
+  MapSynchronizationOptions synchronize;  // (hub = −1 only) the all-pairs maps made consistent first; rounds 0: off
   MatchOptions match;                // for the initial maps
   MatchBatchOptions matches;         // how many of them run at once, one thread each (match_batch.h)
   EnsembleOptions optimization;      // its progress is set by build_ensemble
@@ -57,6 +62,7 @@ struct EnsembleModel {
   std::vector<std::vector<int>> maps;
   std::vector<std::vector<SurfacePoint>> map_points;
   int concurrent_matches = 0;                // the initial matches run at once (0: none run)
+  std::vector<double> synchronization_changed;  // per synchronization round: the fraction of points it changed (hub = −1)
   double seconds_match = 0, seconds_optimize = 0, seconds_model = 0, seconds_maps = 0;
 };
 

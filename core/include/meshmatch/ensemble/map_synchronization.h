@@ -1,0 +1,56 @@
+// meshmatch — cycle-consistent initial maps for an ensemble (the step before thesis ch. 4.3's
+// optimization, when every pair of inputs has been matched).
+//
+// A pairwise map a → b can be wrong where the maps a → i → b through the other inputs agree
+// with each other: the matcher's errors on different pairs are mostly independent (a flipped
+// leg here, a shifted wing there), so at a point where most of the N − 1 candidates — the
+// direct map and the N − 2 compositions — land close together, that cluster is the better
+// estimate. Per ordered pair (a, b) and vertex v of a, each candidate's cost is the sum of its
+// Euclidean distances (unit-area inputs) to the other candidates' points on b; the costs are
+// averaged `smoothing` times over v's closed one-ring on a (so neighbouring vertices choose
+// alike rather than each its own outlier), and v takes the candidate of least cost (the direct
+// map on ties). One round does this for all ordered pairs from the previous round's maps (all
+// at once: the order of the pairs does not matter); `rounds` rounds. This is the per-point
+// consistent-path selection of map-network methods (Nguyen et al., "An optimization approach
+// to improving collections of shape maps", 2011), with the medoid as the consensus.
+//
+// Composition a → i → b: v's image on i (a surface point) is snapped to its face's corner of
+// largest barycentric weight, whose image on b is taken.
+//
+// Cost per round: O(N (N − 1)³ m) distance evaluations for N inputs of m vertices (8 inputs of
+// 7k vertices: 19 M; both rounds 0.3 s natively on two threads), the pairs on `threads`
+// threads; memory: one more set of the N (N − 1) point maps. Measured (bench/README
+// "Ensembles", 2 rounds): SHREC'07 birds 29.2 → 9.4, fourleg 7.6 → 6.5 (mean error ×100 from
+// input 0, before the optimization); FAUST and TOSCA pose collections within ±0.06.
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include <meshmatch/mesh/mesh.h>
+
+namespace meshmatch {
+
+struct MapSynchronizationOptions {
+  int rounds = 2;     // 0: the maps as given
+  int smoothing = 3;  // one-ring averagings of the candidates' costs
+  int threads = 0;    // 0: all cores (parallel_for)
+  // Called after each round with the fraction done; false cancels (Error Cancelled).
+  std::function<bool(double)> progress;
+};
+
+struct MapSynchronizationResult {
+  // maps[a][b] (a ≠ b): input a's vertices as points on input b; maps[a][a] empty.
+  std::vector<std::vector<std::vector<SurfacePoint>>> maps;
+  // Per round: the fraction of (pair, vertex) entries that took a composed candidate.
+  std::vector<double> changed;
+};
+
+// inputs: N ≥ 3 meshes at unit area (unit_area_inputs, ensemble.h: the consensus distances are
+// then scale-free); maps[a][b] for every a ≠ b: one point per vertex of a on b. Usage error on
+// fewer than 3 inputs or maps that do not fit.
+// (maps by value: move them in, so that only one more set is held while a round runs.)
+MapSynchronizationResult synchronize_maps(const std::vector<Mesh>& inputs, std::vector<std::vector<std::vector<SurfacePoint>>> maps,
+                                          const MapSynchronizationOptions& options = {});
+
+}  // namespace meshmatch

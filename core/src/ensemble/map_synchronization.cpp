@@ -1,0 +1,149 @@
+#include <meshmatch/ensemble/map_synchronization.h>
+
+#include <algorithm>
+#include <string>
+#include <utility>
+
+#include <Eigen/Core>
+
+#include <meshmatch/util/error.h>
+#include <meshmatch/util/parallel.h>
+
+namespace meshmatch {
+
+namespace {
+
+// The closed one-rings of a mesh's vertices (CSR, each vertex first).
+struct ClosedRings {
+  std::vector<int> start, next;
+  explicit ClosedRings(const Mesh& m) {
+    const std::size_t n = static_cast<std::size_t>(m.V.rows());
+    std::vector<std::vector<int>> adj(n);
+    for (std::size_t v = 0; v < n; ++v) adj[v].push_back(static_cast<int>(v));
+    for (Eigen::Index f = 0; f < m.F.rows(); ++f)
+      for (int c = 0; c < 3; ++c) {
+        const int a = m.F(f, c), b = m.F(f, (c + 1) % 3);
+        adj[static_cast<std::size_t>(a)].push_back(b);
+        adj[static_cast<std::size_t>(b)].push_back(a);
+      }
+    start.assign(n + 1, 0);
+    for (std::size_t v = 0; v < n; ++v) {
+      std::sort(adj[v].begin() + 1, adj[v].end());
+      adj[v].erase(std::unique(adj[v].begin() + 1, adj[v].end()), adj[v].end());
+      adj[v].erase(std::remove(adj[v].begin() + 1, adj[v].end(), static_cast<int>(v)), adj[v].end());
+      start[v + 1] = start[v] + static_cast<int>(adj[v].size());
+    }
+    for (const auto& a : adj) next.insert(next.end(), a.begin(), a.end());
+  }
+};
+
+Eigen::Vector3d position(const Mesh& M, const SurfacePoint& p) {
+  return p.b[0] * M.V.row(M.F(p.face, 0)).transpose() + p.b[1] * M.V.row(M.F(p.face, 1)).transpose() +
+         p.b[2] * M.V.row(M.F(p.face, 2)).transpose();
+}
+
+// The face's corner of largest barycentric weight (the first on ties).
+int corner(const Mesh& M, const SurfacePoint& p) {
+  int c = 0;
+  for (int k = 1; k < 3; ++k)
+    if (p.b[k] > p.b[c]) c = k;
+  return M.F(p.face, c);
+}
+
+}  // namespace
+
+MapSynchronizationResult synchronize_maps(const std::vector<Mesh>& inputs, std::vector<std::vector<std::vector<SurfacePoint>>> maps,
+                                          const MapSynchronizationOptions& o) {
+  const int n = static_cast<int>(inputs.size());
+  if (n < 3) throw Error(ErrorKind::Usage, "map synchronization needs at least 3 inputs (got " + std::to_string(n) + ")");
+  if (o.rounds < 0 || o.smoothing < 0) throw Error(ErrorKind::Usage, "map synchronization: rounds and smoothing must be ≥ 0");
+  if (static_cast<int>(maps.size()) != n) throw Error(ErrorKind::Usage, "map synchronization: one row of maps per input is needed");
+  for (int a = 0; a < n; ++a) {
+    if (static_cast<int>(maps[static_cast<std::size_t>(a)].size()) != n)
+      throw Error(ErrorKind::Usage, "map synchronization: input " + std::to_string(a + 1) + " needs a map to every input");
+    for (int b = 0; b < n; ++b) {
+      if (a == b) continue;
+      const auto& m = maps[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)];
+      if (static_cast<Eigen::Index>(m.size()) != inputs[static_cast<std::size_t>(a)].V.rows())
+        throw Error(ErrorKind::Usage, "map synchronization: the map from input " + std::to_string(a + 1) + " to input " +
+                                          std::to_string(b + 1) + " has " + std::to_string(m.size()) + " entries for " +
+                                          std::to_string(inputs[static_cast<std::size_t>(a)].V.rows()) + " vertices");
+      for (const SurfacePoint& p : m)
+        if (p.face < 0 || p.face >= inputs[static_cast<std::size_t>(b)].F.rows())
+          throw Error(ErrorKind::Usage, "map synchronization: the map from input " + std::to_string(a + 1) + " to input " +
+                                            std::to_string(b + 1) + " refers to a face out of range");
+    }
+  }
+  MapSynchronizationResult res;
+  res.maps = std::move(maps);
+  std::vector<ClosedRings> rings;
+  for (const Mesh& m : inputs) rings.emplace_back(m);
+  std::vector<std::pair<int, int>> pairs;
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b < n; ++b)
+      if (a != b) pairs.push_back({a, b});
+  for (int round = 0; round < o.rounds; ++round) {
+    const auto& cur = res.maps;
+    auto next = cur;
+    std::vector<long long> changed(pairs.size(), 0);
+    parallel_for(static_cast<int>(pairs.size()), o.threads, [&](int k) {
+      const int a = pairs[static_cast<std::size_t>(k)].first, b = pairs[static_cast<std::size_t>(k)].second;
+      const Mesh& A = inputs[static_cast<std::size_t>(a)];
+      const Mesh& B = inputs[static_cast<std::size_t>(b)];
+      const int m = static_cast<int>(A.V.rows());
+      // Candidates: 0 the direct map, then through each other input i.
+      std::vector<int> via;
+      for (int i = 0; i < n; ++i)
+        if (i != a && i != b) via.push_back(i);
+      const int C = 1 + static_cast<int>(via.size());
+      auto candidate = [&](int c, int v) -> const SurfacePoint& {
+        if (c == 0) return cur[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)][static_cast<std::size_t>(v)];
+        const int i = via[static_cast<std::size_t>(c - 1)];
+        const int u = corner(inputs[static_cast<std::size_t>(i)], cur[static_cast<std::size_t>(a)][static_cast<std::size_t>(i)][static_cast<std::size_t>(v)]);
+        return cur[static_cast<std::size_t>(i)][static_cast<std::size_t>(b)][static_cast<std::size_t>(u)];
+      };
+      Eigen::MatrixXd cost(C, m);  // column v: each candidate's summed distance to the others
+      std::vector<Eigen::Vector3d> x(static_cast<std::size_t>(C));
+      for (int v = 0; v < m; ++v) {
+        for (int c = 0; c < C; ++c) x[static_cast<std::size_t>(c)] = position(B, candidate(c, v));
+        for (int c = 0; c < C; ++c) {
+          double s = 0;
+          for (int e = 0; e < C; ++e) s += (x[static_cast<std::size_t>(c)] - x[static_cast<std::size_t>(e)]).norm();
+          cost(c, v) = s;
+        }
+      }
+      const ClosedRings& R = rings[static_cast<std::size_t>(a)];
+      Eigen::MatrixXd smooth(C, m);
+      for (int it = 0; it < o.smoothing; ++it) {
+        for (int v = 0; v < m; ++v) {
+          smooth.col(v).setZero();
+          for (int j = R.start[static_cast<std::size_t>(v)]; j < R.start[static_cast<std::size_t>(v) + 1]; ++j)
+            smooth.col(v) += cost.col(R.next[static_cast<std::size_t>(j)]);
+          smooth.col(v) /= static_cast<double>(R.start[static_cast<std::size_t>(v) + 1] - R.start[static_cast<std::size_t>(v)]);
+        }
+        cost.swap(smooth);
+      }
+      auto& out = next[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)];
+      for (int v = 0; v < m; ++v) {
+        int best = 0;
+        for (int c = 1; c < C; ++c)
+          if (cost(c, v) < cost(best, v)) best = c;
+        if (best != 0) {
+          out[static_cast<std::size_t>(v)] = candidate(best, v);
+          ++changed[static_cast<std::size_t>(k)];
+        }
+      }
+    });
+    long long total = 0, entries = 0;
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      total += changed[k];
+      entries += inputs[static_cast<std::size_t>(pairs[k].first)].V.rows();
+    }
+    res.changed.push_back(entries > 0 ? static_cast<double>(total) / static_cast<double>(entries) : 0.0);
+    res.maps.swap(next);
+    if (o.progress && !o.progress(static_cast<double>(round + 1) / o.rounds)) throw Error(ErrorKind::Cancelled, "map synchronization cancelled");
+  }
+  return res;
+}
+
+}  // namespace meshmatch

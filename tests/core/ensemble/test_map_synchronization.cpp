@@ -1,0 +1,155 @@
+// Map synchronization (core/include/meshmatch/ensemble/map_synchronization.h): on six
+// ellipsoids of one connectivity (the true maps: the identity), a map flipped on a cap and a
+// map scrambled at random vertices are repaired by the others, the correct maps stay correct;
+// the same result on one and two threads; rounds 0 returns the maps as given; typed errors.
+#include <catch2/catch.hpp>
+
+#include <random>
+
+#include <meshmatch/ensemble/ensemble.h>
+#include <meshmatch/ensemble/map_synchronization.h>
+#include <meshmatch/util/error.h>
+
+#include "../shapes.h"
+
+using namespace meshmatch;
+
+namespace {
+
+using Maps = std::vector<std::vector<std::vector<SurfacePoint>>>;
+
+SurfacePoint at(const Mesh& M, int v) {
+  for (Eigen::Index f = 0; f < M.F.rows(); ++f)
+    for (int c = 0; c < 3; ++c)
+      if (M.F(f, c) == v) {
+        SurfacePoint p;
+        p.face = static_cast<int>(f);
+        for (int k = 0; k < 3; ++k) p.b[k] = k == c ? 1.0 : 0.0;
+        return p;
+      }
+  return {};
+}
+
+int corner(const Mesh& M, const SurfacePoint& p) {
+  int c = 0;
+  for (int k = 1; k < 3; ++k)
+    if (p.b[k] > p.b[c]) c = k;
+  return M.F(p.face, c);
+}
+
+// The fraction of a's vertices that map to themselves.
+double identity_fraction(const Mesh& M, const std::vector<SurfacePoint>& m) {
+  int ok = 0;
+  for (std::size_t v = 0; v < m.size(); ++v) ok += corner(M, m[v]) == static_cast<int>(v);
+  return static_cast<double>(ok) / static_cast<double>(m.size());
+}
+
+struct Fixture {
+  std::vector<Mesh> inputs;
+  Maps maps;
+  Fixture() {
+    const Mesh base = test::icosphere(3);
+    std::mt19937 rng(5);
+    std::uniform_real_distribution<double> axis(0.6, 1.4);
+    for (int i = 0; i < 6; ++i) {
+      Mesh m = base;
+      const Eigen::RowVector3d s(1.3 * axis(rng), axis(rng), 0.7 * axis(rng));
+      for (Eigen::Index v = 0; v < m.V.rows(); ++v) m.V.row(v) = m.V.row(v).cwiseProduct(s);
+      inputs.push_back(m);
+    }
+    inputs = unit_area_inputs(inputs);
+    const int n = static_cast<int>(inputs.size()), nv = static_cast<int>(base.V.rows());
+    maps.assign(static_cast<std::size_t>(n), std::vector<std::vector<SurfacePoint>>(static_cast<std::size_t>(n)));
+    for (int a = 0; a < n; ++a)
+      for (int b = 0; b < n; ++b)
+        if (a != b)
+          for (int v = 0; v < nv; ++v) maps[a][b].push_back(at(inputs[b], v));
+    // 0 → 1 flipped on the cap x > 0.4 (each vertex to its mirror image x → −x)
+    for (int v = 0; v < nv; ++v) {
+      const Eigen::RowVector3d p = base.V.row(v);
+      if (p.x() <= 0.4) continue;
+      int mirror = 0;
+      double best = 1e9;
+      for (int u = 0; u < nv; ++u) {
+        const double d = (base.V.row(u) - Eigen::RowVector3d(-p.x(), p.y(), p.z())).norm();
+        if (d < best) best = d, mirror = u;
+      }
+      maps[0][1][static_cast<std::size_t>(v)] = at(inputs[1], mirror);
+    }
+    // 2 → 3 sent to random vertices at a tenth of the vertices
+    std::uniform_int_distribution<int> any(0, nv - 1);
+    for (int v = 0; v < nv; ++v)
+      if (any(rng) < nv / 10) maps[2][3][static_cast<std::size_t>(v)] = at(inputs[3], any(rng));
+  }
+};
+
+}  // namespace
+
+TEST_CASE("map synchronization: wrong maps repaired by the collection, right ones kept", "[ensemble][sync]") {
+  const Fixture fx;
+  const Mesh& M = fx.inputs[0];
+  REQUIRE(identity_fraction(M, fx.maps[0][1]) < 0.8);
+  REQUIRE(identity_fraction(M, fx.maps[2][3]) < 0.95);
+  MapSynchronizationOptions o;
+  const MapSynchronizationResult r = synchronize_maps(fx.inputs, fx.maps, o);
+  REQUIRE(r.changed.size() == 2);
+  CHECK(identity_fraction(M, r.maps[0][1]) == 1.0);
+  CHECK(identity_fraction(M, r.maps[2][3]) == 1.0);
+  for (int a = 0; a < 6; ++a)
+    for (int b = 0; b < 6; ++b)
+      if (a != b) {
+        INFO(a << " → " << b);
+        CHECK(identity_fraction(M, r.maps[a][b]) == 1.0);
+      }
+  // Only the wrong entries changed: 0 → 1's cap and 2 → 3's scrambled vertices (about a
+  // thirtieth of all entries in the first round, nothing left in the second).
+  CHECK(r.changed[0] > 0.0);
+  CHECK(r.changed[0] < 0.05);
+  CHECK(r.changed[1] == 0.0);
+  // Without smoothing a single round already repairs them here too.
+  o.rounds = 1;
+  o.smoothing = 0;
+  const MapSynchronizationResult r1 = synchronize_maps(fx.inputs, fx.maps, o);
+  CHECK(identity_fraction(M, r1.maps[0][1]) == 1.0);
+  CHECK(identity_fraction(M, r1.maps[2][3]) == 1.0);
+}
+
+TEST_CASE("map synchronization: deterministic over threads, rounds 0 is the identity, typed errors", "[ensemble][sync]") {
+  const Fixture fx;
+  MapSynchronizationOptions o;
+  o.threads = 1;
+  const MapSynchronizationResult r1 = synchronize_maps(fx.inputs, fx.maps, o);
+  o.threads = 2;
+  const MapSynchronizationResult r2 = synchronize_maps(fx.inputs, fx.maps, o);
+  for (int a = 0; a < 6; ++a)
+    for (int b = 0; b < 6; ++b)
+      for (std::size_t v = 0; v < r1.maps[a][b].size(); ++v) {
+        REQUIRE(r1.maps[a][b][v].face == r2.maps[a][b][v].face);
+        for (int k = 0; k < 3; ++k) REQUIRE(r1.maps[a][b][v].b[k] == r2.maps[a][b][v].b[k]);
+      }
+  o.rounds = 0;
+  const MapSynchronizationResult r0 = synchronize_maps(fx.inputs, fx.maps, o);
+  CHECK(r0.changed.empty());
+  CHECK(identity_fraction(fx.inputs[0], r0.maps[0][1]) == identity_fraction(fx.inputs[0], fx.maps[0][1]));
+
+  auto kind = [&](const std::vector<Mesh>& in, const Maps& m, const MapSynchronizationOptions& opt) {
+    try {
+      synchronize_maps(in, m, opt);
+    } catch (const Error& e) {
+      return e.kind();
+    }
+    return ErrorKind::Cancelled;  // (none thrown: not a kind these calls give)
+  };
+  const MapSynchronizationOptions d;
+  const std::vector<Mesh> two(fx.inputs.begin(), fx.inputs.begin() + 2);
+  CHECK(kind(two, Maps(2, std::vector<std::vector<SurfacePoint>>(2)), d) == ErrorKind::Usage);
+  Maps short_map = fx.maps;
+  short_map[3][4].pop_back();
+  CHECK(kind(fx.inputs, short_map, d) == ErrorKind::Usage);
+  Maps bad_face = fx.maps;
+  bad_face[4][5][7].face = static_cast<int>(fx.inputs[5].F.rows());
+  CHECK(kind(fx.inputs, bad_face, d) == ErrorKind::Usage);
+  MapSynchronizationOptions neg;
+  neg.rounds = -1;
+  CHECK(kind(fx.inputs, fx.maps, neg) == ErrorKind::Usage);
+}
