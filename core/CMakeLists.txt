@@ -49,6 +49,7 @@ add_library(meshmatch_core STATIC
   src/mesh/mesh_topology.cpp
   src/mesh/point_cloud_mesh.cpp
   src/mesh/surface_sampling.cpp
+  src/mesh/vertex_rings.cpp
   src/mesh/weld.cpp
   # operators
   src/operators/intrinsic_triangulation.cpp

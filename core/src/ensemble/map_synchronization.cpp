@@ -6,36 +6,13 @@
 
 #include <Eigen/Core>
 
+#include <meshmatch/mesh/vertex_rings.h>
 #include <meshmatch/util/error.h>
 #include <meshmatch/util/parallel.h>
 
 namespace meshmatch {
 
 namespace {
-
-// The closed one-rings of a mesh's vertices (CSR, each vertex first).
-struct ClosedRings {
-  std::vector<int> start, next;
-  explicit ClosedRings(const Mesh& m) {
-    const std::size_t n = static_cast<std::size_t>(m.V.rows());
-    std::vector<std::vector<int>> adj(n);
-    for (std::size_t v = 0; v < n; ++v) adj[v].push_back(static_cast<int>(v));
-    for (Eigen::Index f = 0; f < m.F.rows(); ++f)
-      for (int c = 0; c < 3; ++c) {
-        const int a = m.F(f, c), b = m.F(f, (c + 1) % 3);
-        adj[static_cast<std::size_t>(a)].push_back(b);
-        adj[static_cast<std::size_t>(b)].push_back(a);
-      }
-    start.assign(n + 1, 0);
-    for (std::size_t v = 0; v < n; ++v) {
-      std::sort(adj[v].begin() + 1, adj[v].end());
-      adj[v].erase(std::unique(adj[v].begin() + 1, adj[v].end()), adj[v].end());
-      adj[v].erase(std::remove(adj[v].begin() + 1, adj[v].end(), static_cast<int>(v)), adj[v].end());
-      start[v + 1] = start[v] + static_cast<int>(adj[v].size());
-    }
-    for (const auto& a : adj) next.insert(next.end(), a.begin(), a.end());
-  }
-};
 
 Eigen::Vector3d position(const Mesh& M, const SurfacePoint& p) {
   return p.b[0] * M.V.row(M.F(p.face, 0)).transpose() + p.b[1] * M.V.row(M.F(p.face, 1)).transpose() +
@@ -76,7 +53,7 @@ MapSynchronizationResult synchronize_maps(const std::vector<Mesh>& inputs, std::
   }
   MapSynchronizationResult res;
   res.maps = std::move(maps);
-  std::vector<ClosedRings> rings;
+  std::vector<VertexRings> rings;
   for (const Mesh& m : inputs) rings.emplace_back(m);
   std::vector<std::pair<int, int>> pairs;
   for (int a = 0; a < n; ++a)
@@ -112,14 +89,14 @@ MapSynchronizationResult synchronize_maps(const std::vector<Mesh>& inputs, std::
           cost(c, v) = s;
         }
       }
-      const ClosedRings& R = rings[static_cast<std::size_t>(a)];
+      const VertexRings& R = rings[static_cast<std::size_t>(a)];
       Eigen::MatrixXd smooth(C, m);
       for (int it = 0; it < o.smoothing; ++it) {
-        for (int v = 0; v < m; ++v) {
-          smooth.col(v).setZero();
+        for (int v = 0; v < m; ++v) {  // the mean over the closed one-ring (v, then its neighbours)
+          smooth.col(v) = cost.col(v);
           for (int j = R.start[static_cast<std::size_t>(v)]; j < R.start[static_cast<std::size_t>(v) + 1]; ++j)
             smooth.col(v) += cost.col(R.next[static_cast<std::size_t>(j)]);
-          smooth.col(v) /= static_cast<double>(R.start[static_cast<std::size_t>(v) + 1] - R.start[static_cast<std::size_t>(v)]);
+          smooth.col(v) /= static_cast<double>(1 + R.degree(v));
         }
         cost.swap(smooth);
       }
