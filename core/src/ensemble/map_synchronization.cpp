@@ -63,54 +63,63 @@ MapSynchronizationResult synchronize_maps(const std::vector<Mesh>& inputs, std::
     const auto& cur = res.maps;
     auto next = cur;
     std::vector<long long> changed(pairs.size(), 0);
-    parallel_for(static_cast<int>(pairs.size()), o.threads, [&](int k) {
-      const int a = pairs[static_cast<std::size_t>(k)].first, b = pairs[static_cast<std::size_t>(k)].second;
-      const Mesh& A = inputs[static_cast<std::size_t>(a)];
-      const Mesh& B = inputs[static_cast<std::size_t>(b)];
-      const int m = static_cast<int>(A.V.rows());
-      // Candidates: 0 the direct map, then through each other input i.
-      std::vector<int> via;
-      for (int i = 0; i < n; ++i)
-        if (i != a && i != b) via.push_back(i);
-      const int C = 1 + static_cast<int>(via.size());
-      auto candidate = [&](int c, int v) -> const SurfacePoint& {
-        if (c == 0) return cur[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)][static_cast<std::size_t>(v)];
-        const int i = via[static_cast<std::size_t>(c - 1)];
-        const int u = corner(inputs[static_cast<std::size_t>(i)], cur[static_cast<std::size_t>(a)][static_cast<std::size_t>(i)][static_cast<std::size_t>(v)]);
-        return cur[static_cast<std::size_t>(i)][static_cast<std::size_t>(b)][static_cast<std::size_t>(u)];
-      };
-      Eigen::MatrixXd cost(C, m);  // column v: each candidate's summed distance to the others
-      std::vector<Eigen::Vector3d> x(static_cast<std::size_t>(C));
-      for (int v = 0; v < m; ++v) {
-        for (int c = 0; c < C; ++c) x[static_cast<std::size_t>(c)] = position(B, candidate(c, v));
-        for (int c = 0; c < C; ++c) {
-          double s = 0;
-          for (int e = 0; e < C; ++e) s += (x[static_cast<std::size_t>(c)] - x[static_cast<std::size_t>(e)]).norm();
-          cost(c, v) = s;
+    // In blocks of pairs, so that progress and cancellation come from the calling thread often
+    // (an N = 20 round is ~400 pairs).
+    const int P = static_cast<int>(pairs.size()), block = 8;
+    for (int first = 0; first < P; first += block) {
+      const int count = std::min(block, P - first);
+      parallel_for(count, o.threads, [&](int kk) {
+        const int k = first + kk;
+        const int a = pairs[static_cast<std::size_t>(k)].first, b = pairs[static_cast<std::size_t>(k)].second;
+        const Mesh& A = inputs[static_cast<std::size_t>(a)];
+        const Mesh& B = inputs[static_cast<std::size_t>(b)];
+        const int m = static_cast<int>(A.V.rows());
+        // Candidates: 0 the direct map, then through each other input i.
+        std::vector<int> via;
+        for (int i = 0; i < n; ++i)
+          if (i != a && i != b) via.push_back(i);
+        const int C = 1 + static_cast<int>(via.size());
+        auto candidate = [&](int c, int v) -> const SurfacePoint& {
+          if (c == 0) return cur[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)][static_cast<std::size_t>(v)];
+          const int i = via[static_cast<std::size_t>(c - 1)];
+          const int u = corner(inputs[static_cast<std::size_t>(i)], cur[static_cast<std::size_t>(a)][static_cast<std::size_t>(i)][static_cast<std::size_t>(v)]);
+          return cur[static_cast<std::size_t>(i)][static_cast<std::size_t>(b)][static_cast<std::size_t>(u)];
+        };
+        Eigen::MatrixXd cost(C, m);  // column v: each candidate's summed distance to the others
+        std::vector<Eigen::Vector3d> x(static_cast<std::size_t>(C));
+        for (int v = 0; v < m; ++v) {
+          for (int c = 0; c < C; ++c) x[static_cast<std::size_t>(c)] = position(B, candidate(c, v));
+          for (int c = 0; c < C; ++c) {
+            double s = 0;
+            for (int e = 0; e < C; ++e) s += (x[static_cast<std::size_t>(c)] - x[static_cast<std::size_t>(e)]).norm();
+            cost(c, v) = s;
+          }
         }
-      }
-      const VertexRings& R = rings[static_cast<std::size_t>(a)];
-      Eigen::MatrixXd smooth(C, m);
-      for (int it = 0; it < o.smoothing; ++it) {
-        for (int v = 0; v < m; ++v) {  // the mean over the closed one-ring (v, then its neighbours)
-          smooth.col(v) = cost.col(v);
-          for (int j = R.start[static_cast<std::size_t>(v)]; j < R.start[static_cast<std::size_t>(v) + 1]; ++j)
-            smooth.col(v) += cost.col(R.next[static_cast<std::size_t>(j)]);
-          smooth.col(v) /= static_cast<double>(1 + R.degree(v));
+        const VertexRings& R = rings[static_cast<std::size_t>(a)];
+        Eigen::MatrixXd smooth(C, m);
+        for (int it = 0; it < o.smoothing; ++it) {
+          for (int v = 0; v < m; ++v) {  // the mean over the closed one-ring (v, then its neighbours)
+            smooth.col(v) = cost.col(v);
+            for (int j = R.start[static_cast<std::size_t>(v)]; j < R.start[static_cast<std::size_t>(v) + 1]; ++j)
+              smooth.col(v) += cost.col(R.next[static_cast<std::size_t>(j)]);
+            smooth.col(v) /= static_cast<double>(1 + R.degree(v));
+          }
+          cost.swap(smooth);
         }
-        cost.swap(smooth);
-      }
-      auto& out = next[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)];
-      for (int v = 0; v < m; ++v) {
-        int best = 0;
-        for (int c = 1; c < C; ++c)
-          if (cost(c, v) < cost(best, v)) best = c;
-        if (best != 0) {
-          out[static_cast<std::size_t>(v)] = candidate(best, v);
-          ++changed[static_cast<std::size_t>(k)];
+        auto& out = next[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)];
+        for (int v = 0; v < m; ++v) {
+          int best = 0;
+          for (int c = 1; c < C; ++c)
+            if (cost(c, v) < cost(best, v)) best = c;
+          if (best != 0) {
+            out[static_cast<std::size_t>(v)] = candidate(best, v);
+            ++changed[static_cast<std::size_t>(k)];
+          }
         }
-      }
-    });
+      });
+      if (o.progress && !o.progress((round + static_cast<double>(first + count) / P) / o.rounds))
+        throw Error(ErrorKind::Cancelled, "map synchronization cancelled");
+    }
     long long total = 0, entries = 0;
     for (std::size_t k = 0; k < pairs.size(); ++k) {
       total += changed[k];
@@ -118,7 +127,6 @@ MapSynchronizationResult synchronize_maps(const std::vector<Mesh>& inputs, std::
     }
     res.changed.push_back(entries > 0 ? static_cast<double>(total) / static_cast<double>(entries) : 0.0);
     res.maps.swap(next);
-    if (o.progress && !o.progress(static_cast<double>(round + 1) / o.rounds)) throw Error(ErrorKind::Cancelled, "map synchronization cancelled");
   }
   return res;
 }

@@ -4,6 +4,7 @@
 // the same result on one and two threads; rounds 0 returns the maps as given; typed errors.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <random>
 
 #include <meshmatch/ensemble/ensemble.h>
@@ -138,7 +139,7 @@ TEST_CASE("map synchronization: deterministic over threads, rounds 0 is the iden
     } catch (const Error& e) {
       return e.kind();
     }
-    return ErrorKind::Cancelled;  // (none thrown: not a kind these calls give)
+    return ErrorKind::TooLarge;  // (none thrown: not a kind these calls give)
   };
   const MapSynchronizationOptions d;
   const std::vector<Mesh> two(fx.inputs.begin(), fx.inputs.begin() + 2);
@@ -152,4 +153,19 @@ TEST_CASE("map synchronization: deterministic over threads, rounds 0 is the iden
   MapSynchronizationOptions neg;
   neg.rounds = -1;
   CHECK(kind(fx.inputs, fx.maps, neg) == ErrorKind::Usage);
+  // progress: ascending fractions up to 1 (30 pairs in blocks of 8: 4 per round); false cancels
+  std::vector<double> seen;
+  MapSynchronizationOptions p;
+  p.progress = [&](double f) {
+    seen.push_back(f);
+    return true;
+  };
+  synchronize_maps(fx.inputs, fx.maps, p);
+  REQUIRE(seen.size() == 8);
+  CHECK(std::is_sorted(seen.begin(), seen.end()));
+  CHECK(seen.back() == 1.0);
+  int calls = 0;
+  p.progress = [&](double) { return ++calls < 3; };
+  CHECK(kind(fx.inputs, fx.maps, p) == ErrorKind::Cancelled);
+  CHECK(calls == 3);
 }

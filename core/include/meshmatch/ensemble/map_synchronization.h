@@ -35,7 +35,8 @@ struct MapSynchronizationOptions {
   int rounds = 2;     // 0: the maps as given
   int smoothing = 3;  // one-ring averagings of the candidates' costs
   int threads = 0;    // 0: all cores (parallel_for)
-  // Called after each round with the fraction done; false cancels (Error Cancelled).
+  // Called from the calling thread after each block of 8 pairs with the fraction done (of all
+  // rounds); false cancels (Error Cancelled).
   std::function<bool(double)> progress;
 };
 
