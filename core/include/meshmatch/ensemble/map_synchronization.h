@@ -18,10 +18,10 @@
 // largest barycentric weight, whose image on b is taken.
 //
 // Cost per round: O(N (N − 1)³ m) distance evaluations for N inputs of m vertices (8 inputs of
-// 7k vertices: 19 M; both rounds 0.3 s natively on two threads), the pairs on `threads`
+// 7k vertices: 19 M, both rounds 0.3 s natively on two threads; 20 of 5k: 6.1 s), the pairs on `threads`
 // threads; memory: one more set of the N (N − 1) point maps. Measured (bench/README
 // "Ensembles", 2 rounds): SHREC'07 birds 29.2 → 9.4, fourleg 7.6 → 6.5 (mean error ×100 from
-// input 0, before the optimization); FAUST and TOSCA pose collections within ±0.06.
+// input 0, before the optimization); pose collections within ±0.12 before it, 0.89–0.98× after.
 #pragma once
 
 #include <functional>
