@@ -4,7 +4,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <cstdint>
 #include <limits>
 #include <string>
 
@@ -52,60 +51,55 @@ inline float dist2(const float* a, const float* b, int k) {
 //
 // The descents of one x (from its image and its neighbours' images) mostly walk over the same
 // few vertices, and consecutive steps see the same neighbours again: each squared distance of
-// Q(x) to P(z) is computed once per x and then looked up (a per-thread table stamped with x;
-// the same float, so the same descents bit for bit; on the FAUST 5k pair's refine stage 77 % of
+// Q(x) to P(z) is computed once per x and then looked up (a table stamped with x; the same
+// float, so the same descents bit for bit; on the FAUST 5k pair's refine stage 77 % of
 // the evaluations repeated one already made for the same x).
 std::vector<int> nearest_by_descent(const RowMatrixXf& Q, const RowMatrixXf& P, int k, const Rings& domain, const Rings& codomain,
                                     const std::vector<int>& map, bool ring_seeds, int threads) {
   const int n = static_cast<int>(Q.rows());
   const std::size_t m = static_cast<std::size_t>(P.rows());
   std::vector<int> out(static_cast<std::size_t>(n));
-  struct Memo {
-    std::vector<std::uint32_t> stamp;  // stamp[z] == now: value[z] holds the distance for this x
-    std::vector<float> value;
-    std::uint32_t now = 0;
-  };
-  parallel_for(n, threads, [&](int x) {
-    thread_local Memo memo;
-    if (memo.stamp.size() != m || memo.now == std::numeric_limits<std::uint32_t>::max()) {
-      memo.stamp.assign(m, 0);
-      memo.value.assign(m, 0.0f);
-      memo.now = 0;
-    }
-    const std::uint32_t now = ++memo.now;
-    std::uint32_t* stamp = memo.stamp.data();
-    float* value = memo.value.data();
-    const float* q = Q.row(x).data();
-    auto distance = [&](int z) {
-      if (stamp[z] != now) {
-        stamp[z] = now;
-        value[z] = dist2(q, P.row(z).data(), k);
-      }
-      return value[z];
-    };
-    int best = map[static_cast<std::size_t>(x)];
-    float best_d = distance(best);
-    auto descend = [&](int y) {
-      float d = distance(y);
-      for (int steps = 0; steps < 1000; ++steps) {
-        int move = -1;
-        for (int j = codomain.start[static_cast<std::size_t>(y)]; j < codomain.start[static_cast<std::size_t>(y) + 1]; ++j) {
-          const int z = codomain.next[static_cast<std::size_t>(j)];
-          const float dz = distance(z);
-          if (dz < d) d = dz, move = z;
+  // In chunks of vertices, each with its own table (stamp[z] == x + 1: value[z] holds x's
+  // distance to z); the chunks are independent, so any thread count gives the same maps.
+  const int chunk = 256, chunks = (n + chunk - 1) / chunk;
+  parallel_for(chunks, threads, [&](int c) {
+    std::vector<int> stamp(m, 0);
+    std::vector<float> value(m);
+    for (int x = c * chunk; x < std::min(n, (c + 1) * chunk); ++x) {
+      const int now = x + 1;
+      const float* q = Q.row(x).data();
+      auto distance = [&](int z) {
+        const std::size_t i = static_cast<std::size_t>(z);
+        if (stamp[i] != now) {
+          stamp[i] = now;
+          value[i] = dist2(q, P.row(z).data(), k);
         }
-        if (move < 0) break;
-        y = move;
-      }
-      if (d < best_d || (d == best_d && y < best)) best_d = d, best = y;
-    };
-    descend(map[static_cast<std::size_t>(x)]);
-    if (ring_seeds)
-      for (int j = domain.start[static_cast<std::size_t>(x)]; j < domain.start[static_cast<std::size_t>(x) + 1]; ++j) {
-        const int y = map[static_cast<std::size_t>(domain.next[static_cast<std::size_t>(j)])];
-        if (y != best) descend(y);
-      }
-    out[static_cast<std::size_t>(x)] = best;
+        return value[i];
+      };
+      int best = map[static_cast<std::size_t>(x)];
+      float best_d = distance(best);
+      auto descend = [&](int y) {
+        float d = distance(y);
+        for (int steps = 0; steps < 1000; ++steps) {
+          int move = -1;
+          for (int j = codomain.start[static_cast<std::size_t>(y)]; j < codomain.start[static_cast<std::size_t>(y) + 1]; ++j) {
+            const int z = codomain.next[static_cast<std::size_t>(j)];
+            const float dz = distance(z);
+            if (dz < d) d = dz, move = z;
+          }
+          if (move < 0) break;
+          y = move;
+        }
+        if (d < best_d || (d == best_d && y < best)) best_d = d, best = y;
+      };
+      descend(map[static_cast<std::size_t>(x)]);
+      if (ring_seeds)
+        for (int j = domain.start[static_cast<std::size_t>(x)]; j < domain.start[static_cast<std::size_t>(x) + 1]; ++j) {
+          const int y = map[static_cast<std::size_t>(domain.next[static_cast<std::size_t>(j)])];
+          if (y != best) descend(y);
+        }
+      out[static_cast<std::size_t>(x)] = best;
+    }
   });
   return out;
 }

@@ -1,8 +1,8 @@
 #include <meshmatch/spectral/green_alignment.h>
 
 #include <Eigen/Cholesky>
-#include <chrono>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -334,8 +334,8 @@ namespace {
 // nearest() over the rows of `queries` (the dense maps: every vertex), in chunks of 512 rows on
 // `threads` threads (parallel_for; the same results for any thread count). Each query is seeded
 // with the previous row's answer in its chunk (kd_nearest.h: the same points but where another
-// lies at exactly that distance): a mesh's consecutive vertices are mostly near each other, so
-// the seed's radius prunes most of the tree at once.
+// lies at exactly that distance): where a mesh's consecutive vertices lie near each other the
+// seed's radius prunes most of the tree at once, elsewhere it costs one distance.
 std::vector<int> nearest_parallel(const KDTree& tree, const RowMat& queries, int threads) {
   std::vector<int> out(static_cast<std::size_t>(queries.rows()));
   const int chunk = 512, chunks = static_cast<int>((queries.rows() + chunk - 1) / chunk);
