@@ -30,6 +30,7 @@
 #include <chrono>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
 #include <sstream>
@@ -151,7 +152,7 @@ std::vector<std::vector<std::vector<SurfacePoint>>> pair_maps(const Collection& 
       P[a][b] = r.source_to_target_points;
       P[b][a] = r.target_to_source_points;
       if (!dir.empty()) {
-        (void)std::system(("mkdir -p '" + dir + "/" + c.name + "'").c_str());
+        std::filesystem::create_directories(dir + "/" + c.name);
         write_points(ab, P[a][b]);
         write_points(ba, P[b][a]);
       }
