@@ -4,7 +4,7 @@
 // optimization, and the three model measures.
 //
 //   meshmatch_bench_ensemble [--collections a,b,…] [--iterations K] [--regularizer graph|cotan] [--weight W]
-//                            [--max-pairs N] [--data DIR] [--out DIR] [--sync R [--pair-maps DIR]]
+//                            [--max-pairs N] [--data DIR] [--out DIR] [--sync R [--pair-maps DIR] [--all-pairs]]
 //
 // --sync R: every pair matched (as the ensemble's hub = −1 does), then R rounds of map
 // synchronization (map_synchronization.h); the table then compares, from input 0, the direct
@@ -12,6 +12,9 @@
 // --pair-maps DIR: the pairwise maps are read from DIR/<collection>/<a>-<b>.pts where present
 // (vertex-to-point, `meshmatch match --out-points`; both directions of each match), else
 // matched and written there.
+// --all-pairs (with --sync): the error over all N (N − 1) ordered pairs instead of from input 0
+// (a larger sample, and every input once a source): the direct and the synchronized maps, each
+// before and after the optimization (then between every pair through the urshape, ensemble_map).
 //
 // Collections (the first mesh is the hub; names in ../shared/data):
 //   fourleg   SHREC'07 381–388 (different four-legged animals; sparse landmarks)
@@ -93,6 +96,15 @@ Scores evaluate(const Collection& c, const std::string& data, const std::vector<
   return evaluate_points(c, data, in, E.map_points, max_pairs);
 }
 
+// The ground truth from input a to input b.
+Correspondences ground_truth(const Collection& c, const std::string& data, const std::vector<Mesh>& in, std::size_t a, std::size_t b) {
+  if (c.gt == Collection::Identity) return identity_correspondences(static_cast<int>(in[a].V.rows()), static_cast<int>(in[b].V.rows()));
+  const int base = c.gt == Collection::Vts1 ? 1 : 0;
+  const std::string d = data + "/" + c.dir + "/corres/";
+  return correspondences_from_ids(read_vertex_ids(d + c.shapes[a] + ".vts", static_cast<int>(in[a].V.rows()), base),
+                                  read_vertex_ids(d + c.shapes[b] + ".vts", static_cast<int>(in[b].V.rows()), base));
+}
+
 // from0[j]: input 0's vertices as points on input j (j ≥ 1).
 Scores evaluate_points(const Collection& c, const std::string& data, const std::vector<Mesh>& in,
                        const std::vector<std::vector<SurfacePoint>>& from0, int max_pairs) {
@@ -101,20 +113,29 @@ Scores evaluate_points(const Collection& c, const std::string& data, const std::
   MapEvaluationOptions eo;
   eo.max_pairs = max_pairs;
   for (int j = 1; j < n; ++j) {
-    Correspondences gt;
-    if (c.gt == Collection::Identity) {
-      gt = identity_correspondences(static_cast<int>(in[0].V.rows()), static_cast<int>(in[static_cast<std::size_t>(j)].V.rows()));
-    } else {
-      const int base = c.gt == Collection::Vts1 ? 1 : 0;
-      const std::string d = data + "/" + c.dir + "/corres/";
-      gt = correspondences_from_ids(read_vertex_ids(d + c.shapes[0] + ".vts", static_cast<int>(in[0].V.rows()), base),
-                                    read_vertex_ids(d + c.shapes[static_cast<std::size_t>(j)] + ".vts",
-                                                    static_cast<int>(in[static_cast<std::size_t>(j)].V.rows()), base));
-    }
+    const Correspondences gt = ground_truth(c, data, in, 0, static_cast<std::size_t>(j));
     const MapEvaluation m = evaluate_point_map(in[static_cast<std::size_t>(j)], from0[static_cast<std::size_t>(j)], gt, eo);
     s.mean += m.mean / (n - 1);
     s.under += m.fraction_below_025 / (n - 1);
   }
+  return s;
+}
+
+// Every ordered pair's map (maps[a][b], a ≠ b), not only those from input 0: N (N − 1) pairs.
+Scores evaluate_all_pairs(const Collection& c, const std::string& data, const std::vector<Mesh>& in,
+                          const std::vector<std::vector<std::vector<SurfacePoint>>>& maps, int max_pairs) {
+  Scores s;
+  const std::size_t n = in.size();
+  MapEvaluationOptions eo;
+  eo.max_pairs = max_pairs;
+  const double count = static_cast<double>(n * (n - 1));
+  for (std::size_t a = 0; a < n; ++a)
+    for (std::size_t b = 0; b < n; ++b) {
+      if (a == b) continue;
+      const MapEvaluation m = evaluate_point_map(in[b], maps[a][b], ground_truth(c, data, in, a, b), eo);
+      s.mean += m.mean / count;
+      s.under += m.fraction_below_025 / count;
+    }
   return s;
 }
 
@@ -167,6 +188,7 @@ int main(int argc, char** argv) {
   std::string data = std::string(MESHMATCH_SOURCE_DIR) + "/../shared/data", out = std::string(MESHMATCH_SOURCE_DIR) + "/bench/out";
   std::string only;
   int iterations = -1, max_pairs = 500, sync = 0;
+  bool all_pairs = false;
   std::string pair_dir;
   EnsembleOptions::Regularizer reg = EnsembleOptions{}.regularizer;
   double weight = -1;
@@ -180,19 +202,23 @@ int main(int argc, char** argv) {
     else if (a == "--data" && i + 1 < argc) data = argv[++i];
     else if (a == "--sync" && i + 1 < argc) sync = std::atoi(argv[++i]);
     else if (a == "--pair-maps" && i + 1 < argc) pair_dir = argv[++i];
+    else if (a == "--all-pairs") all_pairs = true;
     else if (a == "--out" && i + 1 < argc) out = argv[++i];
     else {
       std::cerr << "usage: meshmatch_bench_ensemble [--collections a,b] [--iterations K] [--max-pairs N] [--data DIR] [--out DIR]"
-                   " [--sync R [--pair-maps DIR]]\n";
+                   " [--sync R [--pair-maps DIR] [--all-pairs]]\n";
       return 2;
     }
   }
   std::ostringstream md;
-  if (sync > 0) {
+  if (sync > 0 && all_pairs) {
+    md << "| collection | ordered pairs | direct: mean error ×100 → optimized | <0.25 | synchronized (" << sync
+       << " rounds): mean error ×100 → optimized | <0.25 | synchronized and optimized ÷ direct | s sync |\n"
+          "|---|---|---|---|---|---|---|---|\n";
+  } else if (sync > 0) {
     md << "| collection | split | N | direct: mean error ×100 → optimized | <0.25 | synchronized (" << sync
        << " rounds): mean error ×100 → optimized | <0.25 | changed per round | compactness(d) direct → synchronized, optimized | s match / sync |\n"
           "|---|---|---|---|---|---|---|---|---|---|\n";
-    std::cout << md.str() << std::flush;
   } else
   md << "| collection | split | N | mean error ×100 before → after | <0.25 before → after | compactness(d) before → after | "
         "generalization(d) | specificity(d) | d | s match / optimize |\n|---|---|---|---|---|---|---|---|---|---|\n";
@@ -226,7 +252,30 @@ int main(int argc, char** argv) {
       o.optimization.regularizer = reg;
       if (weight >= 0) (reg == EnsembleOptions::Regularizer::Cotan ? o.optimization.cotan_weight : o.optimization.laplacian_weight) = weight;
       o.model.specificity_samples = 1000;
+      if (all_pairs) o.model.measures = false;  // not reported there
       const EnsembleModel Ed = build_ensemble(in, o, &direct), Es = build_ensemble(in, o, &synced);
+      if (all_pairs) {
+        // the optimized ensembles' maps between every pair, through the urshape (ensemble_map)
+        auto through_urshape = [&](const EnsembleModel& E) {
+          std::vector<std::vector<std::vector<SurfacePoint>>> M(in.size(), std::vector<std::vector<SurfacePoint>>(in.size()));
+          const std::vector<Mesh> u = unit_area_inputs(in);
+          std::vector<int> vertices;
+          for (std::size_t a = 0; a < in.size(); ++a)
+            for (std::size_t b = 0; b < in.size(); ++b)
+              if (a != b) ensemble_map(E, u, static_cast<int>(a), static_cast<int>(b), M[a][b], vertices);
+          return M;
+        };
+        const Scores pd = evaluate_all_pairs(c, data, in, P, max_pairs), ps = evaluate_all_pairs(c, data, in, S.maps, max_pairs);
+        const Scores ed = evaluate_all_pairs(c, data, in, through_urshape(Ed), max_pairs);
+        const Scores es = evaluate_all_pairs(c, data, in, through_urshape(Es), max_pairs);
+        char row[512];
+        std::snprintf(row, sizeof row, "| %s | %zu | %.2f → %.2f | %.3f → %.3f | %.2f → %.2f | %.3f → %.3f | %.2f | %.1f |\n", c.name.c_str(),
+                      in.size() * (in.size() - 1), pd.mean * 100, ed.mean * 100, pd.under, ed.under, ps.mean * 100, es.mean * 100,
+                      ps.under, es.under, es.mean / pd.mean, sync_s);
+        std::cout << row << std::flush;
+        md << row;
+        continue;
+      }
       const Scores d0 = evaluate_points(c, data, in, direct, max_pairs), d1 = evaluate(c, data, in, Ed, max_pairs);
       const Scores s0 = evaluate_points(c, data, in, synced, max_pairs), s1 = evaluate(c, data, in, Es, max_pairs);
       const int dm = std::min<int>(3, static_cast<int>(in.size()) - 2);

@@ -1,11 +1,13 @@
 #include <meshmatch/ensemble/map_synchronization.h>
 
 #include <algorithm>
+#include <memory>
 #include <string>
 #include <utility>
 
 #include <Eigen/Core>
 
+#include <meshmatch/ensemble/surface_projection.h>
 #include <meshmatch/mesh/vertex_rings.h>
 #include <meshmatch/util/error.h>
 #include <meshmatch/util/parallel.h>
@@ -79,16 +81,29 @@ MapSynchronizationResult synchronize_maps(const std::vector<Mesh>& inputs, std::
         for (int i = 0; i < n; ++i)
           if (i != a && i != b) via.push_back(i);
         const int C = 1 + static_cast<int>(via.size());
+        // The candidate as a surface point of b (through i: the image of v's largest corner on i)…
         auto candidate = [&](int c, int v) -> const SurfacePoint& {
           if (c == 0) return cur[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)][static_cast<std::size_t>(v)];
           const int i = via[static_cast<std::size_t>(c - 1)];
           const int u = corner(inputs[static_cast<std::size_t>(i)], cur[static_cast<std::size_t>(a)][static_cast<std::size_t>(i)][static_cast<std::size_t>(v)]);
           return cur[static_cast<std::size_t>(i)][static_cast<std::size_t>(b)][static_cast<std::size_t>(u)];
         };
+        // … and its position (through i, interpolated: the images of the three corners of v's
+        // face on i, blended by v's barycentric coordinates there).
+        auto point = [&](int c, int v) -> Eigen::Vector3d {
+          if (c == 0 || !o.interpolate) return position(B, candidate(c, v));
+          const int i = via[static_cast<std::size_t>(c - 1)];
+          const Mesh& I = inputs[static_cast<std::size_t>(i)];
+          const SurfacePoint& p = cur[static_cast<std::size_t>(a)][static_cast<std::size_t>(i)][static_cast<std::size_t>(v)];
+          const auto& ib = cur[static_cast<std::size_t>(i)][static_cast<std::size_t>(b)];
+          Eigen::Vector3d y = Eigen::Vector3d::Zero();
+          for (int k = 0; k < 3; ++k) y += p.b[k] * position(B, ib[static_cast<std::size_t>(I.F(p.face, k))]);
+          return y;
+        };
         Eigen::MatrixXd cost(C, m);  // column v: each candidate's summed distance to the others
         std::vector<Eigen::Vector3d> x(static_cast<std::size_t>(C));
         for (int v = 0; v < m; ++v) {
-          for (int c = 0; c < C; ++c) x[static_cast<std::size_t>(c)] = position(B, candidate(c, v));
+          for (int c = 0; c < C; ++c) x[static_cast<std::size_t>(c)] = point(c, v);
           for (int c = 0; c < C; ++c) {
             double s = 0;
             for (int e = 0; e < C; ++e) s += (x[static_cast<std::size_t>(c)] - x[static_cast<std::size_t>(e)]).norm();
@@ -107,12 +122,17 @@ MapSynchronizationResult synchronize_maps(const std::vector<Mesh>& inputs, std::
           cost.swap(smooth);
         }
         auto& out = next[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)];
+        std::unique_ptr<SurfaceProjector> on_b;
+        if (o.interpolate) on_b = std::make_unique<SurfaceProjector>(B);
         for (int v = 0; v < m; ++v) {
           int best = 0;
           for (int c = 1; c < C; ++c)
             if (cost(c, v) < cost(best, v)) best = c;
           if (best != 0) {
             out[static_cast<std::size_t>(v)] = candidate(best, v);
+            // the blend lies off the surface (inside a face's chord): its closest point on b,
+            // searched from the snapped candidate's face
+            if (on_b) out[static_cast<std::size_t>(v)] = on_b->project(out[static_cast<std::size_t>(v)], point(best, v), 1, 4);
             ++changed[static_cast<std::size_t>(k)];
           }
         }

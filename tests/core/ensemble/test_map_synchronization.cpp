@@ -169,3 +169,69 @@ TEST_CASE("map synchronization: deterministic over threads, rounds 0 is the iden
   CHECK(kind(fx.inputs, fx.maps, p) == ErrorKind::Cancelled);
   CHECK(calls == 3);
 }
+
+namespace {
+
+// The point of the rectangle [0, 1]² (z = 0) at (x, y): its face and barycentric coordinates.
+SurfacePoint locate(const Mesh& M, double x, double y) {
+  for (Eigen::Index f = 0; f < M.F.rows(); ++f) {
+    const Eigen::Vector2d a = M.V.row(M.F(f, 0)).head<2>(), b = M.V.row(M.F(f, 1)).head<2>(), c = M.V.row(M.F(f, 2)).head<2>();
+    Eigen::Matrix2d T;
+    T << b - a, c - a;
+    const Eigen::Vector2d l = T.inverse() * (Eigen::Vector2d(x, y) - a);
+    if (l.x() >= -1e-12 && l.y() >= -1e-12 && l.x() + l.y() <= 1 + 1e-12) {
+      SurfacePoint p;
+      p.face = static_cast<int>(f);
+      p.b[0] = 1 - l.x() - l.y();
+      p.b[1] = l.x();
+      p.b[2] = l.y();
+      return p;
+    }
+  }
+  return {};
+}
+
+Eigen::Vector3d position_of(const Mesh& M, const SurfacePoint& p) {
+  return p.b[0] * M.V.row(M.F(p.face, 0)).transpose() + p.b[1] * M.V.row(M.F(p.face, 1)).transpose() +
+         p.b[2] * M.V.row(M.F(p.face, 2)).transpose();
+}
+
+}  // namespace
+
+TEST_CASE("map synchronization: compositions interpolated, so affine maps compose exactly", "[ensemble][sync]") {
+  // Four copies of the unit square (20 × 20 cells, edge 0.05); the true map a → b moves every
+  // point by t_b − t_a (not a vertex-to-vertex map: the images lie inside faces). 0 → 1 is wrong
+  // everywhere (0.2 too far in x); the two compositions through 2 and 3 agree, so they win.
+  const Mesh sq = test::rectangle(1, 1, 20, 20);
+  const std::vector<Mesh> in(4, sq);
+  const std::vector<Eigen::Vector2d> t = {{0, 0}, {0.013, 0.021}, {0.031, 0.007}, {0.017, 0.029}};
+  Maps maps(4, std::vector<std::vector<SurfacePoint>>(4));
+  for (int a = 0; a < 4; ++a)
+    for (int b = 0; b < 4; ++b)
+      if (a != b)
+        for (Eigen::Index v = 0; v < sq.V.rows(); ++v) {
+          Eigen::Vector2d q = sq.V.row(v).head<2>().transpose() + t[b] - t[a];
+          if (a == 0 && b == 1) q.x() += 0.2;
+          q = q.cwiseMax(0.0).cwiseMin(1.0);
+          maps[a][b].push_back(locate(sq, q.x(), q.y()));
+        }
+  auto worst = [&](const MapSynchronizationResult& r) {  // over the vertices well inside
+    double e = 0;
+    for (Eigen::Index v = 0; v < sq.V.rows(); ++v) {
+      const Eigen::Vector3d p = sq.V.row(v);
+      if (p.x() < 0.2 || p.x() > 0.6 || p.y() < 0.2 || p.y() > 0.6) continue;
+      const Eigen::Vector3d want(p.x() + t[1].x(), p.y() + t[1].y(), 0.0);
+      e = std::max(e, (position_of(sq, r.maps[0][1][static_cast<std::size_t>(v)]) - want).norm());
+    }
+    return e;
+  };
+  MapSynchronizationOptions o;
+  o.rounds = 1;
+  const MapSynchronizationResult r = synchronize_maps(in, maps, o);
+  CHECK(worst(r) < 1e-12);
+  // Snapped to a corner, the composition errs by up to half a cell's diagonal: 0.035 here.
+  o.interpolate = false;
+  const double snapped = worst(synchronize_maps(in, maps, o));
+  CHECK(snapped > 0.01);
+  CHECK(snapped < 0.04);
+}

@@ -14,8 +14,12 @@
 // consistent-path selection of map-network methods (Nguyen et al., "An optimization approach
 // to improving collections of shape maps", 2011), with the medoid as the consensus.
 //
-// Composition a → i → b: v's image on i (a surface point) is snapped to its face's corner of
-// largest barycentric weight, whose image on b is taken.
+// Composition a → i → b: v's image on i is a surface point (face, barycentric); the images on b
+// of that face's three corners are blended by its barycentric coordinates (the composition's
+// linear interpolation) for the consensus, and a winning blend is projected back onto b (its
+// closest point, searched from the face of the corner of largest weight's image). With
+// `interpolate` off, v's image is snapped to that corner instead (the earlier method: half an
+// edge of error per composition).
 //
 // Cost per round: O(N (N − 1)³ m) distance evaluations for N inputs of m vertices (8 inputs of
 // 7k vertices: 19 M, both rounds 0.3 s natively on two threads; 20 of 5k: 6.1 s), the pairs on `threads`
@@ -34,6 +38,11 @@ namespace meshmatch {
 struct MapSynchronizationOptions {
   int rounds = 2;     // 0: the maps as given
   int smoothing = 3;  // one-ring averagings of the candidates' costs
+  // Compositions interpolated (see above) rather than snapped to the nearest corner. Measured
+  // (meshmatch_bench_ensemble --sync 2 --all-pairs, mean error ×100 over all ordered pairs,
+  // snapped → interpolated): fourleg 7.05 → 7.00, birds 6.91 → 6.83, FAUST subject 0 1.86 → 1.76,
+  // subject 1 1.56 → 1.50, TOSCA cats 2.73 → 2.66, SCAPE 1.65 → 1.64.
+  bool interpolate = true;
   int threads = 0;    // 0: all cores (parallel_for)
   // Called from the calling thread after each block of 8 pairs with the fraction done (of all
   // rounds); false cancels (Error Cancelled).
