@@ -22,10 +22,11 @@
 // edge of error per composition).
 //
 // Cost per round: O(N (N − 1)³ m) distance evaluations for N inputs of m vertices (8 inputs of
-// 7k vertices: 19 M, both rounds 0.3 s natively on two threads; 20 of 5k: 6.1 s), the pairs on `threads`
-// threads; memory: one more set of the N (N − 1) point maps. Measured (bench/README
-// "Ensembles", 2 rounds): SHREC'07 birds 29.2 → 9.4, fourleg 7.6 → 6.5 (mean error ×100 from
-// input 0, before the optimization); pose collections within ±0.12 before it, 0.89–0.98× after.
+// 7k vertices: 19 M, both rounds 0.6–1.9 s natively on two threads; 20 of 5k: 7 s), the pairs
+// on `threads` threads, plus one surface projector per pair; memory: one more set of the
+// N (N − 1) point maps. Measured (bench/README "Ensembles", 2 rounds, mean error ×100 after
+// the optimization): from input 0, SHREC'07 birds 29.2 → 7.8, fourleg 7.6 → 6.4, pose
+// collections 0.88–1.00×; over every ordered pair, fourleg 8.9 → 6.4, birds 12.3 → 5.4.
 #pragma once
 
 #include <functional>
