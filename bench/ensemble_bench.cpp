@@ -4,7 +4,8 @@
 // optimization, and the three model measures.
 //
 //   meshmatch_bench_ensemble [--collections a,b,…] [--iterations K] [--regularizer graph|cotan] [--weight W]
-//                            [--max-pairs N] [--data DIR] [--out DIR] [--sync R [--pair-maps DIR] [--all-pairs]]
+//                            [--max-pairs N] [--data DIR] [--out DIR]
+//                            [--sync R [--pair-maps DIR] [--all-pairs] [--one-feature-set] [--neighbours K]]
 //
 // --sync R: every pair matched (as the ensemble's hub = −1 does), then R rounds of map
 // synchronization (map_synchronization.h); the table then compares, from input 0, the direct
@@ -15,6 +16,12 @@
 // --all-pairs (with --sync): the error over all N (N − 1) ordered pairs instead of from input 0
 // (a larger sample, and every input once a source): the direct and the synchronized maps, each
 // before and after the optimization (then between every pair through the urshape, ensemble_map).
+// --one-feature-set (with --sync): the pairs matched with the page's fast speed (one feature-set
+// run; give another --pair-maps folder than the default matcher's).
+// --neighbours K (with --sync): the synchronization sees only the pairs that
+// EnsembleBuildOptions::sync_neighbours = K matches (input 0, the hub, to every input; the others
+// in a ring, each to its K/2 next ones); the other maps are dropped (in --all-pairs, the
+// synchronized maps' column is then nan: those pairs have no map before the optimization).
 //
 // Collections (the first mesh is the hub; names in ../shared/data):
 //   fourleg   SHREC'07 381–388 (different four-legged animals; sparse landmarks)
@@ -36,6 +43,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <vector>
@@ -132,6 +140,10 @@ Scores evaluate_all_pairs(const Collection& c, const std::string& data, const st
   for (std::size_t a = 0; a < n; ++a)
     for (std::size_t b = 0; b < n; ++b) {
       if (a == b) continue;
+      if (maps[a][b].empty()) {  // not in the graph (--neighbours): no score
+        s.mean = std::numeric_limits<double>::quiet_NaN();
+        continue;
+      }
       const MapEvaluation m = evaluate_point_map(in[b], maps[a][b], ground_truth(c, data, in, a, b), eo);
       s.mean += m.mean / count;
       s.under += m.fraction_below_025 / count;
@@ -159,7 +171,7 @@ void write_points(const std::string& path, const std::vector<SurfacePoint>& pts)
 
 // Every ordered pair's vertex-to-point map (both directions of each match), cached in dir.
 std::vector<std::vector<std::vector<SurfacePoint>>> pair_maps(const Collection& c, const std::vector<Mesh>& in, const std::string& dir,
-                                                              double& seconds) {
+                                                              double& seconds, const MatchOptions& mo) {
   const std::size_t n = in.size();
   std::vector<std::vector<std::vector<SurfacePoint>>> P(n, std::vector<std::vector<SurfacePoint>>(n));
   const auto t0 = std::chrono::steady_clock::now();
@@ -168,7 +180,7 @@ std::vector<std::vector<std::vector<SurfacePoint>>> pair_maps(const Collection& 
       const std::string ab = dir.empty() ? "" : dir + "/" + c.name + "/" + c.shapes[a] + "-" + c.shapes[b] + ".pts";
       const std::string ba = dir.empty() ? "" : dir + "/" + c.name + "/" + c.shapes[b] + "-" + c.shapes[a] + ".pts";
       if (!dir.empty() && read_points(ab, in[a].V.rows(), in[b], P[a][b]) && read_points(ba, in[b].V.rows(), in[a], P[b][a])) continue;
-      Matcher M(in[a], in[b], MatchOptions{});
+      Matcher M(in[a], in[b], mo);
       const MatchResult& r = M.run();
       P[a][b] = r.source_to_target_points;
       P[b][a] = r.target_to_source_points;
@@ -187,8 +199,8 @@ std::vector<std::vector<std::vector<SurfacePoint>>> pair_maps(const Collection& 
 int main(int argc, char** argv) {
   std::string data = std::string(MESHMATCH_SOURCE_DIR) + "/../shared/data", out = std::string(MESHMATCH_SOURCE_DIR) + "/bench/out";
   std::string only;
-  int iterations = -1, max_pairs = 500, sync = 0;
-  bool all_pairs = false;
+  int iterations = -1, max_pairs = 500, sync = 0, neighbours = -1;
+  bool all_pairs = false, one_feature_set = false;
   std::string pair_dir;
   EnsembleOptions::Regularizer reg = EnsembleOptions{}.regularizer;
   double weight = -1;
@@ -203,10 +215,12 @@ int main(int argc, char** argv) {
     else if (a == "--sync" && i + 1 < argc) sync = std::atoi(argv[++i]);
     else if (a == "--pair-maps" && i + 1 < argc) pair_dir = argv[++i];
     else if (a == "--all-pairs") all_pairs = true;
+    else if (a == "--one-feature-set") one_feature_set = true;
+    else if (a == "--neighbours" && i + 1 < argc) neighbours = std::atoi(argv[++i]);
     else if (a == "--out" && i + 1 < argc) out = argv[++i];
     else {
       std::cerr << "usage: meshmatch_bench_ensemble [--collections a,b] [--iterations K] [--max-pairs N] [--data DIR] [--out DIR]"
-                   " [--sync R [--pair-maps DIR] [--all-pairs]]\n";
+                   " [--sync R [--pair-maps DIR] [--all-pairs] [--one-feature-set] [--neighbours K]]\n";
       return 2;
     }
   }
@@ -239,12 +253,24 @@ int main(int argc, char** argv) {
     if (!ok) continue;
     if (sync > 0) {
       double match_s = 0;
-      const auto P = pair_maps(c, in, pair_dir, match_s);
+      MatchOptions mo;
+      if (one_feature_set) mo.second_neighbourhood = 0;
+      const auto P = pair_maps(c, in, pair_dir, match_s, mo);
       const std::vector<Mesh> unit = unit_area_inputs(in);
       MapSynchronizationOptions so;
       so.rounds = sync;
+      auto G = P;  // the pairs the synchronization sees (--neighbours: a sparse graph)
+      if (neighbours >= 0) {
+        // input 0 (the hub) to every other; the others in a ring, each to its K/2 next ones
+        const int n = static_cast<int>(in.size()), r = n - 1;
+        for (int a = 1; a < n; ++a)
+          for (int b = 1; b < n; ++b) {
+            const int d = ((b - a) % r + r) % r, e = std::min(d, r - d);
+            if (a != b && e > neighbours / 2) G[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)].clear();
+          }
+      }
       const auto t1 = std::chrono::steady_clock::now();
-      const MapSynchronizationResult S = synchronize_maps(unit, P, so);
+      const MapSynchronizationResult S = synchronize_maps(unit, G, so);
       const double sync_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
       std::vector<std::vector<SurfacePoint>> direct = P[0], synced = S.maps[0];
       EnsembleBuildOptions o;

@@ -123,7 +123,7 @@ int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const Ens
 
 int cmd_ensemble(int argc, char** argv) {
   const Args a = parse(argc, argv, {"--hub", "--maps", "--modes", "--iterations", "--seed", "--out", "--weld", "--max-vertices", "--boundary-rounds", "--part-init",
-                        "--concurrent-matches", "--sync-rounds"},
+                        "--concurrent-matches", "--sync-rounds", "--sync-neighbours"},
                        {"--one-feature-set", "--no-refine", "--parts", "--keep-boundaries", "--landmarks"});
   const int n = static_cast<int>(a.positional.size());
   if (n < 3) throw Error(ErrorKind::Usage, "ensemble needs at least 3 meshes (got " + std::to_string(n) + ")");
@@ -135,8 +135,14 @@ int cmd_ensemble(int argc, char** argv) {
     const std::string& h = a.options.at("--hub");
     o.hub = h == "auto" ? -1 : static_cast<int>(parse_int(h, "--hub", 0, n - 1));
   }
+  if (a.options.count("--sync-neighbours")) {
+    if (o.hub == -1) throw Error(ErrorKind::Usage, "--sync-neighbours needs a fixed hub (--hub auto matches every pair)");
+    o.sync_neighbours = static_cast<int>(parse_int(a.options.at("--sync-neighbours"), "--sync-neighbours", 1, 1000));
+    if (a.options.count("--maps")) throw Error(ErrorKind::Usage, "--sync-neighbours matches more pairs: not with --maps");
+  }
   if (a.options.count("--sync-rounds")) {
-    if (o.hub != -1) throw Error(ErrorKind::Usage, "--sync-rounds needs --hub auto (every pair matched)");
+    if (o.hub != -1 && o.sync_neighbours == 0)
+      throw Error(ErrorKind::Usage, "--sync-rounds needs --hub auto (every pair matched) or --sync-neighbours K");
     o.synchronize.rounds = static_cast<int>(parse_int(a.options.at("--sync-rounds"), "--sync-rounds", 0, 20));
   }
   if (a.options.count("--iterations")) o.optimization.iterations = static_cast<int>(parse_int(a.options.at("--iterations"), "--iterations", 0, 10000));
@@ -324,6 +330,7 @@ int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const Ens
   PartEnsembleOptions o;
   o.hub = base.hub < 0 ? 0 : base.hub;
   if (base.hub < 0) throw Error(ErrorKind::Usage, "--hub auto is not available with --parts (give --hub I)");
+  if (base.sync_neighbours > 0) throw Error(ErrorKind::Usage, "--sync-neighbours is not available with --parts");
   o.match = base.match;
   o.matches = base.matches;
   o.optimization = base.optimization;

@@ -70,6 +70,8 @@ const char* kUsage =
     "                  [--concurrent-matches N]  (initial matches side by side, one thread each; 0: one per core (default), 1: one after the other)\n"
     "                  [--sync-rounds R]  (with --hub auto: every pair matched, then R rounds (default 2, 0: off) making the maps\n"
     "                   consistent: per point the consensus of the direct map and the compositions through the other inputs)\n"
+    "                  [--sync-neighbours K]  (with a fixed hub: also each other input matched to its K/2 next ones in input\n"
+    "                   order, (N-1)(1+K/2) matches (K = 4: 3(N-1)), then the maps synchronized over those pairs)\n"
     "                  [--parts] [--boundary-rounds R] [--part-init matcher|rigid] [--keep-boundaries] [--landmarks]  (part-based, thesis 4.4: reads MESH.parts, one part type\n"
     "                   per face line; --landmarks: MESH.landmarks, one vertex per line, line k = landmark k, -1: absent;\n"
     "                   adds DIR/parts/<i>.parts (optimized segmentation), DIR/part_models/<t>.glb,\n"

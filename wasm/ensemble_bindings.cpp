@@ -72,7 +72,8 @@ void check_ensemble_heap(long long largest, const meshmatch::MatchOptions& match
 }
 
 // engine.ensemble(ids, o, progress): a compact shape space over the meshes (thesis ch. 4.3,
-// core/include/meshmatch/ensemble/ensemble.h). o: { hub (−1: lowest mean cycle error), syncRounds (hub −1), iterations,
+// core/include/meshmatch/ensemble/ensemble.h). o: { hub (−1: lowest mean cycle error), syncRounds (hub −1 or
+// syncNeighbours), syncNeighbours (a fixed hub: each other mesh also matched to its K/2 next ones), iterations,
 // modes, seed, maxVertices, secondFeatureSet, refine }, validated by meshmatch.mjs; undefined
 // keeps the core default. progress: (stage, fraction) => false cancels.
 val ensemble(val ids, val o, val progress) {
@@ -92,15 +93,22 @@ val ensemble(val ids, val o, val progress) {
     const int n = static_cast<int>(inputs.size());
     const int modes = common_options(o, n, -1, bo.hub, bo.optimization.iterations, bo.model, bo.match, bo.matches);
     int_option(o, "syncRounds", 0, 20, bo.synchronize.rounds);
+    int_option(o, "syncNeighbours", 0, 1000, bo.sync_neighbours);
+    if (bo.sync_neighbours > 0 && bo.hub == -1) throw Error(ErrorKind::Usage, "syncNeighbours needs a fixed hub (hub 'auto' matches every pair)");
     bo.synchronize.threads = 1;  // (as the optimization below)
     // The optimization and the maps on this thread: measured on ten FAUST 5k shapes, their
     // per-shape loops on two pthreads took 14.7 s (optimize) and 2.3 s (maps) against 7.8 s and
     // 1.7 s on one (natively two threads halve them); bench/README "Ensembles".
     bo.optimization.threads = 1;
     // the largest pairwise matches at once, plus the points, positions and gradients of the optimization
-    // (hub −1: every ordered pair's points, twice while the maps are synchronized)
-    const std::size_t pair_points = bo.hub == -1 ? 2 * static_cast<std::size_t>(total) * static_cast<std::size_t>(n - 1) * sizeof(meshmatch::SurfacePoint) : 0;
-    check_ensemble_heap(largest, bo.match, bo.matches, bo.hub == -1 ? n * (n - 1) / 2 : n - 1,
+    // (hub −1 or syncNeighbours: every ordered pair's points (at most), twice while the maps are synchronized)
+    const bool synced = bo.hub == -1 || bo.sync_neighbours > 0;
+    int matches = n - 1;  // the hub's, then the ring's (as build_ensemble picks them)
+    for (int x = 0; x < n - 1; ++x)
+      for (int y = x + 1; y < n - 1; ++y)
+        if (bo.hub == -1 || std::min(y - x, n - 1 - (y - x)) <= bo.sync_neighbours / 2) ++matches;
+    const std::size_t pair_points = synced ? 2 * static_cast<std::size_t>(total) * static_cast<std::size_t>(n - 1) * sizeof(meshmatch::SurfacePoint) : 0;
+    check_ensemble_heap(largest, bo.match, bo.matches, matches,
                         static_cast<std::size_t>(total) * 600 + static_cast<std::size_t>(n) * static_cast<std::size_t>(largest) * 400 + pair_points,
                         "an ensemble of " + std::to_string(n) + " meshes");
     if (is_function(progress))

@@ -695,8 +695,10 @@ export interface Alignment {
 export interface EnsembleOptions {
   /** The urshape's mesh, an index into ids (default 0), or 'auto': the lowest mean cycle error (matches all N(N−1)/2 pairs instead of N − 1). */
   hub?: number | 'auto';
-  /** With hub 'auto': rounds making the all-pairs maps consistent over the collection before the optimization (default 2; 0: off; map_synchronization.h). */
+  /** With hub 'auto' or syncNeighbours: rounds making the maps consistent over the collection before the optimization (default 2; 0: off; map_synchronization.h). */
   syncRounds?: number;
+  /** With a fixed hub: each other mesh also matched to its K/2 next ones (input order, circularly), then the maps synchronized over those pairs: (N − 1)(1 + K/2) matches (K = 4: 3(N − 1)) instead of all N(N − 1)/2 (default 0: the hub's matches only). */
+  syncNeighbours?: number;
   /** Outer iterations of the optimization (default 30; 0: the model of the matcher's maps only). */
   iterations?: number;
   /** Modes in the returned model (default min(N − 1, 10)). */

@@ -647,11 +647,13 @@ class Engine {
    * A compact shape space over three or more loaded meshes (thesis ch. 4.3,
    * core/include/meshmatch/ensemble/ensemble.h): the matcher from the hub to every other mesh
    * (hub 'auto': between every pair, the maps then made consistent over the collection in
-   * syncRounds rounds, core/include/meshmatch/ensemble/map_synchronization.h), the ensemble optimization, the PCA model (mean, modes at +1σ, coefficients) with its three
+   * syncRounds rounds, core/include/meshmatch/ensemble/map_synchronization.h; with a fixed hub and
+   * syncNeighbours K, each other mesh also matched to its K/2 next ones and the maps synchronized over
+   * those pairs: (N − 1)(1 + K/2) matches), the ensemble optimization, the PCA model (mean, modes at +1σ, coefficients) with its three
    * measures before and after, and dense maps from the first mesh to every mesh.
    * @returns {Promise<EnsembleModel>}
    */
-  ensemble(ids, { hub, syncRounds, iterations, modes, seed, maxVertices, secondFeatureSet, refine, concurrentMatches, parts, boundaryRounds, partInit,
+  ensemble(ids, { hub, syncRounds, syncNeighbours, iterations, modes, seed, maxVertices, secondFeatureSet, refine, concurrentMatches, parts, boundaryRounds, partInit,
     releaseBoundaries, landmarks, onProgress = undefined, signal = undefined } = {}) {
     let list;
     try {
@@ -663,9 +665,13 @@ class Engine {
       if (new Set(list).size !== list.length) throw usage('ids must be distinct');
       const opt = (v, check) => { if (v !== undefined && v !== null) check(v); };
       opt(hub, (v) => { if (v !== 'auto') checkInt(v, 'hub', 0, list.length - 1); });
+      opt(syncNeighbours, (v) => {
+        checkInt(v, 'syncNeighbours', 0, 1000);
+        if (hub === 'auto' && v > 0) throw usage("syncNeighbours needs a fixed hub (hub 'auto' matches every pair)");
+      });
       opt(syncRounds, (v) => {
         checkInt(v, 'syncRounds', 0, 20);
-        if (hub !== 'auto') throw usage("syncRounds needs hub 'auto' (every pair matched)");
+        if (hub !== 'auto' && !(syncNeighbours > 0)) throw usage("syncRounds needs hub 'auto' (every pair matched) or syncNeighbours");
       });
       opt(iterations, (v) => checkInt(v, 'iterations', 0, 10000));
       opt(modes, (v) => checkInt(v, 'modes', 1, list.length - 1));
@@ -694,6 +700,7 @@ class Engine {
           return a;
         });
         if (hub === 'auto') throw usage("hub 'auto' is not available with parts: give an index");
+        if (syncNeighbours > 0) throw usage('syncNeighbours is not available with parts');
         const opt = (v, check) => { if (v !== undefined && v !== null) check(v); };
         opt(boundaryRounds, (v) => checkInt(v, 'boundaryRounds', 0, 1000));
         opt(partInit, (v) => { if (v !== 'matcher' && v !== 'rigid') throw usage("partInit must be 'matcher' or 'rigid'"); });
@@ -718,7 +725,7 @@ class Engine {
     }
     for (const [name, v] of Object.entries({ boundaryRounds, partInit, releaseBoundaries, landmarks }))
       if (v !== undefined && v !== null) return Promise.reject(usage(`${name} needs parts`));
-    const options = { hub: hub === 'auto' ? -1 : hub, syncRounds, iterations, modes, seed, maxVertices, secondFeatureSet, refine, concurrentMatches };
+    const options = { hub: hub === 'auto' ? -1 : hub, syncRounds, syncNeighbours, iterations, modes, seed, maxVertices, secondFeatureSet, refine, concurrentMatches };
     return this.#call('ensemble', { ids: Int32Array.from(list), options }, [], { onProgress, signal });
   }
 

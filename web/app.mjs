@@ -44,7 +44,7 @@ const ui = {
   caption: $('mesh-caption'), busy: $('busy'), busyLabel: $('busy-label'),
   dropOverlay: $('drop-overlay'), help: $('help'), viewport: $('viewport'),
   viewSingle: $('view-single'), viewPair: $('view-pair'), viewMatch: $('view-match'), matchView: $('match-view'),
-  viewEnsemble: $('view-ensemble'), ensFiles: $('ens-files'), ensList: $('ens-list'), ensIterations: $('ens-iterations'), ensAllPairs: $('ens-all-pairs'),
+  viewEnsemble: $('view-ensemble'), ensFiles: $('ens-files'), ensList: $('ens-list'), ensIterations: $('ens-iterations'), ensConsistency: $('ens-consistency'),
   ensRun: $('ens-run'), ensCancel: $('ens-cancel'), ensProgress: $('ens-progress'), ensResult: $('ens-result'),
   ensShow: $('ens-show'), ensSample: $('ens-sample'), ensZero: $('ens-zero'), ensSliders: $('ens-sliders'),
   ensPlot: $('ens-plot'), ensExportGlb: $('ens-export-glb'), ensExportJson: $('ens-export-json'),

@@ -92,23 +92,33 @@ describe('Ensemble tab in Chromium', { timeout: 10 * 60_000 }, () => {
     assert.deepEqual(pageErrors, []);
   });
 
-  test('all pairs, consistent: every pair matched, the maps synchronized', async () => {
-    const box = page.locator('[data-testid=ens-all-pairs]');
-    assert.equal(await box.isChecked(), false, 'off by default');
-    await box.check();
+  test('consistent initial maps: the hub and neighbours, or all pairs, then synchronized', async () => {
+    const pick = page.locator('[data-testid=ens-consistency]');
+    assert.equal(await pick.inputValue(), 'hub', 'maps from the hub by default');
     await page.locator('[data-testid=ens-iterations]').fill('2');
-    await page.locator('[data-testid=ens-run]').click();
-    // (the previous run left the state 'ready': wait for this run's result)
-    await page.waitForFunction(() => {
-      const e = window.__meshmatch.ensemble;
-      return e.state === 'error' || (e.state === 'ready' && e.synchronization?.length > 0);
-    }, null, { timeout: WAIT });
-    const h = await hook();
-    assert.equal(h.state, 'ready', JSON.stringify(h));
-    assert.equal(h.synchronization.length, 2, JSON.stringify(h.synchronization));
+    const run = async (mode) => {
+      await pick.selectOption(mode);
+      await page.evaluate(() => { window.__meshmatch.ensemble.synchronization = []; });
+      await page.locator('[data-testid=ens-run]').click();
+      // (the previous run left the state 'ready': wait for this run's result)
+      await page.waitForFunction(() => {
+        const e = window.__meshmatch.ensemble;
+        return e.state === 'error' || (e.state === 'ready' && e.synchronization?.length > 0);
+      }, null, { timeout: WAIT });
+      const h = await hook();
+      assert.equal(h.state, 'ready', JSON.stringify(h));
+      assert.equal(h.synchronization.length, 2, JSON.stringify(h.synchronization));
+      return h;
+    };
+    // consistent: the hub stays the first mesh
+    let h = await run('neighbours');
+    assert.equal(h.hub, 0);
+    assert.match(await page.locator('[data-testid=ens-progress]').textContent(), /consistent over 4 neighbours/);
+    // all pairs: the hub is the mesh of lowest cycle error
+    h = await run('all');
     assert.ok(h.hub >= 0 && h.hub < 4);
     assert.match(await page.locator('[data-testid=ens-progress]').textContent(), /all pairs, hub /);
-    await box.uncheck();
+    await pick.selectOption('hub');
     assert.deepEqual(pageErrors, []);
   });
 });

@@ -66,6 +66,12 @@ test('meshmatch ensemble: outputs, summary, errors', () => {
     assert.equal(ms.synchronization.length, 3);
     for (const f of ms.synchronization) assert.ok(f >= 0 && f <= 1, `changed fraction ${f}`);
     assert.ok(JSON.parse(sync.stdout).hub >= 0 && JSON.parse(sync.stdout).hub < 3);
+    // a fixed hub and its neighbours (here the other two matched too), then synchronized: the hub stays
+    const near = join(dir, 'near');
+    const nr = run(...meshes, '--out', near, '--sync-neighbours', '2', '--iterations', '2', '--one-feature-set');
+    assert.equal(nr.status, 0, nr.stderr);
+    assert.equal(JSON.parse(nr.stdout).hub, 0);
+    assert.equal(JSON.parse(readFileSync(join(near, 'model.json'), 'utf8')).synchronization.length, 2, 'the default 2 rounds');
 
     // errors: exit 2 for usage, 3 for the input; an unreadable mesh is named; nothing written
     const bad = join(dir, 'bad.off');
@@ -76,6 +82,9 @@ test('meshmatch ensemble: outputs, summary, errors', () => {
       [[...meshes, '--out', none, '--hub', '3'], 2, 'usage'],
       [[...meshes, '--out', none, '--sync-rounds', '2'], 2, 'usage'],
       [[...meshes, '--out', none, '--hub', 'auto', '--sync-rounds', '-1'], 2, 'usage'],
+      [[...meshes, '--out', none, '--hub', 'auto', '--sync-neighbours', '2'], 2, 'usage'],
+      [[...meshes, '--out', none, '--sync-neighbours', '0'], 2, 'usage'],
+      [[...meshes, '--out', none, '--sync-neighbours', '2', '--maps', dir], 2, 'usage'],
       [[...meshes, '--out', none, '--modes', '3'], 2, 'usage'],
       [[...meshes, '--out', none, '--iterations', '-1'], 2, 'usage'],
       [[...meshes], 2, 'usage'],

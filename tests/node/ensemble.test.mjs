@@ -106,6 +106,17 @@ for (const build of BUILDS) {
         const lines = fs.readFileSync(path.join(out, 'maps', `${j}.txt`), 'utf8').trim().split('\n').map(Number);
         assert.deepEqual(Int32Array.from(lines), m.maps[j], `map to input ${j}: the CLI's`);
       }
+      // a fixed hub with neighbours: synchronized too, the hub kept, the CLI's maps
+      const near = await engine.ensemble(ids, { syncNeighbours: 2, iterations: 0, secondFeatureSet: false });
+      assert.equal(near.hub, 0);
+      assert.equal(near.synchronization.length, 2);
+      const nout = path.join(dir, 'near-cli');
+      const nr = cli('ensemble', ...files.slice(0, 3), '--out', nout, '--sync-neighbours', '2', '--iterations', '0', '--one-feature-set');
+      assert.equal(nr.hub, 0);
+      for (const j of [1, 2]) {
+        const lines = fs.readFileSync(path.join(nout, 'maps', `${j}.txt`), 'utf8').trim().split('\n').map(Number);
+        assert.deepEqual(Int32Array.from(lines), near.maps[j], `map to input ${j} (syncNeighbours): the CLI's`);
+      }
       for (const id of ids) await engine.freeMesh(id);
     });
 
@@ -119,6 +130,8 @@ for (const build of BUILDS) {
       await assert.rejects(engine.ensemble([a, b, c], { hub: 3 }), isUsage);
       await assert.rejects(engine.ensemble([a, b, c], { syncRounds: 2 }), isUsage);
       await assert.rejects(engine.ensemble([a, b, c], { hub: 'auto', syncRounds: 21 }), isUsage);
+      await assert.rejects(engine.ensemble([a, b, c], { hub: 'auto', syncNeighbours: 2 }), isUsage);
+      await assert.rejects(engine.ensemble([a, b, c], { syncNeighbours: -1 }), isUsage);
       await assert.rejects(engine.ensemble([a, b, c], { modes: 3 }), isUsage);
       await assert.rejects(engine.ensemble([a, b, c], { iterations: -1 }), isUsage);
       await assert.rejects(engine.ensemble([a, b, c], { refine: 'yes' }), isUsage);

@@ -100,14 +100,16 @@ export function createEnsembleTab(m) {
         return;
       }
       parts.reset();
-      const allPairs = ui.ensAllPairs?.checked ? { hub: 'auto' } : {};
-      const model = await m.engine.ensemble(st.ids, { ...allPairs, iterations, signal: ctl.signal, onProgress });
+      // initial maps: from the hub (0), consistent over the hub and 4 neighbours each, or over all pairs
+      const mode = ui.ensConsistency?.value ?? 'hub';
+      const initial = mode === 'all' ? { hub: 'auto' } : mode === 'neighbours' ? { syncNeighbours: 4 } : {};
+      const model = await m.engine.ensemble(st.ids, { ...initial, iterations, signal: ctl.signal, onProgress });
       st.model = model;
       hook.ensemble.hub = model.hub;
       hook.ensemble.synchronization = Array.from(model.synchronization ?? []);
       ui.ensProgress.textContent = `${st.files.length} meshes, ${model.vertices} points, ${model.modes} modes in ` +
         `${((performance.now() - t0) / 1000).toFixed(1)} s (match ${model.seconds.match.toFixed(1)} s, optimize ${model.seconds.optimize.toFixed(1)} s)` +
-        (allPairs.hub ? `; all pairs, hub ${st.files[model.hub]?.name ?? model.hub}` : '');
+        (mode === 'all' ? `; all pairs, hub ${st.files[model.hub]?.name ?? model.hub}` : mode === 'neighbours' ? '; consistent over 4 neighbours each' : '');
       showModel();
       setState('ready');
     } catch (e) {

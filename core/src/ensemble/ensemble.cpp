@@ -104,6 +104,8 @@ EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuil
   const int n = static_cast<int>(inputs.size());
   if (n < 3) throw Error(ErrorKind::Usage, "an ensemble needs at least 3 meshes (got " + std::to_string(n) + ")");
   if (o.hub < -1 || o.hub >= n) throw Error(ErrorKind::Usage, "hub " + std::to_string(o.hub) + " is not an input (0 … " + std::to_string(n - 1) + ")");
+  if (o.sync_neighbours < 0) throw Error(ErrorKind::Usage, "sync_neighbours must be ≥ 0 (got " + std::to_string(o.sync_neighbours) + ")");
+  if (o.sync_neighbours > 0 && o.hub == -1) throw Error(ErrorKind::Usage, "sync_neighbours needs a fixed hub (hub −1 matches every pair)");
   auto stage = [&](const char* s, double f) {
     if (o.progress && !o.progress(s, f)) throw Error(ErrorKind::Cancelled, "ensemble cancelled");
   };
@@ -136,6 +138,14 @@ EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuil
     } else {
       for (int j = 0; j < n; ++j)
         if (j != o.hub) pairs.push_back({o.hub, j});
+      // the others in a ring (input order without the hub), each to its K/2 next ones
+      std::vector<int> others;
+      for (int j = 0; j < n; ++j)
+        if (j != o.hub) others.push_back(j);
+      const int r = static_cast<int>(others.size());
+      for (int x = 0; x < r; ++x)
+        for (int y = x + 1; y < r; ++y)
+          if (std::min(y - x, r - (y - x)) <= o.sync_neighbours / 2) pairs.push_back({others[static_cast<std::size_t>(x)], others[static_cast<std::size_t>(y)]});
     }
     std::vector<std::vector<std::vector<SurfacePoint>>> pts(static_cast<std::size_t>(n), std::vector<std::vector<SurfacePoint>>(static_cast<std::size_t>(n)));
     std::vector<double> ca(pairs.size(), 0.0), cb(pairs.size(), 0.0);  // per pair: each side's mean cycle error (hub = −1)
@@ -147,7 +157,7 @@ EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuil
                                                            [&](double) { return !o.progress || o.progress("match", 0.0); });
     auto match = [&](std::size_t k, const MatchOptions& mo) {
       const int a = pairs[k].first, b = pairs[k].second;
-      Matcher M(inputs[static_cast<std::size_t>(a)], inputs[static_cast<std::size_t>(b)], mo, hub_prepared);
+      Matcher M(inputs[static_cast<std::size_t>(a)], inputs[static_cast<std::size_t>(b)], mo, a == o.hub ? hub_prepared : nullptr);
       const MatchResult& r = M.run();
       pts[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)] = r.source_to_target_points;
       pts[static_cast<std::size_t>(b)][static_cast<std::size_t>(a)] = r.target_to_source_points;
@@ -178,9 +188,9 @@ EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuil
     } else {
       E.hub = o.hub;
     }
-    if (o.hub == -1 && o.synchronize.rounds > 0) {
-      // Every pair is matched: the maps made consistent over the collection first
-      // (map_synchronization.h; the hub is chosen by the matcher's own maps above).
+    if (o.synchronize.rounds > 0 && (o.hub == -1 || o.sync_neighbours > 0)) {
+      // Every pair (or the sparser graph) is matched: the maps made consistent over the
+      // collection first (map_synchronization.h; hub −1 is chosen by the matcher's own maps above).
       MapSynchronizationOptions so = o.synchronize;
       so.progress = [&](double f) { return !o.progress || o.progress("synchronize", f); };
       MapSynchronizationResult sr = synchronize_maps(unit, std::move(pts), so);

@@ -43,6 +43,7 @@ MapSynchronizationResult synchronize_maps(const std::vector<Mesh>& inputs, std::
     for (int b = 0; b < n; ++b) {
       if (a == b) continue;
       const auto& m = maps[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)];
+      if (m.empty()) continue;  // not matched
       if (static_cast<Eigen::Index>(m.size()) != inputs[static_cast<std::size_t>(a)].V.rows())
         throw Error(ErrorKind::Usage, "map synchronization: the map from input " + std::to_string(a + 1) + " to input " +
                                           std::to_string(b + 1) + " has " + std::to_string(m.size()) + " entries for " +
@@ -58,9 +59,10 @@ MapSynchronizationResult synchronize_maps(const std::vector<Mesh>& inputs, std::
   std::vector<VertexRings> rings;
   for (const Mesh& m : inputs) rings.emplace_back(m);
   std::vector<std::pair<int, int>> pairs;
+  auto has = [&](int a, int b) { return !res.maps[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)].empty(); };
   for (int a = 0; a < n; ++a)
     for (int b = 0; b < n; ++b)
-      if (a != b) pairs.push_back({a, b});
+      if (a != b && has(a, b)) pairs.push_back({a, b});
   for (int round = 0; round < o.rounds; ++round) {
     const auto& cur = res.maps;
     auto next = cur;
@@ -79,7 +81,7 @@ MapSynchronizationResult synchronize_maps(const std::vector<Mesh>& inputs, std::
         // Candidates: 0 the direct map, then through each other input i.
         std::vector<int> via;
         for (int i = 0; i < n; ++i)
-          if (i != a && i != b) via.push_back(i);
+          if (i != a && i != b && has(a, i) && has(i, b)) via.push_back(i);
         const int C = 1 + static_cast<int>(via.size());
         // The candidate as a surface point of b (through i: the image of v's largest corner on i)…
         auto candidate = [&](int c, int v) -> const SurfacePoint& {

@@ -235,3 +235,35 @@ TEST_CASE("map synchronization: compositions interpolated, so affine maps compos
   CHECK(snapped > 0.01);
   CHECK(snapped < 0.04);
 }
+
+TEST_CASE("map synchronization: a sparse graph (missing maps) — the compositions through inputs matched to both ends", "[ensemble][sync]") {
+  // The hub 0 to every input, the others in a ring (1-2-3-4-5-1): 0 → 1 (flipped on a cap) has
+  // the compositions through 2 and 5, which agree, and is repaired; the missing maps stay
+  // missing; a pair with a single composition keeps its map (two candidates tie).
+  Fixture fx;
+  Maps sparse = fx.maps;
+  auto linked = [](int a, int b) {
+    if (a == 0 || b == 0) return true;
+    const int d = ((b - a) % 5 + 5) % 5;
+    return d == 1 || d == 4;
+  };
+  for (int a = 0; a < 6; ++a)
+    for (int b = 0; b < 6; ++b)
+      if (a != b && !linked(a, b)) sparse[a][b].clear();
+  const MapSynchronizationResult r = synchronize_maps(fx.inputs, sparse, MapSynchronizationOptions{});
+  const Mesh& M = fx.inputs[0];
+  CHECK(identity_fraction(M, r.maps[0][1]) == 1.0);
+  for (int a = 0; a < 6; ++a)
+    for (int b = 0; b < 6; ++b) {
+      if (a == b) continue;
+      INFO(a << " → " << b);
+      CHECK(r.maps[a][b].empty() == !linked(a, b));
+      if (linked(a, b) && !(a == 2 && b == 3)) CHECK(identity_fraction(M, r.maps[a][b]) == 1.0);
+    }
+  // 2 → 3: its compositions are through 0 only (2 → 0 → 3; 2 → 1 → 3 and 2 → 4 → 3 miss a map):
+  // two candidates, a tie, so the direct map stays, scrambled as given.
+  CHECK(identity_fraction(M, r.maps[2][3]) == identity_fraction(M, fx.maps[2][3]));
+  // a map that is there must still fit
+  sparse[1][2].pop_back();
+  CHECK_THROWS_AS(synchronize_maps(fx.inputs, sparse, MapSynchronizationOptions{}), Error);
+}

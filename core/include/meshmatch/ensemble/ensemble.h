@@ -9,7 +9,11 @@
 //      N(N−1)/2 matcher runs instead of N − 1. Then (hub = −1, synchronize.rounds > 0) the
 //      maps between every pair are made consistent over the collection (map_synchronization.h:
 //      per point the consensus of the direct map and the compositions through every other
-//      input) before the hub's are taken.
+//      input) before the hub's are taken. With a fixed hub and sync_neighbours = K > 0, a
+//      sparser graph instead: the hub to every input, and each other input to the K/2 next
+//      ones in input order (circularly over the inputs other than the hub): (N − 1)(1 + K/2)
+//      matches, 3(N − 1) for K = 4; then the synchronization over the matched pairs (the
+//      compositions through inputs matched to both ends) before the hub's maps are taken.
 //   2. Every input is scaled to unit area (the model describes shape, not size; EnsembleModel::
 //      scale keeps each √area) and the urshape (the hub's mesh) is optimized on them
 //      (ensemble_optimization.h).
@@ -40,7 +44,14 @@ namespace meshmatch {
 
 struct EnsembleBuildOptions {
   int hub = 0;                       // the urshape's input; −1: lowest mean cycle error (all pairs matched)
-  MapSynchronizationOptions synchronize;  // (hub = −1 only) the all-pairs maps made consistent first; rounds 0: off
+  MapSynchronizationOptions synchronize;  // (hub = −1 or sync_neighbours > 0) the maps made consistent first; rounds 0: off
+  // hub ≥ 0: besides the hub's matches, each other input matched to its sync_neighbours / 2
+  // next ones (see above), and the maps synchronized; 0: the hub's matches only; N − 2 or
+  // more: every pair. Measured (bench/README "Ensembles", K = 4, from input 0 / over every
+  // ordered pair, mean error ×100 after the optimization): SHREC'07 fourleg 6.46 / 6.92 (every
+  // pair matched: 6.42 / 6.37; hub only: 7.43 / 8.60), birds 8.32 / 6.02 (7.83 / 5.40; 28.63 /
+  // 33.70), all 20 FAUST shapes 1.60 / 1.75 (1.54 / 1.59; 1.66 / 1.91), SCAPE 1.29 / 1.57.
+  int sync_neighbours = 0;
   MatchOptions match;                // for the initial maps
   MatchBatchOptions matches;         // how many of them run at once, one thread each (match_batch.h)
   EnsembleOptions optimization;      // its progress is set by build_ensemble
