@@ -2,7 +2,8 @@
 // The ensemble in WebAssembly (issue 33 target: 10 shapes of 5k vertices in ≤ 60 s threaded):
 // engine.ensemble on N meshes, seconds per stage, per build.
 //
-//   node bench/ensemble_wasm_bench.mjs [--builds mt,st] [--iterations K] [--parts DIR] [--concurrent 0,1] [MESH…]
+//   node bench/ensemble_wasm_bench.mjs [--builds mt,st] [--iterations K] [--parts DIR] [--concurrent 0,1]
+//                                      [--sync-neighbours K] [MESH…]
 //
 // MESH… defaults to ten FAUST 5k shapes of ../shared/data (tr_reg_000–003, 010–013, 020, 021).
 // --parts DIR: part-based (thesis §4.4), each mesh's labels from DIR/<name>.parts (what
@@ -11,6 +12,8 @@
 // --concurrent LIST: one run per value of the concurrentMatches option (0: the initial matches
 // side by side, one per pthread; 1: one after the other), each printed with an MD5 of its maps
 // (the same maps either way).
+// --sync-neighbours K: the syncNeighbours option (each other mesh also matched to its K/2 next
+// ones, the maps synchronized; ensemble.h).
 import crypto from 'node:crypto';
 import fs from 'node:fs';
 import path from 'node:path';
@@ -20,6 +23,7 @@ const { args, opt } = argParser();
 const builds = opt('--builds', 'mt').split(',').filter(Boolean);
 const iterations = opt('--iterations', undefined);
 const partsDir = opt('--parts', undefined);
+const syncNeighbours = opt('--sync-neighbours', undefined);
 const concurrentList = opt('--concurrent', '').split(',').filter((x) => x !== '').map(Number);
 const md5 = (arrays) => {
   const h = crypto.createHash('md5');
@@ -36,7 +40,8 @@ const readParts = (f) => Int32Array.from(fs.readFileSync(path.join(partsDir, pat
 const { createEngine, formatFromName } = await import(path.join(root, 'dist', 'meshmatch', 'meshmatch.mjs'));
 for (const build of builds) for (const concurrent of concurrentList.length ? concurrentList : [undefined]) {
   const engine = await createEngine({ threads: build === 'mt' });
-  const extra = concurrent === undefined ? {} : { concurrentMatches: concurrent };
+  const extra = { ...(concurrent === undefined ? {} : { concurrentMatches: concurrent }),
+    ...(syncNeighbours === undefined ? {} : { syncNeighbours: Number(syncNeighbours) }) };
   const ids = [];
   for (const f of files) ids.push((await engine.loadMesh(fs.readFileSync(f), formatFromName(f))).id);
   const t0 = performance.now();
@@ -75,6 +80,7 @@ for (const build of builds) for (const concurrent of concurrentList.length ? con
   const dm = Math.min(3, m.compactness.length) - 1;
   console.log(`${build}: ${files.length} meshes, ${m.vertices} points, ${m.concurrentMatches} matches at once: ${wall.toFixed(1)} s wall ` +
     `(match ${s.match.toFixed(1)}, optimize ${s.optimize.toFixed(1)}, model ${s.model.toFixed(1)}, maps ${s.maps.toFixed(1)}); ` +
-    `compactness(${dm + 1}) ${m.initial.compactness[dm].toFixed(4)} → ${m.compactness[dm].toFixed(4)}; maps ${md5(m.maps)}; peak WASM memory ${((await engine.memoryStats()).wasmHeapBytes / 1e6).toFixed(0)} MB`);
+    `compactness(${dm + 1}) ${m.initial.compactness[dm].toFixed(4)} → ${m.compactness[dm].toFixed(4)}; ` +
+    `synchronization [${Array.from(m.synchronization ?? []).map((x) => x.toFixed(3)).join(', ')}]; maps ${md5(m.maps)}; peak WASM memory ${((await engine.memoryStats()).wasmHeapBytes / 1e6).toFixed(0)} MB`);
   engine.terminate();
 }
