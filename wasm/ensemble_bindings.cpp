@@ -107,7 +107,10 @@ val ensemble(val ids, val o, val progress) {
     for (int x = 0; x < n - 1; ++x)
       for (int y = x + 1; y < n - 1; ++y)
         if (bo.hub == -1 || std::min(y - x, n - 1 - (y - x)) <= bo.sync_neighbours / 2) ++matches;
-    const std::size_t pair_points = synced ? 2 * static_cast<std::size_t>(total) * static_cast<std::size_t>(n - 1) * sizeof(meshmatch::SurfacePoint) : 0;
+    // (and every input prepared once, held while the matches run: ~2.5 KB per vertex)
+    const std::size_t pair_points = synced ? 2 * static_cast<std::size_t>(total) * static_cast<std::size_t>(n - 1) * sizeof(meshmatch::SurfacePoint) +
+                                                 static_cast<std::size_t>(total) * 2500
+                                           : 0;
     check_ensemble_heap(largest, bo.match, bo.matches, matches,
                         static_cast<std::size_t>(total) * 600 + static_cast<std::size_t>(n) * static_cast<std::size_t>(largest) * 400 + pair_points,
                         "an ensemble of " + std::to_string(n) + " meshes");

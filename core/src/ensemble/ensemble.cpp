@@ -149,15 +149,27 @@ EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuil
     }
     std::vector<std::vector<std::vector<SurfacePoint>>> pts(static_cast<std::size_t>(n), std::vector<std::vector<SurfacePoint>>(static_cast<std::size_t>(n)));
     std::vector<double> ca(pairs.size(), 0.0), cb(pairs.size(), 0.0);  // per pair: each side's mean cycle error (hub = −1)
-    // A fixed hub is the source of every match: its prepare stage (landmark fields, spectrum)
-    // is made once and copied by each (the same maps, matcher.h PreparedShape).
-    std::shared_ptr<const PreparedShape> hub_prepared;
-    if (o.hub >= 0 && pairs.size() >= 2)
-      hub_prepared = std::make_shared<const PreparedShape>(inputs[static_cast<std::size_t>(o.hub)], o.match,
-                                                           [&](double) { return !o.progress || o.progress("match", 0.0); });
+    // An input in two or more matches (the hub; with hub −1 or sync_neighbours every input) is
+    // prepared once (landmark fields, spectra: matcher.h PreparedShape), and each of its matches
+    // copies it, as source or target: the same maps. They are held until the matches are done
+    // (a few MB per 5k shape, ~2.5 KB per vertex).
+    std::vector<int> uses(static_cast<std::size_t>(n), 0);
+    for (const auto& [a, b] : pairs) ++uses[static_cast<std::size_t>(a)], ++uses[static_cast<std::size_t>(b)];
+    std::vector<std::shared_ptr<const PreparedShape>> prepared(static_cast<std::size_t>(n));
+    for (int i = 0; i < n; ++i) {
+      if (uses[static_cast<std::size_t>(i)] < 2) continue;
+      try {
+        prepared[static_cast<std::size_t>(i)] = std::make_shared<const PreparedShape>(
+            inputs[static_cast<std::size_t>(i)], o.match, [&](double) { return !o.progress || o.progress("match", 0.0); });
+      } catch (const Error& e) {
+        if (e.kind() == ErrorKind::Cancelled) throw;
+        throw Error(e.kind(), "input " + std::to_string(i + 1) + ": " + e.what());
+      }
+    }
     auto match = [&](std::size_t k, const MatchOptions& mo) {
       const int a = pairs[k].first, b = pairs[k].second;
-      Matcher M(inputs[static_cast<std::size_t>(a)], inputs[static_cast<std::size_t>(b)], mo, a == o.hub ? hub_prepared : nullptr);
+      Matcher M(inputs[static_cast<std::size_t>(a)], inputs[static_cast<std::size_t>(b)], mo, prepared[static_cast<std::size_t>(a)],
+                prepared[static_cast<std::size_t>(b)]);
       const MatchResult& r = M.run();
       pts[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)] = r.source_to_target_points;
       pts[static_cast<std::size_t>(b)][static_cast<std::size_t>(a)] = r.target_to_source_points;

@@ -80,10 +80,17 @@ Matcher::Matcher(const Mesh& source, const Mesh& target, MatchOptions options)
 }
 
 Matcher::Matcher(const Mesh& source, const Mesh& target, MatchOptions options, std::shared_ptr<const PreparedShape> source_prepared)
-    : source_(source), target_(target), options_(std::move(options)), source_prepared_(std::move(source_prepared)) {
+    : Matcher(source, target, std::move(options), std::move(source_prepared), nullptr) {}
+
+Matcher::Matcher(const Mesh& source, const Mesh& target, MatchOptions options, std::shared_ptr<const PreparedShape> source_prepared,
+                 std::shared_ptr<const PreparedShape> target_prepared)
+    : source_(source), target_(target), options_(std::move(options)), source_prepared_(std::move(source_prepared)),
+      target_prepared_(std::move(target_prepared)) {
   validate_match_options(options_);
   if (source_prepared_ && !source_prepared_->compatible(source_, options_))
     throw Error(ErrorKind::Usage, "the prepared shape was made from another source mesh or with other prepare options");
+  if (target_prepared_ && !target_prepared_->compatible(target_, options_))
+    throw Error(ErrorKind::Usage, "the prepared target shape was made from another target mesh or with other prepare options");
 }
 
 void validate_match_options(const MatchOptions& o) {
@@ -151,6 +158,7 @@ void Matcher::start_background_spectra() {
   auto b = std::make_unique<BackgroundSpectra>();
   BackgroundSpectra* p = b.get();
   if (source_prepared_ && source_prepared_->refine_spectrum_for(options_)) p->claimed[0].store(true);  // (stage_refine copies it)
+  if (target_prepared_ && target_prepared_->refine_spectrum_for(options_)) p->claimed[1].store(true);
   const Mesh* units[2] = {&s_->unit, &t_->unit};
   const MatchOptions* o = &options_;
   try {
@@ -551,9 +559,14 @@ void Matcher::stage_refine() {
   const int limit = options_.parallel_prepare_max_vertices;
   // A prepared source's (PreparedShape) is copied: only the target's is computed.
   const bool source_ready = source_prepared_ && source_prepared_->refine_spectrum_for(options_);
+  const bool target_ready = target_prepared_ && target_prepared_->refine_spectrum_for(options_);
   if (source_ready) {
     ss = source_prepared_->refine_spectrum_;
     progress[0].store(1.0);
+  }
+  if (target_ready) {
+    ts = target_prepared_->refine_spectrum_;
+    progress[1].store(1.0);
   }
   if (background_) {
     // Computed during the runs (start_background_spectra): the target's here if the background
@@ -571,10 +584,13 @@ void Matcher::stage_refine() {
     b.worker.join();
     if (b.error) std::rethrow_exception(b.error);
     if (!source_ready) ss = std::move(b.spectra[0]);
-    ts = std::move(b.spectra[1]);
+    if (!target_ready) ts = std::move(b.spectra[1]);
     background_.reset();
+  } else if (source_ready && target_ready) {
   } else if (source_ready) {
     ts = spectrum_of(*t_, 1);
+  } else if (target_ready) {
+    ss = spectrum_of(*s_, 0);
   } else if (threads >= 2 && s_->unit.V.rows() <= limit && t_->unit.V.rows() <= limit) {
     run_both_shapes([&]() { ss = spectrum_of(*s_, 0); }, [&]() { ts = spectrum_of(*t_, 1); }, report_both, cancel);
   } else {

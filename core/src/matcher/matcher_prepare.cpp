@@ -289,12 +289,24 @@ void Matcher::stage_prepare() {
   };
   const int threads = detail::allowed_threads(options_.threads);
   const int limit = options_.parallel_prepare_max_vertices;
-  if (source_prepared_) {  // the source's from PreparedShape (checked in the constructor)
-    ProfileTimer copy(&profile_, "prepare.source.copy");
-    s_ = copy_prepared(*source_prepared_->shape_, options_, source_prepared_->fields_);
-    copy.stop();
-    progress[0].store(1.0);
-    t_ = make(target_, 1);
+  if (source_prepared_ || target_prepared_) {  // from PreparedShapes (checked in the constructor)
+    std::unique_ptr<Shape> source, target;
+    if (source_prepared_) {
+      ProfileTimer copy(&profile_, "prepare.source.copy");
+      source = copy_prepared(*source_prepared_->shape_, options_, source_prepared_->fields_);
+      copy.stop();
+      progress[0].store(1.0);
+    }
+    if (target_prepared_) {
+      ProfileTimer copy(&profile_, "prepare.target.copy");
+      target = copy_prepared(*target_prepared_->shape_, options_, target_prepared_->fields_);
+      copy.stop();
+      progress[1].store(1.0);
+    }
+    if (!source) source = make(source_, 0);
+    if (!target) target = make(target_, 1);
+    s_ = std::move(source);
+    t_ = std::move(target);
   } else if (threads >= 2 && source_.V.rows() <= limit && target_.V.rows() <= limit) {
     std::unique_ptr<Shape> target;
     run_both_shapes([&]() { s_ = make(source_, 0); }, [&]() { target = make(target_, 1); }, report_both, cancel);

@@ -247,3 +247,41 @@ TEST_CASE("matcher: a prepared source (PreparedShape) gives the result of a matc
   o3.threads = 1;  // (threads do not change the prepare stage)
   CHECK_NOTHROW(Matcher(S, T, o3, prepared));
 }
+
+TEST_CASE("matcher: a prepared target, or both shapes prepared, give the result of a match that prepares them itself", "[matcher][batch][prepared]") {
+  // An ensemble with more pairs than the hub's (hub −1, sync_neighbours) prepares every input
+  // once, and its matches copy them as source or target.
+  const auto [S, T] = test::ellipsoid_pair();
+  MatchOptions o = test::ellipsoid_match_options();
+  o.second_neighbourhood = 0;  // one feature-set run (the cost of the test); the refine stage on
+  auto ps = std::make_shared<const PreparedShape>(S, o);
+  auto pt = std::make_shared<const PreparedShape>(T, o);
+  Matcher plain(S, T, o);
+  const MatchResult& a = plain.run();
+  for (int which = 0; which < 2; ++which) {
+    INFO((which ? "both" : "target") << " prepared");
+    Matcher copied(S, T, o, which ? ps : nullptr, pt);
+    const MatchResult& b = copied.run();
+    CHECK(b.source_to_target == a.source_to_target);
+    CHECK(b.target_to_source == a.target_to_source);
+    CHECK(b.chosen == a.chosen);
+    REQUIRE(b.target_to_source_points.size() == a.target_to_source_points.size());
+    std::size_t same = 0;
+    for (std::size_t v = 0; v < a.target_to_source_points.size(); ++v)
+      same += b.target_to_source_points[v].face == a.target_to_source_points[v].face &&
+              b.target_to_source_points[v].b[0] == a.target_to_source_points[v].b[0] &&
+              b.target_to_source_points[v].b[1] == a.target_to_source_points[v].b[1];
+    CHECK(same == a.target_to_source_points.size());
+    bool target_copy = false, target_landmarks = false, source_copy = false;
+    for (const ProfileEntry& e : b.profile) {
+      target_copy |= e.name == "prepare.target.copy";
+      source_copy |= e.name == "prepare.source.copy";
+      target_landmarks |= e.name == "prepare.target.landmark_fields";
+    }
+    CHECK(target_copy);
+    CHECK(!target_landmarks);
+    CHECK(source_copy == (which == 1));
+  }
+  // The target's PreparedShape made from another mesh: a usage error.
+  CHECK_THROWS_MATCHES(Matcher(S, T, o, nullptr, ps), Error, Catch::Predicate<Error>([](const Error& e) { return e.kind() == ErrorKind::Usage; }));
+}

@@ -25,7 +25,9 @@
 //      and its nearest corner (vertex map). Maps between any two inputs go the same way, so they
 //      are cycle-consistent up to the projections.
 // Cost: N − 1 matcher runs (a 5k pair: ~3–8 s each natively; side by side on the threads,
-// one thread each, EnsembleBuildOptions::matches) dominate; the optimization is
+// one thread each, EnsembleBuildOptions::matches) dominate (more with hub −1 or
+// sync_neighbours; an input in two or more matches is prepared once for all of them, and
+// held while they run: ~2.5 KB per vertex); the optimization is
 // O(iterations · inner · N² m) plus O(N³) per evaluation; the model's leave-one-out O(N³ m).
 #pragma once
 

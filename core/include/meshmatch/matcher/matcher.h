@@ -439,6 +439,11 @@ class Matcher {
   // these options, see PreparedShape) instead of being done again: the same result bit for bit.
   // The prepared shape must outlive run() calls (it is copied from at each).
   Matcher(const Mesh& source, const Mesh& target, MatchOptions options, std::shared_ptr<const PreparedShape> source_prepared);
+  // Either shape's prepare stage taken from a PreparedShape of it (null: prepared here), e.g.
+  // an ensemble's inputs each prepared once for all the pairs they are matched in. The same
+  // result bit for bit (the prepare stage is the same for a source and a target).
+  Matcher(const Mesh& source, const Mesh& target, MatchOptions options, std::shared_ptr<const PreparedShape> source_prepared,
+          std::shared_ptr<const PreparedShape> target_prepared);
   ~Matcher();
   // Runs every stage.
   const MatchResult& run();
@@ -526,7 +531,7 @@ class Matcher {
   const Mesh& source_;
   const Mesh& target_;
   MatchOptions options_;
-  std::shared_ptr<const PreparedShape> source_prepared_;  // (or null: prepared by stage_prepare)
+  std::shared_ptr<const PreparedShape> source_prepared_, target_prepared_;  // (or null: prepared by stage_prepare)
   std::unique_ptr<Shape> s_, t_;
   std::unique_ptr<GreenAligner> aligner_;  // made with the shapes (stage_prepare)
   std::vector<std::pair<int, int>> added_;
