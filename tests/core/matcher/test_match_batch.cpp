@@ -26,6 +26,14 @@ MatchBatchOptions at_once(int k) {
   return b;
 }
 
+// How many entries of two vertex-to-point maps are the same, bit for bit.
+std::size_t same_points(const std::vector<SurfacePoint>& a, const std::vector<SurfacePoint>& b) {
+  std::size_t same = 0;
+  for (std::size_t v = 0; v < a.size() && v < b.size(); ++v)
+    same += a[v].face == b[v].face && a[v].b[0] == b[v].b[0] && a[v].b[1] == b[v].b[1];
+  return same;
+}
+
 }  // namespace
 
 TEST_CASE("match batch: one thread per job, nothing nested, progress from the caller only", "[matcher][batch]") {
@@ -220,12 +228,7 @@ TEST_CASE("matcher: a prepared source (PreparedShape) gives the result of a matc
     CHECK(b.chosen == a.chosen);
     CHECK(b.source_features == a.source_features);
     REQUIRE(b.source_to_target_points.size() == a.source_to_target_points.size());
-    std::size_t same = 0;
-    for (std::size_t v = 0; v < a.source_to_target_points.size(); ++v)
-      same += b.source_to_target_points[v].face == a.source_to_target_points[v].face &&
-              b.source_to_target_points[v].b[0] == a.source_to_target_points[v].b[0] &&
-              b.source_to_target_points[v].b[1] == a.source_to_target_points[v].b[1];
-    CHECK(same == a.source_to_target_points.size());
+    CHECK(same_points(a.source_to_target_points, b.source_to_target_points) == a.source_to_target_points.size());
     bool copy_step = false, source_landmarks = false;
     for (const ProfileEntry& e : b.profile) {
       copy_step |= e.name == "prepare.source.copy";
@@ -266,12 +269,7 @@ TEST_CASE("matcher: a prepared target, or both shapes prepared, give the result 
     CHECK(b.target_to_source == a.target_to_source);
     CHECK(b.chosen == a.chosen);
     REQUIRE(b.target_to_source_points.size() == a.target_to_source_points.size());
-    std::size_t same = 0;
-    for (std::size_t v = 0; v < a.target_to_source_points.size(); ++v)
-      same += b.target_to_source_points[v].face == a.target_to_source_points[v].face &&
-              b.target_to_source_points[v].b[0] == a.target_to_source_points[v].b[0] &&
-              b.target_to_source_points[v].b[1] == a.target_to_source_points[v].b[1];
-    CHECK(same == a.target_to_source_points.size());
+    CHECK(same_points(a.target_to_source_points, b.target_to_source_points) == a.target_to_source_points.size());
     bool target_copy = false, target_landmarks = false, source_copy = false;
     for (const ProfileEntry& e : b.profile) {
       target_copy |= e.name == "prepare.target.copy";
