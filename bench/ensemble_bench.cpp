@@ -260,14 +260,17 @@ int main(int argc, char** argv) {
       MapSynchronizationOptions so;
       so.rounds = sync;
       auto G = P;  // the pairs the synchronization sees (--neighbours: a sparse graph)
-      if (neighbours >= 0) {
-        // input 0 (the hub) to every other; the others in a ring, each to its K/2 next ones
-        const int n = static_cast<int>(in.size()), r = n - 1;
-        for (int a = 1; a < n; ++a)
-          for (int b = 1; b < n; ++b) {
-            const int d = ((b - a) % r + r) % r, e = std::min(d, r - d);
-            if (a != b && e > neighbours / 2) G[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)].clear();
-          }
+      if (neighbours >= 0) {  // only the pairs build_ensemble would match (hub 0)
+        EnsembleBuildOptions go;
+        go.hub = 0;
+        go.sync_neighbours = neighbours;
+        go.synchronize.rounds = sync;
+        std::vector<std::vector<bool>> kept(in.size(), std::vector<bool>(in.size(), false));
+        for (const auto& [a, b] : ensemble_match_pairs(static_cast<int>(in.size()), go))
+          kept[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)] = kept[static_cast<std::size_t>(b)][static_cast<std::size_t>(a)] = true;
+        for (std::size_t a = 0; a < in.size(); ++a)
+          for (std::size_t b = 0; b < in.size(); ++b)
+            if (!kept[a][b]) G[a][b].clear();
       }
       const auto t1 = std::chrono::steady_clock::now();
       const MapSynchronizationResult S = synchronize_maps(unit, G, so);

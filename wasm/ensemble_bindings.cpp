@@ -103,10 +103,7 @@ val ensemble(val ids, val o, val progress) {
     // the largest pairwise matches at once, plus the points, positions and gradients of the optimization
     // (hub −1 or syncNeighbours: every ordered pair's points (at most), twice while the maps are synchronized)
     const bool synced = bo.hub == -1 || bo.sync_neighbours > 0;
-    int matches = n - 1;  // the hub's, then the ring's (as build_ensemble picks them)
-    for (int x = 0; x < n - 1; ++x)
-      for (int y = x + 1; y < n - 1; ++y)
-        if (bo.hub == -1 || std::min(y - x, n - 1 - (y - x)) <= bo.sync_neighbours / 2) ++matches;
+    const int matches = static_cast<int>(meshmatch::ensemble_match_pairs(n, bo).size());
     // (and every input prepared once, held while the matches run: ~2.5 KB per vertex)
     const std::size_t pair_points = synced ? 2 * static_cast<std::size_t>(total) * static_cast<std::size_t>(n - 1) * sizeof(meshmatch::SurfacePoint) +
                                                  static_cast<std::size_t>(total) * 2500

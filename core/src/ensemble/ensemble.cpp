@@ -99,6 +99,27 @@ void ensemble_map(const EnsembleModel& model, const std::vector<Mesh>& unit, int
   map_from_urshape(model, unit, on_deformed_urshape(model, unit, a), b, points, vertices);
 }
 
+std::vector<std::pair<int, int>> ensemble_match_pairs(int n, const EnsembleBuildOptions& o) {
+  std::vector<std::pair<int, int>> pairs;
+  if (o.hub == -1) {
+    for (int a = 0; a < n; ++a)
+      for (int b = a + 1; b < n; ++b) pairs.push_back({a, b});
+    return pairs;
+  }
+  for (int j = 0; j < n; ++j)
+    if (j != o.hub) pairs.push_back({o.hub, j});
+  if (o.sync_neighbours <= 0 || o.synchronize.rounds <= 0) return pairs;  // (the ring serves the synchronization only)
+  // the others in a ring (input order without the hub), each to its K/2 next ones
+  std::vector<int> others;
+  for (int j = 0; j < n; ++j)
+    if (j != o.hub) others.push_back(j);
+  const int r = static_cast<int>(others.size());
+  for (int x = 0; x < r; ++x)
+    for (int y = x + 1; y < r; ++y)
+      if (std::min(y - x, r - (y - x)) <= o.sync_neighbours / 2) pairs.push_back({others[static_cast<std::size_t>(x)], others[static_cast<std::size_t>(y)]});
+  return pairs;
+}
+
 EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuildOptions& o,
                              const std::vector<std::vector<SurfacePoint>>* given) {
   const int n = static_cast<int>(inputs.size());
@@ -131,22 +152,7 @@ EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuil
   } else {
     // hub → j (or all pairs for hub = −1), side by side on the threads (match_batch.h: each
     // match the same on one thread as on several, so the same maps)
-    std::vector<std::pair<int, int>> pairs;
-    if (o.hub == -1) {
-      for (int a = 0; a < n; ++a)
-        for (int b = a + 1; b < n; ++b) pairs.push_back({a, b});
-    } else {
-      for (int j = 0; j < n; ++j)
-        if (j != o.hub) pairs.push_back({o.hub, j});
-      // the others in a ring (input order without the hub), each to its K/2 next ones
-      std::vector<int> others;
-      for (int j = 0; j < n; ++j)
-        if (j != o.hub) others.push_back(j);
-      const int r = static_cast<int>(others.size());
-      for (int x = 0; x < r; ++x)
-        for (int y = x + 1; y < r; ++y)
-          if (std::min(y - x, r - (y - x)) <= o.sync_neighbours / 2) pairs.push_back({others[static_cast<std::size_t>(x)], others[static_cast<std::size_t>(y)]});
-    }
+    const std::vector<std::pair<int, int>> pairs = ensemble_match_pairs(n, o);
     std::vector<std::vector<std::vector<SurfacePoint>>> pts(static_cast<std::size_t>(n), std::vector<std::vector<SurfacePoint>>(static_cast<std::size_t>(n)));
     std::vector<double> ca(pairs.size(), 0.0), cb(pairs.size(), 0.0);  // per pair: each side's mean cycle error (hub = −1)
     // An input in two or more matches (the hub; with hub −1 or sync_neighbours every input) is

@@ -557,7 +557,7 @@ void Matcher::stage_refine() {
   // rerun computes them again.)
   const int threads = detail::allowed_threads(options_.threads);
   const int limit = options_.parallel_prepare_max_vertices;
-  // A prepared source's (PreparedShape) is copied: only the target's is computed.
+  // A prepared shape's (PreparedShape) is copied: only the other's is computed.
   const bool source_ready = source_prepared_ && source_prepared_->refine_spectrum_for(options_);
   const bool target_ready = target_prepared_ && target_prepared_->refine_spectrum_for(options_);
   if (source_ready) {
@@ -586,11 +586,9 @@ void Matcher::stage_refine() {
     if (!source_ready) ss = std::move(b.spectra[0]);
     if (!target_ready) ts = std::move(b.spectra[1]);
     background_.reset();
-  } else if (source_ready && target_ready) {
-  } else if (source_ready) {
-    ts = spectrum_of(*t_, 1);
-  } else if (target_ready) {
-    ss = spectrum_of(*s_, 0);
+  } else if (source_ready || target_ready) {
+    if (!source_ready) ss = spectrum_of(*s_, 0);
+    if (!target_ready) ts = spectrum_of(*t_, 1);
   } else if (threads >= 2 && s_->unit.V.rows() <= limit && t_->unit.V.rows() <= limit) {
     run_both_shapes([&]() { ss = spectrum_of(*s_, 0); }, [&]() { ts = spectrum_of(*t_, 1); }, report_both, cancel);
   } else {

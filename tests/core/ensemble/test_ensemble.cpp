@@ -7,8 +7,10 @@
 // algebra (coefficients reconstruct the shapes, measures monotone) and the projector.
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
+#include <set>
 
 #include <meshmatch/ensemble/ensemble.h>
 #include <meshmatch/ensemble/ensemble_optimization.h>
@@ -195,4 +197,33 @@ TEST_CASE("ensemble maps go through the urshape: a → b → a returns near the 
   given[1] = s.initial[1];
   given[2] = std::vector<SurfacePoint>(3);
   CHECK_THROWS_AS(build_ensemble({s.shapes[0], s.shapes[1], s.shapes[2]}, o, &given), Error);
+}
+
+TEST_CASE("ensemble: the matched pairs — the hub's, the ring's with sync_neighbours, or every pair", "[ensemble]") {
+  EnsembleBuildOptions o;
+  o.hub = 0;
+  CHECK(ensemble_match_pairs(8, o).size() == 7);
+  o.sync_neighbours = 4;  // 7 + 7 · 2
+  const auto p = ensemble_match_pairs(8, o);
+  CHECK(p.size() == 21);
+  std::set<std::pair<int, int>> seen(p.begin(), p.end());
+  CHECK(seen.size() == p.size());
+  CHECK(seen.count({0, 5}) == 1);
+  CHECK(seen.count({1, 3}) == 1);  // two apart in the ring 1 … 7
+  CHECK(seen.count({1, 7}) == 1);  // across its end
+  CHECK(seen.count({1, 6}) == 1);
+  CHECK(seen.count({1, 4}) == 0);  // three apart
+  o.sync_neighbours = 2;
+  CHECK(ensemble_match_pairs(8, o).size() == 14);
+  o.sync_neighbours = 6;  // N − 2: every pair
+  CHECK(ensemble_match_pairs(8, o).size() == 28);
+  o.hub = 3;  // the ring skips the hub: 0 1 2 4 5 6 7
+  o.sync_neighbours = 2;
+  const auto q = ensemble_match_pairs(8, o);
+  CHECK(q.size() == 14);
+  CHECK(std::count(q.begin(), q.end(), std::make_pair(2, 4)) == 1);
+  o.synchronize.rounds = 0;  // nothing to synchronize: the hub's matches only
+  CHECK(ensemble_match_pairs(8, o).size() == 7);
+  o.hub = -1;
+  CHECK(ensemble_match_pairs(8, o).size() == 28);
 }

@@ -33,6 +33,7 @@
 
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <meshmatch/ensemble/ensemble_optimization.h>
@@ -48,8 +49,8 @@ struct EnsembleBuildOptions {
   int hub = 0;                       // the urshape's input; −1: lowest mean cycle error (all pairs matched)
   MapSynchronizationOptions synchronize;  // (hub = −1 or sync_neighbours > 0) the maps made consistent first; rounds 0: off
   // hub ≥ 0: besides the hub's matches, each other input matched to its sync_neighbours / 2
-  // next ones (see above), and the maps synchronized; 0: the hub's matches only; N − 2 or
-  // more: every pair. Measured (bench/README "Ensembles", K = 4, from input 0 / over every
+  // next ones (see above), and the maps synchronized; 0 (or synchronize.rounds 0): the hub's
+  // matches only; N − 2 or more: every pair (ensemble_match_pairs). Measured (bench/README "Ensembles", K = 4, from input 0 / over every
   // ordered pair, mean error ×100 after the optimization): SHREC'07 fourleg 6.46 / 6.92 (every
   // pair matched: 6.42 / 6.37; hub only: 7.43 / 8.60), birds 8.32 / 6.02 (7.83 / 5.40; 28.63 /
   // 33.70), all 20 FAUST shapes 1.60 / 1.75 (1.54 / 1.59; 1.66 / 1.91), SCAPE 1.29 / 1.57.
@@ -90,5 +91,10 @@ void ensemble_map(const EnsembleModel& model, const std::vector<Mesh>& unit_inpu
 
 // The inputs at unit area (as the model holds them).
 std::vector<Mesh> unit_area_inputs(const std::vector<Mesh>& inputs, std::vector<double>* scale = nullptr);
+
+// The pairs build_ensemble matches for n inputs: hub −1 every pair (a < b); else (hub, j) for
+// every other j, then, with sync_neighbours K > 0 and synchronize.rounds > 0, each non-hub input
+// with its K/2 next ones in the ring of the non-hub inputs (input order, circularly).
+std::vector<std::pair<int, int>> ensemble_match_pairs(int n, const EnsembleBuildOptions& options);
 
 }  // namespace meshmatch
