@@ -5,7 +5,8 @@
 //
 //   meshmatch_bench_ensemble [--collections a,b,…] [--iterations K] [--regularizer graph|cotan] [--weight W]
 //                            [--max-pairs N] [--data DIR] [--out DIR]
-//                            [--sync R [--pair-maps DIR] [--all-pairs] [--one-feature-set] [--neighbours K]]
+//                            [--sync R [--pair-maps DIR] [--all-pairs] [--one-feature-set] [--neighbours K [--ring-max-vertices N]]
+//                             [--keep-within D]]
 //
 // --sync R: every pair matched (as the ensemble's hub = −1 does), then R rounds of map
 // synchronization (map_synchronization.h); the table then compares, from input 0, the direct
@@ -22,6 +23,12 @@
 // EnsembleBuildOptions::sync_neighbours = K matches (input 0, the hub, to every input; the others
 // in a ring, each to its K/2 next ones); the other maps are dropped (in --all-pairs, the
 // synchronized maps' column is then nan: those pairs have no map before the optimization).
+// --ring-max-vertices N (with --neighbours): the ring's pairs (neither of them input 0) matched
+// on simplified copies of at most N vertices, and the synchronization's keep distance raised as
+// build_ensemble does (EnsembleBuildOptions::ring_max_vertices; 0, the default here: the ring
+// matched like the hub's pairs). Give a --pair-maps folder of its own: its ring pairs differ.
+// --keep-within D: MapSynchronizationOptions::keep_direct_within (the ensemble's rule raises it
+// with --ring-max-vertices).
 //
 // Collections (the first mesh is the hub; names in ../shared/data):
 //   fourleg   SHREC'07 381–388 (different four-legged animals; sparse landmarks)
@@ -41,6 +48,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <filesystem>
+#include <functional>
 #include <fstream>
 #include <iostream>
 #include <limits>
@@ -171,7 +179,8 @@ void write_points(const std::string& path, const std::vector<SurfacePoint>& pts)
 
 // Every ordered pair's vertex-to-point map (both directions of each match), cached in dir.
 std::vector<std::vector<std::vector<SurfacePoint>>> pair_maps(const Collection& c, const std::vector<Mesh>& in, const std::string& dir,
-                                                              double& seconds, const MatchOptions& mo) {
+                                                              double& seconds, const MatchOptions& mo,
+                                                              const std::function<MatchOptions(int, int)>& pair_options = {}) {
   const std::size_t n = in.size();
   std::vector<std::vector<std::vector<SurfacePoint>>> P(n, std::vector<std::vector<SurfacePoint>>(n));
   const auto t0 = std::chrono::steady_clock::now();
@@ -180,7 +189,7 @@ std::vector<std::vector<std::vector<SurfacePoint>>> pair_maps(const Collection& 
       const std::string ab = dir.empty() ? "" : dir + "/" + c.name + "/" + c.shapes[a] + "-" + c.shapes[b] + ".pts";
       const std::string ba = dir.empty() ? "" : dir + "/" + c.name + "/" + c.shapes[b] + "-" + c.shapes[a] + ".pts";
       if (!dir.empty() && read_points(ab, in[a].V.rows(), in[b], P[a][b]) && read_points(ba, in[b].V.rows(), in[a], P[b][a])) continue;
-      Matcher M(in[a], in[b], mo);
+      Matcher M(in[a], in[b], pair_options ? pair_options(static_cast<int>(a), static_cast<int>(b)) : mo);
       const MatchResult& r = M.run();
       P[a][b] = r.source_to_target_points;
       P[b][a] = r.target_to_source_points;
@@ -200,6 +209,8 @@ int main(int argc, char** argv) {
   std::string data = std::string(MESHMATCH_SOURCE_DIR) + "/../shared/data", out = std::string(MESHMATCH_SOURCE_DIR) + "/bench/out";
   std::string only;
   int iterations = -1, max_pairs = 500, sync = 0, neighbours = -1;
+  double keep_within = -1;
+  int ring_max_vertices = 0;
   bool all_pairs = false, one_feature_set = false;
   std::string pair_dir;
   EnsembleOptions::Regularizer reg = EnsembleOptions{}.regularizer;
@@ -217,10 +228,12 @@ int main(int argc, char** argv) {
     else if (a == "--all-pairs") all_pairs = true;
     else if (a == "--one-feature-set") one_feature_set = true;
     else if (a == "--neighbours" && i + 1 < argc) neighbours = std::atoi(argv[++i]);
+    else if (a == "--keep-within" && i + 1 < argc) keep_within = std::atof(argv[++i]);
+    else if (a == "--ring-max-vertices" && i + 1 < argc) ring_max_vertices = std::atoi(argv[++i]);
     else if (a == "--out" && i + 1 < argc) out = argv[++i];
     else {
       std::cerr << "usage: meshmatch_bench_ensemble [--collections a,b] [--iterations K] [--max-pairs N] [--data DIR] [--out DIR]"
-                   " [--sync R [--pair-maps DIR] [--all-pairs] [--one-feature-set] [--neighbours K]]\n";
+                   " [--sync R [--pair-maps DIR] [--all-pairs] [--one-feature-set] [--neighbours K [--ring-max-vertices N]] [--keep-within D]]\n";
       return 2;
     }
   }
@@ -255,16 +268,19 @@ int main(int argc, char** argv) {
       double match_s = 0;
       MatchOptions mo;
       if (one_feature_set) mo.second_neighbourhood = 0;
-      const auto P = pair_maps(c, in, pair_dir, match_s, mo);
+      // the graph build_ensemble would match (hub 0; --neighbours), its ring's matches on
+      // simplified copies with --ring-max-vertices, and its synchronization options
+      EnsembleBuildOptions go;
+      go.hub = 0;
+      go.sync_neighbours = std::max(0, neighbours);
+      go.synchronize.rounds = sync;
+      go.ring_max_vertices = neighbours >= 0 ? std::max(0, ring_max_vertices) : 0;
+      if (keep_within >= 0) go.synchronize.keep_direct_within = keep_within;
+      const auto P = pair_maps(c, in, pair_dir, match_s, mo, [&](int a, int b) { return ensemble_pair_match_options(go, mo, a, b); });
       const std::vector<Mesh> unit = unit_area_inputs(in);
-      MapSynchronizationOptions so;
-      so.rounds = sync;
+      MapSynchronizationOptions so = neighbours >= 0 ? ensemble_synchronization_options(go) : go.synchronize;
       auto G = P;  // the pairs the synchronization sees (--neighbours: a sparse graph)
       if (neighbours >= 0) {  // only the pairs build_ensemble would match (hub 0)
-        EnsembleBuildOptions go;
-        go.hub = 0;
-        go.sync_neighbours = neighbours;
-        go.synchronize.rounds = sync;
         std::vector<std::vector<bool>> kept(in.size(), std::vector<bool>(in.size(), false));
         for (const auto& [a, b] : ensemble_match_pairs(static_cast<int>(in.size()), go))
           kept[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)] = kept[static_cast<std::size_t>(b)][static_cast<std::size_t>(a)] = true;
@@ -322,6 +338,7 @@ int main(int argc, char** argv) {
     }
     EnsembleBuildOptions o;
     o.hub = 0;
+    o.sync_neighbours = 0;  // the matcher's maps from the hub (the default's consistent maps: --sync 2 --neighbours 4 --ring-max-vertices 2000)
     o.optimize = false;
     o.model.specificity_samples = 1000;
     const EnsembleModel before = build_ensemble(in, o);

@@ -3,7 +3,7 @@
 // engine.ensemble on N meshes, seconds per stage, per build.
 //
 //   node bench/ensemble_wasm_bench.mjs [--builds mt,st] [--iterations K] [--parts DIR] [--concurrent 0,1]
-//                                      [--sync-neighbours K] [MESH…]
+//                                      [--sync-neighbours K [--ring-max-vertices N]] [MESH…]
 //
 // MESH… defaults to ten FAUST 5k shapes of ../shared/data (tr_reg_000–003, 010–013, 020, 021).
 // --parts DIR: part-based (thesis §4.4), each mesh's labels from DIR/<name>.parts (what
@@ -13,7 +13,8 @@
 // side by side, one per pthread; 1: one after the other), each printed with an MD5 of its maps
 // (the same maps either way).
 // --sync-neighbours K: the syncNeighbours option (each other mesh also matched to its K/2 next
-// ones, the maps synchronized; ensemble.h).
+// ones, the maps synchronized; ensemble.h). --ring-max-vertices N: the ringMaxVertices option
+// (those ring matches on simplified copies of at most N vertices; default 2000, 0: full).
 import crypto from 'node:crypto';
 import fs from 'node:fs';
 import path from 'node:path';
@@ -24,6 +25,7 @@ const builds = opt('--builds', 'mt').split(',').filter(Boolean);
 const iterations = opt('--iterations', undefined);
 const partsDir = opt('--parts', undefined);
 const syncNeighbours = opt('--sync-neighbours', undefined);
+const ringMaxVertices = opt('--ring-max-vertices', undefined);
 const concurrentList = opt('--concurrent', '').split(',').filter((x) => x !== '').map(Number);
 const md5 = (arrays) => {
   const h = crypto.createHash('md5');
@@ -41,7 +43,8 @@ const { createEngine, formatFromName } = await import(path.join(root, 'dist', 'm
 for (const build of builds) for (const concurrent of concurrentList.length ? concurrentList : [undefined]) {
   const engine = await createEngine({ threads: build === 'mt' });
   const extra = { ...(concurrent === undefined ? {} : { concurrentMatches: concurrent }),
-    ...(syncNeighbours === undefined ? {} : { syncNeighbours: Number(syncNeighbours) }) };
+    ...(syncNeighbours === undefined ? {} : { syncNeighbours: Number(syncNeighbours) }),
+    ...(ringMaxVertices === undefined ? {} : { ringMaxVertices: Number(ringMaxVertices) }) };
   const ids = [];
   for (const f of files) ids.push((await engine.loadMesh(fs.readFileSync(f), formatFromName(f))).id);
   const t0 = performance.now();

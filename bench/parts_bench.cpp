@@ -278,6 +278,7 @@ int main(int argc, char** argv) {
     auto t0 = Clock::now();
     EnsembleBuildOptions so;
     so.hub = 0;
+    so.sync_neighbours = 0;  // the matcher's maps from the hub (as the part-based pipeline takes them)
     so.optimize = false;
     so.model.specificity_samples = 200;
     const EnsembleModel initial = build_ensemble(in, so);

@@ -123,7 +123,7 @@ int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const Ens
 
 int cmd_ensemble(int argc, char** argv) {
   const Args a = parse(argc, argv, {"--hub", "--maps", "--modes", "--iterations", "--seed", "--out", "--weld", "--max-vertices", "--boundary-rounds", "--part-init",
-                        "--concurrent-matches", "--sync-rounds", "--sync-neighbours"},
+                        "--concurrent-matches", "--sync-rounds", "--sync-neighbours", "--ring-max-vertices"},
                        {"--one-feature-set", "--no-refine", "--parts", "--keep-boundaries", "--landmarks"});
   const int n = static_cast<int>(a.positional.size());
   if (n < 3) throw Error(ErrorKind::Usage, "ensemble needs at least 3 meshes (got " + std::to_string(n) + ")");
@@ -137,12 +137,17 @@ int cmd_ensemble(int argc, char** argv) {
   }
   if (a.options.count("--sync-neighbours")) {
     if (o.hub == -1) throw Error(ErrorKind::Usage, "--sync-neighbours needs a fixed hub (--hub auto matches every pair)");
-    o.sync_neighbours = static_cast<int>(parse_int(a.options.at("--sync-neighbours"), "--sync-neighbours", 1, 1000));
-    if (a.options.count("--maps")) throw Error(ErrorKind::Usage, "--sync-neighbours matches more pairs: not with --maps");
+    o.sync_neighbours = static_cast<int>(parse_int(a.options.at("--sync-neighbours"), "--sync-neighbours", 0, 1000));
+    if (a.options.count("--maps") && o.sync_neighbours > 0) throw Error(ErrorKind::Usage, "--sync-neighbours matches more pairs: not with --maps");
+  }
+  if (a.options.count("--ring-max-vertices")) {
+    if (o.hub == -1 || o.sync_neighbours == 0)
+      throw Error(ErrorKind::Usage, "--ring-max-vertices needs the ring's matches (a fixed hub and --sync-neighbours K > 0, the default 4)");
+    o.ring_max_vertices = static_cast<int>(parse_int(a.options.at("--ring-max-vertices"), "--ring-max-vertices", 0, 100'000'000));
   }
   if (a.options.count("--sync-rounds")) {
     if (o.hub != -1 && o.sync_neighbours == 0)
-      throw Error(ErrorKind::Usage, "--sync-rounds needs --hub auto (every pair matched) or --sync-neighbours K");
+      throw Error(ErrorKind::Usage, "--sync-rounds needs --hub auto (every pair matched) or --sync-neighbours K > 0 (the default)");
     o.synchronize.rounds = static_cast<int>(parse_int(a.options.at("--sync-rounds"), "--sync-rounds", 0, 20));
   }
   if (a.options.count("--iterations")) o.optimization.iterations = static_cast<int>(parse_int(a.options.at("--iterations"), "--iterations", 0, 10000));
@@ -260,7 +265,8 @@ int cmd_ensemble(int argc, char** argv) {
              {"initial", measures(E.initial)},
              {"seconds", {{"match", E.seconds_match}, {"optimize", E.seconds_optimize}, {"model", E.seconds_model},
                           {"maps", E.seconds_maps}, {"total", total}}},
-             {"concurrent_matches", E.concurrent_matches}};
+             {"concurrent_matches", E.concurrent_matches},
+             {"matches", E.matches}};
   json extras{{"meshmatch", "ensemble model: mean shape, one morph target per mode at +1 sigma"}, {"sigma", sigma}};
   const std::vector<std::uint8_t> glb = write_gltf_morphs(mean, targets, names, true, extras.dump());
 
@@ -304,7 +310,8 @@ int cmd_ensemble(int argc, char** argv) {
                {"generalization", {{"initial", E.initial.generalization[static_cast<std::size_t>(d - 1)]}, {"optimized", M.generalization[static_cast<std::size_t>(d - 1)]}}},
                {"specificity", {{"initial", E.initial.specificity[static_cast<std::size_t>(d - 1)]}, {"optimized", M.specificity[static_cast<std::size_t>(d - 1)]}}},
                {"seconds", model["seconds"]},
-               {"concurrent_matches", E.concurrent_matches}};
+               {"concurrent_matches", E.concurrent_matches},
+               {"matches", E.matches}};
   std::cout << summary.dump() << "\n";
   return 0;
 }
@@ -330,7 +337,8 @@ int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const Ens
   PartEnsembleOptions o;
   o.hub = base.hub < 0 ? 0 : base.hub;
   if (base.hub < 0) throw Error(ErrorKind::Usage, "--hub auto is not available with --parts (give --hub I)");
-  if (base.sync_neighbours > 0) throw Error(ErrorKind::Usage, "--sync-neighbours is not available with --parts");
+  for (const char* f : {"--sync-neighbours", "--ring-max-vertices", "--sync-rounds"})  // (the part models take the hub's maps)
+    if (a.options.count(f)) throw Error(ErrorKind::Usage, std::string(f) + " is not available with --parts");
   o.match = base.match;
   o.matches = base.matches;
   o.optimization = base.optimization;

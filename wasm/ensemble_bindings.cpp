@@ -73,7 +73,8 @@ void check_ensemble_heap(long long largest, const meshmatch::MatchOptions& match
 
 // engine.ensemble(ids, o, progress): a compact shape space over the meshes (thesis ch. 4.3,
 // core/include/meshmatch/ensemble/ensemble.h). o: { hub (−1: lowest mean cycle error), syncRounds (hub −1 or
-// syncNeighbours), syncNeighbours (a fixed hub: each other mesh also matched to its K/2 next ones), iterations,
+// syncNeighbours), syncNeighbours (a fixed hub: each other mesh also matched to its K/2 next ones),
+// ringMaxVertices (those ring matches on simplified copies of at most this many vertices), iterations,
 // modes, seed, maxVertices, secondFeatureSet, refine }, validated by meshmatch.mjs; undefined
 // keeps the core default. progress: (stage, fraction) => false cancels.
 val ensemble(val ids, val o, val progress) {
@@ -93,8 +94,11 @@ val ensemble(val ids, val o, val progress) {
     const int n = static_cast<int>(inputs.size());
     const int modes = common_options(o, n, -1, bo.hub, bo.optimization.iterations, bo.model, bo.match, bo.matches);
     int_option(o, "syncRounds", 0, 20, bo.synchronize.rounds);
-    int_option(o, "syncNeighbours", 0, 1000, bo.sync_neighbours);
-    if (bo.sync_neighbours > 0 && bo.hub == -1) throw Error(ErrorKind::Usage, "syncNeighbours needs a fixed hub (hub 'auto' matches every pair)");
+    if (given(o["syncNeighbours"])) {
+      int_option(o, "syncNeighbours", 0, 1000, bo.sync_neighbours);
+      if (bo.sync_neighbours > 0 && bo.hub == -1) throw Error(ErrorKind::Usage, "syncNeighbours needs a fixed hub (hub 'auto' matches every pair)");
+    }
+    int_option(o, "ringMaxVertices", 0, 100000000, bo.ring_max_vertices);
     bo.synchronize.threads = 1;  // (as the optimization below)
     // The optimization and the maps on this thread: measured on ten FAUST 5k shapes, their
     // per-shape loops on two pthreads took 14.7 s (optimize) and 2.3 s (maps) against 7.8 s and
@@ -175,6 +179,7 @@ val ensemble(val ids, val o, val progress) {
     r.set("glb", typed_copy("Uint8Array", glb.data(), glb.size()));
     r.set("seconds", seconds_val(E, total_s));
     r.set("concurrentMatches", E.concurrent_matches);
+    r.set("matches", E.matches);
     return r;
   });
 }

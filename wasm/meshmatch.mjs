@@ -648,12 +648,13 @@ class Engine {
    * core/include/meshmatch/ensemble/ensemble.h): the matcher from the hub to every other mesh
    * (hub 'auto': between every pair, the maps then made consistent over the collection in
    * syncRounds rounds, core/include/meshmatch/ensemble/map_synchronization.h; with a fixed hub and
-   * syncNeighbours K, each other mesh also matched to its K/2 next ones and the maps synchronized over
-   * those pairs: (N − 1)(1 + K/2) matches), the ensemble optimization, the PCA model (mean, modes at +1σ, coefficients) with its three
+   * syncNeighbours K (default 4; 0: the hub's matches only), each other mesh also matched to its K/2 next ones and the maps synchronized over
+   * those pairs: (N − 1)(1 + K/2) matches, the ring's on simplified copies of at most ringMaxVertices
+   * vertices, default 2000), the ensemble optimization, the PCA model (mean, modes at +1σ, coefficients) with its three
    * measures before and after, and dense maps from the first mesh to every mesh.
    * @returns {Promise<EnsembleModel>}
    */
-  ensemble(ids, { hub, syncRounds, syncNeighbours, iterations, modes, seed, maxVertices, secondFeatureSet, refine, concurrentMatches, parts, boundaryRounds, partInit,
+  ensemble(ids, { hub, syncRounds, syncNeighbours, ringMaxVertices, iterations, modes, seed, maxVertices, secondFeatureSet, refine, concurrentMatches, parts, boundaryRounds, partInit,
     releaseBoundaries, landmarks, onProgress = undefined, signal = undefined } = {}) {
     let list;
     try {
@@ -669,9 +670,14 @@ class Engine {
         checkInt(v, 'syncNeighbours', 0, 1000);
         if (hub === 'auto' && v > 0) throw usage("syncNeighbours needs a fixed hub (hub 'auto' matches every pair)");
       });
+      opt(ringMaxVertices, (v) => {
+        checkInt(v, 'ringMaxVertices', 0, 100000000);
+        if (hub === 'auto' || syncNeighbours === 0) throw usage("ringMaxVertices needs the ring's matches (a fixed hub and syncNeighbours > 0, the default 4)");
+        if (v > 0 && v < 100) throw usage('ringMaxVertices must be 0 (the ring matched like the hub\'s pairs) or at least 100');
+      });
       opt(syncRounds, (v) => {
         checkInt(v, 'syncRounds', 0, 20);
-        if (hub !== 'auto' && !(syncNeighbours > 0)) throw usage("syncRounds needs hub 'auto' (every pair matched) or syncNeighbours");
+        if (hub !== 'auto' && syncNeighbours === 0) throw usage("syncRounds needs hub 'auto' (every pair matched) or syncNeighbours > 0 (the default)");
       });
       opt(iterations, (v) => checkInt(v, 'iterations', 0, 10000));
       opt(modes, (v) => checkInt(v, 'modes', 1, list.length - 1));
@@ -700,7 +706,8 @@ class Engine {
           return a;
         });
         if (hub === 'auto') throw usage("hub 'auto' is not available with parts: give an index");
-        if (syncNeighbours > 0) throw usage('syncNeighbours is not available with parts');
+        for (const [name, v] of Object.entries({ syncNeighbours, ringMaxVertices, syncRounds }))
+          if (v !== undefined && v !== null) throw usage(`${name} is not available with parts (the part models take the hub's maps)`);
         const opt = (v, check) => { if (v !== undefined && v !== null) check(v); };
         opt(boundaryRounds, (v) => checkInt(v, 'boundaryRounds', 0, 1000));
         opt(partInit, (v) => { if (v !== 'matcher' && v !== 'rigid') throw usage("partInit must be 'matcher' or 'rigid'"); });
@@ -725,7 +732,7 @@ class Engine {
     }
     for (const [name, v] of Object.entries({ boundaryRounds, partInit, releaseBoundaries, landmarks }))
       if (v !== undefined && v !== null) return Promise.reject(usage(`${name} needs parts`));
-    const options = { hub: hub === 'auto' ? -1 : hub, syncRounds, syncNeighbours, iterations, modes, seed, maxVertices, secondFeatureSet, refine, concurrentMatches };
+    const options = { hub: hub === 'auto' ? -1 : hub, syncRounds, syncNeighbours, ringMaxVertices, iterations, modes, seed, maxVertices, secondFeatureSet, refine, concurrentMatches };
     return this.#call('ensemble', { ids: Int32Array.from(list), options }, [], { onProgress, signal });
   }
 

@@ -58,6 +58,9 @@ describe('Ensemble tab in Chromium', { timeout: 10 * 60_000 }, () => {
       for (const cls of ['before', 'after'])
         assert.equal(await page.locator(`[data-testid=ens-plot-${key}-${cls}]`).count(), 1, `${key} ${cls}`);
     assert.match(await page.locator('[data-testid=ens-progress]').textContent(), /4 meshes, 640 points, 3 modes/);
+    // the default initial maps: consistent (3 hub matches and the ring's 3: every pair of 4), synchronized
+    assert.match(await page.locator('[data-testid=ens-progress]').textContent(), /consistent, 6 matches/);
+    assert.equal((await hook()).synchronization.length, 2);
 
     // morph: the first mode at +3σ changes the picture; back at 0 it is the mean again
     await page.evaluate(() => new Promise((r) => requestAnimationFrame(() => requestAnimationFrame(r))));
@@ -92,33 +95,34 @@ describe('Ensemble tab in Chromium', { timeout: 10 * 60_000 }, () => {
     assert.deepEqual(pageErrors, []);
   });
 
-  test('consistent initial maps: the hub and neighbours, or all pairs, then synchronized', async () => {
+  test('initial maps: consistent by default, from the hub only, or all pairs, then synchronized', async () => {
     const pick = page.locator('[data-testid=ens-consistency]');
-    assert.equal(await pick.inputValue(), 'hub', 'maps from the hub by default');
+    assert.equal(await pick.inputValue(), 'neighbours', 'consistent maps by default');
     await page.locator('[data-testid=ens-iterations]').fill('2');
     const run = async (mode) => {
       await pick.selectOption(mode);
-      await page.evaluate(() => { window.__meshmatch.ensemble.synchronization = []; });
+      await page.evaluate(() => { window.__meshmatch.ensemble.synchronization = null; window.__meshmatch.ensemble.hub = -99; });
       await page.locator('[data-testid=ens-run]').click();
       // (the previous run left the state 'ready': wait for this run's result)
       await page.waitForFunction(() => {
         const e = window.__meshmatch.ensemble;
-        return e.state === 'error' || (e.state === 'ready' && e.synchronization?.length > 0);
+        return e.state === 'error' || (e.state === 'ready' && e.hub !== -99 && Array.isArray(e.synchronization));
       }, null, { timeout: WAIT });
       const h = await hook();
       assert.equal(h.state, 'ready', JSON.stringify(h));
-      assert.equal(h.synchronization.length, 2, JSON.stringify(h.synchronization));
       return h;
     };
-    // consistent: the hub stays the first mesh
-    let h = await run('neighbours');
+    // from the hub only: no synchronization, the hub the first mesh
+    let h = await run('hub');
     assert.equal(h.hub, 0);
-    assert.match(await page.locator('[data-testid=ens-progress]').textContent(), /consistent over 4 neighbours/);
+    assert.equal(h.synchronization.length, 0, JSON.stringify(h.synchronization));
+    assert.match(await page.locator('[data-testid=ens-progress]').textContent(), /from the hub only/);
     // all pairs: the hub is the mesh of lowest cycle error
     h = await run('all');
     assert.ok(h.hub >= 0 && h.hub < 4);
+    assert.equal(h.synchronization.length, 2, JSON.stringify(h.synchronization));
     assert.match(await page.locator('[data-testid=ens-progress]').textContent(), /all pairs, hub /);
-    await pick.selectOption('hub');
+    await pick.selectOption('neighbours');
     assert.deepEqual(pageErrors, []);
   });
 });

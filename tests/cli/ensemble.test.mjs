@@ -56,7 +56,16 @@ test('meshmatch ensemble: outputs, summary, errors', () => {
     assert.equal(again.status, 0, again.stderr);
     assert.deepEqual(readdirSync(dir).filter((f) => f.includes('partial')), []);
     assert.equal(readFileSync(join(out, 'maps', '1.txt'), 'utf8').split('\n').length, 641);
-    assert.deepEqual(model.synchronization, [], 'a fixed hub: no synchronization');
+    // the default: consistent maps (the hub's 2 matches and the ring's 1: every pair of 3), synchronized in 2 rounds
+    assert.equal(model.synchronization.length, 2, 'consistent maps by default');
+    assert.equal(model.matches, 3);
+    assert.equal(s.matches, 3);
+    // --sync-neighbours 0: the hub's matches only, no synchronization
+    const hubOnly = join(dir, 'hub');
+    const ho = run(...meshes, '--out', hubOnly, '--sync-neighbours', '0', '--iterations', '3', '--one-feature-set', '--seed', '7');
+    assert.equal(ho.status, 0, ho.stderr);
+    assert.equal(JSON.parse(ho.stdout).matches, 2);
+    assert.deepEqual(JSON.parse(readFileSync(join(hubOnly, 'model.json'), 'utf8')).synchronization, [], 'the hub only: no synchronization');
 
     // every pair matched, then the maps synchronized (map_synchronization.h): one entry per round
     const all = join(dir, 'all');
@@ -68,7 +77,7 @@ test('meshmatch ensemble: outputs, summary, errors', () => {
     assert.ok(JSON.parse(sync.stdout).hub >= 0 && JSON.parse(sync.stdout).hub < 3);
     // a fixed hub and its neighbours (here the other two matched too), then synchronized: the hub stays
     const near = join(dir, 'near');
-    const nr = run(...meshes, '--out', near, '--sync-neighbours', '2', '--iterations', '2', '--one-feature-set');
+    const nr = run(...meshes, '--out', near, '--sync-neighbours', '2', '--ring-max-vertices', '300', '--iterations', '2', '--one-feature-set');
     assert.equal(nr.status, 0, nr.stderr);
     assert.equal(JSON.parse(nr.stdout).hub, 0);
     assert.equal(JSON.parse(readFileSync(join(near, 'model.json'), 'utf8')).synchronization.length, 2, 'the default 2 rounds');
@@ -80,10 +89,13 @@ test('meshmatch ensemble: outputs, summary, errors', () => {
     const cases = [
       [[meshes[0], meshes[1], '--out', none], 2, 'usage'],
       [[...meshes, '--out', none, '--hub', '3'], 2, 'usage'],
-      [[...meshes, '--out', none, '--sync-rounds', '2'], 2, 'usage'],
+      [[...meshes, '--out', none, '--sync-neighbours', '0', '--sync-rounds', '2'], 2, 'usage'],
+      [[...meshes, '--out', none, '--sync-neighbours', '0', '--ring-max-vertices', '500'], 2, 'usage'],
+      [[...meshes, '--out', none, '--hub', 'auto', '--ring-max-vertices', '500'], 2, 'usage'],
+      [[...meshes, '--out', none, '--ring-max-vertices', '-1'], 2, 'usage'],
       [[...meshes, '--out', none, '--hub', 'auto', '--sync-rounds', '-1'], 2, 'usage'],
       [[...meshes, '--out', none, '--hub', 'auto', '--sync-neighbours', '2'], 2, 'usage'],
-      [[...meshes, '--out', none, '--sync-neighbours', '0'], 2, 'usage'],
+      [[...meshes, '--out', none, '--sync-neighbours', '-1'], 2, 'usage'],
       [[...meshes, '--out', none, '--sync-neighbours', '2', '--maps', dir], 2, 'usage'],
       [[...meshes, '--out', none, '--modes', '3'], 2, 'usage'],
       [[...meshes, '--out', none, '--iterations', '-1'], 2, 'usage'],

@@ -83,7 +83,8 @@ for (const build of BUILDS) {
       const auto = await engine.ensemble(ids, o);
       assert.equal(one.concurrentMatches, 1);
       // the threaded engine: as many at once as it has compute threads (min(4, cores), worker.mjs)
-      assert.equal(auto.concurrentMatches, build.threads ? Math.min(3, 4, os.availableParallelism()) : 1);
+      assert.equal(auto.matches, 6, 'the default consistent maps: 3 hub matches and the ring\'s 3');
+      assert.equal(auto.concurrentMatches, build.threads ? Math.min(auto.matches, 4, os.availableParallelism()) : 1);
       assert.equal(auto.maps.length, one.maps.length);
       for (let j = 0; j < one.maps.length; ++j) assert.deepEqual(auto.maps[j], one.maps[j], `map to input ${j}`);
       assert.deepEqual(auto.mean, one.mean);
@@ -97,8 +98,12 @@ for (const build of BUILDS) {
       assert.ok(m.synchronization instanceof Float64Array && m.synchronization.length === 2);
       for (const f of m.synchronization) assert.ok(f >= 0 && f <= 1);
       assert.ok(m.hub >= 0 && m.hub < 3);
-      const plain = await engine.ensemble(ids, { iterations: 0, secondFeatureSet: false });
+      const plain = await engine.ensemble(ids, { syncNeighbours: 0, iterations: 0, secondFeatureSet: false });
       assert.equal(plain.synchronization.length, 0);
+      assert.equal(plain.matches, 2);
+      const dflt = await engine.ensemble(ids, { iterations: 0, secondFeatureSet: false });
+      assert.equal(dflt.synchronization.length, 2, 'consistent maps by default');
+      assert.equal(dflt.matches, 3);
       const out = path.join(dir, 'sync-cli');
       const r = cli('ensemble', ...files.slice(0, 3), '--out', out, '--hub', 'auto', '--sync-rounds', '2', '--iterations', '0', '--one-feature-set');
       assert.equal(r.hub, m.hub);
@@ -107,11 +112,11 @@ for (const build of BUILDS) {
         assert.deepEqual(Int32Array.from(lines), m.maps[j], `map to input ${j}: the CLI's`);
       }
       // a fixed hub with neighbours: synchronized too, the hub kept, the CLI's maps
-      const near = await engine.ensemble(ids, { syncNeighbours: 2, iterations: 0, secondFeatureSet: false });
+      const near = await engine.ensemble(ids, { syncNeighbours: 2, ringMaxVertices: 300, iterations: 0, secondFeatureSet: false });
       assert.equal(near.hub, 0);
       assert.equal(near.synchronization.length, 2);
       const nout = path.join(dir, 'near-cli');
-      const nr = cli('ensemble', ...files.slice(0, 3), '--out', nout, '--sync-neighbours', '2', '--iterations', '0', '--one-feature-set');
+      const nr = cli('ensemble', ...files.slice(0, 3), '--out', nout, '--sync-neighbours', '2', '--ring-max-vertices', '300', '--iterations', '0', '--one-feature-set');
       assert.equal(nr.hub, 0);
       for (const j of [1, 2]) {
         const lines = fs.readFileSync(path.join(nout, 'maps', `${j}.txt`), 'utf8').trim().split('\n').map(Number);
@@ -128,7 +133,11 @@ for (const build of BUILDS) {
       await assert.rejects(engine.ensemble([a, b, b]), isUsage);
       await assert.rejects(engine.ensemble([a, b, 987654]), isUsage);
       await assert.rejects(engine.ensemble([a, b, c], { hub: 3 }), isUsage);
-      await assert.rejects(engine.ensemble([a, b, c], { syncRounds: 2 }), isUsage);
+      await assert.rejects(engine.ensemble([a, b, c], { syncNeighbours: 0, syncRounds: 2 }), isUsage);
+      await assert.rejects(engine.ensemble([a, b, c], { syncNeighbours: 0, ringMaxVertices: 500 }), isUsage);
+      await assert.rejects(engine.ensemble([a, b, c], { hub: 'auto', ringMaxVertices: 500 }), isUsage);
+      await assert.rejects(engine.ensemble([a, b, c], { ringMaxVertices: 50 }), isUsage);
+      await assert.rejects(engine.ensemble([a, b, c], { ringMaxVertices: -1 }), isUsage);
       await assert.rejects(engine.ensemble([a, b, c], { hub: 'auto', syncRounds: 21 }), isUsage);
       await assert.rejects(engine.ensemble([a, b, c], { hub: 'auto', syncNeighbours: 2 }), isUsage);
       await assert.rejects(engine.ensemble([a, b, c], { syncNeighbours: -1 }), isUsage);

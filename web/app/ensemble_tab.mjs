@@ -100,16 +100,17 @@ export function createEnsembleTab(m) {
         return;
       }
       parts.reset();
-      // initial maps: from the hub (0), consistent over the hub and 4 neighbours each, or over all pairs
-      const mode = ui.ensConsistency?.value ?? 'hub';
-      const initial = mode === 'all' ? { hub: 'auto' } : mode === 'neighbours' ? { syncNeighbours: 4 } : {};
+      // initial maps: consistent over the hub and 4 neighbours each (the engine's default), from
+      // the hub only, or consistent over all pairs
+      const mode = ui.ensConsistency?.value ?? 'neighbours';
+      const initial = mode === 'all' ? { hub: 'auto' } : mode === 'hub' ? { syncNeighbours: 0 } : {};
       const model = await m.engine.ensemble(st.ids, { ...initial, iterations, signal: ctl.signal, onProgress });
       st.model = model;
       hook.ensemble.hub = model.hub;
       hook.ensemble.synchronization = Array.from(model.synchronization ?? []);
       ui.ensProgress.textContent = `${st.files.length} meshes, ${model.vertices} points, ${model.modes} modes in ` +
         `${((performance.now() - t0) / 1000).toFixed(1)} s (match ${model.seconds.match.toFixed(1)} s, optimize ${model.seconds.optimize.toFixed(1)} s)` +
-        (mode === 'all' ? `; all pairs, hub ${st.files[model.hub]?.name ?? model.hub}` : mode === 'neighbours' ? '; consistent over 4 neighbours each' : '');
+        (mode === 'all' ? `; all pairs, hub ${st.files[model.hub]?.name ?? model.hub}` : mode === 'neighbours' ? `; consistent, ${model.matches} matches` : '; from the hub only');
       showModel();
       setState('ready');
     } catch (e) {

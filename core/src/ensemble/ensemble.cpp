@@ -120,13 +120,35 @@ std::vector<std::pair<int, int>> ensemble_match_pairs(int n, const EnsembleBuild
   return pairs;
 }
 
+namespace {
+
+MatchOptions ring_match_options(const EnsembleBuildOptions& o, MatchOptions mo) {
+  if (o.ring_max_vertices > 0 && (mo.max_vertices <= 0 || mo.max_vertices > o.ring_max_vertices)) mo.max_vertices = o.ring_max_vertices;
+  return mo;
+}
+
+}  // namespace
+
+MatchOptions ensemble_pair_match_options(const EnsembleBuildOptions& o, const MatchOptions& match, int a, int b) {
+  return o.hub >= 0 && a != o.hub && b != o.hub ? ring_match_options(o, match) : match;
+}
+
+MapSynchronizationOptions ensemble_synchronization_options(const EnsembleBuildOptions& o) {
+  MapSynchronizationOptions so = o.synchronize;
+  if (o.hub >= 0 && o.sync_neighbours > 0 && o.ring_max_vertices > 0) {
+    const double edge = std::sqrt(4.0 / (std::sqrt(3.0) * 2.0 * static_cast<double>(o.ring_max_vertices)));
+    so.keep_direct_within = std::max(so.keep_direct_within, 2.0 * edge);
+  }
+  return so;
+}
+
 EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuildOptions& o,
                              const std::vector<std::vector<SurfacePoint>>* given) {
   const int n = static_cast<int>(inputs.size());
   if (n < 3) throw Error(ErrorKind::Usage, "an ensemble needs at least 3 meshes (got " + std::to_string(n) + ")");
   if (o.hub < -1 || o.hub >= n) throw Error(ErrorKind::Usage, "hub " + std::to_string(o.hub) + " is not an input (0 … " + std::to_string(n - 1) + ")");
   if (o.sync_neighbours < 0) throw Error(ErrorKind::Usage, "sync_neighbours must be ≥ 0 (got " + std::to_string(o.sync_neighbours) + ")");
-  if (o.sync_neighbours > 0 && o.hub == -1) throw Error(ErrorKind::Usage, "sync_neighbours needs a fixed hub (hub −1 matches every pair)");
+  if (o.ring_max_vertices < 0) throw Error(ErrorKind::Usage, "ring_max_vertices must be ≥ 0 (got " + std::to_string(o.ring_max_vertices) + ")");
   auto stage = [&](const char* s, double f) {
     if (o.progress && !o.progress(s, f)) throw Error(ErrorKind::Cancelled, "ensemble cancelled");
   };
@@ -153,29 +175,42 @@ EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuil
     // hub → j (or all pairs for hub = −1), side by side on the threads (match_batch.h: each
     // match the same on one thread as on several, so the same maps)
     const std::vector<std::pair<int, int>> pairs = ensemble_match_pairs(n, o);
+    E.matches = static_cast<int>(pairs.size());
     std::vector<std::vector<std::vector<SurfacePoint>>> pts(static_cast<std::size_t>(n), std::vector<std::vector<SurfacePoint>>(static_cast<std::size_t>(n)));
     std::vector<double> ca(pairs.size(), 0.0), cb(pairs.size(), 0.0);  // per pair: each side's mean cycle error (hub = −1)
     // An input in two or more matches (the hub; with hub −1 or sync_neighbours every input) is
     // prepared once (landmark fields, spectra: matcher.h PreparedShape), and each of its matches
     // copies it, as source or target: the same maps. They are held until the matches are done
     // (a few MB per 5k shape, ~2.5 KB per vertex).
-    std::vector<int> uses(static_cast<std::size_t>(n), 0);
-    for (const auto& [a, b] : pairs) ++uses[static_cast<std::size_t>(a)], ++uses[static_cast<std::size_t>(b)];
-    std::vector<std::shared_ptr<const PreparedShape>> prepared(static_cast<std::size_t>(n));
-    for (int i = 0; i < n; ++i) {
-      if (uses[static_cast<std::size_t>(i)] < 2) continue;
-      try {
-        prepared[static_cast<std::size_t>(i)] = std::make_shared<const PreparedShape>(
-            inputs[static_cast<std::size_t>(i)], o.match, [&](double) { return !o.progress || o.progress("match", 0.0); });
-      } catch (const Error& e) {
-        if (e.kind() == ErrorKind::Cancelled) throw;
-        throw Error(e.kind(), "input " + std::to_string(i + 1) + ": " + e.what());
+    // The ring's matches (ring_max_vertices) prepare their own, simplified copies: per input
+    // one prepared shape for the hub's options ([0]) and one for the ring's ([1]).
+    auto ring = [&](std::size_t k) { return o.hub >= 0 && pairs[k].first != o.hub && pairs[k].second != o.hub && o.ring_max_vertices > 0; };
+    std::vector<int> uses[2] = {std::vector<int>(static_cast<std::size_t>(n), 0), std::vector<int>(static_cast<std::size_t>(n), 0)};
+    for (std::size_t k = 0; k < pairs.size(); ++k) {
+      std::vector<int>& u = uses[ring(k) ? 1 : 0];
+      ++u[static_cast<std::size_t>(pairs[k].first)], ++u[static_cast<std::size_t>(pairs[k].second)];
+    }
+    std::vector<std::shared_ptr<const PreparedShape>> prepared[2] = {std::vector<std::shared_ptr<const PreparedShape>>(static_cast<std::size_t>(n)),
+                                                                     std::vector<std::shared_ptr<const PreparedShape>>(static_cast<std::size_t>(n))};
+    for (int r = 0; r < 2; ++r) {
+      const MatchOptions po = r == 0 ? o.match : ring_match_options(o, o.match);
+      for (int i = 0; i < n; ++i) {
+        if (uses[r][static_cast<std::size_t>(i)] < 2) continue;
+        try {
+          prepared[r][static_cast<std::size_t>(i)] = std::make_shared<const PreparedShape>(
+              inputs[static_cast<std::size_t>(i)], po, [&](double) { return !o.progress || o.progress("match", 0.0); });
+        } catch (const Error& e) {
+          if (e.kind() == ErrorKind::Cancelled) throw;
+          throw Error(e.kind(), "input " + std::to_string(i + 1) + ": " + e.what());
+        }
       }
     }
-    auto match = [&](std::size_t k, const MatchOptions& mo) {
+    auto match = [&](std::size_t k, const MatchOptions& batch_options) {
       const int a = pairs[k].first, b = pairs[k].second;
-      Matcher M(inputs[static_cast<std::size_t>(a)], inputs[static_cast<std::size_t>(b)], mo, prepared[static_cast<std::size_t>(a)],
-                prepared[static_cast<std::size_t>(b)]);
+      const MatchOptions mo = ensemble_pair_match_options(o, batch_options, a, b);
+      const auto& pr = prepared[ring(k) ? 1 : 0];
+      Matcher M(inputs[static_cast<std::size_t>(a)], inputs[static_cast<std::size_t>(b)], mo, pr[static_cast<std::size_t>(a)],
+                pr[static_cast<std::size_t>(b)]);
       const MatchResult& r = M.run();
       pts[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)] = r.source_to_target_points;
       pts[static_cast<std::size_t>(b)][static_cast<std::size_t>(a)] = r.target_to_source_points;
@@ -209,7 +244,7 @@ EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuil
     if (o.synchronize.rounds > 0 && (o.hub == -1 || o.sync_neighbours > 0)) {
       // Every pair (or the sparser graph) is matched: the maps made consistent over the
       // collection first (map_synchronization.h; hub −1 is chosen by the matcher's own maps above).
-      MapSynchronizationOptions so = o.synchronize;
+      MapSynchronizationOptions so = ensemble_synchronization_options(o);
       so.progress = [&](double f) { return !o.progress || o.progress("synchronize", f); };
       MapSynchronizationResult sr = synchronize_maps(unit, std::move(pts), so);
       pts.swap(sr.maps);

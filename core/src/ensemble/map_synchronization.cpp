@@ -1,5 +1,7 @@
 #include <meshmatch/ensemble/map_synchronization.h>
 
+#include <cmath>
+
 #include <algorithm>
 #include <memory>
 #include <string>
@@ -35,6 +37,8 @@ MapSynchronizationResult synchronize_maps(const std::vector<Mesh>& inputs, std::
                                           const MapSynchronizationOptions& o) {
   const int n = static_cast<int>(inputs.size());
   if (n < 3) throw Error(ErrorKind::Usage, "map synchronization needs at least 3 inputs (got " + std::to_string(n) + ")");
+  if (!(o.keep_direct_within >= 0) || !std::isfinite(o.keep_direct_within))
+    throw Error(ErrorKind::Usage, "map synchronization: keep_direct_within must be a finite distance ≥ 0");
   if (o.rounds < 0 || o.smoothing < 0) throw Error(ErrorKind::Usage, "map synchronization: rounds and smoothing must be ≥ 0");
   if (static_cast<int>(maps.size()) != n) throw Error(ErrorKind::Usage, "map synchronization: one row of maps per input is needed");
   for (int a = 0; a < n; ++a) {
@@ -130,6 +134,7 @@ MapSynchronizationResult synchronize_maps(const std::vector<Mesh>& inputs, std::
           int best = 0;
           for (int c = 1; c < C; ++c)
             if (cost(c, v) < cost(best, v)) best = c;
+          if (best != 0 && o.keep_direct_within > 0 && (point(best, v) - point(0, v)).norm() <= o.keep_direct_within) best = 0;
           if (best != 0) {
             out[static_cast<std::size_t>(v)] = candidate(best, v);
             // the blend lies off the surface (inside a face's chord): its closest point on b,

@@ -202,8 +202,11 @@ TEST_CASE("ensemble maps go through the urshape: a → b → a returns near the 
 TEST_CASE("ensemble: the matched pairs — the hub's, the ring's with sync_neighbours, or every pair", "[ensemble]") {
   EnsembleBuildOptions o;
   o.hub = 0;
+  CHECK(o.sync_neighbours == 4);  // the default: 7 + 7 · 2
+  CHECK(ensemble_match_pairs(8, o).size() == 21);
+  o.sync_neighbours = 0;  // the hub's matches only
   CHECK(ensemble_match_pairs(8, o).size() == 7);
-  o.sync_neighbours = 4;  // 7 + 7 · 2
+  o.sync_neighbours = 4;
   const auto p = ensemble_match_pairs(8, o);
   CHECK(p.size() == 21);
   std::set<std::pair<int, int>> seen(p.begin(), p.end());
@@ -226,4 +229,56 @@ TEST_CASE("ensemble: the matched pairs — the hub's, the ring's with sync_neigh
   CHECK(ensemble_match_pairs(8, o).size() == 7);
   o.hub = -1;
   CHECK(ensemble_match_pairs(8, o).size() == 28);
+}
+
+TEST_CASE("ensemble: the ring's matches on simplified copies, and the keep distance that goes with them", "[ensemble]") {
+  EnsembleBuildOptions o;
+  o.hub = 2;
+  o.sync_neighbours = 4;
+  MatchOptions mo;
+  mo.max_vertices = 50000;
+  mo.threads = 1;  // (as a batch sets it: kept)
+  CHECK(o.ring_max_vertices == 2000);
+  CHECK(ensemble_pair_match_options(o, mo, 2, 5).max_vertices == 50000);  // the hub's pairs as given
+  CHECK(ensemble_pair_match_options(o, mo, 0, 2).max_vertices == 50000);
+  const MatchOptions r = ensemble_pair_match_options(o, mo, 0, 1);  // a ring pair
+  CHECK(r.max_vertices == 2000);
+  CHECK(r.threads == 1);
+  mo.max_vertices = 0;  // never simplify the hub's: the ring still at 2000
+  CHECK(ensemble_pair_match_options(o, mo, 3, 4).max_vertices == 2000);
+  mo.max_vertices = 1500;  // already smaller: kept
+  CHECK(ensemble_pair_match_options(o, mo, 3, 4).max_vertices == 1500);
+  o.ring_max_vertices = 0;  // the ring like the hub's pairs
+  CHECK(ensemble_pair_match_options(o, mo, 3, 4).max_vertices == 1500);
+  o.hub = -1;  // every pair matched alike
+  o.ring_max_vertices = 2000;
+  mo.max_vertices = 50000;
+  CHECK(ensemble_pair_match_options(o, mo, 3, 4).max_vertices == 50000);
+
+  // keep distance: two mean edges of a unit-area copy of ring_max_vertices vertices
+  // (2V faces of area 1 / 2V, equilateral: edge² = 4 / (√3 · 2V))
+  o.hub = 0;
+  CHECK(ensemble_synchronization_options(o).keep_direct_within == Approx(2 * std::sqrt(4.0 / (std::sqrt(3.0) * 4000.0))));
+  CHECK(ensemble_synchronization_options(o).keep_direct_within == Approx(0.048).margin(0.001));
+  o.synchronize.keep_direct_within = 0.2;  // a larger one asked for: kept
+  CHECK(ensemble_synchronization_options(o).keep_direct_within == 0.2);
+  o.synchronize.keep_direct_within = 0;
+  o.ring_max_vertices = 0;  // no simplified ring: as given
+  CHECK(ensemble_synchronization_options(o).keep_direct_within == 0);
+  o.ring_max_vertices = 2000;
+  o.sync_neighbours = 0;  // no ring at all
+  CHECK(ensemble_synchronization_options(o).keep_direct_within == 0);
+  o.hub = -1;  // every pair at full resolution
+  CHECK(ensemble_synchronization_options(o).keep_direct_within == 0);
+
+  // typed errors
+  EnsembleBuildOptions bad;
+  bad.ring_max_vertices = -1;
+  const std::vector<Mesh> three(3, test::icosphere(1));
+  try {
+    build_ensemble(three, bad);
+    FAIL("no error");
+  } catch (const Error& e) {
+    CHECK(e.kind() == ErrorKind::Usage);
+  }
 }

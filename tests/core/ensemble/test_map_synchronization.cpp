@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 
 #include <meshmatch/ensemble/ensemble.h>
@@ -153,6 +154,11 @@ TEST_CASE("map synchronization: deterministic over threads, rounds 0 is the iden
   MapSynchronizationOptions neg;
   neg.rounds = -1;
   CHECK(kind(fx.inputs, fx.maps, neg) == ErrorKind::Usage);
+  MapSynchronizationOptions keep;
+  keep.keep_direct_within = -0.1;
+  CHECK(kind(fx.inputs, fx.maps, keep) == ErrorKind::Usage);
+  keep.keep_direct_within = std::nan("");
+  CHECK(kind(fx.inputs, fx.maps, keep) == ErrorKind::Usage);
   // progress: ascending fractions up to 1 (30 pairs in blocks of 8: 4 per round); false cancels
   std::vector<double> seen;
   MapSynchronizationOptions p;
@@ -266,4 +272,55 @@ TEST_CASE("map synchronization: a sparse graph (missing maps) — the compositio
   // a map that is there must still fit
   sparse[1][2].pop_back();
   CHECK_THROWS_AS(synchronize_maps(fx.inputs, sparse, MapSynchronizationOptions{}), Error);
+}
+
+TEST_CASE("map synchronization: keep_direct_within keeps a direct image that is off by less, repairs one off by more", "[ensemble][sync]") {
+  const Fixture fx;
+  const Mesh& M = fx.inputs[0];
+  const int nv = static_cast<int>(M.V.rows());
+  // 0 → 1 shifted by one vertex along a ring edge everywhere (a near miss: every other map and
+  // so every composition is the identity), and flipped on the cap as before
+  Maps m = fx.maps;
+  std::vector<int> next(static_cast<std::size_t>(nv), -1);
+  for (Eigen::Index f = 0; f < M.F.rows(); ++f)
+    if (next[static_cast<std::size_t>(M.F(f, 0))] < 0) next[static_cast<std::size_t>(M.F(f, 0))] = M.F(f, 1);
+  double shift = 0;
+  int shifted = 0;
+  for (int v = 0; v < nv; ++v) {
+    if (corner(fx.inputs[1], m[0][1][static_cast<std::size_t>(v)]) != v || next[static_cast<std::size_t>(v)] < 0) continue;  // (the flipped cap stays flipped)
+    const int u = next[static_cast<std::size_t>(v)];
+    m[0][1][static_cast<std::size_t>(v)] = at(fx.inputs[1], u);
+    shift = std::max(shift, (fx.inputs[1].V.row(u) - fx.inputs[1].V.row(v)).norm());
+    ++shifted;
+  }
+  REQUIRE(shifted > nv / 2);
+  auto far_off = [&](const std::vector<SurfacePoint>& r, int b = 1) {
+    int wrong = 0;  // images farther than the shift from the truth (the flipped cap)
+    const Mesh& B = fx.inputs[static_cast<std::size_t>(b)];
+    for (int v = 0; v < nv; ++v) {
+      const SurfacePoint& p = r[static_cast<std::size_t>(v)];
+      Eigen::RowVector3d x = Eigen::RowVector3d::Zero();
+      for (int k = 0; k < 3; ++k) x += p.b[k] * B.V.row(B.F(p.face, k));
+      wrong += (x - B.V.row(v)).norm() > 1.5 * shift;
+    }
+    return wrong;
+  };
+  REQUIRE(far_off(m[0][1]) > 0);
+  MapSynchronizationOptions o;
+  o.rounds = 1;
+  // 0 (the earlier rule): the compositions win everywhere they differ, the shift included
+  const MapSynchronizationResult r0 = synchronize_maps(fx.inputs, m, o);
+  CHECK(identity_fraction(M, r0.maps[0][1]) == 1.0);
+  // beyond the shift: the shifted images are kept, the flipped cap (far off) still repaired
+  o.keep_direct_within = 1.01 * shift;
+  const MapSynchronizationResult r1 = synchronize_maps(fx.inputs, m, o);
+  CHECK(far_off(r1.maps[0][1]) == 0);
+  int kept = 0;
+  for (int v = 0; v < nv; ++v) kept += corner(fx.inputs[1], r1.maps[0][1][static_cast<std::size_t>(v)]) == corner(fx.inputs[1], m[0][1][static_cast<std::size_t>(v)]);
+  CHECK(kept >= shifted);
+  CHECK(identity_fraction(M, r1.maps[0][1]) < 0.5);
+  // 2 → 3's scrambled vertices: repaired where the random vertex is far, kept where it is
+  // within the keep distance (a few)
+  CHECK(far_off(r1.maps[2][3], 3) == 0);
+  CHECK(identity_fraction(M, r1.maps[2][3]) > 0.99);
 }

@@ -9,6 +9,7 @@
 #include <mutex>
 #include <set>
 #include <thread>
+#include <utility>
 
 #include <meshmatch/ensemble/ensemble.h>
 #include <meshmatch/matcher/match_batch.h>
@@ -164,15 +165,18 @@ TEST_CASE("match batch: the first job's error in job order; a cancel stops every
 
 TEST_CASE("matcher: an ensemble's initial maps side by side (match batch) equal those one after the other", "[matcher][batch][ensemble]") {
   // Three ellipsoids (642 vertices; the second turned and scaled, the third with other axes):
-  // two hub matches, and all three pairs for the lowest-cycle-error hub.
+  // two hub matches; the default consistent maps (the ring's one pair here, on simplified
+  // copies of 300 vertices, then synchronized); all three pairs for the lowest-cycle-error hub.
   const auto [S, T] = test::ellipsoid_pair();
   Mesh U = S;
   U.V.col(0) *= 1.2;
   U.V.col(2) *= 0.9;
-  for (int hub : {0, -1}) {
-    INFO("hub " << hub);
+  for (const auto& [hub, neighbours] : {std::pair<int, int>{0, 0}, {0, 4}, {-1, 4}}) {
+    INFO("hub " << hub << ", sync_neighbours " << neighbours);
     EnsembleBuildOptions o;
     o.hub = hub;
+    o.sync_neighbours = neighbours;
+    o.ring_max_vertices = 300;
     o.match = test::ellipsoid_match_options();
     o.match.second_neighbourhood = 0;  // one feature-set run (the cost of the test)
     o.optimization.iterations = 2;
@@ -183,6 +187,8 @@ TEST_CASE("matcher: an ensemble's initial maps side by side (match batch) equal 
     const EnsembleModel b = build_ensemble({S, T, U}, o);
     CHECK(b.concurrent_matches == 2);
     CHECK(b.hub == a.hub);
+    CHECK(a.synchronization_changed.size() == (hub == 0 && neighbours == 0 ? 0u : 2u));
+    CHECK(b.synchronization_changed == a.synchronization_changed);
     REQUIRE(b.initial_points.size() == a.initial_points.size());
     for (std::size_t i = 0; i < a.initial_points.size(); ++i) {
       REQUIRE(b.initial_points[i].size() == a.initial_points[i].size());

@@ -13,7 +13,8 @@
 //      sparser graph instead: the hub to every input, and each other input to the K/2 next
 //      ones in input order (circularly over the inputs other than the hub): (N − 1)(1 + K/2)
 //      matches, 3(N − 1) for K = 4; then the synchronization over the matched pairs (the
-//      compositions through inputs matched to both ends) before the hub's maps are taken.
+//      compositions through inputs matched to both ends) before the hub's maps are taken (the
+//      default, K = 4; the ring's matches on simplified copies, ring_max_vertices).
 //   2. Every input is scaled to unit area (the model describes shape, not size; EnsembleModel::
 //      scale keeps each √area) and the urshape (the hub's mesh) is optimized on them
 //      (ensemble_optimization.h).
@@ -24,10 +25,11 @@
 //      j's deformed urshape, projected onto input j, give v's image: a point (vertex-to-point)
 //      and its nearest corner (vertex map). Maps between any two inputs go the same way, so they
 //      are cycle-consistent up to the projections.
-// Cost: N − 1 matcher runs (a 5k pair: ~3–8 s each natively; side by side on the threads,
-// one thread each, EnsembleBuildOptions::matches) dominate (more with hub −1 or
-// sync_neighbours; an input in two or more matches is prepared once for all of them, and
-// held while they run: ~2.5 KB per vertex); the optimization is
+// Cost: the matcher runs dominate: N − 1 from the hub (a 5k pair: ~3–8 s each natively) and
+// by default 2(N − 1) in the ring on simplified copies (~0.5× each at 5k); N(N − 1)/2 with hub −1.
+// They run side by side on the threads, one thread each (EnsembleBuildOptions::matches); an
+// input in two or more matches is prepared once for all of them (per resolution), and held
+// while they run: ~2.5 KB per vertex. The optimization is
 // O(iterations · inner · N² m) plus O(N³) per evaluation; the model's leave-one-out O(N³ m).
 #pragma once
 
@@ -50,11 +52,26 @@ struct EnsembleBuildOptions {
   MapSynchronizationOptions synchronize;  // (hub = −1 or sync_neighbours > 0) the maps made consistent first; rounds 0: off
   // hub ≥ 0: besides the hub's matches, each other input matched to its sync_neighbours / 2
   // next ones (see above), and the maps synchronized; 0 (or synchronize.rounds 0): the hub's
-  // matches only; N − 2 or more: every pair (ensemble_match_pairs). Measured (bench/README "Ensembles", K = 4, from input 0 / over every
-  // ordered pair, mean error ×100 after the optimization): SHREC'07 fourleg 6.46 / 6.92 (every
-  // pair matched: 6.42 / 6.37; hub only: 7.43 / 8.60), birds 8.32 / 6.02 (7.83 / 5.40; 28.63 /
-  // 33.70), all 20 FAUST shapes 1.60 / 1.75 (1.54 / 1.59; 1.66 / 1.91), SCAPE 1.29 / 1.57.
-  int sync_neighbours = 0;
+  // matches only; N − 2 or more: every pair (ensemble_match_pairs). Ignored with hub −1 (every
+  // pair is matched). The default, 4: (N − 1) hub matches and 2(N − 1) ring matches on simplified
+  // copies (ring_max_vertices). Measured (bench/README "Ensembles", from input 0, mean error ×100
+  // after the optimization; hub only → this default): SHREC'07 fourleg 7.43 → 6.49, birds
+  // 28.63 → 8.52 (different animals: a flipped or shifted pairwise map repaired by the
+  // compositions), FAUST all 20 1.66 → 1.61, TOSCA cats 2.40 → 2.47 (2.47 before the
+  // optimization: no worse than the matcher's maps), SCAPE 1.29 → 1.25. Cost: 1.9× the hub's
+  // matches alone (ten FAUST 5k shapes in threaded WASM: 50.6 → 96.2 s); 0 for the fast way.
+  int sync_neighbours = 4;
+  // The ring's matches (sync_neighbours, between two inputs other than the hub) are made on
+  // simplified copies of at most this many vertices (MatchOptions::max_vertices; their final
+  // maps interpolated onto the inputs, map_upsampling.h); 0: like the hub's. Their maps only
+  // vote in the synchronization (a composition through them replaces a hub map's image only
+  // where it disagrees by more than MapSynchronizationOptions::keep_direct_within), so they
+  // need to be right more than precise. Measured (bench/README "Ensembles", K = 4, from input 0,
+  // mean error ×100 after the optimization, the ring at full resolution (keep distance 0) → at
+  // 2000 vertices (and its keep distance)): fourleg 6.46 → 6.49, birds 8.32 → 8.52, all 20 FAUST
+  // 1.60 → 1.61, TOSCA cats 2.38 → 2.47; a ring match of two FAUST 5k shapes takes 0.47× the time
+  // (native 3.92 → 1.83 s), ten FAUST shapes in threaded WASM 115.2 → 96.2 s, peak 289 → 200 MB.
+  int ring_max_vertices = 2000;
   MatchOptions match;                // for the initial maps
   MatchBatchOptions matches;         // how many of them run at once, one thread each (match_batch.h)
   EnsembleOptions optimization;      // its progress is set by build_ensemble
@@ -76,6 +93,7 @@ struct EnsembleModel {
   std::vector<std::vector<int>> maps;
   std::vector<std::vector<SurfacePoint>> map_points;
   int concurrent_matches = 0;                // the initial matches run at once (0: none run)
+  int matches = 0;                           // the initial matches made (ensemble_match_pairs; 0 with given maps)
   std::vector<double> synchronization_changed;  // per synchronization round: the fraction of points it changed (hub = −1)
   double seconds_match = 0, seconds_optimize = 0, seconds_model = 0, seconds_maps = 0;
 };
@@ -96,5 +114,21 @@ std::vector<Mesh> unit_area_inputs(const std::vector<Mesh>& inputs, std::vector<
 // every other j, then, with sync_neighbours K > 0 and synchronize.rounds > 0, each non-hub input
 // with its K/2 next ones in the ring of the non-hub inputs (input order, circularly).
 std::vector<std::pair<int, int>> ensemble_match_pairs(int n, const EnsembleBuildOptions& options);
+
+// The options of the match of pair (a, b) of ensemble_match_pairs: `match` (with its threads
+// and progress as given), or, for a ring pair (hub ≥ 0, neither a nor b the hub), the same
+// with MatchOptions::max_vertices at most ring_max_vertices.
+MatchOptions ensemble_pair_match_options(const EnsembleBuildOptions& options, const MatchOptions& match, int a, int b);
+
+// The synchronization's options build_ensemble uses: `synchronize`, and where the ring's matches
+// are made on simplified copies (hub ≥ 0, sync_neighbours > 0, ring_max_vertices > 0),
+// keep_direct_within at least two mean edge lengths of such a copy at unit area
+// (√(4 / (√3 · 2 · ring_max_vertices)) each: 0.048 for 2000 vertices). A composition through a
+// map made at that resolution is only that precise, so it replaces a hub map's image only where
+// they disagree by more. Measured (bench/README "Ensembles", K = 4, ring at 2000 vertices, from
+// input 0, keep 0 → this): fourleg 6.33 → 6.49, birds 8.39 → 8.52, FAUST 1.63 → 1.61, TOSCA cats
+// 2.56 → 2.47 (the pose collection, whose pairwise maps are right (2.47), no longer made worse;
+// the different animals lose a little of their gain).
+MapSynchronizationOptions ensemble_synchronization_options(const EnsembleBuildOptions& options);
 
 }  // namespace meshmatch

@@ -44,6 +44,11 @@ struct MapSynchronizationOptions {
   // snapped → interpolated): fourleg 7.05 → 7.00, birds 6.91 → 6.83, FAUST subject 0 1.86 → 1.76,
   // subject 1 1.56 → 1.50, TOSCA cats 2.73 → 2.66, SCAPE 1.65 → 1.64.
   bool interpolate = true;
+  // A vertex keeps its direct image unless the least-cost candidate lies farther than this
+  // from it (Euclidean, unit-area inputs): compositions carry two maps' imprecision, so they
+  // should repair gross errors (a flipped leg, a wrong wing), not move a right image by a
+  // fraction of an edge. 0: always the least-cost candidate (the earlier rule).
+  double keep_direct_within = 0.0;
   int threads = 0;    // 0: all cores (parallel_for)
   // Called from the calling thread after each block of 8 pairs with the fraction done (of all
   // rounds); false cancels (Error Cancelled).
