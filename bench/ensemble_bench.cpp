@@ -27,6 +27,8 @@
 // on simplified copies of at most N vertices, and the synchronization's keep distance raised as
 // build_ensemble does (EnsembleBuildOptions::ring_max_vertices; 0, the default here: the ring
 // matched like the hub's pairs). Give a --pair-maps folder of its own: its ring pairs differ.
+// --graph DIR (with --neighbours): instead of the ring, the pairs listed in DIR/<collection>.graph
+// ('a b' per line, input indices) besides the hub's (an experiment on which pairs to match).
 // --keep-within D: MapSynchronizationOptions::keep_direct_within (the ensemble's rule raises it
 // with --ring-max-vertices).
 //
@@ -211,6 +213,7 @@ int main(int argc, char** argv) {
   int iterations = -1, max_pairs = 500, sync = 0, neighbours = -1;
   double keep_within = -1;
   int ring_max_vertices = 0;
+  std::string graph_dir;
   bool all_pairs = false, one_feature_set = false;
   std::string pair_dir;
   EnsembleOptions::Regularizer reg = EnsembleOptions{}.regularizer;
@@ -230,6 +233,7 @@ int main(int argc, char** argv) {
     else if (a == "--neighbours" && i + 1 < argc) neighbours = std::atoi(argv[++i]);
     else if (a == "--keep-within" && i + 1 < argc) keep_within = std::atof(argv[++i]);
     else if (a == "--ring-max-vertices" && i + 1 < argc) ring_max_vertices = std::atoi(argv[++i]);
+    else if (a == "--graph" && i + 1 < argc) graph_dir = argv[++i];
     else if (a == "--out" && i + 1 < argc) out = argv[++i];
     else {
       std::cerr << "usage: meshmatch_bench_ensemble [--collections a,b] [--iterations K] [--max-pairs N] [--data DIR] [--out DIR]"
@@ -282,7 +286,19 @@ int main(int argc, char** argv) {
       auto G = P;  // the pairs the synchronization sees (--neighbours: a sparse graph)
       if (neighbours >= 0) {  // only the pairs build_ensemble would match (hub 0)
         std::vector<std::vector<bool>> kept(in.size(), std::vector<bool>(in.size(), false));
-        for (const auto& [a, b] : ensemble_match_pairs(static_cast<int>(in.size()), go))
+        std::vector<std::pair<int, int>> graph = ensemble_match_pairs(static_cast<int>(in.size()), go);
+        if (!graph_dir.empty()) {  // the hub's pairs, and instead of the ring the pairs DIR/<collection>.graph lists
+          EnsembleBuildOptions hub_only = go;
+          hub_only.sync_neighbours = 0;
+          graph = ensemble_match_pairs(static_cast<int>(in.size()), hub_only);
+          std::ifstream g(graph_dir + "/" + c.name + ".graph");
+          if (!g) {
+            std::cerr << c.name << ": no " << graph_dir << "/" << c.name << ".graph\n";
+            return 2;
+          }
+          for (int a, b; g >> a >> b;) graph.push_back({a, b});
+        }
+        for (const auto& [a, b] : graph)
           kept[static_cast<std::size_t>(a)][static_cast<std::size_t>(b)] = kept[static_cast<std::size_t>(b)][static_cast<std::size_t>(a)] = true;
         for (std::size_t a = 0; a < in.size(); ++a)
           for (std::size_t b = 0; b < in.size(); ++b)
