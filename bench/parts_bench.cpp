@@ -279,6 +279,7 @@ int main(int argc, char** argv) {
     EnsembleBuildOptions so;
     so.hub = 0;
     so.sync_neighbours = 0;  // the matcher's maps from the hub (as the part-based pipeline takes them)
+    so.optimization = EnsembleOptions{};  // as many iterations as the part-based one (30), for a like-for-like comparison
     so.optimize = false;
     so.model.specificity_samples = 200;
     const EnsembleModel initial = build_ensemble(in, so);

@@ -342,6 +342,7 @@ int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const Ens
   o.match = base.match;
   o.matches = base.matches;
   o.optimization = base.optimization;
+  if (!a.options.count("--iterations")) o.optimization.iterations = PartEnsembleOptions{}.optimization.iterations;  // (the part models' own default)
   o.model = base.model;
   o.progress = base.progress;
   if (a.options.count("--boundary-rounds")) o.boundary_rounds = static_cast<int>(parse_int(a.options.at("--boundary-rounds"), "--boundary-rounds", 0, 1000));

@@ -85,7 +85,9 @@ export function createEnsembleTab(m) {
         const g = await m.engine.geometry(mesh.id);
         st.inputs.push({ name: f.name, positions: g.positions, indices: g.indices });
       }
-      const iterations = Math.max(0, Math.min(200, Math.round(Number(ui.ensIterations.value) || 0)));
+      // (the field untouched: the engine's defaults, 60 iterations, 30 for the part-based space)
+      const iterations = ui.ensIterations.value === ui.ensIterations.defaultValue ? undefined
+        : Math.max(0, Math.min(200, Math.round(Number(ui.ensIterations.value) || 0)));
       const onProgress = ({ stage, fraction }) => { ui.ensProgress.textContent = `${stage} ${(100 * fraction).toFixed(0)} %…`; };
       if (parts.enabled()) {
         const labels = parts.labelsForRun();

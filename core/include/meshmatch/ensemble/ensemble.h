@@ -47,6 +47,18 @@
 
 namespace meshmatch {
 
+// The optimization's defaults in an ensemble: EnsembleOptions with 60 outer iterations instead
+// of 30 (the same δ schedule 0.1 → 0.001 over twice the steps). Measured (bench/README
+// "Ensembles", the default consistent maps, from input 0, mean error ×100, 30 → 60): SHREC'07
+// fourleg 6.49 → 6.28, birds 8.52 → 8.07, TOSCA cats 2.47 → 2.46, FAUST all 20 1.61 → 1.62,
+// SCAPE 1.25 → 1.25; twice the optimization's time (ten FAUST 5k shapes in threaded WASM: ~6 s
+// more). The part-based ensemble keeps EnsembleOptions' 30 (part_ensemble.h).
+inline EnsembleOptions ensemble_optimization_defaults() {
+  EnsembleOptions e;
+  e.iterations = 60;
+  return e;
+}
+
 struct EnsembleBuildOptions {
   int hub = 0;                       // the urshape's input; −1: lowest mean cycle error (all pairs matched)
   MapSynchronizationOptions synchronize;  // (hub = −1 or sync_neighbours > 0) the maps made consistent first; rounds 0: off
@@ -55,11 +67,11 @@ struct EnsembleBuildOptions {
   // matches only; N − 2 or more: every pair (ensemble_match_pairs). Ignored with hub −1 (every
   // pair is matched). The default, 4: (N − 1) hub matches and 2(N − 1) ring matches on simplified
   // copies (ring_max_vertices). Measured (bench/README "Ensembles", from input 0, mean error ×100
-  // after the optimization; hub only → this default): SHREC'07 fourleg 7.43 → 6.49, birds
-  // 28.63 → 8.52 (different animals: a flipped or shifted pairwise map repaired by the
-  // compositions), FAUST all 20 1.66 → 1.61, TOSCA cats 2.40 → 2.47 (2.47 before the
-  // optimization: no worse than the matcher's maps), SCAPE 1.29 → 1.25. Cost: 1.9× the hub's
-  // matches alone (ten FAUST 5k shapes in threaded WASM: 50.6 → 96.2 s); 0 for the fast way.
+  // after the optimization, both at 30 iterations; hub only → this default): SHREC'07 fourleg
+  // 7.43 → 6.49, birds 28.63 → 8.52 (different animals: a flipped or shifted pairwise map
+  // repaired by the compositions), FAUST all 20 1.66 → 1.61, TOSCA cats 2.40 → 2.47 (2.47 before
+  // the optimization: no worse than the matcher's maps), SCAPE 1.29 → 1.25. Cost: the ring's
+  // matches (ten FAUST 5k shapes in threaded WASM: 52.6 → 84.2 s); 0 for the fast way.
   int sync_neighbours = 4;
   // The ring's matches (sync_neighbours, between two inputs other than the hub) are made on
   // simplified copies of at most this many vertices (MatchOptions::max_vertices; their final
@@ -70,11 +82,11 @@ struct EnsembleBuildOptions {
   // mean error ×100 after the optimization, the ring at full resolution (keep distance 0) → at
   // 2000 vertices (and its keep distance)): fourleg 6.46 → 6.49, birds 8.32 → 8.52, all 20 FAUST
   // 1.60 → 1.61, TOSCA cats 2.38 → 2.47; a ring match of two FAUST 5k shapes takes 0.47× the time
-  // (native 3.92 → 1.83 s), ten FAUST shapes in threaded WASM 115.2 → 96.2 s, peak 289 → 200 MB.
+  // (native 3.92 → 1.83 s), ten FAUST shapes in threaded WASM 115.2 → 84.2 s, peak 289 → 200 MB (both at 30 iterations).
   int ring_max_vertices = 2000;
   MatchOptions match;                // for the initial maps
   MatchBatchOptions matches;         // how many of them run at once, one thread each (match_batch.h)
-  EnsembleOptions optimization;      // its progress is set by build_ensemble
+  EnsembleOptions optimization = ensemble_optimization_defaults();  // its progress is set by build_ensemble
   ShapeModelOptions model;
   bool optimize = true;              // false: the model of the initial maps only
   // Called with a stage name ("match", "optimize", "model", "maps") and its fraction; returning
