@@ -9,7 +9,7 @@
 // Euclidean distances (unit-area inputs) to the other candidates' points on b; the costs are
 // averaged `smoothing` times over v's closed one-ring on a (so neighbouring vertices choose
 // alike rather than each its own outlier), and v takes the candidate of least cost (the direct
-// map on ties). One round does this for all ordered pairs from the previous round's maps (all
+// map on ties, and where the least-cost candidate lies within keep_direct_within of it). One round does this for all ordered pairs from the previous round's maps (all
 // at once: the order of the pairs does not matter); `rounds` rounds. This is the per-point
 // consistent-path selection of map-network methods (Nguyen et al., "An optimization approach
 // to improving collections of shape maps", 2011), with the medoid as the consensus.
