@@ -114,7 +114,8 @@ val ensemble(val ids, val o, val progress) {
                                            : 0;
     check_ensemble_heap(largest, bo.match, bo.matches, matches,
                         static_cast<std::size_t>(total) * 600 + static_cast<std::size_t>(n) * static_cast<std::size_t>(largest) * 400 + pair_points,
-                        "an ensemble of " + std::to_string(n) + " meshes");
+                        "an ensemble of " + std::to_string(n) + " meshes (" + std::to_string(matches) + " matches" +
+                            (bo.hub >= 0 && bo.sync_neighbours > 0 ? "; syncNeighbours: 0 matches from the hub only, with less memory)" : ")"));
     if (is_function(progress))
       bo.progress = [&progress](const std::string& stage, double f) { return !progress(stage, f).isFalse(); };
     const auto t0 = std::chrono::steady_clock::now();

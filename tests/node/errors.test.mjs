@@ -167,6 +167,7 @@ for (const build of BUILDS) {
       assert.ok(s0.wasmHeapInUseBytes > 0 && s0.wasmHeapInUseBytes < s0.wasmHeapBytes);
       const a = await engine.loadMesh(fs.readFileSync(path.join(root, 'web', 'assets', 'default_a.glb')), 'glb');
       const b = await engine.loadMesh(fs.readFileSync(path.join(root, 'web', 'assets', 'default_b.glb')), 'glb');
+      const c = await engine.loadMesh(fs.readFileSync(path.join(root, 'web', 'assets', 'default_a.glb')), 'glb');
       const before = await engine.memoryStats();
       await assert.rejects(engine.match(a.id, b.id), (e) => {
         isKind('too_large')(e);
@@ -174,6 +175,17 @@ for (const build of BUILDS) {
         return true;
       });
       await assert.rejects(engine.spectrum(a.id, { k: 1000 }), isKind('too_large'));
+      // an ensemble (larger than its matches): the message counts the matches and names the leaner way
+      await assert.rejects(engine.ensemble([a.id, b.id, c.id]), (e) => {
+        isKind('too_large')(e);
+        assert.match(e.message, /an ensemble of 3 meshes \(3 matches; syncNeighbours: 0 matches from the hub only, with less memory\) needs about/);
+        return true;
+      });
+      await assert.rejects(engine.ensemble([a.id, b.id, c.id], { syncNeighbours: 0 }), (e) => {
+        isKind('too_large')(e);
+        assert.match(e.message, /an ensemble of 3 meshes \(2 matches\) needs about/);
+        return true;
+      });
       const afterRefusal = await engine.memoryStats();
       assert.equal(afterRefusal.wasmHeapBytes, before.wasmHeapBytes, 'the heap did not grow');
       assert.ok(afterRefusal.wasmHeapInUseBytes <= before.wasmHeapInUseBytes + 4096, 'nothing was kept');
