@@ -106,7 +106,7 @@ val ensemble(val ids, val o, val progress) {
     bo.optimization.threads = 1;
     // the largest pairwise matches at once, plus the points, positions and gradients of the optimization
     // (hub −1 or syncNeighbours: every ordered pair's points (at most), twice while the maps are synchronized)
-    const bool synced = bo.hub == -1 || bo.sync_neighbours > 0;
+    const bool synced = bo.synchronize.rounds > 0 && (bo.hub == -1 || bo.sync_neighbours > 0);  // (as build_ensemble decides)
     const int matches = static_cast<int>(meshmatch::ensemble_match_pairs(n, bo).size());
     // (and every input prepared once, held while the matches run: ~2.5 KB per vertex)
     const std::size_t pair_points = synced ? 2 * static_cast<std::size_t>(total) * static_cast<std::size_t>(n - 1) * sizeof(meshmatch::SurfacePoint) +
@@ -115,7 +115,7 @@ val ensemble(val ids, val o, val progress) {
     check_ensemble_heap(largest, bo.match, bo.matches, matches,
                         static_cast<std::size_t>(total) * 600 + static_cast<std::size_t>(n) * static_cast<std::size_t>(largest) * 400 + pair_points,
                         "an ensemble of " + std::to_string(n) + " meshes (" + std::to_string(matches) + " matches" +
-                            (bo.hub >= 0 && bo.sync_neighbours > 0 ? "; syncNeighbours: 0 matches from the hub only, with less memory)" : ")"));
+                            (synced && bo.hub >= 0 ? "; syncNeighbours: 0 matches from the hub only, with less memory)" : ")"));
     if (is_function(progress))
       bo.progress = [&progress](const std::string& stage, double f) { return !progress(stage, f).isFalse(); };
     const auto t0 = std::chrono::steady_clock::now();

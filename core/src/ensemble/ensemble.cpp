@@ -122,6 +122,9 @@ std::vector<std::pair<int, int>> ensemble_match_pairs(int n, const EnsembleBuild
 
 namespace {
 
+// A pair of the ring: a fixed hub, and neither end the hub.
+bool ring_pair(const EnsembleBuildOptions& o, int a, int b) { return o.hub >= 0 && a != o.hub && b != o.hub; }
+
 MatchOptions ring_match_options(const EnsembleBuildOptions& o, MatchOptions mo) {
   if (o.ring_max_vertices > 0 && (mo.max_vertices <= 0 || mo.max_vertices > o.ring_max_vertices)) mo.max_vertices = o.ring_max_vertices;
   return mo;
@@ -130,7 +133,7 @@ MatchOptions ring_match_options(const EnsembleBuildOptions& o, MatchOptions mo) 
 }  // namespace
 
 MatchOptions ensemble_pair_match_options(const EnsembleBuildOptions& o, const MatchOptions& match, int a, int b) {
-  return o.hub >= 0 && a != o.hub && b != o.hub ? ring_match_options(o, match) : match;
+  return ring_pair(o, a, b) ? ring_match_options(o, match) : match;
 }
 
 MapSynchronizationOptions ensemble_synchronization_options(const EnsembleBuildOptions& o) {
@@ -184,7 +187,7 @@ EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuil
     // (a few MB per 5k shape, ~2.5 KB per vertex).
     // The ring's matches (ring_max_vertices) prepare their own, simplified copies: per input
     // one prepared shape for the hub's options ([0]) and one for the ring's ([1]).
-    auto ring = [&](std::size_t k) { return o.hub >= 0 && pairs[k].first != o.hub && pairs[k].second != o.hub && o.ring_max_vertices > 0; };
+    auto ring = [&](std::size_t k) { return o.ring_max_vertices > 0 && ring_pair(o, pairs[k].first, pairs[k].second); };
     std::vector<int> uses[2] = {std::vector<int>(static_cast<std::size_t>(n), 0), std::vector<int>(static_cast<std::size_t>(n), 0)};
     for (std::size_t k = 0; k < pairs.size(); ++k) {
       std::vector<int>& u = uses[ring(k) ? 1 : 0];
