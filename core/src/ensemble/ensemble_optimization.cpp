@@ -145,6 +145,7 @@ struct Problem {
 
   // Per-shape work buffers, kept between evaluations (no m × 3 temporaries per evaluation).
   std::vector<Eigen::MatrixXd> Yb, KXb, Rb, Gyb, Xb, GXb;
+  Eigen::MatrixXd meanb;
   std::vector<Eigen::VectorXd> RNb;
   void buffers() {
     for (auto* b : {&Yb, &KXb, &Rb, &Gyb, &Xb, &GXb})
@@ -155,7 +156,9 @@ struct Problem {
   // E and dE/dX (per shape m × 3) at positions X (v given: X is computed from it first, in
   // the same parallel pass). The per-shape work runs on `threads`; every sum over the shapes is
   // taken in shape order, so the value does not depend on the threads.
-  double energy(std::vector<Eigen::MatrixXd>& X, std::vector<Eigen::MatrixXd>* grad, double d, const Eigen::VectorXd* v = nullptr) {
+  // tangent (with grad): the gradient in the tangent offsets (operator()), in the same pass.
+  double energy(std::vector<Eigen::MatrixXd>& X, std::vector<Eigen::MatrixXd>* grad, double d, const Eigen::VectorXd* v = nullptr,
+                Eigen::VectorXd* tangent = nullptr) {
     buffers();
     // aligned, centred, weighted: Z_i = √w ⊙ (R_i x_i + t_i − mean)
     std::vector<Eigen::MatrixXd>& Y = Yb;
@@ -181,17 +184,32 @@ struct Problem {
       r.array().colwise() *= K->dinv.array();
       KX[u].noalias() = K->L.transpose() * r;
     });
-    Eigen::MatrixXd mean = Eigen::MatrixXd::Zero(m, 3);
-    for (int i = 0; i < n; ++i) mean += Y[static_cast<std::size_t>(i)];
-    mean /= n;
-    each_shape([&](int i) {
-      Eigen::MatrixXd& y = Y[static_cast<std::size_t>(i)];
-      y -= mean;
-      y.array().colwise() *= sw.array();
-    });
+    // Centred and weighted, in blocks of rows on the threads: per block the mean over the
+    // shapes in shape order, then each shape's rows (each entry the same operations as over
+    // whole matrices: the same bits).
+    Eigen::MatrixXd& mean = meanb;
+    mean.setZero(m, 3);
+    {
+      const Eigen::Index block = 512, blocks = (m + block - 1) / block;
+      parallel_for(static_cast<int>(blocks), threads, [&](int b) {
+        const Eigen::Index r0 = b * block, len = std::min(block, m - r0);
+        auto rows = mean.middleRows(r0, len);
+        for (int i = 0; i < n; ++i) rows += Y[static_cast<std::size_t>(i)].middleRows(r0, len);
+        rows /= n;
+        for (int i = 0; i < n; ++i) {
+          auto y = Y[static_cast<std::size_t>(i)].middleRows(r0, len);
+          y -= rows;
+          y.array().colwise() *= sw.segment(r0, len).array();
+        }
+      });
+    }
+    // G's upper triangle row by row on the threads (each entry one product's sum, as serially).
     Eigen::MatrixXd G(n, n);
+    each_shape([&](int i) {
+      for (int k = i; k < n; ++k) G(i, k) = Y[static_cast<std::size_t>(i)].cwiseProduct(Y[static_cast<std::size_t>(k)]).sum();
+    });
     for (int i = 0; i < n; ++i)
-      for (int k = i; k < n; ++k) G(i, k) = G(k, i) = Y[static_cast<std::size_t>(i)].cwiseProduct(Y[static_cast<std::size_t>(k)]).sum();
+      for (int k = i + 1; k < n; ++k) G(k, i) = G(i, k);
     // normalized: A = G / s + δ I with s = tr G / n (the spectrum's shape only: shrinking all
     // variance by sliding points to where the shapes agree gains nothing; δ is then relative)
     const double s = normalized ? std::max(G.trace() / n, 1e-300) : 1.0;
@@ -224,6 +242,15 @@ struct Problem {
         if (static_cast<std::size_t>(i) < anchors.size())
           for (const EnsembleAnchor& a : anchors[static_cast<std::size_t>(i)])
             gi.row(a.vertex) += (2.0 * a.weight * (X[static_cast<std::size_t>(i)].row(a.vertex).transpose() - a.target)).transpose();
+        if (tangent) {
+          Eigen::VectorXd& g = *tangent;
+          const bool frozen = i == fixed;
+          const Eigen::MatrixXd &a = t1[static_cast<std::size_t>(i)], &b = t2[static_cast<std::size_t>(i)];
+          for (Eigen::Index j = 0; j < m; ++j) {
+            g[2 * (i * m + j)] = frozen ? 0.0 : gi.row(j).dot(a.row(j));
+            g[2 * (i * m + j) + 1] = frozen ? 0.0 : gi.row(j).dot(b.row(j));
+          }
+        }
       });
     }
     return eh + mu * el + ea;
@@ -233,14 +260,7 @@ struct Problem {
     std::vector<Eigen::MatrixXd>& X = Xb;
     std::vector<Eigen::MatrixXd>& GX = GXb;
     buffers();
-    const double e = energy(X, &GX, delta, &v);
-    for (int i = 0; i < n; ++i)
-      for (Eigen::Index j = 0; j < m; ++j) {
-        const bool frozen = i == fixed;
-        g[2 * (i * m + j)] = frozen ? 0.0 : GX[static_cast<std::size_t>(i)].row(j).dot(t1[static_cast<std::size_t>(i)].row(j));
-        g[2 * (i * m + j) + 1] = frozen ? 0.0 : GX[static_cast<std::size_t>(i)].row(j).dot(t2[static_cast<std::size_t>(i)].row(j));
-      }
-    return e;
+    return energy(X, &GX, delta, &v, &g);
   }
 };
 
@@ -298,10 +318,9 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
   res.points = initial;
   Eigen::VectorXd wcur = weights;
   auto refresh = [&]() {  // positions, tangent frames, rigid fit of the current points
-    P.base.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
-    P.t1.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
-    P.t2.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
-    P.nrm.assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
+    // (every row is written below: the storage of the previous refresh is kept)
+    for (auto* b : {&P.base, &P.t1, &P.t2, &P.nrm})
+      if (static_cast<int>(b->size()) != n) b->assign(static_cast<std::size_t>(n), Eigen::MatrixXd(m, 3));
     parallel_for(n, o.threads, [&](int i) {  // per shape (each its own projector)
       for (Eigen::Index j = 0; j < m; ++j) {
         const SurfacePoint& p = res.points[static_cast<std::size_t>(i)][static_cast<std::size_t>(j)];
@@ -334,11 +353,10 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
       P.sw = (wd / n).cwiseSqrt();
       wcur = wd / n;
     }
-    ShapeModelOptions so;
-    so.measures = false;
-    const ShapeModel sm = build_shape_model(P.base, wcur, so);
-    P.R = sm.rotation;
-    P.t = sm.translation;
+    // the rigid alignment only (the model's PCA is not needed here)
+    ProcrustesAlignment pa = generalized_procrustes(P.base, wcur, ShapeModelOptions{}.procrustes_iterations, o.threads);
+    P.R = std::move(pa.rotation);
+    P.t = std::move(pa.translation);
   };
   refresh();
   // δ relative to the mean eigenvalue of the initial G (tr G₀ / n).
@@ -386,21 +404,25 @@ EnsembleResult optimize_ensemble(const std::vector<Mesh>& shapes, const Mesh& U,
   param.epsilon = 1e-8;
   param.epsilon_rel = 0;
   param.max_linesearch = 30;
-  // Mean edge length of each shape: the most a point may move per L-BFGS run (then projected).
+  // One solver for all outer iterations: minimize() resets its state (LBFGS.h reset(): no
+  // correction pair of an earlier run is read), and its n × 2m history keeps its storage (a
+  // fresh solver per run allocated it anew each time: 13 MB for ten 5k shapes, page faults
+  // on every first touch).
+  LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchBacktracking> solver(param);
+  std::vector<Eigen::MatrixXd> X;
+  Eigen::VectorXd v;
   for (int it = 0; it < o.iterations; ++it) {
     const double f = o.iterations > 1 ? static_cast<double>(it) / (o.iterations - 1) : 1.0;
     P.delta = scale * o.delta_start * std::pow(o.delta_end / o.delta_start, f);
     res.delta.push_back(P.delta);
-    Eigen::VectorXd v = Eigen::VectorXd::Zero(2 * n * m);
+    v.setZero(2 * n * m);
     double fx = 0;
     try {
-      LBFGSpp::LBFGSSolver<double, LBFGSpp::LineSearchBacktracking> solver(param);
       solver.minimize(P, v, fx);
     } catch (const std::runtime_error&) {
       // LBFGS++ throws when the line search fails (e.g. at a kink of the projection): keep
       // the best point it reached, which v holds.
     }
-    std::vector<Eigen::MatrixXd> X;
     P.positions(v, X);
     parallel_for(n, o.threads, [&](int i) {
       for (Eigen::Index j = 0; j < m; ++j) {

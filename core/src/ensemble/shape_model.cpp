@@ -8,6 +8,7 @@
 #include <Eigen/SVD>
 
 #include <meshmatch/util/error.h>
+#include <meshmatch/util/parallel.h>
 
 namespace meshmatch {
 
@@ -99,8 +100,8 @@ void weighted_rigid_fit(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, cons
   t = cy.transpose() - R * cx.transpose();
 }
 
-ShapeModel build_shape_model(const std::vector<Eigen::MatrixXd>& shapes, const Eigen::VectorXd& weights,
-                             const ShapeModelOptions& o) {
+ProcrustesAlignment generalized_procrustes(const std::vector<Eigen::MatrixXd>& shapes, const Eigen::VectorXd& weights, int iterations,
+                                           int threads) {
   const int n = static_cast<int>(shapes.size());
   if (n < 2) throw Error(ErrorKind::Usage, "a shape model needs at least 2 shapes");
   const Eigen::Index m = shapes[0].rows();
@@ -108,28 +109,42 @@ ShapeModel build_shape_model(const std::vector<Eigen::MatrixXd>& shapes, const E
     if (s.rows() != m || s.cols() != 3) throw Error(ErrorKind::Usage, "every shape of a model needs the same m × 3 points");
   if (weights.size() != m || !(weights.minCoeff() >= 0) || !(weights.sum() > 0))
     throw Error(ErrorKind::Usage, "shape model weights: one non-negative weight per point, not all zero");
+  const Eigen::VectorXd w = weights / weights.sum();
+  // Align all to the current mean, re-average (the first shape's frame). The fits of one round
+  // are independent: on the threads, each the same computation as serially.
+  ProcrustesAlignment A;
+  A.aligned = shapes;
+  A.rotation.assign(static_cast<std::size_t>(n), Eigen::Matrix3d::Identity());
+  A.translation.assign(static_cast<std::size_t>(n), Eigen::Vector3d::Zero());
+  Eigen::MatrixXd mean = shapes[0], next(m, 3);
+  for (int it = 0; it < std::max(1, iterations); ++it) {
+    parallel_for(n, threads, [&](int i) {
+      const std::size_t u = static_cast<std::size_t>(i);
+      weighted_rigid_fit(shapes[u], mean, w, A.rotation[u], A.translation[u]);
+      A.aligned[u].noalias() = shapes[u] * A.rotation[u].transpose();
+      A.aligned[u].rowwise() += A.translation[u].transpose();
+    });
+    next.setZero();
+    for (const auto& a : A.aligned) next += a;
+    next /= n;
+    const double change = weighted_mean_distance(next, mean, w);
+    mean.swap(next);
+    if (it > 0 && change < 1e-12) break;
+  }
+  return A;
+}
+
+ShapeModel build_shape_model(const std::vector<Eigen::MatrixXd>& shapes, const Eigen::VectorXd& weights,
+                             const ShapeModelOptions& o) {
+  const int n = static_cast<int>(shapes.size());
+  ProcrustesAlignment A = generalized_procrustes(shapes, weights, o.procrustes_iterations, o.threads);
+  const Eigen::Index m = shapes[0].rows();
   ShapeModel M;
   M.weights = weights / weights.sum();
   const Eigen::VectorXd& w = M.weights;
-  // Generalized Procrustes: align all to the current mean, re-average (the first shape's frame).
-  M.aligned = shapes;
-  M.rotation.assign(static_cast<std::size_t>(n), Eigen::Matrix3d::Identity());
-  M.translation.assign(static_cast<std::size_t>(n), Eigen::Vector3d::Zero());
-  Eigen::MatrixXd mean = shapes[0];
-  for (int it = 0; it < std::max(1, o.procrustes_iterations); ++it) {
-    for (int i = 0; i < n; ++i) {
-      weighted_rigid_fit(shapes[static_cast<std::size_t>(i)], mean, w, M.rotation[static_cast<std::size_t>(i)], M.translation[static_cast<std::size_t>(i)]);
-      M.aligned[static_cast<std::size_t>(i)] =
-          (shapes[static_cast<std::size_t>(i)] * M.rotation[static_cast<std::size_t>(i)].transpose()).rowwise() +
-          M.translation[static_cast<std::size_t>(i)].transpose();
-    }
-    Eigen::MatrixXd next = Eigen::MatrixXd::Zero(m, 3);
-    for (const auto& a : M.aligned) next += a;
-    next /= n;
-    const double change = weighted_mean_distance(next, mean, w);
-    mean = next;
-    if (it > 0 && change < 1e-12) break;
-  }
+  M.aligned = std::move(A.aligned);
+  M.rotation = std::move(A.rotation);
+  M.translation = std::move(A.translation);
   std::vector<const Eigen::MatrixXd*> all;
   for (const auto& a : M.aligned) all.push_back(&a);
   const Pca p = pca(all, w);

@@ -128,6 +128,41 @@ TEST_CASE("shape model: coefficients reconstruct the shapes; compactness rises t
   CHECK_THROWS_AS(build_shape_model({X[0]}, s.weights), Error);
 }
 
+TEST_CASE("generalized Procrustes: rigid copies are brought onto the first; the model's alignment, on any thread count", "[ensemble]") {
+  const Synthetic s = ellipsoids(5, 2, 0.0, 11);
+  const Eigen::MatrixXd base = positions(s, s.initial)[0];
+  std::mt19937 rng(5);
+  std::normal_distribution<double> g(0, 1);
+  std::vector<Eigen::MatrixXd> X;
+  std::vector<Eigen::Matrix3d> Q;
+  for (int i = 0; i < 5; ++i) {  // shape i = (Q_i x + t_i) for the same x
+    const Eigen::Matrix3d q = i == 0 ? Eigen::Matrix3d::Identity()
+                                     : Eigen::AngleAxisd(2.0 * g(rng), Eigen::Vector3d(g(rng), g(rng), g(rng)).normalized()).toRotationMatrix();
+    const Eigen::Vector3d t = i == 0 ? Eigen::Vector3d::Zero() : Eigen::Vector3d(g(rng), g(rng), g(rng));
+    X.push_back((base * q.transpose()).rowwise() + t.transpose());
+    Q.push_back(q);
+  }
+  const ProcrustesAlignment A = generalized_procrustes(X, s.weights, 10, 2);
+  for (int i = 0; i < 5; ++i) {
+    CHECK(weighted_mean_distance(A.aligned[static_cast<std::size_t>(i)], base, s.weights / s.weights.sum()) < 1e-9);
+    CHECK((A.rotation[static_cast<std::size_t>(i)] * Q[static_cast<std::size_t>(i)] - Eigen::Matrix3d::Identity()).norm() < 1e-9);
+  }
+  // the same bits on one thread, and as the first step of build_shape_model
+  const ProcrustesAlignment one = generalized_procrustes(X, s.weights, 10, 1);
+  ShapeModelOptions o;
+  o.measures = false;
+  const ShapeModel M = build_shape_model(X, s.weights, o);
+  for (std::size_t i = 0; i < 5; ++i) {
+    CHECK((one.aligned[i] - A.aligned[i]).cwiseAbs().maxCoeff() == 0.0);
+    CHECK((M.aligned[i] - A.aligned[i]).cwiseAbs().maxCoeff() == 0.0);
+    CHECK((M.rotation[i] - A.rotation[i]).cwiseAbs().maxCoeff() == 0.0);
+    CHECK((M.translation[i] - A.translation[i]).cwiseAbs().maxCoeff() == 0.0);
+  }
+  CHECK_THROWS_AS(generalized_procrustes({X[0]}, s.weights), Error);
+  CHECK_THROWS_AS(generalized_procrustes(X, Eigen::VectorXd::Zero(s.weights.size())), Error);
+  CHECK_THROWS_AS(generalized_procrustes({X[0], X[1].topRows(10)}, s.weights), Error);
+}
+
 TEST_CASE("ensemble optimization recovers a known three-mode model from slid correspondences", "[ensemble]") {
   const Synthetic s = ellipsoids(10, 3, 0.3, 7);
   ShapeModelOptions mo;

@@ -35,6 +35,7 @@ struct ShapeModelOptions {
   std::uint64_t seed = 1;           // of the specificity samples
   int procrustes_iterations = 10;   // generalized Procrustes rounds
   bool measures = true;             // false: mean, modes, σ and coefficients only
+  int threads = 0;                  // the Procrustes fits of each round (parallel_for; any count: the same model)
 };
 
 struct ShapeModel {
@@ -53,6 +54,19 @@ struct ShapeModel {
 // Weighted rigid alignment (rotation + translation, Kabsch with det = +1) of X onto Y (m × 3).
 void weighted_rigid_fit(const Eigen::MatrixXd& X, const Eigen::MatrixXd& Y, const Eigen::VectorXd& w, Eigen::Matrix3d& R,
                         Eigen::Vector3d& t);
+
+// Generalized Procrustes analysis alone (the first step of build_shape_model): each shape
+// rigidly fitted (weighted_rigid_fit, weights normalized to Σ = 1) to the mean of the
+// previous round's aligned shapes, starting from shape 0, for `iterations` rounds (at least
+// 1; it stops early once the mean moves less than 1e-12). threads: the fits of a round
+// (parallel_for; the same result for any count). Usage errors as build_shape_model's.
+struct ProcrustesAlignment {
+  std::vector<Eigen::MatrixXd> aligned;  // m × 3 each: (R_i x_ijᵀ + t_i)ᵀ
+  std::vector<Eigen::Matrix3d> rotation;
+  std::vector<Eigen::Vector3d> translation;
+};
+ProcrustesAlignment generalized_procrustes(const std::vector<Eigen::MatrixXd>& shapes, const Eigen::VectorXd& weights, int iterations = 10,
+                                           int threads = 0);
 
 // n ≥ 2 shapes (Usage error otherwise, or when sizes differ).
 ShapeModel build_shape_model(const std::vector<Eigen::MatrixXd>& shapes, const Eigen::VectorXd& weights,
