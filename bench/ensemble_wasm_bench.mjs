@@ -15,6 +15,9 @@
 // --sync-neighbours K: the syncNeighbours option (each other mesh also matched to its K/2 next
 // ones, the maps synchronized; ensemble.h). --ring-max-vertices N: the ringMaxVertices option
 // (those ring matches on simplified copies of at most N vertices; default 2000, 0: full).
+// --baseline DIR: each run also with the baseline's package (DIR/dist/meshmatch, what
+// `bash scripts/build_baseline.sh REV DIR` builds), first, in the same process: both walls, the
+// ratio today ÷ baseline, and whether the maps are the same.
 import crypto from 'node:crypto';
 import fs from 'node:fs';
 import path from 'node:path';
@@ -27,6 +30,7 @@ const partsDir = opt('--parts', undefined);
 const syncNeighbours = opt('--sync-neighbours', undefined);
 const ringMaxVertices = opt('--ring-max-vertices', undefined);
 const concurrentList = opt('--concurrent', '').split(',').filter((x) => x !== '').map(Number);
+const baseline = opt('--baseline', '');
 const md5 = (arrays) => {
   const h = crypto.createHash('md5');
   for (const a of arrays) h.update(Buffer.from(a.buffer, a.byteOffset, a.byteLength));
@@ -39,9 +43,14 @@ const files = args.length ? args.map((a) => path.resolve(a))
     : ['000', '001', '002', '003', '010', '011', '012', '013', '020', '021'].map((s) => path.join(faust, `tr_reg_${s}.off`));
 const readParts = (f) => Int32Array.from(fs.readFileSync(path.join(partsDir, path.basename(f).replace(/\.[^.]*$/, '') + '.parts'), 'utf8')
   .trim().split('\n').map(Number));
-const { createEngine, formatFromName } = await import(path.join(root, 'dist', 'meshmatch', 'meshmatch.mjs'));
-for (const build of builds) for (const concurrent of concurrentList.length ? concurrentList : [undefined]) {
-  const engine = await createEngine({ threads: build === 'mt' });
+const packages = [...(baseline ? [['baseline', path.resolve(baseline)]] : []), ['today', root]];
+const loaded = [];
+for (const [name, dir] of packages) loaded.push({ name, ...(await import(path.join(dir, 'dist', 'meshmatch', 'meshmatch.mjs'))) });
+const { formatFromName } = loaded[loaded.length - 1];
+const side = [];  // (--baseline) per build and option: { baseline, today } walls and maps
+for (const build of builds) for (const concurrent of concurrentList.length ? concurrentList : [undefined]) for (const pkg of loaded) {
+  const tag = baseline ? `${pkg.name} ` : '';
+  const engine = await pkg.createEngine({ threads: build === 'mt' });
   const extra = { ...(concurrent === undefined ? {} : { concurrentMatches: concurrent }),
     ...(syncNeighbours === undefined ? {} : { syncNeighbours: Number(syncNeighbours) }),
     ...(ringMaxVertices === undefined ? {} : { ringMaxVertices: Number(ringMaxVertices) }) };
@@ -70,7 +79,7 @@ for (const build of builds) for (const concurrent of concurrentList.length ? con
       await engine.synthesize(m, { input: 0, replace: [r] });
       swapTimes.push(((performance.now() - t1) / 1000).toFixed(2));
     }
-    console.log(`${build}: ${files.length} meshes, part-based, ${m.types.length} types, ${m.docks.length} docks, ${m.concurrentMatches} matches at once: ${wall.toFixed(1)} s wall ` +
+    console.log(`${tag}${build}: ${files.length} meshes, part-based, ${m.types.length} types, ${m.docks.length} docks, ${m.concurrentMatches} matches at once: ${wall.toFixed(1)} s wall ` +
       `(match ${s.match.toFixed(1)}, optimize ${s.optimize.toFixed(1)}, model ${s.model.toFixed(1)}, maps ${s.maps.toFixed(1)}); ` +
       `synthesis of input 0's layout ${(tSyn / 1000).toFixed(2)} s (${a.positions.length / 3} vertices, ${a.blendedDocks} seams blended); ` +
       `swaps ${swapTimes.join(', ') || 'none'} s; maps ${md5(m.maps.filter(Boolean))}; peak WASM memory ${((await engine.memoryStats()).wasmHeapBytes / 1e6).toFixed(0)} MB`);
@@ -81,9 +90,21 @@ for (const build of builds) for (const concurrent of concurrentList.length ? con
   const wall = (performance.now() - t0) / 1000;
   const s = m.seconds;
   const dm = Math.min(3, m.compactness.length) - 1;
-  console.log(`${build}: ${files.length} meshes, ${m.vertices} points, ${m.concurrentMatches} matches at once: ${wall.toFixed(1)} s wall ` +
+  if (baseline) {
+    const key = `${build}${concurrent === undefined ? '' : ` concurrent ${concurrent}`}`;
+    let row = side.find((r) => r.key === key);
+    if (!row) side.push(row = { key });
+    row[pkg.name] = { wall, maps: md5(m.maps), match: s.match, optimize: s.optimize };
+  }
+  console.log(`${tag}${build}: ${files.length} meshes, ${m.vertices} points, ${m.concurrentMatches} matches at once: ${wall.toFixed(1)} s wall ` +
     `(match ${s.match.toFixed(1)}, optimize ${s.optimize.toFixed(1)}, model ${s.model.toFixed(1)}, maps ${s.maps.toFixed(1)}); ` +
     `compactness(${dm + 1}) ${m.initial.compactness[dm].toFixed(4)} → ${m.compactness[dm].toFixed(4)}; ` +
     `synchronization [${Array.from(m.synchronization ?? []).map((x) => x.toFixed(3)).join(', ')}]; maps ${md5(m.maps)}; peak WASM memory ${((await engine.memoryStats()).wasmHeapBytes / 1e6).toFixed(0)} MB`);
   engine.terminate();
+}
+for (const r of side) {
+  if (!r.baseline || !r.today) continue;
+  console.log(`${r.key}: baseline ${r.baseline.wall.toFixed(1)} s (match ${r.baseline.match.toFixed(1)}, optimize ${r.baseline.optimize.toFixed(1)}) → ` +
+    `today ${r.today.wall.toFixed(1)} s (match ${r.today.match.toFixed(1)}, optimize ${r.today.optimize.toFixed(1)}): ×${(r.today.wall / r.baseline.wall).toFixed(2)}` +
+    ` (optimize ×${(r.today.optimize / r.baseline.optimize).toFixed(2)}); maps ${r.today.maps === r.baseline.maps ? 'identical' : '**differ**'}`);
 }

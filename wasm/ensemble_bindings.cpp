@@ -99,11 +99,15 @@ val ensemble(val ids, val o, val progress) {
       if (bo.sync_neighbours > 0 && bo.hub == -1) throw Error(ErrorKind::Usage, "syncNeighbours needs a fixed hub (hub 'auto' matches every pair)");
     }
     int_option(o, "ringMaxVertices", 0, 100000000, bo.ring_max_vertices);
-    bo.synchronize.threads = 1;  // (as the optimization below)
-    // The optimization and the maps on this thread: measured on ten FAUST 5k shapes, their
-    // per-shape loops on two pthreads took 14.7 s (optimize) and 2.3 s (maps) against 7.8 s and
-    // 1.7 s on one (natively two threads halve them); bench/README "Ensembles".
-    bo.optimization.threads = 1;
+    // The optimization, the models and the maps on the engine's threads (0: parallel_for's
+    // default, the pool); the synchronization on this one. Measured on ten FAUST 5k shapes
+    // (bench/README "Ensembles", 25 Dec): the optimization 11.3 s on one thread, 8.8–9.0 s on
+    // the pool, now that its loops allocate nothing per evaluation (until 24 Dec they took 14.7 s
+    // on two threads against 7.8 s on one); the synchronization on the pool: match stage
+    // 77.1 → 79.5 s and the peak 167 → 200 MB.
+    bo.synchronize.threads = 1;
+    bo.optimization.threads = 0;
+    bo.model.threads = 0;
     // the largest pairwise matches at once, plus the points, positions and gradients of the optimization
     // (hub −1 or syncNeighbours: every ordered pair's points (at most), twice while the maps are synchronized)
     const bool synced = bo.synchronize.rounds > 0 && (bo.hub == -1 || bo.sync_neighbours > 0);  // (as build_ensemble decides)
@@ -253,6 +257,7 @@ val ensemble_parts(val ids, val labels, val o, val progress) {
     const int n = static_cast<int>(inputs.size());
     const int modes = common_options(o, n, 0, po.hub, po.optimization.iterations, po.model, po.match, po.matches);
     po.optimization.threads = 1;  // (the types run side by side; each type's loops on its thread, as in ensemble above)
+    po.model.threads = 1;
     int_option(o, "boundaryRounds", 0, 1000, po.boundary_rounds);
     if (given(o["landmarks"])) {  // one Int32Array per mesh: landmark k's vertex (−1: absent)
       const val lm = o["landmarks"];
