@@ -235,10 +235,14 @@ MapRefinementResult refine_maps(const Mesh& S, SpectralShape s, const Mesh& T, S
           if (!opt.bijective) D(j, i) /= 1.0 + opt.commutativity * dl * dl;
         }
     if (opt.orthogonal) {
-      Eigen::JacobiSVD<Eigen::MatrixXd> svd(C, Eigen::ComputeFullU | Eigen::ComputeFullV);
+      // The polar factor U Vᵀ by the divide-and-conquer SVD: 126 → 54 ms over the 15 levels of
+      // a 150-eigenpair schedule (natively; serial, between two parallel steps). It agrees with
+      // JacobiSVD's to ~1e-14, far below the float rounding of C below, so the maps came out
+      // the same bit for bit on every pair it was compared on (bench/README "Speed", 25 Dec).
+      Eigen::BDCSVD<Eigen::MatrixXd> svd(C, Eigen::ComputeFullU | Eigen::ComputeFullV);
       C = svd.matrixU() * svd.matrixV().transpose();
       if (!opt.bijective) {
-        Eigen::JacobiSVD<Eigen::MatrixXd> svd2(D, Eigen::ComputeFullU | Eigen::ComputeFullV);
+        Eigen::BDCSVD<Eigen::MatrixXd> svd2(D, Eigen::ComputeFullU | Eigen::ComputeFullV);
         D = svd2.matrixU() * svd2.matrixV().transpose();
       }
     }
