@@ -104,7 +104,7 @@ val ensemble(val ids, val o, val progress) {
     // (bench/README "Ensembles", 25 Dec): the optimization 11.3 s on one thread, 8.8–9.0 s on
     // the pool, now that its loops allocate nothing per evaluation (until 24 Dec they took 14.7 s
     // on two threads against 7.8 s on one); the synchronization on the pool: match stage
-    // 77.1 → 79.5 s and the peak 167 → 200 MB.
+    // 77.1 → 79.5 s (its peak memory 200 MB, as in some runs with it on one thread).
     bo.synchronize.threads = 1;
     bo.optimization.threads = 0;
     bo.model.threads = 0;
