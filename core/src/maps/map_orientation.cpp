@@ -4,9 +4,9 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <queue>
+#include <functional>
+#include <utility>
 #include <string>
-#include <unordered_set>
 
 #include <meshmatch/util/error.h>
 
@@ -46,7 +46,42 @@ int mesh_winding(const Mesh& M) {
   return v < -1e-3 * std::pow(surface_area(M), 1.5) ? -1 : 1;
 }
 
+MapOrientationScorer::MapOrientationScorer(const Mesh& S, const Mesh& T, const MapOrientationOptions& options)
+    : S_(S), T_(T), options_(options) {
+  const int ns = static_cast<int>(S.V.rows());
+  if (S.F.rows() == 0 || T.F.rows() == 0 || ns == 0 || options.samples <= 0) return;
+  winding_ = mesh_winding(S) * mesh_winding(T);
+  // Edge graph of the source (CSR), for the disks: each vertex's neighbours in the order the
+  // faces list them (the order of the per-vertex lists this replaced: the same Dijkstra).
+  adj_begin_.assign(static_cast<std::size_t>(ns) + 1, 0);
+  for (Eigen::Index f = 0; f < S.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      ++adj_begin_[static_cast<std::size_t>(S.F(f, k)) + 1];
+      ++adj_begin_[static_cast<std::size_t>(S.F(f, (k + 1) % 3)) + 1];
+    }
+  for (int v = 0; v < ns; ++v) adj_begin_[static_cast<std::size_t>(v) + 1] += adj_begin_[static_cast<std::size_t>(v)];
+  adj_.resize(static_cast<std::size_t>(adj_begin_.back()));
+  std::vector<int> fill(adj_begin_.begin(), adj_begin_.end() - 1);
+  for (Eigen::Index f = 0; f < S.F.rows(); ++f)
+    for (int k = 0; k < 3; ++k) {
+      const int i = S.F(f, k), j = S.F(f, (k + 1) % 3);
+      const double w = (S.V.row(i) - S.V.row(j)).norm();
+      adj_[static_cast<std::size_t>(fill[static_cast<std::size_t>(i)]++)] = {j, w};
+      adj_[static_cast<std::size_t>(fill[static_cast<std::size_t>(j)]++)] = {i, w};
+    }
+  radius_ = options.radius * std::sqrt(surface_area(S));
+  NS_ = vertex_normals(S);
+  NT_ = vertex_normals(T);
+}
+
 MapOrientationResult map_orientation(const Mesh& S, const Mesh& T, const std::vector<int>& map, const MapOrientationOptions& options) {
+  return MapOrientationScorer(S, T, options).score(map);
+}
+
+MapOrientationResult MapOrientationScorer::score(const std::vector<int>& map) const {
+  const Mesh& S = S_;
+  const Mesh& T = T_;
+  const MapOrientationOptions& options = options_;
   const int ns = static_cast<int>(S.V.rows()), nt = static_cast<int>(T.V.rows());
   if (static_cast<int>(map.size()) != ns)
     throw Error(ErrorKind::Usage, "map_orientation: the map has " + std::to_string(map.size()) + " entries for " + std::to_string(ns) + " source vertices");
@@ -54,48 +89,48 @@ MapOrientationResult map_orientation(const Mesh& S, const Mesh& T, const std::ve
     if (t < 0 || t >= nt) throw Error(ErrorKind::Usage, "map_orientation: target vertex " + std::to_string(t) + " is out of range");
   MapOrientationResult result;
   if (S.F.rows() == 0 || T.F.rows() == 0 || ns == 0 || options.samples <= 0) return result;
-  result.winding = mesh_winding(S) * mesh_winding(T);
+  result.winding = winding_;
+  const double radius = radius_;
+  const Eigen::MatrixXd& NS = NS_;
+  const Eigen::MatrixXd& NT = NT_;
 
-  // Edge graph of the source (CSR), for the disks.
-  std::vector<std::vector<std::pair<int, double>>> adjacency(static_cast<std::size_t>(ns));
-  for (Eigen::Index f = 0; f < S.F.rows(); ++f)
-    for (int k = 0; k < 3; ++k) {
-      const int i = S.F(f, k), j = S.F(f, (k + 1) % 3);
-      const double w = (S.V.row(i) - S.V.row(j)).norm();
-      adjacency[static_cast<std::size_t>(i)].emplace_back(j, w);
-      adjacency[static_cast<std::size_t>(j)].emplace_back(i, w);
-    }
-  const double radius = options.radius * std::sqrt(surface_area(S));
-  const Eigen::MatrixXd NS = vertex_normals(S), NT = vertex_normals(T);
-
+  // Scratch for all the disks (one allocation each, not one per disk and image).
   std::vector<double> dist(static_cast<std::size_t>(ns), std::numeric_limits<double>::infinity());
   std::vector<int> disk;
+  using Item = std::pair<double, int>;
+  std::vector<Item> queue;  // a binary heap (std::priority_queue's operations on its vector)
+  std::vector<int> seen(static_cast<std::size_t>(nt), -1);  // the disk that last counted a target vertex
   const int count = std::min(ns, options.samples);
   for (int s = 0; s < count; ++s) {
     const int a = static_cast<int>((static_cast<long long>(s) * ns) / count);
     // Dijkstra on edges out to the radius (Dijkstra's edge-path distance ≥ geodesic distance).
     disk.clear();
-    using Item = std::pair<double, int>;
-    std::priority_queue<Item, std::vector<Item>, std::greater<Item>> queue;
+    queue.clear();
     dist[static_cast<std::size_t>(a)] = 0;
-    queue.emplace(0.0, a);
+    queue.emplace_back(0.0, a);
     while (!queue.empty()) {
-      const auto [d, v] = queue.top();
-      queue.pop();
+      std::pop_heap(queue.begin(), queue.end(), std::greater<Item>());
+      const auto [d, v] = queue.back();
+      queue.pop_back();
       if (d > dist[static_cast<std::size_t>(v)]) continue;
       disk.push_back(v);
-      for (const auto& [u, w] : adjacency[static_cast<std::size_t>(v)]) {
+      for (int e = adj_begin_[static_cast<std::size_t>(v)]; e < adj_begin_[static_cast<std::size_t>(v) + 1]; ++e) {
+        const auto& [u, w] = adj_[static_cast<std::size_t>(e)];
         const double du = d + w;
         if (du <= radius && du < dist[static_cast<std::size_t>(u)]) {
           dist[static_cast<std::size_t>(u)] = du;
-          queue.emplace(du, u);
+          queue.emplace_back(du, u);
+          std::push_heap(queue.begin(), queue.end(), std::greater<Item>());
         }
       }
     }
     for (int v : disk) dist[static_cast<std::size_t>(v)] = std::numeric_limits<double>::infinity();
-    std::unordered_set<int> images;
-    for (int v : disk) images.insert(map[static_cast<std::size_t>(v)]);
-    if (static_cast<int>(disk.size()) < options.min_disk || static_cast<int>(images.size()) < std::max(3, options.min_disk / 2)) {
+    int images = 0;  // distinct images of the disk
+    for (int v : disk) {
+      int& mark = seen[static_cast<std::size_t>(map[static_cast<std::size_t>(v)])];
+      if (mark != s) mark = s, ++images;
+    }
+    if (static_cast<int>(disk.size()) < options.min_disk || images < std::max(3, options.min_disk / 2)) {
       ++result.skipped;
       continue;
     }

@@ -815,7 +815,7 @@ double Matcher::orientation_score(const std::vector<int>& map) const {
   // Local Jacobian signs of the dense map on small geodesic disks (core/include/meshmatch/maps/map_orientation.h),
   // relative to each mesh's winding. Intrinsic measures cannot tell the mirror image of a
   // bilaterally symmetric shape from the truth; this can.
-  return map_orientation(s_->unit, t_->unit, map, options_.orientation).score;
+  return orientation_ ? orientation_->score(map).score : map_orientation(s_->unit, t_->unit, map, options_.orientation).score;
 }
 
 double Matcher::cycle_error(const std::vector<int>& s2t, const std::vector<int>& t2s) const {

@@ -254,6 +254,7 @@ bool PreparedShape::compatible(const Mesh& mesh, const MatchOptions& o) const {
 
 void Matcher::stage_prepare() {
   const auto t0 = std::chrono::steady_clock::now();
+  orientation_.reset();  // (it refers to the shapes about to be replaced)
   report(MatchStage::Prepare, 0);
   // Per shape: its progress in [0, 1] (landmark fields 0 … 0.9, spectrum 0.9 … 1) and a cancel
   // flag. The two shapes are independent; with two threads allowed (and both meshes at most
@@ -338,6 +339,9 @@ void Matcher::stage_prepare() {
   ProfileTimer aligner(&profile_, "prepare.aligner");
   aligner_ = std::make_unique<GreenAligner>(s_->spectrum, t_->spectrum, options_.alignment);
   aligner.stop();
+  // Every orientation score of this pair's maps (verifications, finalists, runs) shares the
+  // meshes' normals, windings and the source's edge graph.
+  orientation_ = std::make_unique<MapOrientationScorer>(s_->unit, t_->unit, options_.orientation);
   result_.seconds[0] = since(t0);
 }
 

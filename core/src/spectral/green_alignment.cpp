@@ -171,12 +171,7 @@ using KDTree = detail::KdTree;
 
 std::vector<int> nearest(const KDTree& tree, const RowMat& queries) {
   std::vector<int> out(static_cast<std::size_t>(queries.rows()));
-  for (Eigen::Index i = 0; i < queries.rows(); ++i) {
-    Eigen::Index idx = 0;
-    double dist = 0;
-    tree.query(queries.row(i).data(), 1, &idx, &dist);
-    out[static_cast<std::size_t>(i)] = static_cast<int>(idx);
-  }
+  for (Eigen::Index i = 0; i < queries.rows(); ++i) out[static_cast<std::size_t>(i)] = static_cast<int>(detail::kd_nearest(tree, queries.row(i).data(), -1));
   return out;
 }
 
@@ -416,7 +411,8 @@ AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, 
   std::vector<char> all(static_cast<std::size_t>(U), 1);
   if (opt.alpha <= 0)
     for (int i = 0; i < d; ++i) all[static_cast<std::size_t>(d * d + d + i)] = 0;
-  std::vector<std::pair<int, int>> previous;  // the last iteration's correspondences
+  std::vector<std::pair<int, int>> previous, C1;  // the last iteration's correspondences, this one's
+  Eigen::VectorXd moved_sample(d);  // (kept: no allocation per sample and iteration)
   // The normal equations of the constraints every iteration shares (C0, the functional ones),
   // summed once; each iteration starts from a copy (the same sums in the same order as
   // adding them afresh: the same bits).
@@ -429,9 +425,12 @@ AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, 
   std::vector<int> fwd;            // (match_to_all) the moved source samples' nearest target points
   for (int it = 1; it <= opt.iterations; ++it) {
     // Eq. 5.28 between the sample sets, both directions.
-    for (std::size_t i = 0; i < res.samples_source.size(); ++i)
-      Ss.row(static_cast<Eigen::Index>(i)) = (res.B * Gs.row(res.samples_source[i]).transpose() + res.t).transpose();
-    std::vector<std::pair<int, int>> C1;
+    for (std::size_t i = 0; i < res.samples_source.size(); ++i) {
+      moved_sample.noalias() = res.B * Gs.row(res.samples_source[i]).transpose();
+      moved_sample += res.t;
+      Ss.row(static_cast<Eigen::Index>(i)) = moved_sample.transpose();
+    }
+    C1.clear();
     if (opt.match_to_all) {
       moved_all.noalias() = Gs * res.B.transpose();
       moved_all.rowwise() += res.t.transpose();
@@ -468,7 +467,7 @@ AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, 
     unpack(x);
     res.energy.push_back(Ne.energy(x));
     if (opt.progress && !opt.progress(it, res.energy.back())) throw Error(ErrorKind::Cancelled, "alignment cancelled");
-    previous = std::move(C1);
+    previous.swap(C1);
   }
   // Dense maps (Algorithm 1, line 7).
   if (opt.maps != AlignmentOptions::Maps::None) {

@@ -10,6 +10,8 @@
 
 #include <Eigen/Core>
 #include <nanoflann.hpp>
+#include <stdexcept>
+#include <vector>
 
 namespace meshmatch::detail {
 
@@ -23,8 +25,18 @@ inline Eigen::Index kd_nearest(const KdTree& tree, const double* q, Eigen::Index
   double d2 = 0;
   nanoflann::KNNResultSet<double, Eigen::Index> result(1);
   result.init(&idx, &d2);
-  if (seed >= 0) result.addPoint(tree.index->distance.evalMetric(q, static_cast<std::size_t>(seed), tree.index->dim), seed);
-  tree.index->findNeighbors(result, q, nanoflann::SearchParams());
+  const auto& index = *tree.index;
+  if (seed >= 0) result.addPoint(index.distance.evalMetric(q, static_cast<std::size_t>(seed), index.dim), seed);
+  // findNeighbors(result, q, SearchParams()) without its allocation per query (a vector of dim
+  // distances for a tree of run-time dimension): the same two calls on a per-thread buffer.
+  // In the threaded WebAssembly build every allocation takes the allocator's one lock.
+  if (index.size(index) > 0) {
+    if (!index.root_node) throw std::runtime_error("[nanoflann] findNeighbors() called before building the index.");
+    thread_local std::vector<double> dists;
+    dists.assign(static_cast<std::size_t>(index.dim), 0.0);
+    const double distsq = index.computeInitialDistances(index, q, dists);
+    index.searchLevel(result, q, index.root_node, distsq, dists, 1 + nanoflann::SearchParams().eps);
+  }
   if (dist) *dist = d2;
   return idx;
 }

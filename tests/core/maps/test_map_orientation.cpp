@@ -6,6 +6,7 @@
 #include "skip.h"
 #include <fstream>
 #include <random>
+#include <thread>
 
 #include <meshmatch/util/error.h>
 #include <meshmatch/maps/map_orientation.h>
@@ -78,6 +79,50 @@ TEST_CASE("map orientation: robust to per-vertex jitter of a dense map", "[orien
   }
   CHECK(map_orientation(torus, torus, jitter).score > 0.9);
   CHECK(map_orientation(torus, mirrored(torus), jitter).score < -0.9);
+}
+
+TEST_CASE("map orientation: a scorer reused for many maps, from two threads, gives map_orientation's results", "[orientation]") {
+  // A torus mapped to itself by the identity on one side and the reflection z → −z on the
+  // other, with a quarter of the vertices sent a few ids along: preserving, reversing and
+  // skipped disks all occur. The numbers are those of the implementation before the scorer
+  // (per-vertex adjacency lists, a std::priority_queue and an unordered_set per disk).
+  const Mesh torus = test::torus(2.0, 0.7, 96, 32);
+  std::mt19937 rng(11);
+  std::vector<int> m = test::identity_map(torus);
+  for (Eigen::Index i = 0; i < torus.V.rows(); ++i) {
+    if (torus.V(i, 1) <= 0.5) continue;
+    Eigen::RowVector3d q = torus.V.row(i);
+    q[2] = -q[2];
+    Eigen::Index j = 0;
+    (torus.V.rowwise() - q).rowwise().squaredNorm().minCoeff(&j);
+    m[static_cast<std::size_t>(i)] = static_cast<int>(j);
+  }
+  for (std::size_t i = 0; i < m.size(); ++i)
+    if (rng() % 4 == 0) m[i] = static_cast<int>((i + 1 + rng() % 3) % m.size());
+  const MapOrientationResult r = map_orientation(torus, torus, m);
+  CHECK(r.preserving == 172);
+  CHECK(r.reversing == 63);
+  CHECK(r.skipped == 65);
+  CHECK(r.score == 0.46382978723404256);
+  // Reused: the identity, the mixed map, the mirror, again the mixed map, each the same as a
+  // fresh call; and from two threads at once.
+  const MapOrientationScorer scorer(torus, torus);
+  const std::vector<std::vector<int>> maps = {test::identity_map(torus), m, test::identity_map(torus), m};
+  for (const auto& map : maps) {
+    const MapOrientationResult a = scorer.score(map), b = map_orientation(torus, torus, map);
+    CHECK(a.score == b.score);
+    CHECK(a.preserving == b.preserving);
+    CHECK(a.reversing == b.reversing);
+    CHECK(a.skipped == b.skipped);
+  }
+  MapOrientationResult t1, t2;
+  std::thread other([&]() { t1 = scorer.score(m); });
+  t2 = scorer.score(m);
+  other.join();
+  CHECK(t1.score == r.score);
+  CHECK(t2.score == r.score);
+  CHECK(t1.skipped == r.skipped);
+  CHECK_THROWS_AS(scorer.score(std::vector<int>(3, 0)), Error);
 }
 
 TEST_CASE("map orientation: bad input and point clouds", "[orientation]") {

@@ -9,6 +9,7 @@
 // nearest-neighbour dense map, which defeats a per-triangle test.
 #pragma once
 
+#include <utility>
 #include <vector>
 
 #include <meshmatch/mesh/mesh.h>
@@ -44,6 +45,28 @@ struct MapOrientationResult {
 // Throws Error(Usage) if the map has the wrong size or an out-of-range entry.
 MapOrientationResult map_orientation(const Mesh& source, const Mesh& target, const std::vector<int>& source_to_target,
                                      const MapOrientationOptions& options = {});
+
+// The same score for many maps between one pair of meshes: what depends on the meshes alone
+// (the windings, the area-weighted vertex normals, the source's edge graph and disk radius) is
+// computed once at construction; score() then costs the disks and a few scratch arrays. The
+// meshes are copied by reference: they must outlive the scorer. score() is const and may be
+// called from several threads at once; it gives map_orientation's result bit for bit.
+class MapOrientationScorer {
+ public:
+  MapOrientationScorer(const Mesh& source, const Mesh& target, const MapOrientationOptions& options = {});
+  MapOrientationResult score(const std::vector<int>& source_to_target) const;
+  const MapOrientationOptions& options() const { return options_; }
+
+ private:
+  const Mesh& S_;
+  const Mesh& T_;
+  MapOrientationOptions options_;
+  int winding_ = 1;
+  double radius_ = 0;
+  Eigen::MatrixXd NS_, NT_;                  // area-weighted vertex normals (unnormalized)
+  std::vector<int> adj_begin_;               // the source's edge graph (CSR: each vertex's
+  std::vector<std::pair<int, double>> adj_;  // neighbours in face order, with edge lengths)
+};
 
 // The sign of the enclosed volume Σ a·(b×c)/6: −1 for an inward-wound closed mesh, +1 otherwise
 // (open meshes with almost no enclosed volume count as +1).
