@@ -5,7 +5,7 @@
 // are byte-identical; the peak memory; and today's per-sub-step profile (MatchResult::profile).
 //
 //   node bench/speed_bench.mjs --baseline DIR [--pairs faust,tosca,scape,...|all] [--builds native,st,mt]
-//        [--repeats 1] [--fast] [--data DIR] [--out bench/out] [--profile]
+//        [--repeats 1] [--fast] [--warm] [--data DIR] [--out bench/out] [--profile]
 //
 // DIR: a checkout of the baseline revision built like this one (DIR/build/native/meshmatch and
 // DIR/dist/meshmatch/meshmatch.mjs): `bash scripts/build_baseline.sh REV DIR` makes one.
@@ -13,6 +13,13 @@
 // secondFeatureSet false; CLI --one-feature-set); its maps differ by
 // design, so the table gives their time only (their accuracy: bench/README "Speed").
 // --profile: print today's profile of every run.
+// --warm: each WASM run's engine first matches the page's default pair (web/assets/default_{a,b}.glb,
+// 3394 vertices, all defaults), as the page does by itself when it loads, and only then the timed
+// pair. V8 compiles WebAssembly lazily and optimizes a function only once it has run a while, so
+// the first match in a fresh engine also pays for compiling (about 0.6 s of a 5k pair in the
+// threaded build on the 2-core VM, 25 Dec); on the page a user's pair is never that first match.
+// Without --warm every run is an engine's first match (what a Node script calling createEngine()
+// then match() once sees).
 // Native wall time includes process start and reading the meshes; WASM: the match() call
 // (a fresh engine per run; memoryStats().wasmHeapBytes after it is the engine's peak heap).
 // Native peak: the resident set (/usr/bin/time -f %M). Maps: MD5 of both dense maps and the
@@ -35,6 +42,8 @@ const outDir = path.resolve(opt('--out', path.join(root, 'bench', 'out')));
 const builds = opt('--builds', 'native,st,mt').split(',').filter(Boolean);
 const repeats = Number(opt('--repeats', '1'));
 const fast = flag('--fast');
+const warm = flag('--warm');
+const warmPair = ['default_a.glb', 'default_b.glb'].map((f) => fs.readFileSync(path.join(root, 'web', 'assets', f)));
 const showProfile = flag('--profile');
 
 // The pairs: a 5k pair of each dataset the matcher is benchmarked on, and SCAPE's 12.5k.
@@ -84,6 +93,13 @@ function runNative(who, src, tgt, extra) {
 async function runWasm(who, build, src, tgt, options) {
   const engine = await engines[who]({ threads: build === 'mt' });
   try {
+    if (warm) {  // the page's default match first (not timed), then its meshes and match freed
+      const [wa, wb] = [await engine.loadMesh(warmPair[0], 'glb'), await engine.loadMesh(warmPair[1], 'glb')];
+      const wm = await engine.match(wa.id, wb.id, {});
+      await engine.freeMatch(wm.id);
+      await engine.freeMesh(wa.id);
+      await engine.freeMesh(wb.id);
+    }
     const a = await engine.loadMesh(fs.readFileSync(src), 'off');
     const b = await engine.loadMesh(fs.readFileSync(tgt), 'off');
     const t0 = performance.now();
@@ -101,7 +117,8 @@ async function runWasm(who, build, src, tgt, options) {
 
 const best = (runs) => runs.reduce((a, b) => (b.wall < a.wall ? b : a));
 const rows = [];
-console.log(`baseline ${baseline}; pairs ${names.join(', ')}; builds ${builds.join(', ')}; best of ${repeats}${fast ? '; with --fast' : ''}`);
+console.log(`baseline ${baseline}; pairs ${names.join(', ')}; builds ${builds.join(', ')}; best of ${repeats}${fast ? '; with --fast' : ''}` +
+  `${warm ? '; WASM: after the default pair in the same engine (--warm)' : '; WASM: an engine\'s first match'}`);
 console.log(`node ${process.version}, ${os.cpus()[0]?.model ?? 'cpu'} x${os.cpus().length}, load ${os.loadavg()[0].toFixed(2)}`);
 try {
   for (const name of names) {

@@ -65,9 +65,8 @@ MapOrientationScorer::MapOrientationScorer(const Mesh& S, const Mesh& T, const M
   for (Eigen::Index f = 0; f < S.F.rows(); ++f)
     for (int k = 0; k < 3; ++k) {
       const int i = S.F(f, k), j = S.F(f, (k + 1) % 3);
-      const double w = (S.V.row(i) - S.V.row(j)).norm();
-      adj_[static_cast<std::size_t>(fill[static_cast<std::size_t>(i)]++)] = {j, w};
-      adj_[static_cast<std::size_t>(fill[static_cast<std::size_t>(j)]++)] = {i, w};
+      adj_[static_cast<std::size_t>(fill[static_cast<std::size_t>(i)]++)] = j;
+      adj_[static_cast<std::size_t>(fill[static_cast<std::size_t>(j)]++)] = i;
     }
   radius_ = options.radius * std::sqrt(surface_area(S));
   NS_ = vertex_normals(S);
@@ -115,8 +114,10 @@ MapOrientationResult MapOrientationScorer::score(const std::vector<int>& map) co
       if (d > dist[static_cast<std::size_t>(v)]) continue;
       disk.push_back(v);
       for (int e = adj_begin_[static_cast<std::size_t>(v)]; e < adj_begin_[static_cast<std::size_t>(v) + 1]; ++e) {
-        const auto& [u, w] = adj_[static_cast<std::size_t>(e)];
-        const double du = d + w;
+        const int u = adj_[static_cast<std::size_t>(e)];
+        // The edge length as the per-vertex lists stored it ((a − b) and (b − a) have the same
+        // norm bit for bit); not kept, to keep the scorer small (it lives through the runs).
+        const double du = d + (S.V.row(v) - S.V.row(u)).norm();
         if (du <= radius && du < dist[static_cast<std::size_t>(u)]) {
           dist[static_cast<std::size_t>(u)] = du;
           queue.emplace_back(du, u);

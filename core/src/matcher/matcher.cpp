@@ -507,6 +507,7 @@ const MatchResult& Matcher::run() {
   result_.fields_memoized = s_->geodesics->memo_hits() + t_->geodesics->memo_hits();
   s_->geodesics->clear_memo();
   t_->geodesics->clear_memo();
+  orientation_.reset();  // (and the orientation scorer: a rerun() scores by map_orientation itself)
   report(MatchStage::Align, 1.0);
   stage_refine();
   {

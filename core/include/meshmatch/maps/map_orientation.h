@@ -9,7 +9,6 @@
 // nearest-neighbour dense map, which defeats a per-triangle test.
 #pragma once
 
-#include <utility>
 #include <vector>
 
 #include <meshmatch/mesh/mesh.h>
@@ -64,8 +63,7 @@ class MapOrientationScorer {
   int winding_ = 1;
   double radius_ = 0;
   Eigen::MatrixXd NS_, NT_;                  // area-weighted vertex normals (unnormalized)
-  std::vector<int> adj_begin_;               // the source's edge graph (CSR: each vertex's
-  std::vector<std::pair<int, double>> adj_;  // neighbours in face order, with edge lengths)
+  std::vector<int> adj_begin_, adj_;  // the source's edge graph (CSR: each vertex's neighbours in face order)
 };
 
 // The sign of the enclosed volume Σ a·(b×c)/6: −1 for an inward-wound closed mesh, +1 otherwise
