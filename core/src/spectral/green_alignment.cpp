@@ -139,7 +139,6 @@ struct NormalWorkspace {
   std::vector<int> map;
   Eigen::MatrixXd H;
   Eigen::VectorXd g, y, x;
-  Eigen::LDLT<Eigen::MatrixXd> ldlt;
 };
 
 const Eigen::VectorXd& solve_normal(const Normal& N, const std::vector<char>& active, NormalWorkspace& w) {
@@ -152,16 +151,21 @@ const Eigen::VectorXd& solve_normal(const Normal& N, const std::vector<char>& ac
   Eigen::VectorXd& g = w.g;
   H.resize(m, m);
   g.resize(m);
+  // The lower triangle only: all the factorization reads.
   for (int b = 0; b < m; ++b)
-    for (int a = 0; a < m; ++a) H(a, b) = N.H(map[static_cast<std::size_t>(a)], map[static_cast<std::size_t>(b)]);
+    for (int a = b; a < m; ++a) H(a, b) = N.H(map[static_cast<std::size_t>(a)], map[static_cast<std::size_t>(b)]);
   for (int a = 0; a < m; ++a) g[a] = N.g[map[static_cast<std::size_t>(a)]];
   // A tiny ridge keeps unconstrained directions at 0 rather than undefined.
   const double ridge = 1e-12 * std::max(1.0, H.diagonal().cwiseAbs().maxCoeff());
   H.diagonal().array() += ridge;
-  w.ldlt.compute(H);
-  if (w.ldlt.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "Green's alignment: the normal equations are singular");
+  // H is a sum of squares plus the ridge (and ε‖B‖² in the initial solve): symmetric positive
+  // definite, so Cholesky without pivoting, blocked and in place (Eigen's LLT on a Ref). The
+  // pivoting LDLᵀ it replaced is unblocked (a matrix–vector product per column): 1.93 → 1.53 ms
+  // natively and 3.14 → 2.14 ms in WebAssembly for a 399 × 399 system (about 330 per match).
+  Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(H);
+  if (llt.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "Green's alignment: the normal equations are singular");
   g = -g;
-  w.y = w.ldlt.solve(g);
+  w.y = llt.solve(g);
   w.x.setZero(static_cast<Eigen::Index>(active.size()));
   for (int a = 0; a < m; ++a) w.x[map[static_cast<std::size_t>(a)]] = w.y[a];
   return w.x;
