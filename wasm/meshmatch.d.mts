@@ -697,7 +697,7 @@ export interface EnsembleOptions {
   hub?: number | 'auto';
   /** With hub 'auto' or syncNeighbours: rounds making the maps consistent over the collection before the optimization (default 2; 0: off; map_synchronization.h). */
   syncRounds?: number;
-  /** With a fixed hub: each other mesh also matched to its K/2 next ones (input order, circularly), then the maps synchronized over those pairs: (N − 1)(1 + K/2) matches (K = 4: 3(N − 1)) instead of all N(N − 1)/2. Default 4 (measured with the default 60 iterations: the different animals of SHREC'07 fourleg 6.28, birds 8.07 mean error ×100, against 7.43 and 28.63 with the hub's matches only; ten FAUST 5k shapes in threaded WASM 84.6 s against 55.0 s); 0: the hub's matches only (the fast way). */
+  /** With a fixed hub: each other mesh also matched to its K/2 next ones (input order, circularly), then the maps synchronized over those pairs: (N − 1)(1 + K/2) matches (K = 4: 3(N − 1)) instead of all N(N − 1)/2. Default 4 (measured with the default 60 iterations: the different animals of SHREC'07 fourleg 6.28, birds 8.07 mean error ×100, against 7.43 and 28.63 with the hub's matches only; ten FAUST 5k shapes in threaded WASM 79.3 s against 50.6 s, 25 Dec); 0: the hub's matches only (the fast way). */
   syncNeighbours?: number;
   /** With syncNeighbours: the ring's matches (between two meshes other than the hub) made on simplified copies of at most this many vertices (default 2000; 0: like the hub's). Their maps only vote: a composition through them replaces a hub map's image only where they disagree by more than two of that copy's edges. */
   ringMaxVertices?: number;
