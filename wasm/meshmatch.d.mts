@@ -961,6 +961,12 @@ export interface Engine {
  * are reloaded under the same ids from bytes kept on the JS side (their caches and the
  * matches are lost; rematch on a lost match rejects with kind 'usage'). Calls queued
  * meanwhile still complete.
+ *
+ * An engine's first match is slower than its later ones: V8 compiles WebAssembly lazily and
+ * optimizes a function only after it has run a while (a 5k pair in the threaded build on 2 cores:
+ * ~4.5 s the first time, ~3.9 s after; bench/README "Speed", 25 Dec). The page matches its
+ * default pair when it loads, so a user's pair never pays it; to hide it in an app, match a small
+ * pair (e.g. `maxVertices: 500`) while nothing else is waiting.
  */
 export function createEngine(options?: EngineOptions): Promise<Engine>;
 
