@@ -48,13 +48,12 @@ MapOrientationResult map_orientation(const Mesh& source, const Mesh& target, con
 // The same score for many maps between one pair of meshes: what depends on the meshes alone
 // (the windings, the area-weighted vertex normals, the source's edge graph and disk radius) is
 // computed once at construction; score() then costs the disks and a few scratch arrays. The
-// meshes are copied by reference: they must outlive the scorer. score() is const and may be
+// meshes are held by reference: they must outlive the scorer. score() is const and may be
 // called from several threads at once; it gives map_orientation's result bit for bit.
 class MapOrientationScorer {
  public:
   MapOrientationScorer(const Mesh& source, const Mesh& target, const MapOrientationOptions& options = {});
   MapOrientationResult score(const std::vector<int>& source_to_target) const;
-  const MapOrientationOptions& options() const { return options_; }
 
  private:
   const Mesh& S_;
@@ -62,7 +61,7 @@ class MapOrientationScorer {
   MapOrientationOptions options_;
   int winding_ = 1;
   double radius_ = 0;
-  Eigen::MatrixXd NS_, NT_;                  // area-weighted vertex normals (unnormalized)
+  Eigen::MatrixXd NS_, NT_;  // area-weighted vertex normals (unnormalized)
   std::vector<int> adj_begin_, adj_;  // the source's edge graph (CSR: each vertex's neighbours in face order)
 };
 

@@ -534,7 +534,7 @@ class Matcher {
   std::shared_ptr<const PreparedShape> source_prepared_, target_prepared_;  // (or null: prepared by stage_prepare)
   std::unique_ptr<Shape> s_, t_;
   std::unique_ptr<GreenAligner> aligner_;  // made with the shapes (stage_prepare)
-  std::unique_ptr<MapOrientationScorer> orientation_;  // (stage_prepare, like aligner_)
+  std::unique_ptr<MapOrientationScorer> orientation_;  // (stage_prepare, like aligner_; released before refine)
   std::vector<std::pair<int, int>> added_;
   std::vector<int> removed_;
   bool user_choice_ = false;
