@@ -22,8 +22,12 @@ struct SpectrumOptions {
   int k = 100;                  // eigenpairs wanted; 1 ≤ k ≤ #V
   double tolerance = 1e-10;     // Spectra's relative Ritz-value tolerance
   int max_iterations = 1000;    // implicit restarts
-  // Components with at most this many vertices are solved densely (exact for any k).
-  int dense_threshold = 1200;
+  // Components with at most this many vertices are solved densely (exact for any k). The dense
+  // solver is O(n³) whatever k is: at 1000 vertices it took 0.77 s natively per spectrum, against
+  // a match's whole prepare stage of 0.12 s by Lanczos (bench/README "Speed / 25 Dec (day)";
+  // it was 1200 until then). Denser requests than max_sparse_fraction are solved densely up to
+  // 5000 vertices.
+  int dense_threshold = 300;
   // Larger components need k ≤ this fraction of their vertex count (Lanczos needs a
   // subspace of ~2k vectors); denser requests are refused with TooLarge.
   double max_sparse_fraction = 0.5;
