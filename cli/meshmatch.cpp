@@ -2,6 +2,7 @@
 // Exit codes: 0 success, 2 bad usage, 3 unreadable / invalid input (or a numerical
 // failure); on failure the last line of stderr is {"error":"…","kind":"…"}.
 #include <chrono>
+#include <cstdlib>
 #include <cmath>
 #include <sstream>
 #include <cstdio>
@@ -12,6 +13,9 @@
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 
 #include <meshmatch/util/error.h>
 #include <meshmatch/geodesic/geodesic_bounds.h>
@@ -270,6 +274,26 @@ void print_error(const std::string& message, const std::string& kind) {
 
 }  // namespace
 
+namespace {
+// glibc's allocator for one match (native CLI only; WebAssembly's never returns memory, and a
+// library leaves the process's allocator to its application): blocks of up to 32 MB from the
+// heap instead of fresh mmaps, and the heap's top returned to the system only beyond 64 MB
+// free. By default glibc maps every large temporary afresh or trims the heap after it, so the
+// same pages fault in again and again (4 % of a 5k match's samples were page faults): a FAUST
+// 5k pair 3.36 → 3.11 s, peak RSS 67 → 66 MB; SCAPE 12.5k 15.9 → 15.4 s, 147 → 154 MB
+// (bench/README "Speed / 25 Dec (day)"). Both settings together: either alone was slower than
+// neither (3.7 and 3.9 s), each fixing glibc's threshold and disabling its adaptation. Not for
+// `ensemble` (no gain there, +14 % RSS). A user's GLIBC_TUNABLES or MALLOC_*_ variables win.
+void tune_allocator_for_match() {
+#if defined(__GLIBC__)
+  const char* tunables = std::getenv("GLIBC_TUNABLES");
+  if ((tunables && std::strstr(tunables, "malloc")) || std::getenv("MALLOC_MMAP_THRESHOLD_") || std::getenv("MALLOC_TRIM_THRESHOLD_")) return;
+  mallopt(M_MMAP_THRESHOLD, 32 << 20);
+  mallopt(M_TRIM_THRESHOLD, 64 << 20);
+#endif
+}
+}  // namespace
+
 int main(int argc, char** argv) {
   std::ios::sync_with_stdio(false);
   if (argc < 2) {
@@ -294,7 +318,10 @@ int main(int argc, char** argv) {
     if (cmd == "geodesic") return cmd_geodesic(argc, argv);
     if (cmd == "align") return meshmatch::cli::cmd_align(argc, argv);
     if (cmd == "evaluate") return meshmatch::cli::cmd_evaluate(argc, argv);
-    if (cmd == "match") return meshmatch::cli::cmd_match(argc, argv);
+    if (cmd == "match") {
+      tune_allocator_for_match();
+      return meshmatch::cli::cmd_match(argc, argv);
+    }
     if (cmd == "ensemble") return meshmatch::cli::cmd_ensemble(argc, argv);
     if (cmd == "synthesize") return meshmatch::cli::cmd_synthesize(argc, argv);
     if (cmd == "qap") return meshmatch::cli::cmd_qap(argc, argv);

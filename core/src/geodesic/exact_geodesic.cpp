@@ -20,6 +20,7 @@ inline double norm2(double x, double y) { return std::sqrt(x * x + y * y); }
 
 struct Window {
   int he;         // half-edge A→B of face he/3; the window propagates into that face
+  int vertex;     // ≥ 0: not a window but that vertex's event (its distance in sigma); −1: a window
   double b0, b1;  // interval on the edge, measured from A
   double sx, sy;  // unfolded pseudo-source in the edge's frame (A at 0, B at (L,0), face at y > 0; sy ≤ 0)
   double sigma;   // geodesic distance from the source to the pseudo-source
@@ -27,13 +28,17 @@ struct Window {
   double d1() const { return norm2(b1 - sx, sy); }
 };
 
-// A window travels in its event (it is read once, when taken): the queue holds only the
-// frontier's windows, not every window made (≈ 40 per vertex), and taking one reads one line.
-struct Event {
+// An event is a Window (or a vertex's, Window::vertex ≥ 0): a window travels in its event (it
+// is read once, when taken), so the queue holds only the frontier's windows, not every window
+// made (≈ 40 per vertex), and taking one reads one line. The bucketed queue keeps no key: a
+// window's is recomputed when it is taken, where it is needed at all (max_distance), from the
+// same values (48 bytes an event instead of 64: ~1/4 less memory traffic in the queue).
+using Event = Window;
+// The strict queue's entries (its heap compares keys).
+struct KeyedEvent {
   double key;
-  int id;    // ≥ 0: the window w; < 0: vertex -(id+1)
-  Window w;  // (id ≥ 0)
-  bool operator>(const Event& o) const { return key > o.key; }
+  Event e;
+  bool operator>(const KeyedEvent& o) const { return key > o.key; }
 };
 
 // The event queue over storage it does not own (kept between calls, see distances()).
@@ -48,7 +53,7 @@ class EventQueue {
  public:
   // max_key: no real distance exceeds it (keys above, or NaN from a degenerate face, are put
   // into the last or the current bucket instead of indexing far out).
-  EventQueue(std::vector<Event>& heap, std::vector<std::vector<Event>>& buckets, std::vector<std::vector<Event>>& spare, double width,
+  EventQueue(std::vector<KeyedEvent>& heap, std::vector<std::vector<Event>>& buckets, std::vector<std::vector<Event>>& spare, double width,
              double max_key)
       : heap_(heap), buckets_(buckets), spare_(spare), inv_width_(width > 0 ? 1.0 / width : 0.0),
         last_(width > 0 ? static_cast<std::size_t>(std::min(1e8, std::max(1.0, max_key / width)) + 1) : 0) {
@@ -68,20 +73,21 @@ class EventQueue {
   // The next event; call after empty() returned false.
   Event take() {
     if (inv_width_ == 0) {
-      std::pop_heap(heap_.begin(), heap_.end(), std::greater<Event>());
-      const Event e = heap_.back();
+      std::pop_heap(heap_.begin(), heap_.end(), std::greater<KeyedEvent>());
+      const Event e = heap_.back().e;
       heap_.pop_back();
       return e;
     }
     return buckets_[cur_][head_++];
   }
-  void push(const Event& e) {
+  // key: the event's smallest distance (a vertex's: its distance; a window's: min_distance()).
+  void push(double key, const Event& e) {
     if (inv_width_ == 0) {
-      heap_.push_back(e);
-      std::push_heap(heap_.begin(), heap_.end(), std::greater<Event>());
+      heap_.push_back({key, e});
+      std::push_heap(heap_.begin(), heap_.end(), std::greater<KeyedEvent>());
       return;
     }
-    const double k = e.key * inv_width_;
+    const double k = key * inv_width_;
     const std::size_t b = !(k >= static_cast<double>(cur_)) ? cur_ : k >= static_cast<double>(last_) ? std::max(cur_, last_) : static_cast<std::size_t>(k);
     if (b >= buckets_.size()) buckets_.resize(b + 1);
     std::vector<Event>& bucket = buckets_[b];
@@ -102,7 +108,7 @@ class EventQueue {
     spare_.emplace_back();
     spare_.back().swap(b);
   }
-  std::vector<Event>& heap_;
+  std::vector<KeyedEvent>& heap_;
   std::vector<std::vector<Event>>& buckets_;
   std::vector<std::vector<Event>>& spare_;
   double inv_width_;
@@ -111,15 +117,23 @@ class EventQueue {
 };
 
 struct Scratch {
-  std::vector<Event> heap;
+  std::vector<KeyedEvent> heap;
   std::vector<std::vector<Event>> buckets, spare;
   std::size_t bytes() const {
-    std::size_t n = heap.capacity() * sizeof(Event);
+    std::size_t n = heap.capacity() * sizeof(KeyedEvent);
     for (const auto& b : buckets) n += b.capacity() * sizeof(Event);
     for (const auto& b : spare) n += b.capacity() * sizeof(Event);
     return n;
   }
 };
+
+// A vertex's event: v at distance d.
+inline Event vertex_event(int v, double d) {
+  Event e{};
+  e.vertex = v;
+  e.sigma = d;
+  return e;
+}
 
 // d0, d1: w.d0(), w.d1() (computed once by the caller).
 inline double min_distance(const Window& w, double d0, double d1) {
@@ -245,7 +259,7 @@ Eigen::VectorXd ExactGeodesicSolver::run(const std::vector<int>& sources, const 
     if (d < dist[v] - tol) {
       dist[v] = d;
       arrival[static_cast<std::size_t>(v)] = back_angle;
-      if (pseudo_source_[static_cast<std::size_t>(v)]) queue.push({d, -(v + 1), {}});
+      if (pseudo_source_[static_cast<std::size_t>(v)]) queue.push(d, vertex_event(v, d));
     }
   };
   // A window found inside face he/3 on its half-edge he, with interval [t0, t1] and source
@@ -255,7 +269,7 @@ Eigen::VectorXd ExactGeodesicSolver::run(const std::vector<int>& sources, const 
     const int g = opp[static_cast<std::size_t>(he)];
     if (g < 0) return;
     const double L = len[static_cast<std::size_t>(g)];
-    Window w{g, std::max(0.0, L - t1), std::min(L, L - t0), L - px, -std::abs(py), sigma};
+    Window w{g, -1, std::max(0.0, L - t1), std::min(L, L - t0), L - px, -std::abs(py), sigma};
     if (!(w.b1 - w.b0 > 1e-10 * L)) return;
     const int A = F(g / 3, g % 3), B = F(g / 3, (g % 3 + 1) % 3);
     // ICH filter: an end vertex reaches every point of the window more cheaply.
@@ -263,14 +277,14 @@ Eigen::VectorXd ExactGeodesicSolver::run(const std::vector<int>& sources, const 
     if (dist[A] + w.b1 < sigma + d1 - tol || dist[B] + (L - w.b0) < sigma + d0 - tol) return;
     if (++st.windows_created > budget)
       throw Error(ErrorKind::Numerical, "exact geodesics: window budget exceeded (pathological mesh?)");
-    queue.push({min_distance(w, d0, d1), 0, w});
+    queue.push(min_distance(w, d0, d1), w);
   };
 
   for (int s : sources) {
     if (s < 0 || s >= nv) throw Error(ErrorKind::Usage, "source vertex " + std::to_string(s) + " is out of range");
     if (dist[s] > 0) {
       dist[s] = 0;
-      queue.push({0.0, -(s + 1), {}});
+      queue.push(0.0, vertex_event(s, 0.0));
     }
   }
 
@@ -293,12 +307,13 @@ Eigen::VectorXd ExactGeodesicSolver::run(const std::vector<int>& sources, const 
     }
   }
 
+  const bool bounded = !std::isinf(max_distance);
   while (!queue.empty()) {
     const Event ev = queue.take();
-    if (ev.key > max_distance) continue;  // beyond the radius asked for (see distances(…, max_distance))
-    if (ev.id < 0) {
-      const int v = -ev.id - 1;
-      if (ev.key > dist[v] + tol) continue;  // stale
+    if (ev.vertex >= 0) {
+      const int v = ev.vertex;
+      if (ev.sigma > max_distance) continue;  // beyond the radius asked for (see distances(…, max_distance))
+      if (ev.sigma > dist[v] + tol) continue;  // stale
       const double d = dist[v];
       st.vertex_sources++;
       // A shortest path through a saddle leaves it at an angle ≥ π from where it came on
@@ -352,7 +367,8 @@ Eigen::VectorXd ExactGeodesicSolver::run(const std::vector<int>& sources, const 
       }
       continue;
     }
-    const Window& w = ev.w;
+    const Window& w = ev;
+    if (bounded && min_distance(w, w.d0(), w.d1()) > max_distance) continue;  // (its key, as pushed)
     const int f = w.he / 3, c = w.he % 3;
     const int A = F(f, c), B = F(f, (c + 1) % 3), C = F(f, (c + 2) % 3);
     const double L = len[static_cast<std::size_t>(w.he)];

@@ -50,7 +50,7 @@ double largest_finite(const M& F) {
 // the same answer, except that of rows at exactly the current one's distance it is kept; the
 // current map is mostly right, so most of the tree is pruned at once).
 std::vector<int> nearest_rows(const RowMat& data, const RowMat& queries, const std::vector<int>& current, double tolerance) {
-  KDTree tree(static_cast<std::size_t>(data.cols()), std::cref(data), 10);
+  KDTree tree(static_cast<std::size_t>(data.cols()), std::cref(data), detail::kd_leaf_size);
   std::vector<int> out(static_cast<std::size_t>(queries.rows()));
   const double dims = static_cast<double>(std::max<Eigen::Index>(1, data.cols()));
   parallel_for(static_cast<int>(queries.rows()), 0, [&](int q) {

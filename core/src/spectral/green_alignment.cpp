@@ -317,7 +317,7 @@ GreenAligner::GreenAligner(const SpectralShape& M, const SpectralShape& N, const
   m.Gs = point_embedding(M, opt.embedding);
   m.Gt = point_embedding(N, opt.embedding);
   m.target = m.Gt;
-  m.target_tree = std::make_unique<KDTree>(static_cast<std::size_t>(m.d), std::cref(m.target), 10);
+  m.target_tree = std::make_unique<KDTree>(static_cast<std::size_t>(m.d), std::cref(m.target), detail::kd_leaf_size);
   // Samples by farthest points in the biharmonic metric (Algorithm 1, line 2).
   m.samples_source = farthest_point_samples(point_embedding(M, EmbeddingKind::Green), opt.samples, opt.seed);
   m.samples_target = farthest_point_samples(point_embedding(N, EmbeddingKind::Green), opt.samples, opt.seed + 1);
@@ -478,7 +478,7 @@ AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, 
     const RowMat moved = ((Gs * res.B.transpose()).rowwise() + res.t.transpose());
     res.source_to_target = nearest_parallel(*m.target_tree, moved, opt.threads);
     if (opt.maps == AlignmentOptions::Maps::Both) {
-      const KDTree moved_tree(static_cast<std::size_t>(d), std::cref(moved), 10);
+      const KDTree moved_tree(static_cast<std::size_t>(d), std::cref(moved), detail::kd_leaf_size);
       res.target_to_source = nearest_parallel(moved_tree, m.target, opt.threads);
     }
   }
