@@ -71,12 +71,6 @@ namespace Eigen {")
     file(WRITE ${stamp} "patched from ${MESHMATCH_EIGEN_SRC}\n")
   endif()
   target_include_directories(meshmatch_core SYSTEM BEFORE PUBLIC ${MESHMATCH_EIGEN_WASM})
-  # Eigen's SSE code assumes 2 · sizeof(void*) vector registers: 16 on x86-64, but 8 for wasm32,
-  # which halves its matrix-product kernel (gebp 2 × 4 instead of the native build's 4 × 4).
-  # WebAssembly has no register file of its own (V8 maps its locals onto x86-64's 16 XMM
-  # registers), so give it the native count: the same kernel shapes as the native build; the
-  # single-threaded FAUST 5k match 6.82 → 6.60 s, the same maps (bench/README "Speed / 25 Dec (day)").
-  target_compile_definitions(meshmatch_core PUBLIC EIGEN_ARCH_DEFAULT_NUMBER_OF_REGISTERS=16)
   target_compile_options(meshmatch_core PUBLIC -msimd128 -m${MESHMATCH_WASM_SIMD})
   target_link_options(meshmatch_core PUBLIC -msimd128)
 elseif(NOT MESHMATCH_WASM_SIMD STREQUAL "OFF")
