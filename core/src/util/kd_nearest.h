@@ -18,7 +18,8 @@ namespace meshmatch::detail {
 // Points per leaf of the trees over the alignment's embeddings (d ≈ 20) and the trilateration's
 // distance coordinates: 48 (was 10). In these dimensions a query visits many leaves, and larger
 // ones mean fewer nodes walked for the same exact answer: a FAUST 5k match natively 3.36 →
-// 3.29 s (24: 3.34; 96: 3.44; 192: 3.52), the same maps (bench/README "Speed / 25 Dec (day)").
+// 3.29 s (24: 3.34; 96: 3.44; 192: 3.52), SCAPE 12.5k ~1 % slower, single-threaded WASM no
+// measurable change; the same maps (bench/README "Speed / 25 Dec (day)").
 inline constexpr std::size_t kd_leaf_size = 48;
 
 using KdRowMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
