@@ -272,9 +272,6 @@ void print_error(const std::string& message, const std::string& kind) {
   std::cerr << json{{"error", message}, {"kind", kind}}.dump(-1, ' ', false, json::error_handler_t::replace) << std::endl;
 }
 
-}  // namespace
-
-namespace {
 // glibc's allocator for one match (native CLI only; WebAssembly's never returns memory, and a
 // library leaves the process's allocator to its application): blocks of up to 32 MB from the
 // heap instead of fresh mmaps, and the heap's top returned to the system only beyond 64 MB

@@ -29,6 +29,10 @@ TEST_CASE("round trip through all five formats: identical mesh, report and spect
   const MeshReport r0 = mesh_report(m);
   SpectrumOptions so;
   so.k = 10;
+  // The dense solver (642 vertices are above its default threshold): what is compared is the
+  // formats' round trip, so the spectrum must not add the Lanczos solver's tolerance to OBJ's
+  // last-bit differences.
+  so.dense_threshold = 1000;
   const SpectrumResult s0 = mesh_spectrum(m, so);
   for (MeshFormat f : {MeshFormat::Off, MeshFormat::Ply, MeshFormat::Obj, MeshFormat::Gltf, MeshFormat::Glb}) {
     INFO("format " << format_name(f));
@@ -46,11 +50,7 @@ TEST_CASE("round trip through all five formats: identical mesh, report and spect
     CHECK(r.components == r0.components);
     CHECK(r.euler_characteristic == r0.euler_characteristic);
     CHECK(std::abs(r.area - r0.area) <= tol * r0.area);
-    // Bit-identical input, bit-identical spectrum; OBJ's last-bit differences may move the
-    // Lanczos solver's Ritz values (642 vertices: not the dense solver) by up to its tolerance
-    // (measured: 1.1e-12 of λ_max = 11.8).
-    const double spectrum_tol = tol > 0 ? so.tolerance * s0.eigenvalues.cwiseAbs().maxCoeff() : 0.0;
-    CHECK((mesh_spectrum(back, so).eigenvalues - s0.eigenvalues).cwiseAbs().maxCoeff() <= spectrum_tol);
+    CHECK((mesh_spectrum(back, so).eigenvalues - s0.eigenvalues).cwiseAbs().maxCoeff() <= 1e3 * tol);
   }
   for (PlyEncoding e : {PlyEncoding::Ascii, PlyEncoding::BinaryLittleEndian, PlyEncoding::BinaryBigEndian}) {
     const auto bytes = write_ply(m, e);
