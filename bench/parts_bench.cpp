@@ -4,6 +4,13 @@
 //
 //   meshmatch_bench_parts [--collections a,b,…] [--iterations K] [--max-pairs N] [--part-init matcher|rigid]
 //                         [--boundary-rounds R] [--keep-boundaries] [--write-parts DIR] [--data DIR] [--out DIR]
+//                         [--sync-neighbours K] [--ring-max-vertices N]
+//
+// --sync-neighbours K (default: PartEnsembleOptions's, 4): the initial maps from the hub are
+// synchronized over a ring of K/2 next neighbours (ring matches on copies of at most
+// --ring-max-vertices vertices): for the single-part space as build_ensemble does it, for the
+// part-based one by build_part_ensemble itself (its own matches, compositions only through
+// inputs that have the vertex's part type); 0: the matcher's maps from the hub for both.
 //
 // Collections (../shared/data):
 //   horses            TOSCA 5k horse0, 5, 6                       (one layout)
@@ -233,6 +240,7 @@ int main(int argc, char** argv) {
   int iterations = -1, max_pairs = 500, rounds = -1;
   bool keep = false;
   PartEnsembleOptions::Initialization init = PartEnsembleOptions{}.initialization;
+  int sync_neighbours = PartEnsembleOptions{}.sync_neighbours, ring_max_vertices = PartEnsembleOptions{}.ring_max_vertices;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
     if (a == "--collections" && i + 1 < argc) only = "," + std::string(argv[++i]) + ",";
@@ -242,11 +250,14 @@ int main(int argc, char** argv) {
     else if (a == "--keep-boundaries") keep = true;
     else if (a == "--part-init" && i + 1 < argc) init = std::string(argv[++i]) == "rigid" ? PartEnsembleOptions::Initialization::Rigid : PartEnsembleOptions::Initialization::Matcher;
     else if (a == "--write-parts" && i + 1 < argc) write_parts = argv[++i];
+    else if (a == "--sync-neighbours" && i + 1 < argc) sync_neighbours = std::atoi(argv[++i]);
+    else if (a == "--ring-max-vertices" && i + 1 < argc) ring_max_vertices = std::atoi(argv[++i]);
     else if (a == "--data" && i + 1 < argc) data = argv[++i];
     else if (a == "--out" && i + 1 < argc) out = argv[++i];
     else {
       std::cerr << "usage: meshmatch_bench_parts [--collections a,b] [--iterations K] [--max-pairs N] [--part-init matcher|rigid]\n"
-                   "                             [--boundary-rounds R] [--keep-boundaries] [--write-parts DIR] [--data DIR] [--out DIR]\n";
+                   "                             [--boundary-rounds R] [--keep-boundaries] [--write-parts DIR] [--data DIR] [--out DIR]\n"
+                   "                             [--sync-neighbours K] [--ring-max-vertices N]\n";
       return 2;
     }
   }
@@ -278,7 +289,11 @@ int main(int argc, char** argv) {
     auto t0 = Clock::now();
     EnsembleBuildOptions so;
     so.hub = 0;
-    so.sync_neighbours = 0;  // the matcher's maps from the hub (as the part-based pipeline takes them)
+    // The hub's maps, synchronized over the ring (sync_neighbours > 0) as the part-based pipeline
+    // makes them (PartEnsembleOptions::sync_neighbours; a type source other than the hub, the
+    // centaurs' human torso, gets its maps unsynchronized here); 0: the matcher's maps as they are.
+    so.sync_neighbours = sync_neighbours;
+    so.ring_max_vertices = ring_max_vertices;
     so.optimization = EnsembleOptions{};  // as many iterations as the part-based one (30), for a like-for-like comparison
     so.optimize = false;
     so.model.specificity_samples = 200;
@@ -299,12 +314,19 @@ int main(int argc, char** argv) {
     if (iterations >= 0) po.optimization.iterations = iterations;
     po.model.specificity_samples = 200;
     std::map<std::pair<int, int>, std::vector<SurfacePoint>> extra;
-    po.initial_map = [&](int a, int b) -> std::vector<SurfacePoint> {
-      if (a == 0) return initial.initial_points[static_cast<std::size_t>(b)];
-      auto& e = extra[{a, b}];
-      if (e.empty()) e = Matcher(in[static_cast<std::size_t>(a)], in[static_cast<std::size_t>(b)]).run().source_to_target_points;
-      return e;
-    };
+    po.sync_neighbours = sync_neighbours;
+    po.ring_max_vertices = ring_max_vertices;
+    // With the ring the part-based pipeline makes its own matches (the same hub maps as the
+    // single-part one's, bit for bit, plus its ring, and synchronizes them with the part types:
+    // PartEnsembleOptions::sync_neighbours), so its "s parts" includes them; without, it takes the
+    // hub's maps made above and matches only a type's other source.
+    if (sync_neighbours <= 0)
+      po.initial_map = [&](int a, int b) -> std::vector<SurfacePoint> {
+        if (a == 0) return initial.initial_points[static_cast<std::size_t>(b)];
+        auto& e = extra[{a, b}];
+        if (e.empty()) e = Matcher(in[static_cast<std::size_t>(a)], in[static_cast<std::size_t>(b)]).run().source_to_target_points;
+        return e;
+      };
     PartEnsemble parts;
     try {
       parts = build_part_ensemble(in, labels, po);

@@ -337,8 +337,11 @@ int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const Ens
   PartEnsembleOptions o;
   o.hub = base.hub < 0 ? 0 : base.hub;
   if (base.hub < 0) throw Error(ErrorKind::Usage, "--hub auto is not available with --parts (give --hub I)");
-  for (const char* f : {"--sync-neighbours", "--ring-max-vertices", "--sync-rounds"})  // (the part models take the hub's maps)
-    if (a.options.count(f)) throw Error(ErrorKind::Usage, std::string(f) + " is not available with --parts");
+  // The hub's maps synchronized over the ring, as without --parts (PartEnsembleOptions::
+  // sync_neighbours; the flags were checked against --hub and --maps above).
+  o.sync_neighbours = base.sync_neighbours;
+  o.ring_max_vertices = base.ring_max_vertices;
+  o.synchronize = base.synchronize;
   o.match = base.match;
   o.matches = base.matches;
   o.optimization = base.optimization;
@@ -462,7 +465,9 @@ int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const Ens
              {"assembly", assembly_report},
              {"seconds", {{"match", E.seconds_match}, {"optimize", E.seconds_optimize}, {"model", E.seconds_model},
                           {"maps", E.seconds_maps}, {"total", total}}},
-             {"concurrent_matches", E.concurrent_matches}};
+             {"concurrent_matches", E.concurrent_matches},
+             {"matches", E.matches},
+             {"synchronization", E.synchronization_changed}};
   const std::string stage = out + ".partial-" + std::to_string(::getpid());
   std::vector<std::string> files;
   try {
@@ -493,7 +498,7 @@ int cmd_ensemble_parts(const Args& a, const std::vector<Mesh>& inputs, const Ens
   }
   json summary{{"out", out}, {"shapes", n}, {"hub", E.hub}, {"parts", true}, {"types", static_cast<int>(types.size())},
                {"docks", static_cast<int>(E.docks.size())}, {"relabeled", E.relabeled}, {"seconds", model["seconds"]},
-               {"concurrent_matches", E.concurrent_matches}};
+               {"concurrent_matches", E.concurrent_matches}, {"matches", E.matches}, {"synchronization", E.synchronization_changed}};
   json per = json::array();
   for (const json& t : types) {
     const int d = t["modes"].get<int>();

@@ -234,8 +234,8 @@ val synthesis_val(const meshmatch::SynthesisResult& R, const meshmatch::Assembly
 
 // engine.ensemble(ids, {parts}) → ensembleParts(ids, labels, o, progress): a part-based shape
 // space (core/include/meshmatch/ensemble/part_ensemble.h). labels: one Int32Array per mesh (a
-// part type per face). o: { hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine,
-// boundaryRounds, partInit ("matcher" | "rigid"), releaseBoundaries, landmarks }. Keeps the space for
+// part type per face). o: { hub, syncRounds, syncNeighbours, ringMaxVertices, iterations, modes, seed,
+// maxVertices, secondFeatureSet, refine, boundaryRounds, partInit ("matcher" | "rigid"), releaseBoundaries, landmarks }. Keeps the space for
 // synthesize (its id: spaceId).
 val ensemble_parts(val ids, val labels, val o, val progress) {
   return guarded([&]() -> val {
@@ -259,6 +259,11 @@ val ensemble_parts(val ids, val labels, val o, val progress) {
     po.optimization.threads = 1;  // (the types run side by side; each type's loops on its thread, as in ensemble above)
     po.model.threads = 1;
     int_option(o, "boundaryRounds", 0, 1000, po.boundary_rounds);
+    // the ring and the synchronization, as for ensemble() above (its threads: this one)
+    int_option(o, "syncRounds", 0, 20, po.synchronize.rounds);
+    int_option(o, "syncNeighbours", 0, 1000, po.sync_neighbours);
+    int_option(o, "ringMaxVertices", 0, 100000000, po.ring_max_vertices);
+    po.synchronize.threads = 1;
     if (given(o["landmarks"])) {  // one Int32Array per mesh: landmark k's vertex (−1: absent)
       const val lm = o["landmarks"];
       if (lm["length"].as<int>() != n) throw Error(ErrorKind::Usage, "landmarks: one list per mesh is needed");
@@ -268,8 +273,14 @@ val ensemble_parts(val ids, val labels, val o, val progress) {
     if (given(o["partInit"]))
       po.initialization = o["partInit"].as<std::string>() == "rigid" ? meshmatch::PartEnsembleOptions::Initialization::Rigid
                                                                        : meshmatch::PartEnsembleOptions::Initialization::Matcher;
+    // (with the ring: every matched ordered pair's points, twice while they are synchronized, and
+    // every input prepared once, as in ensemble() above)
+    const bool synced = po.sync_neighbours > 0 && po.synchronize.rounds > 0 && po.initialization == meshmatch::PartEnsembleOptions::Initialization::Matcher;
+    const std::size_t pair_points = synced ? 2 * static_cast<std::size_t>(total) * static_cast<std::size_t>(n - 1) * sizeof(meshmatch::SurfacePoint) +
+                                                 static_cast<std::size_t>(total) * 2500
+                                           : 0;
     check_ensemble_heap(largest, po.match, po.matches, n - 1,
-                        static_cast<std::size_t>(total) * 800 + static_cast<std::size_t>(n) * static_cast<std::size_t>(largest) * 400,
+                        static_cast<std::size_t>(total) * 800 + static_cast<std::size_t>(n) * static_cast<std::size_t>(largest) * 400 + pair_points,
                         "a part-based ensemble of " + std::to_string(n) + " meshes");
     if (is_function(progress))
       po.progress = [&progress](const std::string& stage, double f) { return !progress(stage, f).isFalse(); };
@@ -339,6 +350,8 @@ val ensemble_parts(val ids, val labels, val o, val progress) {
     r.set("model", meshmatch::part_space_to_json(S));
     r.set("seconds", seconds_val(E, total_s));
     r.set("concurrentMatches", E.concurrent_matches);
+    r.set("matches", E.matches);
+    r.set("synchronization", typed_copy("Float64Array", E.synchronization_changed.data(), E.synchronization_changed.size()));
     r.set("spaceId", keep_space(std::move(S)));
     return r;
   });

@@ -730,6 +730,8 @@ export interface PartEnsembleOptions extends Omit<EnsembleOptions, 'hub'> {
   parts: (Int32Array | number[])[];
   /** The urshapes' input for the types it has (default 0; 'auto' is not available). */
   hub?: number;
+  /* syncNeighbours (default 4), ringMaxVertices, syncRounds: as without parts; the whole shapes' maps are synchronized
+     over the ring before each piece takes its own (PartEnsembleOptions::sync_neighbours); 0: the hub's maps only. */
   /** Alternations of the boundary optimization (default 6). */
   boundaryRounds?: number;
   /** 'matcher' (default: the matcher's maps checked against the part graph, rigid where they fail) or 'rigid' (no matching). */
@@ -800,6 +802,10 @@ export interface PartEnsembleModel {
   seconds: { match: number; optimize: number; model: number; maps: number; total: number };
   /** The initial matches run at once (option concurrentMatches; 0: none were run). */
   concurrentMatches: number;
+  /** The initial matches made (the types' sources' and, with syncNeighbours, the ring's). */
+  matches: number;
+  /** Per synchronization round (syncNeighbours > 0, the default): the fraction of points it changed (empty otherwise). */
+  synchronization: Float64Array;
 }
 
 /** A synthesized assembly (Eq. 4.16). */

@@ -706,8 +706,6 @@ class Engine {
           return a;
         });
         if (hub === 'auto') throw usage("hub 'auto' is not available with parts: give an index");
-        for (const [name, v] of Object.entries({ syncNeighbours, ringMaxVertices, syncRounds }))
-          if (v !== undefined && v !== null) throw usage(`${name} is not available with parts (the part models take the hub's maps)`);
         const opt = (v, check) => { if (v !== undefined && v !== null) check(v); };
         opt(boundaryRounds, (v) => checkInt(v, 'boundaryRounds', 0, 1000));
         opt(partInit, (v) => { if (v !== 'matcher' && v !== 'rigid') throw usage("partInit must be 'matcher' or 'rigid'"); });
@@ -726,7 +724,9 @@ class Engine {
       } catch (e) {
         return Promise.reject(e);
       }
-      const options = { hub, iterations, modes, seed, maxVertices, secondFeatureSet, refine, concurrentMatches, boundaryRounds, partInit, releaseBoundaries, landmarks: marks };
+      // (syncNeighbours, ringMaxVertices, syncRounds: the hub's maps synchronized over the ring before each piece takes its own, as without parts)
+      const options = { hub, syncRounds, syncNeighbours, ringMaxVertices, iterations, modes, seed, maxVertices, secondFeatureSet, refine, concurrentMatches, boundaryRounds, partInit,
+        releaseBoundaries, landmarks: marks };
       return this.#call('ensembleParts', { ids: Int32Array.from(list), labels, options },
         [...labels.map((a) => a.buffer), ...(marks ? marks.map((a) => a.buffer) : [])], { onProgress, signal });
     }

@@ -75,6 +75,10 @@ describe('Ensemble tab, part-based, in Chromium', { timeout: 10 * 60_000 }, () =
     await page.waitForFunction(() => window.__meshmatch.ensemble.parts.synth >= 1, null, { timeout: WAIT });
     h = await hook();
     assert.equal(h.state, 'ready', JSON.stringify(h));
+    // consistent initial maps by default: the hub's 5 matches and the ring's 10 (each of the other
+    // five to its two next ones), synchronized in two rounds
+    assert.match(await page.locator('[data-testid=ens-progress]').textContent(), /consistent, 15 matches/);
+    assert.equal(h.synchronization.length, 2, JSON.stringify(h.synchronization));
     assert.equal(h.parts.types, 4);
     assert.equal(h.parts.docks, 3);
     assert.deepEqual(h.parts.assembly.types, [0, 1, 2]);

@@ -176,9 +176,25 @@ test('meshmatch ensemble --parts and synthesize: outputs, layouts, swaps, errors
     assert.match(lastError(noParts).error, /need --parts/);
 
     // the matcher initialization runs too (three inputs, quick settings)
+    // (by default with the ring: the hub's two matches and the one between inputs 1 and 2, the
+    // maps synchronized in two rounds; --sync-neighbours 0: the hub's matches only)
     const m = run('ensemble', ...meshes.slice(0, 3), '--parts', '--out', join(dir, 'm'), '--iterations', '2', '--one-feature-set', '--no-refine');
     assert.equal(m.status, 0, m.stderr);
-    assert.equal(JSON.parse(m.stdout).types, 4);
+    const ms = JSON.parse(m.stdout);
+    assert.equal(ms.types, 4);
+    assert.equal(ms.matches, 3);
+    assert.equal(ms.synchronization.length, 2);
+    assert.ok(ms.synchronization.every((f) => f >= 0 && f <= 1), JSON.stringify(ms.synchronization));
+    const mj = JSON.parse(readFileSync(join(dir, 'm', 'model.json'), 'utf8'));
+    assert.equal(mj.matches, 3);
+    const h = run('ensemble', ...meshes.slice(0, 3), '--parts', '--sync-neighbours', '0', '--out', join(dir, 'h'), '--iterations', '2', '--one-feature-set', '--no-refine');
+    assert.equal(h.status, 0, h.stderr);
+    const hs = JSON.parse(h.stdout);
+    assert.equal(hs.matches, 2);
+    assert.deepEqual(hs.synchronization, []);
+    const auto = run('ensemble', ...meshes.slice(0, 3), '--parts', '--hub', 'auto', '--out', none);
+    assert.equal(auto.status, 2);
+    assert.match(lastError(auto).error, /--hub auto is not available with --parts/);
   } finally {
     rmSync(dir, { recursive: true, force: true });
   }

@@ -28,6 +28,9 @@ for (const build of BUILDS) {
 
     test('the part model: types, docks, layouts, segmentations, maps', () => {
       assert.equal(model.parts, true);
+      // (the rigid initialization matches nothing, so there is nothing to synchronize)
+      assert.equal(model.matches, 0);
+      assert.ok(model.synchronization instanceof Float64Array && model.synchronization.length === 0);
       assert.equal(model.types.length, 4);
       const byType = Object.fromEntries(model.types.map((t) => [t.type, t]));
       assert.deepEqual([...byType[0].shapes], [0, 1, 2, 3]);

@@ -89,12 +89,19 @@ export function createEnsembleTab(m) {
       const iterations = ui.ensIterations.value === ui.ensIterations.defaultValue ? undefined
         : Math.max(0, Math.min(200, Math.round(Number(ui.ensIterations.value) || 0)));
       const onProgress = ({ stage, fraction }) => { ui.ensProgress.textContent = `${stage} ${(100 * fraction).toFixed(0)} %…`; };
+      // initial maps: consistent over the hub and 4 neighbours each (the engine's default), from
+      // the hub only, or consistent over all pairs (with parts the hub stays the first mesh: every
+      // pair through the ring)
+      const mode = ui.ensConsistency?.value ?? 'neighbours';
       if (parts.enabled()) {
         const labels = parts.labelsForRun();
-        const model = await m.engine.ensemble(st.ids, { parts: labels, iterations, signal: ctl.signal, onProgress });
+        const ring = mode === 'all' ? { syncNeighbours: 1000 } : mode === 'hub' ? { syncNeighbours: 0 } : {};
+        const model = await m.engine.ensemble(st.ids, { parts: labels, ...ring, iterations, signal: ctl.signal, onProgress });
         st.model = null;
+        hook.ensemble.synchronization = Array.from(model.synchronization ?? []);
         ui.ensProgress.textContent = `${st.files.length} meshes, ${model.types.length} part types, ${model.docks.length} docking rules in ` +
-          `${((performance.now() - t0) / 1000).toFixed(1)} s (match ${model.seconds.match.toFixed(1)} s, optimize ${model.seconds.optimize.toFixed(1)} s)`;
+          `${((performance.now() - t0) / 1000).toFixed(1)} s (match ${model.seconds.match.toFixed(1)} s, optimize ${model.seconds.optimize.toFixed(1)} s)` +
+          (mode === 'hub' ? '; from the hub only' : `; consistent, ${model.matches} matches`);
         hook.ensemble.modes = 0;
         parts.showModel(model);
         st.running = null;
@@ -102,9 +109,6 @@ export function createEnsembleTab(m) {
         return;
       }
       parts.reset();
-      // initial maps: consistent over the hub and 4 neighbours each (the engine's default), from
-      // the hub only, or consistent over all pairs
-      const mode = ui.ensConsistency?.value ?? 'neighbours';
       const initial = mode === 'all' ? { hub: 'auto' } : mode === 'hub' ? { syncNeighbours: 0 } : {};
       const model = await m.engine.ensemble(st.ids, { ...initial, iterations, signal: ctl.signal, onProgress });
       st.model = model;

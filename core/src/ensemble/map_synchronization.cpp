@@ -1,6 +1,7 @@
 #include <meshmatch/ensemble/map_synchronization.h>
 
 #include <cmath>
+#include <limits>
 
 #include <algorithm>
 #include <memory>
@@ -58,6 +59,36 @@ MapSynchronizationResult synchronize_maps(const std::vector<Mesh>& inputs, std::
                                             std::to_string(b + 1) + " refers to a face out of range");
     }
   }
+  // MapSynchronizationOptions::vertex_types: which types each input has
+  const bool typed = !o.vertex_types.empty();
+  std::vector<std::vector<char>> has_type(static_cast<std::size_t>(n));
+  if (typed) {
+    if (static_cast<int>(o.vertex_types.size()) != n) throw Error(ErrorKind::Usage, "map synchronization: vertex_types needs one list per input");
+    for (int i = 0; i < n; ++i) {
+      const auto& t = o.vertex_types[static_cast<std::size_t>(i)];
+      if (static_cast<Eigen::Index>(t.size()) != inputs[static_cast<std::size_t>(i)].V.rows())
+        throw Error(ErrorKind::Usage, "map synchronization: vertex_types of input " + std::to_string(i + 1) + " has " + std::to_string(t.size()) +
+                                          " entries for " + std::to_string(inputs[static_cast<std::size_t>(i)].V.rows()) + " vertices");
+      for (int x : t) {
+        if (x < -1 || x > 1'000'000) throw Error(ErrorKind::Usage, "map synchronization: vertex type " + std::to_string(x) + " out of range");
+        if (x < 0) continue;
+        auto& h = has_type[static_cast<std::size_t>(i)];
+        if (static_cast<int>(h.size()) <= x) h.resize(static_cast<std::size_t>(x) + 1, 0);
+        h[static_cast<std::size_t>(x)] = 1;
+      }
+    }
+  }
+  if (!o.input_layouts.empty()) {
+    if (static_cast<int>(o.input_layouts.size()) != n) throw Error(ErrorKind::Usage, "map synchronization: input_layouts needs one entry per input");
+    for (int l : o.input_layouts)
+      if (l < 0) throw Error(ErrorKind::Usage, "map synchronization: a layout must be ≥ 0 (got " + std::to_string(l) + ")");
+  }
+  auto crosses_no_more = [&](int a, int i, int b) {
+    if (o.input_layouts.empty()) return true;
+    const int la = o.input_layouts[static_cast<std::size_t>(a)], lb = o.input_layouts[static_cast<std::size_t>(b)],
+              li = o.input_layouts[static_cast<std::size_t>(i)];
+    return la == lb ? li == la : (li == la || li == lb);
+  };
   MapSynchronizationResult res;
   res.maps = std::move(maps);
   std::vector<VertexRings> rings;
@@ -85,7 +116,7 @@ MapSynchronizationResult synchronize_maps(const std::vector<Mesh>& inputs, std::
         // Candidates: 0 the direct map, then through each other input i.
         std::vector<int> via;
         for (int i = 0; i < n; ++i)
-          if (i != a && i != b && has(a, i) && has(i, b)) via.push_back(i);
+          if (i != a && i != b && has(a, i) && has(i, b) && crosses_no_more(a, i, b)) via.push_back(i);
         const int C = 1 + static_cast<int>(via.size());
         // The candidate as a surface point of b (through i: the image of v's largest corner on i)…
         auto candidate = [&](int c, int v) -> const SurfacePoint& {
@@ -106,13 +137,30 @@ MapSynchronizationResult synchronize_maps(const std::vector<Mesh>& inputs, std::
           for (int k = 0; k < 3; ++k) y += p.b[k] * position(B, ib[static_cast<std::size_t>(I.F(p.face, k))]);
           return y;
         };
+        // (vertex_types: a candidate through an input that lacks v's type takes no part: its cost
+        // is ∞, so it is never chosen, and it is not in the others' sums; the ∞ spreads to v's
+        // neighbours by the smoothing below, which keeps them from it too)
+        auto eligible = [&](int c, int v) {
+          if (!typed || c == 0) return true;
+          const int t = o.vertex_types[static_cast<std::size_t>(a)][static_cast<std::size_t>(v)];
+          if (t < 0) return true;
+          const auto& h = has_type[static_cast<std::size_t>(via[static_cast<std::size_t>(c - 1)])];
+          return t < static_cast<int>(h.size()) && h[static_cast<std::size_t>(t)] != 0;
+        };
         Eigen::MatrixXd cost(C, m);  // column v: each candidate's summed distance to the others
         std::vector<Eigen::Vector3d> x(static_cast<std::size_t>(C));
+        std::vector<char> in(static_cast<std::size_t>(C), 1);
         for (int v = 0; v < m; ++v) {
-          for (int c = 0; c < C; ++c) x[static_cast<std::size_t>(c)] = point(c, v);
+          for (int c = 0; c < C; ++c)
+            if ((in[static_cast<std::size_t>(c)] = eligible(c, v) ? 1 : 0)) x[static_cast<std::size_t>(c)] = point(c, v);
           for (int c = 0; c < C; ++c) {
+            if (!in[static_cast<std::size_t>(c)]) {
+              cost(c, v) = std::numeric_limits<double>::infinity();
+              continue;
+            }
             double s = 0;
-            for (int e = 0; e < C; ++e) s += (x[static_cast<std::size_t>(c)] - x[static_cast<std::size_t>(e)]).norm();
+            for (int e = 0; e < C; ++e)
+              if (in[static_cast<std::size_t>(e)]) s += (x[static_cast<std::size_t>(c)] - x[static_cast<std::size_t>(e)]).norm();
             cost(c, v) = s;
           }
         }

@@ -519,30 +519,111 @@ PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vec
         stage("match", static_cast<double>(++done) / static_cast<double>(need.size()));
       }
     } else {
+      // The ring (sync_neighbours): each input other than the hub also matched to its K/2 next
+      // ones, on simplified copies, as build_ensemble does (ensemble.h), and every matched map
+      // synchronized before the pieces take theirs. Only the types' sources' maps are used after.
+      EnsembleBuildOptions ring;
+      ring.hub = E.hub;
+      ring.sync_neighbours = o.sync_neighbours;
+      ring.ring_max_vertices = o.ring_max_vertices;
+      ring.synchronize = o.synchronize;
+      const bool sync = o.sync_neighbours > 0 && o.synchronize.rounds > 0 && o.initialization == PartEnsembleOptions::Initialization::Matcher;
+      std::vector<std::pair<int, int>> pairs = need;
+      if (sync)
+        for (const auto& pr : ensemble_match_pairs(n, ring))
+          if (pr.first != E.hub && pr.second != E.hub && std::find(pairs.begin(), pairs.end(), pr) == pairs.end() &&
+              std::find(pairs.begin(), pairs.end(), std::make_pair(pr.second, pr.first)) == pairs.end())
+            pairs.push_back(pr);
+      E.matches = static_cast<int>(pairs.size());
+      auto is_ring = [&](std::size_t k) { return k >= need.size(); };
       // side by side on the threads (match_batch.h: the same maps as one after the other)
-      std::vector<std::vector<SurfacePoint>> out(need.size());
-      // A source of several matches is prepared once (the same maps, matcher.h PreparedShape).
-      std::map<int, std::shared_ptr<const PreparedShape>> prepared;
-      for (const auto& pr : need)
-        if (!prepared.count(pr.first) && std::count_if(need.begin(), need.end(), [&](const auto& q) { return q.first == pr.first; }) >= 2)
-          prepared[pr.first] = std::make_shared<const PreparedShape>(inputs[static_cast<std::size_t>(pr.first)], o.match,
-                                                                    [&](double) { return !o.progress || o.progress("match", 0.0); });
-      auto match = [&](std::size_t k, const MatchOptions& mo) {
-        const auto& pr = need[k];
-        const auto it = prepared.find(pr.first);
-        Matcher M(inputs[static_cast<std::size_t>(pr.first)], inputs[static_cast<std::size_t>(pr.second)], mo,
-                  it == prepared.end() ? nullptr : it->second);
+      std::vector<std::vector<SurfacePoint>> out(pairs.size()), back(pairs.size());
+      // An input of several matches is prepared once (the same maps, matcher.h PreparedShape): per
+      // input one for the sources' options ([0]) and one for the ring's ([1]).
+      std::vector<int> uses[2] = {std::vector<int>(static_cast<std::size_t>(n), 0), std::vector<int>(static_cast<std::size_t>(n), 0)};
+      for (std::size_t k = 0; k < pairs.size(); ++k) {
+        std::vector<int>& u = uses[is_ring(k) ? 1 : 0];
+        ++u[static_cast<std::size_t>(pairs[k].first)];
+        if (sync) ++u[static_cast<std::size_t>(pairs[k].second)];  // (without the ring only sources are shared, as before)
+      }
+      std::vector<std::shared_ptr<const PreparedShape>> prepared[2] = {std::vector<std::shared_ptr<const PreparedShape>>(static_cast<std::size_t>(n)),
+                                                                       std::vector<std::shared_ptr<const PreparedShape>>(static_cast<std::size_t>(n))};
+      for (int r = 0; r < 2; ++r) {
+        const MatchOptions po = r == 0 || pairs.size() == need.size()
+                                    ? o.match
+                                    : ensemble_pair_match_options(ring, o.match, pairs[need.size()].first, pairs[need.size()].second);
+        for (int i = 0; i < n; ++i)
+          if (uses[r][static_cast<std::size_t>(i)] >= 2)
+            prepared[r][static_cast<std::size_t>(i)] = std::make_shared<const PreparedShape>(
+                inputs[static_cast<std::size_t>(i)], po, [&](double) { return !o.progress || o.progress("match", 0.0); });
+      }
+      auto match = [&](std::size_t k, const MatchOptions& batch_options) {
+        const auto& pr = pairs[k];
+        const auto& pp = prepared[is_ring(k) ? 1 : 0];
+        const MatchOptions mo = is_ring(k) ? ensemble_pair_match_options(ring, batch_options, pr.first, pr.second) : batch_options;
+        Matcher M(inputs[static_cast<std::size_t>(pr.first)], inputs[static_cast<std::size_t>(pr.second)], mo, pp[static_cast<std::size_t>(pr.first)],
+                  pp[static_cast<std::size_t>(pr.second)]);
         M.run();
         const std::vector<std::pair<int, int>> lp = landmark_pairs(pr.first, pr.second);
         if (!lp.empty()) M.rerun(M.result().chosen, lp);  // the landmarks as the matcher's added constraints
         out[k] = M.result().source_to_target_points;
+        if (sync) back[k] = M.result().target_to_source_points;
       };
       auto size_of = [&](std::size_t k) {
-        return static_cast<long long>(std::max(inputs[static_cast<std::size_t>(need[k].first)].V.rows(), inputs[static_cast<std::size_t>(need[k].second)].V.rows()));
+        return static_cast<long long>(std::max(inputs[static_cast<std::size_t>(pairs[k].first)].V.rows(), inputs[static_cast<std::size_t>(pairs[k].second)].V.rows()));
       };
-      E.concurrent_matches = run_match_batch(need.size(), o.match, match, size_of,
+      E.concurrent_matches = run_match_batch(pairs.size(), o.match, match, size_of,
                                              [&](double f) { return !o.progress || o.progress("match", f); }, o.matches);
-      for (std::size_t k = 0; k < need.size(); ++k) matched[need[k]] = std::move(out[k]);
+      if (sync) {
+        std::vector<std::vector<std::vector<SurfacePoint>>> pts(static_cast<std::size_t>(n), std::vector<std::vector<SurfacePoint>>(static_cast<std::size_t>(n)));
+        for (std::size_t k = 0; k < pairs.size(); ++k) {
+          pts[static_cast<std::size_t>(pairs[k].first)][static_cast<std::size_t>(pairs[k].second)] = std::move(out[k]);
+          pts[static_cast<std::size_t>(pairs[k].second)][static_cast<std::size_t>(pairs[k].first)] = std::move(back[k]);
+        }
+        MapSynchronizationOptions so = ensemble_synchronization_options(ring);
+        so.progress = [&](double f) { return !o.progress || o.progress("synchronize", f); };
+        // Compositions only through inputs that have the vertex's part (map_synchronization.h
+        // vertex_types): a vertex takes the type most of its faces have (the lowest on ties).
+        // … and never more often across layouts than the direct map (input_layouts: inputs with
+        // the same set of part types share a layout).
+        {
+          std::vector<std::vector<char>> sets;
+          for (int i = 0; i < n; ++i) {
+            std::vector<char> has;
+            for (int t : D[static_cast<std::size_t>(i)].part_of_type) has.push_back(t >= 0 ? 1 : 0);
+            while (!has.empty() && !has.back()) has.pop_back();
+            const auto it = std::find(sets.begin(), sets.end(), has);
+            so.input_layouts.push_back(static_cast<int>(it - sets.begin()));
+            if (it == sets.end()) sets.push_back(has);
+          }
+        }
+        so.vertex_types.assign(static_cast<std::size_t>(n), {});
+        for (int i = 0; i < n; ++i) {
+          const Mesh& Mi = inputs[static_cast<std::size_t>(i)];
+          const std::vector<int>& fl = D[static_cast<std::size_t>(i)].labels;
+          const int types = static_cast<int>(D[static_cast<std::size_t>(i)].part_of_type.size());
+          std::vector<int> count(static_cast<std::size_t>(Mi.V.rows()) * static_cast<std::size_t>(std::max(types, 1)), 0);
+          for (Eigen::Index f = 0; f < Mi.F.rows(); ++f)
+            for (int c = 0; c < 3; ++c)
+              ++count[static_cast<std::size_t>(Mi.F(f, c)) * static_cast<std::size_t>(types) + static_cast<std::size_t>(fl[static_cast<std::size_t>(f)])];
+          std::vector<int>& vt = so.vertex_types[static_cast<std::size_t>(i)];
+          vt.assign(static_cast<std::size_t>(Mi.V.rows()), -1);
+          for (Eigen::Index v = 0; v < Mi.V.rows(); ++v) {
+            int best = 0;
+            for (int t = 0; t < types; ++t)
+              if (count[static_cast<std::size_t>(v) * static_cast<std::size_t>(types) + static_cast<std::size_t>(t)] >
+                  count[static_cast<std::size_t>(v) * static_cast<std::size_t>(types) + static_cast<std::size_t>(best)])
+                best = t;
+            if (types > 0 && count[static_cast<std::size_t>(v) * static_cast<std::size_t>(types) + static_cast<std::size_t>(best)] > 0)
+              vt[static_cast<std::size_t>(v)] = best;
+          }
+        }
+        MapSynchronizationResult sr = synchronize_maps(unit, std::move(pts), so);
+        E.synchronization_changed = sr.changed;
+        for (const auto& pr : need) matched[pr] = std::move(sr.maps[static_cast<std::size_t>(pr.first)][static_cast<std::size_t>(pr.second)]);
+      } else {
+        for (std::size_t k = 0; k < need.size(); ++k) matched[need[k]] = std::move(out[k]);
+      }
     }
   }
   for (PartTypeModel& T : E.types) {

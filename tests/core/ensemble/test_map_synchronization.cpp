@@ -1,7 +1,9 @@
 // Map synchronization (core/include/meshmatch/ensemble/map_synchronization.h): on six
 // ellipsoids of one connectivity (the true maps: the identity), a map flipped on a cap and a
 // map scrambled at random vertices are repaired by the others, the correct maps stay correct;
-// the same result on one and two threads; rounds 0 returns the maps as given; typed errors.
+// the same result on one and two threads; rounds 0 returns the maps as given; typed errors;
+// part types and layouts keep out compositions through shapes that lack a vertex's part (which
+// would outvote the right maps there).
 #include <catch2/catch.hpp>
 
 #include <algorithm>
@@ -323,4 +325,84 @@ TEST_CASE("map synchronization: keep_direct_within keeps a direct image that is 
   // within the keep distance (a few)
   CHECK(far_off(r1.maps[2][3], 3) == 0);
   CHECK(identity_fraction(M, r1.maps[2][3]) > 0.99);
+}
+
+TEST_CASE("map synchronization: part types keep compositions through shapes that lack the part out", "[ensemble][sync]") {
+  // The cap x > 0.4 is part type 1, the rest type 0; inputs 3, 4, 5 are labelled as lacking the
+  // cap (all of their vertices type 0), and the matches into them send the cap to its mirror
+  // image, consistently (what a matcher does with a part the target lacks: it lands on something
+  // alike). Composed through them, a cap vertex of 0 lands on the mirror on 1 three times, the
+  // direct map and the one through 2 on itself twice: untyped, the three outvote the two.
+  Fixture fx;
+  const Mesh base = test::icosphere(3);
+  const int n = 6, nv = static_cast<int>(base.V.rows());
+  std::vector<int> mirror(static_cast<std::size_t>(nv));
+  std::vector<std::vector<int>> types(static_cast<std::size_t>(n), std::vector<int>(static_cast<std::size_t>(nv), 0));
+  for (int v = 0; v < nv; ++v) {
+    const Eigen::RowVector3d p = base.V.row(v);
+    double best = 1e9;
+    for (int u = 0; u < nv; ++u) {
+      const double d = (base.V.row(u) - Eigen::RowVector3d(-p.x(), p.y(), p.z())).norm();
+      if (d < best) best = d, mirror[static_cast<std::size_t>(v)] = u;
+    }
+    if (p.x() > 0.4)
+      for (int i = 0; i < 3; ++i) types[static_cast<std::size_t>(i)][static_cast<std::size_t>(v)] = 1;
+  }
+  Maps maps(static_cast<std::size_t>(n), std::vector<std::vector<SurfacePoint>>(static_cast<std::size_t>(n)));
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b < n; ++b)
+      if (a != b)
+        for (int v = 0; v < nv; ++v) {
+          const bool cap = base.V(v, 0) > 0.4;
+          maps[a][b].push_back(at(fx.inputs[b], cap && a < 3 && b >= 3 ? mirror[static_cast<std::size_t>(v)] : v));
+        }
+  const Mesh& M = fx.inputs[0];
+  MapSynchronizationOptions o;
+  const MapSynchronizationResult untyped = synchronize_maps(fx.inputs, maps, o);
+  CHECK(identity_fraction(M, untyped.maps[0][1]) < 0.9);  // the cap outvoted
+  o.vertex_types = types;
+  const MapSynchronizationResult typed = synchronize_maps(fx.inputs, maps, o);
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b)
+      if (a != b) {
+        INFO(a << " → " << b);
+        CHECK(identity_fraction(M, typed.maps[a][b]) == 1.0);
+      }
+  // type −1 is "any": all −1 is the untyped result
+  o.vertex_types.assign(static_cast<std::size_t>(n), std::vector<int>(static_cast<std::size_t>(nv), -1));
+  const MapSynchronizationResult any = synchronize_maps(fx.inputs, maps, o);
+  for (int a = 0; a < n; ++a)
+    for (int b = 0; b < n; ++b)
+      if (a != b)
+        for (int v = 0; v < nv; ++v) {
+          const SurfacePoint& p = any.maps[a][b][static_cast<std::size_t>(v)];
+          const SurfacePoint& q = untyped.maps[a][b][static_cast<std::size_t>(v)];
+          REQUIRE(p.face == q.face);
+          REQUIRE(p.b[0] == q.b[0]);
+          REQUIRE(p.b[1] == q.b[1]);
+        }
+  // Layouts: 3, 4, 5 (without the cap) another layout than 0, 1, 2. Without types, 0 → 1 is
+  // then composed through 2 alone (a composition through 3 would cross layouts twice, the direct
+  // map never), and the cap stays right; 0 → 3 (one crossing) through 1, 2, 4 and 5.
+  {
+    MapSynchronizationOptions l;
+    l.input_layouts = {0, 0, 0, 1, 1, 1};
+    const MapSynchronizationResult r = synchronize_maps(fx.inputs, maps, l);
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b)
+        if (a != b) {
+          INFO("layouts: " << a << " → " << b);
+          CHECK(identity_fraction(M, r.maps[a][b]) == 1.0);
+        }
+    l.input_layouts = {0, 0, 0, 1, 1};
+    CHECK_THROWS_AS(synchronize_maps(fx.inputs, maps, l), Error);
+    l.input_layouts = {0, 0, 0, 1, 1, -1};
+    CHECK_THROWS_AS(synchronize_maps(fx.inputs, maps, l), Error);
+  }
+  // typed errors: a list per input, an entry per vertex
+  o.vertex_types.pop_back();
+  CHECK_THROWS_AS(synchronize_maps(fx.inputs, maps, o), Error);
+  o.vertex_types = types;
+  o.vertex_types[2].pop_back();
+  CHECK_THROWS_AS(synchronize_maps(fx.inputs, maps, o), Error);
 }

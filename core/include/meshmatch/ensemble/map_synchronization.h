@@ -49,6 +49,22 @@ struct MapSynchronizationOptions {
   // should repair gross errors (a flipped leg, a wrong wing), not move a right image by a
   // fraction of an edge. 0: always the least-cost candidate (the earlier rule).
   double keep_direct_within = 0.0;
+  // Part types (part-based ensembles, part_ensemble.h): vertex_types[i][v] is the part type of
+  // input i's vertex v (≥ 0; −1: any). A composition a → i → b is a candidate for vertex v of a
+  // only where input i has a vertex of v's type: through a shape that lacks v's part it means
+  // nothing, and several such shapes agree with each other (a horse's head composed through
+  // three centaurs lands on their human torsos alike and would outvote the direct map and the
+  // other horses). Empty: every composition is a candidate (one per input, one per vertex, else
+  // Usage error).
+  std::vector<std::vector<int>> vertex_types;
+  // Layouts (part-based ensembles: inputs with the same set of part types share one):
+  // input_layouts[i] ≥ 0. A composition a → i → b is a candidate only where it crosses layouts
+  // no more often than the direct map: through an input of a's layout if a and b share one, else
+  // through one of a's or b's. A map between different layouts (a horse to a centaur) is made
+  // between shapes that are not near-isometric, and such maps are wrong alike (every centaur the
+  // same way), so two of them in a row agree with each other more than they agree with the truth.
+  // Empty: every input is a candidate intermediate.
+  std::vector<int> input_layouts;
   int threads = 0;    // 0: all cores (parallel_for)
   // Called from the calling thread after each block of 8 pairs with the fraction done (of all
   // rounds); false cancels (Error Cancelled).

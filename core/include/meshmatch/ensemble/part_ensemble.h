@@ -10,7 +10,8 @@
 //      boundary loops are the type's docking sites.
 //   2. Initial correspondences (PartEnsembleOptions::initialization): the automatic matcher
 //      (matcher.h, or maps the caller gives) from each urshape's input to every other input
-//      that has the type, its vertex-to-point map restricted to the type's piece and checked
+//      that has the type (by default synchronized over a ring of more matches first,
+//      PartEnsembleOptions::sync_neighbours), its vertex-to-point map restricted to the type's piece and checked
 //      against the part graph, else a rigid initialization from the part graph (below). The
 //      thesis cuts the pieces into discs and cross-parameterizes them (Fig. 4.5): not built.
 //   3. Optimization per type, every point held on its whole input surface (so boundaries can
@@ -47,6 +48,7 @@
 #include <vector>
 
 #include <meshmatch/ensemble/ensemble_optimization.h>
+#include <meshmatch/ensemble/map_synchronization.h>
 #include <meshmatch/ensemble/shape_model.h>
 #include <meshmatch/matcher/match_batch.h>
 #include <meshmatch/matcher/matcher.h>
@@ -59,6 +61,23 @@ struct PartEnsembleOptions {
   int hub = 0;                    // the input whose pieces are the urshapes (types it lacks: their first input)
   MatchOptions match;             // for the initial correspondences
   MatchBatchOptions matches;      // how many of them run at once, one thread each (match_batch.h)
+  // Cycle-consistent initial maps, as build_ensemble makes them (ensemble.h, map_synchronization.h):
+  // with sync_neighbours K > 0 (and synchronize.rounds > 0, the matcher's maps, initialization
+  // Matcher, no initial_map) each input other than the hub is also matched to its K/2 next ones
+  // in input order (ensemble_match_pairs; those ring matches on simplified copies of at most
+  // ring_max_vertices vertices), and the whole shapes' maps are synchronized over those pairs
+  // before they are restricted to the pieces, a composition only through an input that has the
+  // vertex's part type (MapSynchronizationOptions::vertex_types: a vertex takes its faces'
+  // majority type) and crossing layouts no more often than the direct map (input_layouts: one
+  // per set of types present). 0: the hub's matches only (the part-based ensemble before 25 Dec).
+  // Measured (bench/README "Part-based shape spaces / 25 Dec", part-based error ×100, 0 → 4):
+  // SHREC'07 birds 11.52 → 8.82, fourleg 6.41 → 6.22, horses + centaurs 3.19 → 3.16 (dense
+  // within class) and 5.59 → 5.24 (landmarks horse → centaur), cats 2.35 → 2.40, horses and
+  // centaurs alone unchanged. Without the two rules horses + centaurs rose to 4.82 (types only:
+  // 4.21). Cost: 2(N − 1) more matches on simplified copies, plus the synchronization.
+  int sync_neighbours = 4;
+  int ring_max_vertices = 2000;
+  MapSynchronizationOptions synchronize;
   // The per-type optimization; `iterations` is the total per type: half for phase 1, the rest
   // split over the boundary rounds (δ decays over all of them).
   EnsembleOptions optimization;
@@ -156,6 +175,8 @@ struct PartEnsemble {
   std::vector<std::vector<SurfacePoint>> map_points;  // (face −1 where the map is −1)
   std::vector<std::vector<std::vector<int>>> layouts;  // per input: its docks as {type a, site a, type b, site b}
   int concurrent_matches = 0;  // the initial matches run at once (0: none run)
+  int matches = 0;             // the initial matches made (the types' sources' and the ring's; 0 with initial_map)
+  std::vector<double> synchronization_changed;  // (PartEnsembleOptions::sync_neighbours) per round: map_synchronization.h
   double seconds_match = 0, seconds_optimize = 0, seconds_model = 0, seconds_maps = 0;
 };
 
