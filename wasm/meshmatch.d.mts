@@ -717,7 +717,7 @@ export interface EnsembleOptions {
    * one after the other.
    */
   concurrentMatches?: number;
-  onProgress?: (p: { stage: 'match' | 'optimize' | 'model' | 'maps'; fraction: number }) => void;
+  onProgress?: (p: { stage: 'match' | 'synchronize' | 'optimize' | 'model' | 'maps'; fraction: number }) => void;
   signal?: AbortSignal;
 }
 

@@ -89,7 +89,7 @@ struct EnsembleBuildOptions {
   EnsembleOptions optimization = ensemble_optimization_defaults();  // its progress is set by build_ensemble
   ShapeModelOptions model;
   bool optimize = true;              // false: the model of the initial maps only
-  // Called with a stage name ("match", "optimize", "model", "maps") and its fraction; returning
+  // Called with a stage name ("match", "synchronize", "optimize", "model", "maps") and its fraction; returning
   // false cancels (Error Cancelled).
   std::function<bool(const std::string& stage, double fraction)> progress;
 };

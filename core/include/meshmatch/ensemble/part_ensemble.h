@@ -128,7 +128,7 @@ struct PartEnsembleOptions {
   // closest points on the piece.
   enum class Initialization { Matcher, Rigid };
   Initialization initialization = Initialization::Matcher;
-  std::function<bool(const std::string& stage, double fraction)> progress;  // "match", "optimize", "model", "maps"; false cancels
+  std::function<bool(const std::string& stage, double fraction)> progress;  // "match", "synchronize" (sync_neighbours), "optimize", "model", "maps"; false cancels
 };
 
 struct PartSite {
