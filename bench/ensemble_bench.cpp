@@ -40,6 +40,8 @@
 //   cats      TOSCA 5k cat0–cat4 (poses)
 //   humans    TOSCA 5k michael0–3, victoria0–2 (two people, poses)
 //   scape     SCAPE mesh000–006 (one person, poses; identity ground truth)
+//   noniso    TOSCA non-isometric 5k: two gorillas, three men, four women (different shapes, the
+//             hub a gorilla; 900 ground-truth points across classes)
 // Errors: exact geodesic distance on the target between the mapped point (vertex-to-point
 // map) and the true vertex, / √area, ×100 (the papers' protocol), over up to --max-pairs
 // evenly spaced ground-truth points per map; "<0.25": fraction under 0.25. The ensemble
@@ -100,6 +102,10 @@ std::vector<Collection> all_collections() {
   c.push_back({"cats", "tosca_5k_bcicp", range("cat%d", 0, 4), Collection::Vts1});
   c.push_back({"humans", "tosca_5k_bcicp", {"michael0", "michael1", "michael2", "michael3", "victoria0", "victoria1", "victoria2"}, Collection::Vts1});
   c.push_back({"scape", "scape", range("mesh%03d", 0, 6), Collection::Identity});
+  // (added 25 Dec, after every ensemble default was set: held out entirely)
+  c.push_back({"noniso", "tosca_noniso_5k_bcicp",
+               {"8_gorilla_01", "8_gorilla_02", "8_man_01", "8_man_02", "8_man_03", "8_woman_01", "8_woman_02", "8_woman_03", "8_woman_04"},
+               Collection::Vts1});
   return c;
 }
 
