@@ -427,6 +427,8 @@ PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vec
   if (o.hub < 0 || o.hub >= n) throw Error(ErrorKind::Usage, "hub " + std::to_string(o.hub) + " is not an input (0 … " + std::to_string(n - 1) + ")");
   if (o.boundary_rounds < 0 || !(o.boundary_weight >= 0) || !(o.consistency_weight >= 0))
     throw Error(ErrorKind::Usage, "part ensemble options: boundary_rounds ≥ 0, weights ≥ 0");
+  if (o.sync_neighbours < 0 || o.ring_max_vertices < 0 || o.synchronize.rounds < 0)
+    throw Error(ErrorKind::Usage, "part ensemble options: sync_neighbours, ring_max_vertices and synchronize.rounds must be ≥ 0");
   if (!o.landmarks.empty()) {
     if (static_cast<int>(o.landmarks.size()) != n) throw Error(ErrorKind::Usage, "landmarks: one list per input is needed");
     for (int i = 0; i < n; ++i) {

@@ -455,4 +455,12 @@ TEST_CASE("part ensemble: landmark pairs pull the correspondences to the truth; 
   CHECK_THROWS_AS(build_part_ensemble(c.meshes, c.labels, bad), Error);
   bad.landmarks = {marks[0]};
   CHECK_THROWS_AS(build_part_ensemble(c.meshes, c.labels, bad), Error);
+  // the ring's options
+  bad = options_for(c, 0.0);
+  bad.optimize = false;
+  bad.sync_neighbours = -1;
+  CHECK_THROWS_AS(build_part_ensemble(c.meshes, c.labels, bad), Error);
+  bad.sync_neighbours = 4;
+  bad.ring_max_vertices = -5;
+  CHECK_THROWS_AS(build_part_ensemble(c.meshes, c.labels, bad), Error);
 }
