@@ -3,7 +3,7 @@
 // engine.ensemble on N meshes, seconds per stage, per build.
 //
 //   node bench/ensemble_wasm_bench.mjs [--builds mt,st] [--iterations K] [--parts DIR] [--concurrent 0,1]
-//                                      [--sync-neighbours K [--ring-max-vertices N]] [MESH…]
+//                                      [--sync-neighbours K [--ring-max-vertices N]] [--one-feature-set] [MESH…]
 //
 // MESH… defaults to ten FAUST 5k shapes of ../shared/data (tr_reg_000–003, 010–013, 020, 021).
 // --parts DIR: part-based (thesis §4.4), each mesh's labels from DIR/<name>.parts (what
@@ -15,6 +15,7 @@
 // --sync-neighbours K: the syncNeighbours option (each other mesh also matched to its K/2 next
 // ones, the maps synchronized; ensemble.h). --ring-max-vertices N: the ringMaxVertices option
 // (those ring matches on simplified copies of at most N vertices; default 2000, 0: full).
+// --one-feature-set: secondFeatureSet: false (every match at the page's fast speed).
 // --baseline DIR: each run also with the baseline's package (DIR/dist/meshmatch, what
 // `bash scripts/build_baseline.sh REV DIR` builds), first, in the same process: both walls, the
 // ratio today ÷ baseline, and whether the maps are the same.
@@ -23,7 +24,7 @@ import fs from 'node:fs';
 import path from 'node:path';
 import { argParser, root } from './cli_args.mjs';
 
-const { args, opt } = argParser();
+const { args, opt, flag } = argParser();
 const builds = opt('--builds', 'mt').split(',').filter(Boolean);
 const iterations = opt('--iterations', undefined);
 const partsDir = opt('--parts', undefined);
@@ -31,6 +32,7 @@ const syncNeighbours = opt('--sync-neighbours', undefined);
 const ringMaxVertices = opt('--ring-max-vertices', undefined);
 const concurrentList = opt('--concurrent', '').split(',').filter((x) => x !== '').map(Number);
 const baseline = opt('--baseline', '');
+const oneFeatureSet = flag('--one-feature-set');
 const md5 = (arrays) => {
   const h = crypto.createHash('md5');
   for (const a of arrays) h.update(Buffer.from(a.buffer, a.byteOffset, a.byteLength));
@@ -53,7 +55,8 @@ for (const build of builds) for (const concurrent of concurrentList.length ? con
   const engine = await pkg.createEngine({ threads: build === 'mt' });
   const extra = { ...(concurrent === undefined ? {} : { concurrentMatches: concurrent }),
     ...(syncNeighbours === undefined ? {} : { syncNeighbours: Number(syncNeighbours) }),
-    ...(ringMaxVertices === undefined ? {} : { ringMaxVertices: Number(ringMaxVertices) }) };
+    ...(ringMaxVertices === undefined ? {} : { ringMaxVertices: Number(ringMaxVertices) }),
+    ...(oneFeatureSet ? { secondFeatureSet: false } : {}) };
   const ids = [];
   for (const f of files) ids.push((await engine.loadMesh(fs.readFileSync(f), formatFromName(f))).id);
   const t0 = performance.now();
