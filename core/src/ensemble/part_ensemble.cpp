@@ -417,6 +417,39 @@ void map_placement(const PartEnsemble& E, const std::vector<Mesh>& unit, const P
   }
 }
 
+
+// The synchronization's part rules (map_synchronization.h): compositions only through inputs
+// that have the vertex's part type (vertex_types: a vertex takes the type most of its faces
+// have, the lowest on ties) and never more often across layouts than the direct map
+// (input_layouts: inputs with the same set of part types share a layout).
+void part_synchronization_rules(const std::vector<Mesh>& inputs, const std::vector<PartDecomposition>& D, MapSynchronizationOptions& so) {
+  const std::size_t n = inputs.size();
+  std::vector<std::vector<char>> layouts;
+  so.input_layouts.clear();
+  so.vertex_types.assign(n, {});
+  for (std::size_t i = 0; i < n; ++i) {
+    std::vector<char> present;
+    for (int t : D[i].part_of_type) present.push_back(t >= 0 ? 1 : 0);
+    while (!present.empty() && !present.back()) present.pop_back();
+    const auto it = std::find(layouts.begin(), layouts.end(), present);
+    so.input_layouts.push_back(static_cast<int>(it - layouts.begin()));
+    if (it == layouts.end()) layouts.push_back(present);
+
+    const Mesh& M = inputs[i];
+    const std::size_t types = D[i].part_of_type.size();
+    std::vector<int> count(static_cast<std::size_t>(M.V.rows()) * types, 0);  // [vertex · types + type]
+    for (Eigen::Index f = 0; f < M.F.rows(); ++f)
+      for (int c = 0; c < 3; ++c) ++count[static_cast<std::size_t>(M.F(f, c)) * types + static_cast<std::size_t>(D[i].labels[static_cast<std::size_t>(f)])];
+    std::vector<int>& vt = so.vertex_types[i];
+    vt.assign(static_cast<std::size_t>(M.V.rows()), -1);  // (a vertex in no face: any)
+    for (std::size_t v = 0; v < vt.size(); ++v) {
+      const int* c = count.data() + v * types;
+      const std::size_t best = static_cast<std::size_t>(std::max_element(c, c + types) - c);  // (the first maximum)
+      if (types > 0 && c[best] > 0) vt[v] = static_cast<int>(best);
+    }
+  }
+}
+
 }  // namespace
 
 PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vector<std::vector<int>>& labels,
@@ -584,42 +617,7 @@ PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vec
         }
         MapSynchronizationOptions so = ensemble_synchronization_options(ring);
         so.progress = [&](double f) { return !o.progress || o.progress("synchronize", f); };
-        // Compositions only through inputs that have the vertex's part (map_synchronization.h
-        // vertex_types): a vertex takes the type most of its faces have (the lowest on ties).
-        // … and never more often across layouts than the direct map (input_layouts: inputs with
-        // the same set of part types share a layout).
-        {
-          std::vector<std::vector<char>> sets;
-          for (int i = 0; i < n; ++i) {
-            std::vector<char> has;
-            for (int t : D[static_cast<std::size_t>(i)].part_of_type) has.push_back(t >= 0 ? 1 : 0);
-            while (!has.empty() && !has.back()) has.pop_back();
-            const auto it = std::find(sets.begin(), sets.end(), has);
-            so.input_layouts.push_back(static_cast<int>(it - sets.begin()));
-            if (it == sets.end()) sets.push_back(has);
-          }
-        }
-        so.vertex_types.assign(static_cast<std::size_t>(n), {});
-        for (int i = 0; i < n; ++i) {
-          const Mesh& Mi = inputs[static_cast<std::size_t>(i)];
-          const std::vector<int>& fl = D[static_cast<std::size_t>(i)].labels;
-          const int types = static_cast<int>(D[static_cast<std::size_t>(i)].part_of_type.size());
-          std::vector<int> count(static_cast<std::size_t>(Mi.V.rows()) * static_cast<std::size_t>(std::max(types, 1)), 0);
-          for (Eigen::Index f = 0; f < Mi.F.rows(); ++f)
-            for (int c = 0; c < 3; ++c)
-              ++count[static_cast<std::size_t>(Mi.F(f, c)) * static_cast<std::size_t>(types) + static_cast<std::size_t>(fl[static_cast<std::size_t>(f)])];
-          std::vector<int>& vt = so.vertex_types[static_cast<std::size_t>(i)];
-          vt.assign(static_cast<std::size_t>(Mi.V.rows()), -1);
-          for (Eigen::Index v = 0; v < Mi.V.rows(); ++v) {
-            int best = 0;
-            for (int t = 0; t < types; ++t)
-              if (count[static_cast<std::size_t>(v) * static_cast<std::size_t>(types) + static_cast<std::size_t>(t)] >
-                  count[static_cast<std::size_t>(v) * static_cast<std::size_t>(types) + static_cast<std::size_t>(best)])
-                best = t;
-            if (types > 0 && count[static_cast<std::size_t>(v) * static_cast<std::size_t>(types) + static_cast<std::size_t>(best)] > 0)
-              vt[static_cast<std::size_t>(v)] = best;
-          }
-        }
+        part_synchronization_rules(inputs, D, so);
         MapSynchronizationResult sr = synchronize_maps(unit, std::move(pts), so);
         E.synchronization_changed = sr.changed;
         for (const auto& pr : need) matched[pr] = std::move(sr.maps[static_cast<std::size_t>(pr.first)][static_cast<std::size_t>(pr.second)]);
