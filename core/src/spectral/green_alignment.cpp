@@ -1,6 +1,7 @@
 #include <meshmatch/spectral/green_alignment.h>
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -130,6 +131,106 @@ void add_functional(Normal& N, const std::vector<std::pair<Eigen::VectorXd, Eige
       N.add(idx, coef, -h[j + 1], alpha * w);
     }
   }
+}
+
+// α = 0 (the default): the normal equations in Kronecker form. With Y = [B t] (d × m; m = d + 1
+// with t, m = d for the initial solve of Eq. 5.27, where t = 0) the energy of Eq. 5.25/5.26 is
+//   E(Y) = Σ_j Y_j G Y_jᵀ + Σ_i s_i Y_{:,i}ᵀ M Y_{:,i} + ε‖B‖² + 2⟨L, Y⟩ + c,
+// G = Σ w [g_p; 1][g_p; 1]ᵀ over the point pairs (the same for every output row j), M = Σ w a aᵀ
+// over the functional constraints with a_j = λ^N_j h_{j+1} (the same for every column i, scaled
+// by s_i = 1/(λ^M_i)², s_t = 1: Eq. 5.11's (F h)_{i+1} = Σ_j B_ji λ^N_j/λ^M_i h_{j+1}, (F h)_1 =
+// h_1 + Σ_j t_j λ^N_j h_{j+1}). Its stationarity, Y G + M Y S + ε Y = −L, decouples in M's
+// eigenbasis (M = U Λ Uᵀ, Ỹ = Uᵀ Y) into one m × m system per row r: Ỹ_r (G + Λ_r S + ε I) =
+// −(Uᵀ L)_r. The same quadratic as Normal's (its H is I ⊗ G plus Σ_i e_i e_iᵀ ⊗ s_i M, up to the
+// order of the unknowns), so the same minimizer, up to rounding.
+struct KronNormal {
+  int d, m;
+  Eigen::MatrixXd G, M, L;
+  Eigen::VectorXd s;
+  double c = 0, eps = 0;
+  KronNormal(int d_, bool with_t, const Eigen::VectorXd& lam_s)
+      : d(d_), m(with_t ? d_ + 1 : d_), G(Eigen::MatrixXd::Zero(m, m)), M(Eigen::MatrixXd::Zero(d_, d_)), L(Eigen::MatrixXd::Zero(d_, m)),
+        s(Eigen::VectorXd::Ones(m)) {
+    for (int i = 0; i < d; ++i) s[i] = 1.0 / (lam_s[i] * lam_s[i]);
+  }
+  double energy(const Eigen::MatrixXd& Y) const {
+    double e = (Y * G).cwiseProduct(Y).sum() + (M * Y).cwiseProduct(Y * s.asDiagonal()).sum() + 2.0 * L.cwiseProduct(Y).sum() + c;
+    return e + eps * Y.leftCols(d).squaredNorm();
+  }
+};
+
+void add_points_kron(KronNormal& K, const Eigen::MatrixXd& Gs, const Eigen::MatrixXd& Gt, const std::vector<std::pair<int, int>>& pairs) {
+  if (pairs.empty()) return;
+  const int d = K.d, m = K.m;
+  const double w = 1.0 / static_cast<double>(pairs.size());
+  Eigen::MatrixXd gram = Eigen::MatrixXd::Zero(d + 1, d + 1);
+  Eigen::MatrixXd cross = Eigen::MatrixXd::Zero(d, d + 1);  // Σ g_q [g_p; 1]ᵀ
+  double cc = 0;
+  Eigen::VectorXd a(d + 1);
+  for (const auto& [p, q] : pairs) {
+    a.head(d) = Gs.row(p).transpose();
+    a[d] = 1.0;
+    gram.selfadjointView<Eigen::Lower>().rankUpdate(a);
+    cross += Gt.row(q).transpose() * a.transpose();
+    cc += Gt.row(q).squaredNorm();
+  }
+  gram.triangularView<Eigen::StrictlyUpper>() = gram.transpose();
+  K.G += w * gram.topLeftCorner(m, m);
+  K.L -= w * cross.leftCols(m);
+  K.c += w * cc;
+}
+
+void add_functional_kron(KronNormal& K, const std::vector<std::pair<Eigen::VectorXd, Eigen::VectorXd>>& fh, const Eigen::VectorXd& lam_s,
+                         const Eigen::VectorXd& lam_t) {
+  if (fh.empty()) return;
+  const int d = K.d;
+  const double w = 1.0 / static_cast<double>(fh.size());
+  Eigen::VectorXd a(d);
+  for (const auto& [f, h] : fh) {
+    a = lam_t.cwiseProduct(h.segment(1, d));
+    K.M.selfadjointView<Eigen::Lower>().rankUpdate(a, w);
+    const double r0 = h[0] - f[0];
+    if (K.m > d) K.L.col(d) += (w * r0) * a;  // the t residual
+    K.c += w * r0 * r0;
+    for (int i = 0; i < d; ++i) {
+      K.L.col(i) -= (w * f[i + 1] / lam_s[i]) * a;
+      K.c += w * f[i + 1] * f[i + 1];
+    }
+  }
+  K.M.triangularView<Eigen::StrictlyUpper>() = K.M.transpose();
+}
+
+// M's eigenbasis, once per solve (M is the functional constraints', the same in every
+// iteration), and the per-row systems' storage.
+struct KronWorkspace {
+  Eigen::MatrixXd U, Yt, Rt, A;
+  Eigen::VectorXd lambda;
+  void prepare(const KronNormal& K) {
+    Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> es(K.M);
+    if (es.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "Green's alignment: the functional constraints' Gram matrix has no eigenbasis");
+    U = es.eigenvectors();
+    lambda = es.eigenvalues().cwiseMax(0.0);  // PSD: a negative one is rounding
+  }
+};
+
+// The minimizer Y (d × m) of K's energy, with the dense path's ridge (1e-12 of the largest
+// diagonal entry) on every unknown.
+void solve_kron(const KronNormal& K, KronWorkspace& w, Eigen::MatrixXd& Y) {
+  const int d = K.d, m = K.m;
+  double diag = 0;
+  for (int j = 0; j < d; ++j)
+    for (int i = 0; i < m; ++i) diag = std::max(diag, std::abs(K.G(i, i) + K.s[i] * K.M(j, j) + (i < d ? K.eps : 0.0)));
+  const double ridge = 1e-12 * std::max(1.0, diag);
+  w.Rt.noalias() = -(w.U.transpose() * K.L);
+  w.Yt.resize(d, m);
+  for (int r = 0; r < d; ++r) {
+    w.A = K.G;
+    for (int i = 0; i < m; ++i) w.A(i, i) += w.lambda[r] * K.s[i] + (i < d ? K.eps : 0.0) + ridge;
+    Eigen::LLT<Eigen::Ref<Eigen::MatrixXd>> llt(w.A);
+    if (llt.info() != Eigen::Success) throw Error(ErrorKind::Numerical, "Green's alignment: the normal equations are singular");
+    w.Yt.row(r) = llt.solve(w.Rt.row(r).transpose()).transpose();
+  }
+  Y.noalias() = w.U * w.Yt;
 }
 
 // solve_normal's storage, kept across an alignment's iterations (the same sizes every time:
@@ -394,8 +495,23 @@ AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, 
     res.t = x.segment(d * d, d);
     res.t_tilde = x.segment(d * d + d, d);
   };
+  const bool kron = opt.alpha <= 0 && opt.kronecker_solve;
+  KronWorkspace kw;
+  Eigen::MatrixXd Y;
   // Initial solve, Eq. 5.27: t = t̃ = 0, ε‖B‖²_F.
-  {
+  if (kron) {
+    KronNormal Ke(d, false, lam_s);
+    add_points_kron(Ke, Gs, Gt, C0);
+    add_functional_kron(Ke, fh, lam_s, lam_t);
+    Ke.eps = opt.epsilon;
+    kw.prepare(Ke);
+    solve_kron(Ke, kw, Y);
+    res.B = Y;
+    res.t = Eigen::VectorXd::Zero(d);
+    res.t_tilde = Eigen::VectorXd::Zero(d);
+    res.energy.push_back(Ke.energy(Y));
+    if (opt.progress && !opt.progress(0, res.energy.back())) throw Error(ErrorKind::Cancelled, "alignment cancelled");
+  } else {
     Normal Ne(d);
     add_points(Ne, Gs, Gt, C0, lam_s, lam_t, opt.alpha, false);
     add_functional(Ne, fh, lam_s, lam_t, opt.alpha, false);
@@ -420,9 +536,15 @@ AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, 
   // The normal equations of the constraints every iteration shares (C0, the functional ones),
   // summed once; each iteration starts from a copy (the same sums in the same order as
   // adding them afresh: the same bits).
-  Normal base(d), Ne(d);
-  add_points(base, Gs, Gt, C0, lam_s, lam_t, opt.alpha, true);
-  add_functional(base, fh, lam_s, lam_t, opt.alpha, true);
+  Normal base(kron ? 0 : d), Ne(kron ? 0 : d);
+  KronNormal kbase(d, true, lam_s), ke(d, true, lam_s);
+  if (kron) {
+    add_points_kron(kbase, Gs, Gt, C0);
+    add_functional_kron(kbase, fh, lam_s, lam_t);
+  } else {
+    add_points(base, Gs, Gt, C0, lam_s, lam_t, opt.alpha, true);
+    add_functional(base, fh, lam_s, lam_t, opt.alpha, true);
+  }
   NormalWorkspace work;
   RowMat moved_all(Gs.rows(), d);  // (match_to_all) the moved source embedding
   std::vector<int> bwd;            // and the target samples' nearest points in it
@@ -463,13 +585,25 @@ AlignmentResult GreenAligner::solve(const std::vector<std::pair<int, int>>& C0, 
       break;
     }
     // Eq. 5.29: the fixed constraints' part, then this iteration's correspondences.
-    Ne.H = base.H;
-    Ne.g = base.g;
-    Ne.c = base.c;
-    add_points(Ne, Gs, Gt, C1, lam_s, lam_t, opt.alpha, true);
-    const Eigen::VectorXd& x = solve_normal(Ne, all, work);
-    unpack(x);
-    res.energy.push_back(Ne.energy(x));
+    if (kron) {
+      ke.G = kbase.G;
+      ke.L = kbase.L;
+      ke.c = kbase.c;
+      if (it == 1) ke.M = kbase.M;
+      add_points_kron(ke, Gs, Gt, C1);
+      solve_kron(ke, kw, Y);
+      res.B = Y.leftCols(d);
+      res.t = Y.col(d);
+      res.energy.push_back(ke.energy(Y));
+    } else {
+      Ne.H = base.H;
+      Ne.g = base.g;
+      Ne.c = base.c;
+      add_points(Ne, Gs, Gt, C1, lam_s, lam_t, opt.alpha, true);
+      const Eigen::VectorXd& x = solve_normal(Ne, all, work);
+      unpack(x);
+      res.energy.push_back(Ne.energy(x));
+    }
     if (opt.progress && !opt.progress(it, res.energy.back())) throw Error(ErrorKind::Cancelled, "alignment cancelled");
     previous.swap(C1);
   }

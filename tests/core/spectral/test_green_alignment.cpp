@@ -308,3 +308,47 @@ TEST_CASE("green alignment: the moved points' nearest-neighbour scan gives the b
     CHECK(with_nan == brute(bad, Q));
   }
 }
+
+TEST_CASE("Green's alignment: the α = 0 Kronecker solve gives the dense Cholesky's solution", "[green]") {
+  // Point and functional constraints together (the functional ones give the Gram matrix M of
+  // the Kronecker form its weight), the initial solve (Eq. 5.27, t = 0 and ε‖B‖²) and the
+  // iterations (Eq. 5.29, with t): B, t and the energies of both solvers agree to rounding, and
+  // the dense maps are the same.
+  const Mesh a = blob(3);
+  Mesh b = blob(3);
+  for (Eigen::Index i = 0; i < b.V.rows(); ++i) b.V(i, 2) *= 1.0 + 0.1 * b.V(i, 0);
+  const SpectralShape M = spectral_shape(a, 20), N = spectral_shape(b, 20);
+  const std::vector<std::pair<int, int>> C = {{0, 0}, {100, 100}, {400, 400}, {600, 600}};
+  std::vector<FunctionalConstraint> D;
+  for (int c = 0; c < 3; ++c) D.push_back({a.V.col(c), b.V.col(c)});
+  D.push_back({a.V.col(0).cwiseProduct(a.V.col(1)), b.V.col(0).cwiseProduct(b.V.col(1))});
+  const GreenAligner aligner(M, N, AlignmentOptions{});
+  for (int iterations : {0, 1, 3, 10}) {
+    for (bool functional : {false, true}) {
+      AlignmentOptions dense, kron;
+      dense.iterations = kron.iterations = iterations;
+      dense.kronecker_solve = false;
+      REQUIRE(kron.kronecker_solve);  // the default
+      const std::vector<FunctionalConstraint> d = functional ? D : std::vector<FunctionalConstraint>{};
+      const AlignmentResult rd = aligner.solve(C, d, dense), rk = aligner.solve(C, d, kron);
+      INFO("iterations " << iterations << ", functional " << functional);
+      REQUIRE(rd.energy.size() == rk.energy.size());
+      CHECK((rk.B - rd.B).norm() <= 1e-9 * rd.B.norm());
+      CHECK((rk.t - rd.t).norm() <= 1e-9 * std::max(1.0, rd.t.norm()));
+      CHECK(rk.t_tilde.norm() == 0.0);
+      for (std::size_t i = 0; i < rd.energy.size(); ++i) CHECK(std::abs(rk.energy[i] - rd.energy[i]) <= 1e-9 * std::abs(rd.energy[i]));
+      CHECK(rk.source_to_target == rd.source_to_target);
+      CHECK(rk.target_to_source == rd.target_to_source);
+      if (iterations == 0) CHECK(rk.t.norm() == 0.0);
+    }
+  }
+  // α > 0 (the conformal terms couple B's rows and columns differently) always solves densely:
+  // the option changes nothing there, bit for bit.
+  AlignmentOptions c1, c2;
+  c1.alpha = c2.alpha = 0.3;
+  c1.iterations = c2.iterations = 3;
+  c2.kronecker_solve = false;
+  const AlignmentResult r1 = aligner.solve(C, D, c1), r2 = aligner.solve(C, D, c2);
+  CHECK((r1.B - r2.B).norm() == 0.0);
+  CHECK(r1.energy == r2.energy);
+}

@@ -51,6 +51,13 @@ struct AlignmentOptions {
   // run several alignments in parallel must not nest thread pools (the WASM build's pool is
   // fixed).
   int threads = 1;
+  // With α = 0 the normal equations of Eq. 5.27/5.29 are Kronecker-structured (every output
+  // row of [B t] sees the same Gram matrix of the point pairs, every column the same one of the
+  // functional constraints, scaled): true solves them as k − 1 small systems after one
+  // (k−1)×(k−1) eigen-decomposition, instead of factoring the ((k−1)² + k−1)-square system
+  // (380 × 380 at k = 20, ~330 times per match). The same solution up to rounding (≈1e-15
+  // relative); false: the dense Cholesky, as before 25 Dec (α > 0 always uses it).
+  bool kronecker_solve = true;
   // Called after each iteration (0 = initial solve) with the energy; return false to cancel.
   std::function<bool(int, double)> progress;
 };
