@@ -1,6 +1,6 @@
 // The automatic matcher benchmark (thesis ch. 7.1; issue "automatic matcher" item 6), native.
 //
-//   meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--oriented-ratio R] [--one-feature-set] [--pmf] [--laplacian cotan|intrinsic] [--qam-compare] [--swap-compare] [--truth-distortion] [--finalist-maps] [--finalist-table FILE] [--dataset NAME] [--out DIR] [--data DIR]
+//   meshmatch_bench_match [--quick] [--list-pairs] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--oriented-ratio R] [--one-feature-set] [--pmf] [--laplacian cotan|intrinsic] [--qam-compare] [--swap-compare] [--truth-distortion] [--finalist-maps] [--finalist-table FILE] [--dataset NAME] [--out DIR] [--data DIR]
 //
 // --qam-compare: each pair's feature QAM (the matcher's inputs, MatchResult::qam_*) is solved
 // again with and without the look-ahead cut (IsometryQamOptions::look_ahead; the baseline is
@@ -175,6 +175,7 @@ int main(int argc, char** argv) {
   std::string data = "../shared/data", out = "bench/out";  // run from the repository root
   bool quick = false;
   int only_group = -1;
+  bool list_pairs = false;  // print "DIR A B" per pair (after --group / --dataset / --quick) and stop
   int points = -1;  // ≥ 0: point-cloud sources (see --points)
   bool normals = false;
   bool qam_compare = false;  // --qam-compare: each pair's feature QAM with and without the look-ahead cut
@@ -193,6 +194,7 @@ int main(int argc, char** argv) {
   double cost_ratio = MatchOptions{}.verify_cost_ratio;  // --cost-ratio R
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--quick")) quick = true;
+    else if (!std::strcmp(argv[i], "--list-pairs")) list_pairs = true;
     else if (!std::strcmp(argv[i], "--group") && i + 1 < argc) only_group = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--points") && i + 1 < argc) points = std::max(0, std::atoi(argv[++i]));
     else if (!std::strcmp(argv[i], "--normals")) normals = true;
@@ -212,7 +214,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--out") && i + 1 < argc) out = argv[++i];
     else if (!std::strcmp(argv[i], "--data") && i + 1 < argc) data = argv[++i];
     else {
-      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--oriented-ratio R] [--one-feature-set] [--pmf] [--laplacian cotan|intrinsic] [--qam-compare] [--swap-compare] [--truth-distortion] [--finalist-maps] [--finalist-table FILE] [--dataset NAME] [--out DIR] [--data DIR]\n");
+      std::fprintf(stderr, "usage: meshmatch_bench_match [--quick] [--list-pairs] [--group 0|1|2|3|4] [--points N [--normals]] [--finalists N] [--prune-ratio R] [--cost-ratio R] [--oriented-ratio R] [--one-feature-set] [--pmf] [--laplacian cotan|intrinsic] [--qam-compare] [--swap-compare] [--truth-distortion] [--finalist-maps] [--finalist-table FILE] [--dataset NAME] [--out DIR] [--data DIR]\n");
       return 2;
     }
   }
@@ -261,6 +263,10 @@ int main(int argc, char** argv) {
   if (quick) pairs = {pairs[2], pairs[7], pairs[9], pairs[12]};
   if (!only_dataset.empty()) pairs.erase(std::remove_if(pairs.begin(), pairs.end(), [&](const Pair& p) { return p.dataset != only_dataset; }), pairs.end());
   if (only_group >= 0) pairs.erase(std::remove_if(pairs.begin(), pairs.end(), [&](const Pair& p) { return p.group != only_group; }), pairs.end());
+  if (list_pairs) {  // (bench/compare_maps.sh: the same pairs through two CLIs)
+    for (const Pair& p : pairs) std::printf("%s %s %s\n", p.dir.c_str(), p.a.c_str(), p.b.c_str());
+    return 0;
+  }
   if (!exists(data + "/tosca_5k_bcicp/cat0.off")) {
     std::fprintf(stderr, "meshmatch_bench_match: %s has no shared data\n", data.c_str());
     return 1;
