@@ -27,6 +27,18 @@ Mesh blob(int level) {
   }
   return m;
 }
+
+// Two different blobs (an inexact problem: the nearest neighbours are not trivially unique),
+// their spectra (k = 20) and four point constraints.
+struct BlobPair {
+  Mesh a = blob(3), b = stretched(blob(3));
+  SpectralShape M = spectral_shape(a, 20), N = spectral_shape(b, 20);
+  std::vector<std::pair<int, int>> C = {{0, 0}, {100, 100}, {400, 400}, {600, 600}};
+  static Mesh stretched(Mesh m) {
+    for (Eigen::Index i = 0; i < m.V.rows(); ++i) m.V(i, 2) *= 1.0 + 0.1 * m.V(i, 0);
+    return m;
+  }
+};
 }  // namespace
 
 TEST_CASE("a rigidly moved, shuffled copy is recovered from 3 point constraints", "[green]") {
@@ -69,12 +81,10 @@ TEST_CASE("a rigidly moved, shuffled copy is recovered from 3 point constraints"
 }
 
 TEST_CASE("a prepared GreenAligner gives align_green's maps, only the ones asked for, and checks its options", "[green]") {
-  // Two different blobs (an inexact problem: the nearest neighbours are not trivially unique).
-  const Mesh a = blob(3);
-  Mesh b = blob(3);
-  for (Eigen::Index i = 0; i < b.V.rows(); ++i) b.V(i, 2) *= 1.0 + 0.1 * b.V(i, 0);
-  const SpectralShape M = spectral_shape(a, 20), N = spectral_shape(b, 20);
-  const std::vector<std::pair<int, int>> C = {{0, 0}, {100, 100}, {400, 400}, {600, 600}};
+  const BlobPair pair;
+  const Mesh& a = pair.a;
+  const SpectralShape &M = pair.M, &N = pair.N;
+  const std::vector<std::pair<int, int>>& C = pair.C;
   AlignmentOptions o;
   o.iterations = 10;
   const AlignmentResult ref = align_green(M, N, C, {}, o);
@@ -214,11 +224,9 @@ TEST_CASE("Green's alignment: once its correspondences repeat, further iteration
   // The iterations stop at an exact fixed point (the same correspondences give the same normal
   // equations): then the result of I iterations is the result of any I' > I, bit for bit, and
   // the energy curve has I + 1 entries, constant from the fixed point on.
-  const Mesh a = blob(3);
-  Mesh b = blob(3);
-  for (Eigen::Index i = 0; i < b.V.rows(); ++i) b.V(i, 2) *= 1.0 + 0.1 * b.V(i, 0);
-  const SpectralShape M = spectral_shape(a, 20), N = spectral_shape(b, 20);
-  const std::vector<std::pair<int, int>> C = {{0, 0}, {100, 100}, {400, 400}, {600, 600}};
+  const BlobPair pair;
+  const SpectralShape &M = pair.M, &N = pair.N;
+  const std::vector<std::pair<int, int>>& C = pair.C;
   const GreenAligner aligner(M, N, AlignmentOptions{});
   AlignmentOptions o;
   o.iterations = 40;
@@ -314,11 +322,10 @@ TEST_CASE("Green's alignment: the α = 0 Kronecker solve gives the dense Cholesk
   // the Kronecker form its weight), the initial solve (Eq. 5.27, t = 0 and ε‖B‖²) and the
   // iterations (Eq. 5.29, with t): B, t and the energies of both solvers agree to rounding, and
   // the dense maps are the same.
-  const Mesh a = blob(3);
-  Mesh b = blob(3);
-  for (Eigen::Index i = 0; i < b.V.rows(); ++i) b.V(i, 2) *= 1.0 + 0.1 * b.V(i, 0);
-  const SpectralShape M = spectral_shape(a, 20), N = spectral_shape(b, 20);
-  const std::vector<std::pair<int, int>> C = {{0, 0}, {100, 100}, {400, 400}, {600, 600}};
+  const BlobPair pair;
+  const Mesh &a = pair.a, &b = pair.b;
+  const SpectralShape &M = pair.M, &N = pair.N;
+  const std::vector<std::pair<int, int>>& C = pair.C;
   std::vector<FunctionalConstraint> D;
   for (int c = 0; c < 3; ++c) D.push_back({a.V.col(c), b.V.col(c)});
   D.push_back({a.V.col(0).cwiseProduct(a.V.col(1)), b.V.col(0).cwiseProduct(b.V.col(1))});
