@@ -136,6 +136,33 @@ MatchOptions ensemble_pair_match_options(const EnsembleBuildOptions& o, const Ma
   return ring_pair(o, a, b) ? ring_match_options(o, match) : match;
 }
 
+std::array<std::vector<std::shared_ptr<const PreparedShape>>, 2> prepare_ensemble_inputs(
+    const std::vector<Mesh>& inputs, const std::vector<std::pair<int, int>>& pairs, const std::function<bool(std::size_t)>& is_ring,
+    const EnsembleBuildOptions& o, const MatchOptions& match, bool both_ends, const std::function<bool(double)>& progress) {
+  const std::size_t n = inputs.size();
+  std::array<std::vector<int>, 2> uses = {std::vector<int>(n, 0), std::vector<int>(n, 0)};
+  for (std::size_t k = 0; k < pairs.size(); ++k) {
+    std::vector<int>& u = uses[is_ring(k) ? 1 : 0];
+    ++u[static_cast<std::size_t>(pairs[k].first)];
+    if (both_ends) ++u[static_cast<std::size_t>(pairs[k].second)];
+  }
+  std::array<std::vector<std::shared_ptr<const PreparedShape>>, 2> prepared = {std::vector<std::shared_ptr<const PreparedShape>>(n),
+                                                                               std::vector<std::shared_ptr<const PreparedShape>>(n)};
+  for (int r = 0; r < 2; ++r) {
+    const MatchOptions po = r == 0 ? match : ring_match_options(o, match);
+    for (std::size_t i = 0; i < n; ++i) {
+      if (uses[static_cast<std::size_t>(r)][i] < 2) continue;
+      try {
+        prepared[static_cast<std::size_t>(r)][i] = std::make_shared<const PreparedShape>(inputs[i], po, progress);
+      } catch (const Error& e) {
+        if (e.kind() == ErrorKind::Cancelled) throw;
+        throw Error(e.kind(), "input " + std::to_string(i + 1) + ": " + e.what());
+      }
+    }
+  }
+  return prepared;
+}
+
 MapSynchronizationOptions ensemble_synchronization_options(const EnsembleBuildOptions& o) {
   MapSynchronizationOptions so = o.synchronize;
   if (o.hub >= 0 && o.sync_neighbours > 0 && o.ring_max_vertices > 0) {
@@ -188,26 +215,7 @@ EnsembleModel build_ensemble(const std::vector<Mesh>& inputs, const EnsembleBuil
     // The ring's matches (ring_max_vertices) prepare their own, simplified copies: per input
     // one prepared shape for the hub's options ([0]) and one for the ring's ([1]).
     auto ring = [&](std::size_t k) { return o.ring_max_vertices > 0 && ring_pair(o, pairs[k].first, pairs[k].second); };
-    std::vector<int> uses[2] = {std::vector<int>(static_cast<std::size_t>(n), 0), std::vector<int>(static_cast<std::size_t>(n), 0)};
-    for (std::size_t k = 0; k < pairs.size(); ++k) {
-      std::vector<int>& u = uses[ring(k) ? 1 : 0];
-      ++u[static_cast<std::size_t>(pairs[k].first)], ++u[static_cast<std::size_t>(pairs[k].second)];
-    }
-    std::vector<std::shared_ptr<const PreparedShape>> prepared[2] = {std::vector<std::shared_ptr<const PreparedShape>>(static_cast<std::size_t>(n)),
-                                                                     std::vector<std::shared_ptr<const PreparedShape>>(static_cast<std::size_t>(n))};
-    for (int r = 0; r < 2; ++r) {
-      const MatchOptions po = r == 0 ? o.match : ring_match_options(o, o.match);
-      for (int i = 0; i < n; ++i) {
-        if (uses[r][static_cast<std::size_t>(i)] < 2) continue;
-        try {
-          prepared[r][static_cast<std::size_t>(i)] = std::make_shared<const PreparedShape>(
-              inputs[static_cast<std::size_t>(i)], po, [&](double) { return !o.progress || o.progress("match", 0.0); });
-        } catch (const Error& e) {
-          if (e.kind() == ErrorKind::Cancelled) throw;
-          throw Error(e.kind(), "input " + std::to_string(i + 1) + ": " + e.what());
-        }
-      }
-    }
+    const auto prepared = prepare_ensemble_inputs(inputs, pairs, ring, o, o.match, true, [&](double) { return !o.progress || o.progress("match", 0.0); });
     auto match = [&](std::size_t k, const MatchOptions& batch_options) {
       const int a = pairs[k].first, b = pairs[k].second;
       const MatchOptions mo = ensemble_pair_match_options(o, batch_options, a, b);

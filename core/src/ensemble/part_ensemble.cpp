@@ -574,24 +574,10 @@ PartEnsemble build_part_ensemble(const std::vector<Mesh>& inputs, const std::vec
       // side by side on the threads (match_batch.h: the same maps as one after the other)
       std::vector<std::vector<SurfacePoint>> out(pairs.size()), back(pairs.size());
       // An input of several matches is prepared once (the same maps, matcher.h PreparedShape): per
-      // input one for the sources' options ([0]) and one for the ring's ([1]).
-      std::vector<int> uses[2] = {std::vector<int>(static_cast<std::size_t>(n), 0), std::vector<int>(static_cast<std::size_t>(n), 0)};
-      for (std::size_t k = 0; k < pairs.size(); ++k) {
-        std::vector<int>& u = uses[is_ring(k) ? 1 : 0];
-        ++u[static_cast<std::size_t>(pairs[k].first)];
-        if (sync) ++u[static_cast<std::size_t>(pairs[k].second)];  // (without the ring only sources are shared, as before)
-      }
-      std::vector<std::shared_ptr<const PreparedShape>> prepared[2] = {std::vector<std::shared_ptr<const PreparedShape>>(static_cast<std::size_t>(n)),
-                                                                       std::vector<std::shared_ptr<const PreparedShape>>(static_cast<std::size_t>(n))};
-      for (int r = 0; r < 2; ++r) {
-        const MatchOptions po = r == 0 || pairs.size() == need.size()
-                                    ? o.match
-                                    : ensemble_pair_match_options(ring, o.match, pairs[need.size()].first, pairs[need.size()].second);
-        for (int i = 0; i < n; ++i)
-          if (uses[r][static_cast<std::size_t>(i)] >= 2)
-            prepared[r][static_cast<std::size_t>(i)] = std::make_shared<const PreparedShape>(
-                inputs[static_cast<std::size_t>(i)], po, [&](double) { return !o.progress || o.progress("match", 0.0); });
-      }
+      // input one for the sources' options ([0]) and one for the ring's ([1]); without the ring
+      // only sources are shared, as before.
+      const auto prepared = prepare_ensemble_inputs(inputs, pairs, is_ring, ring, o.match, sync,
+                                                    [&](double) { return !o.progress || o.progress("match", 0.0); });
       auto match = [&](std::size_t k, const MatchOptions& batch_options) {
         const auto& pr = pairs[k];
         const auto& pp = prepared[is_ring(k) ? 1 : 0];

@@ -33,7 +33,9 @@
 // O(iterations · inner · N² m) plus O(N³) per evaluation; the model's leave-one-out O(N³ m).
 #pragma once
 
+#include <array>
 #include <functional>
+#include <memory>
 #include <string>
 #include <utility>
 #include <vector>
@@ -126,6 +128,16 @@ std::vector<Mesh> unit_area_inputs(const std::vector<Mesh>& inputs, std::vector<
 // every other j, then, with sync_neighbours K > 0 and synchronize.rounds > 0, each non-hub input
 // with its K/2 next ones in the ring of the non-hub inputs (input order, circularly).
 std::vector<std::pair<int, int>> ensemble_match_pairs(int n, const EnsembleBuildOptions& options);
+
+// The inputs prepared once for the matches of `pairs` (matcher.h PreparedShape; the same maps
+// as each match preparing its own): [0] with `match`, for the pairs that are not ring pairs,
+// [1] with the ring's options (ensemble_pair_match_options of a ring pair), for those that are
+// (is_ring(k)). An entry is non-null only for an input in two or more pairs of its kind, counting
+// both ends (both_ends) or only the first. progress(0) is called during each (false cancels);
+// an input's error is rethrown with its kind, naming the input ("input i: …", 1-based).
+std::array<std::vector<std::shared_ptr<const PreparedShape>>, 2> prepare_ensemble_inputs(
+    const std::vector<Mesh>& inputs, const std::vector<std::pair<int, int>>& pairs, const std::function<bool(std::size_t)>& is_ring,
+    const EnsembleBuildOptions& options, const MatchOptions& match, bool both_ends, const std::function<bool(double)>& progress);
 
 // The options of the match of pair (a, b) of ensemble_match_pairs: `match` (with its threads
 // and progress as given), or, for a ring pair (hub ≥ 0, neither a nor b the hub), the same
